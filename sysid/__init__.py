@@ -1,0 +1,1 @@
+"""System identification tools that talk to a plant, never to MuJoCo."""

@@ -1,0 +1,235 @@
+"""Calibrate a scene's free physical parameters against its thesis transfer function.
+
+Target: the twin's own small-signal response (``mujoco.mjd_transitionFD`` at the settled ``home`` state,
+input ``disturbance_x`` [A], output ``hand_unit_pos_x`` [m]) must match the thesis TF of the scene's X
+axis (eq 3.8, 3.12, 3.13) in shape: log-magnitude least squares after one gain normalization, with the
+phase weighted in as well. The anchors (12 kg hand unit + FOUP, 1 kg moving mass, coil mass, cable
+geometry) are fixed; the free knobs are the frame modal mass, stiffness and damping, the actuation-VCA
+spring and damper, the hoist cables' axial stiffness and damping and the FOUP clamp.
+
+The Y axis has no thesis TF: it mirrors X (same VCA, frame and clamp values), as the thesis designs
+the Y controller "by the same procedure".
+
+Run ``python -m twin.calibrate SCENE [SCENE ...]`` to rewrite the scenes' ``<default>`` values and the
+``home`` keyframe in place (atomically).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.optimize import least_squares
+
+from controllers.thesis_models import SCENE_TF, THESIS_TFS
+from sysid.features import magnitude_db
+from twin import parameters as P
+from twin.equilibrium import settle
+from twin.linearize import linearize
+from twin.scenes import SCENES, load_model, resolve_scene, scene_name
+
+#: grid the fit runs on [Hz]
+FIT_DF_HZ = 0.05
+#: phase weight: degrees of phase error that cost as much as 1 dB of magnitude error
+PHASE_DEG_PER_DB = 10.0
+#: weight of the log-magnitude slope error (dB per grid step): keeps sharp resonance/anti-resonance
+#: pairs, which are a small share of the band-wide RMS, from being smoothed away
+SLOPE_WEIGHT = 4.0
+
+
+@dataclass(frozen=True)
+class Knob:
+    """One free parameter: MJCF default class, element, attribute, and its bounds."""
+
+    name: str
+    cls: str
+    element: str
+    attribute: str
+    lower: float
+    upper: float
+
+
+def knobs_for(model: mujoco.MjModel) -> list[Knob]:
+    knobs = [
+        Knob("frame_mass_kg", "frame_modal_mass", "geom", "mass", 1.0, 300.0),
+        Knob("frame_stiffness_Npm", "frame_x", "joint", "stiffness", 100.0, 1e6),
+        Knob("frame_damping_Nspm", "frame_x", "joint", "damping", 0.1, 1e4),
+        Knob("vca_spring_Npm", "actuation_vca_x", "joint", "stiffness", 100.0, 1e6),
+        Knob("vca_damping_Nspm", "actuation_vca_x", "joint", "damping", 0.01, 1e4),
+        Knob("cable_stiffness_Npm", "cable", "tendon", "stiffness", 1e4, 1e8),
+        Knob("cable_damping_Nspm", "cable", "tendon", "damping", 0.1, 1e6),
+    ]
+    if P.has(model, mujoco.mjtObj.mjOBJ_BODY, "foup"):
+        knobs += [Knob("clamp_stiffness_Npm", "clamp_x", "joint", "stiffness", 10.0, 1e6),
+                  Knob("clamp_damping_Nspm", "clamp_x", "joint", "damping", 0.01, 1e4)]
+    return knobs
+
+
+#: classes that copy an X value to Y (no thesis TF for Y)
+MIRRORS = {"frame_x": "frame_y", "actuation_vca_x": "actuation_vca_y", "clamp_x": "clamp_y"}
+
+
+def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
+    """Write knob values (by knob name) into a compiled model, as the XML would compile them."""
+    def joint(name, stiffness=None, damping=None):
+        if not P.has(model, mujoco.mjtObj.mjOBJ_JOINT, name):
+            return
+        j = model.joint(name).id
+        if stiffness is not None:
+            model.jnt_stiffness[j] = stiffness
+        if damping is not None:
+            model.dof_damping[model.jnt_dofadr[j]] = damping
+
+    model.body_mass[model.body("frame").id] = values["frame_mass_kg"]
+    for ax in ("x", "y"):
+        joint(f"frame_{ax}", values["frame_stiffness_Npm"], values["frame_damping_Nspm"])
+        joint(f"disturbance_vca_{ax}", values["vca_spring_Npm"], values["vca_damping_Nspm"])
+        if "clamp_stiffness_Npm" in values:
+            joint(f"foup_clamp_{ax}", values["clamp_stiffness_Npm"], values["clamp_damping_Nspm"])
+    rest = P.cable_rest_length(model, values["cable_stiffness_Npm"])
+    for c in P.CABLES:
+        t = model.tendon(c).id
+        model.tendon_stiffness[t] = values["cable_stiffness_Npm"]
+        model.tendon_damping[t] = values["cable_damping_Nspm"]
+        model.tendon_lengthspring[t] = rest
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+
+
+def twin_response(model: mujoco.MjModel, f_hz: np.ndarray, qpos: np.ndarray | None = None) -> np.ndarray:
+    """disturbance_x [A] -> hand_unit_pos_x [m] of the linearized twin at ``qpos`` (default: settle)."""
+    q = settle(model) if qpos is None else qpos
+    return linearize(model, q).frequency_response("disturbance_x", "hand_unit_pos_x", f_hz)
+
+
+def _residual(h: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    err = magnitude_db(h) - magnitude_db(ref)
+    err -= err.mean()
+    ph = np.degrees(np.angle(h / ref))
+    return np.concatenate([err, ph / PHASE_DEG_PER_DB, SLOPE_WEIGHT * np.diff(err)])
+
+
+def initial_values(model: mujoco.MjModel, eq: str, f_hz: np.ndarray) -> dict[str, float]:
+    """Fit the lumped model (eq 3.2 / corrected 3.11) to the thesis TF, then map it to MJCF values."""
+    from controllers.lumped_model import LumpedParameters, transfer_function_311
+
+    base = P.lumped_parameters(model, "x")
+    ref = THESIS_TFS[eq].response(f_hz)
+    foup = base.M3 > 0
+    names = ["M2", "k1", "b1", "k2", "b2", "k3", "b3"] + (["k4", "b4"] if foup else [])
+    x0 = np.log([20.0, 3e4, 20.0, 8e3, 40.0, 5e3, 20.0] + ([1.5e3, 10.0] if foup else []))
+
+    def lumped(x):
+        kw = {n: float(v) for n, v in zip(names, np.exp(x))}
+        return LumpedParameters(**{**base.__dict__, **kw})
+
+    def res(x):
+        tf = transfer_function_311(lumped(x))
+        h = tf(2j * np.pi * f_hz)
+        return _residual(h, ref)
+
+    best = min((least_squares(res, x0 + d, method="trf") for d in (0.0, 0.7, -0.7)), key=lambda s: s.cost)
+    lp = lumped(best.x)
+    # lateral cable stiffness k3 = sum(k_a c^2 + T/L (1 - c^2)); damping b3 = b_a sum(c^2)
+    units, lengths = P.cable_geometry(model)
+    c2 = units[:, 0] ** 2
+    tension = P.hanging_mass(model) * -model.opt.gravity[2] / np.sum(-units[:, 2])
+    pendulum = np.sum(tension / lengths * (1 - c2))
+    ka = max(lp.k3 - pendulum, 1e3) / np.sum(c2)
+    return {"frame_mass_kg": lp.M2, "frame_stiffness_Npm": lp.k2, "frame_damping_Nspm": lp.b2,
+            "vca_spring_Npm": lp.k1, "vca_damping_Nspm": lp.b1, "cable_stiffness_Npm": ka,
+            "cable_damping_Nspm": lp.b3 / np.sum(c2),
+            **({"clamp_stiffness_Npm": lp.k4, "clamp_damping_Nspm": lp.b4} if foup else {})}
+
+
+def calibrate(scene: str, *, verbose: bool = True) -> tuple[dict[str, float], np.ndarray]:
+    """Fit one scene; returns the knob values and the settled ``home`` qpos."""
+    model = load_model(scene)
+    eq = SCENE_TF[scene_name(scene)]
+    lo, hi = THESIS_TFS[eq].band_hz
+    f_hz = np.arange(lo, hi + 1e-9, FIT_DF_HZ)
+    ref = THESIS_TFS[eq].response(f_hz)
+    knobs = knobs_for(model)
+    start = initial_values(model, eq, f_hz)
+    x0 = np.log([np.clip(start[k.name], k.lower * 1.01, k.upper / 1.01) for k in knobs])
+    qpos0 = model.qpos0.copy()
+
+    def values(x):
+        return {k.name: float(v) for k, v in zip(knobs, np.exp(x))}
+
+    def res(x):
+        apply(model, values(x))
+        return _residual(twin_response(model, f_hz, qpos0), ref)
+
+    sol = least_squares(res, x0, bounds=(np.log([k.lower for k in knobs]), np.log([k.upper for k in knobs])),
+                        method="trf", x_scale=1.0, diff_step=1e-4, verbose=0)
+    vals = values(sol.x)
+    apply(model, vals)
+    home = settle(model)
+    if verbose:
+        rms = np.sqrt(np.mean(sol.fun[: len(f_hz)] ** 2))
+        print(f"{scene}: eq {eq}, RMS {rms:.3f} dB (at qpos0) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
+    return vals, home
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.6g}"
+
+
+def write_scene(scene: str, vals: dict[str, float], home: np.ndarray) -> Path:
+    """Rewrite the scene file's calibrated ``<default>`` classes and ``home`` keyframe (atomic)."""
+    path = resolve_scene(scene)
+    tree = ET.parse(path, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
+    root = tree.getroot()
+    model = load_model(scene)
+    classes = {d.get("class"): d for d in root.iter("default") if d.get("class")}
+    for knob in knobs_for(model):
+        targets = [knob.cls] + ([MIRRORS[knob.cls]] if knob.cls in MIRRORS else [])
+        for cls in targets:
+            if cls not in classes:
+                continue
+            elem = classes[cls].find(knob.element)
+            elem.set(knob.attribute, _fmt(vals[knob.name]))
+    apply(model, vals)
+    classes["cable"].find("tendon").set("springlength", _fmt(model.tendon_lengthspring[model.tendon("cable_1").id, 0]))
+    keyframe = root.find("keyframe")
+    if keyframe is None:
+        keyframe = ET.SubElement(root, "keyframe")
+        keyframe.text, keyframe.tail = "\n    ", "\n"
+    key = keyframe.find("key[@name='home']")
+    if key is None:
+        key = ET.SubElement(keyframe, "key", {"name": "home"})
+        key.tail = "\n  "
+    key.set("qpos", " ".join(f"{v:.9g}" for v in home))
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".xml.tmp")
+    os.close(fd)
+    try:
+        tree.write(tmp, encoding="unicode", xml_declaration=False)
+        with open(tmp, "a") as fh:
+            fh.write("\n")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m twin.calibrate", description=__doc__.splitlines()[0])
+    parser.add_argument("scenes", nargs="*", default=list(SCENES), help="scene short names (default: all)")
+    parser.add_argument("--dry-run", action="store_true", help="fit and print, do not write the scene files")
+    args = parser.parse_args(argv)
+    for scene in args.scenes:
+        vals, home = calibrate(scene)
+        if not args.dry_run:
+            print(f"  wrote {write_scene(scene, vals, home)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,177 @@
+"""Thesis TF vs lumped linear model vs multibody twin, in frequency and in time.
+
+Frequency domain: the thesis' printed TF of the scene's X axis, the Figure 3-1 lumped model built from the
+scene's own parameters, and the twin's ``mjd_transitionFD`` linearization at ``home``; resonances,
+anti-resonances and RMS log-magnitude errors after one gain normalization (the thesis' gain units are not
+stated: the normalization gain, thesis units -> m/A, is reported).
+
+Time domain: the same force profile into the twin and the lumped model, at small amplitude (where they must
+agree), at large amplitude (pendulum and cable-geometry nonlinearity, moving mass near its end stops) and at
+large amplitude with bearing friction on; overlaid, with NRMSE.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import mujoco
+import numpy as np
+from scipy import signal
+
+from controllers.lumped_model import lumped_ss
+from controllers.thesis_models import SCENE_TF, THESIS_TFS
+from sysid.features import extrema, gain_normalization_db, match_extrema, rms_db_error
+from twin.linearize import linearize
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos, load_model, scene_name
+
+DF_HZ = 0.01
+
+
+def nrmse(y: np.ndarray, ref: np.ndarray) -> float:
+    """RMS error normalized by the RMS of the reference."""
+    return float(np.sqrt(np.mean((y - ref) ** 2)) / np.sqrt(np.mean(ref**2)))
+
+
+@dataclass
+class FrequencyComparison:
+    f_hz: np.ndarray
+    thesis: np.ndarray  # normalized to m/A
+    lumped: np.ndarray  # m/A
+    twin: np.ndarray  # m/A
+    eq: str
+    gain_db: float  # thesis units -> m/A
+
+
+def frequency_comparison(scene: str) -> FrequencyComparison:
+    model = load_model(scene)
+    name = scene_name(scene)
+    if name not in SCENE_TF:
+        raise ValueError(f"scene {name!r} has no thesis transfer function to compare against")
+    eq = SCENE_TF[name]
+    lo, hi = THESIS_TFS[eq].band_hz
+    f = np.arange(lo, hi + 1e-9, DF_HZ)
+    home = home_qpos(model)
+    gear = float(model.actuator("disturbance_x").gear[0])
+    twin = linearize(model, home).frequency_response("disturbance_x", "hand_unit_pos_x", f)
+    sys = lumped_ss(lumped_parameters(model, "x", home))
+    lumped = gear * control.frequency_response(sys[0, 0], 2 * np.pi * f).complex.ravel()
+    raw = THESIS_TFS[eq].response(f)
+    g = gain_normalization_db(raw, twin)
+    return FrequencyComparison(f, raw * 10 ** (g / 20), lumped, twin, eq, g)
+
+
+def frequency_report(fc: FrequencyComparison) -> dict:
+    ext = {k: extrema(fc.f_hz, h) for k, h in (("thesis", fc.thesis), ("lumped", fc.lumped), ("twin", fc.twin))}
+    out = {"thesis_eq": fc.eq, "band_hz": [float(fc.f_hz[0]), float(fc.f_hz[-1])],
+           "thesis_gain_to_m_per_A_db": fc.gain_db, "curves": {}}
+    for key, h in (("thesis", fc.thesis), ("lumped", fc.lumped), ("twin", fc.twin)):
+        entry = dict(ext[key])
+        if key != "thesis":
+            entry["rms_db_vs_thesis"] = rms_db_error(h, fc.thesis)
+            entry["resonance_rel_error"] = match_extrema(ext[key]["resonances_hz"], ext["thesis"]["resonances_hz"])
+            entry["antiresonance_rel_error"] = match_extrema(ext[key]["antiresonances_hz"],
+                                                             ext["thesis"]["antiresonances_hz"])
+        out["curves"][key] = entry
+    out["curves"]["twin"]["rms_db_vs_lumped"] = rms_db_error(fc.twin, fc.lumped)
+    return out
+
+
+def force_profile(duration_s: float, dt: float, peak_n: float, seed: int = 0) -> np.ndarray:
+    """Seeded band-limited (0.5-20 Hz) random force with smooth start and end [N], scaled to ``peak_n``."""
+    rng = np.random.default_rng(seed)
+    n = int(round(duration_s / dt))
+    sos = signal.butter(4, [0.5, 20.0], btype="bandpass", fs=1.0 / dt, output="sos")
+    f = signal.sosfiltfilt(sos, rng.standard_normal(n))
+    f *= signal.windows.tukey(n, 0.2)
+    return peak_n * f / np.max(np.abs(f))
+
+
+def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
+    """Hand-unit X position [m] (ideal encoder) of the twin driven by ``force_n`` on disturbance_x from home."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model)
+    mujoco.mj_forward(model, data)
+    act = model.actuator("disturbance_x").id
+    gear = model.actuator_gear[act, 0]
+    sensor = model.sensor_adr[model.sensor("hand_unit_pos_x").id]
+    x0 = data.sensordata[sensor]
+    out = np.empty(len(force_n))
+    current = force_n / gear
+    for k in range(len(force_n)):
+        data.ctrl[act] = current[k]
+        mujoco.mj_step(model, data)
+        out[k] = data.sensordata[sensor]
+    if not np.all(np.isfinite(out)):
+        raise FloatingPointError("twin simulation diverged")
+    return out - x0
+
+
+def simulate_lumped(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
+    """Hand-unit displacement [m] of the lumped model (ZOH-discretized) driven by ``force_n``."""
+    dt = float(model.opt.timestep)
+    sysd = control.sample_system(lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[0, 0], dt, "zoh")
+    t = np.arange(len(force_n)) * dt
+    return control.forced_response(sysd, t, force_n).outputs.ravel()
+
+
+def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0) -> dict:
+    """Twin vs lumped model under the same force at small and large amplitude, friction off and on."""
+    model = load_model(scene)
+    dt = float(model.opt.timestep)
+    cases = {"small_amplitude": (5.0, False), "large_amplitude": (150.0, False),
+             "large_amplitude_friction": (150.0, True)}
+    out = {"dt_s": dt, "t": None, "cases": {}}
+    for name, (peak, friction) in cases.items():
+        force = force_profile(duration_s, dt, peak, seed)
+        m = load_model(scene, friction=friction)
+        twin = simulate_twin(m, force)
+        lumped = simulate_lumped(m, force)
+        out["cases"][name] = {"force_peak_n": peak, "friction": friction, "nrmse": nrmse(twin, lumped),
+                              "twin_peak_m": float(np.max(np.abs(twin))),
+                              "lumped_peak_m": float(np.max(np.abs(lumped))), "twin": twin, "lumped": lumped}
+    out["t"] = np.arange(len(force)) * dt
+    return out
+
+
+def bode_figure(fc: FrequencyComparison, title: str):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    for h, label, style in ((fc.thesis, f"thesis eq {fc.eq} (gain-normalized)", "k-"),
+                            (fc.lumped, "lumped model (Fig. 3-1)", "b--"), (fc.twin, "MuJoCo twin (mjd_transitionFD)", "r:")):
+        ax_m.semilogx(fc.f_hz, 20 * np.log10(np.abs(h) * 1e6), style, label=label, lw=1.6)
+        ax_p.semilogx(fc.f_hz, np.degrees(np.unwrap(np.angle(h))), style, lw=1.6)
+    ax_m.set_ylabel("|X / I|  [dB re 1 um/A]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_p.set_xlabel("frequency [Hz]")
+    ax_m.legend(loc="lower left", fontsize=8)
+    ax_m.set_title(title)
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def time_figure(td: dict, title: str):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = td["cases"]
+    fig, axes = plt.subplots(len(cases), 1, sharex=True, figsize=(9, 2.4 * len(cases)))
+    for ax, (name, c) in zip(axes, cases.items()):
+        ax.plot(td["t"], c["lumped"] * 1e6, "b-", lw=1.0, label="lumped model")
+        ax.plot(td["t"], c["twin"] * 1e6, "r-", lw=0.8, alpha=0.8, label="MuJoCo twin")
+        ax.set_ylabel("x_HU [um]")
+        ax.set_title(f"{name.replace('_', ' ')}: force peak {c['force_peak_n']:g} N, NRMSE {c['nrmse']:.3f}", fontsize=9)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,107 @@
+"""Physical parameters of a compiled scene, named, in SI, and their lumped equivalents (Figure 3-1).
+
+The MJCF is the one source of truth; this module only reads it (and, for calibration, writes a
+candidate into a compiled ``MjModel``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from controllers.lumped_model import LumpedParameters
+
+CABLES = ("cable_1", "cable_2", "cable_3")
+AXES = ("x", "y")
+
+
+def _id(model, obj, name: str) -> int:
+    i = mujoco.mj_name2id(model, obj, name)
+    if i < 0:
+        raise KeyError(f"scene has no {obj.name.removeprefix('mjOBJ_').lower()} named {name!r}")
+    return i
+
+
+def has(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> bool:
+    return mujoco.mj_name2id(model, obj, name) >= 0
+
+
+def scene_axes(model: mujoco.MjModel) -> tuple[str, ...]:
+    """Axes with an engaged actuation VCA (``('x',)`` or ``('x', 'y')``)."""
+    return tuple(a for a in AXES if has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"disturbance_{a}"))
+
+
+def hanging_mass(model: mujoco.MjModel) -> float:
+    """Mass carried by the hoist cables: hand unit, moving masses and FOUP [kg]."""
+    return float(model.body_subtreemass[_id(model, mujoco.mjtObj.mjOBJ_BODY, "hand_unit")])
+
+
+def cable_geometry(model: mujoco.MjModel, qpos: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors (top to bottom) and lengths [m] of the three cables in ``qpos`` (default qpos0)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.qpos0 if qpos is None else qpos
+    mujoco.mj_kinematics(model, data)
+    units, lengths = [], []
+    for i in range(1, 4):
+        top = data.site(f"cable_{i}_top").xpos
+        bottom = data.site(f"cable_{i}_bottom").xpos
+        d = bottom - top
+        lengths.append(np.linalg.norm(d))
+        units.append(d / lengths[-1])
+    return np.array(units), np.array(lengths)
+
+
+def cable_rest_length(model: mujoco.MjModel, stiffness: float) -> float:
+    """Unstretched cable length [m] that carries the hanging weight at the nominal geometry."""
+    units, lengths = cable_geometry(model)
+    weight = hanging_mass(model) * -model.opt.gravity[2]
+    tension = weight / np.sum(-units[:, 2])
+    return float(np.mean(lengths) - tension / stiffness)
+
+
+def cable_lateral(model: mujoco.MjModel, axis: str, qpos: np.ndarray | None = None) -> tuple[float, float]:
+    """Lateral stiffness [N/m] and damping [N s/m] of the three elastic cables along ``axis``.
+
+    Each cable adds k_a (n.e)^2 (axial elasticity through the splay) + (T/L)(1 - (n.e)^2) (pendulum);
+    its axial damping adds b_a (n.e)^2. This is the lumped k3, b3.
+    """
+    e = np.eye(3)[AXES.index(axis)]
+    units, lengths = cable_geometry(model, qpos)
+    k, b = 0.0, 0.0
+    for i, name in enumerate(CABLES):
+        t = _id(model, mujoco.mjtObj.mjOBJ_TENDON, name)
+        ka, ba = model.tendon_stiffness[t], model.tendon_damping[t]
+        tension = ka * max(lengths[i] - model.tendon_lengthspring[t, 0], 0.0)
+        c2 = float(units[i] @ e) ** 2
+        k += ka * c2 + tension / lengths[i] * (1.0 - c2)
+        b += ba * c2
+    return k, b
+
+
+def joint_spring(model: mujoco.MjModel, joint: str) -> tuple[float, float]:
+    """(stiffness [N/m], damping [N s/m]) of a slide joint."""
+    j = _id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+    return float(model.jnt_stiffness[j]), float(model.dof_damping[model.jnt_dofadr[j]])
+
+
+def body_mass(model: mujoco.MjModel, body: str) -> float:
+    return float(model.body_mass[_id(model, mujoco.mjtObj.mjOBJ_BODY, body)])
+
+
+def lumped_parameters(model: mujoco.MjModel, axis: str = "x", qpos: np.ndarray | None = None) -> LumpedParameters:
+    """The Figure 3-1 parameters of one axis, read from the compiled scene (at ``qpos``, default qpos0)."""
+    k1, b1 = joint_spring(model, f"disturbance_vca_{axis}")
+    k2, b2 = joint_spring(model, f"frame_{axis}")
+    k3, b3 = cable_lateral(model, axis, qpos)
+    foup = has(model, mujoco.mjtObj.mjOBJ_BODY, "foup")
+    k4, b4 = joint_spring(model, f"foup_clamp_{axis}") if foup else (0.0, 0.0)
+    kmm, bmm = joint_spring(model, f"moving_mass_{axis}")
+    # a moving mass on the other axis' bearing rides rigidly with the hand unit along this axis
+    riders = sum(body_mass(model, f"moving_mass_{a}") for a in AXES
+                 if a != axis and has(model, mujoco.mjtObj.mjOBJ_BODY, f"moving_mass_{a}"))
+    return LumpedParameters(
+        M1=body_mass(model, "hand_unit") + body_mass(model, f"disturbance_vca_{axis}") + riders,
+        M2=body_mass(model, "frame"), k1=k1, b1=b1, k2=k2, b2=b2, k3=k3, b3=b3,
+        M3=body_mass(model, "foup") if foup else 0.0, k4=k4, b4=b4,
+        m_mm=body_mass(model, f"moving_mass_{axis}"), k_mm=kmm, b_mm=bmm)

@@ -1,0 +1,126 @@
+"""Scene lookup, loading and physical validation.
+
+A scene is one of the MJCF files ``models/scene_*.xml`` (or any path to an MJCF file built the same way).
+Loading refuses non-physical parameters with a one-line message naming the file and the value.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+
+#: short name -> (file name, one-line description, thesis equation of its X-axis transfer function)
+SCENES: dict[str, tuple[str, str, str]] = {
+    "hand_unit_x": ("scene_hand_unit_x.xml", "testbed + hand unit, X stinger only, no FOUP", "3.8"),
+    "foup_x": ("scene_foup_x.xml", "testbed + hand unit + FOUP, X stinger only", "3.12"),
+    "foup_xy": ("scene_foup_xy.xml", "testbed + hand unit + FOUP, X and Y stingers", "3.13"),
+}
+
+
+class SceneError(ValueError):
+    """A scene name, file or parameter that cannot be used (message: one line, names file and value)."""
+
+
+def resolve_scene(scene: str | Path) -> Path:
+    """Return the MJCF path of a scene given its short name (``foup_x``) or a file path."""
+    name = str(scene)
+    if name in SCENES:
+        return MODELS_DIR / SCENES[name][0]
+    path = Path(name)
+    if path.suffix == ".xml":
+        if not path.is_file():
+            raise SceneError(f"{path}: scene file not found")
+        return path.resolve()
+    raise SceneError(f"unknown scene {name!r}: use one of {', '.join(SCENES)} or a path to an MJCF .xml file")
+
+
+def scene_name(scene: str | Path) -> str:
+    """Short name of a scene (``foup_x``) or the file stem for a user's own file."""
+    path = resolve_scene(scene)
+    for short, (fname, _, _) in SCENES.items():
+        if path == (MODELS_DIR / fname).resolve():
+            return short
+    return path.stem.removeprefix("scene_")
+
+
+def load_model(scene: str | Path, *, friction: bool = False) -> mujoco.MjModel:
+    """Compile and validate a scene.
+
+    Parameters
+    ----------
+    scene : str or Path
+        Short name (``hand_unit_x``, ``foup_x``, ``foup_xy``) or path to an MJCF file.
+    friction : bool
+        Enable the linear-bearing Coulomb friction (``frictionloss``) that the scene files ship disabled.
+
+    Raises
+    ------
+    SceneError
+        Unknown scene, MJCF that does not compile, or a non-physical value.
+    """
+    path = resolve_scene(scene)
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:  # MuJoCo's compiler error; keep it to one line
+        raise SceneError(f"{path}: " + " ".join(str(exc).split())) from None
+    validate_model(model, path)
+    if friction:
+        model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
+    return model
+
+
+def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
+    return mujoco.mj_id2name(model, obj, i) or f"#{i}"
+
+
+def validate_model(model: mujoco.MjModel, path: str | Path) -> None:
+    """Refuse non-physical parameters: mass <= 0, negative stiffness/damping/friction, stroke <= 0.
+
+    Raises
+    ------
+    SceneError
+        One line naming the file, the element and the value.
+    """
+    def fail(what: str, value: float, need: str) -> None:
+        raise SceneError(f"{path}: {what} = {value:g} is not physical ({need})")
+
+    checks = (
+        (mujoco.mjtObj.mjOBJ_BODY, model.body_mass, "mass [kg]", lambda v: v > 0, "must be > 0", 1),
+        (mujoco.mjtObj.mjOBJ_JOINT, model.jnt_stiffness, "stiffness [N/m]", lambda v: v >= 0, "must be >= 0", 0),
+        (mujoco.mjtObj.mjOBJ_TENDON, model.tendon_stiffness, "stiffness [N/m]", lambda v: v >= 0, "must be >= 0", 0),
+        (mujoco.mjtObj.mjOBJ_TENDON, model.tendon_damping, "damping [N s/m]", lambda v: v >= 0, "must be >= 0", 0),
+    )
+    for obj, values, label, ok, need, start in checks:
+        for i in range(start, len(values)):
+            v = float(np.ravel(values[i])[0])
+            if not np.isfinite(v) or not ok(v):
+                kind = obj.name.removeprefix("mjOBJ_").lower()
+                fail(f"{kind} '{_name(model, obj, i)}' {label}", v, need)
+    for j in range(model.njnt):
+        d = model.dof_damping[model.jnt_dofadr[j]]
+        if not np.isfinite(d) or d < 0:
+            fail(f"joint '{_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}' damping [N s/m]", d, "must be >= 0")
+        f = model.dof_frictionloss[model.jnt_dofadr[j]]
+        if not np.isfinite(f) or f < 0:
+            fail(f"joint '{_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}' frictionloss [N]", f, "must be >= 0")
+    for j in range(model.njnt):
+        name = _name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+        if name.startswith("moving_mass_"):
+            lo, hi = model.jnt_range[j]
+            if not model.jnt_limited[j] or not (lo < 0 < hi):
+                fail(f"joint '{name}' stroke [m]", min(-lo, hi), "range must enclose 0: stroke > 0 both ways")
+    for a in range(model.nu):
+        name = _name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
+        if name.startswith(("control_", "disturbance_")) and model.actuator_gear[a, 0] <= 0:
+            fail(f"actuator '{name}' force constant (gear) [N/A]", model.actuator_gear[a, 0], "must be > 0")
+
+
+def home_qpos(model: mujoco.MjModel) -> np.ndarray:
+    """``qpos`` of the ``home`` keyframe (the settled rest state)."""
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
+    if key < 0:
+        raise SceneError("scene has no keyframe 'home' (run python -m twin.calibrate)")
+    return model.key_qpos[key].copy()
