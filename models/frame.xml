@@ -16,6 +16,14 @@
       <site name="cable_1_top" pos="0 0.2 0"/>
       <site name="cable_2_top" pos="-0.173205 -0.1 0"/>
       <site name="cable_3_top" pos="0.173205 -0.1 0"/>
+      <!-- hoist gripper: drop arms of the hoist that locate the hand unit laterally through elastomer
+           bushings (class hoist_gripper). Three cables alone leave the hand unit a mechanism in swing and
+           twist (only gravity resists it: a 5 mm pendulum would be needed); this compliance is the named
+           element that carries the lateral stiffness of k3. -->
+      <geom name="hoist_gripper_arm_x" type="capsule" fromto="0.35 0 0 0.35 0 -0.5" size="0.012" material="frame"/>
+      <geom name="hoist_gripper_arm_y" type="capsule" fromto="0 0.35 0 0 0.35 -0.5" size="0.012" material="frame"/>
+      <site name="hoist_gripper_x_frame" pos="0.35 0 -0.5"/>
+      <site name="hoist_gripper_y_frame" pos="0 0.35 -0.5"/>
     </body>
   </worldbody>
 </mujoco>

@@ -7,6 +7,8 @@
   <site name="cable_1_bottom" pos="0 0.15 0.06"/>
   <site name="cable_2_bottom" pos="-0.129904 -0.075 0.06"/>
   <site name="cable_3_bottom" pos="0.129904 -0.075 0.06"/>
+  <site name="hoist_gripper_x_hand_unit" pos="0.1 0 0.06"/>
+  <site name="hoist_gripper_y_hand_unit" pos="0 0.1 0.06"/>
   <site name="stinger_x_hand_unit" pos="-0.25 0 0"/>
   <site name="stinger_y_hand_unit" pos="0 -0.2 0"/>
   <site name="hand_unit_accelerometer" pos="0.2 0.15 0.06"/>

@@ -1,13 +1,14 @@
 <mujoco model="oht_twin_foup_x">
   <include file="common.xml" />
   <default>
-    <default class="frame_x"><joint stiffness="354.593" damping="3.30399" /></default>
-    <default class="frame_y"><joint stiffness="354.593" damping="3.30399" /></default>
-    <default class="frame_modal_mass"><geom mass="1.03305" /></default>
-    <default class="cable"><tendon stiffness="119431" damping="1222.07" springlength="0.502136" width="0.003" material="cable" /></default>
-    <default class="actuation_vca_x"><joint stiffness="23264.7" damping="123.824" /></default>
-    <default class="clamp_x"><joint stiffness="4655.07" damping="0.01" /></default>
-    <default class="clamp_y"><joint stiffness="4655.07" damping="0.01" /></default>
+    <default class="frame_x"><joint stiffness="159775" damping="140.121" /></default>
+    <default class="frame_y"><joint stiffness="159775" damping="140.121" /></default>
+    <default class="frame_modal_mass"><geom mass="140.916" /></default>
+    <default class="cable"><tendon stiffness="400000" damping="50" springlength="0.502387" width="0.003" material="cable" /></default>
+    <default class="hoist_gripper"><tendon stiffness="20057.7" damping="40.9889" width="0.006" material="frame" /></default>
+    <default class="actuation_vca_x"><joint stiffness="3173.16" damping="60.0504" /></default>
+    <default class="clamp_x"><joint stiffness="1885.19" damping="19.3402" /></default>
+    <default class="clamp_y"><joint stiffness="1885.19" damping="19.3402" /></default>
   </default>
   <include file="frame.xml" />
   <worldbody>
@@ -22,6 +23,6 @@
   <include file="foup.xml" />
   <include file="actuation_vca_x.xml" />
 <keyframe>
-    <key name="home" qpos="-0.00053831828 -6.37212306e-06 -5.8627936e-06 0.00233910876 0.740006532 0.999999528 -0.000937352315 0.000250862669 -5.60519316e-05 0.000984178478 4.22841881e-06 1.58031004e-05 8.20487297e-06" />
+    <key name="home" qpos="-2.26022938e-07 -3.00074071e-11 1.13819452e-05 2.64631936e-05 0.740000002 0.999999999 -4.72966846e-05 2.32321524e-05 -1.77579581e-07 9.11629331e-05 9.6714772e-07 1.96894805e-06 1.13807038e-05" />
   </keyframe>
 </mujoco>

@@ -1,14 +1,15 @@
 <mujoco model="oht_twin_foup_xy">
   <include file="common.xml" />
   <default>
-    <default class="frame_x"><joint stiffness="12119.9" damping="67.3288" /></default>
-    <default class="frame_y"><joint stiffness="12119.9" damping="67.3288" /></default>
-    <default class="frame_modal_mass"><geom mass="11.0075" /></default>
-    <default class="cable"><tendon stiffness="98644.7" damping="0.1" springlength="0.502027" width="0.003" material="cable" /></default>
-    <default class="actuation_vca_x"><joint stiffness="54956.5" damping="294.733" /></default>
-    <default class="actuation_vca_y"><joint stiffness="54956.5" damping="294.733" /></default>
-    <default class="clamp_x"><joint stiffness="5537.44" damping="0.01" /></default>
-    <default class="clamp_y"><joint stiffness="5537.44" damping="0.01" /></default>
+    <default class="frame_x"><joint stiffness="17571.9" damping="28.4559" /></default>
+    <default class="frame_y"><joint stiffness="17571.9" damping="28.4559" /></default>
+    <default class="frame_modal_mass"><geom mass="21.2377" /></default>
+    <default class="cable"><tendon stiffness="400000" damping="50" springlength="0.502379" width="0.003" material="cable" /></default>
+    <default class="hoist_gripper"><tendon stiffness="9107.66" damping="0.343853" width="0.006" material="frame" /></default>
+    <default class="actuation_vca_x"><joint stiffness="41887" damping="211.058" /></default>
+    <default class="actuation_vca_y"><joint stiffness="41887" damping="211.058" /></default>
+    <default class="clamp_x"><joint stiffness="3357.52" damping="52.4349" /></default>
+    <default class="clamp_y"><joint stiffness="3357.52" damping="52.4349" /></default>
   </default>
   <include file="frame.xml" />
   <worldbody>
@@ -26,6 +27,6 @@
   <include file="actuation_vca_x.xml" />
   <include file="actuation_vca_y.xml" />
 <keyframe>
-    <key name="home" qpos="2.70594398e-05 -2.70549037e-05 -6.00986251e-06 5.99269903e-06 0.740000006 0.999999992 -9.20822429e-05 -9.21571938e-05 -1.86680875e-08 -0.000361624832 0.000361330711 -1.3061082e-06 1.30504591e-06 -5.96742456e-06 5.96678277e-06" />
+    <key name="home" qpos="9.91584982e-06 -9.91767901e-06 -4.17782837e-06 4.17754059e-06 0.740000001 0.999999999 -2.43637222e-05 -2.44177098e-05 3.52914693e-10 -9.58150932e-05 9.56032458e-05 -5.70749753e-07 5.69487823e-07 -4.15969037e-06 4.16063152e-06" />
   </keyframe>
 </mujoco>

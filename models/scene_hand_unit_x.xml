@@ -1,11 +1,12 @@
 <mujoco model="oht_twin_hand_unit_x">
   <include file="common.xml" />
   <default>
-    <default class="frame_x"><joint stiffness="15029.9" damping="0.110966" /></default>
-    <default class="frame_y"><joint stiffness="15029.9" damping="0.110966" /></default>
-    <default class="frame_modal_mass"><geom mass="33.6227" /></default>
-    <default class="cable"><tendon stiffness="379368" damping="822482" springlength="0.502416" width="0.003" material="cable" /></default>
-    <default class="actuation_vca_x"><joint stiffness="37563.8" damping="230.927" /></default>
+    <default class="frame_x"><joint stiffness="16869.9" damping="4.01253" /></default>
+    <default class="frame_y"><joint stiffness="16869.9" damping="4.01253" /></default>
+    <default class="frame_modal_mass"><geom mass="35.4733" /></default>
+    <default class="cable"><tendon stiffness="400000" damping="50" springlength="0.50242" width="0.003" material="cable" /></default>
+    <default class="hoist_gripper"><tendon stiffness="5970.87" damping="101.338" width="0.006" material="frame" /></default>
+    <default class="actuation_vca_x"><joint stiffness="31466.2" damping="101.45" /></default>
   </default>
   <include file="frame.xml" />
   <worldbody>
@@ -18,6 +19,6 @@
   <include file="control_vca_x.xml" />
   <include file="actuation_vca_x.xml" />
 <keyframe>
-    <key name="home" qpos="-2.261163e-05 -4.02540312e-07 -2.26267432e-05 0.00345649113 0.740013285 0.99999921 -0.00123956587 2.28647153e-05 -0.000206805452 8.87151586e-05 9.04728964e-06" />
+    <key name="home" qpos="-1.2030332e-05 -5.99071516e-09 6.44449872e-06 9.76207293e-05 0.740000013 0.999999997 -7.20347416e-05 2.60317892e-05 -3.94368797e-06 0.000102147626 6.44977184e-06" />
   </keyframe>
 </mujoco>

@@ -62,8 +62,8 @@ def knobs_for(model: mujoco.MjModel) -> list[Knob]:
         Knob("frame_damping_Nspm", "frame_x", "joint", "damping", 0.1, 1e4),
         Knob("vca_spring_Npm", "actuation_vca_x", "joint", "stiffness", 100.0, 1e6),
         Knob("vca_damping_Nspm", "actuation_vca_x", "joint", "damping", 0.01, 1e4),
-        Knob("cable_stiffness_Npm", "cable", "tendon", "stiffness", 1e4, 1e8),
-        Knob("cable_damping_Nspm", "cable", "tendon", "damping", 0.1, 1e6),
+        Knob("gripper_stiffness_Npm", "hoist_gripper", "tendon", "stiffness", 10.0, 1e6),
+        Knob("gripper_damping_Nspm", "hoist_gripper", "tendon", "damping", 0.01, 1e4),
     ]
     if P.has(model, mujoco.mjtObj.mjOBJ_BODY, "foup"):
         knobs += [Knob("clamp_stiffness_Npm", "clamp_x", "joint", "stiffness", 10.0, 1e6),
@@ -92,12 +92,13 @@ def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
         joint(f"disturbance_vca_{ax}", values["vca_spring_Npm"], values["vca_damping_Nspm"])
         if "clamp_stiffness_Npm" in values:
             joint(f"foup_clamp_{ax}", values["clamp_stiffness_Npm"], values["clamp_damping_Nspm"])
-    rest = P.cable_rest_length(model, values["cable_stiffness_Npm"])
+    for ax in ("x", "y"):
+        t = model.tendon(f"hoist_gripper_{ax}").id
+        model.tendon_stiffness[t] = values["gripper_stiffness_Npm"]
+        model.tendon_damping[t] = values["gripper_damping_Nspm"]
+    rest = P.cable_rest_length(model, float(model.tendon_stiffness[model.tendon(P.CABLES[0]).id]))
     for c in P.CABLES:
-        t = model.tendon(c).id
-        model.tendon_stiffness[t] = values["cable_stiffness_Npm"]
-        model.tendon_damping[t] = values["cable_damping_Nspm"]
-        model.tendon_lengthspring[t] = rest
+        model.tendon_lengthspring[model.tendon(c).id] = rest
     mujoco.mj_setConst(model, mujoco.MjData(model))
 
 
@@ -135,16 +136,14 @@ def initial_values(model: mujoco.MjModel, eq: str, f_hz: np.ndarray) -> dict[str
 
     best = min((least_squares(res, x0 + d, method="trf") for d in (0.0, 0.7, -0.7)), key=lambda s: s.cost)
     lp = lumped(best.x)
-    # lateral cable stiffness k3 = sum(k_a c^2 + T/L (1 - c^2)); damping b3 = b_a sum(c^2)
-    units, lengths = P.cable_geometry(model)
-    c2 = units[:, 0] ** 2
-    tension = P.hanging_mass(model) * -model.opt.gravity[2] / np.sum(-units[:, 2])
-    pendulum = np.sum(tension / lengths * (1 - c2))
-    ka = max(lp.k3 - pendulum, 1e3) / np.sum(c2)
-    return {"frame_mass_kg": lp.M2, "frame_stiffness_Npm": lp.k2, "frame_damping_Nspm": lp.b2,
-            "vca_spring_Npm": lp.k1, "vca_damping_Nspm": lp.b1, "cable_stiffness_Npm": ka,
-            "cable_damping_Nspm": lp.b3 / np.sum(c2),
-            **({"clamp_stiffness_Npm": lp.k4, "clamp_damping_Nspm": lp.b4} if foup else {})}
+    # k3, b3 = cables (pendulum + their damping, condensed) + hoist gripper along x
+    probe = {"frame_mass_kg": lp.M2, "frame_stiffness_Npm": lp.k2, "frame_damping_Nspm": lp.b2,
+             "vca_spring_Npm": lp.k1, "vca_damping_Nspm": lp.b1, "gripper_stiffness_Npm": 0.0,
+             "gripper_damping_Nspm": 0.0, **({"clamp_stiffness_Npm": lp.k4, "clamp_damping_Nspm": lp.b4} if foup else {})}
+    apply(model, probe)
+    k_cables, b_cables = P.cable_lateral(model, "x")
+    return {**probe, "gripper_stiffness_Npm": max(lp.k3 - k_cables, 50.0),
+            "gripper_damping_Nspm": max(lp.b3 - b_cables, 0.1)}
 
 
 def calibrate(scene: str, *, verbose: bool = True) -> tuple[dict[str, float], np.ndarray]:

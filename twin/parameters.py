@@ -60,23 +60,50 @@ def cable_rest_length(model: mujoco.MjModel, stiffness: float) -> float:
     return float(np.mean(lengths) - tension / stiffness)
 
 
-def cable_lateral(model: mujoco.MjModel, axis: str, qpos: np.ndarray | None = None) -> tuple[float, float]:
-    """Lateral stiffness [N/m] and damping [N s/m] of the three elastic cables along ``axis``.
+def suspension_matrices(model: mujoco.MjModel, qpos: np.ndarray | None = None,
+                        eps: float = 1e-7) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and damping matrices (6x6, hand-unit free-joint dofs) of the hoist suspension.
 
-    Each cable adds k_a (n.e)^2 (axial elasticity through the splay) + (T/L)(1 - (n.e)^2) (pendulum);
-    its axial damping adds b_a (n.e)^2. This is the lumped k3, b3.
+    Centred finite differences of the cable forces and of gravity on the hanging assembly with respect to
+    the hand unit's translation and rotation, everything else held: cable elasticity through the splay,
+    the pendulum effect of the tension and the tilt coupling all come from the geometry.
     """
-    e = np.eye(3)[AXES.index(axis)]
-    units, lengths = cable_geometry(model, qpos)
-    k, b = 0.0, 0.0
-    for i, name in enumerate(CABLES):
-        t = _id(model, mujoco.mjtObj.mjOBJ_TENDON, name)
-        ka, ba = model.tendon_stiffness[t], model.tendon_damping[t]
-        tension = ka * max(lengths[i] - model.tendon_lengthspring[t, 0], 0.0)
-        c2 = float(units[i] @ e) ** 2
-        k += ka * c2 + tension / lengths[i] * (1.0 - c2)
-        b += ba * c2
-    return k, b
+    data = mujoco.MjData(model)
+    base = np.array(model.qpos0 if qpos is None else qpos, dtype=float)
+    dofs = np.arange(model.jnt_dofadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand_unit")], 6 + model.jnt_dofadr[
+        _id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand_unit")])
+
+    def cable_and_gravity(dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        data.qpos[:] = base
+        mujoco.mj_integratePos(model, data.qpos, dq, 1.0)
+        data.qvel[:] = dv
+        mujoco.mj_forward(model, data)
+        # qfrc_passive on these dofs = cable tendon forces; gravity is in qfrc_bias (velocity terms ~ 0)
+        return (data.qfrc_passive - data.qfrc_bias)[dofs].copy()
+
+    K = np.zeros((6, 6))
+    C = np.zeros((6, 6))
+    zero = np.zeros(model.nv)
+    for j, d in enumerate(dofs):
+        step = zero.copy()
+        step[d] = eps
+        K[:, j] = -(cable_and_gravity(step, zero) - cable_and_gravity(-step, zero)) / (2 * eps)
+        C[:, j] = -(cable_and_gravity(zero, step) - cable_and_gravity(zero, -step)) / (2 * eps)
+    return 0.5 * (K + K.T), 0.5 * (C + C.T)
+
+
+def cable_lateral(model: mujoco.MjModel, axis: str, qpos: np.ndarray | None = None) -> tuple[float, float]:
+    """Lumped k3 [N/m], b3 [N s/m] of the hoist cables along ``axis``: the suspension condensed onto it.
+
+    A static force along ``axis`` lets the hand unit translate, tilt and twist as the cables allow; k3 is
+    that force over the translation (static condensation of :func:`suspension_matrices`), and b3 is the
+    cable damping seen along the same deflection shape.
+    """
+    K, C = suspension_matrices(model, qpos)
+    i = AXES.index(axis)
+    shape = np.linalg.solve(K, np.eye(6)[i])
+    shape /= shape[i]
+    return float(1.0 / np.linalg.solve(K, np.eye(6)[i])[i]), float(shape @ C @ shape)
 
 
 def joint_spring(model: mujoco.MjModel, joint: str) -> tuple[float, float]:

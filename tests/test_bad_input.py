@@ -1,0 +1,66 @@
+"""Non-physical scene values are refused with one line naming the file and the value."""
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from conftest import MODELS, ROOT
+from twin.scenes import SceneError, load_model
+
+
+def _broken_scene(tmp_path, old, new, part=None):
+    """Copy models/ and replace ``old`` by ``new`` in the scene file (or in ``part``)."""
+    dst = tmp_path / "models"
+    shutil.copytree(MODELS, dst)
+    target = dst / (part or "scene_foup_x.xml")
+    text = target.read_text()
+    assert old in text
+    target.write_text(text.replace(old, new, 1))
+    return dst / "scene_foup_x.xml"
+
+
+@pytest.mark.parametrize("old,new,needle", [
+    ('mass="4.0"', 'mass="-4.0"', "foup"),
+    ('mass="4.0"', 'mass="0"', "foup"),
+    ('<default class="clamp_x"><joint stiffness="', '<default class="clamp_x"><joint stiffness="-', "foup_clamp_x"),
+    ('<default class="actuation_vca_x"><joint stiffness="', '<default class="actuation_vca_x"><joint stiffness="-',
+     "disturbance_vca_x"),
+])
+def test_non_physical_value_refused(tmp_path, old, new, needle):
+    part = "foup_body.xml" if "mass" in old else None
+    path = _broken_scene(tmp_path, old, new, part)
+    with pytest.raises(SceneError) as err:
+        load_model(path)
+    msg = str(err.value)
+    assert "\n" not in msg and str(path) in msg and needle in msg
+
+
+def test_negative_damping_refused(tmp_path):
+    text = (MODELS / "scene_foup_x.xml").read_text()
+    line = next(ln for ln in text.splitlines() if 'class="frame_x"' in ln)
+    path = _broken_scene(tmp_path, line, re.sub(r'damping="[^"]*"', 'damping="-3"', line))
+    with pytest.raises(SceneError, match="frame_x"):
+        load_model(path)
+
+
+def test_zero_stroke_refused(tmp_path):
+    path = _broken_scene(tmp_path, 'range="-0.0112 0.0112"', 'range="0 0"', "common.xml")
+    with pytest.raises(SceneError, match="moving_mass_x.*stroke"):
+        load_model(path)
+
+
+def test_unknown_scene_and_missing_file():
+    with pytest.raises(SceneError, match="unknown scene"):
+        load_model("foup_zz")
+    with pytest.raises(SceneError, match="not found"):
+        load_model("/nonexistent/scene.xml")
+
+
+def test_cli_bad_scene_exit_2(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "twin.cli", "compare", "nope", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "nope" in r.stderr
+    assert not (tmp_path / "o").exists()
