@@ -6,8 +6,8 @@
     <default class="frame_modal_mass"><geom mass="21.2377" /></default>
     <default class="cable"><tendon stiffness="400000" damping="50" springlength="0.502379" width="0.003" material="cable" /></default>
     <default class="hoist_gripper"><tendon stiffness="9107.66" damping="0.343853" width="0.006" material="frame" /></default>
-    <default class="actuation_vca_x"><joint stiffness="41887" damping="211.058" /></default>
-    <default class="actuation_vca_y"><joint stiffness="41887" damping="211.058" /></default>
+    <default class="actuation_vca_x"><joint stiffness="41887" damping="211.058" frictionloss="1.06605" /></default>
+    <default class="actuation_vca_y"><joint stiffness="41887" damping="211.058" frictionloss="1.06605" /></default>
     <default class="clamp_x"><joint stiffness="3357.52" damping="52.4349" /></default>
     <default class="clamp_y"><joint stiffness="3357.52" damping="52.4349" /></default>
   </default>

@@ -6,7 +6,7 @@
     <default class="frame_modal_mass"><geom mass="35.4733" /></default>
     <default class="cable"><tendon stiffness="400000" damping="50" springlength="0.50242" width="0.003" material="cable" /></default>
     <default class="hoist_gripper"><tendon stiffness="5970.87" damping="101.338" width="0.006" material="frame" /></default>
-    <default class="actuation_vca_x"><joint stiffness="31466.2" damping="101.45" /></default>
+    <default class="actuation_vca_x"><joint stiffness="31466.2" damping="101.45" frictionloss="1.52413" /></default>
   </default>
   <include file="frame.xml" />
   <worldbody>

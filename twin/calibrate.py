@@ -71,6 +71,22 @@ def knobs_for(model: mujoco.MjModel) -> list[Knob]:
     return knobs
 
 
+#: extra phase lag the thesis measured against its fitted model (Figures 3-3, 3-5, 3-7) [deg]
+THESIS_LAG_DEG = {"3.8": 15.0, "3.12": 8.0, "3.13": 8.0}
+#: hand-unit amplitude of the thesis' sweeps (section 3.2.1) [m]
+SWEEP_AMPLITUDE_M = 200e-6
+
+
+def bearing_friction_n(compliance_m_per_n: float, lag_deg: float, amplitude_m: float = SWEEP_AMPLITUDE_M) -> float:
+    """Coulomb friction [N] of the actuation-VCA bearing that lags the response by ``lag_deg`` at low frequency.
+
+    Describing function: at amplitude X a Coulomb force Fc acts as a force 4 Fc / (pi X) times the velocity
+    direction, so x/F = H / (1 + j a H) with a = 4 Fc / (pi X); below the first resonance H is about its
+    static compliance and the lag is atan(a H(0)).
+    """
+    return float(np.pi * amplitude_m * np.tan(np.radians(lag_deg)) / (4.0 * compliance_m_per_n))
+
+
 #: classes that copy an X value to Y (no thesis TF for Y)
 MIRRORS = {"frame_x": "frame_y", "actuation_vca_x": "actuation_vca_y", "clamp_x": "clamp_y"}
 
@@ -170,6 +186,9 @@ def calibrate(scene: str, *, verbose: bool = True) -> tuple[dict[str, float], np
     vals = values(sol.x)
     apply(model, vals)
     home = settle(model)
+    gear = float(model.actuator("disturbance_x").gear[0])
+    static = abs(twin_response(model, np.array([lo]), home)[0]) / gear
+    vals["bearing_friction_N"] = bearing_friction_n(static, THESIS_LAG_DEG[eq])
     if verbose:
         rms = np.sqrt(np.mean(sol.fun[: len(f_hz)] ** 2))
         print(f"{scene}: eq {eq}, RMS {rms:.3f} dB (at qpos0) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
@@ -195,6 +214,9 @@ def write_scene(scene: str, vals: dict[str, float], home: np.ndarray) -> Path:
             elem = classes[cls].find(knob.element)
             elem.set(knob.attribute, _fmt(vals[knob.name]))
     apply(model, vals)
+    for cls in ("actuation_vca_x", "actuation_vca_y"):
+        if cls in classes:
+            classes[cls].find("joint").set("frictionloss", _fmt(vals["bearing_friction_N"]))
     classes["cable"].find("tendon").set("springlength", _fmt(model.tendon_lengthspring[model.tendon("cable_1").id, 0]))
     keyframe = root.find("keyframe")
     if keyframe is None:

@@ -112,18 +112,23 @@ def simulate_lumped(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     dt = float(model.opt.timestep)
     sysd = control.sample_system(lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[0, 0], dt, "zoh")
     t = np.arange(len(force_n)) * dt
-    return control.forced_response(sysd, t, force_n).outputs.ravel()
+    return np.asarray(control.forced_response(sysd, t, force_n).outputs, dtype=float).ravel()
 
 
 def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0) -> dict:
     """Twin vs lumped model under the same force at small and large amplitude, friction off and on."""
     model = load_model(scene)
     dt = float(model.opt.timestep)
-    cases = {"small_amplitude": (5.0, False), "large_amplitude": (150.0, False),
-             "large_amplitude_friction": (150.0, True)}
+    # amplitudes set by the lumped model's hand-unit peak: 100 um (the sweep regime) and 6 mm (cable
+    # geometry, coil and magnet near their strokes), the latter once more with bearing friction
+    unit = force_profile(duration_s, dt, 1.0, seed)
+    per_newton = np.max(np.abs(simulate_lumped(model, unit)))
+    cases = {"small_amplitude": (100e-6, False), "large_amplitude": (6e-3, False),
+             "large_amplitude_friction": (6e-3, True)}
     out = {"dt_s": dt, "t": None, "cases": {}}
-    for name, (peak, friction) in cases.items():
-        force = force_profile(duration_s, dt, peak, seed)
+    for name, (x_peak, friction) in cases.items():
+        peak = x_peak / per_newton
+        force = unit * peak
         m = load_model(scene, friction=friction)
         twin = simulate_twin(m, force)
         lumped = simulate_lumped(m, force)
