@@ -27,11 +27,6 @@ def has(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> bool:
     return mujoco.mj_name2id(model, obj, name) >= 0
 
 
-def scene_axes(model: mujoco.MjModel) -> tuple[str, ...]:
-    """Axes with an engaged actuation VCA (``('x',)`` or ``('x', 'y')``)."""
-    return tuple(a for a in AXES if has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"disturbance_{a}"))
-
-
 def hanging_mass(model: mujoco.MjModel) -> float:
     """Mass carried by the hoist cables: hand unit, moving masses and FOUP [kg]."""
     return float(model.body_subtreemass[_id(model, mujoco.mjtObj.mjOBJ_BODY, "hand_unit")])
