@@ -20,7 +20,7 @@ def main(argv: list[str] | None = None) -> int:
     name = scene_name(args.scene)
     out = run_dir(args.out, f"twin_vs_lumped-{name}")
     td = compare.time_domain_comparison(args.scene, duration_s=args.duration, seed=args.seed)
-    summary = {k: {kk: vv for kk, vv in c.items() if kk not in ("twin", "lumped")} for k, c in td["cases"].items()}
+    summary = compare.time_domain_summary(td)
     print(f"{'case':<26} {'force peak [N]':>14} {'twin peak [um]':>15} {'lumped peak [um]':>17} {'NRMSE':>7}")
     for k, c in summary.items():
         print(f"{k:<26} {c['force_peak_n']:>14.1f} {c['twin_peak_m'] * 1e6:>15.1f} {c['lumped_peak_m'] * 1e6:>17.1f}"

@@ -39,8 +39,7 @@ def cmd_compare(args) -> int:
     fc = compare.frequency_comparison(args.scene)
     report = {"scene": name, **compare.frequency_report(fc)}
     td = compare.time_domain_comparison(args.scene, seed=args.seed)
-    report["time_domain"] = {k: {kk: vv for kk, vv in c.items() if kk not in ("twin", "lumped")}
-                             for k, c in td["cases"].items()}
+    report["time_domain"] = compare.time_domain_summary(td)
     save_figure(compare.bode_figure(fc, f"{name}: thesis eq {fc.eq}, lumped model, twin"), out / "bode.png")
     save_figure(compare.time_figure(td, f"{name}: twin vs lumped model, same force"), out / "time_domain.png")
     write_json(out / "compare.json", report)

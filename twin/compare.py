@@ -121,8 +121,10 @@ def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0
     dt = float(model.opt.timestep)
     # amplitudes set by the lumped model's hand-unit peak: 100 um (the sweep regime) and 6 mm (cable
     # geometry, coil and magnet near their strokes), the latter once more with bearing friction
+    # the lumped model is linear and frictionless: one response to the unit profile serves every case
     unit = force_profile(duration_s, dt, 1.0, seed)
-    per_newton = np.max(np.abs(simulate_lumped(model, unit)))
+    unit_lumped = simulate_lumped(model, unit)
+    per_newton = np.max(np.abs(unit_lumped))
     cases = {"small_amplitude": (100e-6, False), "large_amplitude": (6e-3, False),
              "large_amplitude_friction": (6e-3, True)}
     out = {"dt_s": dt, "t": None, "cases": {}}
@@ -131,12 +133,17 @@ def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0
         force = unit * peak
         m = load_model(scene, friction=friction)
         twin = simulate_twin(m, force)
-        lumped = simulate_lumped(m, force)
+        lumped = unit_lumped * peak
         out["cases"][name] = {"force_peak_n": peak, "friction": friction, "nrmse": nrmse(twin, lumped),
                               "twin_peak_m": float(np.max(np.abs(twin))),
                               "lumped_peak_m": float(np.max(np.abs(lumped))), "twin": twin, "lumped": lumped}
     out["t"] = np.arange(len(force)) * dt
     return out
+
+
+def time_domain_summary(td: dict) -> dict:
+    """The per-case figures of :func:`time_domain_comparison` without the time series (for JSON)."""
+    return {k: {kk: vv for kk, vv in c.items() if kk not in ("twin", "lumped")} for k, c in td["cases"].items()}
 
 
 def bode_figure(fc: FrequencyComparison, title: str):

@@ -65,8 +65,8 @@ def suspension_matrices(model: mujoco.MjModel, qpos: np.ndarray | None = None,
     """
     data = mujoco.MjData(model)
     base = np.array(model.qpos0 if qpos is None else qpos, dtype=float)
-    dofs = np.arange(model.jnt_dofadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand_unit")], 6 + model.jnt_dofadr[
-        _id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand_unit")])
+    first = model.jnt_dofadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand_unit")]
+    dofs = np.arange(first, first + 6)
 
     def cable_and_gravity(dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
         data.qpos[:] = base
@@ -96,9 +96,9 @@ def cable_lateral(model: mujoco.MjModel, axis: str, qpos: np.ndarray | None = No
     """
     K, C = suspension_matrices(model, qpos)
     i = AXES.index(axis)
-    shape = np.linalg.solve(K, np.eye(6)[i])
-    shape /= shape[i]
-    return float(1.0 / np.linalg.solve(K, np.eye(6)[i])[i]), float(shape @ C @ shape)
+    compliance = np.linalg.solve(K, np.eye(6)[i])
+    shape = compliance / compliance[i]
+    return float(1.0 / compliance[i]), float(shape @ C @ shape)
 
 
 def joint_spring(model: mujoco.MjModel, joint: str) -> tuple[float, float]:
