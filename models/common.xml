@@ -3,9 +3,11 @@
   <compiler angle="radian" autolimits="true"/>
   <!-- 10 kHz, the thesis' FPGA control loop. Bearing friction (frictionloss) is modelled on the actuation
        VCA coils but disabled here: a Coulomb-stuck bearing has no small-signal linearization, and the
-       thesis' transfer functions are friction-free fits. twin.load_scene(..., friction=True) enables it. -->
+       thesis' transfer functions are friction-free fits. twin.load_scene(..., friction=True) enables it.
+       Contact is off: no geom collides (contype/conaffinity 0); the flag skips collision detection (~12 % of
+       a step). The end stops are joint limits, which stay on. -->
   <option timestep="1e-4" integrator="implicitfast">
-    <flag frictionloss="disable"/>
+    <flag frictionloss="disable" contact="disable"/>
   </option>
   <visual>
     <global offwidth="1280" offheight="960"/>

@@ -53,6 +53,37 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from twin import identify
+    from twin.io import run_dir, save_figure, write_atomic, write_json
+    from twin.scenes import scene_name
+
+    grid = None
+    if any(v is not None for v in (args.fmin, args.fmax, args.df)):
+        from twin.scenes import load_model
+
+        lo, hi, df = identify.default_grid(load_model(args.scene))
+        grid = (args.fmin if args.fmin is not None else lo, args.fmax if args.fmax is not None else hi,
+                args.df if args.df is not None else df)
+    setup = identify.prepare_sweep(args.scene, axis=args.axis, grid=grid, friction=args.friction,
+                                   timestep=args.timestep, target_amplitude_m=args.amplitude_um * 1e-6)
+    name = scene_name(args.scene)
+    out = run_dir(args.out, f"sweep-{name}-{args.axis}")
+    ident = identify.identify(setup, seed=args.seed, progress=not args.quiet)
+    report = {"scene": name, "axis": args.axis, **identify.fit_report(ident)}
+    write_atomic(out / "frf.csv", identify.frf_csv(ident["sweep"]))
+    save_figure(identify.bode_figure(ident, f"{name} {args.axis}: lock-in sweep and fit"), out / "bode.png")
+    save_figure(identify.validation_figure(ident["validation"], f"{name} {args.axis}"), out / "validation.png")
+    write_json(out / "fit.json", report)
+    sw = report["sweep"]
+    print(f"{name} {args.axis}: {sw['n_frequencies']} frequencies, {sw['simulated_s']:.0f} s simulated in "
+          f"{sw['wall_s']:.1f} s; poles {', '.join(f'{v:.3f}' for v in report['poles_hz'])} Hz, zeros "
+          f"{', '.join(f'{v:.3f}' for v in report['zeros_hz'])} Hz; phase lag {report['phase_lag_deg']:.1f} deg; "
+          f"validation NRMSE {report['validation']['nrmse']:.3f}, lead {report['validation']['lead_deg']:.1f} deg")
+    print(f"  wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
     sub = p.add_subparsers(dest="command", required=True)
@@ -63,17 +94,31 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="output folder (default runs/compare-<scene>-<timestamp>/)")
     s.add_argument("--seed", type=int, default=0, help="seed of the time-domain force profile")
     s.set_defaults(func=cmd_compare)
+    s = sub.add_parser("sweep", help="lock-in sweep + TF fit of one axis: frf.csv, fit.json, bode.png, validation.png")
+    s.add_argument("scene", help="scene file or short name")
+    s.add_argument("--axis", default="x", help="x or y (y only in foup_xy)")
+    s.add_argument("--fmin", type=float, help="first frequency [Hz] (default 0.2)")
+    s.add_argument("--fmax", type=float, help="last frequency [Hz] (default 25 without FOUP, 15 with)")
+    s.add_argument("--df", type=float, help="frequency step [Hz] (default 0.1)")
+    s.add_argument("--amplitude-um", type=float, default=200.0, help="hand-unit amplitude to hold [um] (200)")
+    s.add_argument("--friction", action="store_true", help="bearing friction on (the testbed as measured)")
+    s.add_argument("--timestep", type=float, help="physics step for the sweep [s] (default: the scene's)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the validation excitation")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--out", help="output folder (default runs/sweep-<scene>-<axis>-<timestamp>/)")
+    s.set_defaults(func=cmd_sweep)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
+    from sysid.plant import InputError
     from twin.io import OutputError
     from twin.scenes import SceneError
 
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (SceneError, OutputError) as exc:
+    except (SceneError, OutputError, InputError) as exc:
         print(f"oht-twin: {exc}", file=sys.stderr)
         return 2
 

@@ -21,16 +21,12 @@ from scipy import signal
 from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import SCENE_TF, THESIS_TFS
 from sysid.features import extrema, gain_normalization_db, match_extrema, rms_db_error
+from sysid.validation import excitation_profile, nrmse
 from twin.linearize import linearize
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model, scene_name
 
 DF_HZ = 0.01
-
-
-def nrmse(y: np.ndarray, ref: np.ndarray) -> float:
-    """RMS error normalized by the RMS of the reference."""
-    return float(np.sqrt(np.mean((y - ref) ** 2)) / np.sqrt(np.mean(ref**2)))
 
 
 @dataclass
@@ -77,16 +73,6 @@ def frequency_report(fc: FrequencyComparison) -> dict:
     return out
 
 
-def force_profile(duration_s: float, dt: float, peak_n: float, seed: int = 0) -> np.ndarray:
-    """Seeded band-limited (0.5-20 Hz) random force with smooth start and end [N], scaled to ``peak_n``."""
-    rng = np.random.default_rng(seed)
-    n = int(round(duration_s / dt))
-    sos = signal.butter(4, [0.5, 20.0], btype="bandpass", fs=1.0 / dt, output="sos")
-    f = signal.sosfiltfilt(sos, rng.standard_normal(n))
-    f *= signal.windows.tukey(n, 0.2)
-    return peak_n * f / np.max(np.abs(f))
-
-
 def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     """Hand-unit X position [m] (ideal encoder) of the twin driven by ``force_n`` on disturbance_x from home."""
     data = mujoco.MjData(model)
@@ -122,7 +108,7 @@ def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0
     # amplitudes set by the lumped model's hand-unit peak: 100 um (the sweep regime) and 6 mm (cable
     # geometry, coil and magnet near their strokes), the latter once more with bearing friction
     # the lumped model is linear and frictionless: one response to the unit profile serves every case
-    unit = force_profile(duration_s, dt, 1.0, seed)
+    unit = excitation_profile(duration_s, dt, 1.0, seed)
     unit_lumped = simulate_lumped(model, unit)
     per_newton = np.max(np.abs(unit_lumped))
     cases = {"small_amplitude": (100e-6, False), "large_amplitude": (6e-3, False),

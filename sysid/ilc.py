@@ -1,0 +1,260 @@
+"""Iterative learning control of the disturbance current (thesis section 3.3 and Appendix D).
+
+Acceleration ILC (Figure 3-9). Each iteration runs the plant with a feedforward current plus a low-gain
+real-time feedback on the acceleration error; the next feedforward is the iteration's whole effort,
+smoothed. As the thesis notes, a plain low-gain feedback learns slowly and not at all where the plant's
+phase turns it positive (between resonance and anti-resonance of eq 3.14); so the effort is corrected,
+before smoothing, by the error seen through an inverse of the plant model (the identified TF or the
+twin's linearization), zero-phase and band-limited:
+
+    ff[k+1] = Q ( i[k] + gamma * G_model^-1 e[k] ),   i[k] = ff[k] + K_fb e[k]  (real time)
+
+which converges wherever ``|1 - gamma G / G_model| < 1``, i.e. wherever the model's phase is within 90
+degrees of the plant's. X and Y are learnt together through the 2x2 inverse. The last iteration runs the
+feedforward alone: that is the open-loop profile written out.
+
+Displacement ILC (Appendix D, Figure D-2). The designed displacement (the reference integrated twice,
+high-passed at 1 Hz) is tracked by the real-time controller ``C`` (eq D.1) and ``ff[k+1] = i[k]``
+(eq D.2), so ``e[k+1] = e[k] / (1 + C G)`` (eq D.4): the error shrinks where ``|1 + CG| > 1``, below the
+critical frequency (216 rad/s in the thesis), and grows above it unless ``Q`` cuts it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from sysid.plant import InputError, Plant, index_of
+
+FrfFunction = Callable[[np.ndarray], np.ndarray]  # f_hz (n,) -> (n, n_out, n_in) complex
+
+
+@dataclass
+class ILCResult:
+    """Outcome of an ILC run. Errors are RMS over the profile, all axes together."""
+
+    current_a: np.ndarray  # (n, n_axes): the open-loop profile
+    output: np.ndarray  # (n, n_axes): the plant's open-loop response to it, relative to rest
+    reference: np.ndarray  # (n, n_axes)
+    rms_error: list[float]  # per iteration, reference units (the last one is the open-loop check)
+    rms_error_axes: list[list[float]]
+    saturation_fraction: float
+    extra: dict = field(default_factory=dict)
+
+
+def _band_weights(f_hz: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
+    """Zero-phase band-pass magnitude: squared 2nd-order Butterworth high-pass (gentle: the current
+    that holds a displacement has content down to DC) times squared 4th-order low-pass."""
+    lo, hi = band_hz
+    with np.errstate(divide="ignore"):
+        hp = 1.0 / (1.0 + (lo / np.maximum(f_hz, 1e-12)) ** 4)
+    lp = 1.0 / (1.0 + (f_hz / hi) ** 8)
+    return hp * lp
+
+
+def _rest(plant: Plant, out_idx: list[int]) -> np.ndarray:
+    plant.reset(1)
+    r = plant.advance(np.zeros((1, 1, len(plant.inputs))))[0, 0, out_idx]
+    plant.reset(1)
+    return r
+
+
+def _run(plant: Plant, ff: np.ndarray, in_idx, out_idx, rest, reference, feedback) -> tuple[np.ndarray, np.ndarray]:
+    """One pass from rest: ``ff`` (n, n_axes) plus ``feedback(e_prev) -> current`` per sample (or None).
+
+    The feedback acts on the previous sample's error: the plant returns a reading together with the
+    sample it was taken at, so the loop has the one-sample delay of the FPGA.
+    Returns (applied current, output relative to rest).
+    """
+    n, n_ax = ff.shape
+    lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
+    plant.reset(1)
+    if feedback is None:
+        u = np.zeros((1, n, len(plant.inputs)))
+        u[0][:, in_idx] = np.clip(ff, lo, hi)
+        y = plant.advance(u)[0][:, out_idx] - rest
+        return u[0][:, in_idx], y
+    applied = np.zeros((n, n_ax))
+    y = np.zeros((n, n_ax))
+    u = np.zeros((1, 1, len(plant.inputs)))
+    e_prev = np.zeros(n_ax)
+    for k in range(n):
+        cur = np.clip(ff[k] + feedback(e_prev), lo, hi)
+        u[0, 0, in_idx] = cur
+        y[k] = plant.advance(u)[0, 0, out_idx] - rest
+        applied[k] = cur
+        e_prev = reference[k] - y[k]
+    return applied, y
+
+
+def _progress(total: int, desc: str, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="it", disable=not enabled, leave=False)
+
+
+def _check(plant: Plant, reference: np.ndarray, inputs: Sequence[str], outputs: Sequence[str]):
+    ref = np.asarray(reference, dtype=float)
+    if ref.ndim == 1:
+        ref = ref[:, None]
+    if ref.ndim != 2 or ref.shape[1] != len(inputs) or len(outputs) != len(inputs):
+        raise InputError(f"reference has {ref.shape[1] if ref.ndim == 2 else '?'} axes; inputs {len(inputs)}, "
+                         f"outputs {len(outputs)} must match")
+    if ref.shape[0] < 16 or not np.all(np.isfinite(ref)):
+        raise InputError("reference must have >= 16 finite samples")
+    return ref, [index_of(plant.inputs, n, "input") for n in inputs], [index_of(plant.outputs, n, "output")
+                                                                        for n in outputs]
+
+
+def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[str], outputs: Sequence[str],
+                     model_frf: FrfFunction, iterations: int = 8, learning_gain: float = 0.8,
+                     feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 40.0),
+                     progress: bool = True) -> ILCResult:
+    """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
+
+    Parameters
+    ----------
+    plant : Plant
+    reference : ndarray
+        ``(n, n_axes)`` reference at the plant's sample period [m/s^2].
+    inputs, outputs : sequence of str
+        Disturbance currents and the matching acceleration readings, one per axis.
+    model_frf : callable
+        ``f_hz -> (len(f), n_axes, n_axes)`` model of acceleration / current [m/s^2/A].
+    iterations : int
+        Learning iterations (each followed by an update); one more open-loop run checks the result.
+    learning_gain : float
+        ``gamma`` in (0, 2): 1 inverts the model fully each iteration.
+    feedback_gain : float
+        Real-time acceleration feedback [A per m/s^2]; low or 0 (a high gain rings, as the thesis found).
+    band_hz : (float, float)
+        Pass band of the smoothing ``Q`` [Hz].
+    """
+    ref, in_idx, out_idx = _check(plant, reference, inputs, outputs)
+    if iterations < 1 or not 0 < learning_gain < 2 or feedback_gain < 0:
+        raise InputError("ILC needs iterations >= 1, 0 < learning gain < 2 and feedback gain >= 0")
+    n, n_ax = ref.shape
+    dt = plant.dt
+    pad = int(2 ** np.ceil(np.log2(2 * n)))
+    f = np.fft.rfftfreq(pad, dt)
+    q = _band_weights(f, band_hz)
+    G = np.asarray(model_frf(f), dtype=complex).reshape(len(f), n_ax, n_ax)
+    L = np.zeros_like(G)
+    on = q > 1e-9
+    L[on] = np.linalg.pinv(G[on])
+
+    def learn(sig: np.ndarray, err: np.ndarray) -> np.ndarray:
+        S = np.fft.rfft(sig, pad, axis=0)
+        E = np.fft.rfft(err, pad, axis=0)
+        S = q[:, None] * (S + learning_gain * np.einsum("fij,fj->fi", L, E))
+        return np.fft.irfft(S, pad, axis=0)[:n]
+
+    rest = _rest(plant, out_idx)
+    fb = (lambda e: feedback_gain * e) if feedback_gain > 0 else None
+    ff = learn(np.zeros_like(ref), ref)  # iteration 0 starts from the model's inverse
+    lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
+    errors, errors_axes = [], []
+    best = (np.inf, ff, 0)
+    bar = _progress(iterations + 1, "acceleration ILC", progress)
+    try:
+        for k in range(iterations + 1):
+            last = k == iterations
+            # the check runs the best feedforward seen (Q keeps the fixed point a hair off the optimum)
+            applied, y = _run(plant, best[1] if last else ff, in_idx, out_idx, rest, ref, None if last else fb)
+            e = ref - y
+            errors.append(float(np.sqrt(np.mean(e**2))))
+            errors_axes.append([float(v) for v in np.sqrt(np.mean(e**2, axis=0))])
+            bar.update(1)
+            bar.set_postfix(rms=f"{errors[-1]:.3g}")
+            if last:
+                break
+            if errors[-1] < best[0]:
+                best = (errors[-1], ff, k)
+            ff = learn(applied, e)
+    finally:
+        bar.close()
+    ff = np.clip(best[1], lo, hi)
+    sat = float(np.mean(np.any((ff <= lo) | (ff >= hi), axis=1)))
+    return ILCResult(ff, y, ref, errors, errors_axes, sat,
+                     {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
+                      "band_hz": list(band_hz), "best_iteration": best[2]})
+
+
+def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:
+    """The D.4 convergence test: where ``|1 / (1 + CG)| < 1``.
+
+    Parameters
+    ----------
+    f_hz : ndarray
+        Increasing frequencies [Hz].
+    loop_gain : ndarray
+        ``C(jw) G(jw)`` on them.
+
+    Returns
+    -------
+    dict
+        ``critical_rad_s``: the first frequency at which ``CG`` enters the unit circle around -1
+        (the error stops shrinking), ``crossings_rad_s``: every entry and exit, ``converges``: mask.
+    """
+    m = np.abs(1.0 + np.asarray(loop_gain))
+    ok = m > 1.0
+    idx = np.where(ok[:-1] != ok[1:])[0]
+    w = 2 * np.pi * np.asarray(f_hz)
+    # linear interpolation of the crossing of |1 + CG| = 1
+    cross = [float(w[i] + (1.0 - m[i]) * (w[i + 1] - w[i]) / (m[i + 1] - m[i])) for i in idx]
+    entries = [c for c, i in zip(cross, idx) if ok[i] and not ok[i + 1]]
+    return {"critical_rad_s": entries[0] if entries else None, "crossings_rad_s": cross, "converges": ok}
+
+
+def displacement_ilc(plant: Plant, reference_m: np.ndarray, *, inputs: Sequence[str], outputs: Sequence[str],
+                     controller_step: Callable[[], Callable[[np.ndarray], np.ndarray]], iterations: int = 3,
+                     lowpass_hz: float | None = None, progress: bool = True) -> ILCResult:
+    """Appendix D: track a displacement profile with a real-time controller and ``ff[k+1] = i[k]``.
+
+    Parameters
+    ----------
+    plant : Plant
+    reference_m : ndarray
+        ``(n, n_axes)`` designed hand-unit displacement [m].
+    inputs, outputs : sequence of str
+        Disturbance currents and the matching encoder readings.
+    controller_step : callable
+        Returns a fresh controller for one iteration: ``e [m] (n_axes,) -> current [A] (n_axes,)``, one
+        call per sample (eq D.1 discretized, typically).
+    iterations : int
+        Learning iterations (3 in the thesis); one more open-loop run checks the result.
+    lowpass_hz : float, optional
+        Zero-phase low-pass ``Q`` on the learnt feedforward (none in the thesis).
+    """
+    ref, in_idx, out_idx = _check(plant, reference_m, inputs, outputs)
+    if iterations < 1:
+        raise InputError("ILC needs iterations >= 1")
+    n, n_ax = ref.shape
+    rest = _rest(plant, out_idx)
+    ff = np.zeros_like(ref)
+    errors, errors_axes = [], []
+    bar = _progress(iterations + 1, "displacement ILC", progress)
+    try:
+        for k in range(iterations + 1):
+            last = k == iterations
+            applied, y = _run(plant, ff, in_idx, out_idx, rest, ref, None if last else controller_step())
+            e = ref - y
+            errors.append(float(np.sqrt(np.mean(e**2))))
+            errors_axes.append([float(v) for v in np.sqrt(np.mean(e**2, axis=0))])
+            bar.update(1)
+            bar.set_postfix(rms=f"{errors[-1]:.3g}")
+            if last:
+                break
+            ff = applied  # eq D.2: ff[k+1] = i[k] = ff[k] + C e[k]
+            if lowpass_hz:
+                from scipy import signal
+
+                sos = signal.butter(4, lowpass_hz, fs=1.0 / plant.dt, output="sos")
+                ff = signal.sosfiltfilt(sos, ff, axis=0)
+    finally:
+        bar.close()
+    lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
+    sat = float(np.mean(np.any((ff <= lo) | (ff >= hi), axis=1)))
+    return ILCResult(np.clip(ff, lo, hi), y, ref, errors, errors_axes, sat,
+                     {"method": "displacement", "lowpass_hz": lowpass_hz})

@@ -1,0 +1,258 @@
+"""Stepped-sine lock-in sweep with amplitude adaptation (thesis section 3.2.1, eqs 3.3-3.7).
+
+At each frequency the plant is excited with ``I[k] sin(2 pi f t)``, the transient settles, and 10 periods
+are correlated with sin and cos (:func:`sysid.lockin.lockin`). Settling is watched, not guessed: the
+response of each further period is locked in and compared with the previous one, and the 10-period window
+starts once they agree to ``settle_tol`` (lightly damped resonances wait longer, the rest of the grid
+does not wait at all). The current follows eqs 3.5-3.7:
+``I[k] = I[0] / ratio[k]`` with ``ratio[k] = |H[k-1]| / |H[0]|``, i.e. ``I[k] = x_target / |H[k-1]|``,
+which keeps the output near ``x_target`` (200 um in the thesis) as the gain changes. The sine phase runs on
+continuously from one frequency to the next, as on the testbed, so each step starts near steady state.
+
+The grid is split into contiguous blocks of equal simulated time, one per plant copy, run side by side
+(``mujoco.batch`` threads on the twin): each block is a sweep of its own, started by a short pilot at
+its first frequency that sets ``I`` there (the thesis sets ``I[0]`` by hand).
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sysid.lockin import lockin
+from sysid.plant import InputError, Plant, index_of
+
+#: the thesis' grids (sections 3.2.1, 3.2.2) [Hz]
+THESIS_GRID_HU = (0.2, 25.0, 0.1)
+THESIS_GRID_FOUP = (0.2, 15.0, 0.1)
+
+
+def frequency_grid(fmin_hz: float, fmax_hz: float, df_hz: float) -> np.ndarray:
+    """``fmin, fmin + df, ..., fmax`` [Hz], inclusive; refuses empty or non-positive grids."""
+    for name, v in (("fmin", fmin_hz), ("fmax", fmax_hz), ("df", df_hz)):
+        if not np.isfinite(v) or v <= 0:
+            raise InputError(f"sweep {name} = {v} Hz must be a positive number")
+    if fmax_hz < fmin_hz:
+        raise InputError(f"sweep grid is empty: fmax = {fmax_hz} Hz < fmin = {fmin_hz} Hz")
+    n = int(np.floor((fmax_hz - fmin_hz) / df_hz + 1e-9)) + 1
+    return fmin_hz + df_hz * np.arange(n)
+
+
+def check_grid(f_hz: np.ndarray, dt: float) -> np.ndarray:
+    """Refuse an empty grid, non-positive, non-finite or unsorted frequencies, or any at/above Nyquist."""
+    f = np.asarray(f_hz, dtype=float).ravel()
+    if f.size == 0:
+        raise InputError("sweep grid is empty")
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise InputError("sweep frequencies must be finite and > 0 Hz")
+    nyquist = 0.5 / dt
+    if f.max() >= nyquist:
+        raise InputError(f"sweep frequency {f.max():g} Hz is at or above the Nyquist frequency {nyquist:g} Hz "
+                         f"of the plant's {dt:g} s sampling")
+    if np.any(np.diff(f) <= 0):
+        raise InputError("sweep frequencies must be strictly increasing")
+    return f
+
+
+@dataclass
+class SweepResult:
+    """Measured frequency response ``output / input`` (e.g. m/A) on the grid."""
+
+    f_hz: np.ndarray
+    response: np.ndarray
+    current_amplitude_a: np.ndarray
+    output_amplitude: np.ndarray
+    input: str
+    output: str
+    dt: float
+    simulated_s: float
+    wall_s: float
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def magnitude(self) -> np.ndarray:
+        return np.abs(self.response)
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        """Unwrapped phase [deg]."""
+        return np.degrees(np.unwrap(np.angle(self.response)))
+
+
+@dataclass
+class _Block:
+    freqs: np.ndarray  # indices into the grid
+    pos: int = 0
+    phase: str = "pilot"
+    left: int = 0
+    amp: float = 0.0
+    theta: float = 0.0
+    theta0: float = 0.0
+    filled: int = 0
+    buf: np.ndarray | None = None
+    settled: int = 0  # samples settled at this frequency
+    last: complex | None = None  # lock-in of the previous settling period
+
+
+def _blocks(cost: np.ndarray, n: int) -> list[np.ndarray]:
+    """Split ``range(len(cost))`` into ``n`` contiguous non-empty blocks of about equal total cost."""
+    n = max(1, min(n, len(cost)))
+    edges = np.searchsorted(np.cumsum(cost), np.sum(cost) * np.arange(1, n) / n)
+    edges = np.unique(np.clip(edges, 1, len(cost) - 1)) if n > 1 else []
+    return [b for b in np.split(np.arange(len(cost)), edges) if len(b)]
+
+
+def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", output: str = "hand_unit_pos_x",
+          target_amplitude: float = 200e-6, pilot_current_a: float = 0.1, periods: int = 10,
+          settle_tol: float = 1e-3, min_settle_periods: int = 2, max_settle_s: float = 10.0,
+          pilot_periods: float = 2.0, parallel: int | None = None, progress: bool = True) -> SweepResult:
+    """Measure the frequency response ``output / input`` of ``plant`` on the grid ``f_hz``.
+
+    Parameters
+    ----------
+    plant : Plant
+    f_hz : ndarray
+        Increasing frequencies [Hz], all below the plant's Nyquist frequency.
+    input, output : str
+        Plant input (coil current [A]) and output names.
+    target_amplitude : float
+        Output amplitude the current adapts to (eqs 3.5-3.7) [output unit, m for positions]; 200 um in the
+        thesis, within the small-angle assumption of the hoist cables.
+    pilot_current_a : float
+        Current amplitude of the pilot at each block's first frequency [A].
+    periods : int
+        Periods correlated by the lock-in (10 in the thesis).
+    settle_tol : float
+        Settled when the lock-in of one period changes by less than this fraction from the previous one.
+    min_settle_periods : int
+        Periods always allowed to settle after a frequency step.
+    max_settle_s : float
+        Longest wait for settling at one frequency [s] (the window then starts regardless).
+    pilot_periods : float
+        Length of the pilot [periods].
+    parallel : int, optional
+        Blocks run side by side (default: cores, at most ``plant.max_parallel``).
+    progress : bool
+        Show a progress bar (simulated seconds).
+    """
+    f = check_grid(f_hz, plant.dt)
+    for name, v in (("target amplitude", target_amplitude), ("pilot current", pilot_current_a)):
+        if not np.isfinite(v) or v <= 0:
+            raise InputError(f"sweep {name} = {v} must be > 0")
+    if periods < 1 or min_settle_periods < 1 or not settle_tol > 0 or max_settle_s < 0 or pilot_periods <= 0:
+        raise InputError("sweep periods and settle periods must be >= 1, settle_tol > 0, max_settle_s >= 0 "
+                         "and pilot periods > 0")
+    i_in = index_of(plant.inputs, input, "input")
+    i_out = index_of(plant.outputs, output, "output")
+    dt = plant.dt
+    lo, hi = plant.input_limits[i_in]
+    i_max = min(abs(lo), abs(hi))
+    n_window = np.maximum(1, np.round(periods / (f * dt))).astype(np.int64)
+    n_period = np.maximum(1, np.round(1.0 / (f * dt))).astype(np.int64)
+    n_pilot = np.maximum(1, np.round(pilot_periods / (f * dt))).astype(np.int64)
+    nb = parallel or min(plant.max_parallel, os.cpu_count() or 1)
+    # block balance on the unavoidable time: window + minimum settling
+    blocks = [_Block(freqs=idx) for idx in _blocks(n_window + min_settle_periods * n_period,
+                                                   min(nb, plant.max_parallel))]
+    for b in blocks:
+        k = b.freqs[0]
+        b.phase, b.left, b.amp = "pilot", int(n_pilot[k]), float(min(pilot_current_a, i_max))
+        b.buf = np.empty(int(max(n_window[b.freqs].max(), n_pilot[k])))
+    # progress in simulated seconds: the minimum; adaptive settling adds to it as it happens
+    total = int(sum(n_pilot[b.freqs[0]] for b in blocks) + n_window.sum() + min_settle_periods * n_period.sum())
+    rule = _SettleRule(n_window, n_period, min_settle_periods, int(round(max_settle_s / dt)), settle_tol)
+
+    response = np.full(len(f), np.nan + 0j)
+    amp_in = np.zeros(len(f))
+    plant.reset(len(blocks))
+    bar = _progress(total, dt, progress, f"sweep {output}/{input}")
+    t0 = time.perf_counter()
+    simulated = 0
+    try:
+        while True:
+            active = [j for j, b in enumerate(blocks) if b.phase != "done"]
+            if not active:
+                break
+            n = min(blocks[j].left for j in active)
+            u = np.zeros((len(active), n, len(plant.inputs)))
+            steps = np.arange(n)
+            thetas = []
+            for row, j in enumerate(active):
+                b = blocks[j]
+                w = 2 * np.pi * f[b.freqs[b.pos]] * dt
+                th = b.theta + w * steps
+                u[row, :, i_in] = b.amp * np.sin(th)
+                thetas.append(th)
+                b.theta = float((b.theta + w * n) % (2 * np.pi))
+            y = plant.advance(u, copies=active if len(active) < len(blocks) else None)[:, :, i_out]
+            for row, j in enumerate(active):
+                b = blocks[j]
+                if b.phase in ("pilot", "window", "settle"):
+                    if b.filled == 0:
+                        b.theta0 = float(thetas[row][0])
+                    b.buf[b.filled:b.filled + n] = y[row]
+                    b.filled += n
+                b.left -= n
+                if b.left == 0:
+                    extra = _advance_block(b, f, rule, dt, target_amplitude, i_max, response, amp_in)
+                    if extra:
+                        bar.total = round(bar.total + extra * dt, 3)
+            simulated += n * len(active)
+            bar.total = max(bar.total, round(simulated * dt, 3))  # rounding of the running estimate
+            bar.update(round(simulated * dt, 3) - bar.n)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    return SweepResult(f, response, amp_in, np.abs(response) * amp_in, input, output, dt, simulated * dt, wall,
+                       {"periods": periods, "settle_tol": settle_tol, "min_settle_periods": min_settle_periods,
+                        "max_settle_s": max_settle_s, "target_amplitude": target_amplitude,
+                        "pilot_current_a": pilot_current_a, "blocks": len(blocks)})
+
+
+@dataclass(frozen=True)
+class _SettleRule:
+    n_window: np.ndarray
+    n_period: np.ndarray
+    min_periods: int
+    max_samples: int
+    tol: float
+
+
+def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in) -> int:
+    """A phase of block ``b`` ended: lock in what it measured and move on. Returns samples added beyond
+    the minimum schedule (adaptive settling)."""
+    k = b.freqs[b.pos]
+    theta = b.theta0 + 2 * np.pi * f[k] * dt * np.arange(b.filled)
+    y = lockin(b.buf[:b.filled], theta)
+    b.filled = 0
+    if b.phase == "settle":
+        b.settled += rule.n_period[k]
+        done = b.settled >= rule.min_periods * rule.n_period[k] and b.last is not None \
+            and abs(y - b.last) <= rule.tol * abs(y)
+        b.last = y
+        if done or b.settled >= rule.max_samples:
+            b.phase, b.left = "window", int(rule.n_window[k])
+            return 0
+        b.left = int(rule.n_period[k])
+        return int(rule.n_period[k]) if b.settled >= rule.min_periods * rule.n_period[k] else 0
+    h = y / b.amp
+    if b.phase == "window":
+        response[k], amp_in[k] = h, b.amp
+        b.pos += 1
+        if b.pos == len(b.freqs):
+            b.phase = "done"
+            return 0
+        k = b.freqs[b.pos]
+    # eqs 3.5-3.7: the next current from the last measured gain
+    b.amp = float(min(target / max(abs(h), 1e-300), i_max))
+    b.phase, b.left, b.settled, b.last = "settle", int(rule.n_period[k]), 0, None
+    return 0
+
+
+def _progress(total: int, dt: float, enabled: bool, desc: str):
+    from tqdm import tqdm
+
+    return tqdm(total=round(total * dt, 3), unit="sim-s", desc=desc, disable=not enabled, leave=False,
+                bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim-s [{elapsed}<{remaining}]")

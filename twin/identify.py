@@ -1,0 +1,207 @@
+"""System identification of a scene, as on the testbed: lock-in sweep, TF fit, time-domain validation.
+
+Composes ``sysid`` (which only sees a plant) with the twin: the plant is :class:`twin.plant.TwinPlant`, and
+the result is also checked against the twin's own ``mjd_transitionFD`` linearization.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sysid.features import extrema, match_extrema
+from sysid.fit import FitResult, fit_transfer_function, phase_lag_deg
+from sysid.linear_plant import LinearPlant
+from sysid.plant import InputError, run_open_loop
+from sysid.sweep import THESIS_GRID_FOUP, THESIS_GRID_HU, SweepResult, check_grid, frequency_grid, sweep
+from sysid.validation import Validation, excitation_profile, validate
+from twin.linearize import linearize
+from twin.plant import TwinPlant
+from twin.scenes import home_qpos, load_model
+
+#: fine grid for the features of the fitted and linearized responses [Hz]
+FEATURE_DF_HZ = 0.005
+
+
+def has_foup(model: mujoco.MjModel) -> bool:
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "foup") >= 0
+
+
+def default_grid(model: mujoco.MjModel) -> tuple[float, float, float]:
+    """The thesis' grid for this configuration: 0.2-25 Hz without the FOUP, 0.2-15 Hz with it."""
+    return THESIS_GRID_FOUP if has_foup(model) else THESIS_GRID_HU
+
+
+def axis_names(model: mujoco.MjModel, axis: str) -> tuple[str, str]:
+    """(actuation-VCA actuator, hand-unit encoder) of ``axis``; refuses an axis the scene does not drive."""
+    if axis not in ("x", "y"):
+        raise InputError(f"axis {axis!r} must be x or y")
+    act, sen = f"disturbance_{axis}", f"hand_unit_pos_{axis}"
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, act) < 0:
+        raise InputError(f"scene has no {act} actuator: axis {axis} is not driven in this scene")
+    return act, sen
+
+
+@dataclass
+class SweepSetup:
+    """A checked sweep request: everything is valid once this exists."""
+
+    scene: object
+    model: mujoco.MjModel
+    plant: TwinPlant
+    f_hz: np.ndarray
+    actuator: str
+    sensor: str
+    structure: str
+    friction: bool
+    timestep: float | None
+    target_amplitude_m: float
+
+
+def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | None = None,
+                  friction: bool = False, timestep: float | None = None,
+                  target_amplitude_m: float = 200e-6) -> SweepSetup:
+    """Check a sweep request before any simulation (bad input raises ``SceneError`` / ``InputError``).
+
+    Parameters
+    ----------
+    scene : str or Path
+    axis : {"x", "y"}
+    grid : (fmin, fmax, df) [Hz], optional
+        Default: the thesis' grid for the configuration.
+    friction : bool
+        Bearing friction on (the testbed as measured); off, the twin is linear at small amplitude.
+    timestep : float, optional
+        Physics step for the sweep [s]; default the scene's own (1e-4 s).
+    target_amplitude_m : float
+        Hand-unit amplitude the sweep current adapts to [m].
+    """
+    model = load_model(scene, friction=friction)
+    if timestep is not None:
+        if not (np.isfinite(timestep) and 0 < timestep <= 1e-3):
+            raise InputError(f"timestep = {timestep} s must be in (0, 1e-3]")
+        model.opt.timestep = timestep
+    act, sen = axis_names(model, axis)
+    if not (np.isfinite(target_amplitude_m) and target_amplitude_m > 0):
+        raise InputError(f"sweep amplitude = {target_amplitude_m} m must be > 0")
+    f = check_grid(frequency_grid(*(grid or default_grid(model))), float(model.opt.timestep))
+    plant = TwinPlant(model, inputs=[act], outputs=[sen])
+    return SweepSetup(scene, model, plant, f, act, sen, "3.11" if has_foup(model) else "3.2", friction, timestep,
+                      target_amplitude_m)
+
+
+def identify(setup: SweepSetup, *, validation_peak_m: float = 500e-6, seed: int = 0, progress: bool = True) -> dict:
+    """Sweep, fit and validate one axis of a scene.
+
+    Parameters
+    ----------
+    setup : SweepSetup
+        From :func:`prepare_sweep`.
+    validation_peak_m : float
+        Peak hand-unit displacement of the fitted model under the validation excitation [m].
+    seed : int
+        Seed of the validation excitation.
+    """
+    f, act, sen = setup.f_hz, setup.actuator, setup.sensor
+    result = sweep(setup.plant, f, input=act, output=sen, target_amplitude=setup.target_amplitude_m,
+                   progress=progress)
+    fit = fit_transfer_function(f, result.response, setup.structure)
+    lin_model = load_model(setup.scene)
+    lin_model.opt.timestep = setup.model.opt.timestep
+    f_fine = np.arange(f[0], f[-1] + 1e-9, FEATURE_DF_HZ)
+    lin = linearize(lin_model, home_qpos(lin_model)).frequency_response(act, sen, f_fine)
+    ext_lin, ext_fit = extrema(f_fine, lin), extrema(f_fine, fit.response(f_fine))
+    val = _validation(setup.model, fit, act, sen, validation_peak_m, seed)
+    return {"sweep": result, "fit": fit, "structure": setup.structure, "f_fine": f_fine, "linearization": lin,
+            "features": {"fit": ext_fit, "linearization": ext_lin,
+                         "resonance_rel_error": match_extrema(ext_fit["resonances_hz"], ext_lin["resonances_hz"]),
+                         "antiresonance_rel_error": match_extrema(ext_fit["antiresonances_hz"],
+                                                                  ext_lin["antiresonances_hz"])},
+            "phase": phase_lag_deg(f, result.response, fit), "validation": val, "friction": setup.friction}
+
+
+def _validation(model, fit: FitResult, act: str, sen: str, peak_m: float, seed: int) -> Validation:
+    """The twin (as swept) and the fitted TF under the same excitation (Figures 3-4, 3-6, 3-8)."""
+    dt = float(model.opt.timestep)
+    unit = excitation_profile(3.0, dt, 1.0, seed)
+    y = run_open_loop(LinearPlant(fit.tf(), dt, [act], [sen]), unit, [act], [sen])
+    current = unit * peak_m / np.max(np.abs(y))
+    return validate(TwinPlant(model, inputs=[act], outputs=[sen]), fit.tf(), current, input=act, output=sen)
+
+
+def fit_report(ident: dict) -> dict:
+    """``fit.json``: the contract's keys plus the features, phase lag and validation figures."""
+    fit: FitResult = ident["fit"]
+    sw: SweepResult = ident["sweep"]
+    val: Validation = ident["validation"]
+    return {
+        "num": fit.num.tolist(), "den": fit.den.tolist(), "poles_hz": fit.poles_hz, "zeros_hz": fit.zeros_hz,
+        "phase_lag_deg": ident["phase"]["phase_lag_deg"],
+        "phase_lag_deg_p10_p90": ident["phase"]["phase_lag_deg_p10_p90"],
+        "units": "num/den: hand-unit displacement [m] per actuation-VCA coil current [A]",
+        "structure": f"eq {ident['structure']}",
+        "zero_factors": [q.tolist() for q in fit.zero_factors], "pole_factors": [q.tolist() for q in fit.pole_factors],
+        "gain": fit.gain, "fit_rms_db": fit.rms_db,
+        "features": ident["features"], "friction": ident["friction"],
+        "sweep": {"input": sw.input, "output": sw.output, "dt_s": sw.dt, "n_frequencies": len(sw.f_hz),
+                  "simulated_s": sw.simulated_s, "wall_s": sw.wall_s,
+                  "output_amplitude_m_min_max": [float(sw.output_amplitude.min()), float(sw.output_amplitude.max())],
+                  **sw.meta},
+        "validation": {"nrmse": val.nrmse, **val.lead},
+    }
+
+
+def frf_csv(sw: SweepResult) -> str:
+    """``frf.csv``: ``f_hz,mag,phase_deg`` (mag in m/A)."""
+    rows = ["f_hz,mag,phase_deg"] + [f"{f:.6g},{m:.9g},{p:.6f}" for f, m, p in zip(sw.f_hz, sw.magnitude, sw.phase_deg)]
+    return "\n".join(rows) + "\n"
+
+
+def bode_figure(ident: dict, title: str):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sw, fit, ff = ident["sweep"], ident["fit"], ident["f_fine"]
+    fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    hf = fit.response(ff)
+    ax_m.semilogx(sw.f_hz, 20 * np.log10(sw.magnitude * 1e6), "r.", ms=4, label="lock-in sweep (twin)")
+    ax_m.semilogx(ff, 20 * np.log10(np.abs(hf) * 1e6), "k-", lw=1.4, label=f"fit, eq {ident['structure']} structure")
+    ax_m.semilogx(ff, 20 * np.log10(np.abs(ident["linearization"]) * 1e6), "b--", lw=1.0,
+                  label="twin linearization (friction off)")
+    ax_p.semilogx(sw.f_hz, sw.phase_deg, "r.", ms=4)
+    ax_p.semilogx(ff, np.degrees(np.unwrap(np.angle(hf))), "k-", lw=1.4)
+    ax_p.semilogx(ff, np.degrees(np.unwrap(np.angle(ident["linearization"]))), "b--", lw=1.0)
+    ax_m.set_ylabel("|X / I| [dB re 1 um/A]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_p.set_xlabel("frequency [Hz]")
+    ax_p.set_title(f"measured lags the fit by {ident['phase']['phase_lag_deg']:.1f} deg (median)", fontsize=9)
+    ax_m.legend(loc="lower left", fontsize=8)
+    ax_m.set_title(title)
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def validation_figure(val: Validation, title: str):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 3.6))
+    ax.plot(val.t, val.plant * 1e6, "k-", lw=1.0, label="twin")
+    ax.plot(val.t, val.model * 1e6, "r-", lw=1.0, label="fitted TF")
+    for key, style in (("t1_s", "r:"), ("t2_s", "r:"), ("t3_s", "k:")):
+        ax.axvline(val.lead[key], color=style[0], ls=":", lw=0.8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("x_HU [um]")
+    ax.set_title(f"{title}: NRMSE {val.nrmse:.3f}, model lead {val.lead['lead_deg']:.1f} deg "
+                 f"at {val.lead['omega_rad_s']:.1f} rad/s (eqs 3.9-3.10)", fontsize=9)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,163 @@
+"""Learn the actuation-VCA current that reproduces an OHT acceleration reference on a scene (ILC).
+
+Composes ``sysid.ilc`` with the twin: the plant is :class:`twin.plant.TwinPlant`, the learning model is
+the twin's own linearization (acceleration per coil current, X and Y together), and the result is checked
+the way a user would: the learnt current replayed open loop on the scene (control VCAs at zero current).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import control
+import mujoco
+import numpy as np
+
+from controllers.discrete import DiscreteFilter
+from controllers.thesis_models import THESIS_TFS
+from sysid.csvio import read_reference_csv, resample
+from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc
+from sysid.plant import InputError, run_open_loop
+from sysid.reference import displacement_from_acceleration
+from sysid.validation import band_nrmse, nrmse, peak_error
+from twin.linearize import linearize
+from twin.plant import TwinPlant
+from twin.scenes import home_qpos, load_model
+
+#: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
+D1_SI = THESIS_TFS["D.1"].tf * 1e6
+METHODS = ("acceleration", "displacement")
+
+
+@dataclass
+class ILCSetup:
+    scene: object
+    model: mujoco.MjModel
+    axes: str
+    t: np.ndarray  # plant time grid [s]
+    reference: np.ndarray  # (n, n_axes) [m/s^2] on the plant grid
+    method: str
+    iterations: int
+
+
+def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration",
+                iterations: int | None = None) -> ILCSetup:
+    """Check the scene, the reference CSV and the method before any simulation."""
+    if method not in METHODS:
+        raise InputError(f"ILC method {method!r} must be one of {', '.join(METHODS)}")
+    model = load_model(scene)
+    t_ref, acc, axes = read_reference_csv(reference_csv)
+    for ax in axes:
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"disturbance_{ax}") < 0:
+            raise InputError(f"{reference_csv}: column acc_{ax}_mps2 has no disturbance_{ax} actuator in this scene")
+    dt = float(model.opt.timestep)
+    if 1.0 / (t_ref[1] - t_ref[0]) < 60.0:
+        raise InputError(f"{reference_csv}: sample rate {1.0 / (t_ref[1] - t_ref[0]):g} Hz is too low for the "
+                         f"1-30 Hz band (need >= 60 Hz)")
+    t, ref = resample(t_ref, acc, dt)
+    if iterations is None:
+        iterations = 6 if method == "acceleration" else 3
+    if iterations < 1:
+        raise InputError(f"iterations = {iterations} must be >= 1")
+    return ILCSetup(scene, model, axes, t, ref, method, iterations)
+
+
+def acceleration_model(model: mujoco.MjModel, axes: str):
+    """``f_hz -> (n, n_axes, n_axes)`` hand-unit acceleration per disturbance current, from the linearization."""
+    lin = linearize(model, home_qpos(model))
+
+    def frf(f_hz: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(f_hz), len(axes), len(axes)), dtype=complex)
+        for i, a_out in enumerate(axes):
+            for j, a_in in enumerate(axes):
+                out[:, i, j] = lin.frequency_response(f"disturbance_{a_in}", "hand_unit_acc", f_hz, "xyz".index(a_out))
+        return out
+
+    return frf, lin
+
+
+def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
+    """Run the ILC, then replay its current open loop on the scene and measure the result."""
+    model, axes = setup.model, setup.axes
+    inputs = [f"disturbance_{a}" for a in axes]
+    acc_out = [f"hand_unit_acc_{a}" for a in axes]
+    pos_out = [f"hand_unit_pos_{a}" for a in axes]
+    plant = TwinPlant(model, inputs=inputs, outputs=acc_out + pos_out)
+    frf, lin = acceleration_model(model, axes)
+    info: dict = {}
+    if setup.method == "acceleration":
+        res = acceleration_ilc(plant, setup.reference, inputs=inputs, outputs=acc_out, model_frf=frf,
+                               iterations=setup.iterations, progress=progress)
+    else:
+        x_ref = displacement_from_acceleration(setup.reference, plant.dt)
+        conv = displacement_convergence(lin, axes)
+        info["convergence"] = conv
+        wc = conv["critical_rad_s"]
+
+        def controller():
+            filters = [DiscreteFilter(D1_SI, plant.dt, "tustin") for _ in axes]
+            return lambda e: np.array([flt.step(v) for flt, v in zip(filters, e)])
+
+        res = displacement_ilc(plant, x_ref, inputs=inputs, outputs=pos_out, controller_step=controller,
+                               iterations=setup.iterations, lowpass_hz=None if wc is None else wc / (2 * np.pi),
+                               progress=progress)
+        res.extra["reference_m"] = x_ref
+    info.update(replay(model, setup.reference, res.current_a, axes))
+    return {"result": res, "t": setup.t, "axes": axes, "method": setup.method, "reference": setup.reference,
+            **info}
+
+
+def displacement_convergence(lin, axes: str) -> dict:
+    """Eq D.4 check on the twin's model: ``|1 / (1 + C G)|`` with C = eq D.1 (SI) and G = x_HU / I."""
+    f = np.geomspace(0.1, 400.0, 4000)
+    c = control.frequency_response(D1_SI, 2 * np.pi * f).complex.ravel()
+    out = {}
+    for a in axes:
+        g = lin.frequency_response(f"disturbance_{a}", f"hand_unit_pos_{a}", f)
+        conv = convergence(f, c * g)
+        out[a] = {"critical_rad_s": conv["critical_rad_s"], "crossings_rad_s": conv["crossings_rad_s"]}
+    thesis = convergence(f, c * THESIS_TFS["3.8"].response(f))
+    return {"critical_rad_s": out[axes[0]]["critical_rad_s"], "axes": out,
+            "thesis_eq_3_8_critical_rad_s": thesis["critical_rad_s"], "thesis_reported_rad_s": 216.0}
+
+
+def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, axes: str) -> dict:
+    """The learnt current open loop on the scene (control VCAs at zero): the user's check."""
+    outputs = [f"hand_unit_acc_{a}" for a in axes] + [f"hand_unit_pos_{a}" for a in axes]
+    has_foup = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "foup_acc") >= 0
+    outputs += [f"foup_acc_{a}" for a in axes] if has_foup else []
+    plant = TwinPlant(model, inputs=[f"disturbance_{a}" for a in axes], outputs=outputs)
+    y = run_open_loop(plant, current_a, plant.inputs, outputs)
+    y0 = run_open_loop(plant, np.zeros((1, len(axes))), plant.inputs, outputs)[0]
+    y = y - y0
+    n = len(axes)
+    acc, pos = y[:, :n], y[:, n:2 * n]
+    dt = float(model.opt.timestep)
+    out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if has_foup else None}, "metrics": {}}
+    for i, a in enumerate(axes):
+        m = {"nrmse_1_30hz": band_nrmse(acc[:, i], reference[:, i], dt),
+             "nrmse_raw": nrmse(acc[:, i], reference[:, i]),
+             "peak_error": peak_error(acc[:, i], reference[:, i]),
+             "hand_unit_acc_peak_mps2": float(np.max(np.abs(acc[:, i]))),
+             "reference_peak_mps2": float(np.max(np.abs(reference[:, i]))),
+             "hand_unit_peak_m": float(np.max(np.abs(pos[:, i]))),
+             "current_peak_a": float(np.max(np.abs(current_a[:, i])))}
+        if has_foup:
+            m["foup_acc_peak_mps2"] = float(np.max(np.abs(y[:, 2 * n + i])))
+        out["metrics"][a] = m
+    return out
+
+
+def ilc_report(run: dict, scene: str) -> dict:
+    res: ILCResult = run["result"]
+    rep = {"scene": scene, "method": run["method"], "axes": run["axes"],
+           "rms_error_mps2" if run["method"] == "acceleration" else "rms_error_m": res.rms_error,
+           "rms_error_axes": res.rms_error_axes, "iterations": len(res.rms_error) - 1,
+           "last_iteration_open_loop": True, "saturation_fraction": res.saturation_fraction,
+           "open_loop_replay": run["metrics"],
+           **{k: v for k, v in res.extra.items() if k != "reference_m"}}
+    if run["method"] == "displacement":
+        # the contract's acceleration error, for the final open-loop profile
+        rep["rms_error_mps2"] = [float(np.sqrt(np.mean((run["open_loop"]["acc"] - run["reference"]) ** 2)))]
+        rep["convergence"] = run["convergence"]
+    return rep

@@ -1,0 +1,209 @@
+"""The MuJoCo twin behind the :class:`sysid.plant.Plant` interface.
+
+Copies run on a ``mujoco.batch.Batch`` (one thread per core, one state row per copy), from the scene's
+``home`` keyframe. Names are resolved to sensordata (or qpos) indices once. When every requested output
+is a joint-position sensor the plant reads ``qpos`` and switches MuJoCo's sensor stage off (the values
+are identical; a step is ~12 % cheaper, which matters for a 5-million-step sweep).
+"""
+from __future__ import annotations
+
+import copy
+import os
+from typing import Sequence
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from twin.scenes import load_model
+from twin.sensors import ACCELEROMETER_NOISE_MPS2, ENCODER_RESOLUTION_M
+
+_AXES = "xyz"
+
+
+class DivergenceError(FloatingPointError):
+    """The simulation blew up (MuJoCo warning or non-finite reading)."""
+
+
+def output_names(model: mujoco.MjModel) -> list[str]:
+    """Every reading a twin plant can return: scalar sensors by name, triaxial ones as ``name_x|y|z``."""
+    names = []
+    for s in range(model.nsensor):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, s)
+        dim = int(model.sensor_dim[s])
+        names.extend([name] if dim == 1 else [f"{name}_{_AXES[c]}" for c in range(dim)])
+    return names
+
+
+class TwinPlant:
+    """A scene as a plant: coil currents in, sensor readings out.
+
+    Parameters
+    ----------
+    scene : str or Path or mujoco.MjModel
+        Scene short name or file, or an already loaded model.
+    inputs : sequence of str, optional
+        Actuators driven through ``advance`` (default every ``disturbance_*`` and ``control_*``); the other
+        actuators get zero current.
+    outputs : sequence of str, optional
+        Readings returned (see :func:`output_names`); default all.
+    friction : bool
+        Enable the actuation-VCA bearing friction.
+    measured : bool
+        Apply the DAQ's measurement model: encoder quantization (1.25 um), accelerometer noise and a
+        one-sample delay, seeded by ``seed``.
+    seed : int
+        Seed of the accelerometer noise.
+    nthread : int, optional
+        Batch threads (default: all cores).
+    """
+
+    def __init__(self, scene, inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None, *,
+                 friction: bool = False, measured: bool = False, seed: int = 0, nthread: int | None = None):
+        from sysid.plant import InputError
+
+        model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
+        self.model = model
+        self.dt = float(model.opt.timestep)
+        actuators = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(model.nu)]
+        if inputs is None:
+            inputs = [a for a in actuators if a.startswith(("disturbance_", "control_"))]
+        available = output_names(model)
+        outputs = available if outputs is None else list(outputs)
+        for name, pool, what in [(n, actuators, "input (actuator)") for n in inputs] + \
+                                [(n, available, "output (sensor)") for n in outputs]:
+            if name not in pool:
+                raise InputError(f"scene has no {what} {name!r}; it has {', '.join(pool)}")
+        self.inputs, self.outputs = tuple(inputs), tuple(outputs)
+        self._ctrl_idx = np.array([actuators.index(n) for n in inputs], dtype=int)
+        self.input_limits = model.actuator_ctrlrange[self._ctrl_idx].copy()
+        rows = {}
+        for s in range(model.nsensor):
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, s)
+            adr, dim = int(model.sensor_adr[s]), int(model.sensor_dim[s])
+            for c in range(dim):
+                rows[name if dim == 1 else f"{name}_{_AXES[c]}"] = (s, adr + c)
+        jointpos = all(model.sensor_type[rows[n][0]] == mujoco.mjtSensor.mjSENS_JOINTPOS for n in outputs)
+        if jointpos:
+            self._record = "qpos"
+            self._out_idx = np.array([model.jnt_qposadr[model.sensor_objid[rows[n][0]]] for n in outputs], dtype=int)
+            self.model = model = _copy_with_sensors_off(model)
+        else:
+            self._record = "sensordata"
+            self._out_idx = np.array([rows[n][1] for n in outputs], dtype=int)
+        self._home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
+        self._encoder = np.array(["_pos_" in n for n in outputs])
+        self._accel = np.array([model.sensor_type[rows[n][0]] == mujoco.mjtSensor.mjSENS_ACCELEROMETER
+                                for n in outputs])
+        self.measured, self.seed = bool(measured), int(seed)
+        self.max_parallel = 256
+        self._nthread = nthread if nthread is not None else (os.cpu_count() or 1)
+        self._batch: mjbatch.Batch | None = None
+        self.reset(1)
+
+    def reset(self, n: int = 1) -> None:
+        if n < 1:
+            raise ValueError(f"number of copies n = {n} must be >= 1")
+        self._n = int(n)
+        if n == 1:  # one copy: a plain MjData, cheap per call (closed loops advance one sample at a time)
+            self._batch = None
+            self._data = mujoco.MjData(self.model)
+            if self._home >= 0:
+                mujoco.mj_resetDataKeyframe(self.model, self._data, self._home)
+            mujoco.mj_forward(self.model, self._data)
+        else:
+            if self._batch is None or self._batch.nsim != n:
+                self._batch = mjbatch.Batch(self.model, nsim=n, nthread=max(1, min(n, self._nthread)))
+            self._batch.reset(keyframe=self._home if self._home >= 0 else -1)
+        self._rng = np.random.default_rng(self.seed)
+        self._last = None  # previous reading per copy, for the one-sample delay
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._warnings = self._warning_counts()
+        # qpos recorded after a step is the next sample's; sensordata is the step's own (computed before
+        # integrating): the qpos path reports the previous row so both read the state at the sample time
+        qpos = self._data.qpos[None, :] if n == 1 else np.asarray(self._batch.qpos)
+        self._q_prev = qpos[:, self._out_idx].copy() if self._record == "qpos" else None
+
+    def _warning_counts(self) -> np.ndarray:
+        if self._batch is None:
+            return np.array([int(self._data.warning.number.sum())])
+        return np.asarray(self._batch.warning).reshape(self._batch.nsim, -1).sum(axis=1).copy()
+
+    @property
+    def n(self) -> int:
+        return self._n
+
+    def _advance_one(self, u: np.ndarray) -> np.ndarray:
+        """One copy on its MjData: readings at each sample time (before the step integrates)."""
+        m, d = self.model, self._data
+        src = d.qpos if self._record == "qpos" else d.sensordata
+        steps = u.shape[0]
+        y = np.empty((1, steps, len(self._out_idx)))
+        ctrl_idx, out_idx, row = self._ctrl_idx, self._out_idx, y[0]
+        qpos_mode = self._record == "qpos"
+        for k in range(steps):
+            d.ctrl[ctrl_idx] = u[k]
+            if qpos_mode:
+                row[k] = src[out_idx]
+                mujoco.mj_step(m, d)
+            else:
+                mujoco.mj_step(m, d)
+                row[k] = src[out_idx]
+        return y
+
+    def advance(self, current_a: np.ndarray, copies: Sequence[int] | None = None) -> np.ndarray:
+        from sysid.plant import InputError
+
+        u = np.asarray(current_a, dtype=float)
+        ids = np.arange(self.n) if copies is None else np.asarray(copies, dtype=int)
+        if u.ndim != 3 or u.shape[0] != len(ids) or u.shape[2] != len(self.inputs):
+            raise InputError(f"current must be (copies={len(ids)}, steps, inputs={len(self.inputs)}), got {u.shape}")
+        steps = u.shape[1]
+        if self._batch is None:
+            y = self._advance_one(u[0])
+            self._check(y, ids)
+            self._steps[ids] += steps
+            return self._measure(y, ids) if self.measured else y
+        ctrl = np.zeros((len(ids), steps, self.model.nu))
+        ctrl[:, :, self._ctrl_idx] = u
+        rec = self._batch.rollout(steps, control=ctrl, record=(self._record,), ids=None if copies is None else ids)
+        y = rec[self._record][:, :, self._out_idx]
+        if self._q_prev is not None:
+            last = y[:, -1].copy()
+            y = np.concatenate([self._q_prev[ids][:, None, :], y[:, :-1]], axis=1)
+            self._q_prev[ids] = last
+        self._check(y, ids)
+        self._steps[ids] += steps
+        return self._measure(y, ids) if self.measured else y
+
+    def _check(self, y: np.ndarray, ids: np.ndarray) -> None:
+        counts = self._warning_counts()
+        warned = counts[ids] - self._warnings[ids]
+        self._warnings = counts
+        bad = ~np.isfinite(y)
+        if bad.any() or warned.any():
+            c = int(np.argmax(bad.any(axis=(1, 2)) | (warned > 0)))
+            k = int(np.argmax(bad[c].any(axis=1))) if bad[c].any() else 0
+            name = self.outputs[int(np.argmax(bad[c, k]))] if bad[c].any() else "MuJoCo warning"
+            t = (self._steps[ids[c]] + k) * self.dt
+            raise DivergenceError(f"simulation diverged at t = {t:.4f} s (copy {int(ids[c])}): {name}")
+
+    def _measure(self, y: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        """Quantize encoders, add accelerometer noise, delay by one sample (per copy)."""
+        if self._last is None:
+            self._last = np.zeros((self.n, len(self.outputs)))
+            self._last[:] = y[:, 0] if y.shape[1] else 0.0
+        y = y.copy()
+        y[:, :, self._encoder] = np.round(y[:, :, self._encoder] / ENCODER_RESOLUTION_M) * ENCODER_RESOLUTION_M
+        if self._accel.any():
+            y[:, :, self._accel] += ACCELEROMETER_NOISE_MPS2 * self._rng.standard_normal(
+                (y.shape[0], y.shape[1], int(self._accel.sum())))
+        out = np.concatenate([self._last[ids][:, None, :], y[:, :-1]], axis=1)
+        self._last[ids] = y[:, -1]
+        return out
+
+
+def _copy_with_sensors_off(model: mujoco.MjModel) -> mujoco.MjModel:
+    m = copy.copy(model)
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    return m
