@@ -109,7 +109,7 @@ def _check(plant: Plant, reference: np.ndarray, inputs: Sequence[str], outputs: 
 
 def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[str], outputs: Sequence[str],
                      model_frf: FrfFunction, iterations: int = 8, learning_gain: float = 0.8,
-                     feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 40.0),
+                     feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 150.0),
                      progress: bool = True) -> ILCResult:
     """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
 

@@ -1,4 +1,5 @@
-"""A linear model as a plant: python-control system, ZOH-sampled, simulated with ``scipy.signal.sosfilt``."""
+"""A linear model as a plant: python-control system, ZOH-sampled, simulated with ``scipy.signal.sosfilt``
+on a parallel (modal) realization."""
 from __future__ import annotations
 
 from typing import Sequence
@@ -14,7 +15,7 @@ class LinearPlant:
     """Any python-control LTI system behind the :class:`sysid.plant.Plant` interface.
 
     Each input/output channel is sampled with a zero-order hold at ``dt`` (``control.sample_system``) and
-    run as second-order sections whose filter state carries over between :meth:`advance` calls, so the
+    run as parallel second-order sections whose filter state carries over between :meth:`advance` calls, so the
     plant behaves like the testbed sampled by its DAQ. Copies are vectorized (``max_parallel`` is large).
 
     Parameters
@@ -45,18 +46,18 @@ class LinearPlant:
         self.inputs, self.outputs = tuple(inputs), tuple(outputs)
         self.input_limits = (np.tile([-np.inf, np.inf], (len(inputs), 1)) if input_limits is None
                              else np.asarray(input_limits, dtype=float))
-        self._sos = {}
+        self._channels = {}
         for o in range(sys.noutputs):
             for i in range(sys.ninputs):
-                sos = _channel_sos(sysd[o, i])
-                if sos is not None:
-                    self._sos[(o, i)] = sos
+                ch = _channel_sections(sysd[o, i])
+                if ch is not None:
+                    self._channels[(o, i)] = ch
         self._zi: dict[tuple[int, int], np.ndarray] = {}
         self.reset(1)
 
     def reset(self, n: int = 1) -> None:
         self.n = int(n)
-        self._zi = {key: np.zeros((sos.shape[0], self.n, 2)) for key, sos in self._sos.items()}
+        self._zi = {key: np.zeros((len(sec), self.n, 2)) for key, (_, sec) in self._channels.items()}
 
     def advance(self, current_a: np.ndarray, copies: Sequence[int] | None = None) -> np.ndarray:
         u = np.asarray(current_a, dtype=float)
@@ -64,30 +65,43 @@ class LinearPlant:
         if u.ndim != 3 or u.shape[0] != len(ids) or u.shape[2] != len(self.inputs):
             raise InputError(f"current must be (copies={len(ids)}, steps, inputs={len(self.inputs)}), got {u.shape}")
         y = np.zeros((len(ids), u.shape[1], len(self.outputs)))
-        for (o, i), sos in self._sos.items():
+        for (o, i), (d, sections) in self._channels.items():
             zi = self._zi[(o, i)]
-            out, zf = signal.sosfilt(sos, u[:, :, i], axis=1, zi=zi[:, ids, :])
-            zi[:, ids, :] = zf
-            y[:, :, o] += out
+            y[:, :, o] += d * u[:, :, i]
+            for s, sec in enumerate(sections):
+                out, zf = signal.sosfilt(sec[None, :], u[:, :, i], axis=1, zi=zi[s:s + 1, ids, :])
+                zi[s:s + 1, ids, :] = zf
+                y[:, :, o] += out
         return y
 
 
-def _channel_sos(siso: control.StateSpace) -> np.ndarray | None:
-    """Second-order sections of a discrete SISO system, or None if it is identically zero.
+def _channel_sections(siso: control.StateSpace) -> tuple[float, np.ndarray] | None:
+    """Parallel-form realization ``y = d u + sum_i section_i(u)`` of a discrete SISO system.
 
-    Poles are the eigenvalues of A and zeros those of the Rosenbrock pencil (``control``), not the roots of
-    expanded polynomials: with poles at 0.9999 (10 kHz sampling of a 3 Hz mode) the polynomial route of
-    ``scipy.signal.ss2zpk`` puts them outside the unit circle.
+    From the eigendecomposition of A: a complex pair of modes (residue r, pole lam) is the real section
+    ``(2 Re(r) z^-1 - 2 Re(r conj(lam)) z^-2) / (1 - 2 Re(lam) z^-1 + |lam|^2 z^-2)``, a real mode
+    ``r z^-1 / (1 - lam z^-1)``. No polynomial is ever expanded or factored: with poles at 0.9999 (10 kHz
+    sampling of a 3 Hz mode) polynomial routes lose the zeros' accuracy. Returns None for a zero system.
     """
     d = float(np.asarray(siso.D).ravel()[0])
     if siso.nstates == 0:
-        return None if d == 0 else np.array([[d, 0, 0, 1, 0, 0]])
-    poles = np.linalg.eigvals(siso.A)
-    zeros = np.asarray(siso.zeros())
-    zeros = zeros[np.isfinite(zeros)]
-    z0 = np.exp(0.05j)  # a point off every pole and zero near z = 1
-    h0 = complex((siso.C @ np.linalg.solve(z0 * np.eye(siso.nstates) - siso.A, siso.B) + siso.D).ravel()[0])
-    if h0 == 0:
+        return None if d == 0 else (d, np.zeros((0, 6)))
+    lam, V = np.linalg.eig(np.asarray(siso.A))
+    res = (np.asarray(siso.C) @ V).ravel() * np.linalg.solve(V, np.asarray(siso.B)).ravel()
+    rows, used = [], np.zeros(len(lam), dtype=bool)
+    scale = np.max(np.abs(res)) if len(res) else 0.0
+    for i in np.argsort(-lam.imag):
+        if used[i] or abs(res[i]) <= 1e-14 * scale:
+            used[i] = True
+            continue
+        used[i] = True
+        if lam[i].imag > 1e-12:
+            j = np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[i]))))
+            used[j] = True
+            r, l = res[i], lam[i]
+            rows.append([0.0, 2 * r.real, -2 * (r * np.conj(l)).real, 1.0, -2 * l.real, abs(l) ** 2])
+        else:
+            rows.append([0.0, res[i].real, 0.0, 1.0, -lam[i].real, 0.0])
+    if not rows and d == 0:
         return None
-    k = h0 * np.prod(z0 - poles) / np.prod(z0 - zeros)
-    return signal.zpk2sos(zeros, poles, float(np.real(k)))
+    return d, np.array(rows, dtype=float).reshape(-1, 6)

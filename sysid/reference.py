@@ -46,15 +46,21 @@ def displacement_from_acceleration(acc: np.ndarray, dt: float, highpass_hz: floa
     return np.fft.irfft(spec * gain.reshape(shape), n=pad, axis=0)[:n]
 
 
-def _ringing(t: np.ndarray, t0: float, freqs, zetas, amps, phases) -> np.ndarray:
-    """Sum of damped sinusoids starting at ``t0`` (a track-joint impact ringing the structure)."""
+def _impact(t: np.ndarray, t0: float, f_hz: float, zeta: float) -> np.ndarray:
+    """Displacement of one track-joint impact ringing a structural mode, unit peak acceleration.
+
+    ``x = e^(-zeta w tau) (1 - cos(w tau)) / w^2`` for ``tau = t - t0 >= 0``: it starts at rest and dies
+    out at rest, so no impact leaves a net velocity (the hand unit does not walk away from its track).
+    """
+    w = 2 * np.pi * f_hz
     tau = np.clip(t - t0, 0.0, None)
-    out = np.zeros_like(t)
-    on = t >= t0
-    for f, z, a, p in zip(freqs, zetas, amps, phases):
-        w = 2 * np.pi * f
-        out[on] += a * np.exp(-z * w * tau[on]) * np.sin(w * np.sqrt(1 - z * z) * tau[on] + p)
-    return out
+    return np.where(t >= t0, np.exp(-zeta * w * tau) * (1 - np.cos(w * tau)) / w**2, 0.0)
+
+
+def _second_difference(x: np.ndarray, dt: float) -> np.ndarray:
+    a = np.zeros_like(x)
+    a[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2
+    return a
 
 
 def oht_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float = 1000.0, axes: str = "xy",
@@ -101,26 +107,28 @@ def oht_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float = 1000
     joints = t[np.searchsorted(distance, marks[marks < distance[-1]])]
     out = []
     for axis in axes:
-        # the hand unit swings on its hoist belts (2-4 Hz) when the vehicle jerks it into motion
+        # the hand unit swings on its hoist belts (2-4 Hz) when the vehicle jerks it into motion:
+        # its displacement relative to the vehicle, -1 / (s^2 + 2 zeta w s + w^2) times the vehicle's
+        # acceleration (the vehicle's own travel is what a testbed cannot, and need not, reproduce)
         f_sw, z_sw = rng.uniform(2.2, 3.8), rng.uniform(0.04, 0.1)
-        sway = signal.lti([(2 * np.pi * f_sw) ** 2], [1, 2 * z_sw * 2 * np.pi * f_sw, (2 * np.pi * f_sw) ** 2])
-        _, resp, _ = signal.lsim(sway, a_vehicle, t)
-        a = resp * (1.0 if axis == "x" else rng.uniform(0.15, 0.3))
+        w_sw = 2 * np.pi * f_sw
+        _, x_sway, _ = signal.lsim(signal.lti([-1.0], [1, 2 * z_sw * w_sw, w_sw**2]), a_vehicle, t)
+        x = _highpass(x_sway, dt)
+        x *= (1.0 if axis == "x" else rng.uniform(0.3, 0.6)) / np.max(np.abs(_second_difference(x, dt)))
+        # levels relative to the sway's peak acceleration: joints ring the hand unit's structural modes
+        # harder (short, 12-30 Hz), running vibration is a broadband floor growing with speed
         for tj in joints:
-            n_modes = 3
-            a += _ringing(t, tj, rng.uniform(6.0, 28.0, n_modes), rng.uniform(0.03, 0.08, n_modes),
-                          rng.normal(0, 3.0, n_modes) * (1.0 if axis == "x" else 0.8),
-                          rng.uniform(0, 2 * np.pi, n_modes))
+            f_m, z_m = rng.uniform(12.0, 30.0), rng.uniform(0.03, 0.08)
+            x += rng.choice([-1.0, 1.0]) * rng.uniform(3.0, 6.0) * _impact(t, tj, f_m, z_m)
         sos = signal.butter(4, [3.0, 40.0], btype="bandpass", fs=fs_hz, output="sos")
         running = signal.sosfiltfilt(sos, rng.standard_normal(len(t))) * np.clip(speed / max(speed.max(), 1e-9), 0, 1)
-        a += 0.5 * running / np.std(running)
-        out.append(a)
-    acc = _highpass(np.column_stack(out), dt)
-    # what a testbed can play from rest: the displacement (Appendix D's design) tapered to rest over the
-    # first and last 0.25 s, and the acceleration its exact second difference (zero mean by construction)
-    x = displacement_from_acceleration(acc, dt)
+        x += displacement_from_acceleration(0.4 * running / np.std(running), dt)
+        out.append(x)
+    # Appendix D: the displacement high-passed at 1 Hz, then tapered to rest over the first and last
+    # 0.25 s; the acceleration is its exact second difference (zero mean, zero net velocity)
+    x = _highpass(np.column_stack(out), dt)
     x *= signal.windows.tukey(len(t), min(1.0, 0.5 / duration_s))[:, None]
     x *= (np.array([1.0, y_to_x])[:len(axes)] * hand_unit_peak_m / np.max(np.abs(x), axis=0))
-    acc = np.zeros_like(x)
-    acc[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2
+    x[:2] = x[-2:] = 0.0  # at rest at both ends: the second difference then sums to exactly zero
+    acc = _second_difference(x, dt)
     return t, acc

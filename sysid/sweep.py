@@ -106,7 +106,7 @@ def _blocks(cost: np.ndarray, n: int) -> list[np.ndarray]:
 
 def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", output: str = "hand_unit_pos_x",
           target_amplitude: float = 200e-6, pilot_current_a: float = 0.1, periods: int = 10,
-          settle_tol: float = 1e-3, min_settle_periods: int = 2, max_settle_s: float = 10.0,
+          settle_tol: float = 3e-3, min_settle_periods: int = 2, max_settle_s: float = 10.0,
           pilot_periods: float = 2.0, parallel: int | None = None, progress: bool = True) -> SweepResult:
     """Measure the frequency response ``output / input`` of ``plant`` on the grid ``f_hz``.
 

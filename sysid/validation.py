@@ -47,25 +47,30 @@ def peak_error(y: np.ndarray, ref: np.ndarray) -> float:
 def peak_lead(t: np.ndarray, model: np.ndarray, measured: np.ndarray) -> dict:
     """The model's phase lead on its largest peak, eqs 3.9-3.10.
 
-    Returns ``t1_s``, ``t2_s``, ``t3_s``, ``omega_rad_s`` and ``lead_deg`` (positive: the model peaks
-    first, as the thesis' models do against the friction-lagged testbed).
+    ``t2`` is the model's largest extremum that has an opposite extremum before it (``t1``) and a
+    measured extremum of the same sign within half a period (``t3``). Returns ``t1_s``, ``t2_s``,
+    ``t3_s``, ``omega_rad_s`` and ``lead_deg`` (positive: the model peaks first, as the thesis' models do
+    against the friction-lagged testbed).
     """
-    sign = 1.0 if model.max() >= -model.min() else -1.0
-    i2 = int(np.argmax(sign * model))
-    opposite, _ = signal.find_peaks(-sign * model[:i2])
-    if len(opposite) == 0:
-        raise ValueError("model response has no opposite peak before its largest one")
-    i1 = int(opposite[-1])
-    omega = np.pi / (t[i2] - t[i1])
-    same, _ = signal.find_peaks(sign * measured)
-    half = (i2 - i1)
-    near = same[np.abs(same - i2) <= half] if len(same) else same
-    if len(near) == 0:
-        raise ValueError("measured response has no peak within half a period of the model's largest peak")
-    i3 = int(near[np.argmin(np.abs(near - i2))])
-    lead = omega * (t[i3] - t[i2])
-    return {"t1_s": float(t[i1]), "t2_s": float(t[i2]), "t3_s": float(t[i3]), "omega_rad_s": float(omega),
-            "lead_deg": float(np.degrees(lead))}
+    maxima, _ = signal.find_peaks(model)
+    minima, _ = signal.find_peaks(-model)
+    ext = np.sort(np.concatenate([maxima, minima]))
+    is_max = np.isin(ext, maxima)
+    meas = {True: signal.find_peaks(measured)[0], False: signal.find_peaks(-measured)[0]}
+    for j in np.argsort(-np.abs(model[ext])):
+        i2, sign = int(ext[j]), bool(is_max[j])
+        before = ext[:j][is_max[:j] != sign]
+        if len(before) == 0:
+            continue
+        i1 = int(before[-1])
+        near = meas[sign][np.abs(meas[sign] - i2) <= (i2 - i1)]
+        if len(near) == 0:
+            continue
+        i3 = int(near[np.argmin(np.abs(near - i2))])
+        omega = np.pi / (t[i2] - t[i1])
+        return {"t1_s": float(t[i1]), "t2_s": float(t[i2]), "t3_s": float(t[i3]), "omega_rad_s": float(omega),
+                "lead_deg": float(np.degrees(omega * (t[i3] - t[i2])))}
+    raise ValueError("no model peak with an opposite peak before it and a measured peak near it")
 
 
 @dataclass

@@ -30,3 +30,31 @@ def test_compare_writes_json_and_bode(tmp_path):
     td = report["time_domain"]
     assert td["small_amplitude"]["nrmse"] < 0.05  # linear regime: twin and lumped model agree
     assert set(td) == {"small_amplitude", "large_amplitude", "large_amplitude_friction"}
+
+
+def test_sweep_writes_the_contract_files(tmp_path):
+    r = _cli("sweep", "hand_unit_x", "--fmin", "2", "--fmax", "12", "--df", "0.5", "--quiet", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    lines = (tmp_path / "frf.csv").read_text().splitlines()
+    assert lines[0] == "f_hz,mag,phase_deg" and len(lines) == 22
+    fit = json.loads((tmp_path / "fit.json").read_text())
+    for key in ("num", "den", "poles_hz", "zeros_hz", "phase_lag_deg"):
+        assert key in fit
+    assert len(fit["den"]) == 5 and fit["den"][0] == 1.0  # eq 3.2: two pole pairs, monic
+    assert (tmp_path / "bode.png").stat().st_size > 10000 and (tmp_path / "validation.png").exists()
+
+
+def test_reference_command_writes_the_contract_csv(tmp_path):
+    r = _cli("reference", "--seed", "3", "--duration", "2", "--axes", "x", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "reference_acc.csv").read_text().splitlines()[0] == "time_s,acc_x_mps2"
+
+
+def test_bad_sweep_input_exits_2_before_writing(tmp_path):
+    out = tmp_path / "never"
+    for args, needle in ((["foup_x", "--fmax", "6000"], "Nyquist"), (["foup_x", "--fmin", "5", "--fmax", "1"], "empty"),
+                         (["foup_x", "--amplitude-um", "0"], "amplitude"), (["hand_unit_x", "--axis", "y"], "axis y"),
+                         (["foup_x", "--df", "0"], "df")):
+        r = _cli("sweep", *args, "--out", str(out))
+        assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert not out.exists()

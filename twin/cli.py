@@ -84,6 +84,45 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_ilc(args) -> int:
+    from sysid.csvio import current_csv_text
+    from twin import learn_disturbance as ld
+    from twin.io import run_dir, save_figure, write_atomic, write_json
+    from twin.scenes import scene_name
+
+    setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations)
+    name = scene_name(args.scene)
+    out = run_dir(args.out, f"ilc-{name}")
+    run = ld.run_ilc(setup, progress=not args.quiet)
+    report = {**ld.ilc_report(run, name), "reference_csv": str(args.reference_acc)}
+    write_atomic(out / "current.csv", current_csv_text(setup.t, run["result"].current_a))
+    save_figure(ld.ilc_figure(run, f"{name}: {args.method} ILC"), out / "ilc.png")
+    write_json(out / "ilc.json", report)
+    err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
+    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} over {report['iterations']} "
+          f"iterations (last: open-loop check)")
+    for a, m in report["open_loop_replay"].items():
+        foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
+        print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
+              f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{foup}, current peak {m['current_peak_a']:.2f} A")
+    print(f"  wrote {out}")
+    return 0
+
+
+def cmd_reference(args) -> int:
+    from sysid.csvio import reference_csv_text
+    from sysid.reference import oht_reference
+    from twin.io import run_dir, write_atomic
+
+    t, acc = oht_reference(args.seed, duration_s=args.duration, fs_hz=args.fs, axes=args.axes,
+                           hand_unit_peak_m=args.hand_unit_peak_um * 1e-6)
+    out = run_dir(args.out, f"reference-{args.seed}")
+    path = write_atomic(out / "reference_acc.csv", reference_csv_text(t, acc))
+    print(f"OHT reference seed {args.seed}: {len(t)} samples at {args.fs:g} Hz, peaks "
+          f"{', '.join(f'{v:.2f}' for v in abs(acc).max(axis=0))} m/s^2 ({args.axes}); wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
     sub = p.add_subparsers(dest="command", required=True)
@@ -107,6 +146,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/sweep-<scene>-<axis>-<timestamp>/)")
     s.set_defaults(func=cmd_sweep)
+    s = sub.add_parser("ilc", help="learn the disturbance current for a reference acceleration: current.csv, ilc.json")
+    s.add_argument("scene", help="scene file or short name")
+    s.add_argument("--reference-acc", required=True, help="CSV time_s,acc_x_mps2[,acc_y_mps2]")
+    s.add_argument("--method", default="acceleration", help="acceleration (section 3.3) or displacement (App. D)")
+    s.add_argument("--iterations", type=int, help="learning iterations (default 6 acceleration, 3 displacement)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--out", help="output folder (default runs/ilc-<scene>-<timestamp>/)")
+    s.set_defaults(func=cmd_ilc)
+    s = sub.add_parser("reference", help="seeded synthetic OHT hand-unit acceleration: reference_acc.csv")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--duration", type=float, default=4.0, help="length [s]")
+    s.add_argument("--fs", type=float, default=1000.0, help="sample rate [Hz]")
+    s.add_argument("--axes", default="xy", help="x or xy")
+    s.add_argument("--hand-unit-peak-um", type=float, default=800.0, help="X displacement peak it implies [um]")
+    s.add_argument("--out", help="output folder (default runs/reference-<seed>-<timestamp>/)")
+    s.set_defaults(func=cmd_reference)
     return p
 
 

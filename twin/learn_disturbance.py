@@ -161,3 +161,36 @@ def ilc_report(run: dict, scene: str) -> dict:
         rep["rms_error_mps2"] = [float(np.sqrt(np.mean((run["open_loop"]["acc"] - run["reference"]) ** 2)))]
         rep["convergence"] = run["convergence"]
     return rep
+
+
+def ilc_figure(run: dict, title: str):
+    """Reference vs the replayed open-loop acceleration per axis, and the error per iteration."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    res: ILCResult = run["result"]
+    axes, t = run["axes"], run["t"]
+    fig, rows = plt.subplots(len(axes) + 1, 1, figsize=(9, 2.6 * (len(axes) + 1)))
+    for ax, (i, a) in zip(rows, enumerate(axes)):
+        m = run["metrics"][a]
+        ax.plot(t, run["reference"][:, i], "k-", lw=1.0, label="reference")
+        ax.plot(t, run["open_loop"]["acc"][:, i], "r-", lw=0.8, alpha=0.85, label="twin, learnt current, open loop")
+        ax.set_ylabel(f"a_HU,{a} [m/s^2]")
+        ax.set_title(f"{a}: NRMSE (1-30 Hz) {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
+                     f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um", fontsize=9)
+        ax.grid(True, alpha=0.3)
+    rows[0].legend(loc="upper right", fontsize=8)
+    rows[len(axes) - 1].set_xlabel("time [s]")
+    err = res.rms_error
+    unit = "m/s^2" if run["method"] == "acceleration" else "m"
+    rows[-1].semilogy(range(len(err) - 1), err[:-1], "bo-", label="iteration")
+    rows[-1].semilogy([len(err) - 1], [err[-1]], "rs", label="open-loop check")
+    rows[-1].set_xlabel("iteration")
+    rows[-1].set_ylabel(f"RMS error [{unit}]")
+    rows[-1].legend(fontsize=8)
+    rows[-1].grid(True, which="both", alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig

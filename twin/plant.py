@@ -190,14 +190,13 @@ class TwinPlant:
 
     def _measure(self, y: np.ndarray, ids: np.ndarray) -> np.ndarray:
         """Quantize encoders, add accelerometer noise, delay by one sample (per copy)."""
-        if self._last is None:
-            self._last = np.zeros((self.n, len(self.outputs)))
-            self._last[:] = y[:, 0] if y.shape[1] else 0.0
         y = y.copy()
         y[:, :, self._encoder] = np.round(y[:, :, self._encoder] / ENCODER_RESOLUTION_M) * ENCODER_RESOLUTION_M
         if self._accel.any():
             y[:, :, self._accel] += ACCELEROMETER_NOISE_MPS2 * self._rng.standard_normal(
                 (y.shape[0], y.shape[1], int(self._accel.sum())))
+        if self._last is None:  # the delay line starts full of the first reading
+            self._last = np.repeat(y[:1, 0], self.n, axis=0) if len(ids) < self.n else y[:, 0].copy()
         out = np.concatenate([self._last[ids][:, None, :], y[:, :-1]], axis=1)
         self._last[ids] = y[:, -1]
         return out

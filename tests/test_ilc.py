@@ -1,0 +1,147 @@
+"""Iterative learning control: convergence theory, learning on a linear plant, and the twin replay check."""
+import json
+import subprocess
+import sys
+
+import control
+import mujoco
+import numpy as np
+import pytest
+from scipy import signal
+
+from conftest import ROOT, SCENE_FILES
+from controllers.discrete import DiscreteFilter
+from controllers.thesis_models import THESIS_TFS
+from sysid.csvio import reference_csv_text
+from sysid.ilc import acceleration_ilc, convergence
+from sysid.linear_plant import LinearPlant
+from sysid.reference import oht_reference
+from twin.learn_disturbance import D1_SI, prepare_ilc, run_ilc
+
+
+def test_convergence_boundary_of_a_double_integrator_loop():
+    # CG = -k / w^2: |1 + CG| < 1 exactly when w^2 > k / 2
+    k = 5000.0
+    f = np.linspace(1, 100, 20000)
+    conv = convergence(f, -k / (2 * np.pi * f) ** 2)
+    assert conv["critical_rad_s"] == pytest.approx(np.sqrt(k / 2), rel=1e-4)
+
+
+def test_d1_with_eq_3_8_enters_the_unit_circle_near_the_thesis_216_rad_s():
+    """Appendix D: 216 rad/s. With D.1 in A/um and eq 3.8 read as m per A (um/A times 1e-6), the crossing
+    is at 208 rad/s; the 4 % gap is the thesis' plot reading / its own model variant."""
+    f = np.geomspace(1, 200, 20000)
+    cg = control.frequency_response(D1_SI, 2 * np.pi * f).complex.ravel() * THESIS_TFS["3.8"].response(f)
+    assert convergence(f, cg)["critical_rad_s"] == pytest.approx(216.0, rel=0.05)
+
+
+def test_discrete_filters_keep_dc_gain_and_map_poles_by_exp_st():
+    dt = 1e-4
+    lp = control.tf([50.0], [1.0, 50.0])
+    for method in ("tustin", "zoh"):
+        flt = DiscreteFilter(lp, dt, method)
+        y = [flt.step(1.0) for _ in range(4000)]
+        assert y[-1] == pytest.approx(1.0, rel=1e-6)
+    zoh = DiscreteFilter(lp, dt, "zoh")
+    assert np.linalg.eigvals(zoh.A)[0] == pytest.approx(np.exp(-50.0 * dt), rel=1e-12)
+
+
+def _acc_plant():
+    # eq 3.14 (current -> hand-unit acceleration, thesis units) as the plant
+    return LinearPlant(THESIS_TFS["3.14"].tf, 1e-3, ["disturbance_x"], ["hand_unit_acc_x"])
+
+
+@pytest.mark.parametrize("gain_error,feedback", [(1.0, 0.0), (1.3, 0.0), (1.0, 0.002)])
+def test_acceleration_ilc_error_falls_on_a_linear_plant(gain_error, feedback):
+    t, acc = oht_reference(5, duration_s=3.0, axes="x")
+    plant = _acc_plant()
+    tf = THESIS_TFS["3.14"]
+
+    def model(f):  # a model off by a gain and a 5 degree phase
+        return (gain_error * tf.response(f) * np.exp(-1j * np.radians(5.0)))[:, None, None]
+
+    res = acceleration_ilc(plant, acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"], model_frf=model,
+                           iterations=5, feedback_gain=feedback, progress=False)
+    err = np.array(res.rms_error)
+    # what is left is the reference's content above Q's 150 Hz band (sharp impact onsets at 1 kHz)
+    sos = signal.butter(4, 150.0, fs=1000.0, output="sos")
+    beyond = np.std(acc[:, 0] - signal.sosfiltfilt(sos, acc[:, 0]))
+    assert err[-1] < 1.2 * beyond and err[-1] < 0.1 * np.std(acc)
+    assert np.all(np.diff(err[:3]) < 0)  # error recorded and decreasing while it learns
+    if feedback == 0:  # every iteration is open loop: the written profile is the best one seen
+        assert err[-1] <= err[:-1].min() * 1.0001
+
+
+def _replay_independently(scene_file, current_csv, reference_csv):
+    """What a user does: play current.csv on the plain scene (control VCAs at 0), read hand_unit_acc."""
+    cur = np.loadtxt(current_csv, delimiter=",", skiprows=1, ndmin=2)
+    ref = np.loadtxt(reference_csv, delimiter=",", skiprows=1, ndmin=2)
+    model = mujoco.MjModel.from_xml_path(str(scene_file))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    axes = "xy"[:cur.shape[1] - 1]
+    acts = [model.actuator(f"disturbance_{a}").id for a in axes]
+    adr = model.sensor_adr[model.sensor("hand_unit_acc").id]
+    mujoco.mj_forward(model, data)
+    rest = data.sensordata[adr:adr + 2].copy()
+    out = np.empty((len(cur), len(axes)))
+    for k in range(len(cur)):
+        data.ctrl[acts] = cur[k, 1:]
+        mujoco.mj_step(model, data)
+        out[k] = data.sensordata[adr:adr + len(axes)] - rest[:len(axes)]
+    t = cur[:, 0]
+    ref_on_t = np.column_stack([np.interp(t, ref[:, 0] - ref[0, 0], ref[:, 1 + i]) for i in range(len(axes))])
+    return t, out, ref_on_t
+
+
+def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path):
+    """Issue 3: NRMSE <= 0.3 in 1-30 Hz and the largest peak within 15 %, checked without our code."""
+    t, acc = oht_reference(20261213, duration_s=3.0)  # a seed no development run used
+    ref_csv = tmp_path / "reference.csv"
+    ref_csv.write_text(reference_csv_text(t, acc))
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "twin.cli", "ilc", "foup_xy", "--reference-acc", str(ref_csv), "--out", str(out),
+           "--quiet"]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / "ilc.json").read_text())
+    assert len(report["rms_error_mps2"]) == report["iterations"] + 1
+    t_cur, y, ref = _replay_independently(SCENE_FILES["foup_xy"], out / "current.csv", ref_csv)
+    dt = t_cur[1] - t_cur[0]
+    sos = signal.butter(4, [1.0, 30.0], btype="bandpass", fs=1.0 / dt, output="sos")
+    for i in range(2):
+        yb, rb = signal.sosfiltfilt(sos, y[:, i]), signal.sosfiltfilt(sos, ref[:, i])
+        nrmse = np.sqrt(np.mean((yb - rb) ** 2)) / np.sqrt(np.mean(rb**2))
+        assert nrmse <= 0.3
+        assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= 0.15
+    # the hand unit moves as the thesis' open-loop runs do (~800 um); the twin's FOUP sees far less than
+    # the thesis' 4-6 m/s^2 (README, "Known gaps")
+    hu = report["open_loop_replay"]["x"]["hand_unit_peak_m"]
+    assert 500e-6 < hu < 1100e-6
+
+
+def test_displacement_ilc_reduces_the_displacement_error_and_reports_the_critical_frequency(tmp_path):
+    t, acc = oht_reference(2, duration_s=2.0, axes="x")
+    p = tmp_path / "ref.csv"
+    p.write_text(reference_csv_text(t, acc))
+    run = run_ilc(prepare_ilc("hand_unit_x", p, method="displacement", iterations=3), progress=False)
+    err = run["result"].rms_error
+    assert err[1] < err[0] and err[2] < err[1]  # eq D.4: shrinks below the critical frequency
+    conv = run["convergence"]
+    assert 20.0 < conv["critical_rad_s"] < 300.0
+    assert conv["thesis_eq_3_8_critical_rad_s"] == pytest.approx(216.0, rel=0.05)
+
+
+def test_ilc_cli_refuses_bad_input(tmp_path):
+    t, acc = oht_reference(0, duration_s=2.0)
+    p = tmp_path / "ref_xy.csv"
+    p.write_text(reference_csv_text(t, acc))
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,acc_q\n0,1\n")
+    for args, needle in ((["hand_unit_x", "--reference-acc", str(p)], "disturbance_y"),
+                         (["foup_x", "--reference-acc", str(bad)], "header"),
+                         (["foup_x", "--reference-acc", str(p), "--method", "magic"], "method")):
+        proc = subprocess.run([sys.executable, "-m", "twin.cli", "ilc", *args, "--out", str(tmp_path / "o")],
+                              cwd=ROOT, capture_output=True, text=True)
+        assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+        assert not (tmp_path / "o").exists()

@@ -1,0 +1,101 @@
+"""OHT reference generator and the contract's CSV files."""
+import numpy as np
+import pytest
+
+from sysid.csvio import (current_csv_text, read_current_csv, read_reference_csv, reference_csv_text, resample)
+from sysid.plant import InputError
+from sysid.reference import displacement_from_acceleration, oht_reference
+
+
+def test_same_seed_same_profile_and_different_seeds_differ():
+    t1, a1 = oht_reference(3)
+    t2, a2 = oht_reference(3)
+    _, a3 = oht_reference(4)
+    np.testing.assert_array_equal(a1, a2)
+    assert not np.allclose(a1, a3)
+    assert a1.shape == (4000, 2) and t1[1] - t1[0] == pytest.approx(1e-3)
+
+
+def test_reference_is_testbed_playable_and_scaled_to_the_thesis_hand_unit_peak():
+    t, a = oht_reference(11, duration_s=5.0)
+    dt = t[1] - t[0]
+    # exact second difference of a displacement that starts and ends at rest: zero mean, zero net velocity
+    assert np.all(np.abs(a.mean(axis=0)) < 1e-9 * np.abs(a).max())
+    v = np.cumsum(a, axis=0) * dt
+    x = np.cumsum(v, axis=0) * dt
+    assert np.all(np.abs(v[-1]) < 1e-9) and np.all(np.abs(x[-1]) < 1e-9 * np.abs(x).max())
+    # X displacement peak 800 um (the thesis' open-loop hand unit), Y 0.6 of it
+    np.testing.assert_allclose(np.abs(x).max(axis=0), [800e-6, 480e-6], rtol=0.01)
+    # quiet before the vehicle starts (~0.3 s), broadband after: track-joint impacts up to 30 Hz
+    assert np.abs(a[t < 0.05]).max() < 0.05 * np.abs(a).max()
+    spec = np.abs(np.fft.rfft(a[:, 0]))
+    f = np.fft.rfftfreq(len(a), dt)
+    assert spec[(f > 10) & (f < 30)].sum() > 0.2 * spec[f < 30].sum()
+    assert spec[f < 0.5].sum() < 0.02 * spec.sum()  # high-passed
+
+
+def test_displacement_of_a_sine_acceleration_is_minus_a_over_omega_squared():
+    dt = 1e-3
+    t = np.arange(0, 8.0, dt)
+    w = 2 * np.pi * 5.0
+    a = np.sin(w * t)
+    x = displacement_from_acceleration(a, dt)
+    mid = slice(2000, 6000)
+    np.testing.assert_allclose(x[mid], -a[mid] / w**2, atol=0.01 / w**2)
+
+
+def test_csv_round_trip_and_resampling(tmp_path):
+    t, a = oht_reference(0, duration_s=2.0)
+    p = tmp_path / "ref.csv"
+    p.write_text(reference_csv_text(t, a))
+    t2, a2, axes = read_reference_csv(p)
+    assert axes == "xy"
+    np.testing.assert_allclose(a2, a, rtol=1e-8, atol=1e-12)
+    grid, a10 = resample(t2, a2, 1e-4)
+    assert grid[1] == pytest.approx(1e-4) and grid[-1] == pytest.approx(t[-1])
+    np.testing.assert_allclose(a10[::10], a2, atol=1e-12)
+    q = tmp_path / "cur.csv"
+    q.write_text(current_csv_text(t, a[:, :1]))
+    _, c, axes = read_current_csv(q)
+    assert axes == "x" and c.shape == (len(t), 1)
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    return p
+
+
+def _good_rows(n=2000, dt=1e-3):
+    return "\n".join(f"{k * dt:.6f},{np.sin(k * dt * 20):.6f}" for k in range(n))
+
+
+@pytest.mark.parametrize("text,needle", [
+    ("time_s,acc_z_mps2\n" + _good_rows(), "header"),
+    ("time_s\n" + "\n".join(str(k * 1e-3) for k in range(2000)), "header"),
+    ("time_s,acc_x_mps2\n" + _good_rows().replace("0.050000,", "0.050000,abc,", 1), "values"),
+    ("time_s,acc_x_mps2\n" + _good_rows().replace("0.050000,", "0.050000,1e", 1), "not numeric"),
+    ("time_s,acc_x_mps2\n" + _good_rows(10), "samples"),
+    ("time_s,acc_x_mps2\n" + _good_rows(500), "lasts"),
+    ("", "empty"),
+])
+def test_malformed_reference_csv_is_refused_with_one_line(tmp_path, text, needle):
+    p = _write(tmp_path, text)
+    with pytest.raises(InputError) as err:
+        read_reference_csv(p)
+    msg = str(err.value)
+    assert "\n" not in msg and str(p) in msg and needle in msg
+
+
+def test_non_finite_non_uniform_and_decreasing_time_are_refused(tmp_path):
+    rows = _good_rows().splitlines()
+    nan = rows.copy()
+    nan[100] = "0.100000,nan"
+    non_uniform = rows.copy()
+    non_uniform[100] = "0.100400,0.5"
+    backwards = rows.copy()
+    backwards[100] = "0.098000,0.5"
+    for body, needle in ((nan, "not finite"), (non_uniform, "not uniform"), (backwards, "increasing")):
+        p = _write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(body))
+        with pytest.raises(InputError, match=needle):
+            read_reference_csv(p)

@@ -1,0 +1,119 @@
+"""Lock-in sweep and TF fit: exact on analytic signals, recover the thesis TFs and the twin's linearization."""
+import numpy as np
+import pytest
+
+from controllers.thesis_models import THESIS_TFS
+from sysid.fit import fit_transfer_function, phase_lag_deg
+from sysid.linear_plant import LinearPlant
+from sysid.lockin import lockin
+from sysid.plant import InputError
+from sysid.sweep import check_grid, frequency_grid, sweep
+from sysid.validation import peak_lead
+from twin.identify import prepare_sweep, identify
+
+
+def test_lockin_recovers_amplitude_and_phase_over_a_non_integer_window():
+    # y = 3 sin(theta + 0.7) + offset; 10.37 periods (not a whole number), 997 samples per period
+    theta = 2 * np.pi * np.arange(10340) / 997.0
+    y = 3.0 * np.sin(theta + 0.7) + 0.25
+    z = lockin(y, theta)
+    assert abs(z) == pytest.approx(3.0, rel=1e-12)
+    assert np.angle(z) == pytest.approx(0.7, abs=1e-12)
+
+
+def test_lockin_over_whole_periods_is_eqs_3_3_and_3_4():
+    theta = 2 * np.pi * np.arange(10 * 400) / 400.0
+    y = 2.0 * np.sin(theta - 1.1)
+    z = lockin(y, theta)
+    # eq 3.3: (1/10T) int x sin = |x| cos(phi) / 2 ; eq 3.4: (1/10T) int x cos = |x| sin(phi) / 2
+    assert np.mean(y * np.sin(theta)) == pytest.approx(z.real / 2, abs=1e-12)
+    assert np.mean(y * np.cos(theta)) == pytest.approx(z.imag / 2, abs=1e-12)
+
+
+@pytest.mark.parametrize("eq,fmax,structure", [("3.8", 25.0, "3.2"), ("3.12", 15.0, "3.11"), ("3.13", 15.0, "3.11")])
+def test_sweep_and_fit_recover_the_thesis_tf_coefficients_within_1_percent(eq, fmax, structure):
+    """The thesis' own TF as the plant (gain in its units): every printed coefficient comes back."""
+    tf = THESIS_TFS[eq]
+    plant = LinearPlant(tf.tf, 1e-4, ["disturbance_x"], ["hand_unit_pos_x"])
+    f = frequency_grid(0.2, fmax, 0.1)
+    res = sweep(plant, f, target_amplitude=1.0, pilot_current_a=1.0, settle_tol=1e-3, progress=False)
+    # eqs 3.5-3.7: the current adapts so the output stays near the target amplitude; next to a sharp dip
+    # (5.7 Hz in eq 3.12, zeta = 0.018) the gain changes a lot in one 0.1 Hz step, as eq 3.7 assumes it won't
+    amp = res.output_amplitude
+    assert np.mean(np.abs(amp - 1.0) < 0.25) > 0.9 and np.all((amp > 0.4) & (amp < 2.5))
+    fit = fit_transfer_function(f, res.response, structure)
+    num = np.roots(tf.num)
+    den = np.roots(tf.den)
+
+    def factors(roots):
+        pairs = sorted([r for r in roots if r.imag > 0], key=lambda r: abs(r))
+        return [np.array([1.0, -2 * r.real, abs(r) ** 2]) for r in pairs]
+
+    want = sorted(factors(num), key=lambda q: q[2]) + sorted(factors(den), key=lambda q: q[2])
+    got = sorted(fit.zero_factors, key=lambda q: q[2]) + sorted(fit.pole_factors, key=lambda q: q[2])
+    for q_got, q_want in zip(got, want):
+        np.testing.assert_allclose(q_got, q_want, rtol=0.01)
+    assert fit.gain == pytest.approx(tf.num[0], rel=0.01)
+
+
+@pytest.mark.parametrize("scene,axis,df", [("hand_unit_x", "x", 0.1), ("foup_x", "x", 0.2), ("foup_xy", "y", 0.2)])
+def test_sweep_on_the_twin_recovers_its_linearization_features_within_2_percent(scene, axis, df):
+    """Friction off, 200 um: resonances and anti-resonances of the fit vs the twin's mjd_transitionFD.
+
+    Run at a 2e-4 s physics step to keep the suite short; the linearization is taken at the same step.
+    """
+    setup = prepare_sweep(scene, axis=axis, timestep=2e-4,
+                          grid=(0.2, 25.0 if scene == "hand_unit_x" else 15.0, df))
+    ident = identify(setup, progress=False)
+    feats = ident["features"]
+    assert len(feats["linearization"]["resonances_hz"]) >= 2
+    for err in feats["resonance_rel_error"] + feats["antiresonance_rel_error"]:
+        assert err < 0.02
+    assert abs(ident["phase"]["phase_lag_deg"]) < 1.5  # no friction: no extra lag
+    val = ident["validation"]
+    assert val.nrmse < 0.1 and abs(val.lead["lead_deg"]) < 3.0
+
+
+def test_friction_on_shows_as_a_phase_lag_against_the_fit():
+    setup = prepare_sweep("hand_unit_x", grid=(1.0, 12.0, 0.5), friction=True)
+    ident = identify(setup, progress=False)
+    assert ident["phase"]["phase_lag_deg"] > 2.0
+    # and the fitted model leads the frictional twin in time (eqs 3.9-3.10)
+    assert ident["validation"].lead["lead_deg"] > 0.0
+
+
+def test_peak_lead_of_a_shifted_sine_is_its_phase_shift():
+    dt = 1e-4
+    t = np.arange(0, 1.0, dt)
+    w = 2 * np.pi * 9.0
+    window = np.exp(-((t - 0.5) / 0.4) ** 2)  # slow envelope: extrema sit half a period apart
+    model = window * np.sin(w * t)
+    measured = window * np.sin(w * t - np.radians(15.0))
+    lead = peak_lead(t, model, measured)
+    assert lead["omega_rad_s"] == pytest.approx(w, rel=0.02)
+    assert lead["lead_deg"] == pytest.approx(15.0, abs=1.0)
+
+
+def test_phase_lag_of_a_delayed_measurement():
+    f = np.linspace(1, 20, 50)
+    tf = THESIS_TFS["3.8"]
+    fit = fit_transfer_function(f, tf.response(f), "3.2")
+    lag = phase_lag_deg(f, tf.response(f) * np.exp(-1j * np.radians(8.0)), fit)
+    assert lag["phase_lag_deg"] == pytest.approx(8.0, abs=0.05)
+
+
+@pytest.mark.parametrize("grid,msg", [((0.2, 6000.0, 0.1), "Nyquist"), ((0.2, 0.1, 0.1), "empty"),
+                                      ((0.0, 5.0, 0.1), "positive"), ((0.2, 5.0, -0.1), "positive")])
+def test_bad_grids_are_refused_before_any_simulation(grid, msg):
+    with pytest.raises(InputError, match=msg):
+        check_grid(frequency_grid(*grid), 1e-4)
+
+
+def test_bad_amplitude_and_unsorted_grid_are_refused():
+    plant = LinearPlant(THESIS_TFS["3.8"].tf, 1e-4, ["disturbance_x"], ["hand_unit_pos_x"])
+    with pytest.raises(InputError, match="amplitude"):
+        sweep(plant, [1.0, 2.0], target_amplitude=0.0, progress=False)
+    with pytest.raises(InputError, match="increasing"):
+        sweep(plant, [2.0, 1.0], progress=False)
+    with pytest.raises(InputError, match="amplitude"):
+        prepare_sweep("hand_unit_x", target_amplitude_m=-1e-6)
