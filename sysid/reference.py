@@ -1,9 +1,9 @@
 """Synthetic OHT hand-unit acceleration references, and the displacement a testbed can reproduce.
 
 The fab's recording (thesis Figure 3-10) is proprietary. :func:`oht_reference` builds a seeded stand-in
-with what that recording shows: quiet until the vehicle starts to speed up, a first large peak near
-0.3 s as the hoisted hand unit is jerked into motion and swings on its belts, track-joint impacts that
-ring the hand unit's structural modes, and broadband running vibration growing with speed. As Appendix D
+with what that recording shows: a gradual start as the vehicle speeds up, a first peak near 0.3 s as the
+hoisted hand unit is jerked into motion and swings on its belts, track-joint impacts that ring the hand
+unit's structural modes, and broadband running vibration growing with speed. As Appendix D
 explains, a testbed shakes the hand unit in place, so the profile is high-passed at 1 Hz (the vehicle's
 net travel removed); its displacement is then tapered to rest over the first and last 0.25 s, so that
 the acceleration is the exact second difference of a displacement a testbed can play from rest and end
@@ -105,6 +105,8 @@ def oht_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float = 1000
     distance = np.cumsum(speed) * dt
     marks = np.cumsum(rng.uniform(0.25, 0.45, 64)) - 0.2  # joint positions along the track [m]
     joints = t[np.searchsorted(distance, marks[marks < distance[-1]])]
+    # the jerk at the end of the start-up ramp rings the structure too: the first peak, near 0.3 s
+    joints = np.concatenate([[t_start], joints[joints > t_start + 0.05]])
     out = []
     for axis in axes:
         # the hand unit swings on its hoist belts (2-4 Hz) when the vehicle jerks it into motion:

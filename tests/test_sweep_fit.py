@@ -117,3 +117,5 @@ def test_bad_amplitude_and_unsorted_grid_are_refused():
         sweep(plant, [2.0, 1.0], progress=False)
     with pytest.raises(InputError, match="amplitude"):
         prepare_sweep("hand_unit_x", target_amplitude_m=-1e-6)
+    with pytest.raises(InputError, match="friction"):
+        prepare_sweep("hand_unit_x", friction=True, timestep=2e-4)

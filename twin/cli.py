@@ -141,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--df", type=float, help="frequency step [Hz] (default 0.1)")
     s.add_argument("--amplitude-um", type=float, default=200.0, help="hand-unit amplitude to hold [um] (200)")
     s.add_argument("--friction", action="store_true", help="bearing friction on (the testbed as measured)")
-    s.add_argument("--timestep", type=float, help="physics step for the sweep [s] (default: the scene's)")
+    s.add_argument("--timestep", type=float, help="physics step for the sweep [s] (default: the scene's; 2e-4 halves the time, friction off only)")
     s.add_argument("--seed", type=int, default=0, help="seed of the validation excitation")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/sweep-<scene>-<axis>-<timestamp>/)")

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import control
 import mujoco
 import numpy as np
-from scipy import signal
 
 from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import SCENE_TF, THESIS_TFS

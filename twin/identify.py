@@ -73,7 +73,8 @@ def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | 
     friction : bool
         Bearing friction on (the testbed as measured); off, the twin is linear at small amplitude.
     timestep : float, optional
-        Physics step for the sweep [s]; default the scene's own (1e-4 s).
+        Physics step for the sweep [s]; default the scene's own (1e-4 s). 2e-4 s halves the time and moves
+        the frictionless twin's features by < 0.01 %; refused with friction (stick-slip depends on the step).
     target_amplitude_m : float
         Hand-unit amplitude the sweep current adapts to [m].
     """
@@ -81,6 +82,10 @@ def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | 
     if timestep is not None:
         if not (np.isfinite(timestep) and 0 < timestep <= 1e-3):
             raise InputError(f"timestep = {timestep} s must be in (0, 1e-3]")
+        if friction and timestep != model.opt.timestep:
+            # measured: at 2e-4 s the Bode lag holds but the stick-slip in time does not (lead 2 vs 11 deg)
+            raise InputError(f"timestep = {timestep} s with friction: the bearing's Coulomb constraint depends "
+                             f"on the step; sweep with friction at the scene's {model.opt.timestep:g} s")
         model.opt.timestep = timestep
     act, sen = axis_names(model, axis)
     if not (np.isfinite(target_amplitude_m) and target_amplitude_m > 0):

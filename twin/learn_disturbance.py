@@ -40,6 +40,11 @@ class ILCSetup:
     iterations: int
 
 
+def driven_axes(model: mujoco.MjModel) -> str:
+    """``"xy"`` if the scene has a Y actuation VCA, else ``"x"``."""
+    return "xy" if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "disturbance_y") >= 0 else "x"
+
+
 def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration",
                 iterations: int | None = None) -> ILCSetup:
     """Check the scene, the reference CSV and the method before any simulation."""

@@ -5,7 +5,6 @@ candidate into a compiled ``MjModel``).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
