@@ -189,11 +189,10 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
             y = plant.advance(u, copies=active if len(active) < len(blocks) else None)[:, :, i_out]
             for row, j in enumerate(active):
                 b = blocks[j]
-                if b.phase in ("pilot", "window", "settle"):
-                    if b.filled == 0:
-                        b.theta0 = float(thetas[row][0])
-                    b.buf[b.filled:b.filled + n] = y[row]
-                    b.filled += n
+                if b.filled == 0:  # every phase (pilot, settle period, window) is locked in at its end
+                    b.theta0 = float(thetas[row][0])
+                b.buf[b.filled:b.filled + n] = y[row]
+                b.filled += n
                 b.left -= n
                 if b.left == 0:
                     extra = _advance_block(b, f, rule, dt, target_amplitude, i_max, response, amp_in)

@@ -63,7 +63,8 @@ def test_measured_plant_quantizes_the_encoder_and_delays_one_sample():
     np.testing.assert_allclose(y[1:], y_ideal[:-1], atol=0.63e-6)  # half a count, one sample late
 
 
-def test_divergence_is_reported_with_time_and_signal():
+def test_divergence_is_reported_with_time_and_signal(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to MUJOCO_LOG.TXT in the working folder
     model = load_model("hand_unit_x")
     model.opt.timestep = 0.02  # far beyond the stinger's stability limit
     plant = TwinPlant(model, inputs=["disturbance_x"], outputs=["hand_unit_pos_x", "hand_unit_acc_x"])
