@@ -123,6 +123,37 @@ def cmd_reference(args) -> int:
     return 0
 
 
+def cmd_observer(args) -> int:
+    import json
+
+    from controllers.observer import discretize, observer_tf
+    from controllers.thesis_models import THESIS_TFS
+    from sysid.plant import InputError
+
+    if args.method not in ("tustin", "zoh"):
+        raise InputError(f"--method {args.method!r} must be tustin or zoh")
+    if args.dt is not None and not (args.dt > 0 and args.dt < 1e-2):
+        raise InputError(f"--dt {args.dt} s must be in (0, 0.01)")
+    if args.eq is not None:
+        if args.eq not in ("4.1", "4.7"):
+            raise InputError(f"--eq {args.eq!r}: the thesis' observers are eq 4.1 and eq 4.7")
+        tf, dt, source = THESIS_TFS[args.eq].tf, args.dt or 1e-4, f"eq {args.eq} (free gain = 1)"
+    else:
+        from controllers.lumped_model import transfer_function_311
+        from twin.identify import has_foup
+        from twin.parameters import lumped_parameters
+        from twin.scenes import home_qpos, load_model, scene_name
+
+        model = load_model(args.scene)
+        q = args.q or (80.0 if has_foup(model) else 150.0)
+        nominal = transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
+        tf, dt = observer_tf(nominal, q), args.dt or float(model.opt.timestep)
+        source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
+    out = {**discretize(tf, dt, args.method).to_json(), "source": source}
+    print(json.dumps(out))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
     sub = p.add_subparsers(dest="command", required=True)
@@ -162,6 +193,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--hand-unit-peak-um", type=float, default=800.0, help="X displacement peak it implies [um]")
     s.add_argument("--out", help="output folder (default runs/reference-<seed>-<timestamp>/)")
     s.set_defaults(func=cmd_reference)
+    s = sub.add_parser("observer", help="discrete disturbance observer coefficients as JSON (b, a, sos, dt)")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--eq", help="thesis observer: 4.1 or 4.7")
+    g.add_argument("--scene", help="build from the scene's lumped model (X1/F)")
+    s.add_argument("--method", required=True, help="tustin or zoh")
+    s.add_argument("--dt", type=float, help="sample period [s] (default 1e-4, the FPGA loop)")
+    s.add_argument("--q", type=float, help="observer low-pass corner [rad/s] (default 150, 80 with a FOUP)")
+    s.set_defaults(func=cmd_observer)
     return p
 
 

@@ -1,0 +1,149 @@
+"""Disturbance observers (thesis section 4.2.2): build from a nominal TF, discretize, export for an FPGA.
+
+``observer_tf`` inverts the minimum-phase part of the nominal plant (disturbance input -> hand-unit
+displacement), removes the pole/zero pairs that nearly cancel ("removing similar terms", eqs 4.1 and 4.7),
+and adds a low-pass ``Q = (w_q / (s + w_q))^r`` of the relative degree ``r`` so the result is proper
+(thesis: (s + 150)^2 for eq 3.8, (s + 80)^2 for eq 3.12). ``discretize`` samples it by Tustin or ZOH
+(python-control) and returns difference-equation coefficients (a[0] = 1) and second-order sections whose
+poles are mapped exactly (``z = e^{sT}`` for ZOH, the bilinear map for Tustin), not re-found by rooting a
+polynomial: at 10 kHz the poles sit within 1e-2 of z = 1.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy import signal
+
+#: relative natural-frequency distance under which a nominal zero pair and pole pair count as "similar"
+CANCEL_TOL = 0.05
+
+
+def _pairs(roots: np.ndarray) -> list[np.ndarray]:
+    """Group roots into conjugate pairs (upper half-plane representative) and real singles."""
+    out, used = [], np.zeros(len(roots), dtype=bool)
+    for i in np.argsort(-roots.imag):
+        if used[i]:
+            continue
+        used[i] = True
+        if roots[i].imag > 1e-9 * max(1.0, abs(roots[i])):
+            j = np.argmin(np.where(used, np.inf, np.abs(roots - np.conj(roots[i]))))
+            used[j] = True
+            out.append(np.array([roots[i], roots[j]]))
+        else:
+            out.append(np.array([roots[i].real]))
+    return out
+
+
+def observer_tf(nominal: control.TransferFunction, q_rad_s: float, *, cancel_tol: float = CANCEL_TOL,
+                gain: float | None = None) -> control.TransferFunction:
+    """Continuous disturbance observer ``d_hat / x`` for a nominal ``x / d`` (e.g. eq 3.8 -> eq 4.1).
+
+    Parameters
+    ----------
+    nominal : control.TransferFunction
+        SISO nominal plant, disturbance input -> measured displacement.
+    q_rad_s : float
+        Corner of the low-pass ``Q`` [rad/s] (150 for eq 4.1, 80 for eq 4.7).
+    cancel_tol : float
+        A zero pair and a pole pair whose natural frequencies differ by less than this fraction are
+        removed together (as the thesis removes ``s^2 + 3.23 s + 661.9`` against ``s^2 + 2.18 s + 626.4``).
+    gain : float, optional
+        Overall gain (the thesis' free Gain_2 / Gain_3). Default: the exact inverse gain, so that the
+        estimate is in the nominal's input units at low frequency.
+    """
+    if not q_rad_s > 0:
+        raise ValueError(f"observer low-pass corner q = {q_rad_s} rad/s must be > 0")
+    num = np.atleast_1d(np.squeeze(nominal.num[0][0]))
+    den = np.atleast_1d(np.squeeze(nominal.den[0][0]))
+    zeros = np.roots(num)
+    zeros = zeros[zeros.real < 0]  # the minimum-phase part only
+    poles = np.roots(den)
+    zp, pp = _pairs(zeros), _pairs(poles)
+    wn = lambda grp: float(np.sqrt(np.abs(np.prod(grp))) if len(grp) == 2 else abs(grp[0]))  # noqa: E731
+    keep_z, keep_p = list(range(len(zp))), list(range(len(pp)))
+    # greedy: the closest similar pairs first
+    cand = sorted(((abs(wn(zp[i]) - wn(pp[j])) / wn(pp[j]), i, j) for i in range(len(zp)) for j in range(len(pp))
+                   if len(zp[i]) == len(pp[j]) == 2))
+    for dist, i, j in cand:
+        if dist < cancel_tol and i in keep_z and j in keep_p:
+            keep_z.remove(i)
+            keep_p.remove(j)
+    # inverse: the nominal's poles become zeros, its (kept) zeros poles
+    inv_num = np.real(np.poly(np.concatenate([pp[j] for j in keep_p]))) if keep_p else np.array([1.0])
+    inv_den = np.real(np.poly(np.concatenate([zp[i] for i in keep_z]))) if keep_z else np.array([1.0])
+    r = len(inv_num) - len(inv_den)
+    if r > 0:
+        inv_den = np.polymul(inv_den, np.poly(np.full(r, -q_rad_s)))
+        q_gain = q_rad_s**r
+    else:
+        q_gain = 1.0
+    if gain is None:
+        # exact inverse gain: the nominal's DC gain with the removed pairs' DC gains divided out
+        k_nom = num[np.nonzero(num)[0][0]] / den[0]
+        gain = q_gain / k_nom
+    return control.tf(gain * inv_num, inv_den)
+
+
+@dataclass(frozen=True)
+class DiscreteObserver:
+    """``b``, ``a`` (highest power first, a[0] = 1), second-order sections, sample period [s], method."""
+
+    b: np.ndarray
+    a: np.ndarray
+    sos: np.ndarray
+    dt: float
+    method: str
+
+    def to_json(self) -> dict:
+        return {"b": self.b.tolist(), "a": self.a.tolist(), "sos": self.sos.tolist(), "dt": self.dt,
+                "method": self.method}
+
+
+def _map_roots(roots: np.ndarray, dt: float, method: str) -> np.ndarray:
+    if method == "zoh":
+        return np.exp(roots * dt)
+    return (1 + roots * dt / 2) / (1 - roots * dt / 2)
+
+
+def discretize(tf: control.TransferFunction, dt: float, method: str = "tustin") -> DiscreteObserver:
+    """Sample a proper SISO TF at ``dt`` by Tustin or ZOH (``control.sample_system``)."""
+    if method not in ("tustin", "zoh"):
+        raise ValueError(f"discretization method {method!r} must be tustin or zoh")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"sample period dt = {dt} s must be > 0")
+    num = np.atleast_1d(np.squeeze(tf.num[0][0]))
+    den = np.atleast_1d(np.squeeze(tf.den[0][0]))
+    if len(num) > len(den):
+        raise ValueError("observer is improper (more zeros than poles): add a low-pass")
+    if np.any(np.roots(den).real * dt >= 1.0):
+        raise ValueError(f"sample period {dt} s is too long for the observer's poles")
+    sysd = control.sample_system(tf, dt, method=method)
+    b = np.atleast_1d(np.squeeze(sysd.num[0][0])).astype(float)
+    a = np.atleast_1d(np.squeeze(sysd.den[0][0])).astype(float)
+    b = np.concatenate([np.zeros(len(a) - len(b)), b]) / a[0]
+    a = a / a[0]
+    # sections from exactly mapped poles; zeros: mapped (Tustin, plus z = -1 for each extra pole) or the
+    # sampled system's own (ZOH)
+    p_d = _map_roots(np.roots(den), dt, method)
+    if method == "tustin":
+        z_d = np.concatenate([_map_roots(np.roots(num), dt, method), -np.ones(len(den) - len(num))])
+    else:
+        z_d = np.roots(np.trim_zeros(b, "f")) if np.any(b) else np.array([])
+    # gain: both methods keep the DC gain, so match it there (well conditioned: prod(1 - p) per section);
+    # without a finite non-zero DC gain, match the direct form near DC instead
+    dc = complex(control.dcgain(tf))
+    if np.isfinite(dc) and dc != 0:
+        k = float(np.real(dc * np.prod(1 - p_d) / np.prod(1 - z_d)))
+    else:
+        z0 = np.exp(1e-3j)
+        k = float(np.real(np.polyval(b, z0) / np.polyval(a, z0) * np.prod(z0 - p_d) / np.prod(z0 - z_d)))
+    sos = signal.zpk2sos(z_d, p_d, k)
+    # zpk2sos pads missing zeros with z = 0 (an advance): shift them back out as delays
+    extra = len(p_d) - len(z_d)
+    for sec in sos:
+        while extra > 0 and sec[2] == 0.0 and np.any(sec[:2]):
+            sec[:3] = [0.0, sec[0], sec[1]]
+            extra -= 1
+    return DiscreteObserver(b, a, sos, float(dt), method)
