@@ -1,5 +1,4 @@
-"""A linear model as a plant: python-control system, ZOH-sampled, simulated with ``scipy.signal.sosfilt``
-on a parallel (modal) realization."""
+"""A linear model as a plant: python-control system, ZOH-sampled, run in its modal (diagonal) form."""
 from __future__ import annotations
 
 from typing import Sequence
@@ -10,13 +9,19 @@ from scipy import signal
 
 from sysid.plant import InputError
 
+#: below this many samples per call, step the modal state directly (closed loops advance one sample)
+_SHORT = 32
+
 
 class LinearPlant:
     """Any python-control LTI system behind the :class:`sysid.plant.Plant` interface.
 
-    Each input/output channel is sampled with a zero-order hold at ``dt`` (``control.sample_system``) and
-    run as parallel second-order sections whose filter state carries over between :meth:`advance` calls, so the
-    plant behaves like the testbed sampled by its DAQ. Copies are vectorized (``max_parallel`` is large).
+    The system is sampled with a zero-order hold at ``dt`` (``control.sample_system``) and diagonalized
+    once, ``x_m[k+1] = lam * x_m[k] + B_m u[k]``, ``y = Re(C_m x_m) + D u``: each mode is a first-order
+    recursion, run by ``scipy.signal.lfilter`` over long inputs and stepped directly over short ones, with
+    the modal state carried between :meth:`advance` calls. No polynomial is expanded or factored: with
+    poles at 0.9999 (10 kHz sampling of a 3 Hz mode) polynomial routes lose the zeros' accuracy (eq 3.13
+    came back 0.6 % off that way). Copies are vectorized (``max_parallel`` is large).
 
     Parameters
     ----------
@@ -46,62 +51,47 @@ class LinearPlant:
         self.inputs, self.outputs = tuple(inputs), tuple(outputs)
         self.input_limits = (np.tile([-np.inf, np.inf], (len(inputs), 1)) if input_limits is None
                              else np.asarray(input_limits, dtype=float))
-        self._channels = {}
-        for o in range(sys.noutputs):
-            for i in range(sys.ninputs):
-                ch = _channel_sections(sysd[o, i])
-                if ch is not None:
-                    self._channels[(o, i)] = ch
-        self._zi: dict[tuple[int, int], np.ndarray] = {}
+        A = np.asarray(sysd.A, dtype=float)
+        self.D = np.asarray(sysd.D, dtype=float).reshape(len(outputs), len(inputs))
+        if A.size:
+            lam, V = np.linalg.eig(A)
+            if np.linalg.cond(V) > 1e10:
+                raise InputError("linear plant is not diagonalizable (repeated modes): cannot run it modally")
+            self.lam = lam
+            self.Bm = np.linalg.solve(V, np.asarray(sysd.B, dtype=float))  # (modes, inputs)
+            self.Cm = np.asarray(sysd.C, dtype=float) @ V  # (outputs, modes)
+        else:
+            self.lam = np.zeros(0, dtype=complex)
+            self.Bm = np.zeros((0, len(inputs)), dtype=complex)
+            self.Cm = np.zeros((len(outputs), 0), dtype=complex)
         self.reset(1)
 
     def reset(self, n: int = 1) -> None:
         self.n = int(n)
-        self._zi = {key: np.zeros((len(sec), self.n, 2)) for key, (_, sec) in self._channels.items()}
+        self.x = np.zeros((self.n, len(self.lam)), dtype=complex)
 
     def advance(self, current_a: np.ndarray, copies: Sequence[int] | None = None) -> np.ndarray:
         u = np.asarray(current_a, dtype=float)
-        ids = np.arange(self.n) if copies is None else np.asarray(copies, dtype=int)
-        if u.ndim != 3 or u.shape[0] != len(ids) or u.shape[2] != len(self.inputs):
-            raise InputError(f"current must be (copies={len(ids)}, steps, inputs={len(self.inputs)}), got {u.shape}")
-        y = np.zeros((len(ids), u.shape[1], len(self.outputs)))
-        for (o, i), (d, sections) in self._channels.items():
-            zi = self._zi[(o, i)]
-            y[:, :, o] += d * u[:, :, i]
-            for s, sec in enumerate(sections):
-                out, zf = signal.sosfilt(sec[None, :], u[:, :, i], axis=1, zi=zi[s:s + 1, ids, :])
-                zi[s:s + 1, ids, :] = zf
-                y[:, :, o] += out
-        return y
-
-
-def _channel_sections(siso: control.StateSpace) -> tuple[float, np.ndarray] | None:
-    """Parallel-form realization ``y = d u + sum_i section_i(u)`` of a discrete SISO system.
-
-    From the eigendecomposition of A: a complex pair of modes (residue r, pole lam) is the real section
-    ``(2 Re(r) z^-1 - 2 Re(r conj(lam)) z^-2) / (1 - 2 Re(lam) z^-1 + |lam|^2 z^-2)``, a real mode
-    ``r z^-1 / (1 - lam z^-1)``. No polynomial is ever expanded or factored: with poles at 0.9999 (10 kHz
-    sampling of a 3 Hz mode) polynomial routes lose the zeros' accuracy. Returns None for a zero system.
-    """
-    d = float(np.asarray(siso.D).ravel()[0])
-    if siso.nstates == 0:
-        return None if d == 0 else (d, np.zeros((0, 6)))
-    lam, V = np.linalg.eig(np.asarray(siso.A))
-    res = (np.asarray(siso.C) @ V).ravel() * np.linalg.solve(V, np.asarray(siso.B)).ravel()
-    rows, used = [], np.zeros(len(lam), dtype=bool)
-    scale = np.max(np.abs(res)) if len(res) else 0.0
-    for i in np.argsort(-lam.imag):
-        if used[i] or abs(res[i]) <= 1e-14 * scale:
-            used[i] = True
-            continue
-        used[i] = True
-        if lam[i].imag > 1e-12:
-            j = np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[i]))))
-            used[j] = True
-            r, l = res[i], lam[i]
-            rows.append([0.0, 2 * r.real, -2 * (r * np.conj(l)).real, 1.0, -2 * l.real, abs(l) ** 2])
+        ids = slice(None) if copies is None else np.asarray(copies, dtype=int)
+        n_ids = self.n if copies is None else len(ids)
+        if u.ndim != 3 or u.shape[0] != n_ids or u.shape[2] != len(self.inputs):
+            raise InputError(f"current must be (copies={n_ids}, steps, inputs={len(self.inputs)}), got {u.shape}")
+        steps = u.shape[1]
+        x = self.x[ids]
+        y = u @ self.D.T
+        if steps <= _SHORT:
+            for k in range(steps):
+                y[:, k] += (x @ self.Cm.T).real
+                x = x * self.lam + u[:, k] @ self.Bm.T
         else:
-            rows.append([0.0, res[i].real, 0.0, 1.0, -lam[i].real, 0.0])
-    if not rows and d == 0:
-        return None
-    return d, np.array(rows, dtype=float).reshape(-1, 6)
+            w = u @ self.Bm.T  # (copies, steps, modes): the input as each mode sees it
+            xs = np.empty_like(w)
+            for m, lam in enumerate(self.lam):
+                # s[k] = x[k+1] = lam s[k-1] + w[k], s[-1] = x[0]
+                s, _ = signal.lfilter([1.0], [1.0, -lam], w[:, :, m], axis=1, zi=(lam * x[:, m])[:, None])
+                xs[:, 0, m] = x[:, m]
+                xs[:, 1:, m] = s[:, :-1]
+                x[:, m] = s[:, -1]
+            y += (xs @ self.Cm.T).real
+        self.x[ids] = x
+        return y

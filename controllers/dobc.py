@@ -1,0 +1,177 @@
+"""Double PI and disturbance-observer-based control (thesis sections 4.2.1-4.2.2, Figure 4-2).
+
+One controller interface, driven one sample at a time by the twin, a linear model or a batch of
+simulations (leading batch axis):
+
+    ctl.reset(batch)                       # zero state for ``batch`` independent runs
+    current = ctl.step(x_hu, x_mm)         # (batch, n_axes) [m] -> (batch, n_axes) coil current [A]
+
+Signs are physical, not the thesis' (whose VCA orientation is not stated): an inertial actuator pushes
+its magnet with ``+gear * i`` and the hand unit with the reaction ``hu_force_per_amp * i`` (``-gear`` for a
+magnet on a slide joint of the hand unit, as in the twin). Each loop is negative feedback on its own
+error, and the thesis' gains (error in um -> current in A) are converted to SI once, in
+:data:`THESIS_GAINS`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: control VCA (SUPT VCAR0033): 6.8 N/A, 33 N peak
+FORCE_CONSTANT_N_PER_A = 6.8
+PEAK_FORCE_N = 33.0
+#: moving-mass stroke, +-11.2 mm
+STROKE_M = 0.0112
+_UM = 1e-6
+
+
+@dataclass(frozen=True)
+class PIGains:
+    """SI gains: hand-unit loop [A/m, A/(m s)], moving-mass loop [A/m, A/(m s)]."""
+
+    kp_hu: float
+    ki_hu: float
+    kp_mm: float
+    ki_mm: float
+
+    @classmethod
+    def from_thesis(cls, kp_hu: float, ki_hu: float, kp_mm: float, ki_mm: float) -> "PIGains":
+        """Gains as the thesis prints them (error in um -> current in A; integral per um s)."""
+        return cls(kp_hu / _UM, ki_hu / _UM, kp_mm / _UM, ki_mm / _UM)
+
+
+#: section 4.2.1: K_P,HU = 0.006, K_I,HU = 0.025, K_P,MM = 0.0002, K_I,MM = 0 (um -> A)
+THESIS_GAINS = PIGains.from_thesis(0.006, 0.025, 0.0002, 0.0)
+
+
+class SOSBank:
+    """Second-order sections run on a (batch, channels) state, transposed direct form II, no allocation."""
+
+    def __init__(self, sos: np.ndarray):
+        self.sos = np.atleast_2d(np.asarray(sos, dtype=float))
+        self.z = np.zeros((0, 0, 0, 2))
+
+    def reset(self, batch: int, channels: int) -> None:
+        self.z = np.zeros((len(self.sos), batch, channels, 2))
+        self._y = np.zeros((batch, channels))
+        self._x = np.zeros((batch, channels))
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """Filter one sample ``x`` (batch, channels); returns the output (a view, valid until next call)."""
+        xin, y = self._x, self._y
+        xin[...] = x
+        for s, (b0, b1, b2, _, a1, a2) in enumerate(self.sos):
+            z = self.z[s]
+            np.multiply(b0, xin, out=y)
+            y += z[..., 0]
+            z[..., 0] = b1 * xin - a1 * y + z[..., 1]
+            z[..., 1] = b2 * xin - a2 * y
+            xin[...] = y
+        return y
+
+
+class DoublePI:
+    """Hand-unit PI + moving-mass PI (the thesis' "PID" baseline), per axis, with anti-windup.
+
+    Parameters
+    ----------
+    dt : float
+        Sample period [s].
+    n_axes : int
+    gains : PIGains
+        SI gains (default: the thesis').
+    hu_force_per_amp : float
+        Force on the hand unit per coil ampere [N/A] (``-6.8`` for the twin's inertial actuator).
+    current_limit_a : float
+        Saturation of the coil current [A] (33 N / 6.8 N/A).
+    """
+
+    def __init__(self, dt: float, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
+                 hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
+                 current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A):
+        if not dt > 0 or n_axes < 1 or current_limit_a <= 0 or hu_force_per_amp == 0:
+            raise ValueError("DoublePI needs dt > 0, n_axes >= 1, a positive current limit, non-zero force sign")
+        self.dt, self.n_axes, self.gains = float(dt), int(n_axes), gains
+        self.hu_sign = float(np.sign(hu_force_per_amp))
+        self.limit = float(current_limit_a)
+        self.reset(1)
+
+    def reset(self, batch: int = 1) -> None:
+        self.int_hu = np.zeros((batch, self.n_axes))
+        self.int_mm = np.zeros((batch, self.n_axes))
+        self.saturated = np.zeros((batch, self.n_axes), dtype=bool)
+
+    def pi_current(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        """Unsaturated PI current [A] for errors ``r - x`` with ``r = 0``; the integrators are frozen while
+        the last output was saturated (conditional-integration anti-windup)."""
+        g = self.gains
+        e_hu, e_mm = -np.asarray(x_hu), -np.asarray(x_mm)
+        grow = ~self.saturated
+        self.int_hu += np.where(grow, e_hu, 0.0) * self.dt
+        self.int_mm += np.where(grow, e_mm, 0.0) * self.dt
+        # the hand unit is pushed by the reaction (hu_sign), the magnet by the coil force itself
+        return self.hu_sign * (g.kp_hu * e_hu + g.ki_hu * self.int_hu) + (g.kp_mm * e_mm + g.ki_mm * self.int_mm)
+
+    def saturate(self, current: np.ndarray) -> np.ndarray:
+        out = np.clip(current, -self.limit, self.limit)
+        self.saturated = out != current
+        return out
+
+    def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        return self.saturate(self.pi_current(x_hu, x_mm))
+
+
+class DOBC(DoublePI):
+    """Disturbance observer + double PI + the previous control effort (Figure 4-2), per axis.
+
+    The observer (SOS of :func:`controllers.observer.discretize`, input hand-unit displacement [m], output
+    the total force on the hand unit [N]) sees the disturbance plus the control force; the control force
+    of the previous sample is subtracted -- through the observer's own low-pass ``Q`` when ``q_sos`` is
+    given (the textbook DOB, consistent in phase), or as is (the thesis' Figure 4-2) -- and the actuator
+    is asked for the opposite of what is left, plus the double PI. Stroke protection: near the end stops (beyond ``stroke_guard`` of the
+    stroke) a command that would drive the magnet further out is faded to zero.
+
+    Parameters
+    ----------
+    observer_sos : ndarray
+        ``(n_sections, 6)`` discrete observer, [N per m] of hand-unit displacement (one per axis: same SOS).
+    q_sos : ndarray, optional
+        The observer's low-pass ``Q`` discretized the same way; None: the thesis' unfiltered subtraction.
+    gear_n_per_a : float
+        Coil force constant [N/A] (6.8).
+    stroke_m, stroke_guard : float
+        Magnet stroke [m] and the fraction of it where protection starts.
+    """
+
+    def __init__(self, dt: float, observer_sos: np.ndarray, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
+                 q_sos: np.ndarray | None = None, gear_n_per_a: float = FORCE_CONSTANT_N_PER_A, hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
+                 current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A, stroke_m: float = STROKE_M,
+                 stroke_guard: float = 0.8):
+        self.observer = SOSBank(observer_sos)
+        self.q = SOSBank(q_sos) if q_sos is not None else None
+        self.hu_force_per_amp = float(hu_force_per_amp)
+        self.gear = float(gear_n_per_a)
+        self.stroke, self.guard = float(stroke_m), float(stroke_guard)
+        super().__init__(dt, n_axes, gains, hu_force_per_amp=hu_force_per_amp, current_limit_a=current_limit_a)
+
+    def reset(self, batch: int = 1) -> None:
+        super().reset(batch)
+        self.observer.reset(batch, self.n_axes)
+        if self.q is not None:
+            self.q.reset(batch, self.n_axes)
+        self.prev_force = np.zeros((batch, self.n_axes))  # control force on the hand unit last sample [N]
+
+    def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        total = self.observer.step(x_hu)  # disturbance + control force, as the hand unit felt them
+        disturbance = total - (self.prev_force if self.q is None else self.q.step(self.prev_force))
+        current = -disturbance / self.hu_force_per_amp + self.pi_current(x_hu, x_mm)
+        current = self.saturate(self._protect_stroke(current, np.asarray(x_mm)))
+        self.prev_force = current * self.hu_force_per_amp
+        return current
+
+    def _protect_stroke(self, current: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        # the coil pushes the magnet with +gear * i: outward when sign(i) == sign(x_mm)
+        outward = np.sign(current) == np.sign(x_mm)
+        room = np.clip((self.stroke - np.abs(x_mm)) / ((1 - self.guard) * self.stroke), 0.0, 1.0)
+        return np.where(outward, current * room, current)

@@ -1,0 +1,106 @@
+"""Double PI and DOBC building blocks: filter state updates, signs, saturation, closed loop on the lumped model."""
+import control
+import numpy as np
+import pytest
+from scipy import signal
+
+from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, SOSBank
+from controllers.lumped_model import lumped_ss, transfer_function_311
+from controllers.observer import discretize, observer_tf
+from sysid.linear_plant import LinearPlant
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos, load_model
+
+DT = 1e-4
+
+
+def test_thesis_gains_are_converted_from_um_once():
+    assert THESIS_GAINS.kp_hu == pytest.approx(6000.0) and THESIS_GAINS.ki_hu == pytest.approx(25000.0)
+    assert THESIS_GAINS.kp_mm == pytest.approx(200.0) and THESIS_GAINS.ki_mm == 0.0
+
+
+def test_sos_bank_equals_scipy_sosfilt_over_a_batch():
+    sos = discretize(observer_tf(control.tf([1.0], [1.0, 3.0, 900.0]), 150.0), DT, "zoh").sos
+    x = np.random.default_rng(1).standard_normal((3, 2, 500))  # batch, channels, time
+    bank = SOSBank(sos)
+    bank.reset(3, 2)
+    y = np.stack([bank.step(x[:, :, k]).copy() for k in range(500)], axis=-1)
+    np.testing.assert_allclose(y, signal.sosfilt(sos, x, axis=-1), rtol=1e-10, atol=1e-12)
+
+
+def _lumped():
+    model = load_model("hand_unit_x")
+    p = lumped_parameters(model, "x", home_qpos(model))
+    return p, lumped_ss(p)
+
+
+def test_only_the_physical_signs_close_a_stable_double_pi_loop():
+    """Thesis gains on the lumped hand-unit model: the reaction pushes the hand unit (current -> -6.8 N on
+    it), the coil pushes the magnet; every other sign choice is unstable. One pole stays at 0: the
+    hand-unit integrator against an internal force has no DC authority (K_I,MM = 0 leaves the magnet's
+    mean position free) -- the drift the moving-mass stroke has to absorb."""
+    _, sys = _lumped()
+    A, B, C = sys.A, sys.B[:, [1]] * 6.8, sys.C[[0, 1], :]
+    g = THESIS_GAINS
+
+    def max_re(sh, sm):
+        K = np.array([[sh * g.kp_hu, sm * g.kp_mm]])
+        Acl = np.block([[A + B @ K @ C, B * sh * g.ki_hu], [C[[0], :], np.zeros((1, 1))]])
+        return np.linalg.eigvals(Acl).real.max()
+
+    # DoublePI's own convention: i = hu_sign * PI(e_hu) + PI(e_mm) with e = -x and hu_sign = -1
+    assert max_re(+1, -1) < 1e-6
+    for sh, sm in ((-1, -1), (1, 1), (-1, 1)):
+        assert max_re(sh, sm) > 1.0
+
+
+def _closed_loop(controller, force):
+    _, sys = _lumped()
+    plant = LinearPlant(sys, DT, ["F_dist", "F_ctrl"], ["x_hu", "stroke", "acc_hu"])
+    x, mm, u = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1, 2))
+    out = np.zeros((len(force), 3))
+    if controller is not None:
+        controller.reset(1)
+    for k, f in enumerate(force):
+        i = controller.step(x, mm) if controller is not None else np.zeros((1, 1))
+        u[0, 0] = f, 6.8 * i[0, 0]
+        y = plant.advance(u)[0, 0]
+        x[0, 0], mm[0, 0] = y[0], y[1]
+        out[k] = y[0], y[1], i[0, 0]
+    return out
+
+
+def test_double_pi_and_dobc_suppress_an_8_hz_disturbance_within_the_actuators_authority():
+    """Figure 4-3(c): at 8 Hz (above the 5.9 Hz magnet suspension the moving-mass PI makes) the inertial
+    actuator has authority and both controllers cut the hand unit's amplitude by more than 2x."""
+    p, _ = _lumped()
+    t = np.arange(15000) * DT
+    force = 5.0 * np.sin(2 * np.pi * 8.0 * t)
+    open_loop = _closed_loop(None, force)
+    do = discretize(observer_tf(transfer_function_311(p), 150.0), DT, "tustin")
+    for ctl in (DoublePI(DT), DOBC(DT, do.sos)):
+        y = _closed_loop(ctl, force)
+        assert np.abs(y[7500:, 0]).max() < 0.5 * np.abs(open_loop[7500:, 0]).max()
+        assert np.abs(y[:, 2]).max() <= 33.0 / 6.8 + 1e-12
+
+
+def test_saturation_freezes_the_integrators():
+    ctl = DoublePI(DT, current_limit_a=0.1)
+    ctl.reset(1)
+    big = np.full((1, 1), 1e-2)  # 10 mm: far past the limit
+    for _ in range(100):
+        i = ctl.step(big, np.zeros((1, 1)))
+    assert abs(i[0, 0]) == pytest.approx(0.1)
+    frozen = ctl.int_hu.copy()
+    ctl.step(big, np.zeros((1, 1)))
+    np.testing.assert_array_equal(ctl.int_hu, frozen)
+
+
+def test_stroke_protection_fades_outward_commands_near_the_end_stop():
+    do = discretize(observer_tf(control.tf([1.0], [1.0, 3.0, 900.0]), 150.0), DT, "tustin")
+    ctl = DOBC(DT, do.sos)
+    ctl.reset(2)
+    near_end = np.array([[0.0112 * 0.99], [-0.0112 * 0.99]])
+    out = ctl._protect_stroke(np.array([[1.0], [1.0]]), near_end)
+    assert out[0, 0] == pytest.approx(0.05, rel=1e-6)  # outward at 99 % of the stroke: 5 % left
+    assert out[1, 0] == 1.0  # inward: untouched
