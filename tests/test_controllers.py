@@ -104,3 +104,44 @@ def test_stroke_protection_fades_outward_commands_near_the_end_stop():
     out = ctl._protect_stroke(np.array([[1.0], [1.0]]), near_end)
     assert out[0, 0] == pytest.approx(0.05, rel=1e-6)  # outward at 99 % of the stroke: 5 % left
     assert out[1, 0] == 1.0  # inward: untouched
+
+
+def test_closed_loop_runner_open_loop_matches_the_plant_and_counts_end_stop_hits():
+    from sysid.plant import run_open_loop
+    from twin.closed_loop import run
+    from twin.plant import TwinPlant
+
+    t = np.arange(6000) * DT
+    dist = (0.5 * np.sin(2 * np.pi * 4.0 * t))[:, None]
+    r = run("hand_unit_x", dist, None, friction=False)
+    plant = TwinPlant("hand_unit_x", inputs=["disturbance_x"], outputs=["hand_unit_pos_x"])
+    y = run_open_loop(plant, dist, ["disturbance_x"], ["hand_unit_pos_x"])[:, 0]
+    np.testing.assert_allclose(r.hand_unit[:, 0], y - y[0], atol=1e-12)
+    assert r.end_stop_hits == 0 and r.saturation_fraction == 0.0
+
+    class Bang:  # a controller that slams the magnet from stop to stop at 5 Hz
+        limit = 4.85
+
+        def reset(self, batch):
+            self.k = 0
+
+        def step(self, x_hu, x_mm):
+            self.k += 1
+            return np.full((1, 1), 4.85 if (self.k // 1000) % 2 == 0 else -4.85)
+
+    r = run("hand_unit_x", np.zeros((6000, 1)), Bang(), friction=False)
+    assert r.end_stop_hits >= 4 and r.saturation_fraction == 1.0
+
+
+def test_a_runaway_stops_with_the_time_and_signal():
+    """The control VCA's force is internal (it cannot fling the hand unit away: a magnet driven into its
+    stop with 1e7 A just rests there), so a runaway is forced from outside: a disturbance far beyond the
+    actuation VCA's 10 A, which MuJoCo would clamp, applied past the clamp through ctrlrange."""
+    from twin.closed_loop import run
+    from twin.plant import DivergenceError
+
+    model = load_model("hand_unit_x", friction=False)
+    model.actuator_ctrllimited[:] = 0
+    model.actuator_forcelimited[:] = 0
+    with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.]+ s: hand_unit_pos_x"):
+        run(model, np.full((20000, 1), 1e5), DoublePI(DT))

@@ -1,0 +1,55 @@
+"""Benchmark: a closed-loop two-axis DOBC run on foup_xy against a bare mj_step loop, in one run.
+
+Prints us/step of both and their ratio (issue 4's target: closed loop >= 0.7x the bare loop's speed).
+Last line: one JSON object.
+
+    python benchmarks/closed_loop.py [--steps 20000]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import control
+import mujoco
+import numpy as np
+
+from controllers.dobc import DOBC
+from controllers.lumped_model import transfer_function_311
+from controllers.observer import discretize, observer_tf
+from twin.closed_loop import run
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos, load_model
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=20000)
+    args = ap.parse_args()
+    model = load_model("foup_xy", friction=True)
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model)
+    t = time.perf_counter()
+    for _ in range(args.steps):
+        mujoco.mj_step(model, data)
+    bare = (time.perf_counter() - t) / args.steps
+    dt = float(model.opt.timestep)
+    s = control.tf("s")
+    p = lumped_parameters(model, "x", home_qpos(model))
+    do = discretize(observer_tf(transfer_function_311(p), 80.0), dt, "tustin")
+    q = discretize((80.0 / (s + 80.0)) ** 2, dt, "tustin")
+    ctl = DOBC(dt, do.sos, n_axes=2, q_sos=q.sos)
+    dist = 0.2 * np.sin(2 * np.pi * 6.0 * np.arange(args.steps) * dt)[:, None] * np.ones((1, 2))
+    t = time.perf_counter()
+    run(model, dist, ctl, axes="xy")
+    closed = (time.perf_counter() - t) / args.steps
+    out = {"scene": "foup_xy", "steps": args.steps, "bare_mj_step_us": bare * 1e6, "closed_loop_dobc_us": closed * 1e6,
+           "speed_ratio": bare / closed}
+    print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop DOBC {closed * 1e6:.2f} us/step, "
+          f"ratio {bare / closed:.2f} (target >= 0.7)")
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
