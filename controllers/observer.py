@@ -117,8 +117,6 @@ def discretize(tf: control.TransferFunction, dt: float, method: str = "tustin") 
     den = np.atleast_1d(np.squeeze(tf.den[0][0]))
     if len(num) > len(den):
         raise ValueError("observer is improper (more zeros than poles): add a low-pass")
-    if np.any(np.roots(den).real * dt >= 1.0):
-        raise ValueError(f"sample period {dt} s is too long for the observer's poles")
     sysd = control.sample_system(tf, dt, method=method)
     b = np.atleast_1d(np.squeeze(sysd.num[0][0])).astype(float)
     a = np.atleast_1d(np.squeeze(sysd.den[0][0])).astype(float)

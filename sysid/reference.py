@@ -92,6 +92,8 @@ def oht_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float = 1000
     """
     if axes not in ("x", "xy"):
         raise InputError(f"axes {axes!r} must be x or xy")
+    if not (np.isfinite(hand_unit_peak_m) and hand_unit_peak_m > 0 and np.isfinite(y_to_x) and y_to_x > 0):
+        raise InputError(f"reference hand-unit peak {hand_unit_peak_m} m and Y/X ratio {y_to_x} must be > 0")
     if not duration_s >= 1.5 or not fs_hz >= 200:
         raise InputError(f"reference duration {duration_s} s must be >= 1.5 and fs {fs_hz} Hz >= 200")
     rng = np.random.default_rng(seed)

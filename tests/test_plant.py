@@ -70,6 +70,9 @@ def test_divergence_is_reported_with_time_and_signal(tmp_path, monkeypatch):
     plant = TwinPlant(model, inputs=["disturbance_x"], outputs=["hand_unit_pos_x", "hand_unit_acc_x"])
     with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.]+ s"):
         plant.advance(np.full((1, 3000, 1), 5.0))
+    plant.reset(2)  # the batch path reports it too, naming the copy
+    with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.]+ s \(copy [01]\)"):
+        plant.advance(np.full((2, 3000, 1), 5.0))
 
 
 def test_unknown_input_or_output_is_refused():

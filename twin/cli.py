@@ -209,12 +209,17 @@ def main(argv: list[str] | None = None) -> int:
     from twin.io import OutputError
     from twin.scenes import SceneError
 
+    from twin.plant import DivergenceError
+
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (SceneError, OutputError, InputError) as exc:
         print(f"oht-twin: {exc}", file=sys.stderr)
         return 2
+    except DivergenceError as exc:  # not bad input: the run itself blew up; say when and where
+        print(f"oht-twin: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -127,7 +127,8 @@ class TwinPlant:
     def _warning_counts(self) -> np.ndarray:
         if self._batch is None:
             return np.array([int(self._data.warning.number.sum())])
-        return np.asarray(self._batch.warning).reshape(self._batch.nsim, -1).sum(axis=1).copy()
+        # (nsim, mjNWARNING, 2) of (lastinfo, number): count the numbers only
+        return np.asarray(self._batch.warning)[:, :, 1].sum(axis=1).astype(np.int64)
 
     @property
     def n(self) -> int:
