@@ -154,6 +154,24 @@ def cmd_observer(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    import shutil
+    import subprocess
+
+    from sysid.plant import InputError
+
+    path = Path(args.path)
+    if path.suffix != ".rrd" or not path.is_file():
+        raise InputError(f"{path}: not an .rrd recording file")
+    exe = shutil.which("rerun")
+    if exe is None:
+        raise InputError("the rerun viewer is not on PATH (it comes with rerun-sdk: pip install -e .)")
+    cmd = [exe, str(path)]
+    if args.web:  # served locally only unless the user binds elsewhere
+        cmd = [exe, "--web-viewer", "--bind", args.bind, str(path)]
+    return subprocess.call(cmd)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
     sub = p.add_subparsers(dest="command", required=True)
@@ -201,6 +219,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dt", type=float, help="sample period [s] (default 1e-4, the FPGA loop)")
     s.add_argument("--q", type=float, help="observer low-pass corner [rad/s] (default 150, 80 with a FOUP)")
     s.set_defaults(func=cmd_observer)
+    s = sub.add_parser("view", help="open a recording.rrd in the rerun viewer")
+    s.add_argument("path", help="PATH.rrd")
+    s.add_argument("--web", action="store_true", help="web viewer instead of the native one")
+    s.add_argument("--bind", default="127.0.0.1", help="address the web viewer binds to (default 127.0.0.1)")
+    s.set_defaults(func=cmd_view)
     return p
 
 

@@ -49,7 +49,7 @@ class _Indices:
 
 
 def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", friction: bool = True,
-        quantize: bool = True, runaway_m: float = RUNAWAY_M) -> Run:
+        quantize: bool = True, runaway_m: float = RUNAWAY_M, pose_every: int | None = None) -> Run:
     """Drive ``scene`` with ``disturbance_a`` (n, len(axes)) [A] on the actuation VCAs, from ``home``.
 
     Parameters
@@ -60,6 +60,9 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         Actuation-VCA bearing friction on (the testbed as it is).
     quantize : bool
         Encoder quantization on the controller's measurements.
+    pose_every : int, optional
+        Also keep body poses and tendon paths every this many samples (for a 3D view), in
+        ``run.extra["poses"]`` (``t``, ``xpos``, ``xquat``, ``tendons``).
     """
     model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
     dist = np.asarray(disturbance_a, dtype=float).reshape(len(disturbance_a), -1)
@@ -86,6 +89,10 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     sat = 0
     sd = data.sensordata
     dt = float(model.opt.timestep)
+    n_pose = (n + pose_every - 1) // pose_every if pose_every else 0
+    xpos = np.zeros((n_pose, model.nbody, 3))
+    xquat = np.zeros((n_pose, model.nbody, 4))
+    tendons: list = []
     for k in range(n):
         if controller is not None:
             c = controller.step(meas_hu, meas_mm)[0]
@@ -99,6 +106,12 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         mm[k] = sd[idx.mm]
         if foup is not None:
             foup[k] = sd[idx.foup] - foup0
+        if pose_every and k % pose_every == 0:
+            j = k // pose_every
+            xpos[j], xquat[j] = data.xpos, data.xquat
+            pts = data.wrap_xpos.reshape(-1, 3)  # (nwrap x 6) holds the path points 3 by 3
+            tendons.append([pts[data.ten_wrapadr[i]:data.ten_wrapadr[i] + data.ten_wrapnum[i]].copy()
+                            for i in range(model.ntendon)])
         # what the controller reads next sample: quantized, one sample late
         if res:
             meas_hu[0] = np.round(x / res) * res
@@ -111,4 +124,8 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     lo, hi = idx.mm_range[:, 0], idx.mm_range[:, 1]
     at_stop = (mm <= lo + 1e-5) | (mm >= hi - 1e-5)
     hits = int(np.sum(at_stop[1:] & ~at_stop[:-1]))
-    return Run(np.arange(n) * dt, hu, mm, foup, cur, dist, hits, sat / n if controller is not None else 0.0, axes)
+    extra = {}
+    if pose_every:
+        extra["poses"] = {"t": np.arange(n_pose) * pose_every * dt, "xpos": xpos, "xquat": xquat, "tendons": tendons}
+    return Run(np.arange(n) * dt, hu, mm, foup, cur, dist, hits, sat / n if controller is not None else 0.0, axes,
+               extra)

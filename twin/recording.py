@@ -1,0 +1,125 @@
+"""Rerun recordings of twin runs: time series of every run overlaid, a 3D view, one blueprint.
+
+Entity tree (SI units, one child per run so open and closed loop overlay in the same plot):
+
+    hand_unit/{x,y}/<run>                    hand-unit displacement [m]
+    foup/acc/{x,y}/<run>                     FOUP acceleration [m/s^2]
+    control_vca/{x,y}/stroke/<run>           moving-mass stroke [m], with stroke/limit_{lo,hi} (+-11.2 mm)
+    control_vca/{x,y}/current/<run>          control coil current [A]
+    disturbance/{x,y}/<run>                  actuation coil current [A]
+    world/...                                bodies and cables of the main run, downsampled
+
+Bulk data goes through ``rr.send_columns``; static metadata (names, colours, geometry) is logged once.
+The file is written by a recording stream of its own (no viewer, no display needed).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from twin.closed_loop import Run
+
+TIMELINE = "time"
+_COLORS = [(120, 120, 120), (220, 60, 40), (40, 120, 220), (40, 170, 90), (200, 150, 30)]
+
+
+def _series(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
+    rr.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                    columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)), recording=rec)
+
+
+def blueprint(axes: str, has_foup: bool, with_3d: bool) -> rrb.Blueprint:
+    plots = [rrb.TimeSeriesView(origin=f"/hand_unit/{a}", name=f"hand unit {a} [m]") for a in axes]
+    if has_foup:
+        plots += [rrb.TimeSeriesView(origin=f"/foup/acc/{a}", name=f"FOUP acc {a} [m/s^2]") for a in axes]
+    plots += [rrb.TimeSeriesView(origin=f"/control_vca/{a}/stroke", name=f"stroke {a} [m]") for a in axes]
+    plots += [rrb.TimeSeriesView(origin=f"/control_vca/{a}/current", name=f"control current {a} [A]") for a in axes]
+    plots += [rrb.TimeSeriesView(origin=f"/disturbance/{a}", name=f"disturbance current {a} [A]") for a in axes]
+    grid = rrb.Grid(*plots)
+    if with_3d:
+        return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="/world", name="twin"), grid,
+                                            column_shares=[2, 3]), collapse_panels=True)
+    return rrb.Blueprint(grid, collapse_panels=True)
+
+
+def _geometry(rec, model: mujoco.MjModel) -> list[int]:
+    """Boxes for every body's geoms in the body frame (static); returns the bodies drawn."""
+    bodies = []
+    for b in range(1, model.nbody):
+        geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b]
+        if not geoms:
+            continue
+        half, centers, colors = [], [], []
+        for g in geoms:
+            size = model.geom_size[g]
+            kind = model.geom_type[g]
+            if kind == mujoco.mjtGeom.mjGEOM_BOX:
+                h = size
+            elif kind in (mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_CAPSULE):
+                h = np.array([size[0], size[0], size[1] + (size[0] if kind == mujoco.mjtGeom.mjGEOM_CAPSULE else 0)])
+            else:
+                h = np.full(3, size[0])
+            half.append(h)
+            centers.append(model.geom_pos[g])
+            colors.append((np.clip(model.geom_rgba[g][:3], 0, 1) * 255).astype(np.uint8))
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+        rr.log(f"world/{name}", rr.Boxes3D(half_sizes=half, centers=centers, colors=colors), static=True, recording=rec)
+        bodies.append(b)
+    return bodies
+
+
+def write_recording(path: str | Path, runs: dict[str, Run], *, title: str, model: mujoco.MjModel | None = None,
+                    poses: dict | None = None, recording_id: str | None = None) -> Path:
+    """Write ``runs`` (name -> :class:`twin.closed_loop.Run`) to ``path`` (.rrd).
+
+    ``poses`` (from :func:`twin.closed_loop.run` with ``pose_every``) and ``model`` add the 3D view of the
+    run they belong to. Written to a temporary name, then renamed (atomic).
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    first = next(iter(runs.values()))
+    axes = first.axes
+    has_foup = first.foup_acc is not None
+    rec = rr.RecordingStream("oht_twin", recording_id=recording_id or title)
+    rec.save(str(tmp), default_blueprint=blueprint(axes, has_foup, poses is not None and model is not None))
+    rr.log("description", rr.TextDocument(title), static=True, recording=rec)
+    for c, (name, r) in enumerate(runs.items()):
+        color = _COLORS[c % len(_COLORS)]
+        for i, a in enumerate(axes):
+            signals = {f"hand_unit/{a}/{name}": r.hand_unit[:, i],
+                       f"control_vca/{a}/stroke/{name}": r.moving_mass[:, i],
+                       f"control_vca/{a}/current/{name}": r.control_current[:, i],
+                       f"disturbance/{a}/{name}": r.disturbance_current[:, i]}
+            if has_foup:
+                signals[f"foup/acc/{a}/{name}"] = r.foup_acc[:, i]
+            for entity, values in signals.items():
+                rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5]), static=True, recording=rec)
+                _series(rec, entity, r.t, values)
+    stroke = float(getattr(first, "extra", {}).get("stroke_m", 0.0112))
+    for a in axes:
+        for label, v in (("limit_hi", stroke), ("limit_lo", -stroke)):
+            entity = f"control_vca/{a}/stroke/{label}"
+            rr.log(entity, rr.SeriesLines(colors=[(0, 0, 0)], names=["end stop"], widths=[1.0]), static=True,
+                   recording=rec)
+            _series(rec, entity, np.array([first.t[0], first.t[-1]]), np.array([v, v]))
+    if poses is not None and model is not None:
+        bodies = _geometry(rec, model)
+        t = poses["t"]
+        for b in bodies:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+            quat = poses["xquat"][:, b][:, [1, 2, 3, 0]]  # MuJoCo w,x,y,z -> rerun x,y,z,w
+            rr.send_columns(f"world/{name}", indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                            columns=rr.Transform3D.columns(translation=poses["xpos"][:, b], quaternion=quat),
+                            recording=rec)
+        for k, tk in enumerate(t):
+            rec.set_time(TIMELINE, duration=float(tk))
+            rr.log("world/tendons", rr.LineStrips3D(poses["tendons"][k], radii=0.003, colors=[(30, 30, 30)]),
+                   recording=rec)
+    rec.flush()
+    rec.disconnect()
+    tmp.replace(path)
+    return path
