@@ -41,13 +41,12 @@ def main() -> None:
     q = discretize((80.0 / (s + 80.0)) ** 2, dt, "tustin")
     ctl = DOBC(dt, do.sos, n_axes=2, q_sos=q.sos)
     dist = 0.2 * np.sin(2 * np.pi * 6.0 * np.arange(args.steps) * dt)[:, None] * np.ones((1, 2))
-    t = time.perf_counter()
-    run(model, dist, ctl, axes="xy")
-    closed = (time.perf_counter() - t) / args.steps
+    closed = run(model, dist, ctl, axes="xy").extra["loop_wall_s"] / args.steps  # kernels compiled before
+    python = run(model, dist, ctl, axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
     out = {"scene": "foup_xy", "steps": args.steps, "bare_mj_step_us": bare * 1e6, "closed_loop_dobc_us": closed * 1e6,
-           "speed_ratio": bare / closed}
-    print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop DOBC {closed * 1e6:.2f} us/step, "
-          f"ratio {bare / closed:.2f} (target >= 0.7)")
+           "speed_ratio": bare / closed, "numpy_dobc_us": python * 1e6, "numpy_speed_ratio": bare / python}
+    print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop two-axis DOBC (compiled) {closed * 1e6:.2f} us/step: "
+          f"ratio {bare / closed:.2f} (target >= 0.7); numpy controller from Python {python * 1e6:.2f} us/step")
     print(json.dumps(out))
 
 

@@ -129,8 +129,9 @@ class DOBC(DoublePI):
     the total force on the hand unit [N]) sees the disturbance plus the control force; the control force
     of the previous sample is subtracted -- through the observer's own low-pass ``Q`` when ``q_sos`` is
     given (the textbook DOB, consistent in phase), or as is (the thesis' Figure 4-2) -- and the actuator
-    is asked for the opposite of what is left, plus the double PI. Stroke protection: near the end stops (beyond ``stroke_guard`` of the
-    stroke) a command that would drive the magnet further out is faded to zero.
+    is asked for the opposite of what is left, plus the double PI. Stroke protection: near the end stops
+    (beyond ``stroke_guard`` of the stroke) a command that would drive the magnet further out is faded to
+    zero.
 
     Parameters
     ----------
@@ -145,7 +146,8 @@ class DOBC(DoublePI):
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
-                 q_sos: np.ndarray | None = None, gear_n_per_a: float = FORCE_CONSTANT_N_PER_A, hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
+                 q_sos: np.ndarray | None = None, gear_n_per_a: float = FORCE_CONSTANT_N_PER_A,
+                 hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
                  current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A, stroke_m: float = STROKE_M,
                  stroke_guard: float = 0.8):
         self.observer = SOSBank(observer_sos)

@@ -145,3 +145,24 @@ def test_a_runaway_stops_with_the_time_and_signal():
     model.actuator_forcelimited[:] = 0
     with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.]+ s: hand_unit_pos_x"):
         run(model, np.full((20000, 1), 1e5), DoublePI(DT))
+
+
+@pytest.mark.parametrize("kind", ["open", "pid", "dobc", "dobc_q"])
+def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
+    """controllers.fast runs the same law as controllers.dobc: identical logs, bit for bit."""
+    from twin.closed_loop import run
+
+    model = load_model("foup_xy", friction=True)
+    p = lumped_parameters(model, "x", home_qpos(model))
+    s = control.tf("s")
+    do = discretize(observer_tf(transfer_function_311(p), 80.0), DT, "tustin")
+    q = discretize((80.0 / (s + 80.0)) ** 2, DT, "tustin")
+    make = {"open": lambda: None, "pid": lambda: DoublePI(DT, 2), "dobc": lambda: DOBC(DT, do.sos, 2),
+            "dobc_q": lambda: DOBC(DT, do.sos, 2, q_sos=q.sos)}[kind]
+    t = np.arange(4000) * DT
+    dist = np.column_stack([0.5 * np.sin(2 * np.pi * 6 * t), 0.4 * np.sin(2 * np.pi * 9 * t)])
+    a = run(model, dist, make(), axes="xy", compiled=True)
+    b = run(model, dist, make(), axes="xy", compiled=False)
+    for field in ("hand_unit", "moving_mass", "control_current", "foup_acc"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    assert a.end_stop_hits == b.end_stop_hits and a.saturation_fraction == b.saturation_fraction

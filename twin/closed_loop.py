@@ -7,6 +7,7 @@ time and the signal. Open loop is the same run with the controller absent (zero 
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import mujoco
@@ -46,10 +47,12 @@ class _Indices:
         self.ctrl = np.array([model.actuator(f"control_{a}").id for a in axes])
         self.dist = np.array([model.actuator(f"disturbance_{a}").id for a in axes])
         self.mm_range = np.array([model.jnt_range[model.joint(f"moving_mass_{a}").id] for a in axes])
+        self.axes = axes
 
 
 def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", friction: bool = True,
-        quantize: bool = True, runaway_m: float = RUNAWAY_M, pose_every: int | None = None) -> Run:
+        quantize: bool = True, runaway_m: float = RUNAWAY_M, pose_every: int | None = None,
+        compiled: bool = True) -> Run:
     """Drive ``scene`` with ``disturbance_a`` (n, len(axes)) [A] on the actuation VCAs, from ``home``.
 
     Parameters
@@ -63,11 +66,17 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     pose_every : int, optional
         Also keep body poses and tendon paths every this many samples (for a 3D view), in
         ``run.extra["poses"]`` (``t``, ``xpos``, ``xquat``, ``tendons``).
+    compiled : bool
+        Run :class:`controllers.dobc.DOBC` / ``DoublePI`` (or open loop) through the compiled kernels of
+        :mod:`controllers.fast` (same law, ~10x cheaper per sample); any other controller, or False, runs
+        its own ``step`` from Python.
     """
     model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
-    dist = np.asarray(disturbance_a, dtype=float).reshape(len(disturbance_a), -1)
+    dist = np.ascontiguousarray(np.asarray(disturbance_a, dtype=float).reshape(len(disturbance_a), -1))
     if dist.shape[1] != len(axes):
         raise ValueError(f"disturbance has {dist.shape[1]} columns for axes {axes!r}")
+    if not np.all(np.isfinite(dist)):
+        raise ValueError("disturbance current has non-finite samples")
     idx = _Indices(model, axes)
     data = mujoco.MjData(model)
     data.qpos[:] = home_qpos(model)
@@ -75,30 +84,95 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     n, k_ax = dist.shape
     hu0 = data.sensordata[idx.hu].copy()
     foup0 = data.sensordata[idx.foup].copy() if idx.foup is not None else None
-    hu = np.empty((n, k_ax))
-    mm = np.empty((n, k_ax))
-    foup = np.empty((n, k_ax)) if idx.foup is not None else None
-    cur = np.zeros((n, k_ax))
-    meas_hu = np.zeros((1, k_ax))
-    meas_mm = np.zeros((1, k_ax))
-    res = ENCODER_RESOLUTION_M if quantize else 0.0
-    limit = np.inf
+    logs = {"hand_unit": np.zeros((n, k_ax)), "moving_mass": np.zeros((n, k_ax)), "current": np.zeros((n, k_ax))}
+    if idx.foup is not None:
+        logs["foup_acc"] = np.zeros((n, k_ax))
+    dt = float(model.opt.timestep)
+    poses = _Poses(model, n, pose_every) if pose_every else None
+    quantum = ENCODER_RESOLUTION_M if quantize else 0.0
     if controller is not None:
         controller.reset(1)
-        limit = getattr(controller, "limit", np.inf)
-    sat = 0
+    from controllers.dobc import DOBC, DoublePI
+
+    if compiled and (controller is None or type(controller) in (DOBC, DoublePI)):
+        from controllers.fast import compile_loop
+
+        before, after, st, log = compile_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl,
+                                              dist_idx=idx.dist, foup_idx=idx.foup, disturbance=dist, rest_hu=hu0,
+                                              rest_foup=foup0, quantum_m=quantum, runaway_m=runaway_m)
+        logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2]}
+        if idx.foup is not None:
+            logs["foup_acc"] = log[3]
+        sd, ctrl = data.sensordata, data.ctrl
+        before(0, sd, ctrl.copy(), st.copy(), log.copy())  # compile outside the timed loop
+        after(0, sd, st.copy(), log.copy())
+        t_loop = time.perf_counter()
+        for k in range(n):
+            before(k, sd, ctrl, st, log)
+            mujoco.mj_step(model, data)
+            if after(k, sd, st, log) or (k % 256 == 0 and data.warning.number.any()):
+                _diverged(k, dt, axes, log[0, k], runaway_m)
+            if poses is not None and k % pose_every == 0:
+                poses.take(k // pose_every, data)
+    else:
+        t_loop = time.perf_counter()
+        _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every)
+    loop_s = time.perf_counter() - t_loop
+    if data.warning.number.any():
+        _diverged(n - 1, dt, axes, logs["hand_unit"][-1], runaway_m)
+    mm = logs["moving_mass"]
+    lo, hi = idx.mm_range[:, 0], idx.mm_range[:, 1]
+    at_stop = (mm <= lo + 1e-5) | (mm >= hi - 1e-5)
+    hits = int(np.sum(at_stop[1:] & ~at_stop[:-1]))
+    limit = getattr(controller, "limit", np.inf)
+    sat = float(np.mean(np.any(np.abs(logs["current"]) >= limit, axis=1))) if controller is not None else 0.0
+    extra = {"loop_wall_s": loop_s}
+    if poses is not None:
+        extra["poses"] = poses.as_dict(dt)
+    return Run(np.arange(n) * dt, logs["hand_unit"], mm, logs.get("foup_acc"), logs["current"], dist, hits, sat,
+               axes, extra)
+
+
+def _diverged(k: int, dt: float, axes: str, x: np.ndarray, runaway_m: float):
+    bad = ~np.isfinite(x) | (np.abs(x) >= runaway_m)
+    name = f"hand_unit_pos_{axes[int(np.argmax(bad))]}" if bad.any() else "MuJoCo warning"
+    raise DivergenceError(f"closed loop diverged at t = {k * dt:.4f} s: {name} = {np.round(x, 6).tolist()} m")
+
+
+class _Poses:
+    """Body poses and tendon paths every ``every`` samples, preallocated."""
+
+    def __init__(self, model: mujoco.MjModel, n: int, every: int):
+        m = (n + every - 1) // every
+        self.every, self.model = every, model
+        self.xpos = np.zeros((m, model.nbody, 3))
+        self.xquat = np.zeros((m, model.nbody, 4))
+        self.tendons: list = [None] * m
+
+    def take(self, j: int, data: mujoco.MjData) -> None:
+        self.xpos[j], self.xquat[j] = data.xpos, data.xquat
+        pts = data.wrap_xpos.reshape(-1, 3)  # (nwrap x 6) holds the path points 3 by 3
+        self.tendons[j] = [pts[data.ten_wrapadr[i]:data.ten_wrapadr[i] + data.ten_wrapnum[i]].copy()
+                           for i in range(self.model.ntendon)]
+
+    def as_dict(self, dt: float) -> dict:
+        return {"t": np.arange(len(self.xpos)) * self.every * dt, "xpos": self.xpos, "xquat": self.xquat,
+                "tendons": self.tendons}
+
+
+def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every):
+    """The same loop with ``controller.step`` called from Python (any controller with the interface)."""
+    n, k_ax = dist.shape
+    meas_hu = np.zeros((1, k_ax))
+    meas_mm = np.zeros((1, k_ax))
     sd = data.sensordata
     dt = float(model.opt.timestep)
-    n_pose = (n + pose_every - 1) // pose_every if pose_every else 0
-    xpos = np.zeros((n_pose, model.nbody, 3))
-    xquat = np.zeros((n_pose, model.nbody, 4))
-    tendons: list = []
+    hu, mm, cur, foup = logs["hand_unit"], logs["moving_mass"], logs["current"], logs.get("foup_acc")
     for k in range(n):
         if controller is not None:
             c = controller.step(meas_hu, meas_mm)[0]
             cur[k] = c
             data.ctrl[idx.ctrl] = c
-            sat += bool(np.any(np.abs(c) >= limit))
         data.ctrl[idx.dist] = dist[k]
         mujoco.mj_step(model, data)
         x = sd[idx.hu] - hu0
@@ -106,26 +180,13 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         mm[k] = sd[idx.mm]
         if foup is not None:
             foup[k] = sd[idx.foup] - foup0
-        if pose_every and k % pose_every == 0:
-            j = k // pose_every
-            xpos[j], xquat[j] = data.xpos, data.xquat
-            pts = data.wrap_xpos.reshape(-1, 3)  # (nwrap x 6) holds the path points 3 by 3
-            tendons.append([pts[data.ten_wrapadr[i]:data.ten_wrapadr[i] + data.ten_wrapnum[i]].copy()
-                            for i in range(model.ntendon)])
+        if poses is not None and k % pose_every == 0:
+            poses.take(k // pose_every, data)
         # what the controller reads next sample: quantized, one sample late
-        if res:
-            meas_hu[0] = np.round(x / res) * res
-            meas_mm[0] = np.round(mm[k] / res) * res
+        if quantum:
+            meas_hu[0] = np.round(x / quantum) * quantum
+            meas_mm[0] = np.round(mm[k] / quantum) * quantum
         else:
             meas_hu[0], meas_mm[0] = x, mm[k]
         if not (np.all(np.isfinite(x)) and np.all(np.abs(x) < runaway_m)) or data.warning.number.any():
-            name = f"hand_unit_pos_{axes[int(np.argmax(~np.isfinite(x) | (np.abs(x) >= runaway_m)))]}"
-            raise DivergenceError(f"closed loop diverged at t = {k * dt:.4f} s: {name} = {x.tolist()} m")
-    lo, hi = idx.mm_range[:, 0], idx.mm_range[:, 1]
-    at_stop = (mm <= lo + 1e-5) | (mm >= hi - 1e-5)
-    hits = int(np.sum(at_stop[1:] & ~at_stop[:-1]))
-    extra = {}
-    if pose_every:
-        extra["poses"] = {"t": np.arange(n_pose) * pose_every * dt, "xpos": xpos, "xquat": xquat, "tendons": tendons}
-    return Run(np.arange(n) * dt, hu, mm, foup, cur, dist, hits, sat / n if controller is not None else 0.0, axes,
-               extra)
+            _diverged(k, dt, "".join(idx.axes), x, runaway_m)

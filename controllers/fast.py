@@ -1,0 +1,139 @@
+"""Compiled (numba) sample-by-sample kernels of the DOBC / double PI for the 10 kHz closed loop.
+
+The numpy controllers in :mod:`controllers.dobc` are the reference: vectorized over a batch, readable,
+85 us per two-axis step. A closed loop on one simulation needs the control law in well under the ~10 us of
+an ``mj_step``, so :func:`compile_loop` compiles the same law (same state update, same saturation,
+anti-windup and stroke protection; tested equal to the reference) into two small kernels that work in
+place on the arrays the simulator exposes:
+
+    before(k, sensordata, ctrl, state, log)   # control law on last sample's readings -> ctrl; disturbance
+    after(k, sensordata, state, log) -> code  # read, quantize, log; non-zero code = diverged
+
+Constants (sections, gains, indices, the disturbance) are bound into the compiled closures (numba freezes
+them), writable arrays are arguments: a call passes five, and nothing is allocated per step. ``log`` is
+``(4, n, n_axes)``: hand unit [m], stroke [m], control current [A], FOUP acceleration [m/s^2]. No MuJoCo
+here: indices and arrays come from the caller.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from controllers.dobc import DOBC, DoublePI
+
+#: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, meas_hu, meas_mm
+_TAIL = 6
+
+
+def compile_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, foup_idx, disturbance: np.ndarray,
+                 rest_hu: np.ndarray, rest_foup: np.ndarray | None, quantum_m: float, runaway_m: float):
+    """Compile the per-sample kernels for ``ctl`` (a :class:`DOBC`, a :class:`DoublePI` or None = open loop).
+
+    Returns
+    -------
+    before, after : the compiled kernels
+    state : ndarray
+        The controller state vector they update.
+    log : ndarray
+        ``(4, n, n_axes)`` preallocated log they fill.
+    """
+    hu_idx, mm_idx = np.asarray(hu_idx, np.int64), np.asarray(mm_idx, np.int64)
+    ctrl_idx, dist_idx = np.asarray(ctrl_idx, np.int64), np.asarray(dist_idx, np.int64)
+    n_ax = len(hu_idx)
+    has_foup = foup_idx is not None
+    foup_idx = np.asarray(foup_idx if has_foup else np.zeros(n_ax), np.int64)
+    rest_hu = np.asarray(rest_hu, float).copy()
+    rest_foup = np.asarray(rest_foup if has_foup else np.zeros(n_ax), float).copy()
+    dist = np.ascontiguousarray(disturbance, dtype=float)
+    log = np.zeros((4, len(dist), n_ax))
+    kind = 0 if ctl is None else (2 if isinstance(ctl, DOBC) else 1)
+    if ctl is None:
+        sos = qsos = np.zeros((0, 6))
+        gains = np.zeros(4)
+        dt = hu_sign = limit = hu_fpa = stroke = guard = 1.0
+    else:
+        g = ctl.gains
+        gains = np.array([g.kp_hu, g.ki_hu, g.kp_mm, g.ki_mm])
+        dt, hu_sign, limit = ctl.dt, ctl.hu_sign, ctl.limit
+        if kind == 2:
+            sos = np.ascontiguousarray(ctl.observer.sos)
+            qsos = np.ascontiguousarray(ctl.q.sos) if ctl.q is not None else np.zeros((0, 6))
+            hu_fpa, stroke, guard = ctl.hu_force_per_amp, ctl.stroke, ctl.guard
+        else:
+            sos = qsos = np.zeros((0, 6))
+            hu_fpa, stroke, guard = -1.0, 1.0, 1.0
+    ns, nq = len(sos), len(qsos)
+    per_axis = 2 * ns + 2 * nq + _TAIL
+    state = np.zeros(n_ax * per_axis)
+    use_q = nq > 0
+    quantum = float(quantum_m)
+
+    @numba.njit(cache=False, nogil=True)
+    def before(k, sd, ctrl, st, log):  # pragma: no cover - compiled
+        for a in range(n_ax):
+            ctrl[dist_idx[a]] = dist[k, a]
+            if kind == 0:
+                continue
+            b = a * per_axis
+            t = b + 2 * ns + 2 * nq
+            x = st[t + 4]
+            xm = st[t + 5]
+            c = 0.0
+            if kind == 2:
+                v = x
+                for s in range(ns):
+                    y = sos[s, 0] * v + st[b + 2 * s]
+                    st[b + 2 * s] = sos[s, 1] * v - sos[s, 4] * y + st[b + 2 * s + 1]
+                    st[b + 2 * s + 1] = sos[s, 2] * v - sos[s, 5] * y
+                    v = y
+                w = st[t]
+                if use_q:
+                    qb = b + 2 * ns
+                    for s in range(nq):
+                        y = qsos[s, 0] * w + st[qb + 2 * s]
+                        st[qb + 2 * s] = qsos[s, 1] * w - qsos[s, 4] * y + st[qb + 2 * s + 1]
+                        st[qb + 2 * s + 1] = qsos[s, 2] * w - qsos[s, 5] * y
+                        w = y
+                c = -(v - w) / hu_fpa
+            # double PI, integrators frozen while the last output was saturated
+            if st[t + 3] == 0.0:
+                st[t + 1] += -x * dt
+                st[t + 2] += -xm * dt
+            c += hu_sign * (gains[0] * -x + gains[1] * st[t + 1]) + (gains[2] * -xm + gains[3] * st[t + 2])
+            if kind == 2:  # stroke protection: fade outward commands near the end stops
+                if np.sign(c) == np.sign(xm):
+                    room = (stroke - abs(xm)) / ((1.0 - guard) * stroke)
+                    room = 0.0 if room < 0.0 else (1.0 if room > 1.0 else room)
+                    c *= room
+            sat = c
+            if sat > limit:
+                sat = limit
+            elif sat < -limit:
+                sat = -limit
+            st[t + 3] = 1.0 if sat != c else 0.0
+            st[t] = sat * hu_fpa
+            ctrl[ctrl_idx[a]] = sat
+            log[2, k, a] = sat
+
+    @numba.njit(cache=False, nogil=True)
+    def after(k, sd, st, log):  # pragma: no cover - compiled
+        code = 0
+        for a in range(n_ax):
+            t = a * per_axis + 2 * ns + 2 * nq
+            x = sd[hu_idx[a]] - rest_hu[a]
+            xm = sd[mm_idx[a]]
+            log[0, k, a] = x
+            log[1, k, a] = xm
+            if has_foup:
+                log[3, k, a] = sd[foup_idx[a]] - rest_foup[a]
+            if quantum > 0.0:
+                st[t + 4] = np.round(x / quantum) * quantum
+                st[t + 5] = np.round(xm / quantum) * quantum
+            else:
+                st[t + 4] = x
+                st[t + 5] = xm
+            if not np.isfinite(x) or abs(x) >= runaway_m:
+                code = a + 1
+        return code
+
+    return before, after, state, log
