@@ -172,6 +172,21 @@ def cmd_view(args) -> int:
     return subprocess.call(cmd)
 
 
+def cmd_run(args, rest: list[str]) -> int:
+    import importlib.util
+
+    from sysid.plant import InputError
+
+    items = scenarios()
+    if args.scenario not in items:
+        raise InputError(f"unknown scenario {args.scenario!r}; see oht-twin list ({', '.join(items)})")
+    spec = importlib.util.spec_from_file_location(f"scenarios.{args.scenario}",
+                                                  SCENARIOS_DIR / f"{args.scenario}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.main(rest)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
     sub = p.add_subparsers(dest="command", required=True)
@@ -224,6 +239,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--web", action="store_true", help="web viewer instead of the native one")
     s.add_argument("--bind", default="127.0.0.1", help="address the web viewer binds to (default 127.0.0.1)")
     s.set_defaults(func=cmd_view)
+    s = sub.add_parser("run", help="run a scenario script (its own options follow its name)", add_help=False)
+    s.add_argument("scenario", help="scenario name (oht-twin list)")
+    s.set_defaults(func=cmd_run, passthrough=True)
     return p
 
 
@@ -234,9 +252,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from twin.plant import DivergenceError
 
-    args = build_parser().parse_args(argv)
+    args, rest = build_parser().parse_known_args(argv)
+    if rest and not getattr(args, "passthrough", False):
+        build_parser().parse_args(argv)  # let argparse report the unknown arguments
     try:
-        return args.func(args)
+        return args.func(args, rest) if getattr(args, "passthrough", False) else args.func(args)
     except (SceneError, OutputError, InputError) as exc:
         print(f"oht-twin: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,59 @@
+"""Chapter-4 scenarios through `oht-twin run`: the contract's results.json, recording and figures."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from sysid.csvio import current_csv_text
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "twin.cli", "run", *args], cwd=ROOT, capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def short_current(tmp_path_factory):
+    """A 2 s disturbance current (a smooth 6 Hz burst) so the scenarios skip the ILC."""
+    t = np.arange(20000) * 1e-4
+    cur = 0.8 * np.sin(2 * np.pi * 6 * t) * np.exp(-((t - 1.0) / 0.4) ** 2)
+    path = tmp_path_factory.mktemp("cur") / "current.csv"
+    path.write_text(current_csv_text(t, cur[:, None]))
+    return path
+
+
+def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_current):
+    r = _run("pid_simulation", "--current", str(short_current), "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert set(res["runs"]) == {"open_loop", "pid"} and res["partial"] is False
+    m = res["metrics"]["hand_unit_x"]
+    assert m["reduction"] == pytest.approx(1 - m["closed_loop_peak"] / m["open_loop_peak"])
+    for key in ("moving_mass_stroke_peak_x", "end_stop_hits", "saturation_fraction"):
+        assert key in res["metrics"]
+    # Figure 4-3(c): 8 Hz is inside the inertial actuator's authority, the double PI cuts it
+    case = res["cases"]["sine_8hz"]
+    assert case["pid_peak_m"] < 0.5 * case["open_loop_peak_m"]
+    assert (tmp_path / "recording.rrd").stat().st_size > 10000 and (tmp_path / "pid_simulation.png").exists()
+
+
+def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current):
+    r = _run("do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["phase_lag"]
+    for row in res["phase_lag"]:
+        w = row["omega_rad_s"]
+        assert w == pytest.approx(2 * np.pi / (row["t2_s"] - row["t1_s"]))
+        assert row["theoretical_lag_deg"] == pytest.approx(2 * np.degrees(np.arctan(w / 150.0)), abs=1e-9)
+        assert row["measured_lag_deg"] == pytest.approx(np.degrees(w * (row["t3_s"] - row["t1_s"])))
+
+
+def test_bad_scenario_input_exits_2(tmp_path, short_current):
+    r = _run("nope")
+    assert r.returncode == 2 and "unknown scenario" in r.stderr
+    r = _run("pid_simulation", "--current", str(short_current), "--duration", "5", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "lasts" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()  # refused before anything was written

@@ -1,0 +1,170 @@
+"""What every chapter-4 scenario shares: its disturbance and its peak metrics.
+
+The disturbance is a coil-current profile for the actuation VCAs: a user's ``--current`` CSV as is, or the
+ILC current that reproduces an acceleration reference (a user's ``--reference-acc`` CSV, or the seeded
+synthetic OHT reference). ``results.json`` follows the contract: ``runs.<run>.<signal>`` = peak,
+``metrics.<signal>`` = open/closed peaks and reduction for the scenario's main controller.
+"""
+from __future__ import annotations
+
+import argparse
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sysid.csvio import read_current_csv, reference_csv_text, resample
+from sysid.plant import InputError
+from sysid.reference import oht_reference
+from twin.closed_loop import Run
+from twin.io import write_atomic
+
+
+@dataclass
+class Disturbance:
+    t: np.ndarray  # [s] on the scene's step
+    current_a: np.ndarray  # (n, n_axes)
+    axes: str
+    source: str
+    reference_text: str | None = None  # the synthetic reference, for the scenario to keep with its results
+
+
+@dataclass
+class DisturbancePlan:
+    """A checked disturbance request; :meth:`realize` does the work (the ILC, if one is needed)."""
+
+    scene: object
+    axes: str
+    dt: float
+    duration_s: float | None
+    source: str
+    played: Disturbance | None = None  # a current CSV: ready as is
+    ilc_setup: object = None
+    reference_text: str | None = None
+
+    def realize(self, progress: bool = False) -> Disturbance:
+        from twin import learn_disturbance as ld
+
+        dist = self.played
+        if dist is None:
+            result = ld.run_ilc(self.ilc_setup, progress=progress)["result"]
+            dist = Disturbance(self.ilc_setup.t, result.current_a, self.axes, self.source, self.reference_text)
+        if self.duration_s is not None:
+            n = int(round(self.duration_s / self.dt))
+            dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source, dist.reference_text)
+        return dist
+
+
+def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,
+                     seed: int = 0, duration_s: float | None = None) -> DisturbancePlan:
+    """Check the scenario's disturbance request before any work (bad input raises ``InputError``).
+
+    Parameters
+    ----------
+    current_csv, reference_csv : path, optional
+        At most one: a current profile to play, or an acceleration reference to learn it from by ILC.
+        Neither: the seeded synthetic OHT reference.
+    seed : int
+        Seed of the synthetic reference.
+    duration_s : float, optional
+        Length the scenario needs [s]; a profile shorter than that is refused.
+    """
+    from twin import learn_disturbance as ld
+    from twin.scenes import load_model
+
+    if current_csv is not None and reference_csv is not None:
+        raise InputError("give --current or --reference-acc, not both")
+    if duration_s is not None and not (np.isfinite(duration_s) and duration_s > 0):
+        raise InputError(f"--duration {duration_s} s must be > 0")
+    model = load_model(scene)
+    axes = ld.driven_axes(model)
+    dt = float(model.opt.timestep)
+    if current_csv is not None:
+        t, cur, cur_axes = read_current_csv(current_csv)
+        if cur_axes != axes:
+            raise InputError(f"{current_csv}: has columns for axes {cur_axes!r}, the scene drives {axes!r}")
+        grid, cur = resample(t, cur, dt)
+        plan = DisturbancePlan(scene, axes, dt, duration_s, str(current_csv),
+                               played=Disturbance(grid, cur, axes, str(current_csv)))
+        length = grid[-1] + dt
+    else:
+        text = None
+        with tempfile.TemporaryDirectory() as tmp:
+            if reference_csv is None:
+                t, acc = oht_reference(seed, axes=axes)
+                text = reference_csv_text(t, acc)
+                reference_csv = write_atomic(Path(tmp) / "reference_acc.csv", text)
+                source = f"ILC of the synthetic OHT reference, seed {seed}"
+            else:
+                source = f"ILC of {reference_csv}"
+            setup = ld.prepare_ilc(scene, reference_csv)
+        plan = DisturbancePlan(scene, axes, dt, duration_s, source, ilc_setup=setup, reference_text=text)
+        length = setup.t[-1] + dt
+    if duration_s is not None and length < duration_s - 1e-9:
+        raise InputError(f"{plan.source}: lasts {length:g} s, the scenario needs {duration_s:g} s")
+    return plan
+
+
+def scenario_parser(description: str) -> argparse.ArgumentParser:
+    """The options every chapter-4 scenario takes (the contract's ``oht-twin run``)."""
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
+    p.add_argument("--current", help="disturbance current CSV, played as is")
+    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference")
+    p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
+    p.add_argument("--out", help="output folder (default runs/<scenario>-<timestamp>/)")
+    return p
+
+
+def start(args: argparse.Namespace, scene: str, name: str):
+    """Check the request, then make the output folder and the disturbance (in that order).
+
+    Returns
+    -------
+    model : mujoco.MjModel
+        The scene with bearing friction on (the testbed as it is).
+    dist : Disturbance
+    out : Path
+    """
+    from twin.io import run_dir
+    from twin.scenes import load_model
+
+    model = load_model(scene, friction=True)
+    plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
+                            duration_s=args.duration)
+    out = run_dir(args.out, name)
+    dist = plan.realize()
+    if dist.reference_text is not None:
+        write_atomic(out / "reference_acc.csv", dist.reference_text)
+    return model, dist, out
+
+
+def peaks(run: Run) -> dict:
+    """Peak of every contract signal of one run: ``hand_unit_x|y`` [m], ``foup_acc_x|y`` [m/s^2]."""
+    out = {}
+    for i, a in enumerate(run.axes):
+        out[f"hand_unit_{a}"] = float(np.max(np.abs(run.hand_unit[:, i])))
+        if run.foup_acc is not None:
+            out[f"foup_acc_{a}"] = float(np.max(np.abs(run.foup_acc[:, i])))
+        out[f"moving_mass_stroke_{a}"] = float(np.max(np.abs(run.moving_mass[:, i])))
+    return out
+
+
+def results(runs: dict[str, Run], main: str, *, extra: dict | None = None, partial: bool = False) -> dict:
+    """``results.json`` per the contract for ``runs`` (must include ``open_loop``) and the main controller."""
+    if "open_loop" not in runs or main not in runs:
+        raise ValueError("results need an open_loop run and the main controller's run")
+    per_run = {name: peaks(r) for name, r in runs.items()}
+    metrics = {}
+    for sig, v_open in per_run["open_loop"].items():
+        if sig.startswith("moving_mass"):
+            continue
+        v = per_run[main][sig]
+        metrics[sig] = {"open_loop_peak": v_open, "closed_loop_peak": v, "reduction": 1.0 - v / v_open}
+    m = runs[main]
+    for i, a in enumerate(m.axes):
+        metrics[f"moving_mass_stroke_peak_{a}"] = float(np.max(np.abs(m.moving_mass[:, i])))
+    metrics["end_stop_hits"] = m.end_stop_hits
+    metrics["saturation_fraction"] = m.saturation_fraction
+    return {"runs": per_run, "metrics": metrics, "main_controller": main, **(extra or {}), "partial": partial}
