@@ -57,3 +57,29 @@ def test_bad_scenario_input_exits_2(tmp_path, short_current):
     r = _run("pid_simulation", "--current", str(short_current), "--duration", "5", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "lasts" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()  # refused before anything was written
+
+
+def test_eq_5_1_and_the_momentum_of_a_half_cycle():
+    from twin.experiment import actuator_momentum_ns, peak_momentum
+
+    # eq 5.1 with the contract's numbers: sqrt(2 x 11.2 mm x 1 kg x 33 N) = 0.86 N s
+    assert actuator_momentum_ns(0.0112, 1.0, 33.0) == pytest.approx(0.86, abs=0.005)
+    # a 5 m/s^2, 25 Hz half sine changes the velocity by 2 A / w
+    t = np.arange(0, 0.2, 1e-5)
+    w = 2 * np.pi * 25.0
+    a = 5.0 * np.sin(w * t) * (t < 0.02)
+    out = peak_momentum(t, a, 12.0)
+    assert out["delta_v_mps"] == pytest.approx(2 * 5.0 / w, rel=1e-4)
+    assert out["momentum_ns"] == pytest.approx(12.0 * 2 * 5.0 / w, rel=1e-4)
+
+
+def test_momentum_budget_scenario(tmp_path, short_current):
+    cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
+    two_axis = tmp_path / "cur_xy.csv"
+    two_axis.write_text(current_csv_text(cur[:, 0], np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])))
+    r = _run("momentum_budget", "--current", str(two_axis), "--out", str(tmp_path / "mb"))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "mb" / "results.json").read_text())
+    assert res["available_ns"] == pytest.approx(0.86, abs=0.005)
+    assert res["mass_moved_kg"] == pytest.approx(12.0, abs=0.1)  # hand unit + FOUP, as the thesis counts it
+    assert set(res["needed"]) == {"x", "y"}

@@ -168,3 +168,29 @@ def results(runs: dict[str, Run], main: str, *, extra: dict | None = None, parti
     metrics["end_stop_hits"] = m.end_stop_hits
     metrics["saturation_fraction"] = m.saturation_fraction
     return {"runs": per_run, "metrics": metrics, "main_controller": main, **(extra or {}), "partial": partial}
+
+
+def actuator_momentum_ns(stroke_m: float, moving_mass_kg: float, force_n: float) -> float:
+    """Eq 5.1: the most momentum the inertial actuator can give, ``sqrt(2 x m F)`` [N s] (full force over
+    the full stroke)."""
+    return float(np.sqrt(2.0 * stroke_m * moving_mass_kg * force_n))
+
+
+def peak_momentum(t: np.ndarray, acc: np.ndarray, mass_kg: float) -> dict:
+    """Momentum that cancelling the largest acceleration peak takes (section 5.2).
+
+    The acceleration is integrated between the zero crossings around its largest absolute value: the
+    velocity change of that peak, times the moving mass (hand unit + FOUP).
+    """
+    a = np.asarray(acc, dtype=float)
+    k = int(np.argmax(np.abs(a)))
+    sign = np.sign(a[k])
+    lo = k
+    while lo > 0 and np.sign(a[lo - 1]) == sign:
+        lo -= 1
+    hi = k
+    while hi < len(a) - 1 and np.sign(a[hi + 1]) == sign:
+        hi += 1
+    dv = float(np.trapezoid(a[lo:hi + 1], t[lo:hi + 1]))
+    return {"t_peak_s": float(t[k]), "acc_peak_mps2": float(a[k]), "delta_v_mps": dv,
+            "momentum_ns": abs(dv) * mass_kg, "window_s": [float(t[lo]), float(t[hi])]}
