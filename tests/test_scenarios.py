@@ -83,3 +83,26 @@ def test_momentum_budget_scenario(tmp_path, short_current):
     assert res["available_ns"] == pytest.approx(0.86, abs=0.005)
     assert res["mass_moved_kg"] == pytest.approx(12.0, abs=0.1)  # hand unit + FOUP, as the thesis counts it
     assert set(res["needed"]) == {"x", "y"}
+
+
+def test_peak_ratios_match_controlled_peaks_of_the_same_sign():
+    from twin.experiment import peak_ratios
+
+    t = np.arange(0, 1.0, 1e-4)
+    x = np.sin(2 * np.pi * 4 * t) * 1e-3
+    rows = peak_ratios(t, x, {"half": 0.5 * x, "shifted": np.sin(2 * np.pi * 4 * (t - 0.01)) * 1e-3})
+    assert len(rows) == 8  # four maxima, four minima
+    for r in rows:
+        assert r["half_ratio"] == pytest.approx(0.5, rel=1e-6)
+        assert r["shifted_ratio"] == pytest.approx(1.0, abs=0.01)  # found within the +-50 ms window
+        assert np.sign(r["shifted_m"]) == np.sign(r["open_loop_m"])
+
+
+def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current):
+    r = _run("testbed_pid_vs_dobc", "--current", str(short_current), "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert set(res["runs"]) == {"open_loop", "pid", "dobc"} and res["main_controller"] == "dobc"
+    assert res["table_4_2"] and {"pid_ratio", "dobc_ratio"} <= set(res["table_4_2"][0])
+    assert res["threshold_30_percent_m"] == pytest.approx(0.3 * res["runs"]["open_loop"]["hand_unit_x"])
+    assert (tmp_path / "recording.rrd").exists()

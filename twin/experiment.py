@@ -194,3 +194,29 @@ def peak_momentum(t: np.ndarray, acc: np.ndarray, mass_kg: float) -> dict:
     dv = float(np.trapezoid(a[lo:hi + 1], t[lo:hi + 1]))
     return {"t_peak_s": float(t[k]), "acc_peak_mps2": float(a[k]), "delta_v_mps": dv,
             "momentum_ns": abs(dv) * mass_kg, "window_s": [float(t[lo]), float(t[hi])]}
+
+
+def peak_ratios(t: np.ndarray, open_loop: np.ndarray, controlled: dict[str, np.ndarray],
+                prominence: float = 0.15, window_s: float = 0.05) -> list[dict]:
+    """Table 4.2: the open-loop displacement peaks and, per controller, the matching controlled peak.
+
+    Open-loop peaks are the extrema (both signs) standing out by ``prominence`` of the largest; a
+    controller's matching peak is its extremum of the same sign within ``window_s`` (the value at the same
+    time if it has none). Ratio = controlled / open, as the thesis tabulates it.
+    """
+    from scipy import signal
+
+    x = np.asarray(open_loop, dtype=float)
+    prom = prominence * np.max(np.abs(x))
+    idx = np.sort(np.concatenate([signal.find_peaks(x, prominence=prom)[0], signal.find_peaks(-x, prominence=prom)[0]]))
+    half = int(round(window_s / (t[1] - t[0])))
+    rows = []
+    for i in idx:
+        row = {"t_s": float(t[i]), "open_loop_m": float(x[i])}
+        for name, y in controlled.items():
+            seg = y[max(0, i - half):i + half + 1]
+            v = float(seg.max() if x[i] > 0 else seg.min())
+            row[f"{name}_m"] = v
+            row[f"{name}_ratio"] = abs(v) / abs(x[i])
+        rows.append(row)
+    return rows
