@@ -106,3 +106,19 @@ def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current):
     assert res["table_4_2"] and {"pid_ratio", "dobc_ratio"} <= set(res["table_4_2"][0])
     assert res["threshold_30_percent_m"] == pytest.approx(0.3 * res["runs"]["open_loop"]["hand_unit_x"])
     assert (tmp_path / "recording.rrd").exists()
+
+
+@pytest.mark.parametrize("scenario,axes", [("foup_x_dobc", "x"), ("foup_xy_x_only", "xy")])
+def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes):
+    cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
+    values = cur[:, 1:] if axes == "x" else np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])
+    path = tmp_path / "cur.csv"
+    path.write_text(current_csv_text(cur[:, 0], values))
+    r = _run(scenario, "--current", str(path), "--out", str(tmp_path / "o"))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "o" / "results.json").read_text())
+    for a in axes:
+        assert {f"hand_unit_{a}", f"foup_acc_{a}"} <= set(res["metrics"])
+    if scenario == "foup_xy_x_only":  # Y is not disturbed: its open-loop motion is X's cross-talk only
+        assert res["x_only"] is True
+        assert res["runs"]["open_loop"]["hand_unit_y"] < 0.2 * res["runs"]["open_loop"]["hand_unit_x"]

@@ -220,3 +220,73 @@ def peak_ratios(t: np.ndarray, open_loop: np.ndarray, controlled: dict[str, np.n
             row[f"{name}_ratio"] = abs(v) / abs(x[i])
         rows.append(row)
     return rows
+
+
+def scene_dobc(model, axes: str, q_rad_s: float, method: str):
+    """One DOBC per axis from the scene's lumped X1/F (Y mirrors X), the thesis' recipe (eqs 4.1 / 4.7)."""
+    from controllers.dobc import DOBC
+    from controllers.lumped_model import transfer_function_311
+    from controllers.observer import discretize, observer_tf
+    from twin.parameters import lumped_parameters
+    from twin.scenes import home_qpos
+
+    dt = float(model.opt.timestep)
+    nominal = transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
+    return DOBC(dt, discretize(observer_tf(nominal, q_rad_s), dt, method).sos, n_axes=len(axes))
+
+
+def dobc_scenario(argv, *, doc: str, scene: str, name: str, thesis: dict, x_only: bool = False,
+                  q_rad_s: float = 80.0, method: str = "zoh") -> int:
+    """Open loop vs DOBC on a FOUP scene (Figures 4-9, 4-11, 4-12): results.json, recording, figure, table.
+
+    ``x_only``: both stingers connected, only the X actuation VCA disturbs (Figure 4-11).
+    """
+    from twin.closed_loop import run
+    from twin.io import save_figure, write_json
+    from twin.recording import write_recording
+
+    args = scenario_parser(doc).parse_args(argv)
+    model, dist, out = start(args, scene, name)
+    current = dist.current_a.copy()
+    if x_only:
+        current[:, 1:] = 0.0
+    runs = {"open_loop": run(model, current, None, axes=dist.axes, pose_every=100),
+            "dobc": run(model, current, scene_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes,
+                        pose_every=100)}
+    res = results(runs, "dobc", extra={"scene": scene, "disturbance": dist.source, "x_only": x_only,
+                                       "observer": {"q_rad_s": q_rad_s, "method": method}, "thesis": thesis})
+    write_recording(out / "recording.rrd", runs, title=name, model=model, poses=runs["dobc"].extra["poses"])
+    save_figure(_foup_figure(runs, dist.axes), out / f"{name}.png")
+    write_json(out / "results.json", res)
+    print(f"{'signal':<14} {'open loop':>11} {'DOBC':>11} {'reduction':>10}   thesis")
+    for sig, m in res["metrics"].items():
+        if isinstance(m, dict):
+            scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
+            print(f"{sig:<14} {m['open_loop_peak'] * scale:>8.2f} {unit:<2} {m['closed_loop_peak'] * scale:>8.2f} "
+                  f"{unit:<2} {100 * m['reduction']:>8.0f} %   {thesis.get(sig, '')}")
+    print(f"end-stop hits {res['metrics']['end_stop_hits']}, saturated {100 * res['metrics']['saturation_fraction']:.0f} %"
+          f" of samples")
+    print(f"wrote {out}")
+    return 0
+
+
+def _foup_figure(runs: dict, axes: str):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
+    for i, a in enumerate(axes):
+        for (name, r), style in zip(runs.items(), ("k-", "r-")):
+            grid[i, 0].plot(r.t, r.hand_unit[:, i] * 1e6, style, lw=0.8, label=name.replace("_", " "))
+            grid[i, 1].plot(r.t, r.foup_acc[:, i], style, lw=0.8, label=name.replace("_", " "))
+        grid[i, 0].set_ylabel(f"x_HU,{a} [um]")
+        grid[i, 1].set_ylabel(f"a_FOUP,{a} [m/s^2]")
+        for ax in grid[i]:
+            ax.grid(True, alpha=0.3)
+    grid[0, 0].legend(fontsize=8)
+    for ax in grid[-1]:
+        ax.set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
