@@ -139,21 +139,17 @@ class DOBC(DoublePI):
         ``(n_sections, 6)`` discrete observer, [N per m] of hand-unit displacement (one per axis: same SOS).
     q_sos : ndarray, optional
         The observer's low-pass ``Q`` discretized the same way; None: the thesis' unfiltered subtraction.
-    gear_n_per_a : float
-        Coil force constant [N/A] (6.8).
     stroke_m, stroke_guard : float
         Magnet stroke [m] and the fraction of it where protection starts.
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
-                 q_sos: np.ndarray | None = None, gear_n_per_a: float = FORCE_CONSTANT_N_PER_A,
-                 hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
+                 q_sos: np.ndarray | None = None, hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
                  current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A, stroke_m: float = STROKE_M,
                  stroke_guard: float = 0.8):
         self.observer = SOSBank(observer_sos)
         self.q = SOSBank(q_sos) if q_sos is not None else None
         self.hu_force_per_amp = float(hu_force_per_amp)
-        self.gear = float(gear_n_per_a)
         self.stroke, self.guard = float(stroke_m), float(stroke_guard)
         super().__init__(dt, n_axes, gains, hu_force_per_amp=hu_force_per_amp, current_limit_a=current_limit_a)
 

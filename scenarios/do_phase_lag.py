@@ -14,6 +14,7 @@ from twin.closed_loop import run
 from twin.io import save_figure, write_json
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos
+from twin.sensors import ENCODER_RESOLUTION_M
 
 SCENE = "hand_unit_x"
 Q_RAD_S = 150.0
@@ -51,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     model, dist, out = experiment.start(args, SCENE, "do_phase_lag")
     dt = float(model.opt.timestep)
     open_loop = run(model, dist.current_a, None)
-    x = np.round(open_loop.hand_unit[:, 0] / 1.25e-6) * 1.25e-6  # what the encoder gives the observer
+    x = np.round(open_loop.hand_unit[:, 0] / ENCODER_RESOLUTION_M) * ENCODER_RESOLUTION_M  # the encoder's view
     do = observer_tf(transfer_function_311(lumped_parameters(model, "x", home_qpos(model))), Q_RAD_S)
     continuous = LinearPlant(do, dt, ["x"], ["f"])  # the continuous observer, sampled by ZOH as a plant
     continuous.reset(1)

@@ -88,6 +88,14 @@ def _run(plant: Plant, ff: np.ndarray, in_idx, out_idx, rest, reference, feedbac
     return applied, y
 
 
+def _record(e: np.ndarray, errors: list, errors_axes: list, bar) -> None:
+    """Append one iteration's RMS error (all axes, and per axis) and show it on the bar."""
+    errors.append(float(np.sqrt(np.mean(e**2))))
+    errors_axes.append([float(v) for v in np.sqrt(np.mean(e**2, axis=0))])
+    bar.update(1)
+    bar.set_postfix(rms=f"{errors[-1]:.3g}")
+
+
 def _progress(total: int, desc: str, enabled: bool):
     from tqdm import tqdm
 
@@ -163,10 +171,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             # the check runs the best feedforward seen (Q keeps the fixed point a hair off the optimum)
             applied, y = _run(plant, best[1] if last else ff, in_idx, out_idx, rest, ref, None if last else fb)
             e = ref - y
-            errors.append(float(np.sqrt(np.mean(e**2))))
-            errors_axes.append([float(v) for v in np.sqrt(np.mean(e**2, axis=0))])
-            bar.update(1)
-            bar.set_postfix(rms=f"{errors[-1]:.3g}")
+            _record(e, errors, errors_axes, bar)
             if last:
                 break
             if errors[-1] < best[0]:
@@ -240,10 +245,7 @@ def displacement_ilc(plant: Plant, reference_m: np.ndarray, *, inputs: Sequence[
             last = k == iterations
             applied, y = _run(plant, ff, in_idx, out_idx, rest, ref, None if last else controller_step())
             e = ref - y
-            errors.append(float(np.sqrt(np.mean(e**2))))
-            errors_axes.append([float(v) for v in np.sqrt(np.mean(e**2, axis=0))])
-            bar.update(1)
-            bar.set_postfix(rms=f"{errors[-1]:.3g}")
+            _record(e, errors, errors_axes, bar)
             if last:
                 break
             ff = applied  # eq D.2: ff[k+1] = i[k] = ff[k] + C e[k]

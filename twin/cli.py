@@ -58,14 +58,8 @@ def cmd_sweep(args) -> int:
     from twin.io import run_dir, save_figure, write_atomic, write_json
     from twin.scenes import scene_name
 
-    grid = None
-    if any(v is not None for v in (args.fmin, args.fmax, args.df)):
-        from twin.scenes import load_model
-
-        lo, hi, df = identify.default_grid(load_model(args.scene))
-        grid = (args.fmin if args.fmin is not None else lo, args.fmax if args.fmax is not None else hi,
-                args.df if args.df is not None else df)
-    setup = identify.prepare_sweep(args.scene, axis=args.axis, grid=grid, friction=args.friction,
+    setup = identify.prepare_sweep(args.scene, axis=args.axis, grid=(args.fmin, args.fmax, args.df),
+                                   friction=args.friction,
                                    timestep=args.timestep, target_amplitude_m=args.amplitude_um * 1e-6)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"sweep-{name}-{args.axis}")

@@ -142,6 +142,12 @@ def bode_figure(fc: FrequencyComparison, title: str):
                             (fc.lumped, "lumped model (Fig. 3-1)", "b--"), (fc.twin, "MuJoCo twin (mjd_transitionFD)", "r:")):
         ax_m.semilogx(fc.f_hz, 20 * np.log10(np.abs(h) * 1e6), style, label=label, lw=1.6)
         ax_p.semilogx(fc.f_hz, np.degrees(np.unwrap(np.angle(h))), style, lw=1.6)
+    finish_bode(fig, ax_m, ax_p, title)
+    return fig
+
+
+def finish_bode(fig, ax_m, ax_p, title: str) -> None:
+    """Labels, legend, grid and layout of a magnitude/phase pair in um/A (compare and sweep figures)."""
     ax_m.set_ylabel("|X / I|  [dB re 1 um/A]")
     ax_p.set_ylabel("phase [deg]")
     ax_p.set_xlabel("frequency [Hz]")
@@ -150,7 +156,6 @@ def bode_figure(fc: FrequencyComparison, title: str):
     for ax in (ax_m, ax_p):
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    return fig
 
 
 def time_figure(td: dict, title: str):

@@ -16,6 +16,7 @@ from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError, run_open_loop
 from sysid.sweep import THESIS_GRID_FOUP, THESIS_GRID_HU, SweepResult, check_grid, frequency_grid, sweep
 from sysid.validation import Validation, excitation_profile, validate
+from twin.compare import finish_bode
 from twin.linearize import linearize
 from twin.plant import TwinPlant
 from twin.scenes import home_qpos, load_model
@@ -69,7 +70,7 @@ def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | 
     scene : str or Path
     axis : {"x", "y"}
     grid : (fmin, fmax, df) [Hz], optional
-        Default: the thesis' grid for the configuration.
+        Default: the thesis' grid for the configuration; a None entry takes the default's value.
     friction : bool
         Bearing friction on (the testbed as measured); off, the twin is linear at small amplitude.
     timestep : float, optional
@@ -90,7 +91,9 @@ def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | 
     act, sen = axis_names(model, axis)
     if not (np.isfinite(target_amplitude_m) and target_amplitude_m > 0):
         raise InputError(f"sweep amplitude = {target_amplitude_m} m must be > 0")
-    f = check_grid(frequency_grid(*(grid or default_grid(model))), float(model.opt.timestep))
+    given = grid or (None, None, None)
+    grid = tuple(d if g is None else g for g, d in zip(given, default_grid(model)))
+    f = check_grid(frequency_grid(*grid), float(model.opt.timestep))
     plant = TwinPlant(model, inputs=[act], outputs=[sen])
     return SweepSetup(scene, model, plant, f, act, sen, "3.11" if has_foup(model) else "3.2", friction, timestep,
                       target_amplitude_m)
@@ -179,15 +182,8 @@ def bode_figure(ident: dict, title: str):
     ax_p.semilogx(sw.f_hz, sw.phase_deg, "r.", ms=4)
     ax_p.semilogx(ff, np.degrees(np.unwrap(np.angle(hf))), "k-", lw=1.4)
     ax_p.semilogx(ff, np.degrees(np.unwrap(np.angle(ident["linearization"]))), "b--", lw=1.0)
-    ax_m.set_ylabel("|X / I| [dB re 1 um/A]")
-    ax_p.set_ylabel("phase [deg]")
-    ax_p.set_xlabel("frequency [Hz]")
     ax_p.set_title(f"measured lags the fit by {ident['phase']['phase_lag_deg']:.1f} deg (median)", fontsize=9)
-    ax_m.legend(loc="lower left", fontsize=8)
-    ax_m.set_title(title)
-    for ax in (ax_m, ax_p):
-        ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
+    finish_bode(fig, ax_m, ax_p, title)
     return fig
 
 
