@@ -28,12 +28,24 @@ _UM = 1e-6
 
 @dataclass(frozen=True)
 class PIGains:
-    """SI gains: hand-unit loop [A/m, A/(m s)], moving-mass loop [A/m, A/(m s)]."""
+    """SI gains: hand-unit loop [A/m, A/(m s)], moving-mass loop [A/m, A/(m s), A s/m].
+
+    ``kd_mm`` damps the magnet's centring loop (the D of the thesis' "PID"; the thesis' own gains have
+    none): with it the centring is a damped second-order high-pass on the force the actuator delivers,
+    instead of an undamped magnet suspension that reverses the delivered force below its frequency.
+    """
 
     kp_hu: float
     ki_hu: float
     kp_mm: float
     ki_mm: float
+    kd_mm: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("kp_hu", "ki_hu", "kp_mm", "ki_mm", "kd_mm"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"controller gain {name} = {v!r} must be finite and >= 0")
 
     @classmethod
     def from_thesis(cls, kp_hu: float, ki_hu: float, kp_mm: float, ki_mm: float) -> "PIGains":
@@ -81,6 +93,9 @@ class DoublePI:
     n_axes : int
     gains : PIGains
         SI gains (default: the thesis').
+    derivative_hz : float
+        Corner of the first-order low-pass on the moving-mass velocity that ``kd_mm`` acts on [Hz] (the
+        encoder's 1.25 um counts, differenced at 10 kHz, are 12.5 mm/s steps).
     hu_force_per_amp : float
         Force on the hand unit per coil ampere [N/A] (``-6.8`` for the twin's inertial actuator).
     current_limit_a : float
@@ -88,11 +103,15 @@ class DoublePI:
     """
 
     def __init__(self, dt: float, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
-                 hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
+                 derivative_hz: float = 100.0, hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
                  current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A):
         if not dt > 0 or n_axes < 1 or current_limit_a <= 0 or hu_force_per_amp == 0:
             raise ValueError("DoublePI needs dt > 0, n_axes >= 1, a positive current limit, non-zero force sign")
+        if not 0 < derivative_hz < 0.5 / dt:
+            raise ValueError(f"derivative corner {derivative_hz} Hz must be in (0, Nyquist)")
         self.dt, self.n_axes, self.gains = float(dt), int(n_axes), gains
+        self.derivative_hz = float(derivative_hz)
+        self.alpha = float(np.exp(-2 * np.pi * derivative_hz * dt))  # velocity low-pass pole
         self.hu_sign = float(np.sign(hu_force_per_amp))
         self.limit = float(current_limit_a)
         self.reset(1)
@@ -101,6 +120,8 @@ class DoublePI:
         self.int_hu = np.zeros((batch, self.n_axes))
         self.int_mm = np.zeros((batch, self.n_axes))
         self.saturated = np.zeros((batch, self.n_axes), dtype=bool)
+        self.last_mm = np.zeros((batch, self.n_axes))
+        self.vel_mm = np.zeros((batch, self.n_axes))  # filtered moving-mass velocity [m/s]
 
     def pi_current(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
         """Unsaturated PI current [A] for errors ``r - x`` with ``r = 0``; the integrators are frozen while
@@ -110,8 +131,13 @@ class DoublePI:
         grow = ~self.saturated
         self.int_hu += np.where(grow, e_hu, 0.0) * self.dt
         self.int_mm += np.where(grow, e_mm, 0.0) * self.dt
+        x_mm = np.asarray(x_mm)
+        self.vel_mm *= self.alpha
+        self.vel_mm += (1.0 - self.alpha) * (x_mm - self.last_mm) / self.dt
+        self.last_mm[...] = x_mm
         # the hand unit is pushed by the reaction (hu_sign), the magnet by the coil force itself
-        return self.hu_sign * (g.kp_hu * e_hu + g.ki_hu * self.int_hu) + (g.kp_mm * e_mm + g.ki_mm * self.int_mm)
+        return (self.hu_sign * (g.kp_hu * e_hu + g.ki_hu * self.int_hu)
+                + (g.kp_mm * e_mm + g.ki_mm * self.int_mm - g.kd_mm * self.vel_mm))
 
     def saturate(self, current: np.ndarray) -> np.ndarray:
         out = np.clip(current, -self.limit, self.limit)
@@ -131,7 +157,9 @@ class DOBC(DoublePI):
     given (the textbook DOB, consistent in phase), or as is (the thesis' Figure 4-2) -- and the actuator
     is asked for the opposite of what is left, plus the double PI. Stroke protection: near the end stops
     (beyond ``stroke_guard`` of the stroke) a command that would drive the magnet further out is faded to
-    zero.
+    zero, and a magnet moving outward faster than it can be stopped in the room left (braking at
+    ``brake_fraction`` of the peak force) is braked: twice the current that stops it in time is blended in
+    as the deceleration it needs grows from half the brake's to all of it.
 
     Parameters
     ----------
@@ -141,17 +169,26 @@ class DOBC(DoublePI):
         The observer's low-pass ``Q`` discretized the same way; None: the thesis' unfiltered subtraction.
     stroke_m, stroke_guard : float
         Magnet stroke [m] and the fraction of it where protection starts.
+    moving_mass_kg, brake_fraction : float
+        Magnet mass [kg] and the share of the peak force counted on for braking it.
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
                  q_sos: np.ndarray | None = None, hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
                  current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A, stroke_m: float = STROKE_M,
-                 stroke_guard: float = 0.8):
+                 stroke_guard: float = 0.8, moving_mass_kg: float = 1.0, brake_fraction: float = 0.5,
+                 derivative_hz: float = 100.0):
         self.observer = SOSBank(observer_sos)
         self.q = SOSBank(q_sos) if q_sos is not None else None
         self.hu_force_per_amp = float(hu_force_per_amp)
         self.stroke, self.guard = float(stroke_m), float(stroke_guard)
-        super().__init__(dt, n_axes, gains, hu_force_per_amp=hu_force_per_amp, current_limit_a=current_limit_a)
+        if not (moving_mass_kg > 0 and 0 < brake_fraction <= 1):
+            raise ValueError("DOBC needs a positive moving mass and a brake fraction in (0, 1]")
+        super().__init__(dt, n_axes, gains, derivative_hz=derivative_hz, hu_force_per_amp=hu_force_per_amp,
+                         current_limit_a=current_limit_a)
+        # deceleration the brake counts on [m/s^2]: the coil pushes the magnet with |gear| N/A
+        self.brake_mps2 = float(brake_fraction * self.limit * abs(hu_force_per_amp) / moving_mass_kg)
+        self.amps_per_mps2 = float(moving_mass_kg / abs(hu_force_per_amp))
 
     def reset(self, batch: int = 1) -> None:
         super().reset(batch)
@@ -172,4 +209,12 @@ class DOBC(DoublePI):
         # the coil pushes the magnet with +gear * i: outward when sign(i) == sign(x_mm)
         outward = np.sign(current) == np.sign(x_mm)
         room = np.clip((self.stroke - np.abs(x_mm)) / ((1 - self.guard) * self.stroke), 0.0, 1.0)
-        return np.where(outward, current * room, current)
+        out = np.where(outward, current * room, current)
+        # a magnet moving outward needs v^2 / (2 room) to stop before the end stop: blend in twice that
+        # braking current as the need grows from half the brake deceleration to all of it
+        v = self.vel_mm
+        away = np.sign(v) == np.sign(x_mm)
+        need = np.where(away, v * v / (2.0 * np.maximum(self.stroke - np.abs(x_mm), 1e-6)), 0.0)
+        w = np.clip(need / (0.5 * self.brake_mps2) - 1.0, 0.0, 1.0)
+        brake = -np.sign(x_mm) * np.minimum(self.limit, 2.0 * need * self.amps_per_mps2)
+        return out + w * (brake - out)

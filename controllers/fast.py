@@ -21,8 +21,9 @@ import numpy as np
 
 from controllers.dobc import DOBC, DoublePI
 
-#: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, meas_hu, meas_mm
-_TAIL = 6
+#: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, meas_hu, meas_mm,
+#: last_mm, vel_mm
+_TAIL = 8
 
 
 def compile_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, foup_idx, disturbance: np.ndarray,
@@ -49,19 +50,20 @@ def compile_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     kind = 0 if ctl is None else (2 if isinstance(ctl, DOBC) else 1)
     if ctl is None:
         sos = qsos = np.zeros((0, 6))
-        gains = np.zeros(4)
-        dt = hu_sign = limit = hu_fpa = stroke = guard = 1.0
+        gains = np.zeros(5)
+        dt = hu_sign = limit = hu_fpa = stroke = guard = alpha = brake = amps_per_mps2 = 1.0
     else:
         g = ctl.gains
-        gains = np.array([g.kp_hu, g.ki_hu, g.kp_mm, g.ki_mm])
-        dt, hu_sign, limit = ctl.dt, ctl.hu_sign, ctl.limit
+        gains = np.array([g.kp_hu, g.ki_hu, g.kp_mm, g.ki_mm, g.kd_mm])
+        dt, hu_sign, limit, alpha = ctl.dt, ctl.hu_sign, ctl.limit, ctl.alpha
         if kind == 2:
             sos = np.ascontiguousarray(ctl.observer.sos)
             qsos = np.ascontiguousarray(ctl.q.sos) if ctl.q is not None else np.zeros((0, 6))
-            hu_fpa, stroke, guard = ctl.hu_force_per_amp, ctl.stroke, ctl.guard
+            hu_fpa, stroke, guard, brake = ctl.hu_force_per_amp, ctl.stroke, ctl.guard, ctl.brake_mps2
+            amps_per_mps2 = ctl.amps_per_mps2
         else:
             sos = qsos = np.zeros((0, 6))
-            hu_fpa, stroke, guard = -1.0, 1.0, 1.0
+            hu_fpa, stroke, guard, brake, amps_per_mps2 = -1.0, 1.0, 1.0, 1.0, 1.0
     ns, nq = len(sos), len(qsos)
     per_axis = 2 * ns + 2 * nq + _TAIL
     state = np.zeros(n_ax * per_axis)
@@ -99,12 +101,22 @@ def compile_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
             if st[t + 3] == 0.0:
                 st[t + 1] += -x * dt
                 st[t + 2] += -xm * dt
-            c += hu_sign * (gains[0] * -x + gains[1] * st[t + 1]) + (gains[2] * -xm + gains[3] * st[t + 2])
-            if kind == 2:  # stroke protection: fade outward commands near the end stops
+            st[t + 7] = alpha * st[t + 7] + (1.0 - alpha) * (xm - st[t + 6]) / dt
+            st[t + 6] = xm
+            c += hu_sign * (gains[0] * -x + gains[1] * st[t + 1]) + (gains[2] * -xm + gains[3] * st[t + 2]
+                                                                    - gains[4] * st[t + 7])
+            if kind == 2:  # stroke protection: fade outward commands near the end stops, brake a fleeing magnet
+                room = (stroke - abs(xm)) / ((1.0 - guard) * stroke)
+                room = 0.0 if room < 0.0 else (1.0 if room > 1.0 else room)
                 if np.sign(c) == np.sign(xm):
-                    room = (stroke - abs(xm)) / ((1.0 - guard) * stroke)
-                    room = 0.0 if room < 0.0 else (1.0 if room > 1.0 else room)
                     c *= room
+                v = st[t + 7]
+                if np.sign(v) == np.sign(xm):
+                    need = v * v / (2.0 * max(stroke - abs(xm), 1e-6))
+                    w = need / (0.5 * brake) - 1.0
+                    w = 0.0 if w < 0.0 else (1.0 if w > 1.0 else w)
+                    bc = -np.sign(xm) * min(limit, 2.0 * need * amps_per_mps2)
+                    c = c + w * (bc - c)
             sat = c
             if sat > limit:
                 sat = limit

@@ -86,6 +86,17 @@ def observer_tf(nominal: control.TransferFunction, q_rad_s: float, *, cancel_tol
     return control.tf(gain * inv_num, inv_den)
 
 
+def observer_q(observer: control.TransferFunction, q_rad_s: float) -> control.TransferFunction:
+    """The low-pass ``Q = (w_q / (s + w_q))^r`` built into ``observer`` (from :func:`observer_tf`): its
+    poles at ``-q_rad_s`` counted, unit DC gain. The textbook DOB filters the previous control force by it."""
+    poles = np.roots(np.atleast_1d(np.squeeze(observer.den[0][0])))
+    r = int(np.sum(np.abs(poles + q_rad_s) < 1e-6 * q_rad_s + 1e-3))
+    if r == 0:
+        raise ValueError(f"observer has no low-pass pole at -{q_rad_s} rad/s")
+    s = control.tf("s")
+    return (q_rad_s / (s + q_rad_s)) ** r
+
+
 @dataclass(frozen=True)
 class DiscreteObserver:
     """``b``, ``a`` (highest power first, a[0] = 1), second-order sections, sample period [s], method."""

@@ -1,13 +1,22 @@
 """Synthetic OHT hand-unit acceleration references, and the displacement a testbed can reproduce.
 
 The fab's recording (thesis Figure 3-10) is proprietary. :func:`oht_reference` builds a seeded stand-in
-with what that recording shows: a gradual start as the vehicle speeds up, a first peak near 0.3 s as the
-hoisted hand unit is jerked into motion and swings on its belts, track-joint impacts that ring the hand
-unit's structural modes, and broadband running vibration growing with speed. As Appendix D
-explains, a testbed shakes the hand unit in place, so the profile is high-passed at 1 Hz (the vehicle's
-net travel removed); its displacement is then tapered to rest over the first and last 0.25 s, so that
-the acceleration is the exact second difference of a displacement a testbed can play from rest and end
-at rest (zero mean, zero net velocity).
+with what the thesis says of it: a gradual start as the vehicle speeds up and a first peak near 0.3 s
+(Appendix D), then "mostly impact-type vibrations" with "no dominant frequency" (sections 4.1-4.2): each
+track joint the vehicle rolls over rings the hoisted hand unit's suspension modes (7-14 Hz, where the
+testbed's hand unit has its own: 10.8 Hz in eq 3.8, 9 Hz in eq 3.12) and its structure (15-40 Hz), over a broadband running floor and a small start-up sway on the hoist belts (2-4 Hz).
+
+Why the displacement sits at 7-14 Hz: the open-loop peaks the thesis suppresses (~800 um of hand unit
+with FOUP accelerations of several m/s^2, Table 4.2, Figures 4-9 to 4-12) are only consistent with motion
+near 10 Hz (800 um at 3 Hz is 0.3 m/s^2), and only there can the inertial actuator act at all: cancelling
+800 um takes ~12-16 N and 3-6 mm of stroke at 8-12 Hz on the twin, but 25 N and 70 mm at 3 Hz
+(m (2 pi f)^2 x_stroke is 4 N at 3 Hz). A reference dominated by low-frequency sway would measure the
+actuator's stroke, not the controller.
+
+As Appendix D explains, a testbed shakes the hand unit in place, so the profile is high-passed at 1 Hz
+(the vehicle's net travel removed); its displacement is then tapered to rest over the first and last
+0.25 s, so that the acceleration is the exact second difference of a displacement a testbed can play
+from rest and end at rest (zero mean, zero net velocity).
 """
 from __future__ import annotations
 
@@ -46,15 +55,22 @@ def displacement_from_acceleration(acc: np.ndarray, dt: float, highpass_hz: floa
     return np.fft.irfft(spec * gain.reshape(shape), n=pad, axis=0)[:n]
 
 
-def _impact(t: np.ndarray, t0: float, f_hz: float, zeta: float) -> np.ndarray:
-    """Displacement of one track-joint impact ringing a structural mode, unit peak acceleration.
+def _ring(t: np.ndarray, t0: float, f_hz: float, zeta: float, pulse_s: float) -> np.ndarray:
+    """Displacement of one mode rung by a track joint, unit peak.
 
-    ``x = e^(-zeta w tau) (1 - cos(w tau)) / w^2`` for ``tau = t - t0 >= 0``: it starts at rest and dies
-    out at rest, so no impact leaves a net velocity (the hand unit does not walk away from its track).
+    The mode ``1 / (s^2 + 2 zeta w s + w^2)`` driven by one full sine cycle of base acceleration lasting
+    ``pulse_s`` (the wheel over the joint: up and down again, no net velocity), from rest at ``t0``: it
+    starts at rest and dies out at rest, with no DC content.
     """
+    dt = t[1] - t[0]
+    i0 = int(round(t0 / dt))
+    tau = t[i0:] - t[i0]
+    pulse = np.where(tau < pulse_s, np.sin(2 * np.pi * tau / pulse_s), 0.0)
     w = 2 * np.pi * f_hz
-    tau = np.clip(t - t0, 0.0, None)
-    return np.where(t >= t0, np.exp(-zeta * w * tau) * (1 - np.cos(w * tau)) / w**2, 0.0)
+    b, a = signal.bilinear([-1.0], [1.0, 2 * zeta * w, w * w], fs=1.0 / dt)
+    x = np.zeros_like(t)
+    x[i0:] = signal.lfilter(b, a, pulse)
+    return x / np.max(np.abs(x))
 
 
 def _second_difference(x: np.ndarray, dt: float) -> np.ndarray:
@@ -107,26 +123,26 @@ def oht_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float = 1000
     distance = np.cumsum(speed) * dt
     marks = np.cumsum(rng.uniform(0.25, 0.45, 64)) - 0.2  # joint positions along the track [m]
     joints = t[np.searchsorted(distance, marks[marks < distance[-1]])]
-    # the jerk at the end of the start-up ramp rings the structure too: the first peak, near 0.3 s
+    # the jerk at the end of the start-up ramp rings the hand unit too: the first (and largest) peak
     joints = np.concatenate([[t_start], joints[joints > t_start + 0.05]])
+    running_band = signal.butter(4, [3.0, 40.0], btype="bandpass", fs=fs_hz, output="sos")
     out = []
     for axis in axes:
-        # the hand unit swings on its hoist belts (2-4 Hz) when the vehicle jerks it into motion:
-        # its displacement relative to the vehicle, -1 / (s^2 + 2 zeta w s + w^2) times the vehicle's
-        # acceleration (the vehicle's own travel is what a testbed cannot, and need not, reproduce)
+        # displacement levels relative to the first peak: sway on the hoist belts 15 %, each joint rings a
+        # suspension mode (20-80 %) and a structural one (1-3 %), running floor 1 %
         f_sw, z_sw = rng.uniform(2.2, 3.8), rng.uniform(0.04, 0.1)
         w_sw = 2 * np.pi * f_sw
         _, x_sway, _ = signal.lsim(signal.lti([-1.0], [1, 2 * z_sw * w_sw, w_sw**2]), a_vehicle, t)
-        x = _highpass(x_sway, dt)
-        x *= (1.0 if axis == "x" else rng.uniform(0.3, 0.6)) / np.max(np.abs(_second_difference(x, dt)))
-        # levels relative to the sway's peak acceleration: joints ring the hand unit's structural modes
-        # harder (short, 12-30 Hz), running vibration is a broadband floor growing with speed
-        for tj in joints:
-            f_m, z_m = rng.uniform(12.0, 30.0), rng.uniform(0.03, 0.08)
-            x += rng.choice([-1.0, 1.0]) * rng.uniform(3.0, 6.0) * _impact(t, tj, f_m, z_m)
-        sos = signal.butter(4, [3.0, 40.0], btype="bandpass", fs=fs_hz, output="sos")
-        running = signal.sosfiltfilt(sos, rng.standard_normal(len(t))) * np.clip(speed / max(speed.max(), 1e-9), 0, 1)
-        x += displacement_from_acceleration(0.4 * running / np.std(running), dt)
+        x_sway = _highpass(x_sway, dt)
+        x = 0.15 * x_sway / np.max(np.abs(x_sway))
+        for k, tj in enumerate(joints):
+            for lo, hi, level in ((7.0, 14.0, 1.0 if k == 0 else rng.uniform(0.2, 0.8)),
+                                  (15.0, 40.0, rng.uniform(0.01, 0.03))):
+                f_m, z_m = np.exp(rng.uniform(np.log(lo), np.log(hi))), rng.uniform(0.05, 0.15)
+                x += rng.choice([-1.0, 1.0]) * level * _ring(t, tj, f_m, z_m, rng.uniform(0.5, 1.0) / f_m)
+        running = signal.sosfiltfilt(running_band, rng.standard_normal(len(t))) * np.clip(speed / max(speed.max(), 1e-9), 0, 1)
+        x_run = displacement_from_acceleration(running, dt)
+        x += 0.01 * x_run / np.max(np.abs(x_run))
         out.append(x)
     # Appendix D: the displacement high-passed at 1 Hz, then tapered to rest over the first and last
     # 0.25 s; the acceleration is its exact second difference (zero mean, zero net velocity)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, SOSBank
+from controllers.dobc import PIGains, DOBC, THESIS_GAINS, DoublePI, SOSBank
 from controllers.lumped_model import lumped_ss, transfer_function_311
 from controllers.observer import discretize, observer_tf
 from sysid.linear_plant import LinearPlant
@@ -147,7 +147,7 @@ def test_a_runaway_stops_with_the_time_and_signal():
         run(model, np.full((20000, 1), 1e5), DoublePI(DT))
 
 
-@pytest.mark.parametrize("kind", ["open", "pid", "dobc", "dobc_q"])
+@pytest.mark.parametrize("kind", ["open", "pid", "dobc", "dobc_q", "dobc_damped"])
 def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
     """controllers.fast runs the same law as controllers.dobc: identical logs, bit for bit."""
     from twin.closed_loop import run
@@ -158,7 +158,8 @@ def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
     do = discretize(observer_tf(transfer_function_311(p), 80.0), DT, "tustin")
     q = discretize((80.0 / (s + 80.0)) ** 2, DT, "tustin")
     make = {"open": lambda: None, "pid": lambda: DoublePI(DT, 2), "dobc": lambda: DOBC(DT, do.sos, 2),
-            "dobc_q": lambda: DOBC(DT, do.sos, 2, q_sos=q.sos)}[kind]
+            "dobc_q": lambda: DOBC(DT, do.sos, 2, q_sos=q.sos),
+            "dobc_damped": lambda: DOBC(DT, do.sos, 2, PIGains(600.0, 0.0, 20.0, 0.0, 2.0), q_sos=q.sos)}[kind]
     t = np.arange(4000) * DT
     dist = np.column_stack([0.5 * np.sin(2 * np.pi * 6 * t), 0.4 * np.sin(2 * np.pi * 9 * t)])
     a = run(model, dist, make(), axes="xy", compiled=True)
@@ -166,3 +167,14 @@ def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
     for field in ("hand_unit", "moving_mass", "control_current", "foup_acc"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     assert a.end_stop_hits == b.end_stop_hits and a.saturation_fraction == b.saturation_fraction
+
+
+def test_twin_centring_is_a_damped_magnet_suspension():
+    """kp_mm * 6.8 N/A = m w^2 and kd_mm * 6.8 = 2 zeta w m: the magnet's centring poles sit at 4 Hz, zeta 0.7."""
+    from twin.tuning import TwinTuning
+
+    kp, kd = TwinTuning(centring_hz=4.0, centring_zeta=0.7).centring()
+    poles = np.roots([1.0, kd * 6.8, kp * 6.8])  # 1 kg magnet
+    assert np.abs(poles[0]) == pytest.approx(2 * np.pi * 4.0) and -poles[0].real / np.abs(poles[0]) == pytest.approx(0.7)
+    with pytest.raises(ValueError, match="kd_mm"):
+        PIGains(1.0, 0.0, 1.0, 0.0, -1.0)

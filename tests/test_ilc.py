@@ -63,10 +63,9 @@ def test_acceleration_ilc_error_falls_on_a_linear_plant(gain_error, feedback):
     res = acceleration_ilc(plant, acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"], model_frf=model,
                            iterations=5, feedback_gain=feedback, progress=False)
     err = np.array(res.rms_error)
-    # what is left is the reference's content above Q's 150 Hz band (sharp impact onsets at 1 kHz)
-    sos = signal.butter(4, 150.0, fs=1000.0, output="sos")
-    beyond = np.std(acc[:, 0] - signal.sosfiltfilt(sos, acc[:, 0]))
-    assert err[-1] < 1.2 * beyond and err[-1] < 0.1 * np.std(acc)
+    # what is left: the reference's content beyond Q's 150 Hz band, and the model's 5 degree / 30 % error
+    # (measured with the exact gain: 0.243 -> 0.005 m/s^2 in 3 iterations, 0.4 % of the reference's RMS)
+    assert err[-1] < 0.05 * err[0] and err[-1] < 0.02 * np.std(acc)
     assert np.all(np.diff(err[:3]) < 0)  # error recorded and decreasing while it learns
     if feedback == 0:  # every iteration is open loop: the written profile is the best one seen
         assert err[-1] <= err[:-1].min() * 1.0001

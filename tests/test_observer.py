@@ -95,3 +95,13 @@ def test_observer_cli_prints_the_contract_json():
     r = subprocess.run([sys.executable, "-m", "twin.cli", "observer", "--eq", "9.9", "--method", "zoh"],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "4.1" in r.stderr
+
+
+def test_observer_q_is_the_low_pass_built_into_the_observer():
+    """Eq 4.1 has (s + 150)^2: its Q is (150 / (s + 150))^2, unit DC gain (the textbook DOB filters the
+    previous control effort by it)."""
+    from controllers.observer import observer_q
+
+    q = observer_q(observer_tf(THESIS_TFS["3.8"].tf, 150.0), 150.0)
+    assert control.dcgain(q) == pytest.approx(1.0)
+    np.testing.assert_allclose(np.sort(np.real(control.poles(q))), [-150.0, -150.0], atol=1e-3)

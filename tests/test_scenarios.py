@@ -102,7 +102,8 @@ def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current):
     r = _run("testbed_pid_vs_dobc", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = json.loads((tmp_path / "results.json").read_text())
-    assert set(res["runs"]) == {"open_loop", "pid", "dobc"} and res["main_controller"] == "dobc"
+    assert set(res["runs"]) == {"open_loop", "pid", "dobc", "pid_thesis", "dobc_thesis"}
+    assert res["main_controller"] == "dobc"
     assert res["table_4_2"] and {"pid_ratio", "dobc_ratio"} <= set(res["table_4_2"][0])
     assert res["threshold_30_percent_m"] == pytest.approx(0.3 * res["runs"]["open_loop"]["hand_unit_x"])
     assert (tmp_path / "recording.rrd").exists()

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -222,28 +222,18 @@ def peak_ratios(t: np.ndarray, open_loop: np.ndarray, controlled: dict[str, np.n
     return rows
 
 
-def scene_dobc(model, axes: str, q_rad_s: float, method: str):
-    """One DOBC per axis from the scene's lumped X1/F (Y mirrors X), the thesis' recipe (eqs 4.1 / 4.7)."""
-    from controllers.dobc import DOBC
-    from controllers.lumped_model import transfer_function_311
-    from controllers.observer import discretize, observer_tf
-    from twin.parameters import lumped_parameters
-    from twin.scenes import home_qpos
-
-    dt = float(model.opt.timestep)
-    nominal = transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
-    return DOBC(dt, discretize(observer_tf(nominal, q_rad_s), dt, method).sos, n_axes=len(axes))
-
-
 def dobc_scenario(argv, *, doc: str, scene: str, name: str, thesis: dict, x_only: bool = False,
                   q_rad_s: float = 80.0, method: str = "zoh") -> int:
     """Open loop vs DOBC on a FOUP scene (Figures 4-9, 4-11, 4-12): results.json, recording, figure, table.
 
+    The main controller ``dobc`` is the twin-tuned DOBC (:mod:`twin.tuning`, Tustin); ``dobc_thesis`` is
+    the thesis' recipe as printed (``q_rad_s``, ``method``, its gains), run on the same disturbance.
     ``x_only``: both stingers connected, only the X actuation VCA disturbs (Figure 4-11).
     """
     from twin.closed_loop import run
     from twin.io import save_figure, write_json
     from twin.recording import write_recording
+    from twin.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 
     args = scenario_parser(doc).parse_args(argv)
     model, dist, out = start(args, scene, name)
@@ -251,23 +241,36 @@ def dobc_scenario(argv, *, doc: str, scene: str, name: str, thesis: dict, x_only
     if x_only:
         current[:, 1:] = 0.0
     runs = {"open_loop": run(model, current, None, axes=dist.axes, pose_every=100),
-            "dobc": run(model, current, scene_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes,
-                        pose_every=100)}
-    res = results(runs, "dobc", extra={"scene": scene, "disturbance": dist.source, "x_only": x_only,
-                                       "observer": {"q_rad_s": q_rad_s, "method": method}, "thesis": thesis})
-    write_recording(out / "recording.rrd", runs, title=name, model=model, poses=runs["dobc"].extra["poses"])
-    save_figure(_foup_figure(runs, dist.axes), out / f"{name}.png")
+            "dobc": run(model, current, twin_dobc(model, dist.axes), axes=dist.axes, pose_every=100),
+            "dobc_thesis": run(model, current, thesis_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes)}
+    res = results(runs, "dobc", extra={
+        "scene": scene, "disturbance": dist.source, "x_only": x_only,
+        "observer": {"method": "tustin", "q_rad_s": TWIN_TUNING.q_rad_s, "thesis_method": method,
+                     "thesis_q_rad_s": q_rad_s},
+        "tuning": asdict(TWIN_TUNING), "thesis_recipe_metrics": results(runs, "dobc_thesis")["metrics"],
+        "thesis": thesis})
+    write_recording(out / "recording.rrd", {k: runs[k] for k in ("open_loop", "dobc")}, title=name, model=model,
+                    poses=runs["dobc"].extra["poses"])
+    save_figure(_foup_figure({k: runs[k] for k in ("open_loop", "dobc")}, dist.axes), out / f"{name}.png")
     write_json(out / "results.json", res)
-    print(f"{'signal':<14} {'open loop':>11} {'DOBC':>11} {'reduction':>10}   thesis")
+    print_reductions(res, thesis)
+    print(f"wrote {out}")
+    return 0
+
+
+def print_reductions(res: dict, thesis: dict) -> None:
+    """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
+    th = res["thesis_recipe_metrics"]
+    print(f"{'signal':<14} {'open loop':>11} {'DOBC':>11} {'reduction':>10} {'thesis recipe':>14}   thesis")
     for sig, m in res["metrics"].items():
         if isinstance(m, dict):
             scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
             print(f"{sig:<14} {m['open_loop_peak'] * scale:>8.2f} {unit:<2} {m['closed_loop_peak'] * scale:>8.2f} "
-                  f"{unit:<2} {100 * m['reduction']:>8.0f} %   {thesis.get(sig, '')}")
-    print(f"end-stop hits {res['metrics']['end_stop_hits']}, saturated {100 * res['metrics']['saturation_fraction']:.0f} %"
-          f" of samples")
-    print(f"wrote {out}")
-    return 0
+                  f"{unit:<2} {100 * m['reduction']:>8.0f} % {100 * th[sig]['reduction']:>12.0f} %   "
+                  f"{thesis.get(sig, '')}")
+    m = res["metrics"]
+    print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
+          f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")
 
 
 def _foup_figure(runs: dict, axes: str):

@@ -1,0 +1,117 @@
+"""The controllers the twin's chapter-4 scenarios run: the thesis' recipe, and the recipe tuned for the twin.
+
+The thesis' gains (section 4.2.1) and its Figure 4-2 read literally do not work on the twin (measured,
+README "Controllers on the twin"): the moving-mass P gain makes an undamped 5.9 Hz magnet suspension that
+reverses the force the actuator delivers below 5.9 Hz; adding the previous control effort unfiltered
+makes the observer an integral loop of ~600 rad/s crossover that limit-cycles at ~56 Hz with the
+actuator saturated; and K_P,HU asks for the full 33 N at 800 um, more stroke than the magnet has below
+~9 Hz. :class:`TwinTuning` keeps the thesis' structure (observer from the scene's nominal TF, double PI
+in parallel, previous effort subtracted) and changes what the twin shows must change:
+
+- the magnet's centring loop is a damped PD (``centring_hz``, ``centring_zeta``): a second-order
+  high-pass on the delivered force, no reversal;
+- the previous control effort goes through the observer's own Q (the textbook DOB);
+- Q's corner and the observer's free gain (the thesis' Gain_2 / Gain_3) are chosen for the stroke.
+
+The values were picked by grid scans on the twin with friction (centring 1.5-5.5 Hz, Q corner
+150-500 rad/s, observer gain 0.6-1, K_P,HU 0-0.4x the thesis'), judged only on the synthetic references of
+:data:`TUNING_SEEDS` (largest worst-case reduction over the contract's signals with no end-stop hit);
+the scenarios default to seed 0 and the tests judge on seeds never tuned on. The README lists the scans.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.dobc import DOBC, FORCE_CONSTANT_N_PER_A, THESIS_GAINS, DoublePI, PIGains
+
+#: the synthetic-reference seeds the twin tuning was chosen on (never used to judge it)
+TUNING_SEEDS = (100, 101, 102)
+
+
+@dataclass(frozen=True)
+class TwinTuning:
+    """DOBC / double-PI settings for the twin (SI).
+
+    Attributes
+    ----------
+    centring_hz, centring_zeta : float
+        Natural frequency [Hz] and damping ratio of the magnet's PD centring loop.
+    q_rad_s : float
+        Corner of the observer's low-pass Q [rad/s] (thesis: 150 / 80).
+    observer_gain : float
+        The observer's free gain, as a fraction of the exact inverse.
+    kp_hu : float
+        Hand-unit proportional gain of the DOBC's parallel PI [A/m] (thesis 6000). 0: on the tuning seeds
+        600 A/m bought 2-5 points of reduction for ~0.5 mm more stroke, and the stroke is what binds.
+    pid_kp_hu : float
+        Hand-unit proportional gain of the double-PI baseline [A/m].
+    moving_mass_kg : float
+    """
+
+    centring_hz: float = 4.0
+    centring_zeta: float = 0.7
+    q_rad_s: float = 300.0
+    observer_gain: float = 0.6
+    kp_hu: float = 0.0
+    pid_kp_hu: float = 0.4 * THESIS_GAINS.kp_hu
+    moving_mass_kg: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("centring_hz", "centring_zeta", "q_rad_s", "observer_gain", "moving_mass_kg"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"twin tuning {name} = {v!r} must be > 0")
+
+    def centring(self) -> tuple[float, float]:
+        """Moving-mass ``kp_mm`` [A/m] and ``kd_mm`` [A s/m]: ``m w^2`` and ``2 zeta w m`` per 6.8 N/A."""
+        w = 2 * np.pi * self.centring_hz
+        m = self.moving_mass_kg
+        return m * w * w / FORCE_CONSTANT_N_PER_A, 2 * self.centring_zeta * w * m / FORCE_CONSTANT_N_PER_A
+
+    def gains(self, kp_hu: float) -> PIGains:
+        kp_mm, kd_mm = self.centring()
+        return PIGains(kp_hu, 0.0, kp_mm, 0.0, kd_mm)
+
+
+TWIN_TUNING = TwinTuning()
+
+
+def _nominal(model):
+    from controllers.lumped_model import transfer_function_311
+    from twin.parameters import lumped_parameters
+    from twin.scenes import home_qpos
+
+    return transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
+
+
+def thesis_dobc(model, axes: str, q_rad_s: float, method: str) -> DOBC:
+    """The thesis' recipe: observer from the scene's lumped X1/F (eqs 4.1 / 4.7; Y mirrors X), the
+    thesis' gains, the previous effort added unfiltered (Figure 4-2)."""
+    from controllers.observer import discretize, observer_tf
+
+    dt = float(model.opt.timestep)
+    return DOBC(dt, discretize(observer_tf(_nominal(model), q_rad_s), dt, method).sos, n_axes=len(axes))
+
+
+def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWIN_TUNING) -> DOBC:
+    """The thesis' structure with :class:`TwinTuning`: damped centring, Q-filtered previous effort.
+
+    Tustin by default: on ``foup_x`` the ZOH-sampled observer and Q (zeros found by rooting the sampled
+    numerator, clustered within 1e-2 of z = 1) make the loop worse than open (measured: -74 % with 29
+    end-stop hits, against +61 % by Tustin).
+    """
+    from controllers.observer import discretize, observer_q, observer_tf
+
+    dt = float(model.opt.timestep)
+    observer = observer_tf(_nominal(model), tuning.q_rad_s)
+    do = discretize(observer * tuning.observer_gain, dt, method)
+    q = discretize(observer_q(observer, tuning.q_rad_s), dt, method)
+    return DOBC(dt, do.sos, n_axes=len(axes), gains=tuning.gains(tuning.kp_hu), q_sos=q.sos,
+                moving_mass_kg=tuning.moving_mass_kg)
+
+
+def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING) -> DoublePI:
+    """The double-PI baseline with the twin's centring and hand-unit gain."""
+    return DoublePI(float(model.opt.timestep), len(axes), tuning.gains(tuning.pid_kp_hu))
