@@ -14,6 +14,7 @@ error, and the thesis' gains (error in um -> current in A) are converted to SI o
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,9 +49,10 @@ class PIGains:
                 raise ValueError(f"controller gain {name} = {v!r} must be finite and >= 0")
 
     @classmethod
-    def from_thesis(cls, kp_hu: float, ki_hu: float, kp_mm: float, ki_mm: float) -> "PIGains":
-        """Gains as the thesis prints them (error in um -> current in A; integral per um s)."""
-        return cls(kp_hu / _UM, ki_hu / _UM, kp_mm / _UM, ki_mm / _UM)
+    def from_thesis(cls, kp_hu: float, ki_hu: float, kp_mm: float, ki_mm: float, kd_mm: float = 0.0) -> "PIGains":
+        """Gains as the thesis prints them (error in um -> current in A; integral per um s; derivative per
+        um/s)."""
+        return cls(kp_hu / _UM, ki_hu / _UM, kp_mm / _UM, ki_mm / _UM, kd_mm / _UM)
 
 
 #: section 4.2.1: K_P,HU = 0.006, K_I,HU = 0.025, K_P,MM = 0.0002, K_I,MM = 0 (um -> A)
@@ -147,6 +149,13 @@ class DoublePI:
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
         return self.saturate(self.pi_current(x_hu, x_mm))
 
+    def linear_step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        """:meth:`step` without saturation and stroke protection (the linear law, for stability analysis)."""
+        return self.pi_current(x_hu, x_mm)
+
+    def _state(self) -> list[np.ndarray]:
+        return [self.int_hu, self.int_mm, self.last_mm, self.vel_mm]
+
 
 class DOBC(DoublePI):
     """Disturbance observer + double PI + the previous control effort (Figure 4-2), per axis.
@@ -198,12 +207,24 @@ class DOBC(DoublePI):
         self.prev_force = np.zeros((batch, self.n_axes))  # control force on the hand unit last sample [N]
 
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        total = self.observer.step(x_hu)  # disturbance + control force, as the hand unit felt them
-        disturbance = total - (self.prev_force if self.q is None else self.q.step(self.prev_force))
-        current = -disturbance / self.hu_force_per_amp + self.pi_current(x_hu, x_mm)
+        current = self._law(x_hu, x_mm)
         current = self.saturate(self._protect_stroke(current, np.asarray(x_mm)))
         self.prev_force = current * self.hu_force_per_amp
         return current
+
+    def linear_step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        """:meth:`step` without saturation and stroke protection (the linear law, for stability analysis)."""
+        current = self._law(x_hu, x_mm)
+        self.prev_force = current * self.hu_force_per_amp
+        return current
+
+    def _law(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        total = self.observer.step(x_hu)  # disturbance + control force, as the hand unit felt them
+        disturbance = total - (self.prev_force if self.q is None else self.q.step(self.prev_force))
+        return -disturbance / self.hu_force_per_amp + self.pi_current(x_hu, x_mm)
+
+    def _state(self) -> list[np.ndarray]:
+        return super()._state() + [self.observer.z, self.prev_force] + ([self.q.z] if self.q is not None else [])
 
     def _protect_stroke(self, current: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
         # the coil pushes the magnet with +gear * i: outward when sign(i) == sign(x_mm)
@@ -218,3 +239,35 @@ class DOBC(DoublePI):
         w = np.clip(need / (0.5 * self.brake_mps2) - 1.0, 0.0, 1.0)
         brake = -np.sign(x_mm) * np.minimum(self.limit, 2.0 * need * self.amps_per_mps2)
         return out + w * (brake - out)
+
+
+def state_space(ctl: DoublePI) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One axis of ``ctl``'s linear law as ``x[k+1] = A x + B u``, ``i = C x + D u``, ``u = [x_hu, x_mm]`` [m],
+    ``i`` [A] (saturation and stroke protection left out).
+
+    Read off the law itself: the law is linear in its state and inputs, so each column is its response to
+    one unit state or input (no second derivation of the equations to drift from the code).
+    """
+    ctl = copy.deepcopy(ctl)
+    ctl.n_axes = 1
+    ctl.reset(1)
+    parts = ctl._state()
+    sizes = [p.size for p in parts]
+    n = int(sum(sizes))
+
+    def run(x0: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, float]:
+        ctl.reset(1)
+        parts = ctl._state()
+        offset = 0
+        for p, k in zip(parts, sizes):
+            p.reshape(-1)[:] = x0[offset:offset + k]
+            offset += k
+        out = float(ctl.linear_step(np.array([[u[0]]]), np.array([[u[1]]]))[0, 0])
+        return np.concatenate([p.reshape(-1) for p in ctl._state()]), out
+
+    A, B, C, D = np.zeros((n, n)), np.zeros((n, 2)), np.zeros((1, n)), np.zeros((1, 2))
+    for j in range(n):
+        A[:, j], C[0, j] = run(np.eye(n)[j], np.zeros(2))
+    for j in range(2):
+        B[:, j], D[0, j] = run(np.zeros(n), np.eye(2)[j])
+    return A, B, C, D

@@ -40,4 +40,6 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from twin.cli import guarded
+
+    sys.exit(guarded(main))

@@ -18,12 +18,13 @@ THESIS = {"open_loop_peak_um": 870.0, "pid_peak_um": 315.0, "dobc_peak_um": 222.
           "dobc_reduction": 0.74}
 
 
-def controllers(model) -> dict:
-    """Twin-tuned double PI and DOBC (``pid``, ``dobc``), and the thesis' recipes as printed (``pid_thesis``:
-    section 4.2.1's gains; ``dobc_thesis``: eq 4.1's recipe on this scene's lumped X1/F, Tustin at 10 kHz)."""
+def controllers(model, gains=None) -> dict:
+    """Twin-tuned double PI and DOBC (``pid``, ``dobc``; their PI gains replaced by ``gains`` if given), and
+    the thesis' recipes as printed (``pid_thesis``: section 4.2.1's gains; ``dobc_thesis``: eq 4.1's recipe
+    on this scene's lumped X1/F, Tustin at 10 kHz)."""
     from controllers.dobc import DoublePI
 
-    return {"pid": twin_pid(model, "x"), "dobc": twin_dobc(model, "x", "tustin"),
+    return {"pid": twin_pid(model, "x", gains=gains), "dobc": twin_dobc(model, "x", "tustin", gains=gains),
             "pid_thesis": DoublePI(float(model.opt.timestep)),
             "dobc_thesis": thesis_dobc(model, "x", Q_RAD_S, "tustin")}
 
@@ -48,10 +49,13 @@ def figure(runs: dict, threshold_m: float):
 
 def main(argv: list[str] | None = None) -> int:
     args = experiment.scenario_parser(__doc__).parse_args(argv)
-    model, dist, out = experiment.start(args, SCENE, "testbed_pid_vs_dobc")
-    runs = {"open_loop": run(model, dist.current_a, None, pose_every=100)}
-    for name, ctl in controllers(model).items():
-        runs[name] = run(model, dist.current_a, ctl, pose_every=100 if name == "dobc" else None)
+    model, dist, out = experiment.start(args, SCENE, "testbed_pid_vs_dobc",
+                                        lambda m, g: {k: v for k, v in controllers(m, g).items() if k in ("pid", "dobc")})
+    ctls = controllers(model, args.pi_gains)
+    runs = experiment.run_each(
+        {"open_loop": lambda: run(model, dist.current_a, None, pose_every=100),
+         **{name: (lambda c=c, name=name: run(model, dist.current_a, c, pose_every=100 if name == "dobc" else None))
+            for name, c in ctls.items()}}, out, {"scene": SCENE, "disturbance": dist.source})
     ol = runs["open_loop"].hand_unit[:, 0]
     threshold = 0.3 * float(np.max(np.abs(ol)))
     table = experiment.peak_ratios(runs["open_loop"].t, ol, {k: runs[k].hand_unit[:, 0] for k in ("pid", "dobc")})
@@ -60,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     res = experiment.results(runs, "dobc", extra={"scene": SCENE, "disturbance": dist.source, "table_4_2": table,
                                                   "threshold_30_percent_m": threshold, "within_threshold": within,
                                                   "pid_metrics": other["pid"], "thesis_recipe_metrics": other,
-                                                  "tuning": asdict(TWIN_TUNING), "thesis": THESIS})
+                                                  "tuning": asdict(TWIN_TUNING), "thesis": THESIS,
+                                                  "gains_si": None if args.pi_gains is None else asdict(args.pi_gains)})
     write_recording(out / "recording.rrd", {k: runs[k] for k in ("open_loop", "pid", "dobc")},
                     title="testbed_pid_vs_dobc", model=model, poses=runs["dobc"].extra["poses"])
     save_figure(figure(runs, threshold), out / "testbed_pid_vs_dobc.png")
@@ -81,4 +86,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from twin.cli import guarded
+
+    sys.exit(guarded(main))

@@ -178,3 +178,38 @@ def test_twin_centring_is_a_damped_magnet_suspension():
     assert np.abs(poles[0]) == pytest.approx(2 * np.pi * 4.0) and -poles[0].real / np.abs(poles[0]) == pytest.approx(0.7)
     with pytest.raises(ValueError, match="kd_mm"):
         PIGains(1.0, 0.0, 1.0, 0.0, -1.0)
+
+
+
+def test_state_space_of_the_law_reproduces_its_steps():
+    from controllers.dobc import state_space
+
+    p = lumped_parameters(load_model("foup_x"), "x", home_qpos(load_model("foup_x")))
+    s = control.tf("s")
+    do = discretize(observer_tf(transfer_function_311(p), 300.0), DT, "tustin")
+    q = discretize((300.0 / (s + 300.0)) ** 2, DT, "tustin")
+    ctl = DOBC(DT, do.sos, 1, PIGains(600.0, 50.0, 90.0, 1.0, 5.0), q_sos=q.sos)
+    A, B, C, D = state_space(ctl)
+    u = np.random.default_rng(0).normal(scale=1e-4, size=(300, 2))
+    ctl.reset(1)
+    x = np.zeros(len(A))
+    for k in range(300):
+        want = ctl.linear_step(u[k:k + 1, :1], u[k:k + 1, 1:])[0, 0]
+        got = (C @ x + D @ u[k])[0]
+        x = A @ x + B @ u[k]
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
+
+
+def test_closed_loop_poles_find_the_thesis_recipes_limit_cycle():
+    """On the lumped hand_unit_x: the twin's DOBC and both PIs stable (a marginal pole at z = 1 from unused
+    integrators); Figure 4-2's unfiltered previous effort is an integral loop past Q's corner: unstable."""
+    from controllers.lumped_model import lumped_ss
+    from controllers.stability import closed_loop
+    from twin.tuning import thesis_dobc, twin_dobc, twin_pid
+
+    model = load_model("hand_unit_x", friction=True)
+    plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]
+    for ctl in (twin_dobc(model, "x"), twin_pid(model, "x"), DoublePI(DT)):
+        assert closed_loop(plant, ctl, 6.8).stable
+    st = closed_loop(plant, thesis_dobc(model, "x", 150.0, "tustin"), 6.8)
+    assert not st.stable and st.max_abs_pole > 1.01 and 30.0 < st.pole_hz < 300.0

@@ -123,3 +123,63 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
     if scenario == "foup_xy_x_only":  # Y is not disturbed: its open-loop motion is X's cross-talk only
         assert res["x_only"] is True
         assert res["runs"]["open_loop"]["hand_unit_y"] < 0.2 * res["runs"]["open_loop"]["hand_unit_x"]
+
+
+def test_gains_that_make_the_loop_unstable_are_refused_before_any_run_exit_2(tmp_path, short_current):
+    """1 A/um on the hand unit: the sampled loop has a pole outside the unit circle (~143 Hz). The saturated
+    actuator would keep it bounded (a limit cycle, not a runaway), so it is found in the linear loop."""
+    out = tmp_path / "o"
+    r = _run("testbed_pid_vs_dobc", "--current", str(short_current), "--gains", "1,0,0.0002,0", "--out", str(out))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "unstable" in r.stderr and "|z| = 1.0" in r.stderr and " Hz" in r.stderr
+    assert not out.exists()
+
+
+def test_a_loop_that_runs_away_stops_with_time_and_signal_and_keeps_the_finished_runs(tmp_path, short_current):
+    from twin.closed_loop import run
+    from twin.experiment import run_each
+    from twin.plant import DivergenceError
+
+    huge = np.full((20000, 1), 1e5)  # A: far beyond any force limit
+    with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.]+ s: hand_unit_pos_x"):
+        run_each({"open_loop": lambda: run("hand_unit_x", np.zeros((500, 1)), None),
+                  "pushed": lambda: run(_unlimited("hand_unit_x"), huge, None)}, tmp_path, {})
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["partial"] is True and set(res["runs"]) == {"open_loop"} and "hand_unit_pos_x" in res["stopped"]
+
+
+def _unlimited(scene):
+    from twin.scenes import load_model
+
+    model = load_model(scene, friction=True)
+    model.actuator_forcelimited[:] = 0
+    model.actuator_ctrllimited[:] = 0
+    return model
+
+
+@pytest.mark.parametrize("gains,why", [("1,2,3", "got 3 values"), ("a,b,c,d", "comma-separated numbers"),
+                                       ("0.006,0.025,-0.0002,0", "must be finite and >= 0")])
+def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, why):
+    r = _run("foup_x_dobc", "--current", str(short_current), "--gains", gains, "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+
+
+def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
+    from twin.experiment import run_each
+
+    done = {}
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    def first():
+        from twin.closed_loop import run
+
+        done["open_loop"] = run("hand_unit_x", np.zeros((500, 1)), None)
+        return done["open_loop"]
+
+    with pytest.raises(KeyboardInterrupt):
+        run_each({"open_loop": first, "dobc": interrupted}, tmp_path, {"scene": "hand_unit_x"})
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["partial"] is True and set(res["runs"]) == {"open_loop"} and res["stopped"] == "dobc: interrupted"

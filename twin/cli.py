@@ -239,24 +239,33 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
+def guarded(fn, *args) -> int:
+    """``fn(*args)``, with refused input reported as one line on stderr and exit code 2.
+
+    Refused: an unknown scene, an unwritable output, bad input (``InputError``), and a loop that diverges
+    or limit-cycles (gains that make it unstable): the message says when and which signal, and
+    ``results.json`` keeps the runs finished before it, marked partial. Scenario scripts run through this
+    too (``python scenarios/NAME.py``).
+    """
     from sysid.plant import InputError
     from twin.io import OutputError
+    from twin.plant import DivergenceError
     from twin.scenes import SceneError
 
-    from twin.plant import DivergenceError
+    try:
+        return fn(*args)
+    except (SceneError, OutputError, InputError, DivergenceError) as exc:
+        print(f"oht-twin: {exc}", file=sys.stderr)
+        return 2
 
+
+def main(argv: list[str] | None = None) -> int:
     args, rest = build_parser().parse_known_args(argv)
     if rest and not getattr(args, "passthrough", False):
         build_parser().parse_args(argv)  # let argparse report the unknown arguments
-    try:
-        return args.func(args, rest) if getattr(args, "passthrough", False) else args.func(args)
-    except (SceneError, OutputError, InputError) as exc:
-        print(f"oht-twin: {exc}", file=sys.stderr)
-        return 2
-    except DivergenceError as exc:  # not bad input: the run itself blew up; say when and where
-        print(f"oht-twin: {exc}", file=sys.stderr)
-        return 1
+    if getattr(args, "passthrough", False):
+        return guarded(args.func, args, rest)
+    return guarded(args.func, args)
 
 
 if __name__ == "__main__":

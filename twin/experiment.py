@@ -113,12 +113,74 @@ def scenario_parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--current", help="disturbance current CSV, played as is")
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference")
     p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
+    p.add_argument("--gains", help="PI gains of the twin controllers as the thesis prints them (error in um -> "
+                                   "current in A): KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM] (KD_MM in A per um/s)")
     p.add_argument("--out", help="output folder (default runs/<scenario>-<timestamp>/)")
     return p
 
 
-def start(args: argparse.Namespace, scene: str, name: str):
+def parse_gains(text: str | None):
+    """``--gains`` -> :class:`controllers.dobc.PIGains` (SI), or None; bad values raise ``InputError``."""
+    from controllers.dobc import PIGains
+
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--gains {text!r}: expected 4 or 5 comma-separated numbers") from None
+    if len(values) not in (4, 5):
+        raise InputError(f"--gains {text!r}: expected KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM], got {len(values)} values")
+    try:
+        return PIGains.from_thesis(*values)
+    except ValueError as exc:
+        raise InputError(f"--gains {text!r}: {exc}") from None
+
+
+def run_each(makers: dict, out: Path, extra: dict) -> dict[str, Run]:
+    """Run ``makers`` (name -> callable returning a :class:`Run`) in order.
+
+    If one diverges or the user interrupts, ``results.json`` gets the peaks of the runs finished so far,
+    ``"partial": true`` and what stopped it, and the exception goes on (the CLI reports it).
+    """
+    from twin.io import write_json
+    from twin.plant import DivergenceError
+
+    runs: dict[str, Run] = {}
+    try:
+        for name, make in makers.items():
+            runs[name] = make()
+    except (KeyboardInterrupt, DivergenceError) as exc:
+        stopped = f"{name}: {exc}" if str(exc) else f"{name}: interrupted"
+        write_json(out / "results.json", {"runs": {k: peaks(r) for k, r in runs.items()}, **extra,
+                                          "stopped": stopped, "partial": True})
+        raise
+    return runs
+
+
+def check_stable(model, controllers: dict) -> None:
+    """Refuse (``InputError``) controllers whose linear law is unstable on the scene's lumped model (X; Y
+    mirrors it), naming the controller and the unstable pole: a saturated actuator would keep such a loop
+    bounded, so a run would only show a limit cycle."""
+    from controllers.dobc import FORCE_CONSTANT_N_PER_A
+    from controllers.lumped_model import lumped_ss
+    from controllers.stability import closed_loop
+    from twin.parameters import lumped_parameters
+    from twin.scenes import home_qpos
+
+    plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]  # F_ctrl -> x_hu, stroke
+    for name, ctl in controllers.items():
+        st = closed_loop(plant, ctl, FORCE_CONSTANT_N_PER_A)
+        if not st.stable:
+            raise InputError(f"--gains make {name} unstable on the scene's lumped model ({st.describe()}); "
+                             "nothing was run")
+
+
+def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     """Check the request, then make the output folder and the disturbance (in that order).
+
+    ``args.pi_gains`` is set to the parsed ``--gains`` (SI :class:`controllers.dobc.PIGains`, or None);
+    given gains, ``controllers(model, gains) -> {name: controller}`` are checked stable first.
 
     Returns
     -------
@@ -131,10 +193,18 @@ def start(args: argparse.Namespace, scene: str, name: str):
     from twin.scenes import load_model
 
     model = load_model(scene, friction=True)
+    args.pi_gains = parse_gains(getattr(args, "gains", None))
+    if args.pi_gains is not None and controllers is not None:
+        check_stable(model, controllers(model, args.pi_gains))
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
                             duration_s=args.duration)
     out = run_dir(args.out, name)
-    dist = plan.realize()
+    try:
+        dist = plan.realize()
+    except KeyboardInterrupt:
+        write_atomic(out / "results.json", '{"runs": {}, "stopped": "interrupted while learning the disturbance", '
+                                           '"partial": true}\n')
+        raise
     if dist.reference_text is not None:
         write_atomic(out / "reference_acc.csv", dist.reference_text)
     return model, dist, out
@@ -236,18 +306,22 @@ def dobc_scenario(argv, *, doc: str, scene: str, name: str, thesis: dict, x_only
     from twin.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 
     args = scenario_parser(doc).parse_args(argv)
-    model, dist, out = start(args, scene, name)
+    model, dist, out = start(args, scene, name, lambda m, g: {"dobc": twin_dobc(m, "x", gains=g)})
     current = dist.current_a.copy()
     if x_only:
         current[:, 1:] = 0.0
-    runs = {"open_loop": run(model, current, None, axes=dist.axes, pose_every=100),
-            "dobc": run(model, current, twin_dobc(model, dist.axes), axes=dist.axes, pose_every=100),
-            "dobc_thesis": run(model, current, thesis_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes)}
+    info = {"scene": scene, "disturbance": dist.source, "x_only": x_only}
+    runs = run_each({
+        "open_loop": lambda: run(model, current, None, axes=dist.axes, pose_every=100),
+        "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=args.pi_gains), axes=dist.axes,
+                            pose_every=100),
+        "dobc_thesis": lambda: run(model, current, thesis_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes)}, out, info)
     res = results(runs, "dobc", extra={
-        "scene": scene, "disturbance": dist.source, "x_only": x_only,
+        **info,
         "observer": {"method": "tustin", "q_rad_s": TWIN_TUNING.q_rad_s, "thesis_method": method,
                      "thesis_q_rad_s": q_rad_s},
-        "tuning": asdict(TWIN_TUNING), "thesis_recipe_metrics": results(runs, "dobc_thesis")["metrics"],
+        "tuning": asdict(TWIN_TUNING), "gains_si": None if args.pi_gains is None else asdict(args.pi_gains),
+        "thesis_recipe_metrics": results(runs, "dobc_thesis")["metrics"],
         "thesis": thesis})
     write_recording(out / "recording.rrd", {k: runs[k] for k in ("open_loop", "dobc")}, title=name, model=model,
                     poses=runs["dobc"].extra["poses"])

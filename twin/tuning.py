@@ -95,12 +95,13 @@ def thesis_dobc(model, axes: str, q_rad_s: float, method: str) -> DOBC:
     return DOBC(dt, discretize(observer_tf(_nominal(model), q_rad_s), dt, method).sos, n_axes=len(axes))
 
 
-def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWIN_TUNING) -> DOBC:
+def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWIN_TUNING,
+              gains: PIGains | None = None) -> DOBC:
     """The thesis' structure with :class:`TwinTuning`: damped centring, Q-filtered previous effort.
 
     Tustin by default: on ``foup_x`` the ZOH-sampled observer and Q (zeros found by rooting the sampled
     numerator, clustered within 1e-2 of z = 1) make the loop worse than open (measured: -74 % with 29
-    end-stop hits, against +61 % by Tustin).
+    end-stop hits, against +61 % by Tustin). ``gains`` replaces the tuning's PI gains (``--gains``).
     """
     from controllers.observer import discretize, observer_q, observer_tf
 
@@ -108,10 +109,11 @@ def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWI
     observer = observer_tf(_nominal(model), tuning.q_rad_s)
     do = discretize(observer * tuning.observer_gain, dt, method)
     q = discretize(observer_q(observer, tuning.q_rad_s), dt, method)
-    return DOBC(dt, do.sos, n_axes=len(axes), gains=tuning.gains(tuning.kp_hu), q_sos=q.sos,
+    gains = tuning.gains(tuning.kp_hu) if gains is None else gains
+    return DOBC(dt, do.sos, n_axes=len(axes), gains=gains, q_sos=q.sos,
                 moving_mass_kg=tuning.moving_mass_kg)
 
 
-def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING) -> DoublePI:
-    """The double-PI baseline with the twin's centring and hand-unit gain."""
-    return DoublePI(float(model.opt.timestep), len(axes), tuning.gains(tuning.pid_kp_hu))
+def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING, gains: PIGains | None = None) -> DoublePI:
+    """The double-PI baseline with the twin's centring and hand-unit gain (or ``gains``)."""
+    return DoublePI(float(model.opt.timestep), len(axes), tuning.gains(tuning.pid_kp_hu) if gains is None else gains)
