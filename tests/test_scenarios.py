@@ -183,3 +183,24 @@ def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
         run_each({"open_loop": first, "dobc": interrupted}, tmp_path, {"scene": "hand_unit_x"})
     res = json.loads((tmp_path / "results.json").read_text())
     assert res["partial"] is True and set(res["runs"]) == {"open_loop"} and res["stopped"] == "dobc: interrupted"
+
+
+def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path):
+    r = _run("tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
+             "--duration", "2", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["partial"] is False and res["seeds"] == [100] and len(res["ranked"]) == 2
+    scores = [row["score"] for row in res["ranked"]]
+    assert scores == sorted(scores, reverse=True) and res["best"] == res["ranked"][0]
+    for row in res["ranked"]:  # the score is the worst reduction of a hit-free point
+        assert row["score"] == pytest.approx(min(min(x["reductions"].values()) for x in row["runs"]))
+        assert all(x["end_stop_hits"] == 0 for x in row["runs"])
+    assert (tmp_path / "tune_dobc.png").exists()
+
+
+@pytest.mark.parametrize("grid,why", [("nonsense=1", "NAME=V1"), ("q_rad_s=-5", "must be > 0"),
+                                      ("observer_gain=x", "numbers")])
+def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why):
+    r = _run("tune_dobc", "--grid", grid, "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and why in r.stderr and not (tmp_path / "x").exists()

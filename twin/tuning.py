@@ -16,7 +16,8 @@ in parallel, previous effort subtracted) and changes what the twin shows must ch
 The values were picked by grid scans on the twin with friction (centring 1.5-5.5 Hz, Q corner
 150-500 rad/s, observer gain 0.6-1, K_P,HU 0-0.4x the thesis'), judged only on the synthetic references of
 :data:`TUNING_SEEDS` (largest worst-case reduction over the contract's signals with no end-stop hit);
-the scenarios default to seed 0 and the tests judge on seeds never tuned on. The README lists the scans.
+the scenarios default to seed 0 and the tests judge on seeds never tuned on. ``oht-twin run tune_dobc``
+(:mod:`twin.tune`) reruns that search and ranks the grid.
 """
 from __future__ import annotations
 
