@@ -11,16 +11,12 @@ import argparse
 import json
 import time
 
-import control
 import mujoco
 import numpy as np
 
-from controllers.dobc import DOBC
-from controllers.lumped_model import transfer_function_311
-from controllers.observer import discretize, observer_tf
 from twin.closed_loop import run
-from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
+from twin.tuning import twin_dobc
 
 
 def main() -> None:
@@ -35,11 +31,7 @@ def main() -> None:
         mujoco.mj_step(model, data)
     bare = (time.perf_counter() - t) / args.steps
     dt = float(model.opt.timestep)
-    s = control.tf("s")
-    p = lumped_parameters(model, "x", home_qpos(model))
-    do = discretize(observer_tf(transfer_function_311(p), 80.0), dt, "tustin")
-    q = discretize((80.0 / (s + 80.0)) ** 2, dt, "tustin")
-    ctl = DOBC(dt, do.sos, n_axes=2, q_sos=q.sos)
+    ctl = twin_dobc(model, "xy")  # the DOBC the FOUP scenarios run (twin.tuning)
     dist = 0.2 * np.sin(2 * np.pi * 6.0 * np.arange(args.steps) * dt)[:, None] * np.ones((1, 2))
     closed = run(model, dist, ctl, axes="xy").extra["loop_wall_s"] / args.steps  # kernels compiled before
     python = run(model, dist, ctl, axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
