@@ -48,7 +48,7 @@ def lags(t: np.ndarray, actual: np.ndarray, observed: np.ndarray, n: int = 2) ->
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = experiment.scenario_parser(__doc__).parse_args(argv)
+    args = experiment.scenario_parser(__doc__, gains=False).parse_args(argv)
     model, dist, out = experiment.start(args, SCENE, "do_phase_lag")
     dt = float(model.opt.timestep)
     open_loop = run(model, dist.current_a, None)

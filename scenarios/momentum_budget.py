@@ -13,7 +13,7 @@ SCENE = "foup_xy"
 THESIS = {"available_ns": 0.86, "needed_ns": 0.924, "delta_v_mps": 0.077, "mass_kg": 12.0}
 
 def main(argv: list[str] | None = None) -> int:
-    args = experiment.scenario_parser(__doc__).parse_args(argv)
+    args = experiment.scenario_parser(__doc__, gains=False).parse_args(argv)
     model, dist, out = experiment.start(args, SCENE, "momentum_budget")
     open_loop = run(model, dist.current_a, None, axes=dist.axes)
     magnets = [model.jnt_bodyid[model.joint(f"moving_mass_{a}").id] for a in dist.axes]

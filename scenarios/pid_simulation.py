@@ -5,7 +5,7 @@ import sys
 
 import numpy as np
 
-from controllers.dobc import DoublePI
+from controllers.dobc import THESIS_GAINS, DoublePI
 from twin import experiment
 from twin.closed_loop import run
 from twin.io import save_figure, write_json
@@ -46,18 +46,20 @@ def figure(rows: dict):
 
 def main(argv: list[str] | None = None) -> int:
     args = experiment.scenario_parser(__doc__).parse_args(argv)
-    model, dist, out = experiment.start(args, SCENE, "pid_simulation")
+    model, dist, out = experiment.start(args, SCENE, "pid_simulation",
+                                        lambda m, g: {"pid": DoublePI(float(m.opt.timestep), 1, g)})
     dt = float(model.opt.timestep)
+    gains = THESIS_GAINS if args.pi_gains is None else args.pi_gains
     rows, table = {}, {}
     for name, d in cases(model, 2.0).items():
-        ol, pi = run(model, d, None), run(model, d, DoublePI(dt))
+        ol, pi = run(model, d, None), run(model, d, DoublePI(dt, 1, gains))
         rows[name] = (ol, pi)
         # the whole step response; the sines once they are steady
         sel = slice(None) if name == "step" else slice(len(d) // 2, None)
         table[name] = {"open_loop_peak_m": float(np.max(np.abs(ol.hand_unit[sel]))),
                        "pid_peak_m": float(np.max(np.abs(pi.hand_unit[sel])))}
     runs = {"open_loop": run(model, dist.current_a, None, pose_every=100),
-            "pid": run(model, dist.current_a, DoublePI(dt), pose_every=100)}
+            "pid": run(model, dist.current_a, DoublePI(dt, 1, gains), pose_every=100)}
     res = experiment.results(runs, "pid", extra={"scene": SCENE, "disturbance": dist.source, "cases": table,
                                                   "thesis": THESIS})
     write_recording(out / "recording.rrd", runs, title="pid_simulation", model=model,

@@ -204,3 +204,9 @@ def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path):
 def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why):
     r = _run("tune_dobc", "--grid", grid, "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and why in r.stderr and not (tmp_path / "x").exists()
+
+
+def test_gains_go_only_where_there_is_a_pi_to_take_them(tmp_path, short_current):
+    r = _run("momentum_budget", "--current", str(short_current), "--gains", "0.006,0.025,0.0002,0",
+             "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--gains" in r.stderr and not (tmp_path / "x").exists()

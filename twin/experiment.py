@@ -106,15 +106,17 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
     return plan
 
 
-def scenario_parser(description: str) -> argparse.ArgumentParser:
-    """The options every chapter-4 scenario takes (the contract's ``oht-twin run``)."""
+def scenario_parser(description: str, gains: bool = True) -> argparse.ArgumentParser:
+    """The options every chapter-4 scenario takes (the contract's ``oht-twin run``); ``--gains`` only where
+    there is a PI controller to take them (``gains``)."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
     p.add_argument("--current", help="disturbance current CSV, played as is")
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference")
     p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
-    p.add_argument("--gains", help="PI gains of the twin controllers as the thesis prints them (error in um -> "
-                                   "current in A): KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM] (KD_MM in A per um/s)")
+    if gains:
+        p.add_argument("--gains", help="PI gains of the scenario's controllers as the thesis prints them (error in "
+                                       "um -> current in A): KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM] (KD_MM in A per um/s)")
     p.add_argument("--out", help="output folder (default runs/<scenario>-<timestamp>/)")
     return p
 
