@@ -58,3 +58,27 @@ def test_bad_sweep_input_exits_2_before_writing(tmp_path):
         r = _cli("sweep", *args, "--out", str(out))
         assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not out.exists()
+
+
+def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
+    import os
+    import signal
+    import time
+
+    assert subprocess.run([sys.executable, "-m", "twin.cli", "reference", "--seed", "3", "--out", str(tmp_path / "r")],
+                          cwd=ROOT, capture_output=True).returncode == 0
+    ref = tmp_path / "r" / "reference_acc.csv"
+    out = tmp_path / "ilc"
+    p = subprocess.Popen([sys.executable, "-m", "twin.cli", "ilc", "foup_xy", "--reference-acc", str(ref),
+                          "--out", str(out), "--quiet"], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    for _ in range(600):  # the folder appears once the input is checked, before the first iteration
+        if out.is_dir():
+            break
+        time.sleep(0.05)
+    time.sleep(1.0)
+    p.send_signal(signal.SIGINT)
+    err = p.communicate(timeout=120)[1]
+    assert p.returncode == 130 and "interrupted" in err and len(err.strip().splitlines()) == 1
+    res = json.loads((out / "ilc.json").read_text())
+    assert res == {"partial": True, "stopped": "ILC: interrupted"} and not (out / "current.csv").exists()
+    assert os.listdir(out) == ["ilc.json"]

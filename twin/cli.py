@@ -55,7 +55,7 @@ def cmd_compare(args) -> int:
 
 def cmd_sweep(args) -> int:
     from twin import identify
-    from twin.io import run_dir, save_figure, write_atomic, write_json
+    from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json
     from twin.scenes import scene_name
 
     setup = identify.prepare_sweep(args.scene, axis=args.axis, grid=(args.fmin, args.fmax, args.df),
@@ -63,7 +63,8 @@ def cmd_sweep(args) -> int:
                                    timestep=args.timestep, target_amplitude_m=args.amplitude_um * 1e-6)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"sweep-{name}-{args.axis}")
-    ident = identify.identify(setup, seed=args.seed, progress=not args.quiet)
+    with partial_on_stop(out / "fit.json", "sweep"):
+        ident = identify.identify(setup, seed=args.seed, progress=not args.quiet)
     report = {"scene": name, "axis": args.axis, **identify.fit_report(ident)}
     write_atomic(out / "frf.csv", identify.frf_csv(ident["sweep"]))
     save_figure(identify.bode_figure(ident, f"{name} {args.axis}: lock-in sweep and fit"), out / "bode.png")
@@ -81,13 +82,14 @@ def cmd_sweep(args) -> int:
 def cmd_ilc(args) -> int:
     from sysid.csvio import current_csv_text
     from twin import learn_disturbance as ld
-    from twin.io import run_dir, save_figure, write_atomic, write_json
+    from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json
     from twin.scenes import scene_name
 
     setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"ilc-{name}")
-    run = ld.run_ilc(setup, progress=not args.quiet)
+    with partial_on_stop(out / "ilc.json", "ILC"):
+        run = ld.run_ilc(setup, progress=not args.quiet)
     report = {**ld.ilc_report(run, name), "reference_csv": str(args.reference_acc)}
     write_atomic(out / "current.csv", current_csv_text(setup.t, run["result"].current_a))
     save_figure(ld.ilc_figure(run, f"{name}: {args.method} ILC"), out / "ilc.png")
@@ -244,8 +246,8 @@ def guarded(fn, *args) -> int:
 
     Refused: an unknown scene, an unwritable output, bad input (``InputError``), and a loop that diverges
     or limit-cycles (gains that make it unstable): the message says when and which signal, and
-    ``results.json`` keeps the runs finished before it, marked partial. Scenario scripts run through this
-    too (``python scenarios/NAME.py``).
+    ``results.json`` keeps the runs finished before it, marked partial. An interrupt (Ctrl-C) exits 130
+    with one line. Scenario scripts run through this too (``python scenarios/NAME.py``).
     """
     from sysid.plant import InputError
     from twin.io import OutputError
@@ -257,6 +259,9 @@ def guarded(fn, *args) -> int:
     except (SceneError, OutputError, InputError, DivergenceError) as exc:
         print(f"oht-twin: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # the results file already says partial (twin.io.partial_on_stop)
+        print("oht-twin: interrupted; what was finished is kept, marked partial", file=sys.stderr)
+        return 130
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -191,7 +191,7 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     dist : Disturbance
     out : Path
     """
-    from twin.io import run_dir
+    from twin.io import partial_on_stop, run_dir
     from twin.scenes import load_model
 
     model = load_model(scene, friction=True)
@@ -201,12 +201,8 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
                             duration_s=args.duration)
     out = run_dir(args.out, name)
-    try:
+    with partial_on_stop(out / "results.json", "learning the disturbance"):
         dist = plan.realize()
-    except KeyboardInterrupt:
-        write_atomic(out / "results.json", '{"runs": {}, "stopped": "interrupted while learning the disturbance", '
-                                           '"partial": true}\n')
-        raise
     if dist.reference_text is not None:
         write_atomic(out / "reference_acc.csv", dist.reference_text)
     return model, dist, out

@@ -1,6 +1,7 @@
 """Atomic output files and run folders."""
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
@@ -49,3 +50,16 @@ def save_figure(fig, path: Path) -> Path:
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return write_atomic(path, buf.getvalue())
+
+
+@contextlib.contextmanager
+def partial_on_stop(path: Path, what: str):
+    """Inside: long work whose results go to ``path`` (JSON). If it is interrupted or diverges, ``path``
+    gets ``{"partial": true, "stopped": ...}`` so the folder says what happened, and the exception goes on."""
+    from twin.plant import DivergenceError
+
+    try:
+        yield
+    except (KeyboardInterrupt, DivergenceError) as exc:
+        write_json(path, {"partial": True, "stopped": f"{what}: {exc}" if str(exc) else f"{what}: interrupted"})
+        raise
