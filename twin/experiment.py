@@ -145,18 +145,13 @@ def run_each(makers: dict, out: Path, extra: dict) -> dict[str, Run]:
     If one diverges or the user interrupts, ``results.json`` gets the peaks of the runs finished so far,
     ``"partial": true`` and what stopped it, and the exception goes on (the CLI reports it).
     """
-    from twin.io import write_json
-    from twin.plant import DivergenceError
+    from twin.io import partial_on_stop
 
     runs: dict[str, Run] = {}
-    try:
-        for name, make in makers.items():
+    for name, make in makers.items():
+        with partial_on_stop(out / "results.json", name, lambda: {"runs": {k: peaks(r) for k, r in runs.items()},
+                                                                  **extra}):
             runs[name] = make()
-    except (KeyboardInterrupt, DivergenceError) as exc:
-        stopped = f"{name}: {exc}" if str(exc) else f"{name}: interrupted"
-        write_json(out / "results.json", {"runs": {k: peaks(r) for k, r in runs.items()}, **extra,
-                                          "stopped": stopped, "partial": True})
-        raise
     return runs
 
 

@@ -53,13 +53,15 @@ def save_figure(fig, path: Path) -> Path:
 
 
 @contextlib.contextmanager
-def partial_on_stop(path: Path, what: str):
+def partial_on_stop(path: Path, what: str, kept=None):
     """Inside: long work whose results go to ``path`` (JSON). If it is interrupted or diverges, ``path``
-    gets ``{"partial": true, "stopped": ...}`` so the folder says what happened, and the exception goes on."""
+    gets ``{..., "stopped": ..., "partial": true}`` so the folder says what happened, and the exception goes
+    on. ``kept()``, if given, returns what was finished (merged in first)."""
     from twin.plant import DivergenceError
 
     try:
         yield
     except (KeyboardInterrupt, DivergenceError) as exc:
-        write_json(path, {"partial": True, "stopped": f"{what}: {exc}" if str(exc) else f"{what}: interrupted"})
+        write_json(path, {**(kept() if kept is not None else {}),
+                          "stopped": f"{what}: {exc}" if str(exc) else f"{what}: interrupted", "partial": True})
         raise
