@@ -16,8 +16,9 @@ argument: :func:`prepare_loop` packs the controller, sensor and indices into one
 once per run (few arguments: numba's dispatch costs ~0.2 us per argument and sample), so no per-run
 constant is frozen into compiled code and nothing is allocated per step. ``log`` is ``(6, n, n_axes)``:
 hand unit [m], stroke [m], control current [A], FOUP acceleration [m/s^2], the hand-unit reading the
-controller gets (before the one-sample delay) [m], and the disturbance current [A] (input). No MuJoCo
-here: indices and arrays come from the caller.
+controller gets (before the one-sample delay) [m], and the disturbance current [A] (input); for a
+:class:`controllers.shaped_dobc.ShapedDOBC` a seventh row, the observer's disturbance estimate [N] before the
+cancellation filter. No MuJoCo here: indices and arrays come from the caller.
 
 The hand-unit measurement is, by default, the encoder's rounding to ``quantum_m``; a general position
 sensor (``hu_sos``, ``hu_noise``, ``hu_quantum_m``) reads ``round(H[x] + noise[k])``: ``H`` the sensor's
@@ -32,6 +33,7 @@ import numba
 import numpy as np
 
 from controllers.dobc import DOBC, DoublePI
+from controllers.shaped_dobc import ShapedDOBC
 
 #: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, meas_hu, meas_mm,
 #: last_mm, vel_mm
@@ -78,6 +80,11 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
     per_axis = 2 * ns + 2 * nq + _TAIL
     sec = _AXES + 7 * n_ax  # the observer's sections, then Q's
     dt, hu_sign, limit, hu_fpa = par[_DT], par[_SIGN], par[_LIMIT], par[_FPA]
+    # shaped DOBC: after all sections, n_l, theta (n_ax x (1 + n_l)), A (n_l x n_l), b (n_l); its states after
+    # the sensor filters' (n_ax x n_l, then n_l of scratch)
+    shp = sec + 6 * (ns + nq + int(par[_NF]))
+    n_l = int(par[shp]) if kind == 3 else 0
+    lag0 = n_ax * per_axis + n_ax * 2 * int(par[_NF])
     stroke, guard, alpha, brake, amps_per_mps2 = par[_STROKE], par[_GUARD], par[_ALPHA], par[_BRAKE], par[_APM]
     g = _GAINS
     for a in range(n_ax):
@@ -89,10 +96,28 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
         x = st[t + 4]
         xm = st[t + 5]
         c = 0.0
-        if kind == 2:  # observer on the hand unit minus the Q-filtered previous force
+        if kind >= 2:  # observer on the hand unit minus the Q-filtered previous force
             v = _sections(par, sec, ns, st, b, x)
             w = _sections(par, sec + 6 * ns, nq, st, b + 2 * ns, st[t])
-            c = -(v - w) / hu_fpa
+            d = v - w
+            if kind == 3:  # the cancellation filter W(z) on the estimate, then its Laguerre states
+                th = shp + 1 + a * (1 + n_l)
+                am = shp + 1 + n_ax * (1 + n_l)
+                bm = am + n_l * n_l
+                lag, scratch = lag0 + a * n_l, lag0 + n_ax * n_l
+                ff = par[th] * d
+                for j in range(n_l):
+                    ff += par[th + 1 + j] * st[lag + j]
+                for i in range(n_l):
+                    acc = par[bm + i] * d
+                    for j in range(n_l):
+                        acc += par[am + i * n_l + j] * st[lag + j]
+                    st[scratch + i] = acc
+                for i in range(n_l):
+                    st[lag + i] = st[scratch + i]
+                log[6, k, a] = d
+                d = ff
+            c = -d / hu_fpa
         # double PI, integrators frozen while the last output was saturated
         if st[t + 3] == 0.0:
             st[t + 1] += -x * dt
@@ -101,7 +126,7 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
         st[t + 6] = xm
         c += hu_sign * (par[g] * -x + par[g + 1] * st[t + 1]) + (par[g + 2] * -xm + par[g + 3] * st[t + 2]
                                                                 - par[g + 4] * st[t + 7])
-        if kind == 2:  # stroke protection: fade outward commands near the end stops, brake a fleeing magnet
+        if kind >= 2:  # stroke protection: fade outward commands near the end stops, brake a fleeing magnet
             room = (stroke - abs(xm)) / ((1.0 - guard) * stroke)
             room = 0.0 if room < 0.0 else (1.0 if room > 1.0 else room)
             if np.sign(c) == np.sign(xm):
@@ -167,7 +192,7 @@ class Loop(NamedTuple):
     """One run's arrays for :func:`before` / :func:`after` (made by :func:`prepare_loop`)."""
 
     state: np.ndarray  # controller and sensor-filter state, updated in place
-    log: np.ndarray  # (6, n, n_axes): filled in place; log[5] the disturbance current [A]
+    log: np.ndarray  # (6 or 7, n, n_axes): filled in place; log[5] the disturbance current [A]
     par: np.ndarray  # float64: sizes, flags, gains, limits, quanta, indices, rest readings, sections
 
 
@@ -175,7 +200,8 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
                  rest_hu: np.ndarray, rest_foup: np.ndarray | None, quantum_m: float, runaway_m: float,
                  hu_quantum_m: float | None = None, hu_sos: np.ndarray | None = None,
                  hu_noise: np.ndarray | None = None) -> Loop:
-    """Pack one run of ``ctl`` (a :class:`DOBC`, a :class:`DoublePI` or None = open loop) for the kernels.
+    """Pack one run of ``ctl`` (a :class:`ShapedDOBC`, a :class:`DOBC`, a :class:`DoublePI` or None = open loop)
+    for the kernels.
 
     ``disturbance`` ``(n, n_axes)`` [A]. ``quantum_m`` [m] rounds both readings unless a hand-unit sensor is
     given: ``hu_quantum_m`` [m] (its rounding), ``hu_sos`` ``(nf, 6)`` (its filter), ``hu_noise``
@@ -190,7 +216,8 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     rest_hu = np.asarray(rest_hu, float).ravel()
     rest_foup = np.asarray(rest_foup if has_foup else np.zeros(n_ax), float).ravel()
     dist = np.asarray(disturbance, dtype=float).reshape(len(disturbance), n_ax)
-    log = np.zeros((6, len(dist), n_ax))
+    shaped = isinstance(ctl, ShapedDOBC)
+    log = np.zeros((7 if shaped else 6, len(dist), n_ax))
     log[5] = dist
     has_sensor = hu_quantum_m is not None or hu_sos is not None or hu_noise is not None
     hsos = np.zeros((0, 6)) if hu_sos is None else np.asarray(hu_sos, dtype=float).reshape(-1, 6)
@@ -198,7 +225,7 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     if has_noise:
         log[4] = np.asarray(hu_noise, dtype=float).reshape(len(dist), n_ax)
     hu_quantum = float(quantum_m if hu_quantum_m is None else hu_quantum_m)
-    kind = 0 if ctl is None else (2 if isinstance(ctl, DOBC) else 1)
+    kind = 0 if ctl is None else (3 if shaped else 2 if isinstance(ctl, DOBC) else 1)
     sos = qsos = np.zeros((0, 6))
     if ctl is None:
         gains = np.zeros(5)
@@ -207,7 +234,7 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
         g = ctl.gains
         gains = np.array([g.kp_hu, g.ki_hu, g.kp_mm, g.ki_mm, g.kd_mm], dtype=float)
         dt, hu_sign, limit, alpha = ctl.dt, ctl.hu_sign, ctl.limit, ctl.alpha
-        if kind == 2:
+        if kind >= 2:
             sos = np.asarray(ctl.observer.sos, dtype=float).reshape(-1, 6)
             qsos = np.asarray(ctl.q.sos, dtype=float).reshape(-1, 6) if ctl.q is not None else qsos
             hu_fpa, stroke, guard, brake = ctl.hu_force_per_amp, ctl.stroke, ctl.guard, ctl.brake_mps2
@@ -218,10 +245,17 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     head = [n_ax, kind, ns, nq, nf, has_foup, has_sensor, has_noise]
     scalars = [dt, hu_sign, limit, hu_fpa, stroke, guard, alpha, brake, amps_per_mps2, quantum_m, hu_quantum,
                runaway_m]
+    shaping = []
+    n_l = 0
+    if shaped:
+        A, b = ctl.shaping.network()
+        n_l = len(b)
+        shaping = [np.array([n_l], dtype=float), ctl.shaping.theta[:n_ax].ravel(), A.ravel(), b]
     par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), *idx, rest_hu,
-                          rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel()])
-    assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf)
-    state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf)  # the sensor filters' state after the axes'
+                          rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
+    assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
+    # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch
+    state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l)
     return Loop(state, log, par)
 
 

@@ -169,6 +169,38 @@ def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
     assert a.end_stop_hits == b.end_stop_hits and a.saturation_fraction == b.saturation_fraction
 
 
+def test_compiled_shaped_dobc_equals_the_numpy_one():
+    """The shaped DOBC's kernel (controllers.fast, kind 3) runs the numpy law: same logs and the same recorded
+    disturbance estimate. Encoders unquantized: the filter's sums run in another order in numpy (einsum),
+    and a 1e-16 difference could flip an encoder count and then grow."""
+    from controllers.shaped_dobc import CancellationFilter, ShapedDOBC
+    from twin.closed_loop import run
+
+    model = load_model("foup_xy", friction=True)
+    p = lumped_parameters(model, "x", home_qpos(model))
+    s = control.tf("s")
+    do = discretize(observer_tf(transfer_function_311(p), 300.0), DT, "tustin")
+    q = discretize((300.0 / (s + 300.0)) ** 2, DT, "tustin")
+    theta = np.random.default_rng(2).normal(scale=0.05, size=(2, 1 + 5 + 3))
+    theta[:, 0] = 0.5  # a stable loop (a random filter can be unstable, and an unstable loop grows any 1e-16)
+    f = CancellationFilter(theta, (8.0, 25.0), (5, 3), DT)
+    t = np.arange(4000) * DT
+    # small enough for no end-stop contact and no saturation (both nonsmooth: they grow any 1e-16)
+    dist = np.column_stack([0.15 * np.sin(2 * np.pi * 6 * t), 0.12 * np.sin(2 * np.pi * 9 * t)])
+    runs, logs = [], []
+    for compiled in (True, False):
+        ctl = ShapedDOBC(DT, do.sos, f, 2, gains=PIGains(0.0, 0.0, 20.0, 0.0, 2.0), q_sos=q.sos)
+        ctl.record(len(dist))
+        runs.append(run(model, dist, ctl, axes="xy", compiled=compiled, quantize=False))
+        logs.append(ctl.disturbance_log)
+    a, b = runs
+    for field in ("hand_unit", "moving_mass", "control_current", "foup_acc"):
+        sig = getattr(b, field)
+        np.testing.assert_allclose(getattr(a, field), sig, rtol=0, atol=1e-9 * np.abs(sig).max())
+    np.testing.assert_allclose(logs[0], logs[1], rtol=0, atol=1e-9 * np.abs(logs[1]).max())
+    assert b.end_stop_hits == 0 and b.saturation_fraction == 0 and np.abs(b.control_current).max() > 0.05
+
+
 def test_twin_centring_is_a_damped_magnet_suspension():
     """kp_mm * 6.8 N/A = m w^2 and kd_mm * 6.8 = 2 zeta w m: the magnet's centring poles sit at 4 Hz, zeta 0.7."""
     from twin.tuning import TwinTuning

@@ -158,6 +158,16 @@ def test_scenario_writes_kalman_accuracy(tmp_path):
                            "--no-bound", "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     res = json.loads((out / "results.json").read_text())
-    assert res["main_controller"] == "lqg" and set(res["runs"]) == {"open_loop", "dobc", "lqg"}
+    assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "lqg", "shaped_dobc"}
     assert res["kalman_foup_estimate"]["x"]["correlation"] > 0.98
     assert (out / "foup_xy_advanced.png").stat().st_size > 0
+
+
+def test_scenario_refuses_a_bad_filter_file(tmp_path):
+    bad = tmp_path / "f.json"
+    bad.write_text("{}")
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "foup_xy_advanced", "--filter", str(bad),
+                           "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "f.json" in proc.stderr and "\n" not in proc.stderr.strip()
+    assert not out.exists()

@@ -45,14 +45,17 @@ def print_summary(res: dict) -> None:
         for a in "xy":
             e = res["bound"].get(f"foup_acc_{a}")
             if e:
-                print(f"bound foup_acc_{a}: {e['peak']:.4f} m/s^2; lqg {e['controllers']['lqg']['peak']:.3f}, "
-                      f"dobc {e['controllers']['dobc']['peak']:.3f}")
+                print(f"bound foup_acc_{a}: {e['peak']:.4f} m/s^2; " + ", ".join(
+                    f"{k} {v['peak']:.3f}" for k, v in e["controllers"].items() if k != "open_loop"))
     m = res["metrics"]
-    print(f"lqg: end-stop hits {m['end_stop_hits']}, saturated {100 * m['saturation_fraction']:.1f} % of samples")
+    print(f"{res['main_controller']}: FOUP reduction " + " / ".join(
+        f"{100 * m[f'foup_acc_{a}']['reduction']:.1f} %" for a in "xy" if f"foup_acc_{a}" in m)
+        + f", end-stop hits {m['end_stop_hits']}, saturated {100 * m['saturation_fraction']:.1f} % of samples")
 
 
 def figure(runs: dict, estimate: np.ndarray):
-    """Per axis: the FOUP acceleration open loop / DOBC / LQG, and the Kalman estimate over the twin's."""
+    """Per axis: the FOUP acceleration open loop / DOBC / LQG / shaped DOBC, and the Kalman estimate over the
+    twin's."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -62,7 +65,9 @@ def figure(runs: dict, estimate: np.ndarray):
     fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
     lq = runs["lqg"]
     for i, a in enumerate(axes):
-        for name, style in (("open_loop", "k-"), ("dobc", "r-"), ("lqg", "b-")):
+        for name, style in (("open_loop", "k-"), ("dobc", "r-"), ("lqg", "b-"), ("shaped_dobc", "g-")):
+            if name not in runs:
+                continue
             r = runs[name]
             grid[i, 0].plot(r.t, r.foup_acc[:, i], style, lw=0.7, label=name.replace("_", " "))
         grid[i, 1].plot(lq.t[:-1], lq.foup_acc[:-1, i], "k-", lw=0.8, label="twin (LQG run)")

@@ -75,7 +75,8 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         Also keep body poses and tendon paths every this many samples (for a 3D view), in
         ``run.extra["poses"]`` (``t``, ``xpos``, ``xquat``, ``tendons``).
     compiled : bool
-        Run :class:`controllers.dobc.DOBC` / ``DoublePI`` (or open loop) through the compiled kernels of
+        Run :class:`controllers.dobc.DOBC` / ``DoublePI`` / :class:`controllers.shaped_dobc.ShapedDOBC` (or
+        open loop) through the compiled kernels of
         :mod:`controllers.fast` (same law, ~10x cheaper per sample); any other controller, or False, runs
         its own ``step`` from Python.
     """
@@ -105,8 +106,9 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     if controller is not None:
         controller.reset(1)
     from controllers.dobc import DOBC, DoublePI
+    from controllers.shaped_dobc import ShapedDOBC
 
-    if compiled and (controller is None or type(controller) in (DOBC, DoublePI)):
+    if compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
         from controllers.fast import after, before, prepare_loop
 
         loop = prepare_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist,
@@ -129,6 +131,9 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                 _diverged(k, dt, axes, log[0, k], runaway_m)
             if poses is not None and k % pose_every == 0:
                 poses.take(k // pose_every, data)
+        if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
+            m = min(n, len(controller.disturbance_log))
+            controller.disturbance_log[:m] = log[6, :m]
     else:
         logs["measured"] = np.zeros((n, k_ax))
         t_loop = time.perf_counter()

@@ -78,6 +78,11 @@ class TwinTuning:
 
 TWIN_TUNING = TwinTuning()
 
+#: the shaped DOBC's settings (:mod:`controllers.shaped_dobc`): the observer at gain 1 (the filter carries
+#: the share) and a 2 Hz centring, which leaves the LP the band from 2 Hz up (centring 1, 2 and 4 Hz
+#: measured: the 4 Hz centring costs the LP's optimum ~4 points, 1 Hz gains nothing over 2 Hz)
+SHAPED_TUNING = TwinTuning(centring_hz=2.0, observer_gain=1.0)
+
 
 def _nominal(model):
     from controllers.lumped_model import transfer_function_311
@@ -169,3 +174,31 @@ def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
              lumped_plant([lumped_parameters(model, a, qpos) for a in axes], dt))
     return LQGController(design(plant, weights), stroke_m=act["stroke_m"], current_limit_a=act["current_limit_a"],
                          moving_mass_kg=act["moving_mass_kg"])
+
+
+#: the shaped DOBC brakes its magnet earlier than the twin DOBC (counts on a quarter of the peak force, not
+#: half): its filter plans up to 0.75 of the stroke on the training references and goes further on others
+#: (measured: one end-stop hit in six unseen references at 0.5, none at 0.25, the FOUP peaks within 1 point)
+SHAPED_BRAKE_FRACTION = 0.25
+
+
+def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tuning: TwinTuning = SHAPED_TUNING):
+    """:class:`controllers.shaped_dobc.ShapedDOBC` for the scene: the observer of :func:`twin_observer` at
+    ``tuning`` (gain 1), its Q, the damped centring, the scene's actuator, the earlier brake of
+    :data:`SHAPED_BRAKE_FRACTION`, and the cancellation filter ``shaping`` (default: the one shipped for
+    ``scene_foup_xy``, :data:`twin.shaping.SHIPPED_FILTER`)."""
+    from dataclasses import replace
+
+    from controllers.observer import discretize
+    from controllers.shaped_dobc import ShapedDOBC
+    from twin.shaping import SHIPPED_FILTER, read_filter
+
+    dt = float(model.opt.timestep)
+    shaping = read_filter(SHIPPED_FILTER) if shaping is None else shaping
+    act = scene_actuator(model, axes[0])
+    tuning = replace(tuning, moving_mass_kg=act["moving_mass_kg"])
+    observer, q_filter = twin_observer(model, tuning)
+    return ShapedDOBC(dt, discretize(observer, dt, method).sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0),
+                      q_sos=discretize(q_filter, dt, method).sos, moving_mass_kg=act["moving_mass_kg"],
+                      stroke_m=act["stroke_m"], current_limit_a=act["current_limit_a"],
+                      brake_fraction=SHAPED_BRAKE_FRACTION)

@@ -1,0 +1,258 @@
+"""The shaped DOBC (controllers.shaped_dobc) and its LP training on the twin (twin.shaping)."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from controllers.dobc import state_space
+from controllers.shaped_dobc import CancellationFilter, laguerre_network
+from twin.scenes import load_model
+
+DT = 1e-4
+
+
+def _impulse_states(A, b, n):
+    x, out = np.zeros(len(b)), []
+    for k in range(n):
+        out.append(x.copy())
+        x = A @ x + b * (1.0 if k == 0 else 0.0)
+    return np.array(out)
+
+
+def test_laguerre_impulse_responses_are_orthonormal():
+    """Discrete Laguerre functions are an orthonormal set: sum_k l_i[k] l_j[k] = delta_ij."""
+    A, b = laguerre_network(8, 0.97)
+    L = _impulse_states(A, b, 20000)
+    assert L.T @ L == pytest.approx(np.eye(8), abs=1e-9)
+
+
+def test_basis_signals_equal_the_state_recursion():
+    """The filter's lfilter basis (what the LP trains on) is the controller's own state recursion."""
+    f = CancellationFilter(np.zeros((1, 1 + 6 + 3)), (8.0, 30.0), (6, 3), DT)
+    A, b = f.network()
+    u = np.random.default_rng(1).standard_normal(3000)
+    x, rows = np.zeros(len(b)), []
+    for uk in u:
+        rows.append(x.copy())
+        x = A @ x + b * uk
+    assert f.basis_signals(u) == pytest.approx(np.column_stack([u, np.array(rows)]), abs=1e-12)
+
+
+def test_filter_frequency_response_dc_and_direct_term():
+    """W(1) = theta_0 + theta . (I - A)^-1 b; a filter with only theta_0 is flat at theta_0."""
+    theta = np.zeros((2, 1 + 10))
+    theta[0, 0], theta[1, 0], theta[1, 3] = 0.6, 0.2, 0.5
+    f = CancellationFilter(theta, (8.0,), (10,), DT)
+    A, b = f.network()
+    w = f.frequency_response(np.array([0.0, 5.0, 50.0]))
+    assert w[0] == pytest.approx([0.6] * 3, abs=1e-12)
+    assert w[1, 0] == pytest.approx(0.2 + 0.5 * np.linalg.solve(np.eye(10) - A, b)[2], rel=1e-9)
+
+
+@pytest.mark.parametrize("kw, match", [(dict(theta=np.zeros((1, 7))), "shape"),
+                                       (dict(pole_hz=(6000.0,)), "Nyquist"),
+                                       (dict(sizes=(0,)), "size")])
+def test_bad_filter_is_refused(kw, match):
+    args = dict(theta=np.zeros((1, 1 + 4)), pole_hz=(8.0,), sizes=(4,), dt_s=DT)
+    args.update(kw)
+    with pytest.raises(ValueError, match=match):
+        CancellationFilter(**args)
+
+
+def test_shaped_dobc_with_unit_filter_is_the_dobc_at_gain_one():
+    """W = 1 is the DOBC with the observer at gain 1: the same linear law. (W = g is not the DOBC at gain g:
+    the DOBC's free gain scales the observer's measurement path only, the previous effort is still
+    subtracted whole.)"""
+    from dataclasses import replace
+
+    from twin.tuning import SHAPED_TUNING, twin_dobc, twin_shaped_dobc
+
+    model = load_model("foup_x")
+    f = CancellationFilter(np.array([[1.0] + [0.0] * 4]), (8.0,), (4,), DT)
+    shaped = twin_shaped_dobc(model, "x", f)
+    plain = twin_dobc(model, "x", tuning=replace(SHAPED_TUNING, observer_gain=1.0))
+    As, Bs, Cs, Ds = state_space(shaped)
+    Ap, Bp, Cp, Dp = state_space(plain)
+    # same outputs for the same input sequence (the shaped one has 4 extra, unused states)
+    u = np.random.default_rng(0).standard_normal((400, 2)) * 1e-5
+    xs, xp, ys, yp = np.zeros(len(As)), np.zeros(len(Ap)), [], []
+    for uk in u:
+        ys.append(Cs @ xs + Ds @ uk)
+        yp.append(Cp @ xp + Dp @ uk)
+        xs, xp = As @ xs + Bs @ uk, Ap @ xp + Bp @ uk
+    assert np.array(ys) == pytest.approx(np.array(yp), rel=1e-9, abs=1e-12)
+
+
+def test_feedforward_response_matches_the_frictionless_twin():
+    """The LP's linear model (twin linearization + the PD centring, one sample late) against MuJoCo with the
+    bearing friction off and the same centring law: the response to a small feed-forward current (run with
+    it minus run without it: the home pose's ~0.1 mm magnet offset kicks the centring the same way in both)
+    has the same FOUP acceleration, stroke and coil current to 2 % of their peaks."""
+    from controllers.dobc import DoublePI
+    from twin.closed_loop import run
+    from twin.shaping import FeedforwardResponse
+    from twin.tuning import SHAPED_TUNING
+
+    model = load_model("foup_x", friction=False)
+    gains = SHAPED_TUNING.gains(0.0)
+    t = np.arange(6000) * DT
+
+    class Feedforward(DoublePI):
+        def __init__(self, ff):
+            self.ff = ff
+            super().__init__(DT, 1, gains)
+
+        def step(self, x_hu, x_mm):
+            i = self.pi_current(x_hu, x_mm) + self.ff[self.k]
+            self.k += 1
+            return i
+
+        def reset(self, batch=1):
+            super().reset(batch)
+            self.k = 0
+
+    ff = 0.3 * np.sin(2 * np.pi * 7.0 * t) * np.exp(-t / 0.2)
+    runs = [run(model, np.zeros((len(t), 1)), Feedforward(f), axes="x", quantize=False, compiled=False)
+            for f in (ff, 0 * ff)]
+    y = FeedforwardResponse(model, "x", gains).simulate(ff[:, None, None])[:, :, 0]
+    for col, name in ((0, "foup_acc"), (1, "moving_mass"), (2, "control_current")):
+        twin_sig = getattr(runs[0], name)[:, 0] - getattr(runs[1], name)[:, 0]
+        err = np.max(np.abs(y[:, col] - twin_sig))  # log row k and model output k: the state at k
+        assert err < 0.02 * np.max(np.abs(twin_sig)), (name, err)
+
+
+@pytest.fixture(scope="module")
+def short_training():
+    """One short training reference: a decaying 7 Hz ring plus a slow sway, on foup_x."""
+    from twin import shaping
+
+    model = load_model("foup_x")
+    t = np.arange(int(1.2 / DT)) * DT
+    cur = (0.8 * np.sin(2 * np.pi * 7.0 * t) * np.exp(-(t - 0.2).clip(0) / 0.25) * (t > 0.2)
+           + 0.25 * np.sin(2 * np.pi * 2.5 * t))[:, None]
+    tr = shaping.train(model, {"ring": cur}, axes="x", sizes=(8,), iterations=1, progress=False)
+    return model, cur, tr
+
+
+def test_training_beats_theta_zero_and_keeps_its_limits(short_training):
+    """The LP's filter: a large FOUP reduction on its own reference, the LP's prediction borne out by the
+    twin within a few points, inside the stroke it planned for (plus the margin to the protection)."""
+    from twin.closed_loop import run
+    from twin.shaping import STROKE_SHARE
+    from twin.tuning import scene_actuator, twin_shaped_dobc
+
+    model, cur, tr = short_training
+    hist = tr.history
+    assert hist[0]["twin_reduction_before"]["ring"][0] < 0.1  # theta = 0: the centring alone does little
+    predicted = hist[-1]["lp_predicted_reduction"]
+    open_peak = np.abs(run(model, cur, None, axes="x").foup_acc).max()
+    r = run(model, cur, twin_shaped_dobc(model, "x", tr.shaping), axes="x")
+    reduction = 1 - np.abs(r.foup_acc).max() / open_peak
+    assert reduction > 0.5
+    assert reduction == pytest.approx(predicted, abs=0.06)
+    assert r.end_stop_hits == 0
+    assert np.abs(r.moving_mass).max() < (STROKE_SHARE + 0.05) * scene_actuator(model)["stroke_m"]
+
+
+def test_lp_optimum_is_no_worse_than_a_plain_gain(short_training):
+    """The LP minimises over all filters of the family; W = theta_0 (a plain DOBC gain) is one of them, so
+    wherever such a point is feasible its predicted worst peak is at least the optimum."""
+    from twin import shaping
+    from twin.tuning import scene_actuator, twin_shaped_dobc
+
+    from twin.closed_loop import run
+    from twin.tuning import SHAPED_TUNING
+
+    model, cur, tr = short_training
+    act = scene_actuator(model)
+    resp = shaping.FeedforwardResponse(model, "x", SHAPED_TUNING.gains(0.0))
+    f0 = tr.shaping
+    make = lambda th: twin_shaped_dobc(model, "x", CancellationFilter(th, f0.pole_hz, f0.sizes, DT))  # noqa: E731
+    open_peak = np.abs(run(model, cur, None, axes="x").foup_acc).max(axis=0)
+    bl = shaping.block(model, cur, make, f0.theta, resp, open_peak)
+    sol = shaping.solve([bl], act["stroke_m"], act["current_limit_a"])
+    Rf = bl.R.reshape(len(bl.R), 3, -1)
+    for g in (0.1, 0.2, 0.3):
+        th = np.zeros_like(f0.theta)
+        th[0, 0] = g
+        y = bl.y + np.einsum("kon,n->ko", Rf, (th - bl.theta).reshape(-1))
+        feasible = (np.abs(y[:, 1]).max() <= shaping.STROKE_SHARE * act["stroke_m"]
+                    and np.abs(y[:, 2]).max() <= shaping.CURRENT_SHARE * act["current_limit_a"])
+        if feasible:
+            assert np.abs(y[:, 0]).max() / open_peak[0] >= sol.predicted_peak_share - 1e-9
+
+
+def test_filter_file_round_trip_and_bad_file(tmp_path, short_training):
+    from sysid.plant import InputError
+    from twin import shaping
+
+    _, _, tr = short_training
+    path = shaping.write_filter(tmp_path / "f.json", tr.shaping, {"note": "test"})
+    back = shaping.read_filter(path)
+    assert np.array_equal(back.theta, tr.shaping.theta) and back.sizes == tr.shaping.sizes
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"filter": {"theta": [[1.0]], "pole_hz": [8.0]}}))
+    with pytest.raises(InputError, match="bad.json.*lacks"):
+        shaping.read_filter(bad)
+    with pytest.raises(InputError, match="no such"):
+        shaping.read_filter(tmp_path / "missing.json")
+
+
+def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen():
+    """The shipped filter: each axis' linear law stable with the scene's lumped model, and on a synthetic
+    reference neither it nor the choice of its training recipe saw (seed 20; trained on 100-106, the recipe
+    picked looking at seeds 0-9) a larger worst-axis FOUP reduction than the twin DOBC, no end-stop hit. The
+    reference is learnt by ILC here (~5 s)."""
+    from controllers.dobc import FORCE_CONSTANT_N_PER_A
+    from controllers.lumped_model import lumped_ss
+    from controllers.stability import closed_loop
+    from twin import experiment
+    from twin.closed_loop import run
+    from twin.parameters import lumped_parameters
+    from twin.scenes import home_qpos
+    from twin.shaping import SHAPING_SEEDS, SHIPPED_FILTER, read_filter
+    from twin.tuning import twin_dobc, twin_shaped_dobc
+
+    assert 20 not in SHAPING_SEEDS
+    model = load_model("foup_xy")
+    shaped = twin_shaped_dobc(model, "xy")
+    assert read_filter(SHIPPED_FILTER).n_axes == 2
+    plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]
+    for i in range(2):
+        assert closed_loop(plant, shaped.axis(i), FORCE_CONSTANT_N_PER_A).stable
+    cur = experiment.plan_disturbance("foup_xy", seed=20).realize().current_a
+    open_peak = np.abs(run(model, cur, None, axes="xy").foup_acc).max(axis=0)
+    dobc = np.abs(run(model, cur, twin_dobc(model, "xy"), axes="xy").foup_acc).max(axis=0)
+    r = run(model, cur, shaped, axes="xy")
+    assert r.end_stop_hits == 0
+    assert np.max(np.abs(r.foup_acc).max(axis=0) / open_peak) < np.max(dobc / open_peak)  # worst axis
+
+
+def test_scenario_trains_and_judges(tmp_path):
+    dt = DT
+    t = np.arange(int(1.2 / dt)) * dt
+    cur = 0.6 * np.sin(2 * np.pi * 8.0 * t) * np.exp(-t / 0.25)
+    csv = tmp_path / "current.csv"
+    csv.write_text("time_s,current_x_A\n" + "\n".join(f"{a:.6f},{b:.9f}" for a, b in zip(t, cur)))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", "--scene", "foup_x",
+                           "--train-current", str(csv), "--current", str(csv), "--test-seeds", "", "--iterations", "0",
+                           "--sizes", "6", "--quiet", "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads((out / "results.json").read_text())
+    assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}
+    assert res["metrics"]["foup_acc_x"]["reduction"] > 0.3
+    assert len(res["iterations"]) == 1 and (out / "shaped_dobc_filter.json").exists()
+    assert (out / "train_shaped_dobc.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("args, match", [(["--sizes", "0"], "--sizes"), (["--stroke-share", "1.5"], "--stroke-share"),
+                                         (["--test-seeds", "a"], "--test-seeds"), (["--iterations", "-1"], "--iterations")])
+def test_scenario_refuses_bad_input_before_work(tmp_path, args, match):
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", *args, "--out", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and match in proc.stderr
+    assert not out.exists()

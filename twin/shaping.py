@@ -1,0 +1,349 @@
+"""Train a :class:`controllers.shaped_dobc.CancellationFilter` on the twin: the best causal filter of its
+family for the FOUP peak, by a linear program.
+
+The loop is linear apart from the end stops, the current limit and the bearing friction, and the filter's
+output is linear in its coefficients ``theta``: around a twin run with coefficients ``theta_i``,
+
+    y(theta) = y_run + R (theta - theta_i),      y = FOUP acceleration, stroke, current per axis,
+
+where column j of ``R`` is the response of the twin's frictionless linearization -- with the magnet's PD
+centring loop closed, one sample of delay -- to the feed-forward current ``-basis_j(d) / gear`` of one
+axis, ``basis_j(d)`` the filter's j-th basis signal of the disturbance estimate ``d`` the run recorded. The
+LP (HiGHS, :func:`scipy.optimize.linprog`) then minimises ``t`` with
+
+    |a_FOUP(theta)| <= t * open-loop peak    every LP sample, axis and training reference
+    |stroke(theta)| <= stroke_share * stroke,  |current(theta)| <= current_share * limit,
+
+and the next iteration reruns the twin with the new ``theta`` (the estimate ``d`` depends a little on the
+control through the observer's nominal model; two iterations settle it, measured). The LP's optimum is the
+training references' worst FOUP peak as a share of its open loop, predicted; the reruns report the twin's.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import linprog
+from scipy.signal import lfilter
+
+from controllers.shaped_dobc import CancellationFilter
+from sysid.plant import InputError
+
+#: LP sample: every 20th 10 kHz sample (2 ms; the FOUP's content is below ~50 Hz)
+LP_DECIMATION = 20
+#: the filter family the shipped filter was trained with
+DEFAULT_POLES_HZ = (8.0,)
+DEFAULT_SIZES = (16,)
+#: share of the stroke / current limit the LP may plan to use (the stroke protection starts at 0.8 S)
+STROKE_SHARE = 0.75
+CURRENT_SHARE = 0.9
+#: bound on each coefficient (keeps the LP bounded when a basis signal is ~0 on the training data)
+THETA_BOUND = 5.0
+#: the synthetic references the shipped filter was trained on (judge it on others: 0-99 never were)
+SHAPING_SEEDS = tuple(range(100, 107))
+#: the shipped filter for ``scene_foup_xy`` (``oht-twin run train_shaped_dobc`` writes a new one)
+SHIPPED_FILTER = Path(__file__).resolve().parent / "data" / "shaped_dobc_foup_xy.json"
+
+
+class FeedforwardResponse:
+    """The twin's frictionless linearization with each axis' PD centring closed (one sample late, as the
+    loop reads its encoders), from a feed-forward coil current per axis [A] to ``outputs`` (FOUP
+    acceleration [m/s^2], stroke [m], coil current [A] per axis), diagonalized: each mode is a first-order
+    recursion run by :func:`scipy.signal.lfilter`."""
+
+    def __init__(self, model, axes: str, centring_gains):
+        from controllers.dobc import DoublePI, state_space
+        from twin.linearize import linearize_frictionless
+
+        lin = linearize_frictionless(model)
+        dt = lin.dt
+        na = len(axes)
+        acts = [lin.actuators.index(f"control_{a}") for a in axes]
+        rows_mm = [lin.sensor_rows[f"moving_mass_pos_{a}"].start for a in axes]
+        rows_f = [lin.sensor_rows["foup_acc"].start + "xyz".index(a) for a in axes]
+        A, B, C, D = lin.A, lin.B[:, acts], lin.C, lin.D[:, acts]
+        Ac, Bc, Cc, Dc = state_space(DoublePI(dt, 1, centring_gains))
+        markov = [Dc[0, 0]] + [(Cc @ np.linalg.matrix_power(Ac, k) @ Bc[:, 0])[0] for k in range(len(Ac))]
+        if np.max(np.abs(markov)) > 0:
+            raise ValueError("the centring law must not read the hand unit (kp_hu = ki_hu = 0)")
+        bc, dc = Bc[:, 1], float(Dc[0, 1])
+        nx, nc = len(A), len(Ac)
+        n = nx + na + na * nc  # plant, the delayed stroke readings, one centring law per axis
+        ci = np.zeros((na, n))  # current = ci X + feed-forward
+        Acl = np.zeros((n, n))
+        for a in range(na):
+            ctl = slice(nx + na + a * nc, nx + na + (a + 1) * nc)
+            ci[a, nx + a] = dc
+            ci[a, ctl] = Cc[0]
+            Acl[ctl, ctl] = Ac
+            Acl[ctl, nx + a] = bc
+        Acl[:nx, :nx] = A
+        Acl[:nx] += B @ ci
+        Acl[nx:nx + na, :nx] = C[rows_mm]
+        Bcl = np.zeros((n, na))
+        Bcl[:nx] = B
+        pad = np.zeros((na, n - nx))
+        cf = np.hstack([C[rows_f], pad]) + D[rows_f] @ ci
+        self.C = np.vstack([cf, np.hstack([C[rows_mm], pad]), ci])
+        self.D = np.vstack([D[rows_f], np.zeros((na, na)), np.eye(na)])
+        lam, V = np.linalg.eig(Acl)
+        if np.max(np.abs(lam)) > 1 + 1e-9:
+            raise ValueError(f"the centring loop is unstable on the twin's linearization (|z| = {np.abs(lam).max():.6f})")
+        keep = np.imag(lam) >= 0
+        self.lam = lam[keep]
+        self.weight = np.where(np.abs(np.imag(self.lam)) < 1e-12, 1.0, 2.0)  # a pair counts twice (real part)
+        self.bm = np.linalg.solve(V, Bcl)[keep]
+        self.cm = (self.C @ V)[:, keep]
+        self.axes, self.dt = axes, dt
+
+    def simulate(self, u: np.ndarray) -> np.ndarray:
+        """``u`` (n, axes, K): K feed-forward current signals [A] -> (n, 3 axes, K) outputs, from rest."""
+        y = np.einsum("oi,nik->nok", self.D, u)
+        for lam, w, b, c in zip(self.lam, self.weight, self.bm, self.cm.T):
+            drive = np.einsum("i,nik->nk", b, u)
+            z = lfilter([0.0, 1.0], [1.0, -lam], drive, axis=0)
+            y += w * np.real(z[:, None, :] * c[None, :, None])
+        return y
+
+
+@dataclass
+class Block:
+    """One training reference around one twin run: outputs ``y`` (LP samples, 3 axes) of the run with
+    ``theta``, their sensitivity ``R`` (LP samples, 3 axes, axes, coefficients), the open-loop FOUP peaks."""
+
+    name: str
+    theta: np.ndarray
+    y: np.ndarray
+    R: np.ndarray
+    open_peak: np.ndarray
+    reduction: np.ndarray  # the twin run's FOUP peak reduction per axis
+    end_stop_hits: int
+
+
+def block(model, disturbance_a: np.ndarray, make_controller, theta: np.ndarray, response: FeedforwardResponse,
+          open_peak: np.ndarray, name: str = "") -> Block:
+    """Run the twin with ``make_controller(theta)`` (a :class:`~controllers.shaped_dobc.ShapedDOBC`) on
+    ``disturbance_a`` and linearize the outputs in ``theta`` around the run (module docstring)."""
+    from twin.closed_loop import run
+
+    ctl = make_controller(theta)
+    ctl.record(len(disturbance_a))
+    r = run(model, disturbance_a, ctl, axes=response.axes)
+    d = ctl.disturbance_log
+    na, nb = len(response.axes), ctl.shaping.n_coefficients
+    k = np.arange(0, len(d), LP_DECIMATION)
+    R = np.zeros((len(k), 3 * na, na, nb))
+    for a in range(na):
+        u = np.zeros((len(d), na, nb))
+        u[:, a, :] = -ctl.shaping.basis_signals(d[:, a]) / ctl.hu_force_per_amp
+        R[:, :, a, :] = response.simulate(u)[k]
+    y = np.column_stack([r.foup_acc, r.moving_mass, r.control_current])[k]
+    return Block(name, np.array(theta, dtype=float), y, R, np.asarray(open_peak, dtype=float),
+                 1 - np.abs(r.foup_acc).max(axis=0) / open_peak, r.end_stop_hits)
+
+
+@dataclass
+class Solution:
+    theta: np.ndarray
+    predicted_peak_share: float  # the LP's t: worst FOUP peak / open-loop peak over the blocks
+    solve_s: float
+    shape: tuple[int, int]
+    predicted_mean_share: float = float("nan")  # mean over the blocks of each one's worst share
+
+
+def solve(blocks: list[Block], stroke_m: float, current_limit_a: float, *, stroke_share: float = STROKE_SHARE,
+          current_share: float = CURRENT_SHARE, theta_bound: float = THETA_BOUND, worst_weight: float = 1.0) -> Solution:
+    """The LP of the module docstring over ``blocks``, minimising ``worst_weight * t + (1 - worst_weight) *
+    mean_r t_r``: ``t_r`` the worst FOUP peak share of reference r (over its axes), ``t`` the worst over all."""
+    na, nb = blocks[0].R.shape[2], blocks[0].R.shape[3]
+    nth = na * nb
+    nr = len(blocks)
+    nv = nth + 1 + nr  # theta, t, t_r
+    rows, rhs = [], []
+    for r, bl in enumerate(blocks):
+        Rf = bl.R.reshape(len(bl.R), 3 * na, nth)
+        y0 = bl.y - np.einsum("kon,n->ko", Rf, bl.theta.reshape(-1))  # the linear model's outputs at theta = 0
+        for o in range(3 * na):
+            M = Rf[:, o]
+            cols = np.zeros((len(M), 1 + nr))
+            if o < na:  # |y0 + M theta| / open <= t_r
+                s = 1.0 / bl.open_peak[o]
+                cols[:, 1 + r] = -1.0
+                rows += [np.hstack([M * s, cols]), np.hstack([-M * s, cols])]
+                rhs += [-y0[:, o] * s, y0[:, o] * s]
+            else:
+                lim = stroke_share * stroke_m if o < 2 * na else current_share * current_limit_a
+                rows += [np.hstack([M, cols]), np.hstack([-M, cols])]
+                rhs += [lim - y0[:, o], lim + y0[:, o]]
+        link = np.zeros((1, nv))  # t_r <= t
+        link[0, nth], link[0, nth + 1 + r] = -1.0, 1.0
+        rows.append(link)
+        rhs.append(np.zeros(1))
+    A_ub, b_ub = np.vstack(rows), np.concatenate(rhs)
+    c = np.zeros(nv)
+    c[nth] = worst_weight
+    c[nth + 1:] = (1.0 - worst_weight) / nr
+    t0 = time.perf_counter()
+    res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=[(-theta_bound, theta_bound)] * nth + [(0, None)] * (1 + nr),
+                  method="highs")
+    if res.status != 0:
+        raise RuntimeError(f"shaping LP failed: {res.message}")
+    return Solution(res.x[:nth].reshape(na, nb), float(res.x[nth]), time.perf_counter() - t0, A_ub.shape,
+                    float(np.mean(res.x[nth + 1:])))
+
+
+@dataclass
+class Training:
+    """The trained filter and how it got there: per iteration the LP's predicted worst share and the twin's
+    reductions on each training reference with that iteration's filter."""
+
+    shaping: CancellationFilter
+    history: list = field(default_factory=list)
+
+    def report(self) -> dict:
+        return {"filter": self.shaping.to_dict(), "iterations": self.history}
+
+
+def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None, pole_hz=DEFAULT_POLES_HZ,
+          sizes=DEFAULT_SIZES, iterations: int = 2, stroke_share: float = STROKE_SHARE,
+          current_share: float = CURRENT_SHARE, worst_weight: float = 1.0, progress: bool = True) -> Training:
+    """Train a filter on ``disturbances`` (name -> disturbance current (n, axes) [A]) for ``model``.
+
+    Iteration 0 runs the twin with the filter at zero (centring only) to record the disturbance estimate;
+    each of ``iterations`` more reruns with the last LP's filter and solves again around it.
+    """
+    from tqdm import tqdm
+
+    from twin.closed_loop import run
+    from twin.tuning import SHAPED_TUNING, scene_actuator, twin_shaped_dobc
+
+    if not disturbances:
+        raise InputError("shaping needs at least one training disturbance")
+    if iterations < 0:
+        raise InputError(f"shaping iterations {iterations} must be >= 0")
+    if not (0 < stroke_share <= 1 and 0 < current_share <= 1):
+        raise InputError(f"stroke share {stroke_share} and current share {current_share} must be in (0, 1]")
+    tuning = SHAPED_TUNING if tuning is None else tuning
+    dt = float(model.opt.timestep)
+    zero = CancellationFilter(np.zeros((len(axes), 1 + sum(sizes))), tuple(pole_hz), tuple(sizes), dt)
+    act = scene_actuator(model, axes[0])
+    response = FeedforwardResponse(model, axes, tuning.gains(0.0))
+
+    def make(theta):
+        return twin_shaped_dobc(model, axes, CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), tuning=tuning)
+
+    bar = tqdm(total=len(disturbances) * (iterations + 2), desc="shaping", unit="run", disable=not progress)
+    opens = {}
+    for name, cur in disturbances.items():
+        opens[name] = np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0)
+        bar.update()
+    theta, history = zero.theta, []
+    for it in range(iterations + 1):
+        blocks = []
+        for name, cur in disturbances.items():
+            blocks.append(block(model, cur, make, theta, response, opens[name], name))
+            bar.update()
+        sol = solve(blocks, act["stroke_m"], act["current_limit_a"], stroke_share=stroke_share,
+                    current_share=current_share, worst_weight=worst_weight)
+        history.append({"iteration": it, "twin_reduction_before": {b.name: b.reduction.tolist() for b in blocks},
+                        "twin_end_stop_hits_before": {b.name: b.end_stop_hits for b in blocks},
+                        "lp_predicted_reduction": 1.0 - sol.predicted_peak_share,
+                        "lp_predicted_mean_reduction": 1.0 - sol.predicted_mean_share, "lp_solve_s": sol.solve_s,
+                        "lp_shape": list(sol.shape)})
+        theta = sol.theta
+    bar.close()
+    return Training(CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), history)
+
+
+def write_filter(path: str | Path, shaping: CancellationFilter, meta: dict) -> Path:
+    from twin.io import write_atomic
+
+    return write_atomic(Path(path), json.dumps({**meta, "filter": shaping.to_dict()}, indent=1) + "\n")
+
+
+def read_filter(path: str | Path) -> CancellationFilter:
+    """A filter written by :func:`write_filter` (bad file: ``InputError`` naming it)."""
+    path = Path(path)
+    try:
+        return CancellationFilter.from_dict(json.loads(path.read_text())["filter"])
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such shaping filter file") from None
+    except (ValueError, KeyError, TypeError) as e:
+        raise InputError(f"{path}: not a shaping filter ({e})") from None
+
+
+def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, axes: str, *,
+          trained_on: list[str] = ()) -> dict:
+    """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
+    FOUP peak reduction per axis, end-stop hits and stroke peak [m]; ``worst_untrained`` = the least reduction over axes and the references not in
+    ``trained_on`` (None if all were)."""
+    from twin.closed_loop import run
+    from twin.tuning import twin_dobc, twin_shaped_dobc
+
+    per = {}
+    for name, cur in disturbances.items():
+        open_peak = np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0)
+        entry = {"trained_on": name in trained_on}
+        ctls = {"dobc": lambda: twin_dobc(model, axes), "shaped_dobc": lambda: twin_shaped_dobc(model, axes, shaping)}
+        for label in (["shaped_dobc"] if entry["trained_on"] else ["dobc", "shaped_dobc"]):
+            ctl = ctls[label]()
+            r = run(model, cur, ctl, axes=axes)
+            entry[label] = {"reduction": dict(zip(axes, (1 - np.abs(r.foup_acc).max(axis=0) / open_peak).tolist())),
+                            "end_stop_hits": r.end_stop_hits,
+                            "stroke_peak_m": dict(zip(axes, np.abs(r.moving_mass).max(axis=0).tolist()))}
+        per[name] = entry
+    untrained = [e for e in per.values() if not e["trained_on"]]
+
+    def worst(label):
+        return min(min(e[label]["reduction"].values()) for e in untrained) if untrained else None
+
+    return {"references": per, "worst_untrained": {k: worst(k) for k in ("dobc", "shaped_dobc")},
+            "end_stop_hits_untrained": {k: sum(e[k]["end_stop_hits"] for e in untrained) for k in ("dobc", "shaped_dobc")}}
+
+
+def print_judgement(judgement: dict, res: dict) -> None:
+    print(f"{'reference':<22}{'':>8}{'DOBC x':>9}{'y':>7}{'hits':>6}{'shaped x':>10}{'y':>7}{'hits':>6}")
+    for name, e in judgement["references"].items():
+        s = e["shaped_dobc"]
+        d = e.get("dobc", {"reduction": {}, "end_stop_hits": "-"})
+        print(f"{name[-22:]:<22}{'trained' if e['trained_on'] else 'unseen':>8}"
+              f"{100 * d['reduction'].get('x', np.nan):>8.1f}%{100 * d['reduction'].get('y', np.nan):>6.1f}%"
+              f"{d['end_stop_hits']:>6}{100 * s['reduction'].get('x', np.nan):>9.1f}%"
+              f"{100 * s['reduction'].get('y', np.nan):>6.1f}%{s['end_stop_hits']:>6}")
+    last = res["iterations"][-1]
+    print(f"LP: worst predicted FOUP reduction over the training references {100 * last['lp_predicted_reduction']:.1f} %")
+
+
+def figure(shaping: CancellationFilter, runs: dict):
+    """|W(f)| and its phase per axis, and the judged reference's FOUP acceleration (open loop, DOBC, shaped)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    f = np.logspace(-1, np.log10(200.0), 400)
+    w = shaping.frequency_response(f)
+    axes = runs["open_loop"].axes
+    fig, grid = plt.subplots(2, 1 + len(axes), figsize=(5 * (1 + len(axes)), 6.5), squeeze=False)
+    for i, a in enumerate(axes):
+        grid[0, 0].semilogx(f, np.abs(w[i]), label=f"{a}")
+        grid[1, 0].semilogx(f, np.degrees(np.angle(w[i])), label=f"{a}")
+        for name, style in (("open_loop", "k-"), ("dobc", "r-"), ("shaped_dobc", "b-")):
+            r = runs[name]
+            grid[0, 1 + i].plot(r.t, r.foup_acc[:, i], style, lw=0.6, label=name.replace("_", " "))
+            grid[1, 1 + i].plot(r.t, 1e3 * r.moving_mass[:, i], style, lw=0.6, label=name.replace("_", " "))
+        grid[0, 1 + i].set_ylabel(f"a_FOUP,{a} [m/s^2]")
+        grid[1, 1 + i].set_ylabel(f"stroke {a} [mm]")
+        grid[1, 1 + i].set_xlabel("t [s]")
+        grid[0, 1 + i].legend(fontsize=7, loc="upper right")
+    grid[0, 0].set_ylabel("|W| (share of the estimate cancelled)")
+    grid[1, 0].set_ylabel("phase W [deg]")
+    grid[1, 0].set_xlabel("f [Hz]")
+    grid[0, 0].legend()
+    for g in grid.flat:
+        g.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
