@@ -256,3 +256,13 @@ def test_scenario_refuses_bad_input_before_work(tmp_path, args, match):
                           capture_output=True, text=True)
     assert proc.returncode == 2 and match in proc.stderr
     assert not out.exists()
+
+
+def test_training_refuses_a_scene_without_foup_before_any_run():
+    from sysid.plant import InputError
+    from twin import shaping
+
+    with pytest.raises(InputError, match="FOUP"):
+        shaping.train(load_model("hand_unit_x"), {"a": np.zeros((100, 1))}, axes="x", progress=False)
+    with pytest.raises(InputError, match="worst_weight"):
+        shaping.train(load_model("foup_x"), {"a": np.zeros((100, 1))}, axes="x", worst_weight=2.0, progress=False)

@@ -14,7 +14,8 @@ LP (HiGHS, :func:`scipy.optimize.linprog`) then minimises ``t`` with
     |a_FOUP(theta)| <= t * open-loop peak    every LP sample, axis and training reference
     |stroke(theta)| <= stroke_share * stroke,  |current(theta)| <= current_share * limit,
 
-and the next iteration reruns the twin with the new ``theta`` (the estimate ``d`` depends a little on the
+(``worst_weight < 1`` blends in the mean over references of each one's worst share), and the next iteration
+reruns the twin with the new ``theta`` (the estimate ``d`` depends a little on the
 control through the observer's nominal model; two iterations settle it, measured). The LP's optimum is the
 training references' worst FOUP peak as a share of its open loop, predicted; the reruns report the twin's.
 """
@@ -226,6 +227,10 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
         raise InputError(f"shaping iterations {iterations} must be >= 0")
     if not (0 < stroke_share <= 1 and 0 < current_share <= 1):
         raise InputError(f"stroke share {stroke_share} and current share {current_share} must be in (0, 1]")
+    if not 0 <= worst_weight <= 1:
+        raise InputError(f"shaping worst_weight {worst_weight} must be in [0, 1]")
+    if "foup_acc" not in {model.sensor(i).name for i in range(model.nsensor)}:
+        raise InputError("shaping needs a scene with a FOUP (its foup_acc sensor is what the LP minimises)")
     tuning = SHAPED_TUNING if tuning is None else tuning
     dt = float(model.opt.timestep)
     zero = CancellationFilter(np.zeros((len(axes), 1 + sum(sizes))), tuple(pole_hz), tuple(sizes), dt)

@@ -79,8 +79,8 @@ class TwinTuning:
 TWIN_TUNING = TwinTuning()
 
 #: the shaped DOBC's settings (:mod:`controllers.shaped_dobc`): the observer at gain 1 (the filter carries
-#: the share) and a 2 Hz centring, which leaves the LP the band from 2 Hz up (centring 1, 2 and 4 Hz
-#: measured: the 4 Hz centring costs the LP's optimum ~4 points, 1 Hz gains nothing over 2 Hz)
+#: the share) and a 2 Hz centring, which leaves the LP the band from 2 Hz up (measured on references 100-102:
+#: LP optimum 58 % with a 4 Hz centring and 12 Laguerre states, 62 % with 2 Hz or 1 Hz and 16)
 SHAPED_TUNING = TwinTuning(centring_hz=2.0, observer_gain=1.0)
 
 
@@ -178,7 +178,8 @@ def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
 
 #: the shaped DOBC brakes its magnet earlier than the twin DOBC (counts on a quarter of the peak force, not
 #: half): its filter plans up to 0.75 of the stroke on the training references and goes further on others
-#: (measured: one end-stop hit in six unseen references at 0.5, none at 0.25, the FOUP peaks within 1 point)
+#: (measured with a filter trained on 100-106: one end-stop hit in six unseen references at 0.5; on the three
+#: references tried, none at 0.25 and the FOUP peaks within 1.1 points)
 SHAPED_BRAKE_FRACTION = 0.25
 
 
