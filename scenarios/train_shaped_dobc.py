@@ -56,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="poles of the filter's Laguerre networks [Hz] (default %(default)s)")
     p.add_argument("--sizes", default=",".join(map(str, shaping.DEFAULT_SIZES)),
                    help="states of each network (default %(default)s)")
+    p.add_argument("--preview-ms", default="", help="also the LP's optimum if the disturbance estimate were known "
+                                                    "this far ahead, e.g. 10,25,50 (non-causal; LP only)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     model0 = load_model(args.scene)
@@ -72,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
     if not 0 < args.stroke_share <= 1:
         raise InputError(f"--stroke-share {args.stroke_share} must be in (0, 1]")
     test_seeds = _int_list(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []
+    previews_s = tuple(1e-3 * v for v in _float_list(args.preview_ms, "--preview-ms")) if args.preview_ms.strip() else ()
+    if any(not (0 < v <= 0.5) for v in previews_s):
+        raise InputError(f"--preview-ms {args.preview_ms!r}: each must be in (0, 500] ms")
     if args.train_current:
         plans = {path: experiment.plan_disturbance(args.scene, current_csv=path, duration_s=args.duration)
                  for path in args.train_current}
@@ -101,10 +106,17 @@ def main(argv: list[str] | None = None) -> int:
     judged_runs = {main_name: dist.current_a,
                    **{name: plan.realize(progress=not args.quiet).current_a for name, plan in judged.items()}}
     judgement = shaping.judge(model, {**train_dist, **judged_runs}, trained.shaping, axes, trained_on=list(plans))
-    res = experiment.results(runs, "shaped_dobc", extra={**info, **trained.report(), "judged": judgement})
+    extra = {**info, **trained.report(), "judged": judgement}
+    if previews_s:
+        extra["preview_study"] = shaping.preview_study(model, train_dist, trained.shaping, axes=axes,
+                                                       previews_s=previews_s, stroke_share=args.stroke_share,
+                                                       progress=not args.quiet)
+    res = experiment.results(runs, "shaped_dobc", extra=extra)
     save_figure(shaping.figure(trained.shaping, runs), out / "train_shaped_dobc.png")
     write_json(out / "results.json", res)
     shaping.print_judgement(judgement, res)
+    for ms, v in res.get("preview_study", {}).get("lp_worst_reduction_by_preview_ms", {}).items():
+        print(f"LP optimum with the estimate known {ms} ms ahead: {100 * v:.1f} % (non-causal)")
     print(f"wrote {out}")
     return 0
 

@@ -184,6 +184,18 @@ def test_lp_optimum_is_no_worse_than_a_plain_gain(short_training):
             assert np.abs(y[:, 0]).max() / open_peak[0] >= sol.predicted_peak_share - 1e-9
 
 
+def test_preview_can_only_help(short_training):
+    """The family with the estimate also known ahead contains the causal family: its LP optimum is at least
+    the causal one, and it grows with the preview."""
+    from twin import shaping
+
+    model, cur, tr = short_training
+    st = shaping.preview_study(model, {"ring": cur}, tr.shaping, axes="x", previews_s=(0.01, 0.05), progress=False)
+    v = st["lp_worst_reduction_by_preview_ms"]
+    assert v["0"] <= v["10"] + 1e-9 <= v["50"] + 2e-9
+    assert v["50"] > v["0"]
+
+
 def test_filter_file_round_trip_and_bad_file(tmp_path, short_training):
     from sysid.plant import InputError
     from twin import shaping
@@ -249,7 +261,8 @@ def test_scenario_trains_and_judges(tmp_path):
 
 
 @pytest.mark.parametrize("args, match", [(["--sizes", "0"], "--sizes"), (["--stroke-share", "1.5"], "--stroke-share"),
-                                         (["--test-seeds", "a"], "--test-seeds"), (["--iterations", "-1"], "--iterations")])
+                                         (["--test-seeds", "a"], "--test-seeds"), (["--iterations", "-1"], "--iterations"),
+                                         (["--preview-ms", "900"], "--preview-ms")])
 def test_scenario_refuses_bad_input_before_work(tmp_path, args, match):
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", *args, "--out", str(out)],

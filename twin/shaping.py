@@ -125,22 +125,30 @@ class Block:
 
 
 def block(model, disturbance_a: np.ndarray, make_controller, theta: np.ndarray, response: FeedforwardResponse,
-          open_peak: np.ndarray, name: str = "") -> Block:
+          open_peak: np.ndarray, name: str = "", preview_s: tuple[float, ...] = ()) -> Block:
     """Run the twin with ``make_controller(theta)`` (a :class:`~controllers.shaped_dobc.ShapedDOBC`) on
-    ``disturbance_a`` and linearize the outputs in ``theta`` around the run (module docstring)."""
+    ``disturbance_a`` and linearize the outputs in ``theta`` around the run (module docstring).
+
+    ``preview_s`` [s]: also the basis of the estimate advanced by each of these (a non-causal filter, for
+    :func:`preview_study` only: the columns after the causal ones, ``theta`` zero there)."""
     from twin.closed_loop import run
 
     ctl = make_controller(theta)
     ctl.record(len(disturbance_a))
     r = run(model, disturbance_a, ctl, axes=response.axes)
     d = ctl.disturbance_log
-    na, nb = len(response.axes), ctl.shaping.n_coefficients
+    na, nc = len(response.axes), ctl.shaping.n_coefficients
+    shifts = [0] + [int(round(p / ctl.dt)) for p in preview_s]
+    nb = nc * len(shifts)
     k = np.arange(0, len(d), LP_DECIMATION)
     R = np.zeros((len(k), 3 * na, na, nb))
     for a in range(na):
         u = np.zeros((len(d), na, nb))
-        u[:, a, :] = -ctl.shaping.basis_signals(d[:, a]) / ctl.hu_force_per_amp
+        for j, n in enumerate(shifts):
+            ahead = np.concatenate([d[n:, a], np.zeros(n)])
+            u[:, a, j * nc:(j + 1) * nc] = -ctl.shaping.basis_signals(ahead) / ctl.hu_force_per_amp
         R[:, :, a, :] = response.simulate(u)[k]
+    theta = np.concatenate([np.asarray(theta, dtype=float), np.zeros((na, nb - nc))], axis=1)
     y = np.column_stack([r.foup_acc, r.moving_mass, r.control_current])[k]
     return Block(name, np.array(theta, dtype=float), y, R, np.asarray(open_peak, dtype=float),
                  1 - np.abs(r.foup_acc).max(axis=0) / open_peak, r.end_stop_hits)
@@ -261,6 +269,33 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
         theta = sol.theta
     bar.close()
     return Training(CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), history)
+
+
+def preview_study(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, *, axes: str,
+                  previews_s: tuple[float, ...], stroke_share: float = STROKE_SHARE, progress: bool = True) -> dict:
+    """What knowing the disturbance estimate ahead would buy: the LP's optimum (worst reduction over
+    ``disturbances``) with the filter family also applied to the estimate ``tau`` ahead, for each ``tau`` of
+    ``previews_s`` [s] and for none, linearized around runs of ``shaping``. A linear forecast of the
+    estimate from its own past is a causal filter of it -- already in the family -- so what preview adds is
+    information the estimate's past does not carry linearly (e.g. where the next rail joint is)."""
+    from tqdm import tqdm
+
+    from twin.closed_loop import run
+    from twin.tuning import SHAPED_TUNING, scene_actuator, twin_shaped_dobc
+
+    if any(not (0 < p <= 0.5) for p in previews_s):
+        raise InputError(f"preview times {previews_s} s must be in (0, 0.5]")
+    act = scene_actuator(model, axes[0])
+    response = FeedforwardResponse(model, axes, SHAPED_TUNING.gains(0.0))
+    make = lambda theta: twin_shaped_dobc(model, axes, shaping)  # noqa: E731 (the runs are of ``shaping``)
+    out = {}
+    for tau in tqdm((0.0, *previews_s), desc="preview LP", disable=not progress):
+        blocks = [block(model, cur, make, shaping.theta, response,
+                        np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0), name, (tau,) if tau else ())
+                  for name, cur in disturbances.items()]
+        sol = solve(blocks, act["stroke_m"], act["current_limit_a"], stroke_share=stroke_share)
+        out[f"{1e3 * tau:g}"] = 1.0 - sol.predicted_peak_share
+    return {"lp_worst_reduction_by_preview_ms": out, "stroke_share": stroke_share}
 
 
 def write_filter(path: str | Path, shaping: CancellationFilter, meta: dict) -> Path:
