@@ -116,7 +116,8 @@ def main(argv: list[str] | None = None) -> int:
     write_json(out / "results.json", res)
     shaping.print_judgement(judgement, res)
     for ms, v in res.get("preview_study", {}).get("lp_worst_reduction_by_preview_ms", {}).items():
-        print(f"LP optimum with the estimate known {ms} ms ahead: {100 * v:.1f} % (non-causal)")
+        print(f"LP optimum with the estimate known {ms} ms ahead: {100 * v:.1f} %"
+              + (" (causal: the filter's own family)" if float(ms) == 0 else " (non-causal)"))
     print(f"wrote {out}")
     return 0
 
