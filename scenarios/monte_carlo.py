@@ -34,6 +34,8 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--workers", type=int, help="start a LocalCluster of N worker processes on 127.0.0.1")
     g.add_argument("--scheduler", help="address of a running dask scheduler (tcp://HOST:PORT)")
     p.add_argument("--connect-timeout", type=float, default=10.0, help="[s] to reach --scheduler (default 10)")
+    p.add_argument("--controller", default="dobc", help="dobc (twin DOBC, default) or shaped_dobc (the shipped "
+                                                        "shaped DOBC, twin.shaping)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", help="output folder (default runs/monte_carlo-<scene>-<timestamp>/)")
     return p
@@ -44,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     from twin import monte_carlo as mc
     from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json
     from twin.scenes import load_model, scene_name
-    from twin.tuning import TWIN_TUNING
+    from twin.tuning import SHAPED_TUNING, TWIN_TUNING
 
     args = parser().parse_args(argv)
     try:
@@ -59,6 +61,8 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--runner {args.runner!r} must be batch or sequential")
     if args.threads is not None and args.threads < 1:
         raise InputError(f"--threads {args.threads} must be >= 1")
+    if args.controller not in ("dobc", "shaped_dobc"):
+        raise InputError(f"--controller {args.controller!r} must be dobc or shaped_dobc")
     model = load_model(args.scene, friction=True)
     plans = {s: experiment.plan_disturbance(args.scene, current_csv=args.current, reference_csv=args.reference_acc,
                                             seed=s, duration_s=args.duration) for s in seeds}
@@ -74,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         axes = next(iter(dists.values())).axes
         threads = args.threads or ((os.cpu_count() or 1) if client is None else 1)
         study = mc.Study(str(args.scene), axes, {s: d.current_a for s, d in dists.items()}, runner=args.runner,
-                         nthread=threads, spread=args.spread)
+                         nthread=threads, spread=args.spread, controller_name=args.controller)
         els = mc.elements(model)
         draws = mc.make_draws(model, args.draws, args.seed, args.spread, seeds)
         by_index = {d.index: d for d in draws + mc.nominal_draws(model, seeds)}
@@ -83,8 +87,11 @@ def main(argv: list[str] | None = None) -> int:
                 "disturbances": {str(s): d.source for s, d in dists.items()},
                 "disturbance_note": "each disturbance current is learnt once by ILC on the nominal scene and "
                                     "replayed on every perturbed plant of its seed",
-                "controller": "twin DOBC (twin.tuning.twin_dobc) designed on the nominal scene",
-                "tuning": asdict(TWIN_TUNING), "runner": args.runner, "batch_size": args.batch,
+                "controller": {"dobc": "twin DOBC (twin.tuning.twin_dobc)",
+                               "shaped_dobc": "shaped DOBC (twin.tuning.twin_shaped_dobc, shipped filter)"}[args.controller]
+                + " designed on the nominal scene",
+                "tuning": asdict(TWIN_TUNING if args.controller == "dobc" else SHAPED_TUNING),
+                "runner": args.runner, "batch_size": args.batch,
                 "threads_per_batch": threads,
                 "cluster": args.scheduler or (f"LocalCluster({args.workers} workers)" if args.workers else None),
                 "parameters": [{"key": e.key, "nominal": e.nominal} for e in els]}

@@ -114,6 +114,25 @@ def test_the_batch_runner_reproduces_closed_loop_run_exactly(model):
     assert rows[0]["reductions"] != rows[1]["reductions"]  # the perturbation changes the outcome
 
 
+def test_the_batch_runner_runs_the_shaped_dobc_like_closed_loop_run(model):
+    """``controller_name="shaped_dobc"``: the batched numpy shaped DOBC gives the peaks a single run gives
+    (to 1e-9: its filter sums may run in another order for another batch size)."""
+    from twin.closed_loop import run
+    from twin.experiment import peaks
+
+    cur = _burst(2000)
+    study = mc.Study(SCENE, "xy", {0: cur}, nthread=2, controller_name="shaped_dobc")
+    draws = [mc.make_draw(model, 3, 0, 0.2, [0]), mc.make_draw(model, 3, 1, 0.2, [0])]
+    rows = mc.run_batch(study, draws)
+    for d, row in zip(draws, rows):
+        cl = run(mc.perturbed_model(model, d.factors), cur, study.controller(), axes="xy", compiled=False)
+        assert row["diverged"] is None and row["end_stop_hits"] == cl.end_stop_hits
+        for k, v in peaks(cl).items():
+            assert row["closed_loop"][k] == pytest.approx(v, rel=1e-9), k
+    with pytest.raises(ValueError, match="dobc or shaped_dobc"):
+        mc.Study(SCENE, "xy", {0: cur}, controller_name="pid").controller()
+
+
 def test_results_do_not_depend_on_batch_size_or_workers(model):
     from distributed import Client, LocalCluster
 

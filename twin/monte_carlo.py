@@ -168,6 +168,7 @@ class Study:
     nthread: int = 1
     runner: str = "batch"
     spread: float = 0.2
+    controller_name: str = "dobc"  # "dobc" (twin.tuning.twin_dobc) or "shaped_dobc" (the shipped shaped DOBC)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def nominal_model(self) -> mujoco.MjModel:
@@ -178,11 +179,15 @@ class Study:
         return self._cache["model"]
 
     def controller(self):
-        """A fresh copy of the twin DOBC designed on the nominal scene (designed once per process: ~1-3 s)."""
+        """A fresh copy of the controller (:attr:`controller_name`) designed on the nominal scene (designed once
+        per process: ~1-3 s)."""
         if "controller" not in self._cache:
-            from twin.tuning import twin_dobc
+            from twin.tuning import twin_dobc, twin_shaped_dobc
 
-            self._cache["controller"] = twin_dobc(self.nominal_model(), self.axes)
+            make = {"dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc}.get(self.controller_name)
+            if make is None:
+                raise ValueError(f"Monte Carlo controller {self.controller_name!r} must be dobc or shaped_dobc")
+            self._cache["controller"] = make(self.nominal_model(), self.axes)
         return copy.deepcopy(self._cache["controller"])
 
     def __getstate__(self):
