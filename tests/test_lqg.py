@@ -163,9 +163,12 @@ def test_scenario_writes_kalman_accuracy(tmp_path):
     assert (out / "foup_xy_advanced.png").stat().st_size > 0
 
 
-def test_scenario_refuses_a_bad_filter_file(tmp_path):
+@pytest.mark.parametrize("content", ["{}", json.dumps({"filter": {"theta": [[0.5, 0.0]], "pole_hz": [8.0],
+                                                                  "sizes": [1], "dt_s": 1e-4}})])
+def test_scenario_refuses_a_bad_filter_file(tmp_path, content):
+    """Not a filter, or a one-axis filter for the two-axis scene: one line, nothing written."""
     bad = tmp_path / "f.json"
-    bad.write_text("{}")
+    bad.write_text(content)
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "foup_xy_advanced", "--filter", str(bad),
                            "--out", str(out)], capture_output=True, text=True)
