@@ -148,11 +148,13 @@ def test_bad_weights_are_refused(field):
 
 
 def test_scenario_writes_kalman_accuracy(tmp_path):
+    from sysid.csvio import current_csv_text
+
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
     cur = 0.5 * np.sin(2 * np.pi * 9.0 * t) * np.exp(-t / 0.2)
     csv = tmp_path / "current.csv"
-    csv.write_text("time_s,current_x_A,current_y_A\n" + "\n".join(f"{a:.6f},{b:.9f},{0.6 * b:.9f}" for a, b in zip(t, cur)))
+    csv.write_text(current_csv_text(t, np.column_stack([cur, 0.6 * cur])))
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "foup_xy_advanced", "--current", str(csv),
                            "--no-bound", "--out", str(out)], capture_output=True, text=True)

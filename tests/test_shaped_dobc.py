@@ -243,11 +243,13 @@ def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen(
 
 
 def test_scenario_trains_and_judges(tmp_path):
+    from sysid.csvio import current_csv_text
+
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
     cur = 0.6 * np.sin(2 * np.pi * 8.0 * t) * np.exp(-t / 0.25)
     csv = tmp_path / "current.csv"
-    csv.write_text("time_s,current_x_A\n" + "\n".join(f"{a:.6f},{b:.9f}" for a, b in zip(t, cur)))
+    csv.write_text(current_csv_text(t, cur))
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", "--scene", "foup_x",
                            "--train-current", str(csv), "--current", str(csv), "--test-seeds", "", "--iterations", "0",
