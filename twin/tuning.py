@@ -129,6 +129,14 @@ def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWI
     from the sampled state space it matches Tustin (``oht-twin run discretization``). ``gains`` replaces the
     tuning's PI gains (``--gains``); ``dt`` [s] the sample period (default: the scene's step).
     """
+    dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning, dt)
+    gains = tuning.gains(tuning.kp_hu) if gains is None else gains
+    return DOBC(dt, do_sos, n_axes=len(axes), gains=gains, **kw)
+
+
+def _observer_and_actuator(model, axes: str, method: str, tuning: TwinTuning, dt: float | None = None):
+    """What the twin DOBC and the shaped DOBC share: step [s], ``tuning`` with the scene's magnet mass, the
+    discrete observer's sections, and the DOBC keywords (Q's sections, the scene's actuator)."""
     from dataclasses import replace
 
     from controllers.observer import discretize
@@ -137,11 +145,9 @@ def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWI
     act = scene_actuator(model, axes[0])
     tuning = replace(tuning, moving_mass_kg=act["moving_mass_kg"])
     observer, q_filter = twin_observer(model, tuning)
-    do = discretize(observer, dt, method)
-    q = discretize(q_filter, dt, method)
-    gains = tuning.gains(tuning.kp_hu) if gains is None else gains
-    return DOBC(dt, do.sos, n_axes=len(axes), gains=gains, q_sos=q.sos, moving_mass_kg=act["moving_mass_kg"],
-                stroke_m=act["stroke_m"], current_limit_a=act["current_limit_a"])
+    kw = dict(q_sos=discretize(q_filter, dt, method).sos, moving_mass_kg=act["moving_mass_kg"],
+              stroke_m=act["stroke_m"], current_limit_a=act["current_limit_a"])
+    return dt, tuning, discretize(observer, dt, method).sos, kw
 
 
 def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING, gains: PIGains | None = None) -> DoublePI:
@@ -188,18 +194,10 @@ def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tun
     ``tuning`` (gain 1), its Q, the damped centring, the scene's actuator, the earlier brake of
     :data:`SHAPED_BRAKE_FRACTION`, and the cancellation filter ``shaping`` (default: the one shipped for
     ``scene_foup_xy``, :data:`twin.shaping.SHIPPED_FILTER`)."""
-    from dataclasses import replace
-
-    from controllers.observer import discretize
     from controllers.shaped_dobc import ShapedDOBC
     from twin.shaping import SHIPPED_FILTER, read_filter
 
-    dt = float(model.opt.timestep)
     shaping = read_filter(SHIPPED_FILTER) if shaping is None else shaping
-    act = scene_actuator(model, axes[0])
-    tuning = replace(tuning, moving_mass_kg=act["moving_mass_kg"])
-    observer, q_filter = twin_observer(model, tuning)
-    return ShapedDOBC(dt, discretize(observer, dt, method).sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0),
-                      q_sos=discretize(q_filter, dt, method).sos, moving_mass_kg=act["moving_mass_kg"],
-                      stroke_m=act["stroke_m"], current_limit_a=act["current_limit_a"],
-                      brake_fraction=SHAPED_BRAKE_FRACTION)
+    dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning)
+    return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0),
+                      brake_fraction=SHAPED_BRAKE_FRACTION, **kw)
