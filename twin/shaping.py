@@ -136,6 +136,12 @@ def block(model, disturbance_a: np.ndarray, make_controller, theta: np.ndarray, 
     ctl = make_controller(theta)
     ctl.record(len(disturbance_a))
     r = run(model, disturbance_a, ctl, axes=response.axes)
+    return _linearized(r, ctl, theta, response, open_peak, name, preview_s)
+
+
+def _linearized(r, ctl, theta: np.ndarray, response: FeedforwardResponse, open_peak: np.ndarray, name: str,
+                preview_s: tuple[float, ...]) -> Block:
+    """:func:`block` of a finished run ``r`` of ``ctl`` (which recorded its disturbance estimate)."""
     d = ctl.disturbance_log
     na, nc = len(response.axes), ctl.shaping.n_coefficients
     shifts = [0] + [int(round(p / ctl.dt)) for p in preview_s]
@@ -287,12 +293,16 @@ def preview_study(model, disturbances: dict[str, np.ndarray], shaping: Cancellat
         raise InputError(f"preview times {previews_s} s must be in (0, 0.5]")
     act = scene_actuator(model, axes[0])
     response = FeedforwardResponse(model, axes, SHAPED_TUNING.gains(0.0))
-    make = lambda theta: twin_shaped_dobc(model, axes, shaping)  # noqa: E731 (the runs are of ``shaping``)
+    runs = {}  # one run of ``shaping`` per reference serves every preview
+    for name, cur in disturbances.items():
+        ctl = twin_shaped_dobc(model, axes, shaping)
+        ctl.record(len(cur))
+        open_peak = np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0)
+        runs[name] = (run(model, cur, ctl, axes=axes), ctl, open_peak)
     out = {}
     for tau in tqdm((0.0, *previews_s), desc="preview LP", disable=not progress):
-        blocks = [block(model, cur, make, shaping.theta, response,
-                        np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0), name, (tau,) if tau else ())
-                  for name, cur in disturbances.items()]
+        blocks = [_linearized(r, ctl, shaping.theta, response, open_peak, name, (tau,) if tau else ())
+                  for name, (r, ctl, open_peak) in runs.items()]
         sol = solve(blocks, act["stroke_m"], act["current_limit_a"], stroke_share=stroke_share)
         out[f"{1e3 * tau:g}"] = 1.0 - sol.predicted_peak_share
     return {"lp_worst_reduction_by_preview_ms": out, "stroke_share": stroke_share}
