@@ -70,7 +70,8 @@ def _ring(t: np.ndarray, t0: float, f_hz: float, zeta: float, pulse_s: float) ->
     b, a = signal.bilinear([-1.0], [1.0, 2 * zeta * w, w * w], fs=1.0 / dt)
     x = np.zeros_like(t)
     x[i0:] = signal.lfilter(b, a, pulse)
-    return x / np.max(np.abs(x))
+    peak = np.max(np.abs(x))
+    return x / peak if peak > 0 else x  # a joint on the last samples has not rung yet
 
 
 def _second_difference(x: np.ndarray, dt: float) -> np.ndarray:

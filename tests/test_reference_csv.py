@@ -16,6 +16,17 @@ def test_same_seed_same_profile_and_different_seeds_differ():
     assert a1.shape == (4000, 2) and t1[1] - t1[0] == pytest.approx(1e-3)
 
 
+@pytest.mark.parametrize("seed", [19, 54])
+def test_a_joint_on_the_last_samples_leaves_the_reference_finite(seed):
+    """These seeds put a track joint on the profile's last samples, where its ring has not started yet (it
+    was normalised by a zero peak, NaN). The taper zeroes the end, so the joint simply contributes nothing."""
+    t, a = oht_reference(seed)
+    assert np.all(np.isfinite(a))
+    x = displacement_from_acceleration(a, t[1] - t[0])
+    np.testing.assert_allclose(np.abs(np.cumsum(np.cumsum(a, 0), 0) * (t[1] - t[0]) ** 2).max(axis=0),
+                               [800e-6, 480e-6], rtol=0.01)
+    assert np.abs(x).max() > 0
+
 def test_reference_is_testbed_playable_and_scaled_to_the_thesis_hand_unit_peak():
     t, a = oht_reference(11, duration_s=5.0)
     dt = t[1] - t[0]
