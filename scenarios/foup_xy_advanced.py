@@ -16,9 +16,8 @@ def main(argv: list[str] | None = None) -> int:
     from twin import optimal_bound as ob
     from twin.closed_loop import run
     from twin.io import save_figure, write_json
-    from sysid.plant import InputError
     from twin.scenes import load_model
-    from twin.shaping import SHIPPED_FILTER, read_filter
+    from twin.shaping import SHIPPED_FILTER, read_filter, require_fit
     from twin.tuning import twin_dobc, twin_lqg, twin_shaped_dobc
 
     p = experiment.scenario_parser(__doc__, gains=False)
@@ -26,10 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--filter", help="a shaped-DOBC filter JSON (default: the one shipped for scene_foup_xy)")
     args = p.parse_args(argv)
     shaping_filter = read_filter(args.filter or SHIPPED_FILTER)
-    dt = float(load_model("foup_xy").opt.timestep)
-    if shaping_filter.n_axes != 2 or abs(shaping_filter.dt_s - dt) > 1e-12:
-        raise InputError(f"--filter {args.filter}: a filter for {shaping_filter.n_axes} axes at dt "
-                         f"{shaping_filter.dt_s} s, scene_foup_xy needs 2 axes at {dt} s")
+    require_fit(shaping_filter, load_model("foup_xy"), "xy", f"--filter {args.filter}")
     model, dist, out = experiment.start(args, "foup_xy", "foup_xy_advanced")
     cur, axes = dist.current_a, dist.axes
     lqg = twin_lqg(model, axes)

@@ -49,10 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     from twin.tuning import SHAPED_TUNING, TWIN_TUNING
 
     args = parser().parse_args(argv)
-    try:
-        seeds = [int(s) for s in args.seeds.split(",")]
-    except ValueError:
-        raise InputError(f"--seeds {args.seeds!r}: expected comma-separated integers") from None
+    seeds = experiment.parse_seeds(args.seeds)
     if args.current or args.reference_acc:
         seeds = [args.seed]  # one profile: its seed is only a label
     mc.check_options(args.draws, args.spread, seeds)

@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--iterations {args.iterations} must be in [0, 10]")
     if not 0 < args.stroke_share <= 1:
         raise InputError(f"--stroke-share {args.stroke_share} must be in (0, 1]")
-    test_seeds = _int_list(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []
+    test_seeds = experiment.parse_seeds(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []
     previews_s = tuple(1e-3 * v for v in _float_list(args.preview_ms, "--preview-ms")) if args.preview_ms.strip() else ()
     if any(not (0 < v <= 0.5) for v in previews_s):
         raise InputError(f"--preview-ms {args.preview_ms!r}: each must be in (0, 500] ms")
@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         plans = {path: experiment.plan_disturbance(args.scene, current_csv=path, duration_s=args.duration)
                  for path in args.train_current}
     else:
-        train_seeds = _int_list(args.train_seeds, "--train-seeds")
+        train_seeds = experiment.parse_seeds(args.train_seeds, "--train-seeds")
         plans = {f"seed {s}": experiment.plan_disturbance(args.scene, seed=s, duration_s=args.duration)
                  for s in train_seeds}
     judged = {f"seed {s}": experiment.plan_disturbance(args.scene, seed=s, duration_s=args.duration)

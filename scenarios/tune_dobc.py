@@ -4,7 +4,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sysid.plant import InputError
 from twin import experiment, tune
 from twin.io import run_dir, save_figure, write_json
 from twin.tuning import TUNING_SEEDS
@@ -41,10 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out")
     args = p.parse_args(argv)
     grid = tune.parse_grid(args.grid or GRID)
-    try:
-        seeds = [int(s) for s in args.seeds.split(",")]
-    except ValueError:
-        raise InputError(f"--seeds {args.seeds!r}: expected comma-separated integers") from None
+    seeds = experiment.parse_seeds(args.seeds)
     from twin.scenes import load_model, scene_name
 
     model = load_model(args.scene, friction=True)

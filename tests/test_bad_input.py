@@ -64,3 +64,14 @@ def test_cli_bad_scene_exit_2(tmp_path):
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "nope" in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_seed_lists_take_ranges_and_refuse_bad_text_with_the_option_named():
+    from sysid.plant import InputError
+    from twin.experiment import parse_seeds
+
+    assert parse_seeds("0,5,7") == [0, 5, 7]
+    assert parse_seeds("10-13, 40,11") == [10, 11, 12, 13, 40]
+    for bad in ("", "a", "5-2", "-3", "1,,2", "1-2-3", "1.5"):
+        with pytest.raises(InputError, match="--test-seeds"):
+            parse_seeds(bad, "--test-seeds")

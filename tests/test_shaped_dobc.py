@@ -281,3 +281,63 @@ def test_training_refuses_a_scene_without_foup_before_any_run():
         shaping.train(load_model("hand_unit_x"), {"a": np.zeros((100, 1))}, axes="x", progress=False)
     with pytest.raises(InputError, match="worst_weight"):
         shaping.train(load_model("foup_x"), {"a": np.zeros((100, 1))}, axes="x", worst_weight=2.0, progress=False)
+
+
+def _decaying_currents(tmp_path, freqs_hz):
+    """Two-axis disturbance current CSVs: a decaying sine per file (X at f, Y at 1.3 f)."""
+    from sysid.csvio import current_csv_text
+
+    t = np.arange(int(1.2 / DT)) * DT
+    paths = []
+    for f in freqs_hz:
+        cur = np.column_stack([0.6 * np.sin(2 * np.pi * f * t), 0.4 * np.sin(2 * np.pi * 1.3 * f * t)]) \
+            * np.exp(-t / 0.25)[:, None]
+        paths.append(tmp_path / f"current_{f:g}hz.csv")
+        paths[-1].write_text(current_csv_text(t, cur))
+    return paths
+
+
+def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path):
+    """The summary is the per-reference table's own worst / median / goal count / hits; a reference the
+    filter file names as its training is reported as trained and left out of the summary."""
+    from twin import shaping
+
+    main, other, seen = _decaying_currents(tmp_path, (8.0, 11.0, 9.5))
+    meta = json.loads(shaping.SHIPPED_FILTER.read_text())
+    meta["training"] = [str(seen)]
+    filt = tmp_path / "filter.json"
+    filt.write_text(json.dumps(meta))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "judge_shaped_dobc", "--filter", str(filt),
+                           "--current", str(main), "--test-current", str(other), "--test-current", str(seen),
+                           "--test-seeds", "", "--quiet", "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads((out / "results.json").read_text())
+    assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}
+    refs = res["judged"]["references"]
+    assert len(refs) == 3 and refs[str(seen)]["trained_on"] and "dobc" not in refs[str(seen)]
+    unseen = [e for e in refs.values() if not e["trained_on"]]
+    for label in ("dobc", "shaped_dobc"):
+        sm = res["judged"]["summary"][label]
+        worst_axis = [min(e[label]["reduction"].values()) for e in unseen]
+        assert sm["references"] == 2 and sm["worst"] == pytest.approx(min(worst_axis))
+        assert sm["median"] == pytest.approx(np.median(worst_axis))
+        assert sm["meeting_goal"] == sum(w >= 0.6 for w in worst_axis)
+        assert sm["end_stop_hits"] == sum(e[label]["end_stop_hits"] for e in unseen)
+        assert sm["stroke_peak_m"] <= 11.2e-3 + 1e-9  # the end stop
+    assert res["judged"]["worst_untrained"]["shaped_dobc"] == pytest.approx(res["judged"]["summary"]["shaped_dobc"]["worst"])
+    assert (out / "judge_shaped_dobc.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("args, match", [(["--test-seeds", "5-2"], "--test-seeds"),
+                                         (["--test-seeds", "", "--test-current", "missing.csv"], "missing.csv"),
+                                         (["--scene", "hand_unit_x"], "FOUP"),
+                                         (["--scene", "foup_x"], "--filter")])
+def test_judge_scenario_refuses_bad_input_before_work(tmp_path, args, match):
+    """A bad seed range, a missing CSV, a scene without FOUP, the two-axis shipped filter on the one-axis
+    scene: one line, nothing written."""
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "judge_shaped_dobc", *args, "--out", str(out)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2 and match in proc.stderr and "\n" not in proc.stderr.strip()
+    assert not out.exists()

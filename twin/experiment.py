@@ -121,6 +121,23 @@ def scenario_parser(description: str, gains: bool = True) -> argparse.ArgumentPa
     return p
 
 
+def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
+    """``"0,5,7"`` or inclusive ranges ``"10-29,40"`` -> non-negative seeds, in order, each once; bad text
+    raises ``InputError`` naming ``option``."""
+    seeds = []
+    try:
+        for part in text.split(","):
+            lo, _, hi = part.strip().partition("-")
+            span = range(int(lo), int(hi or lo) + 1)
+            if not span:
+                raise ValueError
+            seeds += [s for s in span if s not in seeds]
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected non-negative integers or ranges like 10-29, "
+                         f"comma-separated") from None
+    return seeds
+
+
 def parse_gains(text: str | None):
     """``--gains`` -> :class:`controllers.dobc.PIGains` (SI), or None; bad values raise ``InputError``."""
     from controllers.dobc import PIGains

@@ -325,16 +325,30 @@ def read_filter(path: str | Path) -> CancellationFilter:
         raise InputError(f"{path}: not a shaping filter ({e})") from None
 
 
+def filter_training(path: str | Path) -> list[str]:
+    """The reference names a filter file written by :func:`write_filter` was trained on ([] if it does not
+    say); read it with :func:`read_filter` first, which refuses a bad file."""
+    training = json.loads(Path(path).read_text()).get("training", [])
+    return [str(t) for t in training] if isinstance(training, list) else []
+
+
+#: the goal of issue 5: FOUP peak reduction in both axes on references the controller was not tuned on
+GOAL_REDUCTION = 0.6
+
+
 def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, axes: str, *,
-          trained_on: list[str] = ()) -> dict:
+          trained_on: list[str] = (), progress: bool = False) -> dict:
     """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
-    FOUP peak reduction per axis, end-stop hits and stroke peak [m]; ``worst_untrained`` = the least reduction over axes and the references not in
-    ``trained_on`` (None if all were)."""
+    FOUP peak reduction per axis, end-stop hits and stroke peak [m] per reference, and over the references
+    not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None if all
+    were trained on), ``end_stop_hits_untrained`` and ``summary`` (:func:`summarize`)."""
+    from tqdm import tqdm
+
     from twin.closed_loop import run
     from twin.tuning import twin_dobc, twin_shaped_dobc
 
     per = {}
-    for name, cur in disturbances.items():
+    for name, cur in tqdm(disturbances.items(), desc="judging", unit="reference", disable=not progress):
         open_peak = np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0)
         entry = {"trained_on": name in trained_on}
         ctls = {"dobc": lambda: twin_dobc(model, axes), "shaped_dobc": lambda: twin_shaped_dobc(model, axes, shaping)}
@@ -351,7 +365,31 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
         return min(min(e[label]["reduction"].values()) for e in untrained) if untrained else None
 
     return {"references": per, "worst_untrained": {k: worst(k) for k in ("dobc", "shaped_dobc")},
-            "end_stop_hits_untrained": {k: sum(e[k]["end_stop_hits"] for e in untrained) for k in ("dobc", "shaped_dobc")}}
+            "end_stop_hits_untrained": {k: sum(e[k]["end_stop_hits"] for e in untrained) for k in ("dobc", "shaped_dobc")},
+            "summary": {k: summarize(untrained, k) for k in ("dobc", "shaped_dobc")} if untrained else None}
+
+
+def summarize(entries: list[dict], label: str, goal: float = GOAL_REDUCTION) -> dict:
+    """Over ``entries`` of :func:`judge` (one per reference), controller ``label``: the worst-axis reduction's
+    worst / median / mean, each axis' median, how many references reach ``goal`` in every axis, end-stop
+    hits (total, and on how many references) and the largest stroke peak [m]."""
+    worst_axis = np.array([min(e[label]["reduction"].values()) for e in entries])
+    axes = list(entries[0][label]["reduction"])
+    hits = [e[label]["end_stop_hits"] for e in entries]
+    return {"references": len(entries), "worst": float(worst_axis.min()), "median": float(np.median(worst_axis)),
+            "mean": float(worst_axis.mean()),
+            "median_by_axis": {a: float(np.median([e[label]["reduction"][a] for e in entries])) for a in axes},
+            "goal": goal, "meeting_goal": int(np.sum(worst_axis >= goal)),
+            "end_stop_hits": int(sum(hits)), "references_with_hits": int(sum(h > 0 for h in hits)),
+            "stroke_peak_m": float(max(max(e[label]["stroke_peak_m"].values()) for e in entries))}
+
+
+def require_fit(shaping: CancellationFilter, model, axes: str, option: str = "--filter") -> None:
+    """Refuse (``InputError``) a filter made for other axes or another time step than ``model``'s."""
+    dt = float(model.opt.timestep)
+    if shaping.n_axes != len(axes) or abs(shaping.dt_s - dt) > 1e-12:
+        raise InputError(f"{option}: a filter for {shaping.n_axes} axes at dt {shaping.dt_s} s, the scene needs "
+                         f"{len(axes)} axes ({axes}) at {dt} s")
 
 
 def print_judgement(judgement: dict, res: dict) -> None:
@@ -365,6 +403,54 @@ def print_judgement(judgement: dict, res: dict) -> None:
               f"{100 * s['reduction'].get('y', np.nan):>6.1f}%{s['end_stop_hits']:>6}")
     last = res["iterations"][-1]
     print(f"LP: worst predicted FOUP reduction over the training references {100 * last['lp_predicted_reduction']:.1f} %")
+
+
+def judgement_figure(judgement: dict):
+    """Per untrained reference, FOUP peak reduction of the twin DOBC and the shaped DOBC: worst axis (sorted,
+    with the goal) and X against Y; references with end-stop hits circled."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    entries = [e for e in judgement["references"].values() if not e["trained_on"]]
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for label, colour in (("dobc", "tab:red"), ("shaped_dobc", "tab:blue")):
+        red = np.array([[100 * v for v in e[label]["reduction"].values()] for e in entries])
+        hits = np.array([e[label]["end_stop_hits"] > 0 for e in entries])
+        order = np.argsort(red.min(axis=1))
+        ax0.plot(red.min(axis=1)[order], "o-", color=colour, ms=3, lw=0.8, label=label.replace("_", " "))
+        ax0.plot(np.flatnonzero(hits[order]), red.min(axis=1)[order][hits[order]], "ko", mfc="none", ms=8)
+        if red.shape[1] == 2:
+            ax1.plot(red[:, 0], red[:, 1], "o", color=colour, ms=4, label=label.replace("_", " "))
+            ax1.plot(red[hits, 0], red[hits, 1], "ko", mfc="none", ms=9)
+    goal = 100 * GOAL_REDUCTION
+    ax0.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:.0f} %")
+    ax0.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
+    ax0.set_xlabel("reference (sorted per controller)")
+    ax0.set_ylabel("FOUP peak reduction, worst axis [%]")
+    ax0.legend(fontsize=8, title="o: end-stop hits", title_fontsize=8)
+    ax1.axvline(goal, color="k", ls="--", lw=0.8)
+    ax1.axhline(goal, color="k", ls="--", lw=0.8)
+    ax1.set_xlabel("X reduction [%]")
+    ax1.set_ylabel("Y reduction [%]")
+    ax1.legend(fontsize=8)
+    for g in (ax0, ax1):
+        g.grid(True, alpha=0.3)
+    fig.suptitle(f"{len(entries)} references not trained on")
+    fig.tight_layout()
+    return fig
+
+
+def print_summary(judgement: dict) -> None:
+    """One line per controller of ``judgement["summary"]``."""
+    for label, sm in (judgement.get("summary") or {}).items():
+        med = ", ".join(f"{a} {100 * v:.1f}" for a, v in sm["median_by_axis"].items())
+        print(f"{label:<12} {sm['references']} unseen references: worst axis worst {100 * sm['worst']:.1f} %, "
+              f"median {100 * sm['median']:.1f} %, mean {100 * sm['mean']:.1f} % (median per axis {med}); "
+              f"{sm['meeting_goal']} reach {100 * sm['goal']:.0f} % in every axis; end-stop hits "
+              f"{sm['end_stop_hits']} on {sm['references_with_hits']} references; stroke peak "
+              f"{1e3 * sm['stroke_peak_m']:.2f} mm")
 
 
 def figure(shaping: CancellationFilter, runs: dict):
