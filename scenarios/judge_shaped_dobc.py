@@ -1,5 +1,6 @@
-"""Judge the shaped DOBC (the filter shipped for scene_foup_xy, or --filter) against the twin DOBC on many
-references it was not trained on: FOUP peak reduction per axis, end-stop hits, stroke.
+"""Shaped DOBC vs twin DOBC on many references the filter was not trained on: FOUP reduction, end stops, stroke.
+
+The filter is the one shipped for scene_foup_xy, or ``--filter``.
 
 References: the synthetic OHT references ``--test-seeds`` (learnt by ILC; ranges like ``10-29``) and your own
 disturbance currents ``--test-current`` (repeat). The usual ``--seed`` / ``--current`` / ``--reference-acc`` is
