@@ -69,8 +69,11 @@ def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
                           cwd=ROOT, capture_output=True).returncode == 0
     ref = tmp_path / "r" / "reference_acc.csv"
     out = tmp_path / "ilc"
+    # a suite started in the background by a shell without job control inherits SIGINT ignored, and Python
+    # then keeps ignoring it: give the child Ctrl-C as a terminal would
     p = subprocess.Popen([sys.executable, "-m", "twin.cli", "ilc", "foup_xy", "--reference-acc", str(ref),
-                          "--out", str(out), "--quiet"], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+                          "--out", str(out), "--quiet"], cwd=ROOT, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     for _ in range(600):  # the folder appears once the input is checked, before the first iteration
         if out.is_dir():
             break
