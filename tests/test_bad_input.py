@@ -72,6 +72,6 @@ def test_seed_lists_take_ranges_and_refuse_bad_text_with_the_option_named():
 
     assert parse_seeds("0,5,7") == [0, 5, 7]
     assert parse_seeds("10-13, 40,11") == [10, 11, 12, 13, 40]
-    for bad in ("", "a", "5-2", "-3", "1,,2", "1-2-3", "1.5"):
+    for bad in ("", "a", "5-2", "-3", "1-", "1,,2", "1-2-3", "1.5"):
         with pytest.raises(InputError, match="--test-seeds"):
             parse_seeds(bad, "--test-seeds")

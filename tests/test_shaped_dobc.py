@@ -341,3 +341,13 @@ def test_judge_scenario_refuses_bad_input_before_work(tmp_path, args, match):
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and match in proc.stderr and "\n" not in proc.stderr.strip()
     assert not out.exists()
+
+
+def test_judging_only_training_references_has_no_summary_and_still_draws():
+    from twin import shaping
+
+    judgement = {"references": {"seed 100": {"trained_on": True, "shaped_dobc": {
+        "reduction": {"x": 0.5, "y": 0.5}, "end_stop_hits": 0, "stroke_peak_m": {"x": 0.005, "y": 0.005}}}},
+        "summary": None}
+    shaping.print_summary(judgement)
+    assert shaping.judgement_figure(judgement) is not None

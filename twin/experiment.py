@@ -127,8 +127,8 @@ def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
     seeds = []
     try:
         for part in text.split(","):
-            lo, _, hi = part.strip().partition("-")
-            span = range(int(lo), int(hi or lo) + 1)
+            lo, sep, hi = part.strip().partition("-")
+            span = range(int(lo), int(hi if sep else lo) + 1)
             if not span:
                 raise ValueError
             seeds += [s for s in span if s not in seeds]

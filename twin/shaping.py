@@ -415,6 +415,9 @@ def judgement_figure(judgement: dict):
 
     entries = [e for e in judgement["references"].values() if not e["trained_on"]]
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.5))
+    if not entries:
+        ax0.text(0.5, 0.5, "every reference was a training reference", ha="center", transform=ax0.transAxes)
+        return fig
     for label, colour in (("dobc", "tab:red"), ("shaped_dobc", "tab:blue")):
         red = np.array([[100 * v for v in e[label]["reduction"].values()] for e in entries])
         hits = np.array([e[label]["end_stop_hits"] > 0 for e in entries])
