@@ -58,8 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--runner {args.runner!r} must be batch or sequential")
     if args.threads is not None and args.threads < 1:
         raise InputError(f"--threads {args.threads} must be >= 1")
-    if args.controller not in ("dobc", "shaped_dobc"):
-        raise InputError(f"--controller {args.controller!r} must be dobc or shaped_dobc")
+    mc.check_controller(args.controller)
     model = load_model(args.scene, friction=True)
     plans = {s: experiment.plan_disturbance(args.scene, current_csv=args.current, reference_csv=args.reference_acc,
                                             seed=s, duration_s=args.duration) for s in seeds}
@@ -84,9 +83,7 @@ def main(argv: list[str] | None = None) -> int:
                 "disturbances": {str(s): d.source for s, d in dists.items()},
                 "disturbance_note": "each disturbance current is learnt once by ILC on the nominal scene and "
                                     "replayed on every perturbed plant of its seed",
-                "controller": {"dobc": "twin DOBC (twin.tuning.twin_dobc)",
-                               "shaped_dobc": "shaped DOBC (twin.tuning.twin_shaped_dobc, shipped filter)"}[args.controller]
-                + " designed on the nominal scene",
+                "controller": mc.CONTROLLERS[args.controller][1] + " designed on the nominal scene",
                 "tuning": asdict(TWIN_TUNING if args.controller == "dobc" else SHAPED_TUNING),
                 "runner": args.runner, "batch_size": args.batch,
                 "threads_per_batch": threads,

@@ -85,6 +85,17 @@ class Draw:
         return bool(np.all(self.factors == 1.0))
 
 
+#: the controllers a study can run, each designed on the nominal scene: name -> (twin.tuning builder, description)
+CONTROLLERS = {"dobc": ("twin_dobc", "twin DOBC (twin.tuning.twin_dobc)"),
+               "shaped_dobc": ("twin_shaped_dobc", "shaped DOBC (twin.tuning.twin_shaped_dobc, shipped filter)")}
+
+
+def check_controller(name: str) -> None:
+    """Refuse (``InputError``, one line) a controller name not in :data:`CONTROLLERS`."""
+    if name not in CONTROLLERS:
+        raise InputError(f"--controller {name!r} must be {' or '.join(CONTROLLERS)}")
+
+
 def check_options(n_draws: int, spread: float, seeds) -> None:
     """Refuse bad Monte Carlo options (``InputError``, one line) before any work."""
     if not (isinstance(n_draws, (int, np.integer)) and n_draws >= 1):
@@ -182,11 +193,12 @@ class Study:
         """A fresh copy of the controller (:attr:`controller_name`) designed on the nominal scene (designed once
         per process: ~1-3 s)."""
         if "controller" not in self._cache:
-            from twin.tuning import twin_dobc, twin_shaped_dobc
+            from twin import tuning
 
-            make = {"dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc}.get(self.controller_name)
-            if make is None:
-                raise ValueError(f"Monte Carlo controller {self.controller_name!r} must be dobc or shaped_dobc")
+            if self.controller_name not in CONTROLLERS:
+                raise ValueError(f"Monte Carlo controller {self.controller_name!r} must be "
+                                 f"{' or '.join(CONTROLLERS)}")
+            make = getattr(tuning, CONTROLLERS[self.controller_name][0])
             self._cache["controller"] = make(self.nominal_model(), self.axes)
         return copy.deepcopy(self._cache["controller"])
 
