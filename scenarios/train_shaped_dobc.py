@@ -105,12 +105,13 @@ def main(argv: list[str] | None = None) -> int:
     main_name = f"seed {args.seed}" if args.current is None and args.reference_acc is None else dist.source
     judged_runs = {main_name: dist.current_a,
                    **{name: plan.realize(progress=not args.quiet).current_a for name, plan in judged.items()}}
-    judgement = shaping.judge(model, {**train_dist, **judged_runs}, trained.shaping, axes, trained_on=list(plans))
+    judgement = shaping.judge(model, {**train_dist, **judged_runs}, trained.shaping, axes, trained_on=list(plans),
+                              open_peaks=trained.open_peaks)
     extra = {**info, **trained.report(), "judged": judgement}
     if previews_s:
         extra["preview_study"] = shaping.preview_study(model, train_dist, trained.shaping, axes=axes,
                                                        previews_s=previews_s, stroke_share=args.stroke_share,
-                                                       progress=not args.quiet)
+                                                       progress=not args.quiet, open_peaks=trained.open_peaks)
     res = experiment.results(runs, "shaped_dobc", extra=extra)
     save_figure(shaping.figure(trained.shaping, runs), out / "train_shaped_dobc.png")
     write_json(out / "results.json", res)

@@ -110,6 +110,13 @@ class FeedforwardResponse:
         return y
 
 
+def open_loop_peaks(model, disturbance_a: np.ndarray, axes: str) -> np.ndarray:
+    """FOUP acceleration peak per axis [m/s^2] of the twin's open loop on ``disturbance_a``."""
+    from twin.closed_loop import run
+
+    return np.abs(run(model, disturbance_a, None, axes=axes).foup_acc).max(axis=0)
+
+
 @dataclass
 class Block:
     """One training reference around one twin run: outputs ``y`` (LP samples, 3 axes) of the run with
@@ -217,6 +224,7 @@ class Training:
 
     shaping: CancellationFilter
     history: list = field(default_factory=list)
+    open_peaks: dict = field(default_factory=dict)  # name -> open-loop FOUP peak per axis [m/s^2]
 
     def report(self) -> dict:
         return {"filter": self.shaping.to_dict(), "iterations": self.history}
@@ -232,7 +240,6 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
     """
     from tqdm import tqdm
 
-    from twin.closed_loop import run
     from twin.tuning import SHAPED_TUNING, scene_actuator, twin_shaped_dobc
 
     if not disturbances:
@@ -257,7 +264,7 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
     bar = tqdm(total=len(disturbances) * (iterations + 2), desc="shaping", unit="run", disable=not progress)
     opens = {}
     for name, cur in disturbances.items():
-        opens[name] = np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0)
+        opens[name] = open_loop_peaks(model, cur, axes)
         bar.update()
     theta, history = zero.theta, []
     for it in range(iterations + 1):
@@ -274,16 +281,18 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
                         "lp_shape": list(sol.shape)})
         theta = sol.theta
     bar.close()
-    return Training(CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), history)
+    return Training(CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), history, opens)
 
 
 def preview_study(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, *, axes: str,
-                  previews_s: tuple[float, ...], stroke_share: float = STROKE_SHARE, progress: bool = True) -> dict:
+                  previews_s: tuple[float, ...], stroke_share: float = STROKE_SHARE, progress: bool = True,
+                  open_peaks: dict | None = None) -> dict:
     """What knowing the disturbance estimate ahead would buy: the LP's optimum (worst reduction over
     ``disturbances``) with the filter family also applied to the estimate ``tau`` ahead, for each ``tau`` of
     ``previews_s`` [s] and for none, linearized around runs of ``shaping``. A linear forecast of the
     estimate from its own past is a causal filter of it -- already in the family -- so what preview adds is
-    information the estimate's past does not carry linearly (e.g. where the next rail joint is)."""
+    information the estimate's past does not carry linearly (e.g. where the next rail joint is).
+    ``open_peaks`` (name -> open-loop FOUP peaks, e.g. :attr:`Training.open_peaks`) spares those open loops."""
     from tqdm import tqdm
 
     from twin.closed_loop import run
@@ -297,7 +306,8 @@ def preview_study(model, disturbances: dict[str, np.ndarray], shaping: Cancellat
     for name, cur in disturbances.items():
         ctl = twin_shaped_dobc(model, axes, shaping)
         ctl.record(len(cur))
-        open_peak = np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0)
+        open_peak = (open_peaks or {}).get(name)
+        open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak
         runs[name] = (run(model, cur, ctl, axes=axes), ctl, open_peak)
     out = {}
     for tau in tqdm((0.0, *previews_s), desc="preview LP", disable=not progress):
@@ -337,11 +347,12 @@ GOAL_REDUCTION = 0.6
 
 
 def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, axes: str, *,
-          trained_on: list[str] = (), progress: bool = False) -> dict:
+          trained_on: list[str] = (), progress: bool = False, open_peaks: dict | None = None) -> dict:
     """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
     FOUP peak reduction per axis, end-stop hits and stroke peak [m] per reference, and over the references
     not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None if all
-    were trained on), ``end_stop_hits_untrained`` and ``summary`` (:func:`summarize`)."""
+    were trained on), ``end_stop_hits_untrained`` and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
+    open-loop FOUP peaks, e.g. :attr:`Training.open_peaks`) spares those open loops."""
     from tqdm import tqdm
 
     from twin.closed_loop import run
@@ -349,7 +360,8 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
 
     per = {}
     for name, cur in tqdm(disturbances.items(), desc="judging", unit="reference", disable=not progress):
-        open_peak = np.abs(run(model, cur, None, axes=axes).foup_acc).max(axis=0)
+        open_peak = (open_peaks or {}).get(name)
+        open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak
         entry = {"trained_on": name in trained_on}
         ctls = {"dobc": lambda: twin_dobc(model, axes), "shaped_dobc": lambda: twin_shaped_dobc(model, axes, shaping)}
         for label in (["shaped_dobc"] if entry["trained_on"] else ["dobc", "shaped_dobc"]):
