@@ -44,12 +44,14 @@ class DisturbancePlan:
     reference_text: str | None = None
 
     def realize(self, progress: bool = False) -> Disturbance:
-        from twin import learn_disturbance as ld
+        """The disturbance: the played CSV, or the ILC's current (read back from
+        :mod:`twin.disturbance_cache` when this scene and reference were learnt before)."""
+        from twin.disturbance_cache import learnt_current
 
         dist = self.played
         if dist is None:
-            result = ld.run_ilc(self.ilc_setup, progress=progress)["result"]
-            dist = Disturbance(self.ilc_setup.t, result.current_a, self.axes, self.source, self.reference_text)
+            cur = learnt_current(self.ilc_setup, progress=progress)
+            dist = Disturbance(self.ilc_setup.t, cur, self.axes, self.source, self.reference_text)
         if self.duration_s is not None:
             n = int(round(self.duration_s / self.dt))
             dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source, dist.reference_text)

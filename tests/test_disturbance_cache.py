@@ -1,0 +1,76 @@
+"""twin.disturbance_cache: a cached ILC current is the ILC's own current, bit for bit, and only for the same inputs.
+
+A short acceleration reference (1 s, the shortest a reference CSV may be; a 5 Hz burst) on ``hand_unit_x`` keeps each ILC to ~1 s.
+"""
+import numpy as np
+import pytest
+
+from sysid.csvio import reference_csv_text
+from twin import disturbance_cache as dc
+from twin import experiment
+from twin import learn_disturbance as ld
+
+
+@pytest.fixture
+def reference(tmp_path):
+    t = np.arange(0, 1.001, 1e-3)
+    acc = 0.5 * np.sin(2 * np.pi * 5 * t) * np.hanning(len(t))
+    path = tmp_path / "ref.csv"
+    path.write_text(reference_csv_text(t, acc[:, None]))
+    return path
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    folder = tmp_path / "cache"
+    monkeypatch.setenv(dc.ENV, str(folder))
+    return folder
+
+
+def _no_ilc(*a, **k):
+    raise AssertionError("the ILC ran although its current was cached")
+
+
+def test_a_cached_current_is_the_ilcs_current_bit_for_bit(reference, cache, monkeypatch):
+    fresh = ld.run_ilc(ld.prepare_ilc("hand_unit_x", reference), progress=False)["result"].current_a
+    first = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    assert len(list(cache.glob("ilc-*.npz"))) == 1 and not list(cache.glob(".tmp-*"))
+    monkeypatch.setattr(ld, "run_ilc", _no_ilc)
+    again = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    assert first.tobytes() == fresh.tobytes() and again.tobytes() == fresh.tobytes()
+
+
+def test_the_key_changes_with_every_input_the_current_depends_on(reference):
+    base = ld.prepare_ilc("hand_unit_x", reference)
+    k0 = dc.key(base)
+    assert dc.key(ld.prepare_ilc("hand_unit_x", reference)) == k0  # a fresh compile of the same scene
+    ref = base.reference.copy()
+    ref[100, 0] = np.nextafter(ref[100, 0], np.inf)  # one ulp of one sample
+    changed = [ld.ILCSetup(base.scene, base.model, base.axes, base.t, ref, base.method, base.iterations),
+               ld.ILCSetup(base.scene, base.model, base.axes, base.t, base.reference, base.method, 5),
+               ld.ILCSetup(base.scene, base.model, base.axes, base.t, base.reference, "displacement", 6)]
+    heavier = ld.prepare_ilc("hand_unit_x", reference)
+    heavier.model.body_mass[1] *= 1.0 + 1e-9
+    changed.append(heavier)
+    keys = [dc.key(s) for s in changed]
+    assert k0 not in keys and len(set(keys)) == len(keys)
+
+
+def test_a_corrupt_cache_file_is_learnt_again_and_replaced(reference, cache):
+    first = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    (path,) = cache.glob("ilc-*.npz")
+    path.write_bytes(b"not a cache file")
+    again = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    assert again.tobytes() == first.tobytes()
+    assert dc._read(path, dc.key(ld.prepare_ilc("hand_unit_x", reference)), first.shape) is not None
+
+
+def test_off_disables_the_cache_and_an_unwritable_folder_only_costs_the_ilc(reference, tmp_path, monkeypatch):
+    monkeypatch.setenv(dc.ENV, "off")
+    assert dc.cache_dir() is None
+    off = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    monkeypatch.setenv(dc.ENV, str(blocker / "cache"))  # a folder inside a file: cannot be made
+    on = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    assert on.tobytes() == off.tobytes() and blocker.read_text() == ""
