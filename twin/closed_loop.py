@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from twin.plant import DivergenceError
-from twin.scenes import home_qpos, load_model
+from twin.scenes import has_foup, home_qpos, load_model
 from twin.sensors import ACCELEROMETER_NOISE_MPS2, ENCODER_RESOLUTION_M, PositionSensor
 
 #: a hand unit this far from rest means the loop ran away [m]
@@ -44,7 +44,7 @@ class _Indices:
         self.mm = np.array([adr(f"moving_mass_pos_{a}") for a in axes])
         self.hu_acc = np.array([adr("hand_unit_acc") + "xyz".index(a) for a in axes])
         self.foup = (np.array([adr("foup_acc") + "xyz".index(a) for a in axes])
-                     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "foup_acc") >= 0 else None)
+                     if has_foup(model) else None)
         self.ctrl = np.array([model.actuator(f"control_{a}").id for a in axes])
         self.dist = np.array([model.actuator(f"disturbance_{a}").id for a in axes])
         self.mm_range = np.array([model.jnt_range[model.joint(f"moving_mass_{a}").id] for a in axes])

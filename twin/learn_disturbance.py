@@ -22,7 +22,7 @@ from sysid.reference import displacement_from_acceleration
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin.linearize import linearize
 from twin.plant import TwinPlant
-from twin.scenes import home_qpos, load_model
+from twin.scenes import has_foup, home_qpos, load_model
 
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
 D1_SI = THESIS_TFS["D.1"].tf * 1e6
@@ -129,8 +129,8 @@ def displacement_convergence(lin, axes: str) -> dict:
 def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, axes: str) -> dict:
     """The learnt current open loop on the scene (control VCAs at zero): the user's check."""
     outputs = [f"hand_unit_acc_{a}" for a in axes] + [f"hand_unit_pos_{a}" for a in axes]
-    has_foup = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "foup_acc") >= 0
-    outputs += [f"foup_acc_{a}" for a in axes] if has_foup else []
+    foup = has_foup(model)
+    outputs += [f"foup_acc_{a}" for a in axes] if foup else []
     plant = TwinPlant(model, inputs=[f"disturbance_{a}" for a in axes], outputs=outputs)
     y = run_open_loop(plant, current_a, plant.inputs, outputs)
     y0 = run_open_loop(plant, np.zeros((1, len(axes))), plant.inputs, outputs)[0]
@@ -138,7 +138,7 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     n = len(axes)
     acc, pos = y[:, :n], y[:, n:2 * n]
     dt = float(model.opt.timestep)
-    out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if has_foup else None}, "metrics": {}}
+    out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if foup else None}, "metrics": {}}
     for i, a in enumerate(axes):
         m = {"nrmse_1_30hz": band_nrmse(acc[:, i], reference[:, i], dt),
              "nrmse_raw": nrmse(acc[:, i], reference[:, i]),
@@ -147,7 +147,7 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
              "reference_peak_mps2": float(np.max(np.abs(reference[:, i]))),
              "hand_unit_peak_m": float(np.max(np.abs(pos[:, i]))),
              "current_peak_a": float(np.max(np.abs(current_a[:, i])))}
-        if has_foup:
+        if foup:
             m["foup_acc_peak_mps2"] = float(np.max(np.abs(y[:, 2 * n + i])))
         out["metrics"][a] = m
     return out

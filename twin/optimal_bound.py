@@ -33,6 +33,7 @@ from scipy.optimize import linprog
 
 from controllers.dobc import PEAK_FORCE_N, STROKE_M
 from sysid.plant import InputError
+from twin.scenes import has_foup
 
 #: default LP step [s]: 200 Hz, 4 samples per period of the highest structural mode the FOUP sees (~48 Hz)
 BOUND_DT_S = 0.005
@@ -376,7 +377,7 @@ def actuator_from_args(args) -> Actuator:
 
 
 def require_foup(model: mujoco.MjModel, scene) -> None:
-    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "foup_acc") < 0:
+    if not has_foup(model):
         raise InputError(f"scene {scene}: has no FOUP (foup_acc sensor); the bound is on the FOUP's acceleration")
 
 

@@ -118,6 +118,11 @@ def validate_model(model: mujoco.MjModel, path: str | Path) -> None:
             fail(f"actuator '{name}' force constant (gear) [N/A]", model.actuator_gear[a, 0], "must be > 0")
 
 
+def has_foup(model: mujoco.MjModel) -> bool:
+    """Whether the scene carries a FOUP (its ``foup_acc`` accelerometer)."""
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "foup_acc") >= 0
+
+
 def home_qpos(model: mujoco.MjModel) -> np.ndarray:
     """``qpos`` of the ``home`` keyframe (the settled rest state)."""
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")

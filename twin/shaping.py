@@ -32,6 +32,7 @@ from scipy.signal import lfilter
 
 from controllers.shaped_dobc import CancellationFilter
 from sysid.plant import InputError
+from twin.scenes import has_foup
 
 #: LP sample: every 20th 10 kHz sample (2 ms; the FOUP's content is below ~50 Hz)
 LP_DECIMATION = 20
@@ -250,7 +251,7 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
         raise InputError(f"stroke share {stroke_share} and current share {current_share} must be in (0, 1]")
     if not 0 <= worst_weight <= 1:
         raise InputError(f"shaping worst_weight {worst_weight} must be in [0, 1]")
-    if "foup_acc" not in {model.sensor(i).name for i in range(model.nsensor)}:
+    if not has_foup(model):
         raise InputError("shaping needs a scene with a FOUP (its foup_acc sensor is what the LP minimises)")
     tuning = SHAPED_TUNING if tuning is None else tuning
     dt = float(model.opt.timestep)
