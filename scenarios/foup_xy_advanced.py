@@ -17,7 +17,7 @@ def main(argv: list[str] | None = None) -> int:
     from twin.closed_loop import run
     from twin.io import save_figure, write_json
     from twin.scenes import load_model
-    from twin.shaping import SHIPPED_FILTER, read_filter, require_fit
+    from twin.shaping import SHIPPED_FILTER, filter_actuator, read_filter, require_fit
     from twin.tuning import twin_dobc, twin_lqg, twin_shaped_dobc
 
     p = experiment.scenario_parser(__doc__, gains=False)
@@ -25,7 +25,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--filter", help="a shaped-DOBC filter JSON (default: the one shipped for scene_foup_xy)")
     args = p.parse_args(argv)
     shaping_filter = read_filter(args.filter or SHIPPED_FILTER)
-    require_fit(shaping_filter, load_model("foup_xy"), "xy", f"--filter {args.filter}")
+    require_fit(shaping_filter, load_model("foup_xy"), "xy", f"--filter {args.filter}",
+                filter_actuator(args.filter or SHIPPED_FILTER))
     model, dist, out = experiment.start(args, "foup_xy", "foup_xy_advanced")
     cur, axes = dist.current_a, dist.axes
     lqg = twin_lqg(model, axes)

@@ -4,7 +4,9 @@ FOUP peak within the stroke), then judge it against the twin DOBC on references 
 Training references: the synthetic OHT references ``--train-seeds`` (learnt by ILC) or your own disturbance
 currents ``--train-current``. The judged reference is the usual ``--seed`` / ``--current`` /
 ``--reference-acc`` (``runs`` and ``metrics`` of ``results.json``); ``--test-seeds`` adds more. The filter is
-written to ``shaped_dobc_filter.json``; ``oht-twin run foup_xy_advanced --filter`` runs it.
+written to ``shaped_dobc_filter.json``; ``oht-twin run foup_xy_advanced --filter`` runs it (a filter for the
+thesis' actuator), ``oht-twin run judge_shaped_dobc --filter`` judges it. ``--stroke-mm`` / ``--force-n`` /
+``--moving-mass-kg`` train for another control VCA (the file records which; the disturbances are the scene's).
 """
 from __future__ import annotations
 
@@ -37,9 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     from twin import shaping
     from twin.closed_loop import run
     from twin.io import partial_on_stop, save_figure, write_json
-    from twin.optimal_bound import require_foup
+    from twin import optimal_bound as ob
     from twin.scenes import load_model, scene_name
-    from twin.tuning import SHAPED_TUNING, twin_dobc, twin_shaped_dobc
+    from twin.tuning import SHAPED_TUNING, scene_actuator, twin_dobc, twin_shaped_dobc
 
     p = experiment.scenario_parser(__doc__, gains=False)
     p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
@@ -58,10 +60,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="states of each network (default %(default)s)")
     p.add_argument("--preview-ms", default="", help="also the LP's optimum if the disturbance estimate were known "
                                                     "this far ahead, e.g. 10,25,50 (non-causal; LP only)")
+    ob.add_actuator_arguments(p, bound=False)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    actuator = shaping.controller_actuator(args)
     model0 = load_model(args.scene)
-    require_foup(model0, args.scene)
+    ob.require_foup(model0, args.scene)
     poles, sizes = _float_list(args.poles_hz, "--poles-hz"), _int_list(args.sizes, "--sizes")
     try:
         from controllers.shaped_dobc import CancellationFilter
@@ -87,8 +91,11 @@ def main(argv: list[str] | None = None) -> int:
     judged = {f"seed {s}": experiment.plan_disturbance(args.scene, seed=s, duration_s=args.duration)
               for s in test_seeds}
     model, dist, out = experiment.start(args, args.scene, f"train_shaped_dobc-{scene_name(args.scene)}")
+    model = ob.resized(model, actuator)
     axes = dist.axes
-    info = {"scene": args.scene, "disturbance": dist.source, "training": list(plans), "tested": list(judged),
+    trained_for = scene_actuator(model, axes[0])
+    info = {"scene": args.scene, "disturbance": dist.source, "actuator": trained_for, "training": list(plans),
+            "tested": list(judged),
             "stroke_share": args.stroke_share, "tuning": {"centring_hz": SHAPED_TUNING.centring_hz,
                                                           "q_rad_s": SHAPED_TUNING.q_rad_s}}
     with partial_on_stop(out / "results.json", "training the shaped DOBC", lambda: info):
@@ -96,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         trained = shaping.train(model, train_dist, axes=axes, pole_hz=poles, sizes=sizes, iterations=args.iterations,
                                 stroke_share=args.stroke_share, progress=not args.quiet)
     shaping.write_filter(out / "shaped_dobc_filter.json", trained.shaping,
-                         {"scene": args.scene, "training": list(plans), "stroke_share": args.stroke_share})
+                         {"scene": args.scene, "training": list(plans), "stroke_share": args.stroke_share,
+                          "actuator": trained_for})
     runs = experiment.run_each({
         "open_loop": lambda: run(model, dist.current_a, None, axes=axes),
         "dobc": lambda: run(model, dist.current_a, twin_dobc(model, axes), axes=axes),

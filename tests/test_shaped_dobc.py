@@ -260,11 +260,17 @@ def test_scenario_trains_and_judges(tmp_path):
     assert res["metrics"]["foup_acc_x"]["reduction"] > 0.3
     assert len(res["iterations"]) == 1 and (out / "shaped_dobc_filter.json").exists()
     assert (out / "train_shaped_dobc.png").stat().st_size > 0
+    # the file says which control VCA it was trained for: foup_x's, the thesis' (11.2 mm, 33 N / 6.8 N/A, 1 kg)
+    from twin import shaping
+
+    assert shaping.filter_actuator(out / "shaped_dobc_filter.json") == pytest.approx(
+        {"stroke_m": 11.2e-3, "current_limit_a": 33.0 / 6.8, "moving_mass_kg": 1.0})
 
 
 @pytest.mark.parametrize("args, match", [(["--sizes", "0"], "--sizes"), (["--stroke-share", "1.5"], "--stroke-share"),
                                          (["--test-seeds", "a"], "--test-seeds"), (["--iterations", "-1"], "--iterations"),
-                                         (["--preview-ms", "900"], "--preview-ms")])
+                                         (["--preview-ms", "900"], "--preview-ms"),
+                                         (["--force-n", "0"], "--force-n"), (["--stroke-mm", "-3"], "stroke_m")])
 def test_scenario_refuses_bad_input_before_work(tmp_path, args, match):
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", *args, "--out", str(out)],
@@ -332,10 +338,11 @@ def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path
 @pytest.mark.parametrize("args, match", [(["--test-seeds", "5-2"], "--test-seeds"),
                                          (["--test-seeds", "", "--test-current", "missing.csv"], "missing.csv"),
                                          (["--scene", "hand_unit_x"], "FOUP"),
-                                         (["--scene", "foup_x"], "--filter")])
+                                         (["--scene", "foup_x"], "--filter"),
+                                         (["--stroke-mm", "16.8"], "trained for 11.2 mm stroke")])
 def test_judge_scenario_refuses_bad_input_before_work(tmp_path, args, match):
     """A bad seed range, a missing CSV, a scene without FOUP, the two-axis shipped filter on the one-axis
-    scene: one line, nothing written."""
+    scene, the shipped filter (thesis' VCA) on a longer stroke: one line, nothing written."""
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "judge_shaped_dobc", *args, "--out", str(out)],
                           capture_output=True, text=True, cwd=tmp_path)
@@ -351,3 +358,28 @@ def test_judging_only_training_references_has_no_summary_and_still_draws():
         "summary": None}
     shaping.print_summary(judgement)
     assert shaping.judgement_figure(judgement) is not None
+
+
+def test_a_filter_is_refused_on_another_actuator_than_it_was_trained_for(tmp_path):
+    """The shipped filter records the thesis' VCA (11.2 mm half-stroke, 33 N at 6.8 N/A, 1 kg); on that scene
+    it fits, on the same scene with a 16.8 mm stroke, a 50 N coil or a 2 kg magnet it is refused in one line."""
+    from sysid.plant import InputError
+    from twin import shaping
+    from twin.optimal_bound import Actuator, resized
+
+    model = load_model("foup_xy")
+    filt = shaping.read_filter(shaping.SHIPPED_FILTER)
+    trained_for = shaping.filter_actuator(shaping.SHIPPED_FILTER)
+    assert trained_for == pytest.approx({"stroke_m": 11.2e-3, "current_limit_a": 33.0 / 6.8, "moving_mass_kg": 1.0})
+    assert resized(model, Actuator()) is model  # the thesis' VCA: the scene as it is
+    shaping.require_fit(filt, model, "xy", "--filter F", trained_for)
+    for other in (Actuator(stroke_m=16.8e-3), Actuator(force_n=50.0), Actuator(moving_mass_kg=2.0)):
+        sized = resized(model, other)
+        assert sized is not model
+        with pytest.raises(InputError, match="trained for 11.2 mm stroke") as err:
+            shaping.require_fit(filt, sized, "xy", "--filter F", trained_for)
+        assert "\n" not in str(err.value)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**json.loads(shaping.SHIPPED_FILTER.read_text()), "actuator": {"stroke_m": -1}}))
+    with pytest.raises(InputError, match="actuator entry"):
+        shaping.filter_actuator(bad)

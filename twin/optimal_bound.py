@@ -356,23 +356,44 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
     return out, bounds
 
 
-def add_actuator_arguments(p) -> None:
-    """``--force-n``, ``--stroke-mm``, ``--moving-mass-kg``, ``--bound-dt-ms`` (defaults: the thesis' VCA)."""
+def resized(model: mujoco.MjModel, actuator: Actuator) -> mujoco.MjModel:
+    """``model`` itself if its control VCAs already have ``actuator``'s stroke, peak force and moving mass
+    (the scene as it is, bit for bit), else :func:`with_actuator`."""
+    from twin.tuning import scene_actuator
+
+    for i in range(model.nu):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
+        if not name.startswith("control_"):
+            continue
+        have = scene_actuator(model, name.split("_")[1])
+        force = have["current_limit_a"] * float(model.actuator_gear[i, 0])
+        if not (np.isclose(have["stroke_m"], actuator.stroke_m, rtol=1e-9, atol=0)
+                and np.isclose(force, actuator.force_n, rtol=1e-9, atol=0)
+                and np.isclose(have["moving_mass_kg"], actuator.moving_mass_kg, rtol=1e-9, atol=0)):
+            return with_actuator(model, actuator)
+    return model
+
+
+def add_actuator_arguments(p, bound: bool = True) -> None:
+    """``--force-n``, ``--stroke-mm``, ``--moving-mass-kg`` and, with ``bound``, ``--bound-dt-ms`` (defaults:
+    the thesis' VCA)."""
     d = Actuator()
     p.add_argument("--force-n", type=float, default=d.force_n, help=f"actuator peak force [N] (default {d.force_n:g})")
     p.add_argument("--stroke-mm", type=float, default=d.stroke_m * 1e3,
                    help=f"actuator half-stroke [mm] (default {d.stroke_m * 1e3:g})")
     p.add_argument("--moving-mass-kg", type=float, default=d.moving_mass_kg,
                    help=f"actuator moving mass [kg] (default {d.moving_mass_kg:g})")
-    p.add_argument("--bound-dt-ms", type=float, default=BOUND_DT_S * 1e3,
-                   help=f"step of the bound's LP [ms] (default {BOUND_DT_S * 1e3:g})")
+    if bound:
+        p.add_argument("--bound-dt-ms", type=float, default=BOUND_DT_S * 1e3,
+                       help=f"step of the bound's LP [ms] (default {BOUND_DT_S * 1e3:g})")
 
 
 def actuator_from_args(args) -> Actuator:
     """The checked :class:`Actuator` of :func:`add_actuator_arguments` (bad values raise ``InputError``)."""
     act = Actuator(force_n=args.force_n, stroke_m=args.stroke_mm * 1e-3, moving_mass_kg=args.moving_mass_kg)
-    if not (np.isfinite(args.bound_dt_ms) and 0.1 <= args.bound_dt_ms <= 20):
-        raise InputError(f"--bound-dt-ms {args.bound_dt_ms!r} must be in [0.1, 20] ms")
+    dt_ms = getattr(args, "bound_dt_ms", None)
+    if dt_ms is not None and not (np.isfinite(dt_ms) and 0.1 <= dt_ms <= 20):
+        raise InputError(f"--bound-dt-ms {dt_ms!r} must be in [0.1, 20] ms")
     return act
 
 

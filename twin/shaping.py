@@ -343,6 +343,25 @@ def filter_training(path: str | Path) -> list[str]:
     return [str(t) for t in training] if isinstance(training, list) else []
 
 
+def filter_actuator(path: str | Path) -> dict | None:
+    """The control VCA a filter file was trained for (:func:`twin.tuning.scene_actuator`'s ``stroke_m``,
+    ``current_limit_a``, ``moving_mass_kg``), or None if the file does not say (bad entries: ``InputError``)."""
+    act = json.loads(Path(path).read_text()).get("actuator")
+    if act is None:
+        return None
+    try:
+        out = {k: float(act[k]) for k in ACTUATOR_KEYS}
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{path}: its actuator entry needs {', '.join(ACTUATOR_KEYS)} as numbers") from None
+    if not all(np.isfinite(v) and v > 0 for v in out.values()):
+        raise InputError(f"{path}: its actuator entry {out} must be positive")
+    return out
+
+
+#: what a filter file records of the actuator it was trained for (the values the shaped DOBC reads off the scene)
+ACTUATOR_KEYS = ("stroke_m", "current_limit_a", "moving_mass_kg")
+
+
 #: the goal of issue 5: FOUP peak reduction in both axes on references the controller was not tuned on
 GOAL_REDUCTION = 0.6
 
@@ -397,12 +416,36 @@ def summarize(entries: list[dict], label: str, goal: float = GOAL_REDUCTION) -> 
             "stroke_peak_m": float(max(max(e[label]["stroke_peak_m"].values()) for e in entries))}
 
 
-def require_fit(shaping: CancellationFilter, model, axes: str, option: str = "--filter") -> None:
-    """Refuse (``InputError``) a filter made for other axes or another time step than ``model``'s."""
+def require_fit(shaping: CancellationFilter, model, axes: str, option: str = "--filter",
+                actuator: dict | None = None) -> None:
+    """Refuse (``InputError``) a filter made for other axes or another time step than ``model``'s, or trained
+    for another ``actuator`` (:func:`filter_actuator`; None: not checked) than the scene's control VCA."""
+    from twin.tuning import scene_actuator
+
     dt = float(model.opt.timestep)
     if shaping.n_axes != len(axes) or abs(shaping.dt_s - dt) > 1e-12:
         raise InputError(f"{option}: a filter for {shaping.n_axes} axes at dt {shaping.dt_s} s, the scene needs "
                          f"{len(axes)} axes ({axes}) at {dt} s")
+    if actuator is not None:
+        have = scene_actuator(model, axes[0])
+        if any(abs(actuator[k] - have[k]) > 1e-9 * have[k] for k in ACTUATOR_KEYS):
+            raise InputError(f"{option}: trained for {_actuator_text(actuator)}, the scene's control VCA has "
+                             f"{_actuator_text(have)} (give the same --stroke-mm / --force-n / --moving-mass-kg)")
+
+
+def controller_actuator(args):
+    """The checked :class:`twin.optimal_bound.Actuator` of a scenario's ``--force-n`` / ``--stroke-mm`` /
+    ``--moving-mass-kg`` (a controller needs some force: ``InputError`` otherwise)."""
+    from twin.optimal_bound import actuator_from_args
+
+    act = actuator_from_args(args)
+    if act.force_n <= 0:
+        raise InputError(f"--force-n {args.force_n!r} must be > 0 for a controller")
+    return act
+
+
+def _actuator_text(a: dict) -> str:
+    return f"{a['stroke_m'] * 1e3:g} mm stroke, {a['current_limit_a']:.3g} A, a {a['moving_mass_kg']:g} kg magnet"
 
 
 def print_judgement(judgement: dict, res: dict) -> None:
