@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     judgement = shaping.judge(model, currents, shaping_filter, axes, trained_on=trained_on,
                               progress=not args.quiet)
     res = experiment.results(runs, "shaped_dobc", extra={**info, "judged": judgement})
-    save_figure(shaping.judgement_figure(judgement), out / "judge_shaped_dobc.png")
+    save_figure(shaping.judgement_figure(judgement, info["actuator"]), out / "judge_shaped_dobc.png")
     write_json(out / "results.json", res)
     shaping.print_summary(judgement)
     print(f"wrote {out}")

@@ -358,6 +358,8 @@ def test_judging_only_training_references_has_no_summary_and_still_draws():
         "summary": None}
     shaping.print_summary(judgement)
     assert shaping.judgement_figure(judgement) is not None
+    fig = shaping.judgement_figure(judgement, {"stroke_m": 16.8e-3, "current_limit_a": 33 / 6.8, "moving_mass_kg": 1.0})
+    assert "16.8 mm stroke" in fig._suptitle.get_text()
 
 
 def test_a_filter_is_refused_on_another_actuator_than_it_was_trained_for(tmp_path):

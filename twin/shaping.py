@@ -461,9 +461,10 @@ def print_judgement(judgement: dict, res: dict) -> None:
     print(f"LP: worst predicted FOUP reduction over the training references {100 * last['lp_predicted_reduction']:.1f} %")
 
 
-def judgement_figure(judgement: dict):
+def judgement_figure(judgement: dict, actuator: dict | None = None):
     """Per untrained reference, FOUP peak reduction of the twin DOBC and the shaped DOBC: worst axis (sorted,
-    with the goal) and X against Y; references with end-stop hits circled."""
+    with the goal) and X against Y; references with end-stop hits circled. ``actuator``
+    (:func:`twin.tuning.scene_actuator`) goes into the title."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -471,6 +472,8 @@ def judgement_figure(judgement: dict):
 
     entries = [e for e in judgement["references"].values() if not e["trained_on"]]
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig.suptitle(f"{len(entries)} references not trained on"
+                 + (f"; control VCA: {_actuator_text(actuator)}" if actuator is not None else ""))
     if not entries:
         ax0.text(0.5, 0.5, "every reference was a training reference", ha="center", transform=ax0.transAxes)
         return fig
@@ -496,7 +499,6 @@ def judgement_figure(judgement: dict):
     ax1.legend(fontsize=8)
     for g in (ax0, ax1):
         g.grid(True, alpha=0.3)
-    fig.suptitle(f"{len(entries)} references not trained on")
     fig.tight_layout()
     return fig
 
