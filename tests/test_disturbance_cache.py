@@ -59,10 +59,12 @@ def test_the_key_changes_with_every_input_the_current_depends_on(reference):
 def test_a_corrupt_cache_file_is_learnt_again_and_replaced(reference, cache):
     first = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
     (path,) = cache.glob("ilc-*.npz")
-    path.write_bytes(b"not a cache file")
-    again = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
-    assert again.tobytes() == first.tobytes()
-    assert dc._read(path, dc.key(ld.prepare_ilc("hand_unit_x", reference)), first.shape) is not None
+    whole = path.read_bytes()
+    for broken in (b"not a cache file", whole[:len(whole) // 2]):  # garbage, and a write cut short
+        path.write_bytes(broken)
+        again = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+        assert again.tobytes() == first.tobytes()
+        assert dc._read(path, dc.key(ld.prepare_ilc("hand_unit_x", reference)), first.shape) is not None
 
 
 def test_off_disables_the_cache_and_an_unwritable_folder_only_costs_the_ilc(reference, tmp_path, monkeypatch):

@@ -18,6 +18,7 @@ import functools
 import hashlib
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -80,7 +81,7 @@ def _read(path: Path, digest: str, shape: tuple[int, int]) -> np.ndarray | None:
             if str(f["key"]) != digest:
                 return None
             cur = np.array(f["current_a"], dtype=np.float64)
-    except (OSError, ValueError, KeyError, EOFError):
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None
     return cur if cur.shape == shape and np.all(np.isfinite(cur)) else None
 
