@@ -1,6 +1,7 @@
 """twin.disturbance_cache: a cached ILC current is the ILC's own current, bit for bit, and only for the same inputs.
 
-A short acceleration reference (1 s, the shortest a reference CSV may be; a 5 Hz burst) on ``hand_unit_x`` keeps each ILC to ~1 s.
+A short acceleration reference (1 s, the shortest a reference CSV may be; a 5 Hz burst) on ``hand_unit_x``
+keeps each ILC to ~1 s.
 """
 import numpy as np
 import pytest

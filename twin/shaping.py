@@ -343,6 +343,10 @@ def filter_training(path: str | Path) -> list[str]:
     return [str(t) for t in training] if isinstance(training, list) else []
 
 
+#: what a filter file records of the actuator it was trained for (the values the shaped DOBC reads off the scene)
+ACTUATOR_KEYS = ("stroke_m", "current_limit_a", "moving_mass_kg")
+
+
 def filter_actuator(path: str | Path) -> dict | None:
     """The control VCA a filter file was trained for (:func:`twin.tuning.scene_actuator`'s ``stroke_m``,
     ``current_limit_a``, ``moving_mass_kg``), or None if the file does not say (bad entries: ``InputError``)."""
@@ -356,10 +360,6 @@ def filter_actuator(path: str | Path) -> dict | None:
     if not all(np.isfinite(v) and v > 0 for v in out.values()):
         raise InputError(f"{path}: its actuator entry {out} must be positive")
     return out
-
-
-#: what a filter file records of the actuator it was trained for (the values the shaped DOBC reads off the scene)
-ACTUATOR_KEYS = ("stroke_m", "current_limit_a", "moving_mass_kg")
 
 
 #: the goal of issue 5: FOUP peak reduction in both axes on references the controller was not tuned on
