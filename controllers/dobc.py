@@ -19,11 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: control VCA (SUPT VCAR0033): 6.8 N/A, 33 N peak
-FORCE_CONSTANT_N_PER_A = 6.8
-PEAK_FORCE_N = 33.0
-#: moving-mass stroke, +-11.2 mm
-STROKE_M = 0.0112
+from controllers.constants import (CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_MOVING_MASS_KG, CONTROL_PEAK_FORCE_N,
+                                   CONTROL_STROKE_M, THESIS_PI_GAINS_UM)
+
 _UM = 1e-6
 
 
@@ -56,7 +54,7 @@ class PIGains:
 
 
 #: section 4.2.1: K_P,HU = 0.006, K_I,HU = 0.025, K_P,MM = 0.0002, K_I,MM = 0 (um -> A)
-THESIS_GAINS = PIGains.from_thesis(0.006, 0.025, 0.0002, 0.0)
+THESIS_GAINS = PIGains.from_thesis(*THESIS_PI_GAINS_UM)
 
 
 class SOSBank:
@@ -105,8 +103,8 @@ class DoublePI:
     """
 
     def __init__(self, dt: float, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
-                 derivative_hz: float = 100.0, hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
-                 current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A):
+                 derivative_hz: float = 100.0, hu_force_per_amp: float = -CONTROL_FORCE_CONSTANT_N_PER_A,
+                 current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A):
         if not dt > 0 or n_axes < 1 or current_limit_a <= 0 or hu_force_per_amp == 0:
             raise ValueError("DoublePI needs dt > 0, n_axes >= 1, a positive current limit, non-zero force sign")
         if not 0 < derivative_hz < 0.5 / dt:
@@ -183,9 +181,10 @@ class DOBC(DoublePI):
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
-                 q_sos: np.ndarray | None = None, hu_force_per_amp: float = -FORCE_CONSTANT_N_PER_A,
-                 current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A, stroke_m: float = STROKE_M,
-                 stroke_guard: float = 0.8, moving_mass_kg: float = 1.0, brake_fraction: float = 0.5,
+                 q_sos: np.ndarray | None = None, hu_force_per_amp: float = -CONTROL_FORCE_CONSTANT_N_PER_A,
+                 current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
+                 stroke_m: float = CONTROL_STROKE_M, stroke_guard: float = 0.8,
+                 moving_mass_kg: float = CONTROL_MOVING_MASS_KG, brake_fraction: float = 0.5,
                  derivative_hz: float = 100.0):
         self.observer = SOSBank(observer_sos)
         self.q = SOSBank(q_sos) if q_sos is not None else None

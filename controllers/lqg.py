@@ -26,13 +26,16 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
-from scipy.linalg import block_diag
+from scipy import signal
+from scipy.linalg import block_diag, expm
 
-from controllers.dobc import FORCE_CONSTANT_N_PER_A, PEAK_FORCE_N, STROKE_M, protect_stroke
+from controllers.constants import (CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_MOVING_MASS_KG, CONTROL_PEAK_FORCE_N,
+                                   CONTROL_STROKE_M, ENCODER_RESOLUTION_M)
+from controllers.dobc import protect_stroke
 from controllers.lumped_model import LumpedParameters, lumped_ss
 
 #: the 1.25 um encoder's rounding as white noise [m RMS]
-ENCODER_NOISE_M = 1.25e-6 / np.sqrt(12.0)
+ENCODER_NOISE_M = ENCODER_RESOLUTION_M / np.sqrt(12.0)
 
 #: output rows of a :class:`DiscretePlant`, each one per axis, in this order
 OUTPUTS = ("x_hu", "stroke", "a_hu", "a_foup", "v_mm")
@@ -118,7 +121,7 @@ class DiscretePlant:
 
 
 def lumped_plant(params: list[LumpedParameters], dt: float,
-                 force_per_amp: float = FORCE_CONSTANT_N_PER_A) -> DiscretePlant:
+                 force_per_amp: float = CONTROL_FORCE_CONSTANT_N_PER_A) -> DiscretePlant:
     """The lumped Figure 3-1 model of each axis (uncoupled) sampled by ZOH; ``d`` = force on the hand unit [N]."""
     As, Bus, Bds, Cs, Dus, Dds = [], [], [], [], [], []
     for p in params:
@@ -149,8 +152,6 @@ def lumped_plant(params: list[LumpedParameters], dt: float,
 def accel_filter(f_hz: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """The accelerometer's low-pass as discrete state space ``(Af, bf, cf, df)`` (Butterworth, order 2, by
     Tustin; unit DC gain): ``y = cf xf + df a``, ``xf' = Af xf + bf a``."""
-    from scipy import signal
-
     if not 0 < f_hz < 0.5 / dt:
         raise ValueError(f"accelerometer filter corner {f_hz} Hz must be in (0, Nyquist)")
     z, p, k = signal.butter(2, 2 * np.pi * f_hz, analog=True, output="zpk")
@@ -163,8 +164,6 @@ def disturbance_model(weights: LQGWeights, dt: float | None = None) -> tuple[np.
     """One axis' disturbance process ``(a, b, c)``: ``z' = a z + b w``, ``d = c z``, continuous if ``dt`` is
     None, else ``a`` as its transition over ``dt`` (``b`` stays the drive direction; the design scales the
     white drive ``w`` by its intensity x dt per sample)."""
-    from scipy.linalg import expm
-
     w = 2 * np.pi * weights.disturbance_hz
     if weights.disturbance_zeta == 0:
         a, b, c = np.array([[-w]]), np.array([1.0]), np.array([1.0])
@@ -253,9 +252,10 @@ class LQGController:
 
     reads_acceleration = True
 
-    def __init__(self, design: LQGDesign, *, stroke_m: float = STROKE_M, stroke_guard: float = 0.8,
-                 current_limit_a: float = PEAK_FORCE_N / FORCE_CONSTANT_N_PER_A, moving_mass_kg: float = 1.0,
-                 brake_fraction: float = 0.5, force_per_amp: float = FORCE_CONSTANT_N_PER_A):
+    def __init__(self, design: LQGDesign, *, stroke_m: float = CONTROL_STROKE_M, stroke_guard: float = 0.8,
+                 current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
+                 moving_mass_kg: float = CONTROL_MOVING_MASS_KG,
+                 brake_fraction: float = 0.5, force_per_amp: float = CONTROL_FORCE_CONSTANT_N_PER_A):
         if not (stroke_m > 0 and 0 < stroke_guard < 1 and current_limit_a > 0 and moving_mass_kg > 0
                 and 0 < brake_fraction <= 1):
             raise ValueError("LQGController needs stroke > 0, guard in (0, 1), limit > 0, mass > 0, brake in (0, 1]")

@@ -17,6 +17,7 @@ stroke protection are the DOBC's (:class:`controllers.dobc.DOBC`).
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -178,8 +179,6 @@ class ShapedDOBC(DOBC):
     def axis(self, i: int) -> "ShapedDOBC":
         """A one-axis copy carrying axis ``i``'s filter (for :func:`controllers.dobc.state_space`, which reads
         off axis 0)."""
-        import copy
-
         c = copy.deepcopy(self)
         c.n_axes = 1
         c._theta0, c._theta = self._theta0[i:i + 1].copy(), self._theta[i:i + 1].copy()

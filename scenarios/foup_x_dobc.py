@@ -3,17 +3,20 @@ from __future__ import annotations
 
 import sys
 
-from twin.experiment import dobc_scenario
-
-#: the thesis' open-loop -> closed-loop peaks (section 4.3)
-THESIS = {"hand_unit_x": "773.75 -> 352.5 um", "foup_acc_x": "2.55 -> 2.15 m/s^2"}
+from twin import harness
+from twin.cli import guarded
+from twin.studies import foup_x_dobc as study
 
 
 def main(argv: list[str] | None = None) -> int:
-    return dobc_scenario(argv, doc=__doc__, scene="foup_x", name="foup_x_dobc", thesis=THESIS, x_only=False)
+    args = harness.scenario_parser(__doc__).parse_args(argv)
+    model, dist, out = harness.start(args, study.SCENE, "foup_x_dobc", study.controllers_for_gains)
+    result = study.study(model, dist, out, gains=args.pi_gains)
+    study.save(result, out)
+    study.print_summary(result)
+    print(f"wrote {out}")
+    return 0
 
 
 if __name__ == "__main__":
-    from twin.cli import guarded
-
     sys.exit(guarded(main))

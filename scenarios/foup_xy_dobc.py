@@ -3,17 +3,20 @@ from __future__ import annotations
 
 import sys
 
-from twin.experiment import dobc_scenario
-
-#: the thesis' open-loop -> closed-loop peaks (section 4.3)
-THESIS = {"hand_unit_x": "816.25 -> 506.25 um (-38 %)", "foup_acc_x": "6.11 -> 3.53 m/s^2 (-42 %)", "hand_unit_y": "736.25 -> 538.75 um (-27 %)", "foup_acc_y": "3.85 -> 2.59 m/s^2 (-33 %)"}
+from twin import harness
+from twin.cli import guarded
+from twin.studies import foup_xy_dobc as study
 
 
 def main(argv: list[str] | None = None) -> int:
-    return dobc_scenario(argv, doc=__doc__, scene="foup_xy", name="foup_xy_dobc", thesis=THESIS, x_only=False)
+    args = harness.scenario_parser(__doc__).parse_args(argv)
+    model, dist, out = harness.start(args, study.SCENE, "foup_xy_dobc", study.controllers_for_gains)
+    result = study.study(model, dist, out, gains=args.pi_gains)
+    study.save(result, out)
+    study.print_summary(result)
+    print(f"wrote {out}")
+    return 0
 
 
 if __name__ == "__main__":
-    from twin.cli import guarded
-
     sys.exit(guarded(main))

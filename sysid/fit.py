@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import control
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import find_peaks
@@ -79,8 +80,6 @@ class FitResult:
         return np.polyval(self.num, s) / np.polyval(self.den, s)
 
     def tf(self):
-        import control
-
         return control.tf(self.num, self.den)
 
 

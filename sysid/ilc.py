@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
+from scipy import signal
 
 from sysid.plant import InputError, Plant, index_of
 
@@ -250,8 +251,6 @@ def displacement_ilc(plant: Plant, reference_m: np.ndarray, *, inputs: Sequence[
                 break
             ff = applied  # eq D.2: ff[k+1] = i[k] = ff[k] + C e[k]
             if lowpass_hz:
-                from scipy import signal
-
                 sos = signal.butter(4, lowpass_hz, fs=1.0 / plant.dt, output="sos")
                 ff = signal.sosfiltfilt(sos, ff, axis=0)
     finally:

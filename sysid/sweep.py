@@ -21,12 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from controllers.constants import SWEEP_AMPLITUDE_M
 from sysid.lockin import lockin
 from sysid.plant import InputError, Plant, index_of
-
-#: the thesis' grids (sections 3.2.1, 3.2.2) [Hz]
-THESIS_GRID_HU = (0.2, 25.0, 0.1)
-THESIS_GRID_FOUP = (0.2, 15.0, 0.1)
 
 
 def frequency_grid(fmin_hz: float, fmax_hz: float, df_hz: float) -> np.ndarray:
@@ -105,7 +102,7 @@ def _blocks(cost: np.ndarray, n: int) -> list[np.ndarray]:
 
 
 def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", output: str = "hand_unit_pos_x",
-          target_amplitude: float = 200e-6, pilot_current_a: float = 0.1, periods: int = 10,
+          target_amplitude: float = SWEEP_AMPLITUDE_M, pilot_current_a: float = 0.1, periods: int = 10,
           settle_tol: float = 3e-3, min_settle_periods: int = 2, max_settle_s: float = 10.0,
           pilot_periods: float = 2.0, parallel: int | None = None, progress: bool = True) -> SweepResult:
     """Measure the frequency response ``output / input`` of ``plant`` on the grid ``f_hz``.

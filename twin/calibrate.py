@@ -10,12 +10,11 @@ spring and damper, the hoist cables' axial stiffness and damping and the FOUP cl
 The Y axis has no thesis TF: it mirrors X (same VCA, frame and clamp values), as the thesis designs
 the Y controller "by the same procedure".
 
-Run ``python -m twin.calibrate SCENE [SCENE ...]`` to rewrite the scenes' ``<default>`` values and the
-``home`` keyframe in place (atomically).
+Run ``oht-twin calibrate SCENE [SCENE ...]`` (or ``python -m twin.calibrate``) to rewrite the scenes'
+``<default>`` values and the ``home`` keyframe in place (atomically).
 """
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import tempfile
@@ -27,12 +26,15 @@ import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
+from controllers.lumped_model import LumpedParameters, transfer_function_311
+from controllers.constants import FRICTION_LAG_DEG, SWEEP_AMPLITUDE_M
 from controllers.thesis_models import SCENE_TF, THESIS_TFS
 from sysid.features import magnitude_db
 from twin import parameters as P
 from twin.equilibrium import settle
 from twin.linearize import linearize
-from twin.scenes import SCENES, load_model, resolve_scene, scene_name
+from twin.names import CABLES, has
+from twin.scenes import has_foup, load_model, resolve_scene, scene_name
 
 #: grid the fit runs on [Hz]
 FIT_DF_HZ = 0.05
@@ -65,16 +67,10 @@ def knobs_for(model: mujoco.MjModel) -> list[Knob]:
         Knob("gripper_stiffness_Npm", "hoist_gripper", "tendon", "stiffness", 10.0, 1e6),
         Knob("gripper_damping_Nspm", "hoist_gripper", "tendon", "damping", 0.01, 1e4),
     ]
-    if P.has(model, mujoco.mjtObj.mjOBJ_BODY, "foup"):
+    if has_foup(model):
         knobs += [Knob("clamp_stiffness_Npm", "clamp_x", "joint", "stiffness", 10.0, 1e6),
                   Knob("clamp_damping_Nspm", "clamp_x", "joint", "damping", 0.01, 1e4)]
     return knobs
-
-
-#: extra phase lag the thesis measured against its fitted model (Figures 3-3, 3-5, 3-7) [deg]
-THESIS_LAG_DEG = {"3.8": 15.0, "3.12": 8.0, "3.13": 8.0}
-#: hand-unit amplitude of the thesis' sweeps (section 3.2.1) [m]
-SWEEP_AMPLITUDE_M = 200e-6
 
 
 def bearing_friction_n(compliance_m_per_n: float, lag_deg: float, amplitude_m: float = SWEEP_AMPLITUDE_M) -> float:
@@ -94,7 +90,7 @@ MIRRORS = {"frame_x": "frame_y", "actuation_vca_x": "actuation_vca_y", "clamp_x"
 def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
     """Write knob values (by knob name) into a compiled model, as the XML would compile them."""
     def joint(name, stiffness=None, damping=None):
-        if not P.has(model, mujoco.mjtObj.mjOBJ_JOINT, name):
+        if not has(model, mujoco.mjtObj.mjOBJ_JOINT, name):
             return
         j = model.joint(name).id
         if stiffness is not None:
@@ -112,8 +108,8 @@ def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
         t = model.tendon(f"hoist_gripper_{ax}").id
         model.tendon_stiffness[t] = values["gripper_stiffness_Npm"]
         model.tendon_damping[t] = values["gripper_damping_Nspm"]
-    rest = P.cable_rest_length(model, float(model.tendon_stiffness[model.tendon(P.CABLES[0]).id]))
-    for c in P.CABLES:
+    rest = P.cable_rest_length(model, float(model.tendon_stiffness[model.tendon(CABLES[0]).id]))
+    for c in CABLES:
         model.tendon_lengthspring[model.tendon(c).id] = rest
     mujoco.mj_setConst(model, mujoco.MjData(model))
 
@@ -133,8 +129,6 @@ def _residual(h: np.ndarray, ref: np.ndarray) -> np.ndarray:
 
 def initial_values(model: mujoco.MjModel, eq: str, f_hz: np.ndarray) -> dict[str, float]:
     """Fit the lumped model (eq 3.2 / corrected 3.11) to the thesis TF, then map it to MJCF values."""
-    from controllers.lumped_model import LumpedParameters, transfer_function_311
-
     base = P.lumped_parameters(model, "x")
     ref = THESIS_TFS[eq].response(f_hz)
     foup = base.M3 > 0
@@ -188,7 +182,7 @@ def calibrate(scene: str, *, verbose: bool = True) -> tuple[dict[str, float], np
     home = settle(model)
     gear = float(model.actuator("disturbance_x").gear[0])
     static = abs(twin_response(model, np.array([lo]), home)[0]) / gear
-    vals["bearing_friction_N"] = bearing_friction_n(static, THESIS_LAG_DEG[eq])
+    vals["bearing_friction_N"] = bearing_friction_n(static, FRICTION_LAG_DEG[eq])
     if verbose:
         rms = np.sqrt(np.mean(sol.fun[: len(f_hz)] ** 2))
         print(f"{scene}: eq {eq}, RMS {rms:.3f} dB (at qpos0) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
@@ -240,17 +234,7 @@ def write_scene(scene: str, vals: dict[str, float], home: np.ndarray) -> Path:
     return path
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m twin.calibrate", description=__doc__.splitlines()[0])
-    parser.add_argument("scenes", nargs="*", default=list(SCENES), help="scene short names (default: all)")
-    parser.add_argument("--dry-run", action="store_true", help="fit and print, do not write the scene files")
-    args = parser.parse_args(argv)
-    for scene in args.scenes:
-        vals, home = calibrate(scene)
-        if not args.dry_run:
-            print(f"  wrote {write_scene(scene, vals, home)}")
-    return 0
+if __name__ == "__main__":  # python -m twin.calibrate: the same as oht-twin calibrate
+    from twin.cli import main
 
-
-if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(["calibrate", *sys.argv[1:]]))

@@ -3,8 +3,25 @@ from __future__ import annotations
 
 import argparse
 import ast
+import importlib.util
+import json
+import shutil
+import subprocess
 import sys
 from pathlib import Path
+
+from controllers.constants import LOOP_DT_S, OBSERVER_Q_FOUP_RAD_S, OBSERVER_Q_HAND_UNIT_RAD_S
+from controllers.lumped_model import transfer_function_311
+from controllers.observer import METHODS, discretize, observer_tf
+from controllers.thesis_models import THESIS_TFS
+from sysid.csvio import current_csv_text, reference_csv_text
+from sysid.reference import oht_reference
+from twin import calibrate, compare, identify
+from twin import learn_disturbance as ld
+from twin.errors import DivergenceError, InputError, OutputError, SceneError
+from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json
+from twin.parameters import lumped_parameters
+from twin.scenes import SCENES, has_foup, home_qpos, load_model, scene_name
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -29,10 +46,6 @@ def cmd_list(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from twin import compare
-    from twin.io import run_dir, save_figure, write_json
-    from twin.scenes import load_model, scene_name
-
     load_model(args.scene)  # bad scene: refused before any folder is made
     name = scene_name(args.scene)
     out = run_dir(args.out, f"compare-{name}")
@@ -54,10 +67,6 @@ def cmd_compare(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from twin import identify
-    from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json
-    from twin.scenes import scene_name
-
     setup = identify.prepare_sweep(args.scene, axis=args.axis, grid=(args.fmin, args.fmax, args.df),
                                    friction=args.friction,
                                    timestep=args.timestep, target_amplitude_m=args.amplitude_um * 1e-6)
@@ -80,11 +89,6 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_ilc(args) -> int:
-    from sysid.csvio import current_csv_text
-    from twin import learn_disturbance as ld
-    from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json
-    from twin.scenes import scene_name
-
     setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"ilc-{name}")
@@ -106,10 +110,6 @@ def cmd_ilc(args) -> int:
 
 
 def cmd_reference(args) -> int:
-    from sysid.csvio import reference_csv_text
-    from sysid.reference import oht_reference
-    from twin.io import run_dir, write_atomic
-
     t, acc = oht_reference(args.seed, duration_s=args.duration, fs_hz=args.fs, axes=args.axes,
                            hand_unit_peak_m=args.hand_unit_peak_um * 1e-6)
     out = run_dir(args.out, f"reference-{args.seed}")
@@ -120,12 +120,6 @@ def cmd_reference(args) -> int:
 
 
 def cmd_observer(args) -> int:
-    import json
-
-    from controllers.observer import METHODS, discretize, observer_tf
-    from controllers.thesis_models import THESIS_TFS
-    from sysid.plant import InputError
-
     if args.method not in METHODS:
         raise InputError(f"--method {args.method!r} must be one of {', '.join(METHODS)}")
     if args.dt is not None and not (args.dt > 0 and args.dt < 1e-2):
@@ -133,15 +127,10 @@ def cmd_observer(args) -> int:
     if args.eq is not None:
         if args.eq not in ("4.1", "4.7"):
             raise InputError(f"--eq {args.eq!r}: the thesis' observers are eq 4.1 and eq 4.7")
-        tf, dt, source = THESIS_TFS[args.eq].tf, args.dt or 1e-4, f"eq {args.eq} (free gain = 1)"
+        tf, dt, source = THESIS_TFS[args.eq].tf, args.dt or LOOP_DT_S, f"eq {args.eq} (free gain = 1)"
     else:
-        from controllers.lumped_model import transfer_function_311
-        from twin.identify import has_foup
-        from twin.parameters import lumped_parameters
-        from twin.scenes import home_qpos, load_model, scene_name
-
         model = load_model(args.scene)
-        q = args.q or (80.0 if has_foup(model) else 150.0)
+        q = args.q or (OBSERVER_Q_FOUP_RAD_S if has_foup(model) else OBSERVER_Q_HAND_UNIT_RAD_S)
         nominal = transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
         tf, dt = observer_tf(nominal, q), args.dt or float(model.opt.timestep)
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
@@ -151,11 +140,6 @@ def cmd_observer(args) -> int:
 
 
 def cmd_view(args) -> int:
-    import shutil
-    import subprocess
-
-    from sysid.plant import InputError
-
     path = Path(args.path)
     if path.suffix != ".rrd" or not path.is_file():
         raise InputError(f"{path}: not an .rrd recording file")
@@ -168,11 +152,18 @@ def cmd_view(args) -> int:
     return subprocess.call(cmd)
 
 
+def cmd_calibrate(args) -> int:
+    scenes = args.scenes or list(SCENES)
+    for scene in scenes:
+        load_model(scene)  # an unknown scene is refused before any fit
+    for scene in scenes:
+        vals, home = calibrate.calibrate(scene)
+        if not args.dry_run:
+            print(f"  wrote {calibrate.write_scene(scene, vals, home)}")
+    return 0
+
+
 def cmd_run(args, rest: list[str]) -> int:
-    import importlib.util
-
-    from sysid.plant import InputError
-
     items = scenarios()
     if args.scenario not in items:
         raise InputError(f"unknown scenario {args.scenario!r}; see oht-twin list ({', '.join(items)})")
@@ -227,9 +218,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--eq", help="thesis observer: 4.1 or 4.7")
     g.add_argument("--scene", help="build from the scene's lumped model (X1/F)")
     s.add_argument("--method", required=True, help="tustin, zoh or matched")
-    s.add_argument("--dt", type=float, help="sample period [s] (default 1e-4, the FPGA loop)")
-    s.add_argument("--q", type=float, help="observer low-pass corner [rad/s] (default 150, 80 with a FOUP)")
+    s.add_argument("--dt", type=float, help=f"sample period [s] (default {LOOP_DT_S:g}, the FPGA loop)")
+    s.add_argument("--q", type=float, help=f"observer low-pass corner [rad/s] (default {OBSERVER_Q_HAND_UNIT_RAD_S:g}, "
+                                           f"{OBSERVER_Q_FOUP_RAD_S:g} with a FOUP)")
     s.set_defaults(func=cmd_observer)
+    s = sub.add_parser("calibrate", help="refit scenes' physical parameters to their thesis TFs and rewrite them")
+    s.add_argument("scenes", nargs="*", help="scene short names (default: all)")
+    s.add_argument("--dry-run", action="store_true", help="fit and print, do not write the scene files")
+    s.set_defaults(func=cmd_calibrate)
     s = sub.add_parser("view", help="open a recording.rrd in the rerun viewer")
     s.add_argument("path", help="PATH.rrd")
     s.add_argument("--web", action="store_true", help="web viewer instead of the native one")
@@ -249,11 +245,6 @@ def guarded(fn, *args) -> int:
     ``results.json`` keeps the runs finished before it, marked partial. An interrupt (Ctrl-C) exits 130
     with one line. Scenario scripts run through this too (``python scenarios/NAME.py``).
     """
-    from sysid.plant import InputError
-    from twin.io import OutputError
-    from twin.plant import DivergenceError
-    from twin.scenes import SceneError
-
     try:
         return fn(*args)
     except (SceneError, OutputError, InputError, DivergenceError) as exc:

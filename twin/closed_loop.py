@@ -1,7 +1,8 @@
 """Closed-loop runs of a scene: disturbance current in, controller on the control VCAs, signals logged.
 
-One MjData stepped by ``mj_step``; names resolved to indices once; the encoders are quantized (1.25 um)
-and every reading reaches the controller one 10 kHz sample late, as on the FPGA; logs are preallocated.
+One MjData stepped by ``mj_step``; names resolved to indices once; the readings are measured by
+:class:`twin.sensors.MeasurementModel` (encoders quantized to 1.25 um, every reading one 10 kHz sample late,
+as on the FPGA); logs are preallocated.
 A run that diverges (non-finite reading, MuJoCo warning, hand unit beyond ``runaway_m``) stops with the
 time and the signal. Open loop is the same run with the controller absent (zero control current).
 """
@@ -13,9 +14,14 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from twin.plant import DivergenceError
-from twin.scenes import has_foup, home_qpos, load_model
-from twin.sensors import ACCELEROMETER_NOISE_MPS2, ENCODER_RESOLUTION_M, PositionSensor
+from controllers.dobc import DOBC, DoublePI
+from controllers.shaped_dobc import ShapedDOBC
+from twin.errors import DivergenceError
+from twin.kernels import after, before, prepare_loop
+from twin.names import Indices, hand_unit_pos
+from twin.scenes import home_qpos, load_model
+from twin.sensors import MeasurementModel, PositionSensor, quantize_array
+from twin.sensors import quantize as quantize_reading
 
 #: a hand unit this far from rest means the loop ran away [m]
 RUNAWAY_M = 0.02
@@ -37,23 +43,10 @@ class Run:
     extra: dict = field(default_factory=dict)
 
 
-class _Indices:
-    def __init__(self, model: mujoco.MjModel, axes: str):
-        adr = lambda name: int(model.sensor_adr[model.sensor(name).id])  # noqa: E731
-        self.hu = np.array([adr(f"hand_unit_pos_{a}") for a in axes])
-        self.mm = np.array([adr(f"moving_mass_pos_{a}") for a in axes])
-        self.hu_acc = np.array([adr("hand_unit_acc") + "xyz".index(a) for a in axes])
-        self.foup = (np.array([adr("foup_acc") + "xyz".index(a) for a in axes])
-                     if has_foup(model) else None)
-        self.ctrl = np.array([model.actuator(f"control_{a}").id for a in axes])
-        self.dist = np.array([model.actuator(f"disturbance_{a}").id for a in axes])
-        self.mm_range = np.array([model.jnt_range[model.joint(f"moving_mass_{a}").id] for a in axes])
-        self.axes = axes
-
-
 def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", friction: bool = True,
         quantize: bool = True, runaway_m: float = RUNAWAY_M, pose_every: int | None = None,
-        compiled: bool = True, sensor: PositionSensor | None = None, accel_seed: int = 0) -> Run:
+        compiled: bool = True, sensor: PositionSensor | None = None, accel_seed: int = 0,
+        measurement: MeasurementModel | None = None) -> Run:
     """Drive ``scene`` with ``disturbance_a`` (n, len(axes)) [A] on the actuation VCAs, from ``home``.
 
     Parameters
@@ -61,12 +54,15 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     controller : object with ``reset(batch)`` and ``step(x_hu, x_mm) -> current``, optional
         None runs open loop (control current zero, magnets resting on their bearings). A controller with
         ``reads_acceleration = True`` is called ``step(x_hu, x_mm, a_hu)``: also the hand-unit accelerometer
-        along each axis [m/s^2] (from rest), with white noise of ``twin.sensors.ACCELEROMETER_NOISE_MPS2``
-        RMS per sample (seeded by ``accel_seed``), one sample late like the encoders.
+        along each axis [m/s^2] (from rest), with the measurement's accelerometer noise (seeded by
+        ``accel_seed``), as late as the encoders.
     friction : bool
         Actuation-VCA bearing friction on (the testbed as it is).
     quantize : bool
         Encoder quantization on the controller's measurements (with ``sensor``: on the stroke only).
+    measurement : twin.sensors.MeasurementModel, optional
+        What the controller reads: the encoders' count, the accelerometer's noise and the loop delay (default:
+        the testbed's, :class:`~twin.sensors.MeasurementModel` of the scene).
     sensor : twin.sensors.PositionSensor, optional
         The hand-unit position measurement (quantization, noise, front-end filter; seeded). None: the
         testbed's 1.25 um encoder (as ``quantize`` says), exactly as without the argument. The reading the
@@ -77,7 +73,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     compiled : bool
         Run :class:`controllers.dobc.DOBC` / ``DoublePI`` / :class:`controllers.shaped_dobc.ShapedDOBC` (or
         open loop) through the compiled kernels of
-        :mod:`controllers.fast` (same law, ~10x cheaper per sample); any other controller, or False, runs
+        :mod:`twin.kernels` (same law, ~10x cheaper per sample); any other controller, or False, runs
         its own ``step`` from Python.
     """
     model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
@@ -86,7 +82,8 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         raise ValueError(f"disturbance has {dist.shape[1]} columns for axes {axes!r}")
     if not np.all(np.isfinite(dist)):
         raise ValueError("disturbance current has non-finite samples")
-    idx = _Indices(model, axes)
+    idx = Indices(model, axes)
+    meas = MeasurementModel(model) if measurement is None else measurement
     data = mujoco.MjData(model)
     data.qpos[:] = home_qpos(model)
     mujoco.mj_forward(model, data)
@@ -98,22 +95,17 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         logs["foup_acc"] = np.zeros((n, k_ax))
     dt = float(model.opt.timestep)
     poses = _Poses(model, n, pose_every) if pose_every else None
-    quantum = ENCODER_RESOLUTION_M if quantize else 0.0
+    quantum = meas.resolution if quantize else 0.0
     if sensor is not None and not isinstance(sensor, PositionSensor):
         raise ValueError(f"sensor must be a twin.sensors.PositionSensor, got {type(sensor).__name__}")
     hu_sensor = None if sensor is None else (sensor.quantum_m, sensor.sos(dt), sensor.noise(n, k_ax, dt)
                                              if sensor.noise_density_m_rthz > 0 else None)
     if controller is not None:
         controller.reset(1)
-    from controllers.dobc import DOBC, DoublePI
-    from controllers.shaped_dobc import ShapedDOBC
-
     if compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
-        from controllers.fast import after, before, prepare_loop
-
         loop = prepare_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist,
                             foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0, quantum_m=quantum,
-                            runaway_m=runaway_m, **({} if hu_sensor is None else dict(
+                            runaway_m=runaway_m, delay_samples=meas.delay, **({} if hu_sensor is None else dict(
                                 hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1], hu_noise=hu_sensor[2])))
         st, log, par = loop
         logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4]}
@@ -139,10 +131,10 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         t_loop = time.perf_counter()
         accel = None
         if getattr(controller, "reads_acceleration", False):
-            noise = ACCELEROMETER_NOISE_MPS2 * np.random.default_rng(accel_seed).standard_normal((n, k_ax))
+            noise = meas.accel_noise(np.random.default_rng(accel_seed), (n, k_ax))
             accel = (idx.hu_acc, data.sensordata[idx.hu_acc].copy(), noise)
         _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
-                     hu_sensor, accel)
+                     hu_sensor, accel, meas.delay)
     loop_s = time.perf_counter() - t_loop
     if data.warning.number.any():
         _diverged(n - 1, dt, axes, logs["hand_unit"][-1], runaway_m)
@@ -161,7 +153,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
 
 def _diverged(k: int, dt: float, axes: str, x: np.ndarray, runaway_m: float):
     bad = ~np.isfinite(x) | (np.abs(x) >= runaway_m)
-    name = f"hand_unit_pos_{axes[int(np.argmax(bad))]}" if bad.any() else "MuJoCo warning"
+    name = hand_unit_pos(axes[int(np.argmax(bad))]) if bad.any() else "MuJoCo warning"
     raise DivergenceError(f"closed loop diverged at t = {k * dt:.4f} s: {name} = {np.round(x, 6).tolist()} m")
 
 
@@ -187,23 +179,28 @@ class _Poses:
 
 
 def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
-                 hu_sensor=None, accel=None):
+                 hu_sensor=None, accel=None, delay=1):
     """The same loop with ``controller.step`` called from Python (any controller with the interface);
-    ``hu_sensor`` = (quantum, sos, noise) of a hand-unit sensor, as in :func:`controllers.fast.compile_loop`;
+    ``hu_sensor`` = (quantum, sos, noise) of a hand-unit sensor, as in :func:`twin.kernels.prepare_loop`;
     ``accel`` = (sensor rows, reading at rest, noise (n, axes)) of the hand-unit accelerometer for a
-    controller that reads it."""
+    controller that reads it; ``delay`` [samples] the age of the readings the controller acts on (a ring:
+    sample k acts on slot k % delay, written after the step of sample k - delay)."""
     n, k_ax = dist.shape
+    if delay < 1:
+        raise ValueError(f"loop delay {delay!r} must be >= 1 sample (a reading is taken after the step it starts)")
     if hu_sensor is not None:
         hu_q, hsos, hnoise = hu_sensor
         zf = np.zeros((k_ax, len(hsos), 2))  # the sensor filter's state per axis
     measured = logs["measured"]
-    meas_hu = np.zeros((1, k_ax))
-    meas_mm = np.zeros((1, k_ax))
+    ring_hu = np.zeros((delay, 1, k_ax))
+    ring_mm = np.zeros((delay, 1, k_ax))
+    ring_acc = np.zeros((delay, 1, k_ax))
     sd = data.sensordata
     dt = float(model.opt.timestep)
     hu, mm, cur, foup = logs["hand_unit"], logs["moving_mass"], logs["current"], logs.get("foup_acc")
-    meas_acc = np.zeros((1, k_ax))
     for k in range(n):
+        slot = k % delay
+        meas_hu, meas_mm, meas_acc = ring_hu[slot], ring_mm[slot], ring_acc[slot]
         if controller is not None:
             c = (controller.step(meas_hu, meas_mm) if accel is None else controller.step(meas_hu, meas_mm, meas_acc))[0]
             cur[k] = c
@@ -219,7 +216,7 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
             foup[k] = sd[idx.foup] - foup0
         if poses is not None and k % pose_every == 0:
             poses.take(k // pose_every, data)
-        # what the controller reads next sample: quantized, one sample late
+        # what the controller reads ``delay`` samples later: quantized
         if hu_sensor is not None:
             for a in range(k_ax):
                 y = x[a]
@@ -230,13 +227,10 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
                     y = v
                 if hnoise is not None:
                     y += hnoise[k, a]
-                meas_hu[0, a] = np.round(y / hu_q) * hu_q if hu_q > 0 else y
-            meas_mm[0] = np.round(mm[k] / quantum) * quantum if quantum else mm[k]
-        elif quantum:
-            meas_hu[0] = np.round(x / quantum) * quantum
-            meas_mm[0] = np.round(mm[k] / quantum) * quantum
+                meas_hu[0, a] = quantize_reading(y, hu_q)
         else:
-            meas_hu[0], meas_mm[0] = x, mm[k]
+            quantize_array(x, quantum, out=meas_hu[0])
+        quantize_array(mm[k], quantum, out=meas_mm[0])
         measured[k] = meas_hu[0]
         if not (np.all(np.isfinite(x)) and np.all(np.abs(x) < runaway_m)) or data.warning.number.any():
             _diverged(k, dt, "".join(idx.axes), x, runaway_m)

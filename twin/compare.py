@@ -24,6 +24,7 @@ from sysid.validation import excitation_profile, nrmse
 from twin.linearize import linearize
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model, scene_name
+from twin.io import pyplot
 
 DF_HZ = 0.01
 
@@ -132,10 +133,7 @@ def time_domain_summary(td: dict) -> dict:
 
 
 def bode_figure(fc: FrequencyComparison, title: str):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
     for h, label, style in ((fc.thesis, f"thesis eq {fc.eq} (gain-normalized)", "k-"),
@@ -159,10 +157,7 @@ def finish_bode(fig, ax_m, ax_p, title: str) -> None:
 
 
 def time_figure(td: dict, title: str):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     cases = td["cases"]
     fig, axes = plt.subplots(len(cases), 1, sharex=True, figsize=(9, 2.4 * len(cases)))

@@ -21,7 +21,11 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
+import scipy
+
+from twin import learn_disturbance
 
 #: bump when the stored layout changes
 FORMAT = "oht-twin ILC current v1"
@@ -50,8 +54,6 @@ def _code_digest() -> str:
 
 
 def _model_bytes(model) -> bytes:
-    import mujoco
-
     buf = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
     mujoco.mj_saveModel(model, None, buf)
     return buf.tobytes()
@@ -59,9 +61,6 @@ def _model_bytes(model) -> bytes:
 
 def key(setup) -> str:
     """The cache key (hex SHA-256) of a :class:`twin.learn_disturbance.ILCSetup`."""
-    import mujoco
-    import scipy
-
     h = hashlib.sha256()
     for part in (FORMAT, setup.axes, setup.method, str(setup.iterations), mujoco.__version__, np.__version__,
                  scipy.__version__, _code_digest()):
@@ -103,8 +102,6 @@ def _write(path: Path, digest: str, current_a: np.ndarray) -> None:
 
 def learnt_current(setup, *, progress: bool = False) -> np.ndarray:
     """The ILC's current (n, axes) [A] for ``setup``: read from the cache, or learnt and then stored."""
-    from twin import learn_disturbance as ld
-
     folder = cache_dir()
     shape = (len(setup.t), len(setup.axes))
     if folder is not None:
@@ -113,7 +110,7 @@ def learnt_current(setup, *, progress: bool = False) -> np.ndarray:
         cur = _read(path, digest, shape)
         if cur is not None:
             return cur
-    cur = np.asarray(ld.run_ilc(setup, progress=progress)["result"].current_a, dtype=np.float64)
+    cur = np.asarray(learn_disturbance.run_ilc(setup, progress=progress)["result"].current_a, dtype=np.float64)
     if folder is not None and cur.shape == shape and np.all(np.isfinite(cur)):
         _write(path, digest, cur)
     return cur

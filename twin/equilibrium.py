@@ -1,9 +1,14 @@
 """Static equilibrium (the ``home`` rest state) of a scene under gravity with zero input."""
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 from scipy.optimize import least_squares
+
+from twin.names import HOME
+from twin.scenes import home_qpos
 
 
 def settle(model: mujoco.MjModel, qpos0: np.ndarray | None = None, *, tol: float = 1e-10) -> np.ndarray:
@@ -41,3 +46,16 @@ def settle(model: mujoco.MjModel, qpos0: np.ndarray | None = None, *, tol: float
     if np.max(np.abs(residual(sol.x))) > max(tol, 1e-6):
         raise RuntimeError(f"no static equilibrium found: residual {np.max(np.abs(sol.fun)):.3g} m/s^2")
     return qpos.copy()
+
+
+def resettle_home(model: mujoco.MjModel) -> None:
+    """Move ``model``'s ``home`` keyframe to its static rest, in place, after its parameters changed.
+
+    Settled from the old ``home`` with the bearing friction off: a Coulomb bearing at rest holds any force
+    below its limit, so with friction every nearby pose would be a rest. Masses changed in the model reach
+    the rest (``mj_setConst`` first).
+    """
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    still = copy.deepcopy(model)
+    still.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
+    model.key_qpos[model.key(HOME).id] = settle(still, home_qpos(model))

@@ -10,36 +10,36 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from controllers.constants import SWEEP_AMPLITUDE_M, SWEEP_GRID_FOUP_HZ, SWEEP_GRID_HAND_UNIT_HZ
 from sysid.features import extrema, match_extrema
 from sysid.fit import FitResult, fit_transfer_function, phase_lag_deg
 from sysid.linear_plant import LinearPlant
-from sysid.plant import InputError, run_open_loop
-from sysid.sweep import THESIS_GRID_FOUP, THESIS_GRID_HU, SweepResult, check_grid, frequency_grid, sweep
+from sysid.plant import run_open_loop
+from sysid.sweep import SweepResult, check_grid, frequency_grid, sweep
 from sysid.validation import Validation, excitation_profile, validate
+from twin import names
 from twin.compare import finish_bode
+from twin.errors import InputError
 from twin.linearize import linearize
 from twin.plant import TwinPlant
-from twin.scenes import home_qpos, load_model
+from twin.scenes import has_foup, home_qpos, load_model
+from twin.io import pyplot
 
 #: fine grid for the features of the fitted and linearized responses [Hz]
 FEATURE_DF_HZ = 0.005
 
 
-def has_foup(model: mujoco.MjModel) -> bool:
-    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "foup") >= 0
-
-
 def default_grid(model: mujoco.MjModel) -> tuple[float, float, float]:
     """The thesis' grid for this configuration: 0.2-25 Hz without the FOUP, 0.2-15 Hz with it."""
-    return THESIS_GRID_FOUP if has_foup(model) else THESIS_GRID_HU
+    return SWEEP_GRID_FOUP_HZ if has_foup(model) else SWEEP_GRID_HAND_UNIT_HZ
 
 
 def axis_names(model: mujoco.MjModel, axis: str) -> tuple[str, str]:
     """(actuation-VCA actuator, hand-unit encoder) of ``axis``; refuses an axis the scene does not drive."""
-    if axis not in ("x", "y"):
+    if axis not in names.AXES:
         raise InputError(f"axis {axis!r} must be x or y")
-    act, sen = f"disturbance_{axis}", f"hand_unit_pos_{axis}"
-    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, act) < 0:
+    act, sen = names.disturbance(axis), names.hand_unit_pos(axis)
+    if not names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, act):
         raise InputError(f"scene has no {act} actuator: axis {axis} is not driven in this scene")
     return act, sen
 
@@ -62,7 +62,7 @@ class SweepSetup:
 
 def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | None = None,
                   friction: bool = False, timestep: float | None = None,
-                  target_amplitude_m: float = 200e-6) -> SweepSetup:
+                  target_amplitude_m: float = SWEEP_AMPLITUDE_M) -> SweepSetup:
     """Check a sweep request before any simulation (bad input raises ``SceneError`` / ``InputError``).
 
     Parameters
@@ -167,10 +167,7 @@ def frf_csv(sw: SweepResult) -> str:
 
 
 def bode_figure(ident: dict, title: str):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     sw, fit, ff = ident["sweep"], ident["fit"], ident["f_fine"]
     fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
@@ -188,10 +185,7 @@ def bode_figure(ident: dict, title: str):
 
 
 def validation_figure(val: Validation, title: str):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(9, 3.6))
     ax.plot(val.t, val.plant * 1e6, "k-", lw=1.0, label="twin")

@@ -1,16 +1,16 @@
-"""Atomic output files and run folders."""
+"""Atomic output files, run folders, and results kept when a run is interrupted."""
 from __future__ import annotations
 
 import contextlib
+import io as _io
 import json
 import os
 import tempfile
 import time
 from pathlib import Path
 
-
-class OutputError(ValueError):
-    """An output folder that cannot be created or written."""
+from twin.errors import DivergenceError, OutputError
+from twin.metrics import peaks
 
 
 def run_dir(out: str | Path | None, name: str) -> Path:
@@ -43,10 +43,18 @@ def write_json(path: Path, obj) -> Path:
     return write_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (figures go to files); imported on first use, as it is heavy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def save_figure(fig, path: Path) -> Path:
     """Save a matplotlib figure atomically as PNG."""
-    import io as _io
-
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return write_atomic(path, buf.getvalue())
@@ -57,14 +65,26 @@ def partial_on_stop(path: Path, what: str, kept=None):
     """Inside: long work whose results go to ``path`` (JSON). If it is interrupted or diverges, ``path``
     gets ``{..., "stopped": ..., "partial": true}`` so the folder says what happened, and the exception goes
     on. ``kept()``, if given, returns what was finished (merged in first)."""
-    from twin.plant import DivergenceError
-
     try:
         yield
     except (KeyboardInterrupt, DivergenceError) as exc:
         write_json(path, {**(kept() if kept is not None else {}),
                           "stopped": f"{what}: {exc}" if str(exc) else f"{what}: interrupted", "partial": True})
         raise
+
+
+def run_each(makers: dict, out: Path, extra: dict) -> dict:
+    """Run ``makers`` (name -> callable returning a :class:`twin.closed_loop.Run`) in order.
+
+    If one diverges or the user interrupts, ``out / "results.json"`` gets the peaks of the runs finished so
+    far, ``"partial": true`` and what stopped it, and the exception goes on (the CLI reports it).
+    """
+    runs: dict = {}
+    for name, make in makers.items():
+        with partial_on_stop(out / "results.json", name, lambda: {"runs": {k: peaks(r) for k, r in runs.items()},
+                                                                  **extra}):
+            runs[name] = make()
+    return runs
 
 
 def finish_time_grid(fig, grid, fontsize: int = 7):

@@ -17,12 +17,15 @@ from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import read_reference_csv, resample
 from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc
-from sysid.plant import InputError, run_open_loop
+from sysid.plant import run_open_loop
 from sysid.reference import displacement_from_acceleration
 from sysid.validation import band_nrmse, nrmse, peak_error
+from twin import names
 from twin.linearize import linearize
 from twin.plant import TwinPlant
-from twin.scenes import has_foup, home_qpos, load_model
+from twin.errors import InputError
+from twin.scenes import driven_axes, has_foup, home_qpos, load_model
+from twin.io import pyplot
 
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
 D1_SI = THESIS_TFS["D.1"].tf * 1e6
@@ -40,11 +43,6 @@ class ILCSetup:
     iterations: int
 
 
-def driven_axes(model: mujoco.MjModel) -> str:
-    """``"xy"`` if the scene has a Y actuation VCA, else ``"x"``."""
-    return "xy" if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "disturbance_y") >= 0 else "x"
-
-
 def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration",
                 iterations: int | None = None) -> ILCSetup:
     """Check the scene, the reference CSV and the method before any simulation."""
@@ -53,7 +51,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     model = load_model(scene)
     t_ref, acc, axes = read_reference_csv(reference_csv)
     for ax in axes:
-        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"disturbance_{ax}") < 0:
+        if not names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance(ax)):
             raise InputError(f"{reference_csv}: column acc_{ax}_mps2 has no disturbance_{ax} actuator in this scene")
     dt = float(model.opt.timestep)
     if 1.0 / (t_ref[1] - t_ref[0]) < 60.0:
@@ -75,7 +73,8 @@ def acceleration_model(model: mujoco.MjModel, axes: str):
         out = np.zeros((len(f_hz), len(axes), len(axes)), dtype=complex)
         for i, a_out in enumerate(axes):
             for j, a_in in enumerate(axes):
-                out[:, i, j] = lin.frequency_response(f"disturbance_{a_in}", "hand_unit_acc", f_hz, "xyz".index(a_out))
+                out[:, i, j] = lin.frequency_response(names.disturbance(a_in), names.HAND_UNIT_ACC, f_hz,
+                                                      names.component(a_out))
         return out
 
     return frf, lin
@@ -84,9 +83,9 @@ def acceleration_model(model: mujoco.MjModel, axes: str):
 def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
     """Run the ILC, then replay its current open loop on the scene and measure the result."""
     model, axes = setup.model, setup.axes
-    inputs = [f"disturbance_{a}" for a in axes]
-    acc_out = [f"hand_unit_acc_{a}" for a in axes]
-    pos_out = [f"hand_unit_pos_{a}" for a in axes]
+    inputs = [names.disturbance(a) for a in axes]
+    acc_out = [names.reading(names.HAND_UNIT_ACC, a) for a in axes]
+    pos_out = [names.hand_unit_pos(a) for a in axes]
     plant = TwinPlant(model, inputs=inputs, outputs=acc_out + pos_out)
     frf, lin = acceleration_model(model, axes)
     info: dict = {}
@@ -118,7 +117,7 @@ def displacement_convergence(lin, axes: str) -> dict:
     c = control.frequency_response(D1_SI, 2 * np.pi * f).complex.ravel()
     out = {}
     for a in axes:
-        g = lin.frequency_response(f"disturbance_{a}", f"hand_unit_pos_{a}", f)
+        g = lin.frequency_response(names.disturbance(a), names.hand_unit_pos(a), f)
         conv = convergence(f, c * g)
         out[a] = {"critical_rad_s": conv["critical_rad_s"], "crossings_rad_s": conv["crossings_rad_s"]}
     thesis = convergence(f, c * THESIS_TFS["3.8"].response(f))
@@ -128,10 +127,10 @@ def displacement_convergence(lin, axes: str) -> dict:
 
 def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, axes: str) -> dict:
     """The learnt current open loop on the scene (control VCAs at zero): the user's check."""
-    outputs = [f"hand_unit_acc_{a}" for a in axes] + [f"hand_unit_pos_{a}" for a in axes]
+    outputs = [names.reading(names.HAND_UNIT_ACC, a) for a in axes] + [names.hand_unit_pos(a) for a in axes]
     foup = has_foup(model)
-    outputs += [f"foup_acc_{a}" for a in axes] if foup else []
-    plant = TwinPlant(model, inputs=[f"disturbance_{a}" for a in axes], outputs=outputs)
+    outputs += [names.reading(names.FOUP_ACC, a) for a in axes] if foup else []
+    plant = TwinPlant(model, inputs=[names.disturbance(a) for a in axes], outputs=outputs)
     y = run_open_loop(plant, current_a, plant.inputs, outputs)
     y0 = run_open_loop(plant, np.zeros((1, len(axes))), plant.inputs, outputs)[0]
     y = y - y0
@@ -170,10 +169,7 @@ def ilc_report(run: dict, scene: str) -> dict:
 
 def ilc_figure(run: dict, title: str):
     """Reference vs the replayed open-loop acceleration per axis, and the error per iteration."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     res: ILCResult = run["result"]
     axes, t = run["axes"], run["t"]

@@ -5,10 +5,13 @@
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
+from twin.scenes import home_qpos
 
 
 @dataclass(frozen=True)
@@ -71,10 +74,6 @@ def linearize(model: mujoco.MjModel, qpos: np.ndarray, *, eps: float = 1e-6) -> 
 def linearize_frictionless(model: mujoco.MjModel) -> Linearization:
     """:func:`linearize` at ``home`` with the bearing friction off (the small-signal model of the scene;
     ``frictionloss`` is a constraint, not a linear element)."""
-    import copy
-
-    from twin.scenes import home_qpos
-
     m = copy.deepcopy(model)
     m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
     return linearize(m, home_qpos(model))

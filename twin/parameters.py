@@ -10,9 +10,9 @@ import mujoco
 import numpy as np
 
 from controllers.lumped_model import LumpedParameters
-
-CABLES = ("cable_1", "cable_2", "cable_3")
-AXES = ("x", "y")
+from twin import names
+from twin.names import AXES, CABLES, has
+from twin.scenes import has_foup
 
 
 def _id(model, obj, name: str) -> int:
@@ -22,13 +22,9 @@ def _id(model, obj, name: str) -> int:
     return i
 
 
-def has(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> bool:
-    return mujoco.mj_name2id(model, obj, name) >= 0
-
-
 def hanging_mass(model: mujoco.MjModel) -> float:
     """Mass carried by the hoist cables: hand unit, moving masses and FOUP [kg]."""
-    return float(model.body_subtreemass[_id(model, mujoco.mjtObj.mjOBJ_BODY, "hand_unit")])
+    return float(model.body_subtreemass[_id(model, mujoco.mjtObj.mjOBJ_BODY, names.HAND_UNIT)])
 
 
 def cable_geometry(model: mujoco.MjModel, qpos: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -64,7 +60,7 @@ def suspension_matrices(model: mujoco.MjModel, qpos: np.ndarray | None = None,
     """
     data = mujoco.MjData(model)
     base = np.array(model.qpos0 if qpos is None else qpos, dtype=float)
-    first = model.jnt_dofadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand_unit")]
+    first = model.jnt_dofadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, names.HAND_UNIT)]
     dofs = np.arange(first, first + 6)
 
     def cable_and_gravity(dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
@@ -112,17 +108,17 @@ def body_mass(model: mujoco.MjModel, body: str) -> float:
 
 def lumped_parameters(model: mujoco.MjModel, axis: str = "x", qpos: np.ndarray | None = None) -> LumpedParameters:
     """The Figure 3-1 parameters of one axis, read from the compiled scene (at ``qpos``, default qpos0)."""
-    k1, b1 = joint_spring(model, f"disturbance_vca_{axis}")
-    k2, b2 = joint_spring(model, f"frame_{axis}")
+    k1, b1 = joint_spring(model, names.disturbance_vca(axis))
+    k2, b2 = joint_spring(model, names.frame(axis))
     k3, b3 = cable_lateral(model, axis, qpos)
-    foup = has(model, mujoco.mjtObj.mjOBJ_BODY, "foup")
-    k4, b4 = joint_spring(model, f"foup_clamp_{axis}") if foup else (0.0, 0.0)
-    kmm, bmm = joint_spring(model, f"moving_mass_{axis}")
+    foup = has_foup(model)
+    k4, b4 = joint_spring(model, names.clamp(axis)) if foup else (0.0, 0.0)
+    kmm, bmm = joint_spring(model, names.moving_mass(axis))
     # a moving mass on the other axis' bearing rides rigidly with the hand unit along this axis
-    riders = sum(body_mass(model, f"moving_mass_{a}") for a in AXES
-                 if a != axis and has(model, mujoco.mjtObj.mjOBJ_BODY, f"moving_mass_{a}"))
+    riders = sum(body_mass(model, names.moving_mass(a)) for a in AXES
+                 if a != axis and has(model, mujoco.mjtObj.mjOBJ_BODY, names.moving_mass(a)))
     return LumpedParameters(
-        M1=body_mass(model, "hand_unit") + body_mass(model, f"disturbance_vca_{axis}") + riders,
-        M2=body_mass(model, "frame"), k1=k1, b1=b1, k2=k2, b2=b2, k3=k3, b3=b3,
-        M3=body_mass(model, "foup") if foup else 0.0, k4=k4, b4=b4,
-        m_mm=body_mass(model, f"moving_mass_{axis}"), k_mm=kmm, b_mm=bmm)
+        M1=body_mass(model, names.HAND_UNIT) + body_mass(model, names.disturbance_vca(axis)) + riders,
+        M2=body_mass(model, names.FRAME), k1=k1, b1=b1, k2=k2, b2=b2, k3=k3, b3=b3,
+        M3=body_mass(model, names.FOUP) if foup else 0.0, k4=k4, b4=b4,
+        m_mm=body_mass(model, names.moving_mass(axis)), k_mm=kmm, b_mm=bmm)

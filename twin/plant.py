@@ -15,24 +15,15 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
+from twin.errors import DivergenceError, InputError
+from twin.names import HOME, readings
 from twin.scenes import load_model
-from twin.sensors import ACCELEROMETER_NOISE_MPS2, ENCODER_RESOLUTION_M
-
-_AXES = "xyz"
-
-
-class DivergenceError(FloatingPointError):
-    """The simulation blew up (MuJoCo warning or non-finite reading)."""
+from twin.sensors import MeasurementModel
 
 
 def output_names(model: mujoco.MjModel) -> list[str]:
     """Every reading a twin plant can return: scalar sensors by name, triaxial ones as ``name_x|y|z``."""
-    names = []
-    for s in range(model.nsensor):
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, s)
-        dim = int(model.sensor_dim[s])
-        names.extend([name] if dim == 1 else [f"{name}_{_AXES[c]}" for c in range(dim)])
-    return names
+    return list(readings(model))
 
 
 class TwinPlant:
@@ -50,8 +41,8 @@ class TwinPlant:
     friction : bool
         Enable the actuation-VCA bearing friction.
     measured : bool
-        Apply the DAQ's measurement model: encoder quantization (1.25 um), accelerometer noise and a
-        one-sample delay, seeded by ``seed``.
+        Apply the DAQ's measurement model (:class:`twin.sensors.MeasurementModel`: encoder quantization,
+        accelerometer noise and the loop delay), seeded by ``seed``.
     seed : int
         Seed of the accelerometer noise.
     nthread : int, optional
@@ -60,8 +51,6 @@ class TwinPlant:
 
     def __init__(self, scene, inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None, *,
                  friction: bool = False, measured: bool = False, seed: int = 0, nthread: int | None = None):
-        from sysid.plant import InputError
-
         model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
         self.model = model
         self.dt = float(model.opt.timestep)
@@ -77,12 +66,7 @@ class TwinPlant:
         self.inputs, self.outputs = tuple(inputs), tuple(outputs)
         self._ctrl_idx = np.array([actuators.index(n) for n in inputs], dtype=int)
         self.input_limits = model.actuator_ctrlrange[self._ctrl_idx].copy()
-        rows = {}
-        for s in range(model.nsensor):
-            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, s)
-            adr, dim = int(model.sensor_adr[s]), int(model.sensor_dim[s])
-            for c in range(dim):
-                rows[name if dim == 1 else f"{name}_{_AXES[c]}"] = (s, adr + c)
+        rows = readings(model)
         jointpos = all(model.sensor_type[rows[n][0]] == mujoco.mjtSensor.mjSENS_JOINTPOS for n in outputs)
         if jointpos:
             self._record = "qpos"
@@ -91,11 +75,9 @@ class TwinPlant:
         else:
             self._record = "sensordata"
             self._out_idx = np.array([rows[n][1] for n in outputs], dtype=int)
-        self._home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
-        self._encoder = np.array(["_pos_" in n for n in outputs])
-        self._accel = np.array([model.sensor_type[rows[n][0]] == mujoco.mjtSensor.mjSENS_ACCELEROMETER
-                                for n in outputs])
+        self._home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, HOME)
         self.measured, self.seed = bool(measured), int(seed)
+        self.measurement = MeasurementModel(model, self.seed, channels=outputs)
         self.max_parallel = 256
         self._nthread = nthread if nthread is not None else (os.cpu_count() or 1)
         self._batch: mjbatch.Batch | None = None
@@ -115,8 +97,7 @@ class TwinPlant:
             if self._batch is None or self._batch.nsim != n:
                 self._batch = mjbatch.Batch(self.model, nsim=n, nthread=max(1, min(n, self._nthread)))
             self._batch.reset(keyframe=self._home if self._home >= 0 else -1)
-        self._rng = np.random.default_rng(self.seed)
-        self._last = None  # previous reading per copy, for the one-sample delay
+        self.measurement.reset()
         self._steps = np.zeros(n, dtype=np.int64)
         self._warnings = self._warning_counts()
         # qpos recorded after a step is the next sample's; sensordata is the step's own (computed before
@@ -153,8 +134,6 @@ class TwinPlant:
         return y
 
     def advance(self, current_a: np.ndarray, copies: Sequence[int] | None = None) -> np.ndarray:
-        from sysid.plant import InputError
-
         u = np.asarray(current_a, dtype=float)
         ids = np.arange(self.n) if copies is None else np.asarray(copies, dtype=int)
         if u.ndim != 3 or u.shape[0] != len(ids) or u.shape[2] != len(self.inputs):
@@ -164,7 +143,7 @@ class TwinPlant:
             y = self._advance_one(u[0])
             self._check(y, ids)
             self._steps[ids] += steps
-            return self._measure(y, ids) if self.measured else y
+            return self.measurement.block(y, ids, self.n) if self.measured else y
         ctrl = np.zeros((len(ids), steps, self.model.nu))
         ctrl[:, :, self._ctrl_idx] = u
         rec = self._batch.rollout(steps, control=ctrl, record=(self._record,), ids=None if copies is None else ids)
@@ -175,7 +154,7 @@ class TwinPlant:
             self._q_prev[ids] = last
         self._check(y, ids)
         self._steps[ids] += steps
-        return self._measure(y, ids) if self.measured else y
+        return self.measurement.block(y, ids, self.n) if self.measured else y
 
     def _check(self, y: np.ndarray, ids: np.ndarray) -> None:
         counts = self._warning_counts()
@@ -188,19 +167,6 @@ class TwinPlant:
             name = self.outputs[int(np.argmax(bad[c, k]))] if bad[c].any() else "MuJoCo warning"
             t = (self._steps[ids[c]] + k) * self.dt
             raise DivergenceError(f"simulation diverged at t = {t:.4f} s (copy {int(ids[c])}): {name}")
-
-    def _measure(self, y: np.ndarray, ids: np.ndarray) -> np.ndarray:
-        """Quantize encoders, add accelerometer noise, delay by one sample (per copy)."""
-        y = y.copy()
-        y[:, :, self._encoder] = np.round(y[:, :, self._encoder] / ENCODER_RESOLUTION_M) * ENCODER_RESOLUTION_M
-        if self._accel.any():
-            y[:, :, self._accel] += ACCELEROMETER_NOISE_MPS2 * self._rng.standard_normal(
-                (y.shape[0], y.shape[1], int(self._accel.sum())))
-        if self._last is None:  # the delay line starts full of the first reading
-            self._last = np.repeat(y[:1, 0], self.n, axis=0) if len(ids) < self.n else y[:, 0].copy()
-        out = np.concatenate([self._last[ids][:, None, :], y[:, :-1]], axis=1)
-        self._last[ids] = y[:, -1]
-        return out
 
 
 def _copy_with_sensors_off(model: mujoco.MjModel) -> mujoco.MjModel:

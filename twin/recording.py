@@ -21,7 +21,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from controllers.dobc import STROKE_M
+from controllers.constants import CONTROL_STROKE_M
+from twin.actuator import scene_actuator
 from twin.closed_loop import Run
 
 TIMELINE = "time"
@@ -100,8 +101,7 @@ def write_recording(path: str | Path, runs: dict[str, Run], *, title: str, model
             for entity, values in signals.items():
                 rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5]), static=True, recording=rec)
                 _series(rec, entity, r.t, values)
-    stroke = (float(model.jnt_range[model.joint(f"moving_mass_{axes[0]}").id][1]) if model is not None
-              else STROKE_M)
+    stroke = scene_actuator(model, axes[0])["stroke_m"] if model is not None else CONTROL_STROKE_M
     for a in axes:
         for label, v in (("limit_hi", stroke), ("limit_lo", -stroke)):
             entity = f"control_vca/{a}/stroke/{label}"

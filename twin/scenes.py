@@ -10,18 +10,18 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from controllers.thesis_models import SCENE_TF
+from twin import names
+from twin.errors import SceneError
+
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 
 #: short name -> (file name, one-line description, thesis equation of its X-axis transfer function)
 SCENES: dict[str, tuple[str, str, str]] = {
-    "hand_unit_x": ("scene_hand_unit_x.xml", "testbed + hand unit, X stinger only, no FOUP", "3.8"),
-    "foup_x": ("scene_foup_x.xml", "testbed + hand unit + FOUP, X stinger only", "3.12"),
-    "foup_xy": ("scene_foup_xy.xml", "testbed + hand unit + FOUP, X and Y stingers", "3.13"),
+    "hand_unit_x": ("scene_hand_unit_x.xml", "testbed + hand unit, X stinger only, no FOUP", SCENE_TF["hand_unit_x"]),
+    "foup_x": ("scene_foup_x.xml", "testbed + hand unit + FOUP, X stinger only", SCENE_TF["foup_x"]),
+    "foup_xy": ("scene_foup_xy.xml", "testbed + hand unit + FOUP, X and Y stingers", SCENE_TF["foup_xy"]),
 }
-
-
-class SceneError(ValueError):
-    """A scene name, file or parameter that cannot be used (message: one line, names file and value)."""
 
 
 def resolve_scene(scene: str | Path) -> Path:
@@ -116,16 +116,24 @@ def validate_model(model: mujoco.MjModel, path: str | Path) -> None:
         name = _name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
         if name.startswith(("control_", "disturbance_")) and model.actuator_gear[a, 0] <= 0:
             fail(f"actuator '{name}' force constant (gear) [N/A]", model.actuator_gear[a, 0], "must be > 0")
+    if names.has(model, mujoco.mjtObj.mjOBJ_BODY, names.FOUP) and \
+            not names.has(model, mujoco.mjtObj.mjOBJ_SENSOR, names.FOUP_ACC):
+        raise SceneError(f"{path}: body '{names.FOUP}' has no '{names.FOUP_ACC}' accelerometer")
 
 
 def has_foup(model: mujoco.MjModel) -> bool:
-    """Whether the scene carries a FOUP (its ``foup_acc`` accelerometer)."""
-    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "foup_acc") >= 0
+    """Whether the scene carries a FOUP (its body; a loaded scene then has its ``foup_acc`` accelerometer)."""
+    return names.has(model, mujoco.mjtObj.mjOBJ_BODY, names.FOUP)
+
+
+def driven_axes(model: mujoco.MjModel) -> str:
+    """``"xy"`` if the scene has a Y actuation VCA, else ``"x"``."""
+    return "xy" if names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance("y")) else "x"
 
 
 def home_qpos(model: mujoco.MjModel) -> np.ndarray:
     """``qpos`` of the ``home`` keyframe (the settled rest state)."""
-    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, names.HOME)
     if key < 0:
-        raise SceneError("scene has no keyframe 'home' (run python -m twin.calibrate)")
+        raise SceneError(f"scene has no keyframe '{names.HOME}' (run python -m twin.calibrate)")
     return model.key_qpos[key].copy()

@@ -1,26 +1,50 @@
-"""Measurement models applied on top of MuJoCo's ideal sensors: encoder quantization, accelerometer
-noise and the control-loop delay (:class:`MeasurementModel`), and the hand-unit position sensors the
-closed loop can read through (:class:`PositionSensor`: ideal, encoder, quadrant photodiode). Seeded;
-preallocated; no per-step allocation.
+"""What the testbed's DAQ reads of MuJoCo's ideal sensors.
+
+:class:`MeasurementModel` is the one measurement model of the twin: encoders rounded to their count,
+accelerometers with white noise, every reading reaching the controller ``delay_samples`` loop samples
+late. The plant (:class:`twin.plant.TwinPlant`), the closed loop (:mod:`twin.closed_loop`, with its compiled
+kernels :mod:`twin.kernels`) and the Monte Carlo batch all measure through it. :class:`PositionSensor` is the
+hand-unit position sensor the closed loop can read through instead of the encoder (ideal, encoder,
+quadrant photodiode). Seeded; preallocated; no per-step allocation.
 """
 from __future__ import annotations
 
 import mujoco
 import numpy as np
+from scipy import linalg, signal
 
-#: linear encoder resolution (IT3402L, programmed), thesis section 2.1 [m/count]
-ENCODER_RESOLUTION_M = 1.25e-6
-#: accelerometer noise (PCB 3713F1110G broadband resolution class), white, per sample [m/s^2 RMS]
-ACCELEROMETER_NOISE_MPS2 = 0.01
-#: loop delay of the FPGA controller: one 10 kHz sample [samples]
-LOOP_DELAY_SAMPLES = 1
+from controllers.constants import ACCELEROMETER_NOISE_MPS2, ANALOG_INPUT_BITS, ENCODER_RESOLUTION_M, LOOP_DELAY_SAMPLES
+from twin.jit import kernel
+from twin.names import readings
+
+
+@kernel
+def quantize(x: float, quantum_m: float) -> float:  # pragma: no cover - compiled
+    """One reading rounded to the nearest multiple of ``quantum_m`` [m] (0: exact), as an encoder counts;
+    compiled, so the loops' kernels call it too."""
+    return np.round(x / quantum_m) * quantum_m if quantum_m > 0.0 else x
+
+
+def quantize_array(x: np.ndarray, quantum_m: float, out: np.ndarray | None = None) -> np.ndarray:
+    """:func:`quantize` of every element of ``x`` (into ``out``, which may be ``x``; no allocation then)."""
+    if out is None:
+        out = np.empty_like(x)
+    if quantum_m > 0.0:
+        np.divide(x, quantum_m, out=out)
+        np.round(out, out=out)
+        out *= quantum_m
+    elif out is not x:
+        out[...] = x
+    return out
 
 
 class MeasurementModel:
-    """Turn ``data.sensordata`` into what the testbed's DAQ would read.
+    """Turn ideal readings into what the testbed's DAQ would read.
 
     Encoders (``*_pos_*`` sensors) are rounded to ``encoder_resolution_m``; accelerometers get white
-    Gaussian noise of ``accel_noise_mps2`` RMS; every reading is delayed by ``delay_samples`` steps.
+    Gaussian noise of ``accel_noise_mps2`` RMS; every reading is delayed by ``delay_samples`` steps, the delay
+    line starting full of the first reading (:meth:`measure` one sample of ``sensordata`` at a time,
+    :meth:`block` whole records of a plant's chosen readings).
 
     Parameters
     ----------
@@ -31,29 +55,34 @@ class MeasurementModel:
         0 disables quantization / noise.
     delay_samples : int
         Delay in control steps (>= 0).
+    channels : sequence of str, optional
+        The readings measured, named as :func:`twin.plant.output_names` names them (default: all of
+        ``sensordata``, in its order).
     """
 
     def __init__(self, model: mujoco.MjModel, seed: int = 0, *, encoder_resolution_m: float = ENCODER_RESOLUTION_M,
-                 accel_noise_mps2: float = ACCELEROMETER_NOISE_MPS2, delay_samples: int = LOOP_DELAY_SAMPLES):
+                 accel_noise_mps2: float = ACCELEROMETER_NOISE_MPS2, delay_samples: int = LOOP_DELAY_SAMPLES,
+                 channels=None):
         if encoder_resolution_m < 0 or accel_noise_mps2 < 0 or delay_samples < 0:
             raise ValueError("encoder_resolution_m, accel_noise_mps2 and delay_samples must be >= 0")
-        self.n = model.nsensordata
-        enc, acc = [], []
-        for s in range(model.nsensor):
-            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, s)
-            rows = range(model.sensor_adr[s], model.sensor_adr[s] + model.sensor_dim[s])
-            if "_pos_" in name:
-                enc.extend(rows)
-            elif model.sensor_type[s] == mujoco.mjtSensor.mjSENS_ACCELEROMETER:
-                acc.extend(rows)
-        self.encoder_rows = np.array(enc, dtype=int)
-        self.accel_rows = np.array(acc, dtype=int)
+        kinds = _reading_kinds(model)
+        names = list(kinds) if channels is None else list(channels)
+        unknown = [c for c in names if c not in kinds]
+        if unknown:
+            raise ValueError(f"scene has no reading {unknown[0]!r}")
+        self.channels = tuple(names)
+        self.n = len(names)
+        self.encoder = np.array([kinds[c] == "encoder" for c in names], dtype=bool)
+        self.accel = np.array([kinds[c] == "accelerometer" for c in names], dtype=bool)
+        self.encoder_rows = np.flatnonzero(self.encoder)
+        self.accel_rows = np.flatnonzero(self.accel)
         self.resolution = float(encoder_resolution_m)
         self.noise = float(accel_noise_mps2)
         self.delay = int(delay_samples)
         self.seed = seed
         self._buf = np.zeros((self.delay + 1, self.n))
         self._noise = np.zeros(len(self.accel_rows))
+        self._last = None
         self.reset()
 
     def reset(self, sensordata: np.ndarray | None = None) -> None:
@@ -61,13 +90,22 @@ class MeasurementModel:
         self._rng = np.random.default_rng(self.seed)
         self._k = 0
         self._buf[:] = 0.0 if sensordata is None else sensordata
+        self._last = None
+
+    def quantize(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Encoder readings ``x`` [m] rounded to the count (:func:`quantize_array`)."""
+        return quantize_array(x, self.resolution, out)
+
+    def accel_noise(self, rng: np.random.Generator, shape) -> np.ndarray:
+        """Accelerometer noise of ``shape`` drawn from ``rng`` [m/s^2]."""
+        return self.noise * rng.standard_normal(shape)
 
     def measure(self, sensordata: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Push this step's ideal readings and return the delayed, quantized, noisy ones (into ``out``)."""
         slot = self._buf[self._k % (self.delay + 1)]
         slot[:] = sensordata
         if self.resolution > 0 and len(self.encoder_rows):
-            slot[self.encoder_rows] = np.round(slot[self.encoder_rows] / self.resolution) * self.resolution
+            slot[self.encoder_rows] = quantize_array(slot[self.encoder_rows], self.resolution)
         if self.noise > 0 and len(self.accel_rows):
             self._rng.standard_normal(out=self._noise)
             slot[self.accel_rows] += self.noise * self._noise
@@ -78,13 +116,40 @@ class MeasurementModel:
         out[:] = oldest
         return out
 
+    def block(self, y: np.ndarray, ids: np.ndarray, n_copies: int) -> np.ndarray:
+        """Readings ``y`` ``(copies, steps, channels)`` of the copies ``ids`` of ``n_copies`` as the DAQ gives
+        them: quantized, noisy (one stream per model, drawn in call order), ``delay_samples`` late per copy;
+        each copy's delay line starts full of its first reading."""
+        y = y.copy()
+        if self.resolution > 0 and len(self.encoder_rows):
+            y[:, :, self.encoder] = quantize_array(y[:, :, self.encoder], self.resolution)
+        if self.accel.any():
+            y[:, :, self.accel] += self.accel_noise(self._rng, (y.shape[0], y.shape[1], int(self.accel.sum())))
+        d = self.delay
+        if d == 0:
+            return y
+        if self._last is None:  # the delay line starts full of the first reading
+            first = y[:1, 0] if len(ids) < n_copies else y[:, 0]
+            self._last = np.repeat(np.repeat(first[:, None, :], d, axis=1), n_copies // len(first), axis=0)
+        out = np.concatenate([self._last[ids], y[:, :-d]], axis=1)[:, :y.shape[1]]
+        self._last[ids] = np.concatenate([self._last[ids], y], axis=1)[:, -d:]
+        return out
+
+
+def _reading_kinds(model: mujoco.MjModel) -> dict[str, str]:
+    """Every reading of ``model`` (:func:`twin.names.readings`) -> ``encoder``, ``accelerometer`` or ``other``."""
+    out = {}
+    for name, (s, _) in readings(model).items():
+        out[name] = ("encoder" if "_pos_" in name else
+                     "accelerometer" if model.sensor_type[s] == mujoco.mjtSensor.mjSENS_ACCELEROMETER else "other")
+    return out
+
 
 #: linear range assumed for the quadrant photodiode [m]: +-1 mm about the null, the hand unit's open-loop
 #: excursion (<= 0.87 mm open loop, thesis section 4.2) with margin; see :class:`PositionSensor`
 QPD_RANGE_M = 1.0e-3
 #: ADC resolution of the photodiode channel: the testbed's analog input module (NI 9205, thesis Table 2.2)
-#: converts with 16 bits [bits]
-QPD_ADC_BITS = 16
+QPD_ADC_BITS = ANALOG_INPUT_BITS
 
 
 class PositionSensor:
@@ -192,8 +257,6 @@ class PositionSensor:
 
     def analog_ss(self):
         """The front end ``H`` as continuous state space ``(A, B, C, D)`` (unit DC gain), or None."""
-        from scipy import signal
-
         if not self.filtered:
             return None
         z, p, k = signal.butter(self.order, 2 * np.pi * self.bandwidth_hz, analog=True, output="zpk")
@@ -215,8 +278,6 @@ class PositionSensor:
     def sos(self, dt: float) -> np.ndarray:
         """Signal path of ``H`` at step ``dt`` [s] (first-order hold) as second-order sections ``(ns, 6)``
         (none without a filter)."""
-        from scipy import signal
-
         if not self.filtered:
             return np.zeros((0, 6))
         if not (np.isfinite(dt) and dt > 0):
@@ -229,8 +290,6 @@ class PositionSensor:
     def _noise_model(self, dt: float):
         """The sampled noise process ``s[k+1] = Ad s[k] + v[k]``, ``v ~ N(0, Qd)``, reading ``c s``: exact
         (Van Loan) for white noise through ``H`` between samples; ``P`` its stationary covariance."""
-        from scipy import linalg
-
         a, b, c, _ = self.analog_ss()
         m = len(a)
         s0 = self.noise_density_m_rthz ** 2 / 2.0  # two-sided PSD of w [m^2/Hz]
@@ -243,13 +302,9 @@ class PositionSensor:
     def noise(self, n: int, channels: int, dt: float) -> np.ndarray:
         """``(n, channels)`` samples of the filtered noise ``H[w]`` at step ``dt`` [m], independent per
         channel, stationary from the first sample, from ``seed`` (zeros without noise)."""
-        from scipy import linalg
-
         out = np.zeros((int(n), int(channels)))
         if self.noise_density_m_rthz == 0 or n == 0:
             return out
-        from scipy import signal
-
         ad, qd, row, p_inf = self._noise_model(dt)
         m = len(ad)
         rng = np.random.default_rng(self.seed)
@@ -282,8 +337,6 @@ class PositionSensor:
     def measure(self, x_m: np.ndarray, dt: float) -> np.ndarray:
         """Readings of the true positions ``x_m`` ``(n, channels)`` [m] sampled at ``dt`` from rest: what
         the closed loop computes sample by sample, for a whole record at once."""
-        from scipy import signal
-
         x = np.asarray(x_m, dtype=float)
         y = x.reshape(len(x), -1).copy()
         sos = self.sos(dt)

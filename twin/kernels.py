@@ -1,4 +1,4 @@
-"""Compiled (numba) sample-by-sample kernels of the DOBC / double PI for the 10 kHz closed loop.
+"""Compiled (numba) sample-by-sample kernels of the closed loop: DOBC / double PI, and the measurement.
 
 The numpy controllers in :mod:`controllers.dobc` are the reference: vectorized over a batch, readable,
 85 us per two-axis step. A closed loop on one simulation needs the control law in well under the ~10 us of
@@ -9,9 +9,8 @@ arrays the simulator exposes:
     before(k, sd, ctrl, state, log, par)   # control law on last sample's readings -> ctrl; disturbance
     after(k, sd, state, log, par) -> code  # read, quantize, log; non-zero code = diverged
 
-The kernels are module-level functions compiled once per process and cached on disk (numba
-``cache=True``: ``__pycache__`` next to this file, else numba's user-wide cache directory; with no
-writable place they are compiled in memory, as before). Everything that differs between runs is an
+The kernels are module-level functions compiled once per process and cached on disk (:mod:`twin.jit`).
+Everything that differs between runs is an
 argument: :func:`prepare_loop` packs the controller, sensor and indices into one float64 vector ``par``
 once per run (few arguments: numba's dispatch costs ~0.2 us per argument and sample), so no per-run
 constant is frozen into compiled code and nothing is allocated per step. ``log`` is ``(6, n, n_axes)``:
@@ -20,47 +19,52 @@ controller gets (before the one-sample delay) [m], and the disturbance current [
 :class:`controllers.shaped_dobc.ShapedDOBC` a seventh row, the observer's disturbance estimate [N] before the
 cancellation filter. No MuJoCo here: indices and arrays come from the caller.
 
-The hand-unit measurement is, by default, the encoder's rounding to ``quantum_m``; a general position
-sensor (``hu_sos``, ``hu_noise``, ``hu_quantum_m``) reads ``round(H[x] + noise[k])``: ``H`` the sensor's
-discrete filter as second-order sections (state in ``state``), ``noise`` precomputed per sample (it is
-written into ``log[4]`` first and overwritten there by the reading).
+The readings are measured as :class:`twin.sensors.MeasurementModel` measures them: the encoder's rounding
+to ``quantum_m`` (:func:`twin.sensors.quantize`) and ``delay_samples`` loop samples of delay (a ring of
+readings in ``state``); a general hand-unit position sensor (``hu_sos``, ``hu_noise``, ``hu_quantum_m``)
+reads ``round(H[x] + noise[k])``: ``H`` the sensor's discrete filter as second-order sections (state in
+``state``), ``noise`` precomputed per sample (it is written into ``log[4]`` first and overwritten there by
+the reading).
 """
 from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from controllers.dobc import DOBC, DoublePI
 from controllers.shaped_dobc import ShapedDOBC
+from twin.jit import kernel
+from twin.sensors import quantize
 
-#: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, meas_hu, meas_mm,
-#: last_mm, vel_mm
-_TAIL = 8
+#: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, last_mm, vel_mm; the
+#: ring of delayed readings (hu, mm per axis and slot) comes last in the state
+_TAIL = 6
 
 # par (float64, integers stored exactly): [n_axes, kind (0 open loop, 1 double PI, 2 DOBC), ns, nq, nf,
 # has_foup, has_sensor, has_noise], [kp_hu, ki_hu, kp_mm, ki_mm, kd_mm, dt [s], hu_sign, limit [A],
 # hu_force_per_amp [N/A], stroke [m], guard, alpha, brake [m/s^2], amps_per_mps2 [A s^2/m], quantum [m],
-# hu_quantum [m], runaway [m]], then per axis (n_axes each): the sensor-data / actuator indices hu, mm, ctrl,
+# hu_quantum [m], runaway [m], delay [samples]], then per axis (n_axes each): the sensor-data / actuator indices hu, mm, ctrl,
 # dist, foup, the rest readings hu [m] and foup [m/s^2]; last the (ns + nq + nf) x 6 second-order sections
 # of the observer, the Q filter and the hand-unit sensor, row after row
 _NAX, _KIND, _NS, _NQ, _NF, _FOUP, _SENSOR, _NOISE = range(8)
 _GAINS = 8
-_DT, _SIGN, _LIMIT, _FPA, _STROKE, _GUARD, _ALPHA, _BRAKE, _APM, _Q, _HUQ, _RUN = range(_GAINS + 5, _GAINS + 17)
-_AXES = _GAINS + 17
+_DT, _SIGN, _LIMIT, _FPA, _STROKE, _GUARD, _ALPHA, _BRAKE, _APM, _Q, _HUQ, _RUN, _DELAY = range(_GAINS + 5,
+                                                                                          _GAINS + 18)
+_AXES = _GAINS + 18
 _HU, _MM, _CTRL, _DIST, _FOUP_IDX, _REST_HU, _REST_FOUP = range(7)  # blocks of n_axes after _AXES
 
 
-def _kernel(f):
-    """``numba.njit`` cached on disk where numba finds a writable cache directory, in memory otherwise."""
-    try:
-        return numba.njit(cache=True, nogil=True)(f)
-    except RuntimeError:  # numba: "cannot cache function ...: no locator available" (no writable place)
-        return numba.njit(cache=False, nogil=True)(f)
+@kernel
+def _ring(par, k, a):  # pragma: no cover - compiled
+    """Offset in the state of the (hu, mm) readings axis ``a`` acts on at sample ``k`` (written at ``k - delay``)."""
+    n_ax, ns, nq, nf = int(par[_NAX]), int(par[_NS]), int(par[_NQ]), int(par[_NF])
+    n_l = int(par[_AXES + 7 * n_ax + 6 * (ns + nq + nf)]) if int(par[_KIND]) == 3 else 0
+    base = n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
+    return base + 2 * ((k % int(par[_DELAY])) * n_ax + a)
 
 
-@_kernel
+@kernel
 def _sections(par, p0, n, st, z0, v):  # pragma: no cover - compiled
     """``v`` through ``n`` second-order sections stored from ``par[p0]`` (b0 b1 b2 a0 a1 a2 a section;
     transposed direct form II as scipy.signal.sosfilt; state ``st[z0:z0 + 2 n]``, updated); the output."""
@@ -73,7 +77,7 @@ def _sections(par, p0, n, st, z0, v):  # pragma: no cover - compiled
     return v
 
 
-@_kernel
+@kernel
 def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
     """Sample ``k``: disturbance and control current into ``ctrl`` from the last sample's readings."""
     n_ax, kind, ns, nq = int(par[_NAX]), int(par[_KIND]), int(par[_NS]), int(par[_NQ])
@@ -93,8 +97,9 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
             continue
         b = a * per_axis
         t = b + 2 * ns + 2 * nq
-        x = st[t + 4]
-        xm = st[t + 5]
+        r = _ring(par, k, a)
+        x = st[r]
+        xm = st[r + 1]
         c = 0.0
         if kind >= 2:  # observer on the hand unit minus the Q-filtered previous force
             v = _sections(par, sec, ns, st, b, x)
@@ -122,16 +127,16 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
         if st[t + 3] == 0.0:
             st[t + 1] += -x * dt
             st[t + 2] += -xm * dt
-        st[t + 7] = alpha * st[t + 7] + (1.0 - alpha) * (xm - st[t + 6]) / dt
-        st[t + 6] = xm
+        st[t + 5] = alpha * st[t + 5] + (1.0 - alpha) * (xm - st[t + 4]) / dt
+        st[t + 4] = xm
         c += hu_sign * (par[g] * -x + par[g + 1] * st[t + 1]) + (par[g + 2] * -xm + par[g + 3] * st[t + 2]
-                                                                - par[g + 4] * st[t + 7])
+                                                                - par[g + 4] * st[t + 5])
         if kind >= 2:  # stroke protection: fade outward commands near the end stops, brake a fleeing magnet
             room = (stroke - abs(xm)) / ((1.0 - guard) * stroke)
             room = 0.0 if room < 0.0 else (1.0 if room > 1.0 else room)
             if np.sign(c) == np.sign(xm):
                 c *= room
-            v = st[t + 7]
+            v = st[t + 5]
             if np.sign(v) == np.sign(xm):
                 need = v * v / (2.0 * max(stroke - abs(xm), 1e-6))
                 w = need / (0.5 * brake) - 1.0
@@ -149,9 +154,10 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
         log[2, k, a] = sat
 
 
-@_kernel
+@kernel
 def after(k, sd, st, log, par):  # pragma: no cover - compiled
-    """Sample ``k`` after ``mj_step``: log, next readings into ``st``; returns 1 + axis of a runaway, else 0."""
+    """Sample ``k`` after ``mj_step``: log, the readings into their ring slot (read at sample ``k + delay``);
+    returns 1 + axis of a runaway, else 0."""
     n_ax, ns, nq, nf = int(par[_NAX]), int(par[_NS]), int(par[_NQ]), int(par[_NF])
     has_foup, has_sensor, has_noise = par[_FOUP] != 0.0, par[_SENSOR] != 0.0, par[_NOISE] != 0.0
     per_axis = 2 * ns + 2 * nq + _TAIL
@@ -161,7 +167,7 @@ def after(k, sd, st, log, par):  # pragma: no cover - compiled
     ax = _AXES
     code = 0
     for a in range(n_ax):
-        t = a * per_axis + 2 * ns + 2 * nq
+        r = _ring(par, k, a)
         x = sd[int(par[ax + _HU * n_ax + a])] - par[ax + _REST_HU * n_ax + a]
         xm = sd[int(par[ax + _MM * n_ax + a])]
         log[0, k, a] = x
@@ -172,17 +178,11 @@ def after(k, sd, st, log, par):  # pragma: no cover - compiled
             y = _sections(par, hsec, nf, st, fbase + a * 2 * nf, x)
             if has_noise:
                 y += log[4, k, a]
-            if hu_quantum > 0.0:
-                y = np.round(y / hu_quantum) * hu_quantum
-            st[t + 4] = y
-            st[t + 5] = np.round(xm / quantum) * quantum if quantum > 0.0 else xm
-        elif quantum > 0.0:
-            st[t + 4] = np.round(x / quantum) * quantum
-            st[t + 5] = np.round(xm / quantum) * quantum
+            st[r] = quantize(y, hu_quantum)
         else:
-            st[t + 4] = x
-            st[t + 5] = xm
-        log[4, k, a] = st[t + 4]
+            st[r] = quantize(x, quantum)
+        st[r + 1] = quantize(xm, quantum)
+        log[4, k, a] = st[r]
         if not np.isfinite(x) or abs(x) >= runaway_m:
             code = a + 1
     return code
@@ -198,14 +198,15 @@ class Loop(NamedTuple):
 
 def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, foup_idx, disturbance: np.ndarray,
                  rest_hu: np.ndarray, rest_foup: np.ndarray | None, quantum_m: float, runaway_m: float,
-                 hu_quantum_m: float | None = None, hu_sos: np.ndarray | None = None,
+                 delay_samples: int = 1, hu_quantum_m: float | None = None, hu_sos: np.ndarray | None = None,
                  hu_noise: np.ndarray | None = None) -> Loop:
     """Pack one run of ``ctl`` (a :class:`ShapedDOBC`, a :class:`DOBC`, a :class:`DoublePI` or None = open loop)
     for the kernels.
 
     ``disturbance`` ``(n, n_axes)`` [A]. ``quantum_m`` [m] rounds both readings unless a hand-unit sensor is
     given: ``hu_quantum_m`` [m] (its rounding), ``hu_sos`` ``(nf, 6)`` (its filter), ``hu_noise``
-    ``(n, n_axes)`` [m] (its noise per sample); then ``quantum_m`` rounds the stroke only. A run is then
+    ``(n, n_axes)`` [m] (its noise per sample); then ``quantum_m`` rounds the stroke only. The controller acts
+    on readings ``delay_samples`` (>= 1) samples old. A run is then
     ``before(k, sd, ctrl, L.state, L.log, L.par)``, ``mj_step``, ``after(k, sd, L.state, L.log, L.par)``
     for each sample ``k``.
     """
@@ -243,8 +244,11 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
             hu_fpa, stroke, guard, brake, amps_per_mps2 = -1.0, 1.0, 1.0, 1.0, 1.0
     ns, nq, nf = len(sos), len(qsos), len(hsos)
     head = [n_ax, kind, ns, nq, nf, has_foup, has_sensor, has_noise]
+    if int(delay_samples) != delay_samples or delay_samples < 1:
+        raise ValueError(f"loop delay {delay_samples!r} must be a whole number of samples >= 1 (a reading is taken "
+                         "after the step it starts)")
     scalars = [dt, hu_sign, limit, hu_fpa, stroke, guard, alpha, brake, amps_per_mps2, quantum_m, hu_quantum,
-               runaway_m]
+               runaway_m, delay_samples]
     shaping = []
     n_l = 0
     if shaped:
@@ -254,8 +258,10 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), *idx, rest_hu,
                           rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
     assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
-    # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch
-    state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l)
+    # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch, then the
+    # ring of delayed readings (zero: the loop starts at rest)
+    state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
+                     + 2 * n_ax * int(delay_samples))
     return Loop(state, log, par)
 
 

@@ -179,10 +179,7 @@ def stability_table(model, dts=STABILITY_DT_S, variants=VARIANTS) -> dict:
 
 def bode_figure(cases: list[ObserverCase], dt: float):
     """Magnitude, phase and relative error against the continuous DO, per observer and variant."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     f = np.geomspace(0.1, 0.45 / dt, 500)
     w = 2 * np.pi * f
@@ -214,10 +211,7 @@ def bode_figure(cases: list[ObserverCase], dt: float):
 
 def peaks_figure(methods: dict, open_loop: dict):
     """Closed-loop peak reduction per signal for each variant (hatched: an end-stop hit)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     signals = [s for s in open_loop if not s.startswith("moving_mass")]
     fig, ax = plt.subplots(figsize=(8, 3.8))
@@ -240,10 +234,7 @@ def peaks_figure(methods: dict, open_loop: dict):
 
 def stability_figure(stability: dict):
     """Least damped closed-loop pole of the lumped loop vs sample rate, per scene and variant."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     styles = {"tustin": ("tab:blue", "o-"), "zoh": ("tab:red", "s--"), "matched": ("tab:green", "^:"),
               "zoh_rooted": ("tab:gray", "x-.")}

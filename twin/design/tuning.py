@@ -17,15 +17,25 @@ The values were picked by grid scans on the twin with friction (centring 1.5-5.5
 150-500 rad/s, observer gain 0.6-1, K_P,HU 0-0.4x the thesis'), judged only on the synthetic references of
 :data:`TUNING_SEEDS` (largest worst-case reduction over the contract's signals with no end-stop hit);
 the scenarios default to seed 0 and the tests judge on seeds never tuned on. ``oht-twin run tune_dobc``
-(:mod:`twin.tune`) reruns that search and ranks the grid.
+(:mod:`twin.studies.tune_dobc`) reruns that search and ranks the grid.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from controllers.dobc import DOBC, FORCE_CONSTANT_N_PER_A, THESIS_GAINS, DoublePI, PIGains
+from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_MOVING_MASS_KG
+from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains
+from controllers.lqg import LQGController, LQGWeights, design, lumped_plant
+from controllers.lumped_model import transfer_function_311
+from controllers.observer import discretize, observer_q, observer_tf
+from controllers.shaped_dobc import ShapedDOBC
+from twin.actuator import scene_actuator
+from twin.design.filters import SHIPPED_FILTER, read_filter
+from twin.design.lqg_plant import twin_plant
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos
 
 #: the synthetic-reference seeds the twin tuning was chosen on (never used to judge it)
 TUNING_SEEDS = (100, 101, 102)
@@ -57,7 +67,7 @@ class TwinTuning:
     observer_gain: float = 0.6
     kp_hu: float = 0.0
     pid_kp_hu: float = 0.4 * THESIS_GAINS.kp_hu
-    moving_mass_kg: float = 1.0
+    moving_mass_kg: float = CONTROL_MOVING_MASS_KG
 
     def __post_init__(self) -> None:
         for name in ("centring_hz", "centring_zeta", "q_rad_s", "observer_gain", "moving_mass_kg"):
@@ -69,7 +79,7 @@ class TwinTuning:
         """Moving-mass ``kp_mm`` [A/m] and ``kd_mm`` [A s/m]: ``m w^2`` and ``2 zeta w m`` per 6.8 N/A."""
         w = 2 * np.pi * self.centring_hz
         m = self.moving_mass_kg
-        return m * w * w / FORCE_CONSTANT_N_PER_A, 2 * self.centring_zeta * w * m / FORCE_CONSTANT_N_PER_A
+        return m * w * w / CONTROL_FORCE_CONSTANT_N_PER_A, 2 * self.centring_zeta * w * m / CONTROL_FORCE_CONSTANT_N_PER_A
 
     def gains(self, kp_hu: float) -> PIGains:
         kp_mm, kd_mm = self.centring()
@@ -85,18 +95,12 @@ SHAPED_TUNING = TwinTuning(centring_hz=2.0, observer_gain=1.0)
 
 
 def _nominal(model):
-    from controllers.lumped_model import transfer_function_311
-    from twin.parameters import lumped_parameters
-    from twin.scenes import home_qpos
-
     return transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
 
 
 def thesis_dobc(model, axes: str, q_rad_s: float, method: str) -> DOBC:
     """The thesis' recipe: observer from the scene's lumped X1/F (eqs 4.1 / 4.7; Y mirrors X), the
     thesis' gains, the previous effort added unfiltered (Figure 4-2)."""
-    from controllers.observer import discretize, observer_tf
-
     dt = float(model.opt.timestep)
     return DOBC(dt, discretize(observer_tf(_nominal(model), q_rad_s), dt, method).sos, n_axes=len(axes))
 
@@ -104,20 +108,8 @@ def thesis_dobc(model, axes: str, q_rad_s: float, method: str) -> DOBC:
 def twin_observer(model, tuning: TwinTuning = TWIN_TUNING):
     """The twin DOBC's continuous observer (the scene's lumped X1/F inverted, Q corner and free gain of
     ``tuning``) [N per m] and its low-pass Q, before discretization."""
-    from controllers.observer import observer_q, observer_tf
-
     observer = observer_tf(_nominal(model), tuning.q_rad_s)
     return observer * tuning.observer_gain, observer_q(observer, tuning.q_rad_s)
-
-
-def scene_actuator(model, axis: str = "x") -> dict:
-    """The control VCA of ``axis`` as the scene has it: ``stroke_m`` (joint range) [m], ``current_limit_a``
-    (force range / gear) [A] and ``moving_mass_kg`` [kg], so the controllers follow a resized actuator
-    (:func:`twin.optimal_bound.with_actuator`)."""
-    act = model.actuator(f"control_{axis}").id
-    return {"stroke_m": float(model.jnt_range[model.joint(f"moving_mass_{axis}").id][1]),
-            "current_limit_a": float(model.actuator_forcerange[act][1] / model.actuator_gear[act, 0]),
-            "moving_mass_kg": float(model.body(f"moving_mass_{axis}").mass[0])}
 
 
 def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWIN_TUNING,
@@ -137,10 +129,6 @@ def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWI
 def _observer_and_actuator(model, axes: str, method: str, tuning: TwinTuning, dt: float | None = None):
     """What the twin DOBC and the shaped DOBC share: step [s], ``tuning`` with the scene's magnet mass, the
     discrete observer's sections, and the DOBC keywords (Q's sections, the scene's actuator)."""
-    from dataclasses import replace
-
-    from controllers.observer import discretize
-
     dt = float(model.opt.timestep) if dt is None else float(dt)
     act = scene_actuator(model, axes[0])
     tuning = replace(tuning, moving_mass_kg=act["moving_mass_kg"])
@@ -153,8 +141,6 @@ def _observer_and_actuator(model, axes: str, method: str, tuning: TwinTuning, dt
 def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING, gains: PIGains | None = None) -> DoublePI:
     """The double-PI baseline with the twin's centring and hand-unit gain (or ``gains``), for the scene's
     actuator."""
-    from dataclasses import replace
-
     act = scene_actuator(model, axes[0])
     tuning = replace(tuning, moving_mass_kg=act["moving_mass_kg"])
     return DoublePI(float(model.opt.timestep), len(axes), tuning.gains(tuning.pid_kp_hu) if gains is None else gains,
@@ -163,13 +149,8 @@ def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING, gains: PIGains 
 
 def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
     """The LQG of :mod:`controllers.lqg` for the scene, all axes in one design, on the twin's own linearization
-    (``design_model="twin"``, :func:`twin.lqg_plant.twin_plant`) or the axes' lumped models (``"lumped"``, uncoupled);
+    (``design_model="twin"``, :func:`twin.design.lqg_plant.twin_plant`) or the axes' lumped models (``"lumped"``, uncoupled);
     the scene's actuator for the stroke protection and current limit."""
-    from controllers.lqg import LQGController, LQGWeights, design, lumped_plant
-    from twin.lqg_plant import twin_plant
-    from twin.parameters import lumped_parameters
-    from twin.scenes import home_qpos
-
     weights = LQGWeights() if weights is None else weights
     dt = float(model.opt.timestep)
     qpos = home_qpos(model)
@@ -193,10 +174,7 @@ def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tun
     """:class:`controllers.shaped_dobc.ShapedDOBC` for the scene: the observer of :func:`twin_observer` at
     ``tuning`` (gain 1), its Q, the damped centring, the scene's actuator, the earlier brake of
     :data:`SHAPED_BRAKE_FRACTION`, and the cancellation filter ``shaping`` (default: the one shipped for
-    ``scene_foup_xy``, :data:`twin.shaping.SHIPPED_FILTER`)."""
-    from controllers.shaped_dobc import ShapedDOBC
-    from twin.shaping import SHIPPED_FILTER, read_filter
-
+    ``scene_foup_xy``, :data:`twin.design.filters.SHIPPED_FILTER`)."""
     shaping = read_filter(SHIPPED_FILTER) if shaping is None else shaping
     dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning)
     return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0),

@@ -487,10 +487,7 @@ def summary(rows: list[dict], nominal: list[dict], els: list[Element], draws: di
 def histogram_figure(rows: list[dict], nominal: list[dict], title: str):
     """Histogram of the reduction of each signal over the draws, stacked by disturbance seed; the nominal
     plant per seed (dashed) and the worst draw of each signal (red) marked."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     ok = [r for r in rows if r["reductions"] is not None]
     sigs = list(ok[0]["reductions"]) if ok else []

@@ -22,7 +22,6 @@ a coarse LP grid; the FOUP peak is counted on the LP grid only, which can only l
 """
 from __future__ import annotations
 
-import copy
 import time
 from dataclasses import asdict, dataclass
 
@@ -30,78 +29,19 @@ import mujoco
 import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import linprog
+from tqdm import tqdm
 
-from controllers.dobc import PEAK_FORCE_N, STROKE_M
-from sysid.plant import InputError
+from twin import names
+from twin.actuator import Actuator
+from twin.closed_loop import run
+from twin.errors import InputError
+from twin.io import finish_time_grid, pyplot
+from twin.linearize import linearize_frictionless, modal_form
+from twin.metrics import peaks
 from twin.scenes import has_foup
 
 #: default LP step [s]: 200 Hz, 4 samples per period of the highest structural mode the FOUP sees (~48 Hz)
 BOUND_DT_S = 0.005
-
-
-@dataclass(frozen=True)
-class Actuator:
-    """An inertial (moving-magnet) actuator per axis.
-
-    Attributes
-    ----------
-    force_n : float
-        Peak force [N] (thesis: 33 N).
-    stroke_m : float
-        Half-stroke, centre to end stop [m] (thesis: 11.2 mm).
-    moving_mass_kg : float
-        Moving magnet [kg] (thesis: 1 kg).
-    stroke_margin : float
-        Share of the stroke the bound may plan to use (the end stop itself is an impact).
-    """
-
-    force_n: float = PEAK_FORCE_N
-    stroke_m: float = STROKE_M
-    moving_mass_kg: float = 1.0
-    stroke_margin: float = 0.95
-
-    def __post_init__(self) -> None:
-        for name in ("force_n", "stroke_m", "moving_mass_kg"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0) or (name != "force_n" and v == 0):
-                raise InputError(f"actuator {name} = {v!r} must be {'>= 0' if name == 'force_n' else '> 0'}")
-        if not 0 < self.stroke_margin <= 1:
-            raise InputError(f"actuator stroke_margin = {self.stroke_margin!r} must be in (0, 1]")
-
-    def momentum_ns(self) -> float:
-        """Eq 5.1: ``sqrt(2 x m F)`` [N s], the most momentum the actuator can give in one push."""
-        return float(np.sqrt(2.0 * self.stroke_m * self.moving_mass_kg * self.force_n))
-
-
-def with_actuator(model: mujoco.MjModel, actuator: Actuator) -> mujoco.MjModel:
-    """A copy of ``model`` whose control VCAs have ``actuator``'s moving mass, stroke and peak force (the
-    coil's force constant, the gear, is kept; its current range follows the force). If a magnet's mass
-    changed, ``home`` moves to the new rest (heavier magnets stretch the cables: ~0.8 mm for 2 kg more, and
-    starting from the old pose rings the FOUP at ~0.1 m/s^2 before any disturbance); settled with friction
-    off, as :func:`twin.monte_carlo.perturbed_model` does."""
-    from twin.equilibrium import settle
-    from twin.scenes import home_qpos
-
-    m = copy.deepcopy(model)
-    resettle = False
-    for i in range(m.nu):
-        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
-        if not name.startswith("control_"):
-            continue
-        axis = name.split("_")[1]
-        body = m.body(f"moving_mass_{axis}").id
-        resettle |= bool(m.body_mass[body] != actuator.moving_mass_kg)
-        m.body_mass[body] = actuator.moving_mass_kg
-        m.jnt_range[m.joint(f"moving_mass_{axis}").id] = (-actuator.stroke_m, actuator.stroke_m)
-        gear = float(m.actuator_gear[i, 0])
-        m.actuator_forcerange[i] = (-actuator.force_n, actuator.force_n)
-        m.actuator_ctrlrange[i] = (-actuator.force_n / gear, actuator.force_n / gear)
-    mujoco.mj_setConst(m, mujoco.MjData(m))
-    if resettle:
-        still = copy.deepcopy(m)
-        still.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
-        m.key_qpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")] = settle(still, home_qpos(m))
-    return m
 
 
 @dataclass
@@ -152,20 +92,18 @@ def control_path(model: mujoco.MjModel, axis: str, dt_s: float = BOUND_DT_S, *, 
     rel_tol : float
         Modes whose peak contribution to both outputs is below this share of the largest are dropped.
     """
-    from twin.linearize import linearize_frictionless, modal_form
-
     step = check_step(model, dt_s)
     f_max_hz = 0.4 / dt_s if f_max_hz is None else float(f_max_hz)
     lin = linearize_frictionless(model)
-    A, b, c, d = lin.siso(f"control_{axis}", "foup_acc", "xyz".index(axis))
-    _, _, cs, ds = lin.siso(f"control_{axis}", f"moving_mass_pos_{axis}")
+    A, b, c, d = lin.siso(names.control(axis), names.FOUP_ACC, names.component(axis))
+    _, _, cs, ds = lin.siso(names.control(axis), names.moving_mass_pos(axis))
     mf = modal_form(A, b, np.vstack([c, cs]), np.vstack([d, ds]), lin.dt, step=step, f_max_hz=f_max_hz,
                     rel_tol=rel_tol)
     # scale each mode so its input gain is 1 (the LP's states then sit near the current's size)
     sizes = [len(blk) for blk in mf.blocks]
     starts = np.cumsum([0] + sizes[:-1])
     scale = np.repeat([max(np.abs(mf.B[k:k + n, 0]).max(), 1e-300) for k, n in zip(starts, sizes)], sizes)
-    gear = float(model.actuator_gear[model.actuator(f"control_{axis}").id, 0])
+    gear = float(model.actuator_gear[model.actuator(names.control(axis)).id, 0])
     return ModalPath(sp.block_diag(mf.blocks, format="csr"), mf.B[:, 0] / scale, mf.C[0] * scale,
                      float(mf.D[0, 0]), mf.C[1] * scale, float(mf.D[1, 0]), float(dt_s), mf.modes_hz,
                      mf.dropped_hz, gear)
@@ -295,8 +233,6 @@ class _Playback:
 def replay(model: mujoco.MjModel, disturbance_a: np.ndarray, bounds: dict[str, Bound], axes: str):
     """Play the bounds' currents on the twin with the disturbance: how the linear plan fares on the
     nonlinear twin (friction, cable geometry). Returns the :class:`twin.closed_loop.Run`."""
-    from twin.closed_loop import run
-
     step = check_step(model, next(iter(bounds.values())).dt_s)
     n = len(disturbance_a)
     cur = np.zeros(((n + step - 1) // step, len(axes)))
@@ -324,11 +260,6 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
     plans : dict
         Axis -> :class:`Bound` (the plans, for figures).
     """
-    from tqdm import tqdm
-
-    from twin.closed_loop import run
-    from twin.experiment import peaks
-
     n = len(disturbance_a)
     padded = np.vstack([disturbance_a, np.zeros((int(round(tail_s / model.opt.timestep)), len(axes)))])
     open_run = run(model, padded, None, axes=axes)
@@ -356,47 +287,6 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
     return out, bounds
 
 
-def resized(model: mujoco.MjModel, actuator: Actuator) -> mujoco.MjModel:
-    """``model`` itself if its control VCAs already have ``actuator``'s stroke, peak force and moving mass
-    (the scene as it is, bit for bit), else :func:`with_actuator`."""
-    from twin.tuning import scene_actuator
-
-    for i in range(model.nu):
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
-        if not name.startswith("control_"):
-            continue
-        have = scene_actuator(model, name.split("_")[1])
-        force = have["current_limit_a"] * float(model.actuator_gear[i, 0])
-        if not (np.isclose(have["stroke_m"], actuator.stroke_m, rtol=1e-9, atol=0)
-                and np.isclose(force, actuator.force_n, rtol=1e-9, atol=0)
-                and np.isclose(have["moving_mass_kg"], actuator.moving_mass_kg, rtol=1e-9, atol=0)):
-            return with_actuator(model, actuator)
-    return model
-
-
-def add_actuator_arguments(p, bound: bool = True) -> None:
-    """``--force-n``, ``--stroke-mm``, ``--moving-mass-kg`` and, with ``bound``, ``--bound-dt-ms`` (defaults:
-    the thesis' VCA)."""
-    d = Actuator()
-    p.add_argument("--force-n", type=float, default=d.force_n, help=f"actuator peak force [N] (default {d.force_n:g})")
-    p.add_argument("--stroke-mm", type=float, default=d.stroke_m * 1e3,
-                   help=f"actuator half-stroke [mm] (default {d.stroke_m * 1e3:g})")
-    p.add_argument("--moving-mass-kg", type=float, default=d.moving_mass_kg,
-                   help=f"actuator moving mass [kg] (default {d.moving_mass_kg:g})")
-    if bound:
-        p.add_argument("--bound-dt-ms", type=float, default=BOUND_DT_S * 1e3,
-                       help=f"step of the bound's LP [ms] (default {BOUND_DT_S * 1e3:g})")
-
-
-def actuator_from_args(args) -> Actuator:
-    """The checked :class:`Actuator` of :func:`add_actuator_arguments` (bad values raise ``InputError``)."""
-    act = Actuator(force_n=args.force_n, stroke_m=args.stroke_mm * 1e-3, moving_mass_kg=args.moving_mass_kg)
-    dt_ms = getattr(args, "bound_dt_ms", None)
-    if dt_ms is not None and not (np.isfinite(dt_ms) and 0.1 <= dt_ms <= 20):
-        raise InputError(f"--bound-dt-ms {dt_ms!r} must be in [0.1, 20] ms")
-    return act
-
-
 def require_foup(model: mujoco.MjModel, scene) -> None:
     if not has_foup(model):
         raise InputError(f"scene {scene}: has no FOUP (foup_acc sensor); the bound is on the FOUP's acceleration")
@@ -416,10 +306,7 @@ def print_bound(section: dict) -> None:
 
 def figure(runs: dict, plans: dict):
     """FOUP acceleration per axis: open loop, the main controller, the bound's plan; and its stroke."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     axes = list(plans)
     fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
@@ -435,6 +322,4 @@ def figure(runs: dict, plans: dict):
         grid[i, 1].plot(tb, b.stroke_m * 1e3, "b-", lw=0.9, label="bound's plan")
         grid[i, 0].set_ylabel(f"a_FOUP,{a} [m/s^2]")
         grid[i, 1].set_ylabel(f"stroke {a} [mm]")
-    from twin.io import finish_time_grid
-
     return finish_time_grid(fig, grid)

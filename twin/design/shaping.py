@@ -21,17 +21,22 @@ training references' worst FOUP peak as a share of its open loop, predicted; the
 """
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import linprog
 from scipy.signal import lfilter
+from tqdm import tqdm
 
+from controllers.dobc import DoublePI, state_space
 from controllers.shaped_dobc import CancellationFilter
-from sysid.plant import InputError
+from twin import names
+from twin.actuator import scene_actuator
+from twin.closed_loop import run
+from twin.design.tuning import SHAPED_TUNING, twin_shaped_dobc
+from twin.errors import InputError
+from twin.linearize import linearize_frictionless
 from twin.scenes import has_foup
 
 #: LP sample: every 20th 10 kHz sample (2 ms; the FOUP's content is below ~50 Hz)
@@ -46,8 +51,6 @@ CURRENT_SHARE = 0.9
 THETA_BOUND = 5.0
 #: the synthetic references the shipped filter was trained on (judge it on others: 0-99 never were)
 SHAPING_SEEDS = tuple(range(100, 107))
-#: the shipped filter for ``scene_foup_xy`` (``oht-twin run train_shaped_dobc`` writes a new one)
-SHIPPED_FILTER = Path(__file__).resolve().parent / "data" / "shaped_dobc_foup_xy.json"
 
 
 class FeedforwardResponse:
@@ -57,15 +60,12 @@ class FeedforwardResponse:
     recursion run by :func:`scipy.signal.lfilter`."""
 
     def __init__(self, model, axes: str, centring_gains):
-        from controllers.dobc import DoublePI, state_space
-        from twin.linearize import linearize_frictionless
-
         lin = linearize_frictionless(model)
         dt = lin.dt
         na = len(axes)
-        acts = [lin.actuators.index(f"control_{a}") for a in axes]
-        rows_mm = [lin.sensor_rows[f"moving_mass_pos_{a}"].start for a in axes]
-        rows_f = [lin.sensor_rows["foup_acc"].start + "xyz".index(a) for a in axes]
+        acts = [lin.actuators.index(names.control(a)) for a in axes]
+        rows_mm = [lin.sensor_rows[names.moving_mass_pos(a)].start for a in axes]
+        rows_f = [lin.sensor_rows[names.FOUP_ACC].start + names.component(a) for a in axes]
         A, B, C, D = lin.A, lin.B[:, acts], lin.C, lin.D[:, acts]
         Ac, Bc, Cc, Dc = state_space(DoublePI(dt, 1, centring_gains))
         markov = [Dc[0, 0]] + [(Cc @ np.linalg.matrix_power(Ac, k) @ Bc[:, 0])[0] for k in range(len(Ac))]
@@ -113,8 +113,6 @@ class FeedforwardResponse:
 
 def open_loop_peaks(model, disturbance_a: np.ndarray, axes: str) -> np.ndarray:
     """FOUP acceleration peak per axis [m/s^2] of the twin's open loop on ``disturbance_a``."""
-    from twin.closed_loop import run
-
     return np.abs(run(model, disturbance_a, None, axes=axes).foup_acc).max(axis=0)
 
 
@@ -139,8 +137,6 @@ def block(model, disturbance_a: np.ndarray, make_controller, theta: np.ndarray, 
 
     ``preview_s`` [s]: also the basis of the estimate advanced by each of these (a non-causal filter, for
     :func:`preview_study` only: the columns after the causal ones, ``theta`` zero there)."""
-    from twin.closed_loop import run
-
     ctl = make_controller(theta)
     ctl.record(len(disturbance_a))
     r = run(model, disturbance_a, ctl, axes=response.axes)
@@ -239,10 +235,6 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
     Iteration 0 runs the twin with the filter at zero (centring only) to record the disturbance estimate;
     each of ``iterations`` more reruns with the last LP's filter and solves again around it.
     """
-    from tqdm import tqdm
-
-    from twin.tuning import SHAPED_TUNING, scene_actuator, twin_shaped_dobc
-
     if not disturbances:
         raise InputError("shaping needs at least one training disturbance")
     if iterations < 0:
@@ -294,11 +286,6 @@ def preview_study(model, disturbances: dict[str, np.ndarray], shaping: Cancellat
     estimate from its own past is a causal filter of it -- already in the family -- so what preview adds is
     information the estimate's past does not carry linearly (e.g. where the next rail joint is).
     ``open_peaks`` (name -> open-loop FOUP peaks, e.g. :attr:`Training.open_peaks`) spares those open loops."""
-    from tqdm import tqdm
-
-    from twin.closed_loop import run
-    from twin.tuning import SHAPED_TUNING, scene_actuator, twin_shaped_dobc
-
     if any(not (0 < p <= 0.5) for p in previews_s):
         raise InputError(f"preview times {previews_s} s must be in (0, 0.5]")
     act = scene_actuator(model, axes[0])
@@ -317,230 +304,3 @@ def preview_study(model, disturbances: dict[str, np.ndarray], shaping: Cancellat
         sol = solve(blocks, act["stroke_m"], act["current_limit_a"], stroke_share=stroke_share)
         out[f"{1e3 * tau:g}"] = 1.0 - sol.predicted_peak_share
     return {"lp_worst_reduction_by_preview_ms": out, "stroke_share": stroke_share}
-
-
-def write_filter(path: str | Path, shaping: CancellationFilter, meta: dict) -> Path:
-    from twin.io import write_atomic
-
-    return write_atomic(Path(path), json.dumps({**meta, "filter": shaping.to_dict()}, indent=1) + "\n")
-
-
-def read_filter(path: str | Path) -> CancellationFilter:
-    """A filter written by :func:`write_filter` (bad file: ``InputError`` naming it)."""
-    path = Path(path)
-    try:
-        return CancellationFilter.from_dict(json.loads(path.read_text())["filter"])
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such shaping filter file") from None
-    except (ValueError, KeyError, TypeError) as e:
-        raise InputError(f"{path}: not a shaping filter ({e})") from None
-
-
-def filter_training(path: str | Path) -> list[str]:
-    """The reference names a filter file written by :func:`write_filter` was trained on ([] if it does not
-    say); read it with :func:`read_filter` first, which refuses a bad file."""
-    training = json.loads(Path(path).read_text()).get("training", [])
-    return [str(t) for t in training] if isinstance(training, list) else []
-
-
-#: what a filter file records of the actuator it was trained for (the values the shaped DOBC reads off the scene)
-ACTUATOR_KEYS = ("stroke_m", "current_limit_a", "moving_mass_kg")
-
-
-def filter_actuator(path: str | Path) -> dict | None:
-    """The control VCA a filter file was trained for (:func:`twin.tuning.scene_actuator`'s ``stroke_m``,
-    ``current_limit_a``, ``moving_mass_kg``), or None if the file does not say (bad entries: ``InputError``)."""
-    act = json.loads(Path(path).read_text()).get("actuator")
-    if act is None:
-        return None
-    try:
-        out = {k: float(act[k]) for k in ACTUATOR_KEYS}
-    except (KeyError, TypeError, ValueError):
-        raise InputError(f"{path}: its actuator entry needs {', '.join(ACTUATOR_KEYS)} as numbers") from None
-    if not all(np.isfinite(v) and v > 0 for v in out.values()):
-        raise InputError(f"{path}: its actuator entry {out} must be positive")
-    return out
-
-
-#: the goal of issue 5: FOUP peak reduction in both axes on references the controller was not tuned on
-GOAL_REDUCTION = 0.6
-
-
-def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, axes: str, *,
-          trained_on: list[str] = (), progress: bool = False, open_peaks: dict | None = None) -> dict:
-    """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
-    FOUP peak reduction per axis, end-stop hits and stroke peak [m] per reference, and over the references
-    not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None if all
-    were trained on), ``end_stop_hits_untrained`` and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
-    open-loop FOUP peaks, e.g. :attr:`Training.open_peaks`) spares those open loops."""
-    from tqdm import tqdm
-
-    from twin.closed_loop import run
-    from twin.tuning import twin_dobc, twin_shaped_dobc
-
-    per = {}
-    for name, cur in tqdm(disturbances.items(), desc="judging", unit="reference", disable=not progress):
-        open_peak = (open_peaks or {}).get(name)
-        open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak
-        entry = {"trained_on": name in trained_on}
-        ctls = {"dobc": lambda: twin_dobc(model, axes), "shaped_dobc": lambda: twin_shaped_dobc(model, axes, shaping)}
-        for label in (["shaped_dobc"] if entry["trained_on"] else ["dobc", "shaped_dobc"]):
-            ctl = ctls[label]()
-            r = run(model, cur, ctl, axes=axes)
-            entry[label] = {"reduction": dict(zip(axes, (1 - np.abs(r.foup_acc).max(axis=0) / open_peak).tolist())),
-                            "end_stop_hits": r.end_stop_hits,
-                            "stroke_peak_m": dict(zip(axes, np.abs(r.moving_mass).max(axis=0).tolist()))}
-        per[name] = entry
-    untrained = [e for e in per.values() if not e["trained_on"]]
-
-    def worst(label):
-        return min(min(e[label]["reduction"].values()) for e in untrained) if untrained else None
-
-    return {"references": per, "worst_untrained": {k: worst(k) for k in ("dobc", "shaped_dobc")},
-            "end_stop_hits_untrained": {k: sum(e[k]["end_stop_hits"] for e in untrained) for k in ("dobc", "shaped_dobc")},
-            "summary": {k: summarize(untrained, k) for k in ("dobc", "shaped_dobc")} if untrained else None}
-
-
-def summarize(entries: list[dict], label: str, goal: float = GOAL_REDUCTION) -> dict:
-    """Over ``entries`` of :func:`judge` (one per reference), controller ``label``: the worst-axis reduction's
-    worst / median / mean, each axis' median, how many references reach ``goal`` in every axis, end-stop
-    hits (total, and on how many references) and the largest stroke peak [m]."""
-    worst_axis = np.array([min(e[label]["reduction"].values()) for e in entries])
-    axes = list(entries[0][label]["reduction"])
-    hits = [e[label]["end_stop_hits"] for e in entries]
-    return {"references": len(entries), "worst": float(worst_axis.min()), "median": float(np.median(worst_axis)),
-            "mean": float(worst_axis.mean()),
-            "median_by_axis": {a: float(np.median([e[label]["reduction"][a] for e in entries])) for a in axes},
-            "goal": goal, "meeting_goal": int(np.sum(worst_axis >= goal)),
-            "end_stop_hits": int(sum(hits)), "references_with_hits": int(sum(h > 0 for h in hits)),
-            "stroke_peak_m": float(max(max(e[label]["stroke_peak_m"].values()) for e in entries))}
-
-
-def require_fit(shaping: CancellationFilter, model, axes: str, option: str = "--filter",
-                actuator: dict | None = None) -> None:
-    """Refuse (``InputError``) a filter made for other axes or another time step than ``model``'s, or trained
-    for another ``actuator`` (:func:`filter_actuator`; None: not checked) than the scene's control VCA."""
-    from twin.tuning import scene_actuator
-
-    dt = float(model.opt.timestep)
-    if shaping.n_axes != len(axes) or abs(shaping.dt_s - dt) > 1e-12:
-        raise InputError(f"{option}: a filter for {shaping.n_axes} axes at dt {shaping.dt_s} s, the scene needs "
-                         f"{len(axes)} axes ({axes}) at {dt} s")
-    if actuator is not None:
-        have = scene_actuator(model, axes[0])
-        if any(abs(actuator[k] - have[k]) > 1e-9 * have[k] for k in ACTUATOR_KEYS):
-            raise InputError(f"{option}: trained for {_actuator_text(actuator)}, the scene's control VCA has "
-                             f"{_actuator_text(have)} (give the same --stroke-mm / --force-n / --moving-mass-kg)")
-
-
-def controller_actuator(args):
-    """The checked :class:`twin.optimal_bound.Actuator` of a scenario's ``--force-n`` / ``--stroke-mm`` /
-    ``--moving-mass-kg`` (a controller needs some force: ``InputError`` otherwise)."""
-    from twin.optimal_bound import actuator_from_args
-
-    act = actuator_from_args(args)
-    if act.force_n <= 0:
-        raise InputError(f"--force-n {args.force_n!r} must be > 0 for a controller")
-    return act
-
-
-def _actuator_text(a: dict) -> str:
-    return f"{a['stroke_m'] * 1e3:g} mm stroke, {a['current_limit_a']:.3g} A, a {a['moving_mass_kg']:g} kg magnet"
-
-
-def print_judgement(judgement: dict, res: dict) -> None:
-    print(f"{'reference':<22}{'':>8}{'DOBC x':>9}{'y':>7}{'hits':>6}{'shaped x':>10}{'y':>7}{'hits':>6}")
-    for name, e in judgement["references"].items():
-        s = e["shaped_dobc"]
-        d = e.get("dobc", {"reduction": {}, "end_stop_hits": "-"})
-        print(f"{name[-22:]:<22}{'trained' if e['trained_on'] else 'unseen':>8}"
-              f"{100 * d['reduction'].get('x', np.nan):>8.1f}%{100 * d['reduction'].get('y', np.nan):>6.1f}%"
-              f"{d['end_stop_hits']:>6}{100 * s['reduction'].get('x', np.nan):>9.1f}%"
-              f"{100 * s['reduction'].get('y', np.nan):>6.1f}%{s['end_stop_hits']:>6}")
-    last = res["iterations"][-1]
-    print(f"LP: worst predicted FOUP reduction over the training references {100 * last['lp_predicted_reduction']:.1f} %")
-
-
-def judgement_figure(judgement: dict, actuator: dict | None = None):
-    """Per untrained reference, FOUP peak reduction of the twin DOBC and the shaped DOBC: worst axis (sorted,
-    with the goal) and X against Y; references with end-stop hits circled. ``actuator``
-    (:func:`twin.tuning.scene_actuator`) goes into the title."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    entries = [e for e in judgement["references"].values() if not e["trained_on"]]
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.5))
-    fig.suptitle(f"{len(entries)} references not trained on"
-                 + (f"; control VCA: {_actuator_text(actuator)}" if actuator is not None else ""))
-    if not entries:
-        ax0.text(0.5, 0.5, "every reference was a training reference", ha="center", transform=ax0.transAxes)
-        return fig
-    for label, colour in (("dobc", "tab:red"), ("shaped_dobc", "tab:blue")):
-        red = np.array([[100 * v for v in e[label]["reduction"].values()] for e in entries])
-        hits = np.array([e[label]["end_stop_hits"] > 0 for e in entries])
-        order = np.argsort(red.min(axis=1))
-        ax0.plot(red.min(axis=1)[order], "o-", color=colour, ms=3, lw=0.8, label=label.replace("_", " "))
-        ax0.plot(np.flatnonzero(hits[order]), red.min(axis=1)[order][hits[order]], "ko", mfc="none", ms=8)
-        if red.shape[1] == 2:
-            ax1.plot(red[:, 0], red[:, 1], "o", color=colour, ms=4, label=label.replace("_", " "))
-            ax1.plot(red[hits, 0], red[hits, 1], "ko", mfc="none", ms=9)
-    goal = 100 * GOAL_REDUCTION
-    ax0.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:.0f} %")
-    ax0.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
-    ax0.set_xlabel("reference (sorted per controller)")
-    ax0.set_ylabel("FOUP peak reduction, worst axis [%]")
-    ax0.legend(fontsize=8, title="o: end-stop hits", title_fontsize=8)
-    ax1.axvline(goal, color="k", ls="--", lw=0.8)
-    ax1.axhline(goal, color="k", ls="--", lw=0.8)
-    ax1.set_xlabel("X reduction [%]")
-    ax1.set_ylabel("Y reduction [%]")
-    ax1.legend(fontsize=8)
-    for g in (ax0, ax1):
-        g.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def print_summary(judgement: dict) -> None:
-    """One line per controller of ``judgement["summary"]``."""
-    for label, sm in (judgement.get("summary") or {}).items():
-        med = ", ".join(f"{a} {100 * v:.1f}" for a, v in sm["median_by_axis"].items())
-        print(f"{label:<12} {sm['references']} unseen references: worst axis worst {100 * sm['worst']:.1f} %, "
-              f"median {100 * sm['median']:.1f} %, mean {100 * sm['mean']:.1f} % (median per axis {med}); "
-              f"{sm['meeting_goal']} reach {100 * sm['goal']:.0f} % in every axis; end-stop hits "
-              f"{sm['end_stop_hits']} on {sm['references_with_hits']} references; stroke peak "
-              f"{1e3 * sm['stroke_peak_m']:.2f} mm")
-
-
-def figure(shaping: CancellationFilter, runs: dict):
-    """|W(f)| and its phase per axis, and the judged reference's FOUP acceleration (open loop, DOBC, shaped)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    f = np.logspace(-1, np.log10(200.0), 400)
-    w = shaping.frequency_response(f)
-    axes = runs["open_loop"].axes
-    fig, grid = plt.subplots(2, 1 + len(axes), figsize=(5 * (1 + len(axes)), 6.5), squeeze=False)
-    for i, a in enumerate(axes):
-        grid[0, 0].semilogx(f, np.abs(w[i]), label=f"{a}")
-        grid[1, 0].semilogx(f, np.degrees(np.angle(w[i])), label=f"{a}")
-        for name, style in (("open_loop", "k-"), ("dobc", "r-"), ("shaped_dobc", "b-")):
-            r = runs[name]
-            grid[0, 1 + i].plot(r.t, r.foup_acc[:, i], style, lw=0.6, label=name.replace("_", " "))
-            grid[1, 1 + i].plot(r.t, 1e3 * r.moving_mass[:, i], style, lw=0.6, label=name.replace("_", " "))
-        grid[0, 1 + i].set_ylabel(f"a_FOUP,{a} [m/s^2]")
-        grid[1, 1 + i].set_ylabel(f"stroke {a} [mm]")
-        grid[1, 1 + i].set_xlabel("t [s]")
-        grid[0, 1 + i].legend(fontsize=7, loc="upper right")
-    grid[0, 0].set_ylabel("|W| (share of the estimate cancelled)")
-    grid[1, 0].set_ylabel("phase W [deg]")
-    grid[1, 0].set_xlabel("f [Hz]")
-    grid[0, 0].legend()
-    for g in grid.flat:
-        g.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    return fig

@@ -230,10 +230,7 @@ def table(rows: dict, axes: str) -> str:
 
 def figure_summary(rows: dict, axes: str):
     """Reductions (top) and in-loop noise above 100 Hz (bottom) per sensor."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     ok = {k: r for k, r in rows.items() if "diverged" not in r}
     labels = [r["sensor"] for r in ok.values()]
@@ -267,10 +264,7 @@ def figure_summary(rows: dict, axes: str):
 
 def figure_psd(psd: dict, rows: dict, axes: str):
     """Control-current spectrum per sensor, one panel per axis."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, grid_ = plt.subplots(1, len(axes), figsize=(7 * len(axes), 4.5), squeeze=False)
     cmap = plt.get_cmap("tab10")

@@ -654,10 +654,7 @@ def _law_from(params: dict):
 
 def figure(res: dict):
     """Lag behind the linear model vs frequency per law and scene, and each calibrated law's force loop."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     scenes = list(res["scenes"])
     fig, axes = plt.subplots(1, len(scenes) + 1, figsize=(5.2 * (len(scenes) + 1), 4.4))

@@ -56,10 +56,7 @@ def print_summary(res: dict) -> None:
 def figure(runs: dict, estimate: np.ndarray):
     """Per axis: the FOUP acceleration open loop / DOBC / LQG / shaped DOBC, and the Kalman estimate over the
     twin's."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     axes = runs["open_loop"].axes
     fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
@@ -74,6 +71,4 @@ def figure(runs: dict, estimate: np.ndarray):
         grid[i, 1].plot(lq.t[:-1], estimate[1:len(lq.t), i], "c--", lw=0.8, label="Kalman estimate")
         grid[i, 0].set_ylabel(f"a_FOUP,{a} [m/s^2]")
         grid[i, 1].set_ylabel(f"a_FOUP,{a} [m/s^2]")
-    from twin.io import finish_time_grid
-
     return finish_time_grid(fig, grid)

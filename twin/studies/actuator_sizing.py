@@ -267,10 +267,7 @@ def scatter_figure(points: list[dict], bounds: list[dict], needed_ns: float | No
     """Worst FOUP reduction against the momentum capacity (eq 5.1): the twin DOBC (filled; crossed: an
     end-stop hit) and the LP bound (hollow squares), coloured by the parameter changed from the thesis'
     VCA; the thesis' VCA starred, the 70 % target and the momentum the largest open-loop peak takes."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(8, 5))
     for key, col in COLORS.items():
@@ -306,10 +303,7 @@ def scatter_figure(points: list[dict], bounds: list[dict], needed_ns: float | No
 
 def cuts_figure(points: list[dict], bounds: list[dict]):
     """Along each cut through the thesis' VCA: the LP bound and the twin DOBC against the parameter."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axs = plt.subplots(1, 3, figsize=(12, 3.6), sharey=True)
     units = {"force_n": ("peak force [N]", 1.0), "stroke_mm": ("half-stroke [mm]", 1e3),

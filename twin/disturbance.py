@@ -1,0 +1,104 @@
+"""The disturbance every chapter-4 scenario plays: a coil-current profile for the actuation VCAs.
+
+A user's current CSV is played as is; an acceleration reference (a user's CSV, or the seeded synthetic
+OHT reference) is turned into the current that reproduces it by ILC (:mod:`twin.learn_disturbance`, read
+back from :mod:`twin.disturbance_cache` when this scene and reference were learnt before). A request is
+checked first (:func:`plan_disturbance`, before any work) and realized after (:meth:`DisturbancePlan.realize`).
+"""
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sysid.csvio import read_current_csv, reference_csv_text, resample
+from sysid.reference import oht_reference
+from twin import learn_disturbance
+from twin.disturbance_cache import learnt_current
+from twin.errors import InputError
+from twin.io import write_atomic
+from twin.scenes import driven_axes, load_model
+
+
+@dataclass
+class Disturbance:
+    t: np.ndarray  # [s] on the scene's step
+    current_a: np.ndarray  # (n, n_axes)
+    axes: str
+    source: str
+    reference_text: str | None = None  # the synthetic reference, for the scenario to keep with its results
+
+
+@dataclass
+class DisturbancePlan:
+    """A checked disturbance request; :meth:`realize` does the work (the ILC, if one is needed)."""
+
+    scene: object
+    axes: str
+    dt: float
+    duration_s: float | None
+    source: str
+    played: Disturbance | None = None  # a current CSV: ready as is
+    ilc_setup: object = None
+    reference_text: str | None = None
+
+    def realize(self, progress: bool = False) -> Disturbance:
+        """The disturbance: the played CSV, or the ILC's current (read back from
+        :mod:`twin.disturbance_cache` when this scene and reference were learnt before)."""
+        dist = self.played
+        if dist is None:
+            cur = learnt_current(self.ilc_setup, progress=progress)
+            dist = Disturbance(self.ilc_setup.t, cur, self.axes, self.source, self.reference_text)
+        if self.duration_s is not None:
+            n = int(round(self.duration_s / self.dt))
+            dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source, dist.reference_text)
+        return dist
+
+
+def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,
+                     seed: int = 0, duration_s: float | None = None) -> DisturbancePlan:
+    """Check a disturbance request before any work (bad input raises ``InputError``).
+
+    Parameters
+    ----------
+    current_csv, reference_csv : path, optional
+        At most one: a current profile to play, or an acceleration reference to learn it from by ILC.
+        Neither: the seeded synthetic OHT reference.
+    seed : int
+        Seed of the synthetic reference.
+    duration_s : float, optional
+        Length the scenario needs [s]; a profile shorter than that is refused.
+    """
+    if current_csv is not None and reference_csv is not None:
+        raise InputError("a disturbance is a current profile or an acceleration reference, not both")
+    if duration_s is not None and not (np.isfinite(duration_s) and duration_s > 0):
+        raise InputError(f"disturbance duration {duration_s} s must be > 0")
+    model = load_model(scene)
+    axes = driven_axes(model)
+    dt = float(model.opt.timestep)
+    if current_csv is not None:
+        t, cur, cur_axes = read_current_csv(current_csv)
+        if cur_axes != axes:
+            raise InputError(f"{current_csv}: has columns for axes {cur_axes!r}, the scene drives {axes!r}")
+        grid, cur = resample(t, cur, dt)
+        plan = DisturbancePlan(scene, axes, dt, duration_s, str(current_csv),
+                               played=Disturbance(grid, cur, axes, str(current_csv)))
+        length = grid[-1] + dt
+    else:
+        text = None
+        with tempfile.TemporaryDirectory() as tmp:
+            if reference_csv is None:
+                t, acc = oht_reference(seed, axes=axes)
+                text = reference_csv_text(t, acc)
+                reference_csv = write_atomic(Path(tmp) / "reference_acc.csv", text)
+                source = f"ILC of the synthetic OHT reference, seed {seed}"
+            else:
+                source = f"ILC of {reference_csv}"
+            setup = learn_disturbance.prepare_ilc(scene, reference_csv)
+        plan = DisturbancePlan(scene, axes, dt, duration_s, source, ilc_setup=setup, reference_text=text)
+        length = setup.t[-1] + dt
+    if duration_s is not None and length < duration_s - 1e-9:
+        raise InputError(f"{plan.source}: lasts {length:g} s, the scenario needs {duration_s:g} s")
+    return plan

@@ -1,0 +1,183 @@
+"""The scenario harness: the options the ``oht-twin run`` scenarios share, their checks, and a run's start.
+
+A scenario script (``scenarios/NAME.py``) parses its options with :func:`scenario_parser` (plus its own),
+then :func:`start` checks the request, makes the output folder and realizes the disturbance, in that order,
+so bad input is refused before anything is written. Options are turned into SI quantities here and only
+here; the studies (:mod:`twin.studies`) take quantities, never command-line text.
+"""
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A
+from controllers.dobc import PIGains
+from controllers.lumped_model import lumped_ss
+from controllers.stability import closed_loop
+from twin.actuator import Actuator
+from twin.disturbance import plan_disturbance
+from twin.errors import InputError
+from twin.io import partial_on_stop, run_dir, write_atomic
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos, load_model
+
+def scenario_parser(description: str, gains: bool = True) -> argparse.ArgumentParser:
+    """The options every chapter-4 scenario takes (the contract's ``oht-twin run``); ``--gains`` only where
+    there is a PI controller to take them (``gains``)."""
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
+    p.add_argument("--current", help="disturbance current CSV, played as is")
+    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference")
+    p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
+    if gains:
+        p.add_argument("--gains", help="PI gains of the scenario's controllers as the thesis prints them (error in "
+                                       "um -> current in A): KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM] (KD_MM in A per um/s)")
+    p.add_argument("--out", help="output folder (default runs/<scenario>-<timestamp>/)")
+    return p
+
+
+def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
+    """``"0,5,7"`` or inclusive ranges ``"10-29,40"`` -> non-negative seeds, in order, each once; bad text
+    raises ``InputError`` naming ``option``."""
+    seeds = []
+    try:
+        for part in text.split(","):
+            lo, sep, hi = part.strip().partition("-")
+            span = range(int(lo), int(hi if sep else lo) + 1)
+            if not span:
+                raise ValueError
+            seeds += [s for s in span if s not in seeds]
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected non-negative integers or ranges like 10-29, "
+                         f"comma-separated") from None
+    return seeds
+
+
+def parse_gains(text: str | None) -> PIGains | None:
+    """``--gains`` -> :class:`controllers.dobc.PIGains` (SI), or None; bad values raise ``InputError``."""
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--gains {text!r}: expected 4 or 5 comma-separated numbers") from None
+    if len(values) not in (4, 5):
+        raise InputError(f"--gains {text!r}: expected KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM], got {len(values)} values")
+    try:
+        return PIGains.from_thesis(*values)
+    except ValueError as exc:
+        raise InputError(f"--gains {text!r}: {exc}") from None
+
+
+def parse_numbers(text: str | None, option: str, default, scale: float = 1.0) -> tuple[float, ...]:
+    """``"0.1,1.25"`` -> values times ``scale`` (``default`` as is when ``text`` is None); each must be finite
+    and > 0 (``InputError`` naming ``option`` otherwise)."""
+    if text is None:
+        return tuple(default)
+    try:
+        values = tuple(float(v) * scale for v in text.split(","))
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
+    bad = [v for v in values if not (np.isfinite(v) and v > 0)]
+    if bad:
+        raise InputError(f"{option} {text!r}: every value must be finite and > 0")
+    return values
+
+
+def parse_grid(items: list[str] | None, allowed, option: str = "--grid") -> dict[str, list[float]]:
+    """``["a=1,2", "b=3"]`` -> ``{"a": [1.0, 2.0], "b": [3.0]}`` in the order given; a name not in ``allowed``,
+    given twice, or values that are not numbers raise ``InputError`` naming ``option``."""
+    grid: dict[str, list[float]] = {}
+    for item in items or []:
+        name, sep, values = item.partition("=")
+        if not sep or name not in allowed:
+            raise InputError(f"{option} {item!r}: expected NAME=V1,V2,... with NAME one of {', '.join(allowed)}")
+        if name in grid:
+            raise InputError(f"{option} {item!r}: {name} given twice")
+        try:
+            grid[name] = [float(v) for v in values.split(",")]
+        except ValueError:
+            raise InputError(f"{option} {item!r}: values must be numbers") from None
+    return grid
+
+
+def add_actuator_arguments(p: argparse.ArgumentParser) -> None:
+    """``--force-n``, ``--stroke-mm``, ``--moving-mass-kg`` (defaults: the thesis' VCA)."""
+    d = Actuator()
+    p.add_argument("--force-n", type=float, default=d.force_n, help=f"actuator peak force [N] (default {d.force_n:g})")
+    p.add_argument("--stroke-mm", type=float, default=d.stroke_m * 1e3,
+                   help=f"actuator half-stroke [mm] (default {d.stroke_m * 1e3:g})")
+    p.add_argument("--moving-mass-kg", type=float, default=d.moving_mass_kg,
+                   help=f"actuator moving mass [kg] (default {d.moving_mass_kg:g})")
+
+
+def add_bound_step_argument(p: argparse.ArgumentParser, default_s: float) -> None:
+    """``--bound-dt-ms``: the step of the optimal bound's LP (default ``default_s`` [s])."""
+    p.add_argument("--bound-dt-ms", type=float, default=default_s * 1e3,
+                   help=f"step of the bound's LP [ms] (default {default_s * 1e3:g})")
+
+
+def bound_step_s(args: argparse.Namespace) -> float:
+    """The checked ``--bound-dt-ms`` in seconds (``InputError`` outside 0.1-20 ms)."""
+    dt_ms = args.bound_dt_ms
+    if not (np.isfinite(dt_ms) and 0.1 <= dt_ms <= 20):
+        raise InputError(f"--bound-dt-ms {dt_ms!r} must be in [0.1, 20] ms")
+    return dt_ms * 1e-3
+
+
+def actuator_from_args(args: argparse.Namespace) -> Actuator:
+    """The checked :class:`twin.actuator.Actuator` of :func:`add_actuator_arguments` (bad values raise
+    ``InputError``)."""
+    return Actuator(force_n=args.force_n, stroke_m=args.stroke_mm * 1e-3, moving_mass_kg=args.moving_mass_kg)
+
+
+def controller_actuator(args: argparse.Namespace) -> Actuator:
+    """:func:`actuator_from_args` for a controller, which needs some force (``InputError`` otherwise)."""
+    act = actuator_from_args(args)
+    if act.force_n <= 0:
+        raise InputError(f"--force-n {args.force_n!r} must be > 0 for a controller")
+    return act
+
+
+def check_stable(model, controllers: dict) -> None:
+    """Refuse (``InputError``) controllers whose linear law is unstable on the scene's lumped model (X; Y
+    mirrors it), naming the controller and the unstable pole: a saturated actuator would keep such a loop
+    bounded, so a run would only show a limit cycle."""
+    plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]  # F_ctrl -> x_hu, stroke
+    for name, ctl in controllers.items():
+        st = closed_loop(plant, ctl, CONTROL_FORCE_CONSTANT_N_PER_A)
+        if not st.stable:
+            raise InputError(f"--gains make {name} unstable on the scene's lumped model ({st.describe()}); "
+                             "nothing was run")
+
+
+def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
+    """Check the request, then make the output folder and the disturbance (in that order).
+
+    ``args.pi_gains`` is set to the parsed ``--gains`` (SI :class:`controllers.dobc.PIGains`, or None);
+    given gains, ``controllers(model, gains) -> {name: controller}`` are checked stable first.
+
+    Returns
+    -------
+    model : mujoco.MjModel
+        The scene with bearing friction on (the testbed as it is).
+    dist : twin.disturbance.Disturbance
+    out : Path
+    """
+    model = load_model(scene, friction=True)
+    args.pi_gains = parse_gains(getattr(args, "gains", None))
+    if args.pi_gains is not None and controllers is not None:
+        check_stable(model, controllers(model, args.pi_gains))
+    if args.current is not None and args.reference_acc is not None:
+        raise InputError("give --current or --reference-acc, not both")
+    if args.duration is not None and not (np.isfinite(args.duration) and args.duration > 0):
+        raise InputError(f"--duration {args.duration} s must be > 0")
+    plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
+                            duration_s=args.duration)
+    out = run_dir(args.out, name)
+    with partial_on_stop(out / "results.json", "learning the disturbance"):
+        dist = plan.realize()
+    if dist.reference_text is not None:
+        write_atomic(out / "reference_acc.csv", dist.reference_text)
+    return model, dist, out

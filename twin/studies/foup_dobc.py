@@ -1,0 +1,107 @@
+"""Open loop against the DOBC on a FOUP scene: what ``foup_x_dobc``, ``foup_xy_x_only`` and ``foup_xy_dobc``
+share (Figures 4-9, 4-11, 4-12).
+
+The main controller ``dobc`` is the twin-tuned DOBC (:func:`twin.design.tuning.twin_dobc`, Tustin);
+``dobc_thesis`` is the thesis' recipe as printed (eq 4.7's corner, ZOH, its gains), run on the same
+disturbance.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import mujoco
+
+from controllers.constants import OBSERVER_Q_FOUP_RAD_S
+from controllers.dobc import PIGains
+from twin.closed_loop import Run, run
+from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
+from twin.disturbance import Disturbance
+from twin.io import pyplot, run_each, save_figure, write_json
+from twin.metrics import results
+from twin.recording import write_recording
+
+
+@dataclass
+class Study:
+    """The runs (``open_loop``, ``dobc``, ``dobc_thesis``) and ``results.json``'s content."""
+
+    name: str
+    model: mujoco.MjModel
+    runs: dict[str, Run]
+    results: dict
+    thesis: dict
+
+
+def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
+    """The controllers ``--gains`` replaces the PI gains of (checked stable before any run)."""
+    return {"dobc": twin_dobc(model, "x", gains=gains)}
+
+
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, name: str, thesis: dict,
+          x_only: bool = False, gains: PIGains | None = None, q_rad_s: float = OBSERVER_Q_FOUP_RAD_S,
+          method: str = "zoh") -> Study:
+    """Open loop, twin DOBC and the thesis' recipe on ``dist``; ``x_only``: both stingers connected, only the
+    X actuation VCA disturbs (Figure 4-11). ``gains`` replaces the twin DOBC's PI gains. Partial results go
+    to ``out / "results.json"`` if a run is stopped."""
+    current = dist.current_a.copy()
+    if x_only:
+        current[:, 1:] = 0.0
+    info = {"scene": scene, "disturbance": dist.source, "x_only": x_only}
+    runs = run_each({
+        "open_loop": lambda: run(model, current, None, axes=dist.axes, pose_every=100),
+        "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=gains), axes=dist.axes,
+                            pose_every=100),
+        "dobc_thesis": lambda: run(model, current, thesis_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes)},
+        out, info)
+    res = results(runs, "dobc", extra={
+        **info,
+        "observer": {"method": "tustin", "q_rad_s": TWIN_TUNING.q_rad_s, "thesis_method": method,
+                     "thesis_q_rad_s": q_rad_s},
+        "tuning": asdict(TWIN_TUNING), "gains_si": None if gains is None else asdict(gains),
+        "thesis_recipe_metrics": results(runs, "dobc_thesis")["metrics"],
+        "thesis": thesis})
+    return Study(name, model, runs, res, thesis)
+
+
+def save(s: Study, out: Path) -> None:
+    """``recording.rrd``, ``<name>.png`` and ``results.json`` into ``out``."""
+    shown = {k: s.runs[k] for k in ("open_loop", "dobc")}
+    write_recording(out / "recording.rrd", shown, title=s.name, model=s.model, poses=s.runs["dobc"].extra["poses"])
+    save_figure(figure(shown, s.runs["open_loop"].axes), out / f"{s.name}.png")
+    write_json(out / "results.json", s.results)
+
+
+def print_summary(s: Study) -> None:
+    """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
+    res, thesis = s.results, s.thesis
+    th = res["thesis_recipe_metrics"]
+    print(f"{'signal':<14} {'open loop':>11} {'DOBC':>11} {'reduction':>10} {'thesis recipe':>14}   thesis")
+    for sig, m in res["metrics"].items():
+        if isinstance(m, dict):
+            scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
+            print(f"{sig:<14} {m['open_loop_peak'] * scale:>8.2f} {unit:<2} {m['closed_loop_peak'] * scale:>8.2f} "
+                  f"{unit:<2} {100 * m['reduction']:>8.0f} % {100 * th[sig]['reduction']:>12.0f} %   "
+                  f"{thesis.get(sig, '')}")
+    m = res["metrics"]
+    print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
+          f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")
+
+
+def figure(runs: dict, axes: str):
+    """Hand-unit displacement and FOUP acceleration per axis, open loop and DOBC."""
+    plt = pyplot()
+    fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
+    for i, a in enumerate(axes):
+        for (name, r), style in zip(runs.items(), ("k-", "r-")):
+            grid[i, 0].plot(r.t, r.hand_unit[:, i] * 1e6, style, lw=0.8, label=name.replace("_", " "))
+            grid[i, 1].plot(r.t, r.foup_acc[:, i], style, lw=0.8, label=name.replace("_", " "))
+        grid[i, 0].set_ylabel(f"x_HU,{a} [um]")
+        grid[i, 1].set_ylabel(f"a_FOUP,{a} [m/s^2]")
+        for ax in grid[i]:
+            ax.grid(True, alpha=0.3)
+    grid[0, 0].legend(fontsize=8)
+    for ax in grid[-1]:
+        ax.set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,24 @@
+"""Open loop vs DOBC on the single-axis FOUP system (Figure 4-9; observer by eq 4.7's recipe, ZOH).
+
+The study of :mod:`twin.studies.foup_dobc` on ``scene_foup_x``, beside the thesis' peaks (section 4.3).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+
+from controllers.constants import FOUP_X_RESULTS
+from controllers.dobc import PIGains
+from twin.disturbance import Disturbance
+from twin.studies import foup_dobc
+from twin.studies.foup_dobc import Study, controllers_for_gains, print_summary, save
+
+__all__ = ["SCENE", "Study", "controllers_for_gains", "print_summary", "save", "study"]
+
+SCENE = "foup_x"
+
+
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains | None = None) -> Study:
+    """Open loop, twin DOBC and the thesis' recipe on ``dist`` (:func:`twin.studies.foup_dobc.study`)."""
+    return foup_dobc.study(model, dist, out, scene=SCENE, name="foup_x_dobc", thesis=FOUP_X_RESULTS, x_only=False, gains=gains)
