@@ -1,9 +1,9 @@
 """Benchmark: a closed-loop two-axis DOBC run on foup_xy against a bare mj_step loop, in one run (and the
 shaped DOBC, compiled and from Python).
 
-Prints us/step of both and their ratio (issue 4's target: closed loop >= 0.7x the bare loop's speed), and the
+Prints us/step of both and their ratio (the target: closed loop >= 0.7x the bare loop's speed), and the
 wall time of the first and the second ``run()`` call in the process (the first one compiles the kernels of
-controllers.fast, or loads them from numba's disk cache: ``kernels_from_disk_cache``). Last line: one JSON
+twin.kernels, or loads them from numba's disk cache: ``kernels_from_disk_cache``). Last line: one JSON
 object.
 
     python benchmarks/closed_loop.py [--steps 20000]
@@ -17,10 +17,10 @@ import time
 import mujoco
 import numpy as np
 
-from controllers import fast
+from twin import kernels
 from twin.closed_loop import run
+from twin.design.tuning import twin_dobc, twin_shaped_dobc
 from twin.scenes import home_qpos, load_model
-from twin.tuning import twin_dobc, twin_shaped_dobc
 
 
 def main() -> None:
@@ -35,7 +35,7 @@ def main() -> None:
         mujoco.mj_step(model, data)
     bare = (time.perf_counter() - t) / args.steps
     dt = float(model.opt.timestep)
-    ctl = twin_dobc(model, "xy")  # the DOBC the FOUP scenarios run (twin.tuning)
+    ctl = twin_dobc(model, "xy")  # the DOBC the FOUP scenarios run (twin.design.tuning)
     dist = 0.2 * np.sin(2 * np.pi * 6.0 * np.arange(args.steps) * dt)[:, None] * np.ones((1, 2))
     t = time.perf_counter()
     closed = run(model, dist, ctl, axes="xy").extra["loop_wall_s"] / args.steps  # kernels compiled before
@@ -43,7 +43,7 @@ def main() -> None:
     t = time.perf_counter()
     run(model, dist, ctl, axes="xy")
     second_run = time.perf_counter() - t
-    from_disk = sum(fast.before.stats.cache_hits.values()) > 0
+    from_disk = sum(kernels.before.stats.cache_hits.values()) > 0
     python = run(model, dist, ctl, axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
     shaped = twin_shaped_dobc(model, "xy")  # the shipped filter: 16 Laguerre states per axis
     run(model, dist[:10], shaped, axes="xy")  # its kernel path compiled (or loaded) outside the timing
@@ -52,7 +52,8 @@ def main() -> None:
     out = {"scene": "foup_xy", "steps": args.steps, "bare_mj_step_us": bare * 1e6, "closed_loop_dobc_us": closed * 1e6,
            "speed_ratio": bare / closed, "numpy_dobc_us": python * 1e6, "numpy_speed_ratio": bare / python,
            "first_run_s": first_run, "second_run_s": second_run, "kernels_from_disk_cache": from_disk,
-           "shaped_dobc_us": shaped_c * 1e6, "shaped_speed_ratio": bare / shaped_c, "numpy_shaped_dobc_us": shaped_py * 1e6}
+           "shaped_dobc_us": shaped_c * 1e6, "shaped_speed_ratio": bare / shaped_c,
+           "numpy_shaped_dobc_us": shaped_py * 1e6}
     print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop two-axis DOBC (compiled) {closed * 1e6:.2f} us/step: "
           f"ratio {bare / closed:.2f} (target >= 0.7); numpy controller from Python {python * 1e6:.2f} us/step")
     print(f"run() of {args.steps} steps: first call {first_run:.2f} s (kernels "

@@ -17,12 +17,13 @@ import tempfile
 import time
 
 from twin import disturbance_cache as dc
-from twin import experiment
+from twin.disturbance import plan_disturbance
+from twin.harness import parse_seeds
 
 
 def _realize(scene: str, seed: int):
     t = time.perf_counter()
-    cur = experiment.plan_disturbance(scene, seed=seed).realize().current_a
+    cur = plan_disturbance(scene, seed=seed).realize().current_a
     return time.perf_counter() - t, cur
 
 
@@ -31,7 +32,7 @@ def main() -> None:
     ap.add_argument("--scene", default="foup_xy")
     ap.add_argument("--seeds", default="0,1")
     args = ap.parse_args()
-    seeds = experiment.parse_seeds(args.seeds)
+    seeds = parse_seeds(args.seeds)
     folder = tempfile.mkdtemp(prefix="oht-twin-bench-cache-")
     rows = []
     try:

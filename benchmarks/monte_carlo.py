@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
-from twin import monte_carlo as mc
 from twin.closed_loop import run
 from twin.scenes import load_model
+from twin.studies import monte_carlo as mc
 
 
 def main() -> None:

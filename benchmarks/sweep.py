@@ -17,9 +17,9 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
+from sysid.sweep import frequency_grid
 from twin.identify import default_grid, identify, prepare_sweep
 from twin.scenes import home_qpos, load_model
-from sysid.sweep import frequency_grid
 
 
 def step_costs(scene: str, n: int = 20000) -> dict:

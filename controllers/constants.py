@@ -55,6 +55,8 @@ OBSERVER_Q_HAND_UNIT_RAD_S = 150.0
 OBSERVER_Q_FOUP_RAD_S = 80.0
 #: Table 4.1: (omega [rad/s], theoretical lag [deg], measured lag [deg]) of the observed disturbance
 TABLE_4_1 = ((296.5, 126.3, 126.9), (432.3, 141.7, -161.0))
+#: the sines of Figure 4-3 (b)-(d), "three different vibration characteristic frequencies" (section 4.2.1) [Hz]
+FIGURE_4_3_SINES_HZ = (3.0, 8.0, 20.0)
 #: the DOBC keeps the hand unit within this share of the largest open-loop peak (sections 4.2.1, 4.2.2)
 THRESHOLD_SHARE = 0.3
 

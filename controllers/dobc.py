@@ -19,8 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.constants import (CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_MOVING_MASS_KG, CONTROL_PEAK_FORCE_N,
-                                   CONTROL_STROKE_M, THESIS_PI_GAINS_UM)
+from controllers.constants import (
+    CONTROL_FORCE_CONSTANT_N_PER_A,
+    CONTROL_MOVING_MASS_KG,
+    CONTROL_PEAK_FORCE_N,
+    CONTROL_STROKE_M,
+    THESIS_PI_GAINS_UM,
+)
 
 _UM = 1e-6
 

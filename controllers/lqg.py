@@ -29,8 +29,13 @@ import numpy as np
 from scipy import signal
 from scipy.linalg import block_diag, expm
 
-from controllers.constants import (CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_MOVING_MASS_KG, CONTROL_PEAK_FORCE_N,
-                                   CONTROL_STROKE_M, ENCODER_RESOLUTION_M)
+from controllers.constants import (
+    CONTROL_FORCE_CONSTANT_N_PER_A,
+    CONTROL_MOVING_MASS_KG,
+    CONTROL_PEAK_FORCE_N,
+    CONTROL_STROKE_M,
+    ENCODER_RESOLUTION_M,
+)
 from controllers.dobc import protect_stroke
 from controllers.lumped_model import LumpedParameters, lumped_ss
 
@@ -65,15 +70,16 @@ class LQGWeights:
         Measurement noise the filter assumes [RMS per sample].
     accel_filter_hz : float
         Corner of the second-order Butterworth low-pass on the accelerometer reading [Hz], part of the
-        design model. On the twin's own model (``twin.lqg_plant``) it only limits the noise's band. On the
+        design model. On the twin's own model (``twin.design.lqg_plant``) it only limits the noise's band. On the
         lumped model it must be low (~100 Hz), and even then the loop is not robust: the lumped hand unit
         is rigid with the actuation VCA's moving part, the twin's (and the testbed's) is joined to it by the
         ~730 Hz stinger, so the current's instantaneous effect on the hand unit's acceleration is 60 %
         larger than the lumped model says (6.8 N/A on 5.9 kg, not on 9.5 kg) -- measured unstable on the
         twin's linearization with a fast filter.
 
-    The defaults were picked by a 14-point random scan on the synthetic reference seed 0 (README, "A better
-    controller?"): they are the best of that scan, not a tuned optimum.
+    The defaults were picked by a 14-point random scan on the synthetic reference seed 0
+    (docs/foup_xy_advanced.md, "The LQG with a Kalman filter"): they are the best of that scan, not a tuned
+    optimum.
     """
 
     stroke_scale_m: float = 0.006

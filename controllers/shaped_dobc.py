@@ -1,7 +1,7 @@
 """DOBC with a shaped cancellation: the observer's disturbance estimate goes through a causal filter before
 the actuator is asked to cancel it.
 
-The thesis' DOBC (and :func:`twin.tuning.twin_dobc`) asks the actuator for a fixed share of the estimated
+The thesis' DOBC (and :func:`twin.design.tuning.twin_dobc`) asks the actuator for a fixed share of the estimated
 disturbance force (the observer's free gain). With the thesis' +-11.2 mm stroke that cannot be the whole
 force: cancelling it below ~5 Hz costs more stroke than the magnet has (``F / (m w^2)``), so a fixed share is
 a compromise between the bands where the FOUP's 4.6 Hz clamp mode makes the hand unit's motion costly and
@@ -11,7 +11,7 @@ the bands where cancelling costs stroke. :class:`CancellationFilter` replaces th
 
 over discrete Laguerre networks ``L_j`` (orthonormal, complete for stable causal filters; one network per
 pole), with its own ``theta`` per axis. The coefficients are chosen by a linear program on the twin
-(:mod:`twin.shaping`) -- the best filter of the family for the FOUP peak within the stroke and current
+(:mod:`twin.design.shaping`) -- the best filter of the family for the FOUP peak within the stroke and current
 limits on the training references. The magnet's damped PD centring, the double-PI structure and the
 stroke protection are the DOBC's (:class:`controllers.dobc.DOBC`).
 """
@@ -129,7 +129,7 @@ class ShapedDOBC(DOBC):
     """:class:`controllers.dobc.DOBC` whose cancellation is ``W(z)`` of a :class:`CancellationFilter`
     applied to the observer's disturbance estimate (give the observer at gain 1: the filter carries the
     share). Everything else -- Q-filtered previous effort, double PI, stroke protection, saturation -- is
-    the DOBC's. :meth:`record` keeps the disturbance estimate of a run (what :mod:`twin.shaping` trains on).
+    the DOBC's. :meth:`record` keeps the disturbance estimate of a run (what :mod:`twin.design.shaping` trains on).
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, shaping: CancellationFilter, n_axes: int = 1, **kw):

@@ -7,91 +7,63 @@ VCA (``--bound cuts``, default), on every point (``--bound grid``) or not at all
 from __future__ import annotations
 
 import sys
-from dataclasses import asdict, replace
+from dataclasses import replace
 
-from sysid.plant import InputError
-from twin import experiment
+import numpy as np
+
+from twin import harness
+from twin.cli import guarded
+from twin.design.tuning import TWIN_TUNING
+from twin.errors import InputError
+from twin.scenes import load_model, scene_name
+from twin.studies import actuator_sizing, optimal_bound
+
+#: the study's default grid as ``--grid`` items
+DEFAULT_GRID = [f"{name}={','.join(f'{v:g}' for v in values)}" for name, values in actuator_sizing.DEFAULT_GRID.items()]
+
+
+def parse_grid(items: list[str]) -> dict[str, list[float]]:
+    """``["force_n=10,33", "stroke_mm=5"]`` -> ``{"force_n": [10.0, 33.0], "stroke_mm": [5.0], "moving_mass_kg":
+    [1.0]}`` (:func:`twin.studies.actuator_sizing.complete_grid`); bad names, non-numbers, non-finite or
+    non-positive values raise ``InputError`` naming the ``--grid`` item."""
+    grid = harness.parse_grid(items, actuator_sizing.PARAMETERS)
+    for item in items:
+        bad = [v for v in grid[item.partition("=")[0]] if not (np.isfinite(v) and v > 0)]
+        if bad:
+            raise InputError(f"--grid {item!r}: {bad[0]!r} is not a positive finite number")
+    return actuator_sizing.complete_grid(grid)
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tqdm import tqdm
-
-    from twin import sizing
-    from twin.io import partial_on_stop, save_figure, write_json
-    from twin.optimal_bound import require_foup
-    from twin.scenes import load_model, scene_name
-    from twin.tuning import TWIN_TUNING
-
-    p = experiment.scenario_parser(__doc__, gains=False)
+    p = harness.scenario_parser(__doc__, gains=False)
     p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
     p.add_argument("--grid", action="append",
                    help=f"NAME=V1,V2 with NAME force_n, stroke_mm or moving_mass_kg (repeat; a name left out keeps "
-                        f"the thesis' value; default {' '.join(sizing.DEFAULT_GRID)})")
+                        f"the thesis' value; default {' '.join(DEFAULT_GRID)})")
     p.add_argument("--bound", default="cuts", help="where the LP bound runs: cuts (default), grid or none")
-    p.add_argument("--bound-dt-ms", type=float, default=sizing.SIZING_BOUND_DT_S * 1e3,
-                   help=f"step of the bound's LP [ms] (default {sizing.SIZING_BOUND_DT_S * 1e3:g})")
+    harness.add_bound_step_argument(p, actuator_sizing.SIZING_BOUND_DT_S)
     p.add_argument("--observer-gain", type=float, default=TWIN_TUNING.observer_gain,
                    help=f"the DOBC observer's free gain on every point (default {TWIN_TUNING.observer_gain:g}, "
                         "chosen for the thesis' stroke; 1 = the exact inverse)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
-    grid = sizing.parse_grid(args.grid or sizing.DEFAULT_GRID)
-    if args.bound not in ("cuts", "grid", "none"):
+    grid = parse_grid(args.grid or DEFAULT_GRID)
+    if args.bound not in actuator_sizing.BOUND_ON:
         raise InputError(f"--bound {args.bound!r} must be cuts, grid or none")
-    if not (args.bound_dt_ms == args.bound_dt_ms and 0.1 <= args.bound_dt_ms <= 20):
-        raise InputError(f"--bound-dt-ms {args.bound_dt_ms!r} must be in [0.1, 20] ms")
+    dt_s = harness.bound_step_s(args)
     try:
         tuning = replace(TWIN_TUNING, observer_gain=args.observer_gain)
     except ValueError as exc:
         raise InputError(f"--observer-gain: {exc}") from None
-    require_foup(load_model(args.scene), args.scene)
-    points_to_run = sizing.grid_actuators(grid)
-    bound_at = {"cuts": sizing.cut_actuators(grid), "grid": points_to_run, "none": []}[args.bound]
-    model, dist, out = experiment.start(args, args.scene, f"actuator_sizing-{scene_name(args.scene)}")
-    sweep = sizing.Sweep(model, dist.current_a, dist.axes, tuning=tuning)
-    info = {"scene": args.scene, "disturbance": dist.source, "grid": grid, "bound_on": args.bound,
-            "bound_lp_dt_s": args.bound_dt_ms * 1e-3, "target_reduction": sizing.TARGET_REDUCTION,
-            "smallest_means": "least momentum capacity sqrt(2 S m F) (eq 5.1), ties by least F x m, among points "
-                              "with no end-stop hit and worst FOUP reduction over axes >= target (twin DOBC)",
-            "controller": "twin DOBC (twin.tuning.twin_dobc) built on each sized scene: centring kp = m w^2, brake, "
-                          "stroke guard, current limit and observer model follow the actuator; TwinTuning kept",
-            "tuning": asdict(tuning)}
-    points: list[dict] = []
-    bounds: list[dict] = []
-    kept = lambda: {**info, "grid_points": points, "bounds": bounds}  # noqa: E731
-    with partial_on_stop(out / "results.json", "actuator sizing", kept):
-        for act in tqdm(points_to_run, desc="actuator_sizing DOBC", disable=args.quiet):
-            points.append(sweep.dobc_point(act))
-        for act in tqdm(bound_at, desc="actuator_sizing LP bound", disable=args.quiet):
-            bounds.append(sweep.bound_point(act, args.bound_dt_ms * 1e-3))
-    thesis = next(q for q in points if q["changed"] == "thesis")
-    chosen, best = sizing.smallest(points)
-    momentum = sizing.momentum_argument(points, thesis)
-    res = experiment.results(sweep.runs, "dobc", extra={
-        **info, "note_metrics": "metrics / runs: the thesis' VCA",
-        "smallest_reaching_target": chosen, "best": best, "thesis_actuator": thesis,
-        "thesis_actuator_bound": next((b for b in bounds if b["changed"] == "thesis"), None),
-        "momentum_argument": momentum, "grid_points": points, "bounds": bounds})
-    save_figure(sizing.scatter_figure(points, bounds, momentum["needed_ns"]), out / "actuator_sizing.png")
-    if bounds:
-        save_figure(sizing.cuts_figure(points, bounds), out / "actuator_sizing_cuts.png")
-    write_json(out / "results.json", res)
-    sizing.print_table(points, bounds)
-    print(f"momentum (eq 5.1): thesis VCA {momentum['available_ns']:.3f} N s, the largest open-loop FOUP peak takes "
-          f"{momentum['needed_ns']:.3f} N s (thesis 0.86 vs 0.924)")
-    if chosen is not None:
-        print(f"smallest VCA reaching {100 * sizing.TARGET_REDUCTION:.0f} %: {chosen['force_n']:g} N, "
-              f"{chosen['stroke_m'] * 1e3:g} mm, {chosen['moving_mass_kg']:g} kg (P = {chosen['momentum_ns']:.3f} N s, "
-              f"worst FOUP reduction {100 * chosen['foup_reduction_worst']:.1f} %)")
-    else:
-        print(f"no grid point reaches {100 * sizing.TARGET_REDUCTION:.0f} % without an end-stop hit; best "
-              f"{100 * best['foup_reduction_worst']:.1f} % at {best['force_n']:g} N, {best['stroke_m'] * 1e3:g} mm, "
-              f"{best['moving_mass_kg']:g} kg")
+    optimal_bound.require_foup(load_model(args.scene), args.scene)
+    model, dist, out = harness.start(args, args.scene, f"actuator_sizing-{scene_name(args.scene)}")
+    result = actuator_sizing.study(model, dist, out, scene=args.scene, grid=grid, bound_on=args.bound,
+                                   bound_dt_s=dt_s, tuning=tuning, progress=not args.quiet)
+    actuator_sizing.save(result, out)
+    actuator_sizing.print_summary(result)
     print(f"wrote {out}")
     return 0
 
 
 if __name__ == "__main__":
-    from twin.cli import guarded
-
     sys.exit(guarded(main))

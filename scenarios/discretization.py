@@ -3,14 +3,22 @@ from __future__ import annotations
 
 import sys
 
-from twin.discretization_study import scenario
+from twin import harness
+from twin.cli import guarded
+from twin.studies import discretization
 
 
 def main(argv: list[str] | None = None) -> int:
-    return scenario(argv, __doc__)
+    p = harness.scenario_parser(__doc__, gains=False)
+    p.add_argument("--scene", default="foup_x", help="scene of the twin closed-loop runs (default foup_x)")
+    args = p.parse_args(argv)
+    model, dist, out = harness.start(args, args.scene, "discretization")
+    result = discretization.study(model, dist, out, scene=args.scene)
+    discretization.save(result, out)
+    discretization.print_summary(result)
+    print(f"wrote {out}")
+    return 0
 
 
 if __name__ == "__main__":
-    from twin.cli import guarded
-
     sys.exit(guarded(main))

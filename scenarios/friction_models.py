@@ -4,9 +4,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sysid.plant import InputError
-from twin import friction
-from twin.io import partial_on_stop, run_dir, save_figure, write_json
+from twin.cli import guarded
+from twin.errors import InputError
+from twin.io import run_dir
+from twin.studies import friction_models
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,30 +25,17 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--workers = {args.workers} must be >= 1")
     if not args.tol_deg > 0:
         raise InputError(f"--tol-deg = {args.tol_deg} must be > 0")
-    scenes = ("hand_unit_x", "foup_x")
+    scenes = friction_models.STUDY_SCENES
     for s in scenes:
-        friction.band(s, args.points, args.fmin)  # refuses a bad grid before any work
+        friction_models.band(s, args.points, args.fmin)  # refuses a bad grid before any work
     out = run_dir(args.out, "friction_models")
-    done: dict = {}
-
-    def keep(res):
-        done.clear()
-        done.update(res)
-        write_json(out / "results.json", {**res, "partial": True})
-
-    with partial_on_stop(out / "results.json", "friction_models", kept=lambda: dict(done)):
-        res = friction.study(scenes, points=args.points, fmin_hz=args.fmin, periods=args.periods,
-                             tol_deg=args.tol_deg, workers=args.workers, on_case=keep)
-    write_json(out / "results.json", {**res, "partial": False})
-    save_figure(friction.figure(res), out / "friction_models.png")
-    print(friction.table(res))
-    print(f"reproduce both medians within {args.tol_deg} deg, level per scene: {res['reproduces_both'] or 'none'}; "
-          f"one bearing for both scenes: {res['one_bearing_reproduces_both'] or 'none'}")
+    result = friction_models.study(scenes, out=out, points=args.points, fmin_hz=args.fmin, periods=args.periods,
+                                   tol_deg=args.tol_deg, workers=args.workers)
+    friction_models.save(result, out)
+    friction_models.print_summary(result)
     print(f"wrote {out}")
     return 0
 
 
 if __name__ == "__main__":
-    from twin.cli import guarded
-
     sys.exit(guarded(main))

@@ -13,68 +13,49 @@ from __future__ import annotations
 
 import sys
 
-from twin import experiment
+from twin import harness
+from twin.actuator import resized
+from twin.cli import guarded
+from twin.design.filters import SHIPPED_FILTER, filter_actuator, filter_training, read_filter, require_fit
+from twin.disturbance import plan_disturbance
+from twin.scenes import driven_axes, load_model, scene_name
+from twin.studies import judge_shaped_dobc
+from twin.studies.optimal_bound import require_foup
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tqdm import tqdm
-
-    from twin import shaping
-    from twin.closed_loop import run
-    from twin.io import partial_on_stop, save_figure, write_json
-    from twin.learn_disturbance import driven_axes
-    from twin import optimal_bound as ob
-    from twin.scenes import load_model, scene_name
-    from twin.tuning import scene_actuator, twin_dobc, twin_shaped_dobc
-
-    p = experiment.scenario_parser(__doc__, gains=False)
+    p = harness.scenario_parser(__doc__, gains=False)
     p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
     p.add_argument("--filter", help="a shaped-DOBC filter JSON (default: the one shipped for scene_foup_xy)")
     p.add_argument("--test-seeds", default="10-29", help="synthetic OHT references to judge on (default "
                                                          "%(default)s; '' for none)")
     p.add_argument("--test-current", action="append", default=[], help="a disturbance current CSV to judge on "
                                                                        "(repeat)")
-    ob.add_actuator_arguments(p, bound=False)
+    harness.add_actuator_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
-    actuator = shaping.controller_actuator(args)
-    path = args.filter or shaping.SHIPPED_FILTER
-    shaping_filter = shaping.read_filter(path)
-    trained_on = shaping.filter_training(path)
+    actuator = harness.controller_actuator(args)
+    path = args.filter or SHIPPED_FILTER
+    shaping_filter = read_filter(path)
+    trained_on = filter_training(path)
     model0 = load_model(args.scene)
-    ob.require_foup(model0, args.scene)
-    shaping.require_fit(shaping_filter, ob.resized(model0, actuator), driven_axes(model0), f"--filter {path}",
-                        shaping.filter_actuator(path))
-    seeds = experiment.parse_seeds(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []
-    plans = {f"seed {s}": experiment.plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in seeds}
-    plans.update({c: experiment.plan_disturbance(args.scene, current_csv=c, duration_s=args.duration)
-                  for c in args.test_current})
-    model, dist, out = experiment.start(args, args.scene, f"judge_shaped_dobc-{scene_name(args.scene)}")
-    model = ob.resized(model, actuator)
-    axes = dist.axes
-    info = {"scene": args.scene, "disturbance": dist.source, "actuator": scene_actuator(model, axes[0]),
-            "shaped_dobc_filter": str(path), "filter_trained_on": trained_on}
-    runs = experiment.run_each({
-        "open_loop": lambda: run(model, dist.current_a, None, axes=axes),
-        "dobc": lambda: run(model, dist.current_a, twin_dobc(model, axes), axes=axes),
-        "shaped_dobc": lambda: run(model, dist.current_a, twin_shaped_dobc(model, axes, shaping_filter),
-                                   axes=axes)}, out, info)
+    require_foup(model0, args.scene)
+    require_fit(shaping_filter, resized(model0, actuator), driven_axes(model0), f"--filter {path}",
+                filter_actuator(path))
+    seeds = harness.parse_seeds(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []
+    references = {f"seed {s}": plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in seeds}
+    references.update({c: plan_disturbance(args.scene, current_csv=c, duration_s=args.duration)
+                       for c in args.test_current})
+    model, dist, out = harness.start(args, args.scene, f"judge_shaped_dobc-{scene_name(args.scene)}")
     main_name = f"seed {args.seed}" if args.current is None and args.reference_acc is None else dist.source
-    with partial_on_stop(out / "results.json", "learning the references", lambda: info):
-        currents = {main_name: dist.current_a}
-        for name, plan in tqdm(plans.items(), desc="references (ILC)", unit="reference", disable=args.quiet):
-            currents[name] = plan.realize().current_a
-    judgement = shaping.judge(model, currents, shaping_filter, axes, trained_on=trained_on,
-                              progress=not args.quiet)
-    res = experiment.results(runs, "shaped_dobc", extra={**info, "judged": judgement})
-    save_figure(shaping.judgement_figure(judgement, info["actuator"]), out / "judge_shaped_dobc.png")
-    write_json(out / "results.json", res)
-    shaping.print_summary(judgement)
+    result = judge_shaped_dobc.study(model, dist, out, shaping=shaping_filter, references=references,
+                                     main_name=main_name, scene=args.scene, filter_source=str(path),
+                                     trained_on=trained_on, actuator=actuator, progress=not args.quiet)
+    judge_shaped_dobc.save(result, out)
+    judge_shaped_dobc.print_summary(result.judgement)
     print(f"wrote {out}")
     return 0
 
 
 if __name__ == "__main__":
-    from twin.cli import guarded
-
     sys.exit(guarded(main))

@@ -3,44 +3,31 @@ from __future__ import annotations
 
 import sys
 
-from twin import experiment
+from twin import harness
+from twin.cli import guarded
+from twin.scenes import load_model, scene_name
+from twin.studies import optimal_bound
 
 
 def main(argv: list[str] | None = None) -> int:
-    from twin import optimal_bound as ob
-    from twin.closed_loop import run
-    from twin.io import save_figure, write_json
-    from twin.scenes import load_model, scene_name
-    from twin.tuning import thesis_dobc, twin_dobc, twin_pid
-
-    p = experiment.scenario_parser(__doc__, gains=False)
+    p = harness.scenario_parser(__doc__, gains=False)
     p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
-    ob.add_actuator_arguments(p)
+    harness.add_actuator_arguments(p)
+    harness.add_bound_step_argument(p, optimal_bound.BOUND_DT_S)
     args = p.parse_args(argv)
-    actuator = ob.actuator_from_args(args)
+    actuator = harness.actuator_from_args(args)
+    dt_s = harness.bound_step_s(args)
     name = f"optimal_bound-{scene_name(args.scene)}"
     scene = load_model(args.scene)
-    ob.require_foup(scene, args.scene)
-    ob.check_step(scene, args.bound_dt_ms * 1e-3)
-    model, dist, out = experiment.start(args, args.scene, name)
-    model = ob.with_actuator(model, actuator)
-    info = {"scene": args.scene, "disturbance": dist.source}
-    cur, axes = dist.current_a, dist.axes
-    runs = experiment.run_each({
-        "open_loop": lambda: run(model, cur, None, axes=axes),
-        "pid": lambda: run(model, cur, twin_pid(model, axes), axes=axes),
-        "dobc": lambda: run(model, cur, twin_dobc(model, axes), axes=axes),
-        "dobc_thesis": lambda: run(model, cur, thesis_dobc(model, axes, 80.0, "zoh"), axes=axes)}, out, info)
-    bound, plans = ob.bound_section(model, cur, axes, runs, actuator, args.bound_dt_ms * 1e-3)
-    res = experiment.results(runs, "dobc", extra={**info, "bound": bound})
-    save_figure(ob.figure(runs, plans), out / "optimal_bound.png")
-    write_json(out / "results.json", res)
-    ob.print_bound(bound)
+    optimal_bound.require_foup(scene, args.scene)
+    optimal_bound.check_step(scene, dt_s)
+    model, dist, out = harness.start(args, args.scene, name)
+    result = optimal_bound.study(model, dist, out, scene=args.scene, actuator=actuator, dt_s=dt_s)
+    optimal_bound.save(result, out)
+    optimal_bound.print_summary(result)
     print(f"wrote {out}")
     return 0
 
 
 if __name__ == "__main__":
-    from twin.cli import guarded
-
     sys.exit(guarded(main))

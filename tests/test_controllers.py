@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from controllers.dobc import PIGains, DOBC, THESIS_GAINS, DoublePI, SOSBank
+from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains, SOSBank
 from controllers.lumped_model import lumped_ss, transfer_function_311
 from controllers.observer import discretize, observer_tf
 from sysid.linear_plant import LinearPlant
@@ -138,7 +138,7 @@ def test_a_runaway_stops_with_the_time_and_signal():
     stop with 1e7 A just rests there), so a runaway is forced from outside: a disturbance far beyond the
     actuation VCA's 10 A, which MuJoCo would clamp, applied past the clamp through ctrlrange."""
     from twin.closed_loop import run
-    from twin.plant import DivergenceError
+    from twin.errors import DivergenceError
 
     model = load_model("hand_unit_x", friction=False)
     model.actuator_ctrllimited[:] = 0
@@ -149,7 +149,7 @@ def test_a_runaway_stops_with_the_time_and_signal():
 
 @pytest.mark.parametrize("kind", ["open", "pid", "dobc", "dobc_q", "dobc_damped"])
 def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
-    """controllers.fast runs the same law as controllers.dobc: identical logs, bit for bit."""
+    """twin.kernels runs the same law as controllers.dobc: identical logs, bit for bit."""
     from twin.closed_loop import run
 
     model = load_model("foup_xy", friction=True)
@@ -170,7 +170,7 @@ def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
 
 
 def test_compiled_shaped_dobc_equals_the_numpy_one():
-    """The shaped DOBC's kernel (controllers.fast, kind 3) runs the numpy law: same logs and the same recorded
+    """The shaped DOBC's kernel (twin.kernels, kind 3) runs the numpy law: same logs and the same recorded
     disturbance estimate. Encoders unquantized: the filter's sums run in another order in numpy (einsum),
     and a 1e-16 difference could flip an encoder count and then grow."""
     from controllers.shaped_dobc import CancellationFilter, ShapedDOBC
@@ -203,7 +203,7 @@ def test_compiled_shaped_dobc_equals_the_numpy_one():
 
 def test_twin_centring_is_a_damped_magnet_suspension():
     """kp_mm * 6.8 N/A = m w^2 and kd_mm * 6.8 = 2 zeta w m: the magnet's centring poles sit at 4 Hz, zeta 0.7."""
-    from twin.tuning import TwinTuning
+    from twin.design.tuning import TwinTuning
 
     kp, kd = TwinTuning(centring_hz=4.0, centring_zeta=0.7).centring()
     poles = np.roots([1.0, kd * 6.8, kp * 6.8])  # 1 kg magnet
@@ -237,7 +237,7 @@ def test_closed_loop_poles_find_the_thesis_recipes_limit_cycle():
     integrators); Figure 4-2's unfiltered previous effort is an integral loop past Q's corner: unstable."""
     from controllers.lumped_model import lumped_ss
     from controllers.stability import closed_loop
-    from twin.tuning import thesis_dobc, twin_dobc, twin_pid
+    from twin.design.tuning import thesis_dobc, twin_dobc, twin_pid
 
     model = load_model("hand_unit_x", friction=True)
     plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]

@@ -10,7 +10,8 @@ from scipy import signal
 from conftest import ROOT
 from controllers.observer import METHODS, discretize, section_chain, zoh_zeros
 from controllers.thesis_models import THESIS_TFS
-from twin import discretization_study as ds
+from twin.scenes import load_model
+from twin.studies import discretization as ds
 
 DT = 1e-4  # the thesis' 10 kHz FPGA loop
 # sos2zpk warns on a delay section [0, b1, b2] (leading zero numerator coefficient): expected here
@@ -19,8 +20,6 @@ pytestmark = pytest.mark.filterwarnings("ignore:Badly conditioned filter coeffic
 
 @pytest.fixture(scope="module")
 def models():
-    from twin.scenes import load_model
-
     return {s: load_model(s) for s in ("hand_unit_x", "foup_x", "foup_xy")}
 
 

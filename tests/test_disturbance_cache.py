@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from sysid.csvio import reference_csv_text
+from twin import disturbance
 from twin import disturbance_cache as dc
-from twin import experiment
 from twin import learn_disturbance as ld
 
 
@@ -34,10 +34,10 @@ def _no_ilc(*a, **k):
 
 def test_a_cached_current_is_the_ilcs_current_bit_for_bit(reference, cache, monkeypatch):
     fresh = ld.run_ilc(ld.prepare_ilc("hand_unit_x", reference), progress=False)["result"].current_a
-    first = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    first = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
     assert len(list(cache.glob("ilc-*.npz"))) == 1 and not list(cache.glob(".tmp-*"))
     monkeypatch.setattr(ld, "run_ilc", _no_ilc)
-    again = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    again = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
     assert first.tobytes() == fresh.tobytes() and again.tobytes() == fresh.tobytes()
 
 
@@ -58,12 +58,12 @@ def test_the_key_changes_with_every_input_the_current_depends_on(reference):
 
 
 def test_a_corrupt_cache_file_is_learnt_again_and_replaced(reference, cache):
-    first = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    first = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
     (path,) = cache.glob("ilc-*.npz")
     whole = path.read_bytes()
     for broken in (b"not a cache file", whole[:len(whole) // 2]):  # garbage, and a write cut short
         path.write_bytes(broken)
-        again = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+        again = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
         assert again.tobytes() == first.tobytes()
         assert dc._read(path, dc.key(ld.prepare_ilc("hand_unit_x", reference)), first.shape) is not None
 
@@ -71,9 +71,9 @@ def test_a_corrupt_cache_file_is_learnt_again_and_replaced(reference, cache):
 def test_off_disables_the_cache_and_an_unwritable_folder_only_costs_the_ilc(reference, tmp_path, monkeypatch):
     monkeypatch.setenv(dc.ENV, "off")
     assert dc.cache_dir() is None
-    off = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    off = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
     blocker = tmp_path / "a_file"
     blocker.write_text("")
     monkeypatch.setenv(dc.ENV, str(blocker / "cache"))  # a folder inside a file: cannot be made
-    on = experiment.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    on = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
     assert on.tobytes() == off.tobytes() and blocker.read_text() == ""

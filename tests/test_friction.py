@@ -1,11 +1,16 @@
 """Bearing friction laws (twin/friction.py): physical truths of each law, and the twin's lag measurement."""
+import importlib.util
 import math
 
 import numpy as np
 import pytest
 
+from conftest import ROOT
 from sysid.plant import InputError
 from twin import friction as F
+from twin.calibrate import bearing_friction_n
+from twin.cli import guarded
+from twin.studies import friction_models as FM
 
 LUGRE = F.CANUDAS_LUGRE  # sigma0 1e5 N/m, sigma1 316 N s/m, sigma2 0.4 N s/m, Fc 1 N, Fs 1.5 N, vs 1 mm/s
 DT = 1e-4
@@ -78,11 +83,9 @@ def test_coulomb_describing_function_is_textbook():
 
 def test_calibrated_coulomb_on_a_static_compliance_is_the_describing_function_formula():
     """On a flat compliance H the median lag is atan(4 Fc H / (pi X)): twin.calibrate.bearing_friction_n."""
-    from twin.calibrate import bearing_friction_n
-
     h = 4e-5  # m/N
-    lin = F.Linear("flat", np.full(5, h + 0j), 22.0, np.geomspace(0.5, 5, 5))
-    assert F.df_level(F.coulomb(1.0), lin, 15.0) == pytest.approx(bearing_friction_n(h, 15.0), rel=1e-3)
+    lin = FM.Linear("flat", np.full(5, h + 0j), 22.0, np.geomspace(0.5, 5, 5))
+    assert FM.df_level(F.coulomb(1.0), lin, 15.0) == pytest.approx(bearing_friction_n(h, 15.0), rel=1e-3)
 
 
 def test_passive_friction_at_the_drive_point_leads_above_the_last_resonance():
@@ -102,7 +105,7 @@ def test_passive_friction_at_the_drive_point_leads_above_the_last_resonance():
     (lambda: F.FrictionLoss(-0.5), "frictionloss fc_n = -0.5"),
     (lambda: F.FrictionLoss(1.0, impedance=1.0), "impedance = 1.0 must be in"),
     (lambda: F.BearingPlant("hand_unit_x", law="stribeck"), "must be None, FrictionLoss"),
-    (lambda: F.band("hand_unit_x", points=1), "points = 1 must be >= 2"),
+    (lambda: FM.band("hand_unit_x", points=1), "points = 1 must be >= 2"),
 ])
 def test_bad_parameters_are_refused(make, match):
     with pytest.raises(InputError, match=match):
@@ -113,15 +116,15 @@ def test_bad_parameters_are_refused(make, match):
 
 @pytest.fixture(scope="module")
 def lin():
-    return F.linear_model("hand_unit_x", np.array([2.0, 6.0]))
+    return FM.linear_model("hand_unit_x", np.array([2.0, 6.0]))
 
 
 def test_no_friction_no_lag_against_the_linear_model(lin):
-    r = F.measure_lag("hand_unit_x", None, lin.f_hz, lin=lin, periods=3)
+    r = FM.measure_lag("hand_unit_x", None, lin.f_hz, lin=lin, periods=3)
     assert np.max(np.abs(r["lag_deg"])) < 0.1, r
     np.testing.assert_allclose(r["output_amplitude_m"], 200e-6, rtol=0.05)
-    lin6 = F.Linear(lin.scene, lin.h_m_per_n[1:], lin.gear_n_per_a, lin.f_hz[1:])
-    zero = F.measure_lag("hand_unit_x", F.coulomb(0.0), lin6.f_hz, lin=lin6, periods=3)  # the per-step path
+    lin6 = FM.Linear(lin.scene, lin.h_m_per_n[1:], lin.gear_n_per_a, lin.f_hz[1:])
+    zero = FM.measure_lag("hand_unit_x", F.coulomb(0.0), lin6.f_hz, lin=lin6, periods=3)  # the per-step path
     assert abs(zero["lag_deg"][0] - r["lag_deg"][1]) < 1e-6
 
 
@@ -130,10 +133,10 @@ def test_coulomb_through_the_damper_path_matches_a_hard_mujoco_frictionloss(lin)
     hard (solimp d = 0.9999). MuJoCo's default soft constraint (d = 0.9) lags far less at low frequency: it is
     a damper below a few mm/s."""
     f = lin.f_hz[:1]
-    lin1 = F.Linear(lin.scene, lin.h_m_per_n[:1], lin.gear_n_per_a, f)
-    applied = F.measure_lag("hand_unit_x", F.coulomb(1.52413), f, lin=lin1, periods=3)["lag_deg"][0]
-    hard = F.measure_lag("hand_unit_x", F.FrictionLoss(1.52413, impedance=0.9999), f, lin=lin1, periods=3)["lag_deg"][0]
-    soft = F.measure_lag("hand_unit_x", F.FrictionLoss(1.52413), f, lin=lin1, periods=3)["lag_deg"][0]
+    lin1 = FM.Linear(lin.scene, lin.h_m_per_n[:1], lin.gear_n_per_a, f)
+    applied = FM.measure_lag("hand_unit_x", F.coulomb(1.52413), f, lin=lin1, periods=3)["lag_deg"][0]
+    hard = FM.measure_lag("hand_unit_x", F.FrictionLoss(1.52413, impedance=0.9999), f, lin=lin1, periods=3)["lag_deg"][0]
+    soft = FM.measure_lag("hand_unit_x", F.FrictionLoss(1.52413), f, lin=lin1, periods=3)["lag_deg"][0]
     assert applied > 8.0  # Coulomb at 200 um on this compliance: describing function 15.5 deg
     assert applied == pytest.approx(hard, abs=0.5)  # measured: 13.96 vs 14.00 deg at 2 Hz
     assert soft < applied - 3.0  # measured: 10.0 deg
@@ -142,11 +145,6 @@ def test_coulomb_through_the_damper_path_matches_a_hard_mujoco_frictionloss(lin)
 @pytest.mark.parametrize("argv, why", [(["--points", "1"], "points = 1"), (["--periods", "0"], "--periods = 0"),
                                        (["--fmin", "30"], "fmin = 30.0 Hz"), (["--tol-deg", "-1"], "--tol-deg")])
 def test_scenario_refuses_bad_input_before_any_work(tmp_path, capsys, argv, why):
-    import importlib.util
-
-    from tests.conftest import ROOT
-    from twin.cli import guarded
-
     spec = importlib.util.spec_from_file_location("friction_models", ROOT / "scenarios" / "friction_models.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -160,7 +158,7 @@ def test_scenario_refuses_bad_input_before_any_work(tmp_path, capsys, argv, why)
 def test_lugre_with_stiff_bristles_lags_as_coulomb_through_the_applied_force_path(lin):
     """Bristles of 1e6 N/m deflect 1.5 um at 1.52 N, far below the 200 um stroke: LuGre is Coulomb friction."""
     f = lin.f_hz[:1]
-    lin1 = F.Linear(lin.scene, lin.h_m_per_n[:1], lin.gear_n_per_a, f)
-    lugre = F.measure_lag("hand_unit_x", F.LuGre(1e6, 1e3, 0.0, 1.52413, 1.52413, 1e-3), f, lin=lin1, periods=3)
-    coul = F.measure_lag("hand_unit_x", F.coulomb(1.52413), f, lin=lin1, periods=3)
+    lin1 = FM.Linear(lin.scene, lin.h_m_per_n[:1], lin.gear_n_per_a, f)
+    lugre = FM.measure_lag("hand_unit_x", F.LuGre(1e6, 1e3, 0.0, 1.52413, 1.52413, 1e-3), f, lin=lin1, periods=3)
+    coul = FM.measure_lag("hand_unit_x", F.coulomb(1.52413), f, lin=lin1, periods=3)
     assert lugre["lag_deg"][0] == pytest.approx(coul["lag_deg"][0], abs=1.0)

@@ -94,7 +94,7 @@ def _replay_independently(scene_file, current_csv, reference_csv):
 
 
 def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path):
-    """Issue 3: NRMSE <= 0.3 in 1-30 Hz and the largest peak within 15 %, checked without our code."""
+    """The ILC's replay: NRMSE <= 0.3 in 1-30 Hz and the largest peak within 15 %, checked without our code."""
     t, acc = oht_reference(20261213, duration_s=3.0)  # a seed no development run used
     ref_csv = tmp_path / "reference.csv"
     ref_csv.write_text(reference_csv_text(t, acc))
@@ -114,7 +114,7 @@ def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path
         assert nrmse <= 0.3
         assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= 0.15
     # the hand unit moves as the thesis' open-loop runs do (~800 um); the twin's FOUP sees far less than
-    # the thesis' 4-6 m/s^2 (README, "Known gaps")
+    # the thesis' 4-6 m/s^2 (docs/known_gaps.md)
     hu = report["open_loop_replay"]["x"]["hand_unit_peak_m"]
     assert 500e-6 < hu < 1100e-6
 

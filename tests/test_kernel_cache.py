@@ -1,4 +1,4 @@
-"""controllers.fast: one compiled kernel pair serves every run (any controller, gains, sensor, axes), bit for bit.
+"""twin.kernels: one compiled kernel pair serves every run (any controller, gains, sensor, axes), bit for bit.
 
 The kernels are compiled once per process (and cached on disk) with everything that differs between runs
 passed as arguments; a run must not see anything of the run before it. Each compiled run is checked
@@ -59,7 +59,7 @@ def _assert_same(a, b, name):
 
 
 def test_runs_in_a_row_with_different_controllers_equal_the_python_loop_in_either_order():
-    from controllers import fast
+    from twin import kernels
     from twin.closed_loop import run
 
     cases = _runs()
@@ -72,7 +72,7 @@ def test_runs_in_a_row_with_different_controllers_equal_the_python_loop_in_eithe
     # the open loop ran without a control current and the controllers with one: the runs differ
     assert not np.any(first["open_loop_encoder"][2]) and np.all(np.any(first["double_pi_other_gains"][2], axis=0))
     # one compiled specialization serves all of them (no recompilation per controller, sensor or axis count)
-    assert len(fast.before.signatures) == 1 and len(fast.after.signatures) == 1
+    assert len(kernels.before.signatures) == 1 and len(kernels.after.signatures) == 1
 
 
 _NO_CACHE_RUN = """
@@ -80,11 +80,11 @@ import numpy as np, numba.core.caching as c
 def refuse(self):
     raise OSError("read-only")
 c._CacheLocator.ensure_cache_path = refuse  # every cache directory unwritable
-from controllers import fast
+from twin import kernels
 from controllers.dobc import DoublePI
 from twin.closed_loop import run
 from twin.scenes import load_model
-assert type(fast.before._cache).__name__ == "NullCache", fast.before._cache
+assert type(kernels.before._cache).__name__ == "NullCache", kernels.before._cache
 t = np.arange(300) * 1e-4
 r = run(load_model("hand_unit_x"), 0.5 * np.sin(2 * np.pi * 6 * t)[:, None], DoublePI(1e-4))
 np.save(__import__("sys").argv[1], np.column_stack([r.hand_unit, r.moving_mass, r.control_current]))

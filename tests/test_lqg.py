@@ -1,21 +1,26 @@
-"""The Kalman filter / LQG of controllers/lqg.py and twin/lqg_plant.py: textbook truths and the twin."""
+"""The Kalman filter / LQG of controllers/lqg.py and twin/design/lqg_plant.py: textbook truths and the twin."""
 import json
 import subprocess
 import sys
 
+import mujoco
 import numpy as np
 import pytest
 
+from controllers.constants import ACCELEROMETER_NOISE_MPS2
 from controllers.lqg import LQGController, LQGWeights, accel_filter, design, disturbance_model, lumped_plant
+from sysid.csvio import current_csv_text
+from twin.closed_loop import run
+from twin.design.tuning import twin_lqg
+from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
+from twin.studies.foup_xy_advanced import estimate_accuracy
 
 DT = 1e-4
 
 
 @pytest.fixture(scope="module")
 def lumped():
-    from twin.parameters import lumped_parameters
-
     model = load_model("foup_x")
     return lumped_plant([lumped_parameters(model, "x", home_qpos(model))], DT)
 
@@ -83,10 +88,6 @@ def test_lqg_stabilizes_its_design_model(lumped):
 def test_kalman_filter_sees_the_foup_on_the_twin():
     """Future work 5: the FOUP acceleration from hand-unit encoder, magnet encoder and accelerometer only,
     on the twin (friction on, quantized encoders, noisy accelerometer): correlation > 0.99."""
-    from twin.advanced import estimate_accuracy
-    from twin.closed_loop import run
-    from twin.tuning import twin_lqg
-
     model = load_model("foup_x", friction=True)
     t = np.arange(int(0.8 / DT)) * DT
     cur = (0.6 * np.sin(2 * np.pi * 9.0 * t) * np.exp(-t / 0.3))[:, None]
@@ -102,9 +103,6 @@ def test_kalman_filter_sees_the_foup_on_the_twin():
 def test_controller_reads_the_accelerometer():
     """A controller with reads_acceleration gets the hand unit's acceleration, one sample late, with the
     accelerometer's white noise (0.01 m/s^2 RMS, seeded)."""
-    from twin.closed_loop import run
-    from twin.sensors import ACCELEROMETER_NOISE_MPS2
-
     class Probe:
         reads_acceleration = True
         limit = 1.0
@@ -124,8 +122,6 @@ def test_controller_reads_the_accelerometer():
     run(model, cur, p2, axes="x", accel_seed=3)
     assert p1.seen == p2.seen  # same seed, same readings
     data_model = load_model("foup_x")
-    import mujoco
-
     data = mujoco.MjData(data_model)
     data.qpos[:] = home_qpos(data_model)
     mujoco.mj_forward(data_model, data)
@@ -148,8 +144,6 @@ def test_bad_weights_are_refused(field):
 
 
 def test_scenario_writes_kalman_accuracy(tmp_path):
-    from sysid.csvio import current_csv_text
-
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
     cur = 0.5 * np.sin(2 * np.pi * 9.0 * t) * np.exp(-t / 0.2)

@@ -1,4 +1,4 @@
-"""Monte Carlo over parameter uncertainty (twin/monte_carlo.py, scenarios/monte_carlo.py).
+"""Monte Carlo over parameter uncertainty (twin/studies/monte_carlo.py, scenarios/monte_carlo.py).
 
 Short disturbances (0.15-0.3 s of a 9 Hz burst at 10 kHz) and few draws: what is tested is the draw
 bookkeeping, the batched runner's equality with ``twin.closed_loop.run`` and the independence of the
@@ -14,8 +14,10 @@ import pytest
 from conftest import ROOT
 from sysid.csvio import current_csv_text
 from sysid.plant import InputError
-from twin import monte_carlo as mc
+from twin.closed_loop import run
+from twin.metrics import peaks
 from twin.scenes import load_model
+from twin.studies import monte_carlo as mc
 
 SCENE = "foup_xy"
 
@@ -94,9 +96,6 @@ def test_the_batch_runner_reproduces_closed_loop_run_exactly(model):
     """mujoco.batch steps each simulation bit-identically to mj_step on one MjData, the numpy DOBC equals
     the compiled one bit for bit (tests/test_controllers.py), and the quantization and one-sample delay
     are the same operations in the same order: so the peaks must be equal, not merely close."""
-    from twin.closed_loop import run
-    from twin.experiment import peaks
-
     cur = _burst(2000)
     study = mc.Study(SCENE, "xy", {0: cur}, nthread=2)
     draws = mc.nominal_draws(model, [0]) + [mc.make_draw(model, 2, 0, 0.2, [0])]
@@ -117,9 +116,6 @@ def test_the_batch_runner_reproduces_closed_loop_run_exactly(model):
 def test_the_batch_runner_runs_the_shaped_dobc_like_closed_loop_run(model):
     """``controller_name="shaped_dobc"``: the batched numpy shaped DOBC gives the peaks a single run gives
     (to 1e-9: its filter sums may run in another order for another batch size)."""
-    from twin.closed_loop import run
-    from twin.experiment import peaks
-
     cur = _burst(2000)
     study = mc.Study(SCENE, "xy", {0: cur}, nthread=2, controller_name="shaped_dobc")
     draws = [mc.make_draw(model, 3, 0, 0.2, [0]), mc.make_draw(model, 3, 1, 0.2, [0])]

@@ -1,6 +1,7 @@
-"""Issue 4's must-shows, on the twin with friction, through `oht-twin run` as a user runs them.
+"""The chapter-4 claims of the twin's own controllers, on the twin with friction, through `oht-twin run` as a user
+runs them.
 
-The twin-tuned controllers (twin.tuning) were chosen on synthetic references of seeds 100-102 only; these
+The twin-tuned controllers (twin.design.tuning) were chosen on synthetic references of seeds 100-102 only; these
 tests judge them on seed 0 (the scenarios' default) and on seeds no tuning or development run used.
 """
 import json
@@ -10,7 +11,7 @@ import sys
 import pytest
 
 from conftest import ROOT
-from twin.tuning import TUNING_SEEDS
+from twin.design.tuning import TUNING_SEEDS
 
 UNSEEN = (20261213, 7)
 

@@ -96,7 +96,7 @@ def test_observer_cli_prints_the_contract_json():
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "4.1" in r.stderr
     # matched keeps the continuous DC gain (eq 4.7: 3.587e6 / 8.275e6 = 0.4334); the direct form at 10 kHz
-    # loses ~5 digits of it (README, "Discretization"), hence the tolerance
+    # loses ~5 digits of it (docs/discretization.md), hence the tolerance
     r = subprocess.run([sys.executable, "-m", "twin.cli", "observer", "--eq", "4.7", "--method", "matched"],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

@@ -1,4 +1,4 @@
-"""The physical limit (twin/optimal_bound.py): analytic truths of the LP and of its linear model."""
+"""The physical limit (twin/studies/optimal_bound.py): analytic truths of the LP and of its linear model."""
 import json
 import subprocess
 import sys
@@ -6,11 +6,13 @@ import sys
 import numpy as np
 import pytest
 
-from sysid.plant import InputError
-from twin import optimal_bound as ob
+from twin.actuator import Actuator, with_actuator
 from twin.closed_loop import run
+from twin.design.tuning import twin_dobc
+from twin.errors import InputError
 from twin.linearize import linearize
 from twin.scenes import home_qpos, load_model
+from twin.studies import optimal_bound as ob
 
 DT = 0.005  # LP step [s]
 
@@ -53,7 +55,7 @@ def test_modal_path_reproduces_the_full_linearization(foup_x):
 def test_no_force_gives_the_open_loop_peak(foup_x):
     """F_max = 0: no current is allowed, so the best peak is the open loop's (on the LP grid)."""
     model, _, open_run = foup_x
-    b, _ = ob.axis_bound(model, open_run, "x", ob.Actuator(force_n=0.0), DT)
+    b, _ = ob.axis_bound(model, open_run, "x", Actuator(force_n=0.0), DT)
     step = int(round(DT / model.opt.timestep))
     grid_peak = np.max(np.abs(open_run.foup_acc[step - 1::step, 0]))
     assert b.peak_mps2 == pytest.approx(grid_peak, rel=1e-7)
@@ -64,21 +66,19 @@ def test_bound_falls_with_force_and_stroke_and_plan_respects_limits(foup_x):
     model, _, open_run = foup_x
     peaks = []
     for force in (0.5, 2.0, 8.0):
-        act = ob.Actuator(force_n=force)
+        act = Actuator(force_n=force)
         b, path = ob.axis_bound(model, open_run, "x", act, DT)
         assert np.max(np.abs(b.current_a)) <= force / path.gear_n_per_a + 1e-9
         assert np.max(np.abs(b.stroke_m)) <= act.stroke_margin * act.stroke_m + 1e-9
         assert np.max(np.abs(b.acc_mps2)) <= 1.05 * b.peak_mps2 + 1e-6  # the least-stroke plan within slack
         peaks.append(b.peak_mps2)
     assert peaks[0] > peaks[1] > peaks[2]
-    tight, _ = ob.axis_bound(model, open_run, "x", ob.Actuator(force_n=8.0, stroke_m=1.5e-3), DT)
+    tight, _ = ob.axis_bound(model, open_run, "x", Actuator(force_n=8.0, stroke_m=1.5e-3), DT)
     assert tight.peak_mps2 > peaks[2] * 1.5  # a 1.5 mm stroke binds where 11.2 mm does not (open loop the magnet, on its weak spring, already drifts ~1 mm)
 
 
 def test_no_causal_controller_beats_the_bound(foup_x):
     """The twin DOBC knows the disturbance only as it comes: its FOUP peak is above the non-causal bound."""
-    from twin.tuning import twin_dobc
-
     model, cur, open_run = foup_x
     closed = run(model, cur, twin_dobc(model, "x"), axes="x")
     section, plans = ob.bound_section(model, cur, "x", {"open_loop": open_run, "dobc": closed}, dt_s=DT,
@@ -95,8 +95,8 @@ def test_no_causal_controller_beats_the_bound(foup_x):
 
 def test_with_actuator_resizes_the_control_vca():
     model = load_model("foup_xy")
-    act = ob.Actuator(force_n=20.0, stroke_m=0.02, moving_mass_kg=0.5)
-    m = ob.with_actuator(model, act)
+    act = Actuator(force_n=20.0, stroke_m=0.02, moving_mass_kg=0.5)
+    m = with_actuator(model, act)
     for a in "xy":
         assert m.body(f"moving_mass_{a}").mass[0] == 0.5
         assert tuple(m.jnt_range[m.joint(f"moving_mass_{a}").id]) == (-0.02, 0.02)
@@ -104,20 +104,20 @@ def test_with_actuator_resizes_the_control_vca():
         assert m.actuator_ctrlrange[i][1] * m.actuator_gear[i, 0] == pytest.approx(20.0)
     assert model.body("moving_mass_x").mass[0] == 1.0  # the original is untouched
     # eq 5.1 with the thesis' actuator: P_max = sqrt(2 x 11.2 mm x 1 kg x 33 N) = 0.86 N s (section 5.2)
-    assert ob.Actuator().momentum_ns() == pytest.approx(0.86, abs=0.005)
+    assert Actuator().momentum_ns() == pytest.approx(0.86, abs=0.005)
 
 
 @pytest.mark.parametrize("kwargs", [{"force_n": -1.0}, {"stroke_m": 0.0}, {"moving_mass_kg": float("nan")},
                                     {"stroke_margin": 1.5}])
 def test_bad_actuator_is_refused(kwargs):
     with pytest.raises(InputError):
-        ob.Actuator(**kwargs)
+        Actuator(**kwargs)
 
 
 def test_bad_lp_step_and_scene_are_refused(foup_x):
     model, _, open_run = foup_x
     with pytest.raises(InputError, match="multiple"):
-        ob.axis_bound(model, open_run, "x", ob.Actuator(), 0.00123)
+        ob.axis_bound(model, open_run, "x", Actuator(), 0.00123)
     with pytest.raises(InputError, match="no FOUP"):
         ob.require_foup(load_model("hand_unit_x"), "hand_unit_x")
 

@@ -9,8 +9,9 @@ from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import THESIS_TFS
 from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError, Plant, run_open_loop
+from twin.errors import DivergenceError
 from twin.parameters import lumped_parameters
-from twin.plant import DivergenceError, TwinPlant
+from twin.plant import TwinPlant
 from twin.scenes import home_qpos, load_model
 
 

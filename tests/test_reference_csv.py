@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sysid.csvio import (current_csv_text, read_current_csv, read_reference_csv, reference_csv_text, resample)
+from sysid.csvio import current_csv_text, read_current_csv, read_reference_csv, reference_csv_text, resample
 from sysid.plant import InputError
 from sysid.reference import displacement_from_acceleration, oht_reference
 

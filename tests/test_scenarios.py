@@ -8,6 +8,11 @@ import pytest
 
 from conftest import ROOT
 from sysid.csvio import current_csv_text
+from twin.closed_loop import run
+from twin.errors import DivergenceError
+from twin.io import run_each
+from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios
+from twin.scenes import load_model
 
 
 def _run(*args):
@@ -60,10 +65,8 @@ def test_bad_scenario_input_exits_2(tmp_path, short_current):
 
 
 def test_eq_5_1_and_the_momentum_of_a_half_cycle():
-    from twin.experiment import actuator_momentum_ns, peak_momentum
-
     # eq 5.1 with the contract's numbers: sqrt(2 x 11.2 mm x 1 kg x 33 N) = 0.86 N s
-    assert actuator_momentum_ns(0.0112, 1.0, 33.0) == pytest.approx(0.86, abs=0.005)
+    assert momentum_capacity_ns(0.0112, 1.0, 33.0) == pytest.approx(0.86, abs=0.005)
     # a 5 m/s^2, 25 Hz half sine changes the velocity by 2 A / w
     t = np.arange(0, 0.2, 1e-5)
     w = 2 * np.pi * 25.0
@@ -86,8 +89,6 @@ def test_momentum_budget_scenario(tmp_path, short_current):
 
 
 def test_peak_ratios_match_controlled_peaks_of_the_same_sign():
-    from twin.experiment import peak_ratios
-
     t = np.arange(0, 1.0, 1e-4)
     x = np.sin(2 * np.pi * 4 * t) * 1e-3
     rows = peak_ratios(t, x, {"half": 0.5 * x, "shifted": np.sin(2 * np.pi * 4 * (t - 0.01)) * 1e-3})
@@ -136,10 +137,6 @@ def test_gains_that_make_the_loop_unstable_are_refused_before_any_run_exit_2(tmp
 
 
 def test_a_loop_that_runs_away_stops_with_time_and_signal_and_keeps_the_finished_runs(tmp_path, short_current):
-    from twin.closed_loop import run
-    from twin.experiment import run_each
-    from twin.plant import DivergenceError
-
     huge = np.full((20000, 1), 1e5)  # A: far beyond any force limit
     with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.]+ s: hand_unit_pos_x"):
         run_each({"open_loop": lambda: run("hand_unit_x", np.zeros((500, 1)), None),
@@ -149,8 +146,6 @@ def test_a_loop_that_runs_away_stops_with_time_and_signal_and_keeps_the_finished
 
 
 def _unlimited(scene):
-    from twin.scenes import load_model
-
     model = load_model(scene, friction=True)
     model.actuator_forcelimited[:] = 0
     model.actuator_ctrllimited[:] = 0
@@ -166,16 +161,12 @@ def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, w
 
 
 def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
-    from twin.experiment import run_each
-
     done = {}
 
     def interrupted():
         raise KeyboardInterrupt
 
     def first():
-        from twin.closed_loop import run
-
         done["open_loop"] = run("hand_unit_x", np.zeros((500, 1)), None)
         return done["open_loop"]
 

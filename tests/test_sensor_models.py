@@ -4,6 +4,10 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from twin.cli import main
+from twin.closed_loop import run
+from twin.design.tuning import twin_dobc
+from twin.scenes import load_model
 from twin.sensors import ENCODER_RESOLUTION_M, PositionSensor
 
 DT = 1e-4  # the loop's 10 kHz step
@@ -66,10 +70,6 @@ def test_photodiode_filter_is_3_db_down_at_its_corner_with_the_butterworth_phase
 
 
 def _loop(n, **kw):
-    from twin.closed_loop import run
-    from twin.scenes import load_model
-    from twin.tuning import twin_dobc
-
     model = load_model("foup_xy", friction=True)
     t = np.arange(n) * DT
     dist = np.column_stack([0.6 * np.sin(2 * np.pi * 6 * t), 0.5 * np.sin(2 * np.pi * 9 * t)])
@@ -124,8 +124,6 @@ def test_bad_sensor_parameters_are_refused_in_one_line(kwargs, message):
 
 
 def test_bad_study_options_exit_2_before_any_work(tmp_path, capsys):
-    from twin.cli import main
-
     with pytest.raises(ValueError, match="adc_bits"):
         PositionSensor.quadrant_photodiode(1e-8, 1e3, adc_bits=0)
     with pytest.raises(ValueError, match="PositionSensor"):

@@ -3,7 +3,8 @@ import mujoco
 import numpy as np
 
 from conftest import SCENE_FILES
-from twin.sensors import ENCODER_RESOLUTION_M, MeasurementModel
+from controllers.constants import ENCODER_RESOLUTION_M
+from twin.sensors import MeasurementModel
 
 
 def _trajectory(seed):

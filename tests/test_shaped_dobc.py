@@ -1,14 +1,29 @@
-"""The shaped DOBC (controllers.shaped_dobc) and its LP training on the twin (twin.shaping)."""
+"""The shaped DOBC (controllers.shaped_dobc) and its LP training on the twin (twin.design.shaping)."""
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from controllers.dobc import state_space
+from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A
+from controllers.dobc import DoublePI, state_space
+from controllers.lumped_model import lumped_ss
 from controllers.shaped_dobc import CancellationFilter, laguerre_network
-from twin.scenes import load_model
+from controllers.stability import closed_loop
+from sysid.csvio import current_csv_text
+from sysid.plant import InputError
+from twin.actuator import Actuator, resized, scene_actuator
+from twin.closed_loop import run
+from twin.design import filters, shaping
+from twin.design.filters import SHIPPED_FILTER, read_filter
+from twin.design.shaping import SHAPING_SEEDS, STROKE_SHARE, FeedforwardResponse
+from twin.design.tuning import SHAPED_TUNING, twin_dobc, twin_shaped_dobc
+from twin.disturbance import plan_disturbance
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos, load_model
+from twin.studies import judge_shaped_dobc
 
 DT = 1e-4
 
@@ -65,10 +80,6 @@ def test_shaped_dobc_with_unit_filter_is_the_dobc_at_gain_one():
     """W = 1 is the DOBC with the observer at gain 1: the same linear law. (W = g is not the DOBC at gain g:
     the DOBC's free gain scales the observer's measurement path only, the previous effort is still
     subtracted whole.)"""
-    from dataclasses import replace
-
-    from twin.tuning import SHAPED_TUNING, twin_dobc, twin_shaped_dobc
-
     model = load_model("foup_x")
     f = CancellationFilter(np.array([[1.0] + [0.0] * 4]), (8.0,), (4,), DT)
     shaped = twin_shaped_dobc(model, "x", f)
@@ -90,11 +101,6 @@ def test_feedforward_response_matches_the_frictionless_twin():
     bearing friction off and the same centring law: the response to a small feed-forward current (run with
     it minus run without it: the home pose's ~0.1 mm magnet offset kicks the centring the same way in both)
     has the same FOUP acceleration, stroke and coil current to 2 % of their peaks."""
-    from controllers.dobc import DoublePI
-    from twin.closed_loop import run
-    from twin.shaping import FeedforwardResponse
-    from twin.tuning import SHAPED_TUNING
-
     model = load_model("foup_x", friction=False)
     gains = SHAPED_TUNING.gains(0.0)
     t = np.arange(6000) * DT
@@ -126,8 +132,6 @@ def test_feedforward_response_matches_the_frictionless_twin():
 @pytest.fixture(scope="module")
 def short_training():
     """One short training reference: a decaying 7 Hz ring plus a slow sway, on foup_x."""
-    from twin import shaping
-
     model = load_model("foup_x")
     t = np.arange(int(1.2 / DT)) * DT
     cur = (0.8 * np.sin(2 * np.pi * 7.0 * t) * np.exp(-(t - 0.2).clip(0) / 0.25) * (t > 0.2)
@@ -139,10 +143,6 @@ def short_training():
 def test_training_beats_theta_zero_and_keeps_its_limits(short_training):
     """The LP's filter: a large FOUP reduction on its own reference, the LP's prediction borne out by the
     twin within a few points, inside the stroke it planned for (plus the margin to the protection)."""
-    from twin.closed_loop import run
-    from twin.shaping import STROKE_SHARE
-    from twin.tuning import scene_actuator, twin_shaped_dobc
-
     model, cur, tr = short_training
     hist = tr.history
     assert hist[0]["twin_reduction_before"]["ring"][0] < 0.1  # theta = 0: the centring alone does little
@@ -159,12 +159,6 @@ def test_training_beats_theta_zero_and_keeps_its_limits(short_training):
 def test_lp_optimum_is_no_worse_than_a_plain_gain(short_training):
     """The LP minimises over all filters of the family; W = theta_0 (a plain DOBC gain) is one of them, so
     wherever such a point is feasible its predicted worst peak is at least the optimum."""
-    from twin import shaping
-    from twin.tuning import scene_actuator, twin_shaped_dobc
-
-    from twin.closed_loop import run
-    from twin.tuning import SHAPED_TUNING
-
     model, cur, tr = short_training
     act = scene_actuator(model)
     resp = shaping.FeedforwardResponse(model, "x", SHAPED_TUNING.gains(0.0))
@@ -187,8 +181,6 @@ def test_lp_optimum_is_no_worse_than_a_plain_gain(short_training):
 def test_preview_can_only_help(short_training):
     """The family with the estimate also known ahead contains the causal family: its LP optimum is at least
     the causal one, and it grows with the preview."""
-    from twin import shaping
-
     model, cur, tr = short_training
     st = shaping.preview_study(model, {"ring": cur}, tr.shaping, axes="x", previews_s=(0.01, 0.05), progress=False)
     v = st["lp_worst_reduction_by_preview_ms"]
@@ -197,19 +189,16 @@ def test_preview_can_only_help(short_training):
 
 
 def test_filter_file_round_trip_and_bad_file(tmp_path, short_training):
-    from sysid.plant import InputError
-    from twin import shaping
-
     _, _, tr = short_training
-    path = shaping.write_filter(tmp_path / "f.json", tr.shaping, {"note": "test"})
-    back = shaping.read_filter(path)
+    path = filters.write_filter(tmp_path / "f.json", tr.shaping, {"note": "test"})
+    back = filters.read_filter(path)
     assert np.array_equal(back.theta, tr.shaping.theta) and back.sizes == tr.shaping.sizes
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"filter": {"theta": [[1.0]], "pole_hz": [8.0]}}))
     with pytest.raises(InputError, match="bad.json.*lacks"):
-        shaping.read_filter(bad)
+        filters.read_filter(bad)
     with pytest.raises(InputError, match="no such"):
-        shaping.read_filter(tmp_path / "missing.json")
+        filters.read_filter(tmp_path / "missing.json")
 
 
 def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen():
@@ -217,24 +206,14 @@ def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen(
     reference neither it nor the choice of its training recipe saw (seed 20; trained on 100-106, the recipe
     picked looking at seeds 0-9) a larger worst-axis FOUP reduction than the twin DOBC, no end-stop hit. The
     reference is learnt by ILC here (~5 s)."""
-    from controllers.dobc import FORCE_CONSTANT_N_PER_A
-    from controllers.lumped_model import lumped_ss
-    from controllers.stability import closed_loop
-    from twin import experiment
-    from twin.closed_loop import run
-    from twin.parameters import lumped_parameters
-    from twin.scenes import home_qpos
-    from twin.shaping import SHAPING_SEEDS, SHIPPED_FILTER, read_filter
-    from twin.tuning import twin_dobc, twin_shaped_dobc
-
     assert 20 not in SHAPING_SEEDS
     model = load_model("foup_xy")
     shaped = twin_shaped_dobc(model, "xy")
     assert read_filter(SHIPPED_FILTER).n_axes == 2
     plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]
     for i in range(2):
-        assert closed_loop(plant, shaped.axis(i), FORCE_CONSTANT_N_PER_A).stable
-    cur = experiment.plan_disturbance("foup_xy", seed=20).realize().current_a
+        assert closed_loop(plant, shaped.axis(i), CONTROL_FORCE_CONSTANT_N_PER_A).stable
+    cur = plan_disturbance("foup_xy", seed=20).realize().current_a
     open_peak = np.abs(run(model, cur, None, axes="xy").foup_acc).max(axis=0)
     dobc = np.abs(run(model, cur, twin_dobc(model, "xy"), axes="xy").foup_acc).max(axis=0)
     r = run(model, cur, shaped, axes="xy")
@@ -243,8 +222,6 @@ def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen(
 
 
 def test_scenario_trains_and_judges(tmp_path):
-    from sysid.csvio import current_csv_text
-
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
     cur = 0.6 * np.sin(2 * np.pi * 8.0 * t) * np.exp(-t / 0.25)
@@ -261,9 +238,7 @@ def test_scenario_trains_and_judges(tmp_path):
     assert len(res["iterations"]) == 1 and (out / "shaped_dobc_filter.json").exists()
     assert (out / "train_shaped_dobc.png").stat().st_size > 0
     # the file says which control VCA it was trained for: foup_x's, the thesis' (11.2 mm, 33 N / 6.8 N/A, 1 kg)
-    from twin import shaping
-
-    assert shaping.filter_actuator(out / "shaped_dobc_filter.json") == pytest.approx(
+    assert filters.filter_actuator(out / "shaped_dobc_filter.json") == pytest.approx(
         {"stroke_m": 11.2e-3, "current_limit_a": 33.0 / 6.8, "moving_mass_kg": 1.0})
 
 
@@ -280,9 +255,6 @@ def test_scenario_refuses_bad_input_before_work(tmp_path, args, match):
 
 
 def test_training_refuses_a_scene_without_foup_before_any_run():
-    from sysid.plant import InputError
-    from twin import shaping
-
     with pytest.raises(InputError, match="FOUP"):
         shaping.train(load_model("hand_unit_x"), {"a": np.zeros((100, 1))}, axes="x", progress=False)
     with pytest.raises(InputError, match="worst_weight"):
@@ -291,8 +263,6 @@ def test_training_refuses_a_scene_without_foup_before_any_run():
 
 def _decaying_currents(tmp_path, freqs_hz):
     """Two-axis disturbance current CSVs: a decaying sine per file (X at f, Y at 1.3 f)."""
-    from sysid.csvio import current_csv_text
-
     t = np.arange(int(1.2 / DT)) * DT
     paths = []
     for f in freqs_hz:
@@ -306,10 +276,8 @@ def _decaying_currents(tmp_path, freqs_hz):
 def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path):
     """The summary is the per-reference table's own worst / median / goal count / hits; a reference the
     filter file names as its training is reported as trained and left out of the summary."""
-    from twin import shaping
-
     main, other, seen = _decaying_currents(tmp_path, (8.0, 11.0, 9.5))
-    meta = json.loads(shaping.SHIPPED_FILTER.read_text())
+    meta = json.loads(filters.SHIPPED_FILTER.read_text())
     meta["training"] = [str(seen)]
     filt = tmp_path / "filter.json"
     filt.write_text(json.dumps(meta))
@@ -351,37 +319,32 @@ def test_judge_scenario_refuses_bad_input_before_work(tmp_path, args, match):
 
 
 def test_judging_only_training_references_has_no_summary_and_still_draws():
-    from twin import shaping
-
     judgement = {"references": {"seed 100": {"trained_on": True, "shaped_dobc": {
         "reduction": {"x": 0.5, "y": 0.5}, "end_stop_hits": 0, "stroke_peak_m": {"x": 0.005, "y": 0.005}}}},
         "summary": None}
-    shaping.print_summary(judgement)
-    assert shaping.judgement_figure(judgement) is not None
-    fig = shaping.judgement_figure(judgement, {"stroke_m": 16.8e-3, "current_limit_a": 33 / 6.8, "moving_mass_kg": 1.0})
+    judge_shaped_dobc.print_summary(judgement)
+    assert judge_shaped_dobc.judgement_figure(judgement) is not None
+    fig = judge_shaped_dobc.judgement_figure(judgement, {"stroke_m": 16.8e-3, "current_limit_a": 33 / 6.8,
+                                                         "moving_mass_kg": 1.0})
     assert "16.8 mm stroke" in fig._suptitle.get_text()
 
 
 def test_a_filter_is_refused_on_another_actuator_than_it_was_trained_for(tmp_path):
     """The shipped filter records the thesis' VCA (11.2 mm half-stroke, 33 N at 6.8 N/A, 1 kg); on that scene
     it fits, on the same scene with a 16.8 mm stroke, a 50 N coil or a 2 kg magnet it is refused in one line."""
-    from sysid.plant import InputError
-    from twin import shaping
-    from twin.optimal_bound import Actuator, resized
-
     model = load_model("foup_xy")
-    filt = shaping.read_filter(shaping.SHIPPED_FILTER)
-    trained_for = shaping.filter_actuator(shaping.SHIPPED_FILTER)
+    filt = filters.read_filter(filters.SHIPPED_FILTER)
+    trained_for = filters.filter_actuator(filters.SHIPPED_FILTER)
     assert trained_for == pytest.approx({"stroke_m": 11.2e-3, "current_limit_a": 33.0 / 6.8, "moving_mass_kg": 1.0})
     assert resized(model, Actuator()) is model  # the thesis' VCA: the scene as it is
-    shaping.require_fit(filt, model, "xy", "--filter F", trained_for)
+    filters.require_fit(filt, model, "xy", "--filter F", trained_for)
     for other in (Actuator(stroke_m=16.8e-3), Actuator(force_n=50.0), Actuator(moving_mass_kg=2.0)):
         sized = resized(model, other)
         assert sized is not model
         with pytest.raises(InputError, match="trained for 11.2 mm stroke") as err:
-            shaping.require_fit(filt, sized, "xy", "--filter F", trained_for)
+            filters.require_fit(filt, sized, "xy", "--filter F", trained_for)
         assert "\n" not in str(err.value)
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({**json.loads(shaping.SHIPPED_FILTER.read_text()), "actuator": {"stroke_m": -1}}))
+    bad.write_text(json.dumps({**json.loads(filters.SHIPPED_FILTER.read_text()), "actuator": {"stroke_m": -1}}))
     with pytest.raises(InputError, match="actuator entry"):
-        shaping.filter_actuator(bad)
+        filters.filter_actuator(bad)

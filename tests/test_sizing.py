@@ -1,14 +1,22 @@
-"""Actuator sizing (twin/sizing.py, scenario actuator_sizing): physical truths of the sweep."""
+"""Actuator sizing (twin/studies/actuator_sizing.py, scenarios/actuator_sizing.py): physical truths of the sweep."""
+import copy
+import importlib.util
 import json
 
 import numpy as np
 import pytest
 
-from sysid.plant import InputError
-from twin import cli, sizing
+from conftest import ROOT
+from twin import cli
+from twin.actuator import Actuator
 from twin.closed_loop import run
-from twin.optimal_bound import Actuator
+from twin.errors import InputError
 from twin.scenes import load_model
+from twin.studies import actuator_sizing as sizing
+
+_spec = importlib.util.spec_from_file_location("scenario_actuator_sizing", ROOT / "scenarios" / "actuator_sizing.py")
+scenario = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(scenario)
 
 
 def burst(n: int, dt: float, f_hz: float = 9.0, amp_a: float = 0.6) -> np.ndarray:
@@ -24,7 +32,7 @@ def sweep():
 
 
 def test_momentum_column_is_eq_5_1():
-    grid = sizing.parse_grid(sizing.DEFAULT_GRID)
+    grid = scenario.parse_grid(scenario.DEFAULT_GRID)
     acts = sizing.grid_actuators(grid)
     assert len(acts) == 27 and sizing.THESIS_ACTUATOR in acts
     for a in acts:
@@ -38,7 +46,7 @@ def test_momentum_column_is_eq_5_1():
 
 
 def test_cuts_go_through_the_thesis_actuator_one_parameter_at_a_time():
-    grid = sizing.parse_grid(["force_n=10,66", "stroke_mm=5,25"])
+    grid = scenario.parse_grid(["force_n=10,66", "stroke_mm=5,25"])
     assert grid["moving_mass_kg"] == [1.0]  # left out: the thesis' value
     cuts = sizing.cut_actuators(grid)
     assert cuts[0] == sizing.THESIS_ACTUATOR and len(cuts) == 1 + 2 + 2
@@ -53,7 +61,7 @@ def test_cuts_go_through_the_thesis_actuator_one_parameter_at_a_time():
                                        ("mass=1", "NAME"), ("stroke_mm", "NAME"), ("force_n=1,inf", "positive")])
 def test_bad_grid_values_are_refused(item, why):
     with pytest.raises(InputError, match=why):
-        sizing.parse_grid([item])
+        scenario.parse_grid([item])
 
 
 def test_bad_grid_on_the_cli_exits_2_before_any_work(tmp_path, capsys):
@@ -67,8 +75,6 @@ def test_bad_grid_on_the_cli_exits_2_before_any_work(tmp_path, capsys):
 def test_a_heavier_magnet_starts_at_its_own_rest():
     """2 x 2 kg more magnet stretch the cables: from the scene's old home the FOUP rings with no input;
     with_actuator (sized_model) re-settles home and the scene stays at rest (the FOUP sensor reads ~0)."""
-    import copy
-
     model = load_model("foup_xy", friction=True)
     act = Actuator(moving_mass_kg=3.0)
     quiet = np.zeros((2000, 2))

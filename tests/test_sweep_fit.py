@@ -9,7 +9,7 @@ from sysid.lockin import lockin
 from sysid.plant import InputError
 from sysid.sweep import check_grid, frequency_grid, sweep
 from sysid.validation import peak_lead
-from twin.identify import prepare_sweep, identify
+from twin.identify import identify, prepare_sweep
 
 
 def test_lockin_recovers_amplitude_and_phase_over_a_non_integer_window():

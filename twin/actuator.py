@@ -68,6 +68,13 @@ def scene_actuator(model: mujoco.MjModel, axis: str = "x") -> dict:
             "moving_mass_kg": float(model.body(names.moving_mass(axis)).mass[0])}
 
 
+def moved_mass_kg(model: mujoco.MjModel, axes: str) -> float:
+    """What the control VCAs of ``axes`` push against: the hand unit's subtree without their magnets (hand unit
+    + FOUP) [kg]."""
+    magnets = [model.jnt_bodyid[model.joint(names.moving_mass(a)).id] for a in axes]
+    return float(model.body_subtreemass[model.body(names.HAND_UNIT).id] - sum(model.body_mass[b] for b in magnets))
+
+
 def control_axes(model: mujoco.MjModel) -> list[str]:
     """The axes with a control VCA in ``model``."""
     return [a for a in names.AXES if names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.control(a))]

@@ -26,8 +26,8 @@ import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
-from controllers.lumped_model import LumpedParameters, transfer_function_311
 from controllers.constants import FRICTION_LAG_DEG, SWEEP_AMPLITUDE_M
+from controllers.lumped_model import LumpedParameters, transfer_function_311
 from controllers.thesis_models import SCENE_TF, THESIS_TFS
 from sysid.features import magnitude_db
 from twin import parameters as P

@@ -21,10 +21,13 @@ from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import SCENE_TF, THESIS_TFS
 from sysid.features import extrema, gain_normalization_db, match_extrema, rms_db_error
 from sysid.validation import excitation_profile, nrmse
+from twin import names
+from twin.errors import DivergenceError
+from twin.io import pyplot
 from twin.linearize import linearize
 from twin.parameters import lumped_parameters
+from twin.physics import Physics
 from twin.scenes import home_qpos, load_model, scene_name
-from twin.io import pyplot
 
 DF_HZ = 0.01
 
@@ -75,13 +78,14 @@ def frequency_report(fc: FrequencyComparison) -> dict:
 
 def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     """Hand-unit X position [m] (ideal encoder) of the twin driven by ``force_n`` on disturbance_x from home."""
-    data = mujoco.MjData(model)
-    data.qpos[:] = home_qpos(model)
-    mujoco.mj_forward(model, data)
-    act = model.actuator("disturbance_x").id
-    gear = model.actuator_gear[act, 0]
-    sensor = model.sensor_adr[model.sensor("hand_unit_pos_x").id]
-    x0 = data.sensordata[sensor]
+    physics = Physics.from_model(model)
+    physics.reset_to_home()
+    gear = physics.force_constants("x").disturbance
+    x0 = physics.hand_unit_position("x")
+    # the loop itself on the raw arrays, its indices resolved once
+    data = physics.data.ptr
+    act = model.actuator(names.disturbance("x")).id
+    sensor = names.sensor_row(model, names.hand_unit_pos("x"))
     out = np.empty(len(force_n))
     current = force_n / gear
     for k in range(len(force_n)):
@@ -89,7 +93,9 @@ def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
         mujoco.mj_step(model, data)
         out[k] = data.sensordata[sensor]
     if not np.all(np.isfinite(out)):
-        raise FloatingPointError("twin simulation diverged")
+        bad = int(np.argmax(~np.isfinite(out)))
+        raise DivergenceError(f"twin simulation diverged at t = {bad * model.opt.timestep:.4f} s: "
+                              f"{names.hand_unit_pos('x')}")
     return out - x0
 
 

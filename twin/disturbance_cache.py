@@ -4,8 +4,8 @@ Every scenario run on a synthetic reference (or a ``--reference-acc`` CSV) first
 current that reproduces it (:func:`twin.learn_disturbance.run_ilc`, 2-5 s per reference on ``foup_xy``).
 The ILC is deterministic, so its current is kept on disk under a key that covers everything it depends
 on: the compiled scene (every parameter, as MuJoCo serializes it), the reference on the scene's grid, the
-method and iteration count, the MuJoCo / NumPy / SciPy versions and the source of ``twin``, ``sysid`` and
-``controllers`` (any edit of the code makes a new key). A cached current is the same bytes the ILC
+method and iteration count, the MuJoCo / NumPy / SciPy versions and the source of ``controllers``, ``sysid``
+and the twin's core floor (any edit of that code makes a new key). A cached current is the same bytes the ILC
 returned, so a run on it is the run without the cache.
 
 Where: ``$OHT_TWIN_CACHE`` if set (``off`` disables the cache), else ``$XDG_CACHE_HOME/oht-twin`` or
@@ -43,13 +43,14 @@ def cache_dir() -> Path | None:
 
 @functools.lru_cache(maxsize=1)
 def _code_digest() -> str:
-    """SHA-256 over the source of the packages the learnt current depends on (once per process)."""
+    """SHA-256 over the source the learnt current depends on (once per process): ``controllers``, ``sysid``
+    and the twin's core floor; controller design and the studies sit above the ILC and cannot change it."""
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
-    for pkg in ("controllers", "sysid", "twin"):
-        for f in sorted((root / pkg).rglob("*.py")):
-            h.update(f.relative_to(root).as_posix().encode())
-            h.update(f.read_bytes())
+    files = [*(root / "controllers").rglob("*.py"), *(root / "sysid").rglob("*.py"), *(root / "twin").glob("*.py")]
+    for f in sorted(files):
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(f.read_bytes())
     return h.hexdigest()
 
 

@@ -22,6 +22,7 @@ from twin.io import partial_on_stop, run_dir, write_atomic
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
 
+
 def scenario_parser(description: str, gains: bool = True) -> argparse.ArgumentParser:
     """The options every chapter-4 scenario takes (the contract's ``oht-twin run``); ``--gains`` only where
     there is a PI controller to take them (``gains``)."""

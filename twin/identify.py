@@ -20,10 +20,10 @@ from sysid.validation import Validation, excitation_profile, validate
 from twin import names
 from twin.compare import finish_bode
 from twin.errors import InputError
+from twin.io import pyplot
 from twin.linearize import linearize
 from twin.plant import TwinPlant
 from twin.scenes import has_foup, home_qpos, load_model
-from twin.io import pyplot
 
 #: fine grid for the features of the fitted and linearized responses [Hz]
 FEATURE_DF_HZ = 0.005

@@ -21,11 +21,11 @@ from sysid.plant import run_open_loop
 from sysid.reference import displacement_from_acceleration
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
+from twin.errors import InputError
+from twin.io import pyplot
 from twin.linearize import linearize
 from twin.plant import TwinPlant
-from twin.errors import InputError
-from twin.scenes import driven_axes, has_foup, home_qpos, load_model
-from twin.io import pyplot
+from twin.scenes import has_foup, home_qpos, load_model
 
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
 D1_SI = THESIS_TFS["D.1"].tf * 1e6

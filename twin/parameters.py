@@ -5,13 +5,12 @@ candidate into a compiled ``MjModel``).
 """
 from __future__ import annotations
 
-
 import mujoco
 import numpy as np
 
 from controllers.lumped_model import LumpedParameters
 from twin import names
-from twin.names import AXES, CABLES, has
+from twin.names import AXES, has
 from twin.scenes import has_foup
 
 

@@ -51,6 +51,8 @@ CURRENT_SHARE = 0.9
 THETA_BOUND = 5.0
 #: the synthetic references the shipped filter was trained on (judge it on others: 0-99 never were)
 SHAPING_SEEDS = tuple(range(100, 107))
+#: the longest preview :func:`preview_study` asks the LP about [s]
+MAX_PREVIEW_S = 0.5
 
 
 class FeedforwardResponse:
@@ -93,7 +95,8 @@ class FeedforwardResponse:
         self.D = np.vstack([D[rows_f], np.zeros((na, na)), np.eye(na)])
         lam, V = np.linalg.eig(Acl)
         if np.max(np.abs(lam)) > 1 + 1e-9:
-            raise ValueError(f"the centring loop is unstable on the twin's linearization (|z| = {np.abs(lam).max():.6f})")
+            raise ValueError("the centring loop is unstable on the twin's linearization "
+                             f"(|z| = {np.abs(lam).max():.6f})")
         keep = np.imag(lam) >= 0
         self.lam = lam[keep]
         self.weight = np.where(np.abs(np.imag(self.lam)) < 1e-12, 1.0, 2.0)  # a pair counts twice (real part)
@@ -174,7 +177,8 @@ class Solution:
 
 
 def solve(blocks: list[Block], stroke_m: float, current_limit_a: float, *, stroke_share: float = STROKE_SHARE,
-          current_share: float = CURRENT_SHARE, theta_bound: float = THETA_BOUND, worst_weight: float = 1.0) -> Solution:
+          current_share: float = CURRENT_SHARE, theta_bound: float = THETA_BOUND,
+          worst_weight: float = 1.0) -> Solution:
     """The LP of the module docstring over ``blocks``, minimising ``worst_weight * t + (1 - worst_weight) *
     mean_r t_r``: ``t_r`` the worst FOUP peak share of reference r (over its axes), ``t`` the worst over all."""
     na, nb = blocks[0].R.shape[2], blocks[0].R.shape[3]
@@ -286,8 +290,8 @@ def preview_study(model, disturbances: dict[str, np.ndarray], shaping: Cancellat
     estimate from its own past is a causal filter of it -- already in the family -- so what preview adds is
     information the estimate's past does not carry linearly (e.g. where the next rail joint is).
     ``open_peaks`` (name -> open-loop FOUP peaks, e.g. :attr:`Training.open_peaks`) spares those open loops."""
-    if any(not (0 < p <= 0.5) for p in previews_s):
-        raise InputError(f"preview times {previews_s} s must be in (0, 0.5]")
+    if any(not (0 < p <= MAX_PREVIEW_S) for p in previews_s):
+        raise InputError(f"preview times {previews_s} s must be in (0, {MAX_PREVIEW_S}]")
     act = scene_actuator(model, axes[0])
     response = FeedforwardResponse(model, axes, SHAPED_TUNING.gains(0.0))
     runs = {}  # one run of ``shaping`` per reference serves every preview

@@ -1,7 +1,7 @@
 """The controllers the twin's chapter-4 scenarios run: the thesis' recipe, and the recipe tuned for the twin.
 
 The thesis' gains (section 4.2.1) and its Figure 4-2 read literally do not work on the twin (measured,
-README "Controllers on the twin"): the moving-mass P gain makes an undamped 5.9 Hz magnet suspension that
+docs/controllers_on_the_twin.md): the moving-mass P gain makes an undamped 5.9 Hz magnet suspension that
 reverses the force the actuator delivers below 5.9 Hz; adding the previous control effort unfiltered
 makes the observer an integral loop of ~600 rad/s crossover, unstable (a pole at |z| = 1.026, 90 Hz on
 the lumped model), which the saturated twin turns into a ~56 Hz limit cycle; and K_P,HU asks for the full 33 N at 800 um, more stroke than the magnet has below

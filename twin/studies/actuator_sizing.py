@@ -1,16 +1,16 @@
 """Actuator sizing (thesis future work 1, eq 5.1): which control VCA lets the twin reach a 70 % FOUP reduction.
 
 A grid over peak force ``F``, half-stroke ``S`` and moving mass ``m`` of the control VCA (both axes the
-same). Each point is the scene with that actuator (:func:`sized_model`: :func:`twin.optimal_bound.
-with_actuator`, then the ``home`` rest settled again, since a heavier magnet also stretches the hoist
-cables), driven by the scenario's disturbance current, open loop and with the twin DOBC built on it
-(:func:`twin.tuning.twin_dobc` reads stroke, current limit and moving mass from the scene: the centring
-``kp = m w^2``, the brake and the observer's lumped model follow the actuator; the remaining settings,
-:class:`twin.tuning.TwinTuning`, were chosen for the thesis' actuator and are kept). Per point: the
-reduction of every contract peak (against the open loop of the same hardware), end-stop hits, and the
-momentum capacity ``P = sqrt(2 S m F)`` (eq 5.1). Along one-dimensional cuts through the thesis' actuator
-(or on the whole grid) also the non-causal LP bound (:mod:`twin.optimal_bound`): the best reduction any
-controller of that actuator could reach.
+same). Each point is the scene with that actuator (:func:`sized_model`: :func:`twin.actuator.with_actuator`,
+which also settles the ``home`` rest again, since a heavier magnet stretches the hoist cables), driven by the
+scenario's disturbance current, open loop and with the twin DOBC built on it
+(:func:`twin.design.tuning.twin_dobc` reads stroke, current limit and moving mass from the scene: the
+centring ``kp = m w^2``, the brake and the observer's lumped model follow the actuator; the remaining
+settings, :class:`twin.design.tuning.TwinTuning`, were chosen for the thesis' actuator and are kept). Per
+point: the reduction of every contract peak (against the open loop of the same hardware), end-stop hits, and
+the momentum capacity ``P = sqrt(2 S m F)`` (eq 5.1). Along one-dimensional cuts through the thesis'
+actuator (or on the whole grid) also the non-causal LP bound (:mod:`twin.studies.optimal_bound`): the best
+reduction any controller of that actuator could reach.
 
 "The smallest VCA that reaches 70 %" (:func:`smallest`): among the points with no end-stop hit whose worst
 FOUP peak reduction over the axes is >= 70 % with the twin DOBC, the one of least momentum capacity
@@ -19,44 +19,50 @@ FOUP peak reduction over the axes is >= 70 % with the twin DOBC, the one of leas
 from __future__ import annotations
 
 import itertools
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 
 import mujoco
 import numpy as np
+from tqdm import tqdm
 
-from sysid.plant import InputError
-from twin.optimal_bound import Actuator, with_actuator
+from controllers.constants import MOMENTUM_AVAILABLE_NS, MOMENTUM_NEEDED_NS
+from twin import names
+from twin.actuator import THESIS_ACTUATOR, Actuator, with_actuator
+from twin.closed_loop import Run, run
+from twin.design.tuning import TWIN_TUNING, TwinTuning, twin_dobc
+from twin.disturbance import Disturbance
+from twin.errors import InputError
+from twin.io import partial_on_stop, pyplot, save_figure, write_json
+from twin.metrics import peak_momentum, peaks, reduction, reductions, results
+from twin.studies.optimal_bound import axis_bound, require_foup
 
-#: grid names (as ``--grid NAME=V1,V2``): the Actuator field and the factor from the grid's unit to SI
+#: grid names: the Actuator field and the factor from the grid's unit to SI
 PARAMETERS = {"force_n": ("force_n", 1.0), "stroke_mm": ("stroke_m", 1e-3), "moving_mass_kg": ("moving_mass_kg", 1.0)}
-#: default grid: half, once and twice the thesis' VCA (33 N, 11.2 mm, 1 kg) in each parameter
-DEFAULT_GRID = ["force_n=16.5,33,66", "stroke_mm=5.6,11.2,22.4", "moving_mass_kg=0.5,1,2"]
-THESIS_ACTUATOR = Actuator()
+#: default grid (in the grid's units): half, once and twice the thesis' VCA in each parameter
+DEFAULT_GRID = {name: [f * (getattr(THESIS_ACTUATOR, field_name) / scale) for f in (0.5, 1.0, 2.0)]
+                for name, (field_name, scale) in PARAMETERS.items()}
 TARGET_REDUCTION = 0.70
 #: LP step of the sweep's bound [s]: 10 ms (modes above 40 Hz kept as their static gain); measured on seed
 #: 0, X, the thesis' VCA: 0.00404 m/s^2 against 0.00424 at the 5 ms default, 6 s against 41 s per axis
 SIZING_BOUND_DT_S = 0.01
 #: quiet time after the record for the bound (the plan must leave the magnet able to stop) [s]
 TAIL_S = 0.5
+#: where the LP bound runs: the cuts through the thesis' VCA, every grid point, or nowhere
+BOUND_ON = ("cuts", "grid", "none")
 
 
-def parse_grid(items: list[str] | None) -> dict[str, list[float]]:
-    """``["force_n=10,33", "stroke_mm=5"]`` -> ``{"force_n": [10.0, 33.0], "stroke_mm": [5.0]}``; a name left
-    out keeps the thesis' value. Bad names, non-numbers, non-finite or non-positive values raise
-    ``InputError`` (one line), before any work."""
+def complete_grid(values: dict[str, list[float]]) -> dict[str, list[float]]:
+    """The grid of ``values`` (grid name -> values in the grid's unit, :data:`PARAMETERS`): each name's values
+    sorted, each once; a name left out keeps the thesis' value. Unknown names, non-finite or non-positive
+    values raise ``InputError``."""
     grid: dict[str, list[float]] = {}
-    for item in items or []:
-        name, sep, values = item.partition("=")
-        if not sep or name not in PARAMETERS:
-            raise InputError(f"--grid {item!r}: expected NAME=V1,V2,... with NAME one of {', '.join(PARAMETERS)}")
-        if name in grid:
-            raise InputError(f"--grid {item!r}: {name} given twice")
-        try:
-            vals = [float(v) for v in values.split(",")]
-        except ValueError:
-            raise InputError(f"--grid {item!r}: values must be numbers") from None
+    for name, vals in values.items():
+        if name not in PARAMETERS:
+            raise InputError(f"actuator grid name {name!r} must be one of {', '.join(PARAMETERS)}")
         bad = [v for v in vals if not (np.isfinite(v) and v > 0)]
         if bad:
-            raise InputError(f"--grid {item!r}: {bad[0]!r} is not a positive finite number")
+            raise InputError(f"actuator grid {name}: {bad[0]!r} is not a positive finite number")
         grid[name] = sorted(set(vals))
     for name in PARAMETERS:
         field_name, scale = PARAMETERS[name]
@@ -104,29 +110,18 @@ def describe(act: Actuator) -> dict:
 
 def sized_model(model: mujoco.MjModel, act: Actuator) -> mujoco.MjModel:
     """``model`` with ``act`` on its control VCAs, ``home`` at the new rest
-    (:func:`twin.optimal_bound.with_actuator`)."""
+    (:func:`twin.actuator.with_actuator`)."""
     return with_actuator(model, act)
 
 
 def moved_mass_kg(model: mujoco.MjModel, axes: str) -> float:
     """What the control VCAs push against: the hand unit's subtree without the magnets (hand unit + FOUP) [kg]."""
-    magnets = [model.jnt_bodyid[model.joint(f"moving_mass_{a}").id] for a in axes]
-    return float(model.body_subtreemass[model.body("hand_unit").id] - sum(model.body_mass[b] for b in magnets))
+    magnets = [model.jnt_bodyid[model.joint(names.moving_mass(a)).id] for a in axes]
+    return float(model.body_subtreemass[model.body(names.HAND_UNIT).id] - sum(model.body_mass[b] for b in magnets))
 
 
-def _peaks(run, n: int) -> dict:
-    out = {}
-    for i, a in enumerate(run.axes):
-        out[f"hand_unit_{a}"] = float(np.max(np.abs(run.hand_unit[:n, i])))
-        out[f"foup_acc_{a}"] = float(np.max(np.abs(run.foup_acc[:n, i])))
-        out[f"moving_mass_stroke_{a}"] = float(np.max(np.abs(run.moving_mass[:n, i])))
-    return out
-
-
-def _head(run, n: int):
+def _head(run: Run, n: int) -> Run:
     """The first ``n`` samples of a :class:`twin.closed_loop.Run` (the record without the quiet tail)."""
-    from dataclasses import replace
-
     return replace(run, t=run.t[:n], hand_unit=run.hand_unit[:n], moving_mass=run.moving_mass[:n],
                    foup_acc=None if run.foup_acc is None else run.foup_acc[:n],
                    control_current=run.control_current[:n], disturbance_current=run.disturbance_current[:n])
@@ -141,15 +136,13 @@ class Sweep:
         The scene with friction on (must have a FOUP).
     current_a : ndarray
         ``(n, len(axes))`` disturbance current [A] on the actuation VCAs.
-    tuning : twin.tuning.TwinTuning, optional
+    tuning : twin.design.tuning.TwinTuning, optional
         The DOBC's settings on every point (default the shipped ones, chosen for the thesis' VCA).
     """
 
     def __init__(self, model: mujoco.MjModel, current_a: np.ndarray, axes: str, tail_s: float = TAIL_S,
-                 tuning=None):
-        from twin.tuning import TWIN_TUNING
-
-        self.tuning = TWIN_TUNING if tuning is None else tuning
+                 tuning: TwinTuning = TWIN_TUNING):
+        self.tuning = tuning
         self.model, self.axes, self.n = model, axes, len(current_a)
         self.current = np.asarray(current_a, dtype=float)
         self.padded = np.vstack([self.current, np.zeros((int(round(tail_s / model.opt.timestep)), len(axes)))])
@@ -166,8 +159,6 @@ class Sweep:
     def open_loop(self, act: Actuator):
         """The open loop on the hardware of ``act`` over the record and the quiet tail (the force range
         plays no part with the controller off, so it is shared by every force)."""
-        from twin.closed_loop import run
-
         key = (act.stroke_m, act.moving_mass_kg)
         if key not in self._open:
             self._open[key] = run(self.sized(act), self.padded, None, axes=self.axes)
@@ -176,16 +167,12 @@ class Sweep:
     def dobc_point(self, act: Actuator) -> dict:
         """The twin DOBC on ``act``: peaks, reductions, end-stop hits, saturation, the force it used, and
         the momentum the open loop's largest FOUP peak per axis takes (section 5.2)."""
-        from twin.closed_loop import run
-        from twin.experiment import peak_momentum
-        from twin.tuning import twin_dobc
-
         m = self.sized(act)
         ol = self.open_loop(act)
         cl = run(m, self.current, twin_dobc(m, self.axes, tuning=self.tuning), axes=self.axes)
-        po, pc = _peaks(ol, self.n), _peaks(cl, self.n)
-        red = {k: 1.0 - pc[k] / v for k, v in po.items() if not k.startswith("moving_mass")}
-        gear = float(m.actuator_gear[m.actuator(f"control_{self.axes[0]}").id, 0])
+        po, pc = peaks(ol, self.n), peaks(cl, self.n)
+        red = reductions(po, pc)
+        gear = float(m.actuator_gear[m.actuator(names.control(self.axes[0])).id, 0])
         mass = moved_mass_kg(m, self.axes)
         needed = {a: peak_momentum(ol.t[:self.n], ol.foup_acc[:self.n, i], mass)["momentum_ns"]
                   for i, a in enumerate(self.axes)}
@@ -202,11 +189,9 @@ class Sweep:
                 "reaches_target": bool(cl.end_stop_hits == 0 and foup_worst >= TARGET_REDUCTION)}
 
     def bound_point(self, act: Actuator, dt_s: float = SIZING_BOUND_DT_S) -> dict:
-        """The LP bound of :mod:`twin.optimal_bound` per axis for ``act``: peak and the reduction it allows
-        against the open loop's 10 kHz peak over the record. An actuator whose magnet already drifts past
-        the stroke open loop, or an LP that does not solve, reports ``None`` and why."""
-        from twin.optimal_bound import axis_bound
-
+        """The LP bound of :mod:`twin.studies.optimal_bound` per axis for ``act``: peak and the reduction it
+        allows against the open loop's 10 kHz peak over the record. An actuator whose magnet already drifts
+        past the stroke open loop, or an LP that does not solve, reports ``None`` and why."""
         m, ol = self.sized(act), self.open_loop(act)
         out = {**describe(act), "lp_dt_s": dt_s, "axes": {}}
         for i, a in enumerate(self.axes):
@@ -216,7 +201,7 @@ class Sweep:
             except (InputError, RuntimeError) as exc:
                 out["axes"][a] = {"peak": None, "reduction": None, "open_loop_peak": open_peak, "why": str(exc)}
                 continue
-            out["axes"][a] = {"peak": b.peak_mps2, "reduction": 1.0 - b.peak_mps2 / open_peak,
+            out["axes"][a] = {"peak": b.peak_mps2, "reduction": reduction(open_peak, b.peak_mps2),
                               "open_loop_peak": open_peak, "plan_stroke_peak_m": float(np.max(np.abs(b.stroke_m))),
                               "current_peak_a": float(np.max(np.abs(b.current_a))), "lp_solve_s": b.solve_s}
         reds = [e["reduction"] for e in out["axes"].values()]
@@ -249,12 +234,124 @@ def momentum_argument(points: list[dict], thesis: dict) -> dict:
     above = [p for p in points if p["momentum_ns"] >= needed]
     return {"available_ns": THESIS_ACTUATOR.momentum_ns(), "needed_ns_per_axis": thesis["needed_momentum_ns"],
             "needed_ns": needed, "moved_mass_kg": thesis["moved_mass_kg"],
-            "thesis": {"available_ns": 0.86, "needed_ns": 0.924, "source": "thesis section 5.2"},
+            "thesis": {"available_ns": MOMENTUM_AVAILABLE_NS, "needed_ns": MOMENTUM_NEEDED_NS,
+                       "source": "thesis section 5.2"},
             "points_with_capacity_above_need": len(above),
             "of_which_reach_target": sum(1 for p in above if p["reaches_target"]),
             "best_reduction_above_need": max((p["foup_reduction_worst"] for p in above), default=None),
             "best_reduction_below_need": max((p["foup_reduction_worst"] for p in points if p["momentum_ns"] < needed),
                                              default=None)}
+
+
+@dataclass
+class Result:
+    """The sweep's points (:meth:`Sweep.dobc_point`), bounds (:meth:`Sweep.bound_point`), the smallest VCA
+    reaching the target and the best point (:func:`smallest`), the momentum argument
+    (:func:`momentum_argument`) and ``results.json``'s content."""
+
+    points: list[dict]
+    bounds: list[dict]
+    chosen: dict | None
+    best: dict | None
+    momentum: dict
+    results: dict
+
+
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str,
+          grid: dict[str, list[float]] = DEFAULT_GRID, bound_on: str = "cuts", bound_dt_s: float = SIZING_BOUND_DT_S,
+          tuning: TwinTuning = TWIN_TUNING, progress: bool = True) -> Result:
+    """The twin DOBC on every actuator of ``grid`` (and the thesis' VCA), the LP bound where ``bound_on`` says.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The scene with friction on (must have a FOUP).
+    dist : twin.disturbance.Disturbance
+    out : Path
+        The finished points go to ``out / "results.json"`` (``"partial": true``) if the sweep is stopped.
+    scene : str
+        The scene as the user named it (recorded in the results).
+    grid : dict
+        Grid name (:data:`PARAMETERS`) -> values in the grid's unit (:func:`complete_grid`).
+    bound_on : str
+        Where the LP bound runs (:data:`BOUND_ON`): the cuts through the thesis' VCA, every grid point, none.
+    bound_dt_s : float
+        The bound's LP step [s].
+    tuning : twin.design.tuning.TwinTuning
+        The DOBC's settings on every point.
+    progress : bool
+        Progress bars on stderr.
+    """
+    grid = complete_grid(grid)
+    if bound_on not in BOUND_ON:
+        raise InputError(f"bound placement {bound_on!r} must be one of {', '.join(BOUND_ON)}")
+    require_foup(model, scene)
+    points_to_run = grid_actuators(grid)
+    bound_at = {"cuts": cut_actuators(grid), "grid": points_to_run, "none": []}[bound_on]
+    sweep = Sweep(model, dist.current_a, dist.axes, tuning=tuning)
+    info = {"scene": scene, "disturbance": dist.source, "grid": grid, "bound_on": bound_on,
+            "bound_lp_dt_s": bound_dt_s, "target_reduction": TARGET_REDUCTION,
+            "smallest_means": "least momentum capacity sqrt(2 S m F) (eq 5.1), ties by least F x m, among points "
+                              "with no end-stop hit and worst FOUP reduction over axes >= target (twin DOBC)",
+            "controller": "twin DOBC (twin.design.tuning.twin_dobc) built on each sized scene: centring kp = m w^2, brake, "
+                          "stroke guard, current limit and observer model follow the actuator; TwinTuning kept",
+            "tuning": asdict(tuning)}
+    points: list[dict] = []
+    bounds: list[dict] = []
+    kept = lambda: {**info, "grid_points": points, "bounds": bounds}  # noqa: E731
+    with partial_on_stop(out / "results.json", "actuator sizing", kept):
+        for act in tqdm(points_to_run, desc="actuator_sizing DOBC", disable=not progress):
+            points.append(sweep.dobc_point(act))
+        for act in tqdm(bound_at, desc="actuator_sizing LP bound", disable=not progress):
+            bounds.append(sweep.bound_point(act, bound_dt_s))
+    thesis = next(q for q in points if q["changed"] == "thesis")
+    chosen, best = smallest(points)
+    momentum = momentum_argument(points, thesis)
+    res = results(sweep.runs, "dobc", extra={
+        **info, "note_metrics": "metrics / runs: the thesis' VCA",
+        "smallest_reaching_target": chosen, "best": best, "thesis_actuator": thesis,
+        "thesis_actuator_bound": next((b for b in bounds if b["changed"] == "thesis"), None),
+        "momentum_argument": momentum, "grid_points": points, "bounds": bounds})
+    return Result(points, bounds, chosen, best, momentum, res)
+
+
+def save(result: Result, out: Path) -> None:
+    """``actuator_sizing.png``, with bounds ``actuator_sizing_cuts.png``, and ``results.json`` into ``out``."""
+    save_figure(scatter_figure(result.points, result.bounds, result.momentum["needed_ns"]), out / "actuator_sizing.png")
+    if result.bounds:
+        save_figure(cuts_figure(result.points, result.bounds), out / "actuator_sizing_cuts.png")
+    write_json(out / "results.json", result.results)
+
+
+def print_summary(result: Result) -> None:
+    """The table of points (:func:`print_table`), the momentum argument and the smallest VCA reaching the
+    target (or the best point)."""
+    print_table(result.points, result.bounds)
+    momentum, chosen, best = result.momentum, result.chosen, result.best
+    print(f"momentum (eq 5.1): thesis VCA {momentum['available_ns']:.3f} N s, the largest open-loop FOUP peak takes "
+          f"{momentum['needed_ns']:.3f} N s (thesis {MOMENTUM_AVAILABLE_NS:g} vs {MOMENTUM_NEEDED_NS:g})")
+    if chosen is not None:
+        print(f"smallest VCA reaching {100 * TARGET_REDUCTION:.0f} %: {chosen['force_n']:g} N, "
+              f"{chosen['stroke_m'] * 1e3:g} mm, {chosen['moving_mass_kg']:g} kg (P = {chosen['momentum_ns']:.3f} N s, "
+              f"worst FOUP reduction {100 * chosen['foup_reduction_worst']:.1f} %)")
+    else:
+        print(f"no grid point reaches {100 * TARGET_REDUCTION:.0f} % without an end-stop hit; best "
+              f"{100 * best['foup_reduction_worst']:.1f} % at {best['force_n']:g} N, {best['stroke_m'] * 1e3:g} mm, "
+              f"{best['moving_mass_kg']:g} kg")
+
+
+def print_table(points: list[dict], bounds: list[dict]) -> None:
+    """One row per point, by momentum capacity: the twin DOBC's reductions, end-stop hits and the bound."""
+    by_key = {(b["force_n"], b["stroke_m"], b["moving_mass_kg"]): b for b in bounds}
+    axes = "".join(k[-1] for k in points[0]["reductions"] if k.startswith("foup")) if points else ""
+    print(f"{'F [N]':>6} {'S [mm]':>6} {'m [kg]':>6} {'P [Ns]':>6} " + " ".join(f"{'FOUP ' + a:>6}" for a in axes)
+          + f" {'HU worst':>8} {'hits':>4} {'bound':>6}  (reductions; bound: worst over axes)")
+    for p in sorted(points, key=lambda p: p["momentum_ns"]):
+        b = by_key.get((p["force_n"], p["stroke_m"], p["moving_mass_kg"]))
+        bs = "" if b is None or b["reduction_worst"] is None else f"{100 * b['reduction_worst']:5.1f}%"
+        fx = "  ".join(f"{100 * p['reductions'][k]:5.1f}%" for k in p["reductions"] if k.startswith("foup"))
+        print(f"{p['force_n']:>6.1f} {p['stroke_m'] * 1e3:>6.1f} {p['moving_mass_kg']:>6.2f} {p['momentum_ns']:>6.3f} "
+              f"{fx} {100 * p['hand_unit_reduction_worst']:>7.1f}% {p['end_stop_hits']:>4d} {bs:>6}")
 
 
 COLORS = {"thesis": "k", "force_n": "tab:red", "stroke_mm": "tab:blue", "moving_mass_kg": "tab:green",
@@ -263,12 +360,16 @@ LABELS = {"force_n": "force changed", "stroke_mm": "stroke changed", "moving_mas
           "several": "several changed"}
 
 
+def _thesis_text() -> str:
+    a = THESIS_ACTUATOR
+    return f"{a.force_n:g} N, {a.stroke_m * 1e3:g} mm, {a.moving_mass_kg:g} kg"
+
+
 def scatter_figure(points: list[dict], bounds: list[dict], needed_ns: float | None):
     """Worst FOUP reduction against the momentum capacity (eq 5.1): the twin DOBC (filled; crossed: an
     end-stop hit) and the LP bound (hollow squares), coloured by the parameter changed from the thesis'
     VCA; the thesis' VCA starred, the 70 % target and the momentum the largest open-loop peak takes."""
     plt = pyplot()
-
     fig, ax = plt.subplots(figsize=(8, 5))
     for key, col in COLORS.items():
         sel = [p for p in points if p["changed"] == key]
@@ -286,8 +387,8 @@ def scatter_figure(points: list[dict], bounds: list[dict], needed_ns: float | No
     th = [p for p in points if p["changed"] == "thesis"]
     if th:
         ax.scatter([th[0]["momentum_ns"]], [100 * th[0]["foup_reduction_worst"]], marker="*", s=220, c="gold",
-                   edgecolors="k", zorder=5, label="thesis VCA (33 N, 11.2 mm, 1 kg)")
-    ax.axhline(100 * TARGET_REDUCTION, color="k", ls="--", lw=0.8, label="70 % target")
+                   edgecolors="k", zorder=5, label=f"thesis VCA ({_thesis_text()})")
+    ax.axhline(100 * TARGET_REDUCTION, color="k", ls="--", lw=0.8, label=f"{100 * TARGET_REDUCTION:.0f} % target")
     if needed_ns is not None:
         ax.axvline(needed_ns, color="0.4", ls=":", lw=1, label=f"momentum of the largest open-loop peak ({needed_ns:.2f} N s)")
     ax.scatter([], [], facecolors="none", edgecolors="k", marker="s", label="LP bound (any controller)")
@@ -304,7 +405,6 @@ def scatter_figure(points: list[dict], bounds: list[dict], needed_ns: float | No
 def cuts_figure(points: list[dict], bounds: list[dict]):
     """Along each cut through the thesis' VCA: the LP bound and the twin DOBC against the parameter."""
     plt = pyplot()
-
     fig, axs = plt.subplots(1, 3, figsize=(12, 3.6), sharey=True)
     units = {"force_n": ("peak force [N]", 1.0), "stroke_mm": ("half-stroke [mm]", 1e3),
              "moving_mass_kg": ("moving mass [kg]", 1.0)}
@@ -326,20 +426,6 @@ def cuts_figure(points: list[dict], bounds: list[dict]):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     axs[0].set_ylabel("worst FOUP peak reduction [%]")
-    fig.suptitle("cuts through the thesis' VCA (33 N, 11.2 mm, 1 kg); dashed: 70 %", fontsize=9)
+    fig.suptitle(f"cuts through the thesis' VCA ({_thesis_text()}); dashed: {100 * TARGET_REDUCTION:.0f} %", fontsize=9)
     fig.tight_layout()
     return fig
-
-
-def print_table(points: list[dict], bounds: list[dict]) -> None:
-    by_key = {(b["force_n"], b["stroke_m"], b["moving_mass_kg"]): b for b in bounds}
-    axes = "".join(k[-1] for k in points[0]["reductions"] if k.startswith("foup")) if points else ""
-    print(f"{'F [N]':>6} {'S [mm]':>6} {'m [kg]':>6} {'P [Ns]':>6} " + " ".join(f"{'FOUP ' + a:>6}" for a in axes)
-          + f" {'HU worst':>8} {'hits':>4} {'bound':>6}  (reductions; bound: worst over axes)")
-    for p in sorted(points, key=lambda p: p["momentum_ns"]):
-        b = by_key.get((p["force_n"], p["stroke_m"], p["moving_mass_kg"]))
-        bs = "" if b is None or b["reduction_worst"] is None else f"{100 * b['reduction_worst']:5.1f}%"
-        fx = "  ".join(f"{100 * p['reductions'][k]:5.1f}%" for k in p["reductions"] if k.startswith("foup"))
-        print(f"{p['force_n']:>6.1f} {p['stroke_m'] * 1e3:>6.1f} {p['moving_mass_kg']:>6.2f} {p['momentum_ns']:>6.3f} "
-              f"{fx} {100 * p['hand_unit_reduction_worst']:>7.1f}% {p['end_stop_hits']:>4d} {bs:>6}")
-

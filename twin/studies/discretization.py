@@ -15,20 +15,45 @@ that ZOH "may not be the most appropriate". This module measures, for each obser
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import control
+import mujoco
 import numpy as np
 from scipy import signal
 
-from controllers.observer import METHODS, discretize, section_chain, sections
+from controllers.constants import (
+    CONTROL_FORCE_CONSTANT_N_PER_A,
+    OBSERVER_Q_FOUP_RAD_S,
+    OBSERVER_Q_HAND_UNIT_RAD_S,
+    TABLE_4_1,
+)
+from controllers.dobc import SOSBank
+from controllers.lumped_model import lumped_ss
+from controllers.observer import METHODS, discretize, observer_q, section_chain, sections
+from controllers.stability import UNSTABLE_MARGIN, closed_loop_poles
+from controllers.thesis_models import THESIS_TFS
+from twin.closed_loop import Run, run
+from twin.design.tuning import twin_dobc, twin_observer
+from twin.disturbance import Disturbance
+from twin.io import pyplot, run_each, save_figure, write_json
+from twin.metrics import results
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos, load_model
 
 #: Table 4.1's frequencies [rad/s] (theoretical lag of 1/(s+150)^2: 126.3 deg, 141.7 deg)
-TABLE_4_1_RAD_S = (296.5, 432.3)
+TABLE_4_1_RAD_S = tuple(w for w, _, _ in TABLE_4_1)
 #: the variants compared: the three methods and the previous ZOH sections (zeros rooted from ``b``)
 VARIANTS = METHODS + ("zoh_rooted",)
 #: sample periods of the lumped-model stability table [s] (10 kHz down to 250 Hz; the DOBC's 100 Hz
 #: velocity filter needs Nyquist above it)
 STABILITY_DT_S = (1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 4e-3)
+#: the slower loop the observers are also compared at [s] (1 kHz)
+SLOW_DT_S = 1e-3
+#: the scenes whose twin observers and lumped loops are compared
+SCENES = ("hand_unit_x", "foup_x", "foup_xy")
+#: the observers the Bode figures show
+SHOWN = ("eq_4.1", "eq_4.7", "twin_foup_x", "twin_foup_xy")
 
 
 @dataclass(frozen=True)
@@ -44,12 +69,9 @@ class ObserverCase:
 def observer_cases(models: dict) -> list[ObserverCase]:
     """The thesis' eqs 4.1 (Q corner 150 rad/s) and 4.7 (80 rad/s), Gain = 1, and the twin DOBC's observer
     on each scene of ``models`` (scene name -> MjModel)."""
-    from controllers.observer import observer_q
-    from controllers.thesis_models import THESIS_TFS
-    from twin.tuning import twin_observer
-
+    thesis = (("4.1", OBSERVER_Q_HAND_UNIT_RAD_S), ("4.7", OBSERVER_Q_FOUP_RAD_S))
     cases = [ObserverCase(f"eq_{eq}", f"thesis eq {eq} ({THESIS_TFS[eq].description})", THESIS_TFS[eq].tf,
-                          observer_q(THESIS_TFS[eq].tf, q)) for eq, q in (("4.1", 150.0), ("4.7", 80.0))]
+                          observer_q(THESIS_TFS[eq].tf, q)) for eq, q in thesis]
     for scene, model in models.items():
         do, q = twin_observer(model)
         cases.append(ObserverCase(f"twin_{scene}", f"twin DOBC observer on {scene} (lumped X1/F inverted)", do, q))
@@ -143,10 +165,7 @@ def least_damped(poles: np.ndarray, dt: float) -> dict:
 
 
 def twin_dobc_variant(model, axes: str, variant: str, dt: float | None = None):
-    """The twin DOBC (:func:`twin.tuning.twin_dobc`) with its observer and Q sampled by ``variant``."""
-    from controllers.dobc import SOSBank
-    from twin.tuning import twin_dobc, twin_observer
-
+    """The twin DOBC (:func:`twin.design.tuning.twin_dobc`) with its observer and Q sampled by ``variant``."""
     if variant != "zoh_rooted":
         return twin_dobc(model, axes, variant, dt=dt)
     ctl = twin_dobc(model, axes, "zoh", dt=dt)
@@ -159,22 +178,69 @@ def stability_table(model, dts=STABILITY_DT_S, variants=VARIANTS) -> dict:
     """Closed-loop poles of the twin DOBC (X) on the scene's lumped model per variant and sample period:
     ``{variant: [{dt_s, stable, max_abs_pole, min_zeta, min_zeta_hz}, ...]}`` (the plant ZOH-sampled at
     the same period, :mod:`controllers.stability`)."""
-    from controllers.dobc import FORCE_CONSTANT_N_PER_A
-    from controllers.lumped_model import lumped_ss
-    from controllers.stability import UNSTABLE_MARGIN, closed_loop_poles
-    from twin.parameters import lumped_parameters
-    from twin.scenes import home_qpos
-
     plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]  # F_ctrl -> x_hu, stroke
     out = {}
     for variant in variants:
         rows = []
         for dt in dts:
-            poles = closed_loop_poles(plant, twin_dobc_variant(model, "x", variant, dt=dt), FORCE_CONSTANT_N_PER_A)
+            poles = closed_loop_poles(plant, twin_dobc_variant(model, "x", variant, dt=dt),
+                                      CONTROL_FORCE_CONSTANT_N_PER_A)
             info = least_damped(poles, dt)
             rows.append({"dt_s": float(dt), "stable": bool(info["max_abs_pole"] <= 1 + UNSTABLE_MARGIN), **info})
         out[variant] = rows
     return out
+
+
+@dataclass
+class Result:
+    """The twin runs (``open_loop`` and ``dobc_<variant>``), the observers compared, the loop's step [s] and
+    ``results.json``'s content (``methods``: each variant's metrics; ``observers``: :func:`observer_metrics`
+    per sample rate; ``stability``: :func:`stability_table` per scene)."""
+
+    runs: dict[str, Run]
+    cases: list[ObserverCase]
+    dt: float
+    results: dict
+
+
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str) -> Result:
+    """The twin DOBC sampled by each of :data:`VARIANTS` on ``dist`` (``model`` is ``scene``), then the
+    observers' metrics at the scene's step and at :data:`SLOW_DT_S` and the lumped loops' stability on each
+    of :data:`SCENES`. Partial results go to ``out / "results.json"`` if a run is stopped."""
+    dt = float(model.opt.timestep)
+    info = {"scene": scene, "disturbance": dist.source, "main_method": "tustin"}
+    makers = {"open_loop": lambda: run(model, dist.current_a, None, axes=dist.axes)}
+    for v in VARIANTS:
+        makers[f"dobc_{v}"] = (lambda v=v: run(model, dist.current_a, twin_dobc_variant(model, dist.axes, v),
+                                               axes=dist.axes))
+    runs = run_each(makers, out, info)
+    methods = {name: results(runs, name)["metrics"] for name in runs if name != "open_loop"}
+    models = {s: load_model(s) for s in SCENES}
+    cases = observer_cases(models)
+    observers = {f"{1 / T:g} Hz": {c.name: observer_metrics(c, T) for c in cases} for T in (dt, SLOW_DT_S)}
+    stability = {s: stability_table(m) for s, m in models.items()}
+    res = results(runs, "dobc_tustin", extra={
+        **info, "methods": methods, "observers": observers, "stability": stability,
+        "table_4_1_rad_s": list(TABLE_4_1_RAD_S),
+        "observer_cases": {c.name: c.description for c in cases}})
+    return Result(runs, cases, dt, res)
+
+
+def save(result: Result, out: Path) -> None:
+    """The Bode figures at the loop's rate and at 1 kHz, the peaks and stability figures, and
+    ``results.json``, into ``out``."""
+    res, dt = result.results, result.dt
+    show = [c for c in result.cases if c.name in SHOWN]
+    save_figure(bode_figure(show, dt), out / "discretization_bode.png")
+    save_figure(bode_figure(show, SLOW_DT_S), out / "discretization_bode_1khz.png")
+    save_figure(peaks_figure(res["methods"], res["runs"]["open_loop"]), out / "discretization_peaks.png")
+    save_figure(stability_figure(res["stability"]), out / "discretization_stability.png")
+    write_json(out / "results.json", res)
+
+
+def print_summary(result: Result) -> None:
+    """:func:`print_tables` of the results."""
+    print_tables(result.results)
 
 
 def bode_figure(cases: list[ObserverCase], dt: float):
@@ -277,41 +343,3 @@ def print_tables(res: dict) -> None:
             cells = "  ".join(f"{1 / r['dt_s']:>5.0f}Hz {r['min_zeta']:+.4f}@{r['min_zeta_hz']:.1f}{'*' if not r['stable'] else ' '}"
                               for r in rows)
             print(f"  {scene:<12} {v:<11} {cells}")
-
-
-def scenario(argv, doc: str) -> int:
-    """``oht-twin run discretization``: the study on ``--scene`` (default foup_x), results.json, figures."""
-    from twin import experiment
-    from twin.closed_loop import run
-    from twin.io import save_figure, write_json
-    from twin.scenes import load_model
-
-    p = experiment.scenario_parser(doc, gains=False)
-    p.add_argument("--scene", default="foup_x", help="scene of the twin closed-loop runs (default foup_x)")
-    args = p.parse_args(argv)
-    model, dist, out = experiment.start(args, args.scene, "discretization")
-    dt = float(model.opt.timestep)
-    info = {"scene": args.scene, "disturbance": dist.source, "main_method": "tustin"}
-    makers = {"open_loop": lambda: run(model, dist.current_a, None, axes=dist.axes)}
-    for v in VARIANTS:
-        makers[f"dobc_{v}"] = (lambda v=v: run(model, dist.current_a, twin_dobc_variant(model, dist.axes, v),
-                                               axes=dist.axes))
-    runs = experiment.run_each(makers, out, info)
-    methods = {name: experiment.results(runs, name)["metrics"] for name in runs if name != "open_loop"}
-    models = {s: load_model(s) for s in ("hand_unit_x", "foup_x", "foup_xy")}
-    cases = observer_cases(models)
-    observers = {f"{1 / T:g} Hz": {c.name: observer_metrics(c, T) for c in cases} for T in (dt, 1e-3)}
-    stability = {s: stability_table(m) for s, m in models.items()}
-    res = experiment.results(runs, "dobc_tustin", extra={
-        **info, "methods": methods, "observers": observers, "stability": stability,
-        "table_4_1_rad_s": list(TABLE_4_1_RAD_S),
-        "observer_cases": {c.name: c.description for c in cases}})
-    show = [c for c in cases if c.name in ("eq_4.1", "eq_4.7", "twin_foup_x", "twin_foup_xy")]
-    save_figure(bode_figure(show, dt), out / "discretization_bode.png")
-    save_figure(bode_figure(show, 1e-3), out / "discretization_bode_1khz.png")
-    save_figure(peaks_figure(methods, res["runs"]["open_loop"]), out / "discretization_peaks.png")
-    save_figure(stability_figure(stability), out / "discretization_stability.png")
-    write_json(out / "results.json", res)
-    print_tables(res)
-    print(f"wrote {out}")
-    return 0

@@ -23,7 +23,7 @@ from twin.recording import write_recording
 
 
 @dataclass
-class Study:
+class Result:
     """The runs (``open_loop``, ``dobc``, ``dobc_thesis``) and ``results.json``'s content."""
 
     name: str
@@ -40,7 +40,7 @@ def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
 
 def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, name: str, thesis: dict,
           x_only: bool = False, gains: PIGains | None = None, q_rad_s: float = OBSERVER_Q_FOUP_RAD_S,
-          method: str = "zoh") -> Study:
+          method: str = "zoh") -> Result:
     """Open loop, twin DOBC and the thesis' recipe on ``dist``; ``x_only``: both stingers connected, only the
     X actuation VCA disturbs (Figure 4-11). ``gains`` replaces the twin DOBC's PI gains. Partial results go
     to ``out / "results.json"`` if a run is stopped."""
@@ -61,10 +61,10 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
         "tuning": asdict(TWIN_TUNING), "gains_si": None if gains is None else asdict(gains),
         "thesis_recipe_metrics": results(runs, "dobc_thesis")["metrics"],
         "thesis": thesis})
-    return Study(name, model, runs, res, thesis)
+    return Result(name, model, runs, res, thesis)
 
 
-def save(s: Study, out: Path) -> None:
+def save(s: Result, out: Path) -> None:
     """``recording.rrd``, ``<name>.png`` and ``results.json`` into ``out``."""
     shown = {k: s.runs[k] for k in ("open_loop", "dobc")}
     write_recording(out / "recording.rrd", shown, title=s.name, model=s.model, poses=s.runs["dobc"].extra["poses"])
@@ -72,7 +72,7 @@ def save(s: Study, out: Path) -> None:
     write_json(out / "results.json", s.results)
 
 
-def print_summary(s: Study) -> None:
+def print_summary(s: Result) -> None:
     """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
     res, thesis = s.results, s.thesis
     th = res["thesis_recipe_metrics"]

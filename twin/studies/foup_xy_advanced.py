@@ -1,12 +1,43 @@
-"""What ``foup_xy_advanced`` reports: how well the Kalman filter sees the FOUP, and the runs side by side."""
+"""Beyond the thesis on ``scene_foup_xy``: the shaped DOBC and a Kalman filter's view of the FOUP.
+
+The shaped DOBC (:func:`twin.design.tuning.twin_shaped_dobc`, an LP-trained cancellation filter,
+:mod:`twin.design.shaping`) is the main controller; beside it the twin DOBC and an LQG whose Kalman filter
+estimates the FOUP's acceleration from the allowed sensors only (hand-unit and magnet encoders, hand-unit
+accelerometer; thesis future work 5), optionally against the non-causal LP bound
+(:mod:`twin.studies.optimal_bound`). Reported: every run's peaks and how well the filter sees the FOUP.
+"""
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
+import mujoco
 import numpy as np
 
+from controllers.shaped_dobc import CancellationFilter
+from twin import names
+from twin.closed_loop import Run, run
+from twin.design.tuning import twin_dobc, twin_lqg, twin_shaped_dobc
+from twin.disturbance import Disturbance
+from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_json
+from twin.metrics import STROKE_PREFIX, results
+from twin.studies.optimal_bound import bound_section
 
-def estimate_accuracy(run, estimate: np.ndarray) -> dict:
+SCENE = "foup_xy"
+
+
+@dataclass
+class Result:
+    """The runs (``open_loop``, ``dobc``, ``lqg``, ``shaped_dobc``), the Kalman filter's FOUP acceleration
+    estimate of the LQG run (``(n, axes)`` [m/s^2], row k predicting the state after step k - 1) and
+    ``results.json``'s content."""
+
+    runs: dict[str, Run]
+    estimate: np.ndarray
+    results: dict
+
+
+def estimate_accuracy(run: Run, estimate: np.ndarray) -> dict:
     """The filter's FOUP acceleration against the twin's, per axis: RMS error, its ratio to the signal's
     RMS, correlation, and the two peaks [m/s^2]. Row k of ``estimate`` predicts the state after step k - 1
     (the loop's one-sample delay), so it is compared with the twin's log row k - 1."""
@@ -30,11 +61,54 @@ def describe(ctl) -> dict:
             "sensors": ["hand_unit_pos (encoder)", "moving_mass_pos (encoder)", "hand_unit_acc (accelerometer)"]}
 
 
-def print_summary(res: dict) -> None:
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, shaping: CancellationFilter,
+          filter_path: str | Path, accel_seed: int = 0, bound: bool = True) -> Result:
+    """Open loop, twin DOBC, LQG and shaped DOBC on ``dist``; with ``bound`` also the LP bound (~1 min).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        ``scene_foup_xy`` with friction on.
+    dist : twin.disturbance.Disturbance
+    out : Path
+        Partial results go to ``out / "results.json"`` if a run is stopped.
+    shaping : controllers.shaped_dobc.CancellationFilter
+        The shaped DOBC's filter, fitting ``model`` (:func:`twin.design.filters.require_fit`).
+    filter_path : str or Path
+        Where ``shaping`` came from (recorded in the results).
+    accel_seed : int
+        Seed of the accelerometer noise the LQG reads.
+    """
+    cur, axes = dist.current_a, dist.axes
+    lqg = twin_lqg(model, axes)
+    lqg.record(len(cur))
+    info = {"scene": SCENE, "disturbance": dist.source, "shaped_dobc_filter": str(filter_path)}
+    runs = run_each({
+        "open_loop": lambda: run(model, cur, None, axes=axes),
+        "dobc": lambda: run(model, cur, twin_dobc(model, axes), axes=axes),
+        "lqg": lambda: run(model, cur, lqg, axes=axes, accel_seed=accel_seed),
+        "shaped_dobc": lambda: run(model, cur, twin_shaped_dobc(model, axes, shaping), axes=axes)}, out, info)
+    kalman = estimate_accuracy(runs["lqg"], lqg.estimate_log)
+    extra = {**info, "kalman_foup_estimate": kalman, "lqg": describe(lqg)}
+    if bound:
+        extra["bound"], _ = bound_section(model, cur, axes, runs)
+    return Result(runs, lqg.estimate_log, results(runs, "shaped_dobc", extra=extra))
+
+
+def save(result: Result, out: Path) -> None:
+    """``foup_xy_advanced.png`` and ``results.json`` into ``out``."""
+    save_figure(figure(result.runs, result.estimate), out / "foup_xy_advanced.png")
+    write_json(out / "results.json", result.results)
+
+
+def print_summary(result: Result) -> None:
+    """Every run's peaks, the Kalman filter's accuracy, the bound (if run) and the main controller's
+    reductions."""
+    res = result.results
     runs = res["runs"]
     print(f"{'signal':<14}" + "".join(f"{k:>12}" for k in runs))
     for sig in runs["open_loop"]:
-        if sig.startswith("moving"):
+        if sig.startswith(STROKE_PREFIX):
             continue
         scale = 1e6 if sig.startswith("hand_unit") else 1.0
         print(f"{sig:<14}" + "".join(f"{scale * runs[k][sig]:>12.3f}" for k in runs))
@@ -42,14 +116,14 @@ def print_summary(res: dict) -> None:
         print(f"Kalman FOUP estimate {a}: RMS error {100 * k['relative_rms_error']:.1f} % of the signal, "
               f"correlation {k['correlation']:.4f}")
     if "bound" in res:
-        for a in "xy":
+        for a in names.AXES:
             e = res["bound"].get(f"foup_acc_{a}")
             if e:
                 print(f"bound foup_acc_{a}: {e['peak']:.4f} m/s^2; " + ", ".join(
                     f"{k} {v['peak']:.3f}" for k, v in e["controllers"].items() if k != "open_loop"))
     m = res["metrics"]
     print(f"{res['main_controller']}: FOUP reduction " + " / ".join(
-        f"{100 * m[f'foup_acc_{a}']['reduction']:.1f} %" for a in "xy" if f"foup_acc_{a}" in m)
+        f"{100 * m[f'foup_acc_{a}']['reduction']:.1f} %" for a in names.AXES if f"foup_acc_{a}" in m)
         + f", end-stop hits {m['end_stop_hits']}, saturated {100 * m['saturation_fraction']:.1f} % of samples")
 
 
@@ -57,7 +131,6 @@ def figure(runs: dict, estimate: np.ndarray):
     """Per axis: the FOUP acceleration open loop / DOBC / LQG / shaped DOBC, and the Kalman estimate over the
     twin's."""
     plt = pyplot()
-
     axes = runs["open_loop"].axes
     fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
     lq = runs["lqg"]

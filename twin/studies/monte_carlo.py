@@ -2,8 +2,8 @@
 
 Each draw scales every non-zero body mass (and its inertia), joint stiffness, joint damping, tendon
 stiffness and tendon damping of the scene by its own uniform factor in ``[1 - spread, 1 + spread]``; the
-perturbed plant starts from its own rest state (:func:`twin.equilibrium.settle`). The controller is the
-twin DOBC designed on the NOMINAL scene (:func:`twin.tuning.twin_dobc`), as a real controller would be:
+perturbed plant starts from its own rest state (:func:`twin.equilibrium.resettle_home`). The controller is
+the twin DOBC designed on the NOMINAL scene (:func:`twin.design.tuning.twin_dobc`), as a real controller would be:
 only the plant changes. Open loop and closed loop run on the perturbed plant with the same disturbance
 current, and a draw reports the peak reduction of every contract signal (``hand_unit_x|y``,
 ``foup_acc_x|y``), end-stop hits and saturation.
@@ -16,21 +16,36 @@ weigh). Draw ``i`` uses disturbance ``seeds[i % len(seeds)]`` (balanced) and its
 draw's numbers never depend on how draws are split into batches or workers.
 
 Runners: :func:`run_batch` steps the draws of a chunk together on a :class:`mujoco.batch.Batch` (per-
-simulation models, the numpy DOBC vectorized over the batch axis, encoder quantization and the one-sample
-measurement delay of :func:`twin.closed_loop.run`); :func:`run_sequential` runs each draw through
-``twin.closed_loop.run`` (one MjData, compiled control law). :func:`run_draws` fans chunks out to a
-``dask.distributed`` client, or runs them in-process.
+simulation models, the numpy DOBC vectorized over the batch axis, the encoder quantization and measurement
+delay of :class:`twin.sensors.MeasurementModel`, as :func:`twin.closed_loop.run`); :func:`run_sequential` runs
+each draw through ``twin.closed_loop.run`` (one MjData, compiled control law). :func:`run_draws` fans chunks
+out to a ``dask.distributed`` client, or runs them in-process. :func:`study` is the whole study: the nominal
+plant per disturbance, then the draws, summarized (:func:`summary`).
 """
 from __future__ import annotations
 
 import copy
+import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
+from mujoco import batch as mjbatch
+from tqdm import tqdm
 
-from sysid.plant import InputError
+from twin import names
+from twin.closed_loop import RUNAWAY_M, run
+from twin.design.tuning import SHAPED_TUNING, TWIN_TUNING, twin_dobc, twin_shaped_dobc
+from twin.disturbance import DisturbancePlan
+from twin.equilibrium import resettle_home
+from twin.errors import DivergenceError, InputError
+from twin.io import partial_on_stop, pyplot, save_figure, write_atomic, write_json
+from twin.metrics import peak_dict, peaks, reductions
+from twin.names import Indices
+from twin.scenes import load_model, scene_name
+from twin.sensors import MeasurementModel, quantize_array
 
 #: the model fields a draw scales, as (group, MjModel array, element kind)
 GROUPS = (("body_mass", "body_mass", mujoco.mjtObj.mjOBJ_BODY),
@@ -85,25 +100,19 @@ class Draw:
         return bool(np.all(self.factors == 1.0))
 
 
-#: the controllers a study can run, each designed on the nominal scene: name -> (twin.tuning builder, description)
-CONTROLLERS = {"dobc": ("twin_dobc", "twin DOBC (twin.tuning.twin_dobc)"),
-               "shaped_dobc": ("twin_shaped_dobc", "shaped DOBC (twin.tuning.twin_shaped_dobc, shipped filter)")}
-
-
-def check_controller(name: str) -> None:
-    """Refuse (``InputError``, one line) a controller name not in :data:`CONTROLLERS`."""
-    if name not in CONTROLLERS:
-        raise InputError(f"--controller {name!r} must be {' or '.join(CONTROLLERS)}")
+#: the controllers a study can run, each designed on the nominal scene: name -> (builder, description)
+CONTROLLERS = {"dobc": (twin_dobc, "twin DOBC (twin.tuning.twin_dobc)"),
+               "shaped_dobc": (twin_shaped_dobc, "shaped DOBC (twin.tuning.twin_shaped_dobc, shipped filter)")}
 
 
 def check_options(n_draws: int, spread: float, seeds) -> None:
-    """Refuse bad Monte Carlo options (``InputError``, one line) before any work."""
+    """Refuse bad Monte Carlo quantities (``InputError``, one line) before any work."""
     if not (isinstance(n_draws, (int, np.integer)) and n_draws >= 1):
-        raise InputError(f"--draws {n_draws!r} must be an integer >= 1")
+        raise InputError(f"draw count {n_draws!r} must be an integer >= 1")
     if not (np.isfinite(spread) and 0.0 < spread < 1.0):
-        raise InputError(f"--spread {spread!r} must be in (0, 1) (a factor of 1 +- spread must stay > 0)")
+        raise InputError(f"spread {spread!r} must be in (0, 1) (a factor of 1 +- spread must stay > 0)")
     if len(seeds) < 1:
-        raise InputError("--seeds: give at least one disturbance seed")
+        raise InputError("a Monte Carlo study needs at least one disturbance seed")
 
 
 def make_draw(model: mujoco.MjModel, seed: int, index: int, spread: float, seeds) -> Draw:
@@ -115,6 +124,7 @@ def make_draw(model: mujoco.MjModel, seed: int, index: int, spread: float, seeds
 
 
 def make_draws(model: mujoco.MjModel, n_draws: int, seed: int, spread: float, seeds) -> list[Draw]:
+    """Draws ``0 .. n_draws - 1`` of the study of ``seed`` (:func:`make_draw`; bad quantities: ``InputError``)."""
     check_options(n_draws, spread, seeds)
     return [make_draw(model, seed, i, spread, seeds) for i in range(n_draws)]
 
@@ -128,14 +138,11 @@ def nominal_draws(model: mujoco.MjModel, seeds) -> list[Draw]:
 def perturbed_model(model: mujoco.MjModel, factors: np.ndarray) -> mujoco.MjModel:
     """A copy of ``model`` with each :func:`elements` parameter scaled by its factor, at its own rest.
 
-    A body's inertia scales with its mass (same shape, denser). ``mj_setConst`` recomputes the constants
-    derived from masses; the ``home`` keyframe becomes the perturbed plant's static equilibrium (settled
-    with friction off: a Coulomb bearing at rest holds any force below its limit). Factors all 1 return a
-    copy of ``model`` untouched: its ``home`` is already the settled rest of these parameters.
+    A body's inertia scales with its mass (same shape, denser). The ``home`` keyframe becomes the perturbed
+    plant's static equilibrium (:func:`twin.equilibrium.resettle_home`: the constants derived from masses
+    recomputed, settled with friction off). Factors all 1 return a copy of ``model`` untouched: its ``home``
+    is already the settled rest of these parameters.
     """
-    from twin.equilibrium import settle
-    from twin.scenes import home_qpos
-
     els = elements(model)
     factors = np.asarray(factors, dtype=float)
     if factors.shape != (len(els),):
@@ -156,11 +163,7 @@ def perturbed_model(model: mujoco.MjModel, factors: np.ndarray) -> mujoco.MjMode
             m.tendon_stiffness[e.id] *= f
         else:
             m.tendon_damping[e.id] *= f
-    mujoco.mj_setConst(m, mujoco.MjData(m))
-    still = copy.deepcopy(m)
-    still.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
-    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
-    m.key_qpos[key] = settle(still, home_qpos(model))
+    resettle_home(m)
     return m
 
 
@@ -170,7 +173,8 @@ def _dof_count(model: mujoco.MjModel, j: int) -> int:
 
 @dataclass
 class Study:
-    """What every chunk of draws needs (sent once to each worker): the scene, its disturbances, options."""
+    """What every chunk of draws needs (sent once to each worker): the scene, its disturbances, options.
+    ``runner``: ``"batch"`` (:func:`run_batch`) or ``"sequential"`` (:func:`run_sequential`)."""
 
     scene: str
     axes: str
@@ -179,13 +183,12 @@ class Study:
     nthread: int = 1
     runner: str = "batch"
     spread: float = 0.2
-    controller_name: str = "dobc"  # "dobc" (twin.tuning.twin_dobc) or "shaped_dobc" (the shipped shaped DOBC)
+    controller_name: str = "dobc"  # a key of CONTROLLERS
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def nominal_model(self) -> mujoco.MjModel:
+        """The scene with bearing friction on (loaded once per process)."""
         if "model" not in self._cache:
-            from twin.scenes import load_model
-
             self._cache["model"] = load_model(self.scene, friction=True)
         return self._cache["model"]
 
@@ -193,12 +196,10 @@ class Study:
         """A fresh copy of the controller (:attr:`controller_name`) designed on the nominal scene (designed once
         per process: ~1-3 s)."""
         if "controller" not in self._cache:
-            from twin import tuning
-
             if self.controller_name not in CONTROLLERS:
                 raise ValueError(f"Monte Carlo controller {self.controller_name!r} must be "
                                  f"{' or '.join(CONTROLLERS)}")
-            make = getattr(tuning, CONTROLLERS[self.controller_name][0])
+            make = CONTROLLERS[self.controller_name][0]
             self._cache["controller"] = make(self.nominal_model(), self.axes)
         return copy.deepcopy(self._cache["controller"])
 
@@ -208,21 +209,11 @@ class Study:
         return state
 
 
-def _peaks_from(hu, foup, mm, axes) -> dict:
-    out = {}
-    for i, a in enumerate(axes):
-        out[f"hand_unit_{a}"] = float(hu[i])
-        if foup is not None:
-            out[f"foup_acc_{a}"] = float(foup[i])
-        out[f"moving_mass_stroke_{a}"] = float(mm[i])
-    return out
-
-
 def _result(draw: Draw, open_peaks: dict | None, closed_peaks: dict | None, hits: int, sat: float,
             diverged: str | None, els: list[Element]) -> dict:
     red = None
     if open_peaks is not None and closed_peaks is not None:
-        red = {k: 1.0 - closed_peaks[k] / v for k, v in open_peaks.items() if not k.startswith("moving_mass")}
+        red = reductions(open_peaks, closed_peaks)
     masses = [(e, f) for e, f in zip(els, draw.factors) if e.group == "body_mass"]
     return {"index": draw.index, "disturbance_seed": draw.disturbance_seed,
             "parameters": {"factor_min": float(np.min(draw.factors)), "factor_max": float(np.max(draw.factors)),
@@ -233,10 +224,6 @@ def _result(draw: Draw, open_peaks: dict | None, closed_peaks: dict | None, hits
 
 def run_sequential(study: Study, draws: list[Draw]) -> list[dict]:
     """Each draw through :func:`twin.closed_loop.run` (one MjData, compiled DOBC), open then closed loop."""
-    from twin.closed_loop import run
-    from twin.experiment import peaks
-    from twin.plant import DivergenceError
-
     nominal = study.nominal_model()
     els = elements(nominal)
     out = []
@@ -258,18 +245,13 @@ def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -
 
     Simulations ``0..nb-1`` are the draws' open loops, ``nb..2nb-1`` their closed loops, each on its draw's
     perturbed model (``set_models``). Per 10 kHz sample, as :func:`twin.closed_loop.run`: the controller
-    acts on the last sample's readings (quantized to the encoder's 1.25 um, one sample late), the
-    disturbance and control currents are written, the batch steps, and the readings after the step (the
-    state the step started from, as ``mj_step`` leaves ``sensordata``) are reduced online to peaks,
-    end-stop arrivals and saturated samples, in preallocated buffers. A simulation that runs away (non-
-    finite or beyond ``runaway_m`` hand unit, a MuJoCo warning or error) stops stepping; its draw reports
-    where.
+    acts on the readings of :class:`twin.sensors.MeasurementModel` (quantized to the encoder's count,
+    ``delay`` samples late: a ring of readings, sample k acting on slot k % delay), the disturbance and
+    control currents are written, the batch steps, and the readings after the step (the state the step
+    started from, as ``mj_step`` leaves ``sensordata``) are reduced online to peaks, end-stop arrivals and
+    saturated samples, in preallocated buffers. A simulation that runs away (non-finite or beyond
+    ``runaway_m`` hand unit, a MuJoCo warning or error) stops stepping; its draw reports where.
     """
-    from mujoco import batch as mjbatch
-
-    from twin.closed_loop import RUNAWAY_M, _Indices
-    from twin.sensors import ENCODER_RESOLUTION_M
-
     runaway_m = RUNAWAY_M if runaway_m is None else runaway_m
     nominal = study.nominal_model()
     els = elements(nominal)
@@ -277,8 +259,12 @@ def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -
     if nb == 0:
         return []
     models = [perturbed_model(nominal, d.factors) for d in draws]
-    idx = _Indices(nominal, axes)
-    home = mujoco.mj_name2id(nominal, mujoco.mjtObj.mjOBJ_KEY, "home")
+    idx = Indices(nominal, axes)
+    meas = MeasurementModel(nominal)
+    delay = meas.delay
+    if delay < 1:
+        raise ValueError(f"loop delay {delay!r} must be >= 1 sample (a reading is taken after the step it starts)")
+    home = mujoco.mj_name2id(nominal, mujoco.mjtObj.mjOBJ_KEY, names.HOME)
     n = min(len(study.disturbances[d.disturbance_seed]) for d in draws)
     if any(len(study.disturbances[d.disturbance_seed]) != n for d in draws):
         raise ValueError("the disturbances of one chunk must have the same length")
@@ -297,14 +283,14 @@ def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -
         dist[:, j] = dist[:, nb + j] = study.disturbances[d.disturbance_seed][:n]
     ctl = study.controller()
     ctl.reset(nb)
-    quantum = ENCODER_RESOLUTION_M if study.quantize else 0.0
+    quantum = meas.resolution if study.quantize else 0.0
     lo = np.broadcast_to(idx.mm_range[:, 0] + 1e-5, (nb, k_ax))
     hi = np.broadcast_to(idx.mm_range[:, 1] - 1e-5, (nb, k_ax))
     # preallocated per-sample buffers
     x, xm, tmp = np.zeros((ns, k_ax)), np.zeros((ns, k_ax)), np.zeros((ns, k_ax))
     fa = np.zeros((ns, k_ax))
     pk_hu, pk_mm, pk_foup = np.zeros((ns, k_ax)), np.zeros((ns, k_ax)), np.zeros((ns, k_ax))
-    meas_hu, meas_mm = np.zeros((nb, k_ax)), np.zeros((nb, k_ax))
+    ring_hu, ring_mm = np.zeros((delay, nb, k_ax)), np.zeros((delay, nb, k_ax))  # the readings in flight
     at, prev, new = np.zeros((nb, k_ax), bool), np.zeros((nb, k_ax), bool), np.zeros((nb, k_ax), bool)
     hits = np.zeros(nb, np.int64)
     sat_count = np.zeros(nb, np.int64)
@@ -329,6 +315,7 @@ def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -
 
     t0 = time.perf_counter()
     for k in range(n):
+        meas_hu, meas_mm = ring_hu[k % delay], ring_mm[k % delay]
         ctrl[:, dcols] = dist[k]
         cur = ctl.step(meas_hu, meas_mm)
         ctrl[cl, ccols] = cur
@@ -370,17 +357,9 @@ def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -
             np.logical_and(at, new, out=new)
             hits += new.sum(axis=1)
         prev[...] = at
-        # what the controller reads next sample: quantized, one sample late
-        if quantum:
-            np.divide(x[cl], quantum, out=meas_hu)
-            np.round(meas_hu, out=meas_hu)
-            meas_hu *= quantum
-            np.divide(xm[cl], quantum, out=meas_mm)
-            np.round(meas_mm, out=meas_mm)
-            meas_mm *= quantum
-        else:
-            meas_hu[...] = x[cl]
-            meas_mm[...] = xm[cl]
+        # what the controller reads ``delay`` samples later: quantized
+        quantize_array(x[cl], quantum, out=meas_hu)
+        quantize_array(xm[cl], quantum, out=meas_mm)
         if k % 256 == 255 and warn[:, :, 1].any():
             bad = np.flatnonzero(warn[:, :, 1].any(axis=1) & active)
             if len(bad):
@@ -392,8 +371,8 @@ def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -
         if why is not None:
             out.append(_result(d, None, None, int(hits[j]), 0.0, why, els))
         else:
-            op = _peaks_from(pk_hu[j], pk_foup[j] if has_foup else None, pk_mm[j], axes)
-            cp = _peaks_from(pk_hu[nb + j], pk_foup[nb + j] if has_foup else None, pk_mm[nb + j], axes)
+            op = peak_dict(axes, pk_hu[j], pk_foup[j] if has_foup else None, pk_mm[j])
+            cp = peak_dict(axes, pk_hu[nb + j], pk_foup[nb + j] if has_foup else None, pk_mm[nb + j])
             out.append(_result(d, op, cp, int(hits[j]), float(sat_count[j]) / n, None, els))
         out[-1]["chunk_wall_s"] = wall
     return out
@@ -410,8 +389,9 @@ def run_chunk(study: Study, draws: list[Draw]) -> dict:
 
 
 def chunks(draws: list[Draw], size: int) -> list[list[Draw]]:
+    """``draws`` in chunks of ``size`` (>= 1, ``InputError`` otherwise), in order."""
     if size < 1:
-        raise InputError(f"--batch {size!r} must be >= 1")
+        raise InputError(f"batch size {size!r} must be >= 1")
     return [draws[i:i + size] for i in range(0, len(draws), size)]
 
 
@@ -423,8 +403,6 @@ def run_draws(study: Study, draws: list[Draw], batch_size: int, client=None, pro
     sorted by draw index, and the speed: wall time [s], simulated samples, draws per minute, us per
     simulated sample (one 10 kHz step of one simulation).
     """
-    from tqdm import tqdm
-
     parts = chunks(draws, batch_size)
     rows: list[dict] = []
     wall_total, samples = 0.0, 0
@@ -453,6 +431,96 @@ def run_draws(study: Study, draws: list[Draw], batch_size: int, client=None, pro
              "draws_per_min": 60.0 * len(rows) / elapsed if elapsed > 0 else None,
              "us_per_sim_sample": 1e6 * elapsed / samples if samples else None}
     return sorted(rows, key=lambda r: r["index"]), speed
+
+
+@dataclass
+class Result:
+    """The draws' rows (sorted by index), the nominal plant's (in the order of the disturbance seeds), the
+    speed of the draws (:func:`run_draws`), the figure's title and ``results.json``'s content."""
+
+    rows: list[dict]
+    nominal: list[dict]
+    speed: dict
+    runner: str
+    title: str
+    results: dict
+
+
+def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], out: Path, *, scene: str, n_draws: int,
+          spread: float = 0.2, seed: int = 0, batch_size: int = 16, runner: str = "batch", threads: int | None = None,
+          controller: str = "dobc", client=None, cluster_label: str | None = None, progress: bool = True) -> Result:
+    """The nominal plant once per disturbance, then ``n_draws`` perturbed plants, summarized (:func:`summary`).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The nominal scene ``scene`` (its parameters are the ones a draw scales).
+    plans : dict
+        Disturbance seed (a label for a CSV) -> planned disturbance, learnt here by ILC where needed; draw
+        ``i`` plays seed ``i % len(plans)`` of them (in order).
+    spread : float
+        Factors uniform in ``[1 - spread, 1 + spread)``, ``0 < spread < 1``.
+    seed : int
+        Seed of the parameter draws.
+    batch_size : int
+        Draws per chunk (stepped together by the ``"batch"`` runner; ``"sequential"``: one run at a time).
+    threads : int, optional
+        Threads of each batch (default: every core in-process, 1 on a dask client).
+    controller : str
+        A key of :data:`CONTROLLERS`.
+    client : dask.distributed.Client, optional
+        Where the chunks run (:func:`connect`; None: in-process); ``cluster_label`` says what it is.
+    out : Path
+        Where the synthetic references (``reference_acc_seed<S>.csv``) and, if the study is stopped, partial
+        results go.
+    """
+    seeds = list(plans)
+    check_options(n_draws, spread, seeds)
+    chunks([], batch_size)
+    if runner not in ("batch", "sequential"):
+        raise InputError(f"Monte Carlo runner {runner!r} must be batch or sequential")
+    if threads is not None and threads < 1:
+        raise InputError(f"thread count {threads} must be >= 1")
+    if controller not in CONTROLLERS:
+        raise InputError(f"Monte Carlo controller {controller!r} must be {' or '.join(CONTROLLERS)}")
+    with partial_on_stop(out / "results.json", "learning the disturbances"):
+        dists = {s: p.realize() for s, p in plans.items()}
+    for s, d in dists.items():
+        if d.reference_text is not None:
+            write_atomic(out / f"reference_acc_seed{s}.csv", d.reference_text)
+    axes = next(iter(dists.values())).axes
+    threads = threads or ((os.cpu_count() or 1) if client is None else 1)
+    setup = Study(str(scene), axes, {s: d.current_a for s, d in dists.items()}, runner=runner, nthread=threads,
+                  spread=spread, controller_name=controller)
+    els = elements(model)
+    draws = make_draws(model, n_draws, seed, spread, seeds)
+    by_index = {d.index: d for d in draws + nominal_draws(model, seeds)}
+    info = {"scene": scene_name(scene), "axes": axes, "draws": n_draws, "spread": spread,
+            "seed": seed, "disturbance_seeds": seeds,
+            "disturbances": {str(s): d.source for s, d in dists.items()},
+            "disturbance_note": "each disturbance current is learnt once by ILC on the nominal scene and "
+                                "replayed on every perturbed plant of its seed",
+            "controller": CONTROLLERS[controller][1] + " designed on the nominal scene",
+            "tuning": asdict(TWIN_TUNING if controller == "dobc" else SHAPED_TUNING),
+            "runner": runner, "batch_size": batch_size,
+            "threads_per_batch": threads,
+            "cluster": cluster_label,
+            "parameters": [{"key": e.key, "nominal": e.nominal} for e in els]}
+    nominal: list[dict] = []
+    rows: list[dict] = []
+
+    def report(partial: bool, speed=None) -> dict:
+        summ = summary(rows, nominal, els, by_index)
+        return {**info, "metrics": nominal_metrics(nominal), "summary": summ, "nominal_runs": nominal,
+                "per_draw": rows, "speed": speed, "partial": partial}
+
+    with partial_on_stop(out / "results.json", "monte carlo", lambda: report(True)):
+        done, _ = run_draws(setup, nominal_draws(model, seeds), batch_size, client, progress=False)
+        nominal[:] = sorted(done, key=lambda r: -r["index"])  # in the order of the seeds
+        _, speed = run_draws(setup, draws, batch_size, client, progress=progress,
+                             on_chunk=lambda r: rows.__setitem__(slice(None), r))
+    title = f"{info['scene']}: {n_draws} draws, +-{100 * spread:g} %"
+    return Result(rows, nominal, speed, runner, title, report(False, speed))
 
 
 def score(row: dict) -> float:
@@ -484,11 +552,95 @@ def summary(rows: list[dict], nominal: list[dict], els: list[Element], draws: di
     return out
 
 
+def nominal_metrics(nominal: list[dict]) -> dict:
+    """The contract's ``metrics.<signal>`` (open/closed peaks, reduction) of the nominal plant on the first
+    disturbance seed, with its end-stop hits and saturation."""
+    if not nominal or nominal[0]["reductions"] is None:
+        return {}
+    r = nominal[0]
+    out = {s: {"open_loop_peak": r["open_loop"][s], "closed_loop_peak": r["closed_loop"][s], "reduction": v}
+           for s, v in r["reductions"].items()}
+    return {**out, "end_stop_hits": r["end_stop_hits"], "saturation_fraction": r["saturation_fraction"],
+            "disturbance_seed": r["disturbance_seed"]}
+
+
+class SchedulerUnreachable(InputError):
+    """A dask scheduler that did not answer (``address``; ``reason``: one line)."""
+
+    def __init__(self, address: str, reason: str):
+        super().__init__(f"dask scheduler {address!r}: cannot reach it ({reason})")
+        self.address, self.reason = address, reason
+
+
+def connect(scheduler: str | None = None, workers: int | None = None, processes: bool = True,
+            timeout_s: float = 10.0):
+    """A ``dask.distributed`` client: on ``scheduler`` (an address), on a LocalCluster of ``workers`` (bound
+    to 127.0.0.1, one thread each, no dashboard), or ``(None, None)`` for in-process. An unreachable
+    scheduler (:class:`SchedulerUnreachable`) or a bad worker count raises ``InputError`` (one line) before
+    any work."""
+    if scheduler is None and workers is None:
+        return None, None
+    if scheduler is not None and workers is not None:
+        raise InputError("a dask client is on a scheduler or on a LocalCluster of workers, not both")
+    from distributed import Client, LocalCluster
+
+    if workers is not None:
+        if not (isinstance(workers, (int, np.integer)) and workers >= 1):
+            raise InputError(f"worker count {workers!r} must be an integer >= 1")
+        where = {"host": "127.0.0.1"} if processes else {}  # threads talk over inproc://, no socket
+        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=processes,
+                               dashboard_address=None, silence_logs=40, **where)
+        return Client(cluster), cluster
+    try:
+        return Client(scheduler, timeout=f"{timeout_s}s"), None
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise SchedulerUnreachable(scheduler, " ".join(str(exc).split())[:160]) from None
+
+
+def disconnect(client, cluster) -> None:
+    """Close what :func:`connect` opened (None: nothing)."""
+    if client is not None:
+        client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def save(s: Result, out: Path) -> None:
+    """``monte_carlo.png`` and ``results.json`` into ``out``."""
+    save_figure(histogram_figure(s.rows, s.nominal, s.title), out / "monte_carlo.png")
+    write_json(out / "results.json", s.results)
+
+
+def print_summary(s: Result) -> None:
+    """The distribution table (:func:`print_table`)."""
+    print_table(s.results["summary"])
+
+
+def speed_text(s: Result) -> str:
+    """How fast the draws ran: draws per minute and us per simulated sample, with the runner."""
+    return (f"{s.speed['draws_per_min']:.1f} draws/min, {s.speed['us_per_sim_sample']:.2f} us per simulated sample "
+            f"({s.runner})")
+
+
+def print_table(summ: dict) -> None:
+    """The distribution as a table: nominal (mean over seeds), percentiles, worst."""
+    print(f"{'signal':<13} {'nominal':>8} {'p5':>7} {'p25':>7} {'median':>7} {'p95':>7} {'worst':>7}  (reduction)")
+    for s, d in summ["reductions"].items():
+        nom = [v[s] for v in summ["nominal"].values() if v is not None]
+        nm = f"{100 * np.mean(nom):>7.1f}%" if nom else f"{'-':>8}"
+        print(f"{s:<13} {nm} " + " ".join(f"{100 * d[k]:>6.1f}%" for k in ("p5", "p25", "p50", "p95", "min")))
+    w = summ.get("worst")
+    if w is not None:
+        what = w["diverged"] or f"worst reduction {100 * w['score']:.1f} %"
+        print(f"worst draw {w['index']} (disturbance seed {w['disturbance_seed']}): {what}, end-stop hits "
+              f"{w['end_stop_hits']}; {summ['n_with_end_stop_hits']} of {summ['n_draws']} draws hit an end stop, "
+              f"{summ['n_diverged']} diverged")
+
+
 def histogram_figure(rows: list[dict], nominal: list[dict], title: str):
     """Histogram of the reduction of each signal over the draws, stacked by disturbance seed; the nominal
     plant per seed (dashed) and the worst draw of each signal (red) marked."""
     plt = pyplot()
-
     ok = [r for r in rows if r["reductions"] is not None]
     sigs = list(ok[0]["reductions"]) if ok else []
     seeds = sorted({r["disturbance_seed"] for r in ok})
@@ -509,62 +661,3 @@ def histogram_figure(rows: list[dict], nominal: list[dict], title: str):
     fig.suptitle(title + " (dashed: nominal plant per seed; red: worst draw of the signal)", fontsize=9)
     fig.tight_layout()
     return fig
-
-
-def print_table(summ: dict) -> None:
-    """The distribution as a table: nominal (mean over seeds), percentiles, worst."""
-    print(f"{'signal':<13} {'nominal':>8} {'p5':>7} {'p25':>7} {'median':>7} {'p95':>7} {'worst':>7}  (reduction)")
-    for s, d in summ["reductions"].items():
-        nom = [v[s] for v in summ["nominal"].values() if v is not None]
-        nm = f"{100 * np.mean(nom):>7.1f}%" if nom else f"{'-':>8}"
-        print(f"{s:<13} {nm} " + " ".join(f"{100 * d[k]:>6.1f}%" for k in ("p5", "p25", "p50", "p95", "min")))
-    w = summ.get("worst")
-    if w is not None:
-        what = w["diverged"] or f"worst reduction {100 * w['score']:.1f} %"
-        print(f"worst draw {w['index']} (disturbance seed {w['disturbance_seed']}): {what}, end-stop hits "
-              f"{w['end_stop_hits']}; {summ['n_with_end_stop_hits']} of {summ['n_draws']} draws hit an end stop, "
-              f"{summ['n_diverged']} diverged")
-
-
-def nominal_metrics(nominal: list[dict]) -> dict:
-    """The contract's ``metrics.<signal>`` (open/closed peaks, reduction) of the nominal plant on the first
-    disturbance seed, with its end-stop hits and saturation."""
-    if not nominal or nominal[0]["reductions"] is None:
-        return {}
-    r = nominal[0]
-    out = {s: {"open_loop_peak": r["open_loop"][s], "closed_loop_peak": r["closed_loop"][s], "reduction": v}
-           for s, v in r["reductions"].items()}
-    return {**out, "end_stop_hits": r["end_stop_hits"], "saturation_fraction": r["saturation_fraction"],
-            "disturbance_seed": r["disturbance_seed"]}
-
-
-def connect(scheduler: str | None = None, workers: int | None = None, processes: bool = True,
-            timeout_s: float = 10.0):
-    """A ``dask.distributed`` client: on ``scheduler`` (an address), on a LocalCluster of ``workers`` (bound
-    to 127.0.0.1, one thread each, no dashboard), or ``(None, None)`` for in-process. An unreachable
-    scheduler or a bad worker count raises ``InputError`` (one line) before any work."""
-    if scheduler is None and workers is None:
-        return None, None
-    if scheduler is not None and workers is not None:
-        raise InputError("give --workers or --scheduler, not both")
-    from distributed import Client, LocalCluster
-
-    if workers is not None:
-        if not (isinstance(workers, (int, np.integer)) and workers >= 1):
-            raise InputError(f"--workers {workers!r} must be an integer >= 1")
-        where = {"host": "127.0.0.1"} if processes else {}  # threads talk over inproc://, no socket
-        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=processes,
-                               dashboard_address=None, silence_logs=40, **where)
-        return Client(cluster), cluster
-    try:
-        return Client(scheduler, timeout=f"{timeout_s}s"), None
-    except (OSError, TimeoutError, ValueError, TypeError) as exc:
-        msg = " ".join(str(exc).split())[:160]
-        raise InputError(f"--scheduler {scheduler!r}: cannot reach a dask scheduler ({msg})") from None
-
-
-def disconnect(client, cluster) -> None:
-    if client is not None:
-        client.close()
-    if cluster is not None:
-        cluster.close()

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -31,13 +32,16 @@ import scipy.sparse as sp
 from scipy.optimize import linprog
 from tqdm import tqdm
 
+from controllers.constants import OBSERVER_Q_FOUP_RAD_S
 from twin import names
-from twin.actuator import Actuator
-from twin.closed_loop import run
+from twin.actuator import THESIS_ACTUATOR, Actuator, with_actuator
+from twin.closed_loop import Run, run
+from twin.design.tuning import thesis_dobc, twin_dobc, twin_pid
+from twin.disturbance import Disturbance
 from twin.errors import InputError
-from twin.io import finish_time_grid, pyplot
+from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_json
 from twin.linearize import linearize_frictionless, modal_form
-from twin.metrics import peaks
+from twin.metrics import peaks, results
 from twin.scenes import has_foup
 
 #: default LP step [s]: 200 Hz, 4 samples per period of the highest structural mode the FOUP sees (~48 Hz)
@@ -197,10 +201,10 @@ def check_step(model: mujoco.MjModel, dt_s: float) -> int:
     return int(round(ratio))
 
 
-def axis_bound(model: mujoco.MjModel, open_run, axis: str, actuator: Actuator = Actuator(),
+def axis_bound(model: mujoco.MjModel, open_run, axis: str, actuator: Actuator = THESIS_ACTUATOR,
                dt_s: float = BOUND_DT_S, n_record: int | None = None) -> tuple[Bound, ModalPath]:
     """The bound of one axis for the disturbance of ``open_run`` (a :class:`twin.closed_loop.Run` of the
-    open loop on ``model`` with ``actuator``, see :func:`with_actuator`); the peak counts over its first
+    open loop on ``model`` with ``actuator``, see :func:`twin.actuator.with_actuator`); the peak counts over its first
     ``n_record`` samples (default all; the rest is the quiet tail of :func:`solve`)."""
     step = check_step(model, dt_s)
     i = open_run.axes.index(axis)
@@ -244,7 +248,7 @@ def replay(model: mujoco.MjModel, disturbance_a: np.ndarray, bounds: dict[str, B
 
 
 def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, runs: dict,
-                  actuator: Actuator = Actuator(), dt_s: float = BOUND_DT_S, *, tail_s: float = 0.5,
+                  actuator: Actuator = THESIS_ACTUATOR, dt_s: float = BOUND_DT_S, *, tail_s: float = 0.5,
                   do_replay: bool = True, progress: bool = True) -> tuple[dict, dict]:
     """``results.json["bound"]``: per ``foup_acc_<axis>`` the bound and every run's peak against it.
 
@@ -288,8 +292,67 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
 
 
 def require_foup(model: mujoco.MjModel, scene) -> None:
+    """Refuse (``InputError``) a scene without a FOUP: the bound is on the FOUP's acceleration."""
     if not has_foup(model):
         raise InputError(f"scene {scene}: has no FOUP (foup_acc sensor); the bound is on the FOUP's acceleration")
+
+
+@dataclass
+class Result:
+    """The runs (``open_loop``, ``pid``, ``dobc``, ``dobc_thesis``), the bound's plans per axis and
+    ``results.json``'s content (its ``bound`` the section of :func:`bound_section`)."""
+
+    runs: dict[str, Run]
+    plans: dict[str, Bound]
+    results: dict
+
+    @property
+    def bound(self) -> dict:
+        return self.results["bound"]
+
+
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, actuator: Actuator = THESIS_ACTUATOR,
+          dt_s: float = BOUND_DT_S) -> Result:
+    """The bound of ``actuator`` for ``dist`` against the twin's controllers on that actuator.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The scene with friction on (must have a FOUP); its control VCAs are resized to ``actuator``
+        (:func:`twin.actuator.with_actuator`).
+    dist : twin.disturbance.Disturbance
+    out : Path
+        Partial results go to ``out / "results.json"`` if a run is stopped.
+    scene : str
+        The scene as the user named it (recorded in the results).
+    actuator : twin.actuator.Actuator
+    dt_s : float
+        The LP step [s], a multiple of the scene's step.
+    """
+    require_foup(model, scene)
+    check_step(model, dt_s)
+    model = with_actuator(model, actuator)
+    info = {"scene": scene, "disturbance": dist.source}
+    cur, axes = dist.current_a, dist.axes
+    runs = run_each({
+        "open_loop": lambda: run(model, cur, None, axes=axes),
+        "pid": lambda: run(model, cur, twin_pid(model, axes), axes=axes),
+        "dobc": lambda: run(model, cur, twin_dobc(model, axes), axes=axes),
+        "dobc_thesis": lambda: run(model, cur, thesis_dobc(model, axes, OBSERVER_Q_FOUP_RAD_S, "zoh"), axes=axes)},
+        out, info)
+    bound, plans = bound_section(model, cur, axes, runs, actuator, dt_s)
+    return Result(runs, plans, results(runs, "dobc", extra={**info, "bound": bound}))
+
+
+def save(result: Result, out: Path) -> None:
+    """``optimal_bound.png`` and ``results.json`` into ``out``."""
+    save_figure(figure(result.runs, result.plans), out / "optimal_bound.png")
+    write_json(out / "results.json", result.results)
+
+
+def print_summary(result: Result) -> None:
+    """:func:`print_bound` of the result's bound section."""
+    print_bound(result.bound)
 
 
 def print_bound(section: dict) -> None:
@@ -307,7 +370,6 @@ def print_bound(section: dict) -> None:
 def figure(runs: dict, plans: dict):
     """FOUP acceleration per axis: open loop, the main controller, the bound's plan; and its stroke."""
     plt = pyplot()
-
     axes = list(plans)
     fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
     for i, a in enumerate(axes):

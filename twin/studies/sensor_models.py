@@ -1,6 +1,6 @@
 """Hand-unit position sensor vs closed-loop performance (thesis future work 3): encoder vs photodiode.
 
-The twin DOBC (:func:`twin.tuning.twin_dobc`) differentiates the measured hand-unit position twice (its
+The twin DOBC (:func:`twin.design.tuning.twin_dobc`) differentiates the measured hand-unit position twice (its
 observer inverts the plant), so whatever the sensor adds to the position — an encoder's rounding, a
 photodiode's noise — reaches the control current amplified by ~m s^2 / K_F up to the observer's Q corner,
 and through the actuator the hand unit and the FOUP. Each grid point is one closed-loop run of the same
@@ -17,11 +17,25 @@ stays on its 1.25 um encoder, except the ``all ideal`` reference); the figures o
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
 import numpy as np
+from scipy import signal
 
-from sysid.plant import InputError
-from twin.sensors import ENCODER_RESOLUTION_M, PositionSensor
+from controllers.constants import ENCODER_RESOLUTION_M, LOOP_DT_S
+from controllers.dobc import state_space
+from twin.closed_loop import Run, run
+from twin.design.tuning import twin_dobc
+from twin.disturbance import Disturbance
+from twin.errors import DivergenceError, InputError
+from twin.io import pyplot, save_figure, write_json
+from twin.metrics import peaks, reductions, results
+from twin.sensors import PositionSensor
 
+#: the scene of the study (both axes disturbed)
+SCENE = "foup_xy"
 #: band above which the loop's signals count as sensor noise [Hz]
 HF_HZ = 100.0
 #: length of the quiet window [s]
@@ -35,22 +49,23 @@ QPD_DENSITIES_M_RTHZ = (1e-9, 10e-9, 100e-9)
 QPD_BANDWIDTHS_HZ = (1000.0, 5000.0)
 
 
-def parse_list(text: str | None, option: str, default, scale: float = 1.0) -> tuple[float, ...]:
-    """``"0.1,1.25"`` -> values times ``scale``; each must be finite and > 0 (``InputError`` otherwise)."""
-    if text is None:
-        return tuple(default)
-    try:
-        values = tuple(float(v) * scale for v in text.split(","))
-    except ValueError:
-        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
-    bad = [v for v in values if not (np.isfinite(v) and v > 0)]
-    if bad:
-        raise InputError(f"{option} {text!r}: every value must be finite and > 0")
-    return values
+@dataclass
+class Result:
+    """The runs (``open_loop`` and each sensor's that did not diverge), each sensor's figures of merit
+    (:func:`figures_of_merit`), the control-current spectra (:func:`current_psd`), the quiet window of the
+    open-loop run, and ``results.json``'s content."""
+
+    axes: str
+    runs: dict[str, Run]
+    rows: dict[str, dict]
+    psd: dict[str, tuple[np.ndarray, np.ndarray]]
+    quiet: slice
+    open_loop_peaks: dict
+    results: dict
 
 
 def grid(encoders_m=ENCODERS_M, densities_m_rthz=QPD_DENSITIES_M_RTHZ, bandwidths_hz=QPD_BANDWIDTHS_HZ,
-         orders=(1,), seed: int = 0, dt: float = 1e-4) -> dict[str, tuple[PositionSensor, bool]]:
+         orders=(1,), seed: int = 0, dt: float = LOOP_DT_S) -> dict[str, tuple[PositionSensor, bool]]:
     """The study's sensors: run name -> (hand-unit sensor, stroke encoder on).
 
     ``dobc`` is the thesis' 1.25 um encoder (the main controller's run, bit-identical to the other
@@ -78,8 +93,6 @@ def grid(encoders_m=ENCODERS_M, densities_m_rthz=QPD_DENSITIES_M_RTHZ, bandwidth
 
 def hf_rms(x: np.ndarray, dt: float, f_hz: float = HF_HZ) -> np.ndarray:
     """RMS per column of ``x`` above ``f_hz`` (4th-order Butterworth high-pass, zero phase)."""
-    from scipy import signal
-
     sos = signal.butter(4, f_hz, "highpass", fs=1.0 / dt, output="sos")
     return np.sqrt(np.mean(signal.sosfiltfilt(sos, x, axis=0) ** 2, axis=0))
 
@@ -87,8 +100,6 @@ def hf_rms(x: np.ndarray, dt: float, f_hz: float = HF_HZ) -> np.ndarray:
 def law_gain(ctl, f_hz: np.ndarray, dt: float) -> np.ndarray:
     """``|G(f)|`` [A/m]: the controller's linear law from the hand-unit reading to its current (one axis;
     saturation and stroke protection left out, :func:`controllers.dobc.state_space`)."""
-    from controllers.dobc import state_space
-
     a, b, c, d = state_space(ctl)
     eye = np.eye(len(a))
     z = np.exp(2j * np.pi * np.asarray(f_hz, dtype=float) * dt)
@@ -100,8 +111,6 @@ def predicted_current_hf_rms(ctl, sensor: PositionSensor, dt: float, f_hz: float
     (:meth:`twin.sensors.PositionSensor.error_psd`) through ``|G|^2`` and the zero-phase high-pass of
     :func:`hf_rms` (``|H|^4``), integrated to Nyquist. Open-loop estimate: the plant's answer to that current
     is left out (|G P| ~ 0.14 at 100 Hz, falling as 1/f^2)."""
-    from scipy import signal
-
     f = np.linspace(f_hz / 4, 0.5 / dt, 4000)
     hp = np.abs(signal.sosfreqz(signal.butter(4, f_hz, "highpass", fs=1.0 / dt, output="sos"), worN=f, fs=1.0 / dt)[1])
     return float(np.sqrt(np.trapezoid(sensor.error_psd(f, dt) * law_gain(ctl, f, dt) ** 2 * hp ** 4, f)))
@@ -119,15 +128,13 @@ def quiet_window(foup_acc_open: np.ndarray, dt: float, length_s: float = QUIET_S
 def figures_of_merit(r, open_peaks: dict, quiet: slice, sensor: PositionSensor, dt: float, ctl=None) -> dict:
     """One run's numbers (SI; see the module docstring); ``ctl`` (the run's controller) adds the predicted
     current noise (:func:`predicted_current_hf_rms`)."""
-    from twin.experiment import peaks
-
     pk = peaks(r)
     err = r.extra["measured_hand_unit"] - r.hand_unit
     row = {"sensor": sensor.name, "quantum_m": sensor.quantum_m, "noise_density_m_rthz": sensor.noise_density_m_rthz,
            "bandwidth_hz": sensor.bandwidth_hz if sensor.filtered else None, "order": sensor.order,
            "sensor_noise_rms_m": float(np.hypot(sensor.noise_rms_m(), sensor.quantum_m / np.sqrt(12.0))),
            "peaks": pk,
-           "reductions": {k: 1.0 - pk[k] / v for k, v in open_peaks.items() if not k.startswith("moving_mass")},
+           "reductions": reductions(open_peaks, pk),
            "end_stop_hits": r.end_stop_hits, "saturation_fraction": r.saturation_fraction,
            "peak_over_range": (float(np.max(np.abs(r.hand_unit)) / sensor.range_m) if np.isfinite(sensor.range_m)
                                else None)}
@@ -147,26 +154,22 @@ def figures_of_merit(r, open_peaks: dict, quiet: slice, sensor: PositionSensor, 
 
 def current_psd(r, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """One-sided Welch PSD of the control current per axis: ``f`` [Hz], ``(nf, n_axes)`` [A^2/Hz]."""
-    from scipy import signal
-
     f, p = signal.welch(r.control_current, fs=1.0 / dt, nperseg=min(WELCH_SAMPLES, len(r.control_current)), axis=0)
     return f, p
 
 
-def study(model, current_a: np.ndarray, axes: str, sensors: dict, *, on_row=None, progress: bool = True) -> dict:
-    """Open loop, then the twin DOBC with each sensor of ``sensors`` (:func:`grid`) on ``current_a``.
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, sensors: dict, *, noise_seed: int = 0,
+          progress: bool = True) -> Result:
+    """Open loop, then the twin DOBC with each sensor of ``sensors`` (:func:`grid`) on ``dist``.
 
-    Returns ``{"runs": {name: Run}, "rows": {name: figures of merit}, "psd": {name: (f, P)}, "quiet": slice}``;
-    a sensor whose loop diverges gets ``{"sensor": ..., "diverged": message}`` and the study goes on.
-    ``on_row(rows)`` is called after each run (partial results).
+    A sensor whose loop diverges gets ``{"sensor": ..., "diverged": message}`` and the study goes on. After
+    each run ``out / "results.json"`` holds the peaks and rows so far, marked partial. ``noise_seed`` (the
+    photodiodes' noise seed, set in :func:`grid`) is recorded in the results.
     """
     from tqdm import tqdm
 
-    from twin.closed_loop import run
-    from twin.experiment import peaks
-    from twin.plant import DivergenceError
-    from twin.tuning import twin_dobc
-
+    axes, current_a = dist.axes, dist.current_a
+    info = {"scene": SCENE, "disturbance": dist.source, "noise_seed": noise_seed, "hf_hz": HF_HZ}
     dt = float(model.opt.timestep)
     runs = {"open_loop": run(model, current_a, None, axes=axes)}
     open_peaks = peaks(runs["open_loop"])
@@ -183,10 +186,12 @@ def study(model, current_a: np.ndarray, axes: str, sensors: dict, *, on_row=None
             runs[name] = r
             rows[name] = figures_of_merit(r, open_peaks, quiet, sensor, dt, ctl)
             psd[name] = current_psd(r, dt)
-        if on_row is not None:
-            on_row(runs, rows)
+        write_json(out / "results.json", {"runs": {k: peaks(v) for k, v in runs.items()}, **info, "sensors": rows,
+                                          "partial": True})
     _excess_over_ideal(rows, axes)
-    return {"runs": runs, "rows": rows, "psd": psd, "quiet": quiet, "open_loop_peaks": open_peaks}
+    info["quiet_window_s"] = [quiet.start * dt, quiet.stop * dt]
+    res = results(runs, "dobc", extra={**info, "sensors": rows})
+    return Result(axes, runs, rows, psd, quiet, open_peaks, res)
 
 
 def _excess_over_ideal(rows: dict, axes: str) -> None:
@@ -201,6 +206,19 @@ def _excess_over_ideal(rows: dict, axes: str) -> None:
             for a in axes:
                 d = r[f"current_hf_rms_a_{a}"] ** 2 - ideal[f"current_hf_rms_a_{a}"] ** 2
                 r[f"current_hf_rms_excess_a_{a}"] = float(np.sqrt(max(d, 0.0)))
+
+
+def save(result: Result, out: Path) -> None:
+    """``results.json``, ``sensor_models.png`` (:func:`figure_summary`) and ``sensor_models_current_psd.png``
+    (:func:`figure_psd`) into ``out``."""
+    write_json(out / "results.json", result.results)
+    save_figure(figure_summary(result.rows, result.axes), out / "sensor_models.png")
+    save_figure(figure_psd(result.psd, result.rows, result.axes), out / "sensor_models_current_psd.png")
+
+
+def print_summary(result: Result) -> None:
+    """One line per sensor (:func:`table`)."""
+    print(table(result.rows, result.axes))
 
 
 def table(rows: dict, axes: str) -> str:
