@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     model0 = load_model(args.scene)
     require_foup(model0, args.scene)
     require_fit(shaping_filter, resized(model0, actuator), driven_axes(model0), f"--filter {path}",
-                filter_actuator(path))
+                filter_actuator(path), hint="give the same --stroke-mm / --force-n / --moving-mass-kg")
     seeds = harness.parse_seeds(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []
     references = {f"seed {s}": plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in seeds}
     references.update({c: plan_disturbance(args.scene, current_csv=c, duration_s=args.duration)

@@ -1,4 +1,4 @@
-"""Grid search of the twin DOBC's settings on tuning references only (how twin/tuning.py was chosen)."""
+"""Grid search of the twin DOBC's settings on tuning references only (how twin/design/tuning.py was chosen)."""
 from __future__ import annotations
 
 import argparse

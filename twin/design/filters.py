@@ -70,10 +70,10 @@ def filter_actuator(path: str | Path) -> dict | None:
 
 
 def require_fit(shaping: CancellationFilter, model, axes: str, source: str = "filter",
-                actuator: dict | None = None) -> None:
+                actuator: dict | None = None, hint: str = "run it on the actuator it was trained for") -> None:
     """Refuse (``InputError``, the message starting with ``source``) a filter made for other axes or another
     time step than ``model``'s, or trained for another ``actuator`` (:func:`filter_actuator`; None: not
-    checked) than the scene's control VCA."""
+    checked) than the scene's control VCA; ``hint`` says what to do then."""
     dt = float(model.opt.timestep)
     if shaping.n_axes != len(axes) or abs(shaping.dt_s - dt) > 1e-12:
         raise InputError(f"{source}: a filter for {shaping.n_axes} axes at dt {shaping.dt_s} s, the scene needs "
@@ -82,4 +82,4 @@ def require_fit(shaping: CancellationFilter, model, axes: str, source: str = "fi
         have = scene_actuator(model, axes[0])
         if any(abs(actuator[k] - have[k]) > 1e-9 * have[k] for k in ACTUATOR_KEYS):
             raise InputError(f"{source}: trained for {describe(actuator)}, the scene's control VCA has "
-                             f"{describe(have)} (run it on the actuator it was trained for)")
+                             f"{describe(have)} ({hint})")

@@ -101,8 +101,8 @@ class Draw:
 
 
 #: the controllers a study can run, each designed on the nominal scene: name -> (builder, description)
-CONTROLLERS = {"dobc": (twin_dobc, "twin DOBC (twin.tuning.twin_dobc)"),
-               "shaped_dobc": (twin_shaped_dobc, "shaped DOBC (twin.tuning.twin_shaped_dobc, shipped filter)")}
+CONTROLLERS = {"dobc": (twin_dobc, "twin DOBC (twin.design.tuning.twin_dobc)"),
+               "shaped_dobc": (twin_shaped_dobc, "shaped DOBC (twin.design.tuning.twin_shaped_dobc, shipped filter)")}
 
 
 def check_options(n_draws: int, spread: float, seeds) -> None:
