@@ -47,6 +47,10 @@ FRICTION_LAG_DEG = {"3.8": 15.0, "3.12": 8.0, "3.13": 8.0}
 #: lead of the fitted model over the measurement in time, eqs 3.9-3.10 (Figure 3-4): 16.98 deg at 57.0 rad/s
 TIME_LEAD_DEG, TIME_LEAD_RAD_S = 16.98, 57.0
 
+# --- disturbance generation (section 3.3, Appendix D) ------------------------------------------------
+#: critical frequency of the displacement ILC by the Nyquist test of eq D.4 (Appendix D) [rad/s]
+ILC_CRITICAL_RAD_S = 216.0
+
 # --- controllers (sections 4.2.1-4.2.2, 4.3) -----------------------------------------------------------
 #: double-PI gains as printed, error in um -> current in A: K_P,HU, K_I,HU, K_P,MM, K_I,MM (section 4.2.1)
 THESIS_PI_GAINS_UM = (0.006, 0.025, 0.0002, 0.0)

@@ -30,6 +30,7 @@ from controllers.constants import FRICTION_LAG_DEG, SWEEP_AMPLITUDE_M
 from controllers.lumped_model import LumpedParameters, transfer_function_311
 from controllers.thesis_models import SCENE_TF, THESIS_TFS
 from sysid.features import magnitude_db
+from twin import names
 from twin import parameters as P
 from twin.equilibrium import settle
 from twin.linearize import linearize
@@ -98,14 +99,14 @@ def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
         if damping is not None:
             model.dof_damping[model.jnt_dofadr[j]] = damping
 
-    model.body_mass[model.body("frame").id] = values["frame_mass_kg"]
-    for ax in ("x", "y"):
-        joint(f"frame_{ax}", values["frame_stiffness_Npm"], values["frame_damping_Nspm"])
-        joint(f"disturbance_vca_{ax}", values["vca_spring_Npm"], values["vca_damping_Nspm"])
+    model.body_mass[model.body(names.FRAME).id] = values["frame_mass_kg"]
+    for ax in names.AXES:
+        joint(names.frame(ax), values["frame_stiffness_Npm"], values["frame_damping_Nspm"])
+        joint(names.disturbance_vca(ax), values["vca_spring_Npm"], values["vca_damping_Nspm"])
         if "clamp_stiffness_Npm" in values:
-            joint(f"foup_clamp_{ax}", values["clamp_stiffness_Npm"], values["clamp_damping_Nspm"])
-    for ax in ("x", "y"):
-        t = model.tendon(f"hoist_gripper_{ax}").id
+            joint(names.clamp(ax), values["clamp_stiffness_Npm"], values["clamp_damping_Nspm"])
+    for ax in names.AXES:
+        t = model.tendon(names.hoist_gripper(ax)).id
         model.tendon_stiffness[t] = values["gripper_stiffness_Npm"]
         model.tendon_damping[t] = values["gripper_damping_Nspm"]
     rest = P.cable_rest_length(model, float(model.tendon_stiffness[model.tendon(CABLES[0]).id]))
@@ -117,7 +118,7 @@ def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
 def twin_response(model: mujoco.MjModel, f_hz: np.ndarray, qpos: np.ndarray | None = None) -> np.ndarray:
     """disturbance_x [A] -> hand_unit_pos_x [m] of the linearized twin at ``qpos`` (default: settle)."""
     q = settle(model) if qpos is None else qpos
-    return linearize(model, q).frequency_response("disturbance_x", "hand_unit_pos_x", f_hz)
+    return linearize(model, q).frequency_response(names.disturbance("x"), names.hand_unit_pos("x"), f_hz)
 
 
 def _residual(h: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -180,7 +181,7 @@ def calibrate(scene: str, *, verbose: bool = True) -> tuple[dict[str, float], np
     vals = values(sol.x)
     apply(model, vals)
     home = settle(model)
-    gear = float(model.actuator("disturbance_x").gear[0])
+    gear = float(model.actuator(names.disturbance("x")).gear[0])
     static = abs(twin_response(model, np.array([lo]), home)[0]) / gear
     vals["bearing_friction_N"] = bearing_friction_n(static, FRICTION_LAG_DEG[eq])
     if verbose:

@@ -51,8 +51,8 @@ def frequency_comparison(scene: str) -> FrequencyComparison:
     lo, hi = THESIS_TFS[eq].band_hz
     f = np.arange(lo, hi + 1e-9, DF_HZ)
     home = home_qpos(model)
-    gear = float(model.actuator("disturbance_x").gear[0])
-    twin = linearize(model, home).frequency_response("disturbance_x", "hand_unit_pos_x", f)
+    gear = float(model.actuator(names.disturbance("x")).gear[0])
+    twin = linearize(model, home).frequency_response(names.disturbance("x"), names.hand_unit_pos("x"), f)
     sys = lumped_ss(lumped_parameters(model, "x", home))
     lumped = gear * control.frequency_response(sys[0, 0], 2 * np.pi * f).complex.ravel()
     raw = THESIS_TFS[eq].response(f)

@@ -13,6 +13,7 @@ import control
 import mujoco
 import numpy as np
 
+from controllers.constants import ILC_CRITICAL_RAD_S
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import read_reference_csv, resample
@@ -122,7 +123,7 @@ def displacement_convergence(lin, axes: str) -> dict:
         out[a] = {"critical_rad_s": conv["critical_rad_s"], "crossings_rad_s": conv["crossings_rad_s"]}
     thesis = convergence(f, c * THESIS_TFS["3.8"].response(f))
     return {"critical_rad_s": out[axes[0]]["critical_rad_s"], "axes": out,
-            "thesis_eq_3_8_critical_rad_s": thesis["critical_rad_s"], "thesis_reported_rad_s": 216.0}
+            "thesis_eq_3_8_critical_rad_s": thesis["critical_rad_s"], "thesis_reported_rad_s": ILC_CRITICAL_RAD_S}
 
 
 def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, axes: str) -> dict:

@@ -56,6 +56,16 @@ def clamp(axis: str) -> str:
     return f"foup_clamp_{axis}"
 
 
+def hoist_gripper(axis: str) -> str:
+    """Tendon of the hoist-gripper bushing that locates the hand unit along ``axis``."""
+    return f"hoist_gripper_{axis}"
+
+
+def cable_site(cable: str, end: str) -> str:
+    """Site at the ``top`` (on the frame) or ``bottom`` (on the hand unit) of a hoist cable of :data:`CABLES`."""
+    return f"{cable}_{end}"
+
+
 def hand_unit_pos(axis: str) -> str:
     """Encoder of the hand unit against the ground along ``axis`` [m]."""
     return f"hand_unit_pos_{axis}"

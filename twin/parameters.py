@@ -10,7 +10,7 @@ import numpy as np
 
 from controllers.lumped_model import LumpedParameters
 from twin import names
-from twin.names import AXES, has
+from twin.names import AXES, CABLES, has
 from twin.scenes import has_foup
 
 
@@ -32,9 +32,9 @@ def cable_geometry(model: mujoco.MjModel, qpos: np.ndarray | None = None) -> tup
     data.qpos[:] = model.qpos0 if qpos is None else qpos
     mujoco.mj_kinematics(model, data)
     units, lengths = [], []
-    for i in range(1, 4):
-        top = data.site(f"cable_{i}_top").xpos
-        bottom = data.site(f"cable_{i}_bottom").xpos
+    for cable in CABLES:
+        top = data.site(names.cable_site(cable, "top")).xpos
+        bottom = data.site(names.cable_site(cable, "bottom")).xpos
         d = bottom - top
         lengths.append(np.linalg.norm(d))
         units.append(d / lengths[-1])

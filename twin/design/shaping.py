@@ -37,6 +37,7 @@ from twin.closed_loop import run
 from twin.design.tuning import SHAPED_TUNING, twin_shaped_dobc
 from twin.errors import InputError
 from twin.linearize import linearize_frictionless
+from twin.metrics import reduction
 from twin.scenes import has_foup
 
 #: LP sample: every 20th 10 kHz sample (2 ms; the FOUP's content is below ~50 Hz)
@@ -164,7 +165,7 @@ def _linearized(r, ctl, theta: np.ndarray, response: FeedforwardResponse, open_p
     theta = np.concatenate([np.asarray(theta, dtype=float), np.zeros((na, nb - nc))], axis=1)
     y = np.column_stack([r.foup_acc, r.moving_mass, r.control_current])[k]
     return Block(name, np.array(theta, dtype=float), y, R, np.asarray(open_peak, dtype=float),
-                 1 - np.abs(r.foup_acc).max(axis=0) / open_peak, r.end_stop_hits)
+                 reduction(open_peak, np.abs(r.foup_acc).max(axis=0)), r.end_stop_hits)
 
 
 @dataclass
