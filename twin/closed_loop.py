@@ -19,7 +19,8 @@ from controllers.shaped_dobc import ShapedDOBC
 from twin.errors import DivergenceError
 from twin.kernels import after, before, prepare_loop
 from twin.names import Indices, hand_unit_pos
-from twin.scenes import home_qpos, load_model
+from twin.physics import Physics
+from twin.scenes import load_model
 from twin.sensors import MeasurementModel, PositionSensor, quantize_array
 from twin.sensors import quantize as quantize_reading
 
@@ -84,12 +85,13 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         raise ValueError("disturbance current has non-finite samples")
     idx = Indices(model, axes)
     meas = MeasurementModel(model) if measurement is None else measurement
-    data = mujoco.MjData(model)
-    data.qpos[:] = home_qpos(model)
-    mujoco.mj_forward(model, data)
+    physics = Physics.from_model(model)
+    physics.reset_to_home()
+    data = physics.data.ptr  # the loop steps the raw arrays at the indices resolved above
     n, k_ax = dist.shape
-    hu0 = data.sensordata[idx.hu].copy()
-    foup0 = data.sensordata[idx.foup].copy() if idx.foup is not None else None
+    # the readings at rest, which the logs are relative to
+    hu0 = np.array([physics.hand_unit_position(a) for a in axes])
+    foup0 = np.array([physics.foup_acceleration(a) for a in axes]) if idx.foup is not None else None
     logs = {"hand_unit": np.zeros((n, k_ax)), "moving_mass": np.zeros((n, k_ax)), "current": np.zeros((n, k_ax))}
     if idx.foup is not None:
         logs["foup_acc"] = np.zeros((n, k_ax))
@@ -132,7 +134,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         accel = None
         if getattr(controller, "reads_acceleration", False):
             noise = meas.accel_noise(np.random.default_rng(accel_seed), (n, k_ax))
-            accel = (idx.hu_acc, data.sensordata[idx.hu_acc].copy(), noise)
+            accel = (idx.hu_acc, np.array([physics.hand_unit_acceleration(a) for a in axes]), noise)
         _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
                      hu_sensor, accel, meas.delay)
     loop_s = time.perf_counter() - t_loop
