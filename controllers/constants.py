@@ -35,6 +35,11 @@ LOOP_DELAY_SAMPLES = 1
 #: ADC resolution of the analog input module (NI 9205, Table 2.2) [bits]
 ANALOG_INPUT_BITS = 16
 
+# --- the testbed's configurations (chapter 3) -------------------------------------------------------
+#: thesis equation of each scene's X-axis transfer function, force -> hand-unit displacement (eqs 3.8, 3.12,
+#: 3.13; the printed functions are in :mod:`controllers.thesis_models`)
+SCENE_TF = {"hand_unit_x": "3.8", "foup_x": "3.12", "foup_xy": "3.13"}
+
 # --- system identification (section 3.2) ------------------------------------------------------------
 #: hand-unit amplitude the lock-in sweeps hold (section 3.2.1) [m]
 SWEEP_AMPLITUDE_M = 200e-6

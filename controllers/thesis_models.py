@@ -57,6 +57,3 @@ THESIS_TFS: dict[str, ThesisTF] = {
     "D.1": ThesisTF("D.1", 0.00725 * _poly([1, 81.36, 4919]), _poly([1, 1127, 0]),
                     "displacement ILC feedback controller C(s)", None),
 }
-
-#: thesis TF of each scene's X axis, force -> hand-unit displacement
-SCENE_TF = {"hand_unit_x": "3.8", "foup_x": "3.12", "foup_xy": "3.13"}

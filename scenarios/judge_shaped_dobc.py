@@ -18,9 +18,8 @@ from twin.actuator import resized
 from twin.cli import guarded
 from twin.design.filters import SHIPPED_FILTER, filter_actuator, filter_training, read_filter, require_fit
 from twin.disturbance import plan_disturbance
-from twin.scenes import driven_axes, load_model, scene_name
+from twin.scenes import driven_axes, load_model, require_foup, scene_name
 from twin.studies import judge_shaped_dobc
-from twin.studies.optimal_bound import require_foup
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,12 +33,13 @@ def main(argv: list[str] | None = None) -> int:
     harness.add_actuator_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    harness.check_disturbance_options(args)
     actuator = harness.controller_actuator(args)
     path = args.filter or SHIPPED_FILTER
     shaping_filter = read_filter(path)
     trained_on = filter_training(path)
     model0 = load_model(args.scene)
-    require_foup(model0, args.scene)
+    require_foup(model0, args.scene, "the shaped DOBC is trained and judged on the FOUP's acceleration")
     require_fit(shaping_filter, resized(model0, actuator), driven_axes(model0), f"--filter {path}",
                 filter_actuator(path), hint="give the same --stroke-mm / --force-n / --moving-mass-kg")
     seeds = harness.parse_seeds(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []

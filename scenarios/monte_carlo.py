@@ -41,7 +41,7 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--scheduler", help="address of a running dask scheduler (tcp://HOST:PORT)")
     p.add_argument("--connect-timeout", type=float, default=10.0, help="[s] to reach --scheduler (default 10)")
     p.add_argument("--controller", default="dobc", help="dobc (twin DOBC, default) or shaped_dobc (the shipped "
-                                                        "shaped DOBC, twin.design.shaping)")
+                                                        "shaped DOBC, twin.design.filters.SHIPPED_FILTER)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", help="output folder (default runs/monte_carlo-<scene>-<timestamp>/)")
     return p
@@ -49,6 +49,7 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    harness.check_disturbance_options(args)
     seeds = harness.parse_seeds(args.seeds)
     if args.current or args.reference_acc:
         seeds = [args.seed]  # one profile: its seed is only a label

@@ -20,9 +20,8 @@ from twin.cli import guarded
 from twin.design import shaping
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
-from twin.scenes import load_model, scene_name
+from twin.scenes import load_model, require_foup, scene_name
 from twin.studies import train_shaped_dobc
-from twin.studies.optimal_bound import require_foup
 
 
 def _int_list(text: str, name: str) -> list[int]:
@@ -63,9 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     harness.add_actuator_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    harness.check_disturbance_options(args)
     actuator = harness.controller_actuator(args)
     model0 = load_model(args.scene)
-    require_foup(model0, args.scene)
+    require_foup(model0, args.scene, "the shaped DOBC is trained and judged on the FOUP's acceleration")
     poles, sizes = _float_list(args.poles_hz, "--poles-hz"), _int_list(args.sizes, "--sizes")
     try:
         CancellationFilter(np.zeros((1, 1 + sum(sizes))), tuple(poles), tuple(sizes), float(model0.opt.timestep))

@@ -24,6 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, help="[s] of each reference to use (default: all)")
     p.add_argument("--out")
     args = p.parse_args(argv)
+    harness.check_disturbance_options(args)
     grid = harness.parse_grid(args.grid or GRID, tune_dobc.FIELDS)
     tune_dobc.check_grid(grid, "--grid")
     seeds = harness.parse_seeds(args.seeds)

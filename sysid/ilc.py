@@ -26,7 +26,12 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy import signal
 
+from sysid.conditioning import taper_window
 from sysid.plant import InputError, Plant, index_of
+
+#: the learnt current is brought to rest over this long at both ends [s] (a smoothstep, so it starts and ends
+#: at zero without a step)
+REST_S = 0.02
 
 FrfFunction = Callable[[np.ndarray], np.ndarray]  # f_hz (n,) -> (n, n_out, n_in) complex
 
@@ -119,7 +124,7 @@ def _check(plant: Plant, reference: np.ndarray, inputs: Sequence[str], outputs: 
 def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[str], outputs: Sequence[str],
                      model_frf: FrfFunction, iterations: int = 8, learning_gain: float = 0.8,
                      feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 150.0),
-                     progress: bool = True) -> ILCResult:
+                     rest_s: float = REST_S, progress: bool = True) -> ILCResult:
     """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
 
     Parameters
@@ -139,13 +144,21 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
         Real-time acceleration feedback [A per m/s^2]; low or 0 (a high gain rings, as the thesis found).
     band_hz : (float, float)
         Pass band of the smoothing ``Q`` [Hz].
+    rest_s : float
+        The feedforward is windowed to rest over this long at both ends [s] (0: no window), so the learnt
+        current starts and ends at zero.
     """
     ref, in_idx, out_idx = _check(plant, reference, inputs, outputs)
     if iterations < 1 or not 0 < learning_gain < 2 or feedback_gain < 0:
         raise InputError("ILC needs iterations >= 1, 0 < learning gain < 2 and feedback gain >= 0")
     n, n_ax = ref.shape
     dt = plant.dt
-    pad = int(2 ** np.ceil(np.log2(2 * n)))
+    if not (np.isfinite(rest_s) and 0 <= rest_s <= n * dt / 4):
+        raise InputError(f"ILC rest window {rest_s} s must be in [0, a quarter of the {n * dt:g} s reference]")
+    rest_window = taper_window(n, rest_s / dt)[:, None] if rest_s > 0 else np.ones((n, 1))
+    # the learning filter is zero-phase and its low-frequency inverse long: pad past its tails (a few time
+    # constants of the pass band's lower corner), so that no update wraps around from the end to the start
+    pad = int(2 ** np.ceil(np.log2(n + 4.0 / (band_hz[0] * dt))))
     f = np.fft.rfftfreq(pad, dt)
     q = _band_weights(f, band_hz)
     G = np.asarray(model_frf(f), dtype=complex).reshape(len(f), n_ax, n_ax)
@@ -169,8 +182,10 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     try:
         for k in range(iterations + 1):
             last = k == iterations
-            # the check runs the best feedforward seen (Q keeps the fixed point a hair off the optimum)
-            applied, y = _run(plant, best[1] if last else ff, in_idx, out_idx, rest, ref, None if last else fb)
+            # the check runs the best feedforward seen (Q keeps the fixed point a hair off the optimum), brought
+            # to rest at both ends
+            applied, y = _run(plant, rest_window * best[1] if last else ff, in_idx, out_idx, rest, ref,
+                              None if last else fb)
             e = ref - y
             _record(e, errors, errors_axes, bar)
             if last:
@@ -180,11 +195,11 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             ff = learn(applied, e)
     finally:
         bar.close()
-    ff = np.clip(best[1], lo, hi)
+    ff = np.clip(rest_window * best[1], lo, hi)
     sat = float(np.mean(np.any((ff <= lo) | (ff >= hi), axis=1)))
     return ILCResult(ff, y, ref, errors, errors_axes, sat,
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
-                      "band_hz": list(band_hz), "best_iteration": best[2]})
+                      "band_hz": list(band_hz), "best_iteration": best[2], "rest_s": rest_s})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

@@ -7,7 +7,9 @@ import sys
 import pytest
 
 from conftest import MODELS, ROOT
+from sysid.plant import InputError
 from twin.errors import SceneError
+from twin.harness import parse_seeds
 from twin.scenes import load_model
 
 
@@ -68,9 +70,6 @@ def test_cli_bad_scene_exit_2(tmp_path):
 
 
 def test_seed_lists_take_ranges_and_refuse_bad_text_with_the_option_named():
-    from sysid.plant import InputError
-    from twin.harness import parse_seeds
-
     assert parse_seeds("0,5,7") == [0, 5, 7]
     assert parse_seeds("10-13, 40,11") == [10, 11, 12, 13, 40]
     for bad in ("", "a", "5-2", "-3", "1-", "1,,2", "1-2-3", "1.5"):

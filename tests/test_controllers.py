@@ -4,11 +4,18 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains, SOSBank
+from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains, SOSBank, state_space
 from controllers.lumped_model import lumped_ss, transfer_function_311
 from controllers.observer import discretize, observer_tf
+from controllers.shaped_dobc import CancellationFilter, ShapedDOBC
+from controllers.stability import closed_loop
 from sysid.linear_plant import LinearPlant
+from sysid.plant import run_open_loop
+from twin.closed_loop import run
+from twin.design.tuning import TwinTuning, thesis_dobc, twin_dobc, twin_pid
+from twin.errors import DivergenceError
 from twin.parameters import lumped_parameters
+from twin.plant import TwinPlant
 from twin.scenes import home_qpos, load_model
 
 DT = 1e-4
@@ -107,10 +114,6 @@ def test_stroke_protection_fades_outward_commands_near_the_end_stop():
 
 
 def test_closed_loop_runner_open_loop_matches_the_plant_and_counts_end_stop_hits():
-    from sysid.plant import run_open_loop
-    from twin.closed_loop import run
-    from twin.plant import TwinPlant
-
     t = np.arange(6000) * DT
     dist = (0.5 * np.sin(2 * np.pi * 4.0 * t))[:, None]
     r = run("hand_unit_x", dist, None, friction=False)
@@ -137,9 +140,6 @@ def test_a_runaway_stops_with_the_time_and_signal():
     """The control VCA's force is internal (it cannot fling the hand unit away: a magnet driven into its
     stop with 1e7 A just rests there), so a runaway is forced from outside: a disturbance far beyond the
     actuation VCA's 10 A, which MuJoCo would clamp, applied past the clamp through ctrlrange."""
-    from twin.closed_loop import run
-    from twin.errors import DivergenceError
-
     model = load_model("hand_unit_x", friction=False)
     model.actuator_ctrllimited[:] = 0
     model.actuator_forcelimited[:] = 0
@@ -150,8 +150,6 @@ def test_a_runaway_stops_with_the_time_and_signal():
 @pytest.mark.parametrize("kind", ["open", "pid", "dobc", "dobc_q", "dobc_damped"])
 def test_compiled_kernels_equal_the_numpy_controllers_sample_for_sample(kind):
     """twin.kernels runs the same law as controllers.dobc: identical logs, bit for bit."""
-    from twin.closed_loop import run
-
     model = load_model("foup_xy", friction=True)
     p = lumped_parameters(model, "x", home_qpos(model))
     s = control.tf("s")
@@ -173,9 +171,6 @@ def test_compiled_shaped_dobc_equals_the_numpy_one():
     """The shaped DOBC's kernel (twin.kernels, kind 3) runs the numpy law: same logs and the same recorded
     disturbance estimate. Encoders unquantized: the filter's sums run in another order in numpy (einsum),
     and a 1e-16 difference could flip an encoder count and then grow."""
-    from controllers.shaped_dobc import CancellationFilter, ShapedDOBC
-    from twin.closed_loop import run
-
     model = load_model("foup_xy", friction=True)
     p = lumped_parameters(model, "x", home_qpos(model))
     s = control.tf("s")
@@ -203,8 +198,6 @@ def test_compiled_shaped_dobc_equals_the_numpy_one():
 
 def test_twin_centring_is_a_damped_magnet_suspension():
     """kp_mm * 6.8 N/A = m w^2 and kd_mm * 6.8 = 2 zeta w m: the magnet's centring poles sit at 4 Hz, zeta 0.7."""
-    from twin.design.tuning import TwinTuning
-
     kp, kd = TwinTuning(centring_hz=4.0, centring_zeta=0.7).centring()
     poles = np.roots([1.0, kd * 6.8, kp * 6.8])  # 1 kg magnet
     assert np.abs(poles[0]) == pytest.approx(2 * np.pi * 4.0) and -poles[0].real / np.abs(poles[0]) == pytest.approx(0.7)
@@ -214,8 +207,6 @@ def test_twin_centring_is_a_damped_magnet_suspension():
 
 
 def test_state_space_of_the_law_reproduces_its_steps():
-    from controllers.dobc import state_space
-
     p = lumped_parameters(load_model("foup_x"), "x", home_qpos(load_model("foup_x")))
     s = control.tf("s")
     do = discretize(observer_tf(transfer_function_311(p), 300.0), DT, "tustin")
@@ -235,10 +226,6 @@ def test_state_space_of_the_law_reproduces_its_steps():
 def test_closed_loop_poles_find_the_thesis_recipes_limit_cycle():
     """On the lumped hand_unit_x: the twin's DOBC and both PIs stable (a marginal pole at z = 1 from unused
     integrators); Figure 4-2's unfiltered previous effort is an integral loop past Q's corner: unstable."""
-    from controllers.lumped_model import lumped_ss
-    from controllers.stability import closed_loop
-    from twin.design.tuning import thesis_dobc, twin_dobc, twin_pid
-
     model = load_model("hand_unit_x", friction=True)
     plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]
     for ctl in (twin_dobc(model, "x"), twin_pid(model, "x"), DoublePI(DT)):

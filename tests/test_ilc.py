@@ -60,8 +60,9 @@ def test_acceleration_ilc_error_falls_on_a_linear_plant(gain_error, feedback):
     def model(f):  # a model off by a gain and a 5 degree phase
         return (gain_error * tf.response(f) * np.exp(-1j * np.radians(5.0)))[:, None, None]
 
+    # the learning itself, without the rest window at the ends (tested on the twin, test_foreign_references)
     res = acceleration_ilc(plant, acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"], model_frf=model,
-                           iterations=5, feedback_gain=feedback, progress=False)
+                           iterations=5, feedback_gain=feedback, progress=False, rest_s=0.0)
     err = np.array(res.rms_error)
     # what is left: the reference's content beyond Q's 150 Hz band, and the model's 5 degree / 30 % error
     # (measured with the exact gain: 0.243 -> 0.005 m/s^2 in 3 iterations, 0.4 % of the reference's RMS)

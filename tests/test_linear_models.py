@@ -7,9 +7,12 @@ import numpy as np
 import pytest
 
 from conftest import SCENE_FILES
+from controllers.constants import SCENE_TF
 from controllers.lumped_model import LumpedParameters, lumped_ss, transfer_function_311
-from controllers.thesis_models import SCENE_TF, THESIS_TFS
+from controllers.thesis_models import THESIS_TFS
 from sysid.features import extrema, match_extrema, rms_db_error
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos
 
 P = LumpedParameters(M1=8.5, M2=20.0, k1=3e4, b1=50.0, k2=8e3, b2=30.0, k3=5e3, b3=40.0, M3=4.0, k4=2e3, b4=5.0,
                      m_mm=1.0, k_mm=0.0, b_mm=0.0)
@@ -84,9 +87,6 @@ def test_calibration_targets(scene):
 
 @pytest.mark.parametrize("scene", SCENE_FILES)
 def test_twin_linearization_matches_lumped_model(scene):
-    from twin.parameters import lumped_parameters
-    from twin.scenes import home_qpos
-
     tf = THESIS_TFS[SCENE_TF[scene]]
     f = np.arange(tf.band_hz[0], tf.band_hz[1] + 1e-9, 0.02)
     h, m = _twin_frf(scene, f)

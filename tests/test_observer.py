@@ -9,7 +9,7 @@ import pytest
 from scipy import signal
 
 from conftest import ROOT
-from controllers.observer import discretize, observer_tf
+from controllers.observer import discretize, observer_q, observer_tf
 from controllers.thesis_models import THESIS_TFS
 
 
@@ -107,8 +107,6 @@ def test_observer_cli_prints_the_contract_json():
 def test_observer_q_is_the_low_pass_built_into_the_observer():
     """Eq 4.1 has (s + 150)^2: its Q is (150 / (s + 150))^2, unit DC gain (the textbook DOB filters the
     previous control effort by it)."""
-    from controllers.observer import observer_q
-
     q = observer_q(observer_tf(THESIS_TFS["3.8"].tf, 150.0), 150.0)
     assert control.dcgain(q) == pytest.approx(1.0)
     np.testing.assert_allclose(np.sort(np.real(control.poles(q))), [-150.0, -150.0], atol=1e-3)

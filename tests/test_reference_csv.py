@@ -2,9 +2,10 @@
 import numpy as np
 import pytest
 
+from sysid.conditioning import displacement_from_acceleration
 from sysid.csvio import current_csv_text, read_current_csv, read_reference_csv, reference_csv_text, resample
 from sysid.plant import InputError
-from sysid.reference import displacement_from_acceleration, oht_reference
+from sysid.reference import oht_reference
 
 
 def test_same_seed_same_profile_and_different_seeds_differ():

@@ -26,9 +26,9 @@ import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
-from controllers.constants import FRICTION_LAG_DEG, SWEEP_AMPLITUDE_M
+from controllers.constants import FRICTION_LAG_DEG, SCENE_TF, SWEEP_AMPLITUDE_M
 from controllers.lumped_model import LumpedParameters, transfer_function_311
-from controllers.thesis_models import SCENE_TF, THESIS_TFS
+from controllers.thesis_models import THESIS_TFS
 from sysid.features import magnitude_db
 from twin import names
 from twin import parameters as P
@@ -212,14 +212,14 @@ def write_scene(scene: str, vals: dict[str, float], home: np.ndarray) -> Path:
     for cls in ("actuation_vca_x", "actuation_vca_y"):
         if cls in classes:
             classes[cls].find("joint").set("frictionloss", _fmt(vals["bearing_friction_N"]))
-    classes["cable"].find("tendon").set("springlength", _fmt(model.tendon_lengthspring[model.tendon("cable_1").id, 0]))
+    classes["cable"].find("tendon").set("springlength", _fmt(model.tendon_lengthspring[model.tendon(CABLES[0]).id, 0]))
     keyframe = root.find("keyframe")
     if keyframe is None:
         keyframe = ET.SubElement(root, "keyframe")
         keyframe.text, keyframe.tail = "\n    ", "\n"
-    key = keyframe.find("key[@name='home']")
+    key = keyframe.find(f"key[@name='{names.HOME}']")
     if key is None:
-        key = ET.SubElement(keyframe, "key", {"name": "home"})
+        key = ET.SubElement(keyframe, "key", {"name": names.HOME})
         key.tail = "\n  "
     key.set("qpos", " ".join(f"{v:.9g}" for v in home))
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".xml.tmp")

@@ -10,12 +10,21 @@ import subprocess
 import sys
 from pathlib import Path
 
-from controllers.constants import LOOP_DT_S, OBSERVER_Q_FOUP_RAD_S, OBSERVER_Q_HAND_UNIT_RAD_S
+from controllers.constants import (
+    LOOP_DT_S,
+    OBSERVER_Q_FOUP_RAD_S,
+    OBSERVER_Q_HAND_UNIT_RAD_S,
+    SWEEP_AMPLITUDE_M,
+    SWEEP_GRID_FOUP_HZ,
+    SWEEP_GRID_HAND_UNIT_HZ,
+)
 from controllers.lumped_model import transfer_function_311
 from controllers.observer import METHODS, discretize, observer_tf
 from controllers.thesis_models import THESIS_TFS
+from sysid.conditioning import HIGHPASS_HZ, TAPER_S
+from sysid.conditioning import describe as describe_conditioning
 from sysid.csvio import current_csv_text, reference_csv_text
-from sysid.reference import oht_reference
+from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
 from twin import calibrate, compare, identify
 from twin import learn_disturbance as ld
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
@@ -89,13 +98,19 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_ilc(args) -> int:
-    setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations)
+    setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations,
+                           condition=not args.no_condition, highpass_hz=args.highpass_hz, taper_s=args.taper_s)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"ilc-{name}")
+    if setup.conditioning is not None:
+        print(f"{name}: {describe_conditioning(setup.conditioning)}")
     with partial_on_stop(out / "ilc.json", "ILC"):
         run = ld.run_ilc(setup, progress=not args.quiet)
     report = {**ld.ilc_report(run, name), "reference_csv": str(args.reference_acc)}
-    write_atomic(out / "current.csv", current_csv_text(setup.t, run["result"].current_a))
+    for fname, text in setup.reference_files().items():
+        write_atomic(out / fname, text)
+    # times relative to the record: the lead-in before it is negative
+    write_atomic(out / "current.csv", current_csv_text(setup.record_time(), run["result"].current_a))
     save_figure(ld.ilc_figure(run, f"{name}: {args.method} ILC"), out / "ilc.png")
     write_json(out / "ilc.json", report)
     err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
@@ -105,16 +120,20 @@ def cmd_ilc(args) -> int:
         foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
         print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
               f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{foup}, current peak {m['current_peak_a']:.2f} A")
+    targets = report["replay_targets"]
+    if not targets["met"]:
+        print(f"  warning: the replay misses its targets (NRMSE 1-30 Hz <= {targets['nrmse_1_30hz_max']:g}, peak "
+              f"within {100 * targets['peak_error_max']:g} %): {targets['missed']}")
     print(f"  wrote {out}")
     return 0
 
 
 def cmd_reference(args) -> int:
-    t, acc = oht_reference(args.seed, duration_s=args.duration, fs_hz=args.fs, axes=args.axes,
+    t, acc = oht_reference(args.seed, kind=args.kind, duration_s=args.duration, fs_hz=args.fs, axes=args.axes,
                            hand_unit_peak_m=args.hand_unit_peak_um * 1e-6)
-    out = run_dir(args.out, f"reference-{args.seed}")
+    out = run_dir(args.out, f"reference-{args.kind}-{args.seed}")
     path = write_atomic(out / "reference_acc.csv", reference_csv_text(t, acc))
-    print(f"OHT reference seed {args.seed}: {len(t)} samples at {args.fs:g} Hz, peaks "
+    print(f"OHT reference ({args.kind}) seed {args.seed}: {len(t)} samples at {args.fs:g} Hz, peaks "
           f"{', '.join(f'{v:.2f}' for v in abs(acc).max(axis=0))} m/s^2 ({args.axes}); wrote {path}")
     return 0
 
@@ -187,12 +206,15 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("sweep", help="lock-in sweep + TF fit of one axis: frf.csv, fit.json, bode.png, validation.png")
     s.add_argument("scene", help="scene file or short name")
     s.add_argument("--axis", default="x", help="x or y (y only in foup_xy)")
-    s.add_argument("--fmin", type=float, help="first frequency [Hz] (default 0.2)")
-    s.add_argument("--fmax", type=float, help="last frequency [Hz] (default 25 without FOUP, 15 with)")
-    s.add_argument("--df", type=float, help="frequency step [Hz] (default 0.1)")
-    s.add_argument("--amplitude-um", type=float, default=200.0, help="hand-unit amplitude to hold [um] (200)")
+    s.add_argument("--fmin", type=float, help=f"first frequency [Hz] (default {SWEEP_GRID_HAND_UNIT_HZ[0]:g})")
+    s.add_argument("--fmax", type=float, help=f"last frequency [Hz] (default {SWEEP_GRID_HAND_UNIT_HZ[1]:g} without "
+                                              f"FOUP, {SWEEP_GRID_FOUP_HZ[1]:g} with)")
+    s.add_argument("--df", type=float, help=f"frequency step [Hz] (default {SWEEP_GRID_HAND_UNIT_HZ[2]:g})")
+    s.add_argument("--amplitude-um", type=float, default=SWEEP_AMPLITUDE_M * 1e6,
+                   help=f"hand-unit amplitude to hold [um] (default {SWEEP_AMPLITUDE_M * 1e6:g}, section 3.2.1)")
     s.add_argument("--friction", action="store_true", help="bearing friction on (the testbed as measured)")
-    s.add_argument("--timestep", type=float, help="physics step for the sweep [s] (default: the scene's; 2e-4 halves the time, friction off only)")
+    s.add_argument("--timestep", type=float, help="physics step for the sweep [s] (default: the scene's; 2e-4 "
+                                                  "halves the time, friction off only)")
     s.add_argument("--seed", type=int, default=0, help="seed of the validation excitation")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/sweep-<scene>-<axis>-<timestamp>/)")
@@ -202,15 +224,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--reference-acc", required=True, help="CSV time_s,acc_x_mps2[,acc_y_mps2]")
     s.add_argument("--method", default="acceleration", help="acceleration (section 3.3) or displacement (App. D)")
     s.add_argument("--iterations", type=int, help="learning iterations (default 6 acceleration, 3 displacement)")
+    s.add_argument("--no-condition", action="store_true",
+                   help="learn the record as it is (default: offset and drift removed, high-passed, tapered)")
+    s.add_argument("--highpass-hz", type=float, default=HIGHPASS_HZ,
+                   help=f"conditioning high-pass corner [Hz] (default {HIGHPASS_HZ:g}, Appendix D)")
+    s.add_argument("--taper-s", type=float, default=TAPER_S,
+                   help=f"conditioning taper at each end [s] (default {TAPER_S:g})")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/ilc-<scene>-<timestamp>/)")
     s.set_defaults(func=cmd_ilc)
     s = sub.add_parser("reference", help="seeded synthetic OHT hand-unit acceleration: reference_acc.csv")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--kind", default="joint-rings", choices=list(KINDS),
+                   help="joint-rings (track joints ringing the suspension modes) or broadband (the thesis' "
+                        "description: no dominant frequency, motion changes, track gaps)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the reference (same seed, same reference)")
     s.add_argument("--duration", type=float, default=4.0, help="length [s]")
     s.add_argument("--fs", type=float, default=1000.0, help="sample rate [Hz]")
     s.add_argument("--axes", default="xy", help="x or xy")
-    s.add_argument("--hand-unit-peak-um", type=float, default=800.0, help="X displacement peak it implies [um]")
+    s.add_argument("--hand-unit-peak-um", type=float, default=HAND_UNIT_PEAK_M * 1e6,
+                   help=f"X displacement peak it implies [um] (default {HAND_UNIT_PEAK_M * 1e6:g})")
     s.add_argument("--out", help="output folder (default runs/reference-<seed>-<timestamp>/)")
     s.set_defaults(func=cmd_reference)
     s = sub.add_parser("observer", help="discrete disturbance observer coefficients as JSON (b, a, sos, dt)")

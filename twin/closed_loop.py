@@ -22,7 +22,6 @@ from twin.names import Indices, hand_unit_pos
 from twin.physics import Physics
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel, PositionSensor, quantize_array
-from twin.sensors import quantize as quantize_reading
 
 #: a hand unit this far from rest means the loop ran away [m]
 RUNAWAY_M = 0.02
@@ -46,7 +45,7 @@ class Run:
 
 def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", friction: bool = True,
         quantize: bool = True, runaway_m: float = RUNAWAY_M, pose_every: int | None = None,
-        compiled: bool = True, sensor: PositionSensor | None = None, accel_seed: int = 0,
+        compiled: bool = True, sensor: PositionSensor | None = None, accel_seed: int | None = None,
         measurement: MeasurementModel | None = None) -> Run:
     """Drive ``scene`` with ``disturbance_a`` (n, len(axes)) [A] on the actuation VCAs, from ``home``.
 
@@ -56,7 +55,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         None runs open loop (control current zero, magnets resting on their bearings). A controller with
         ``reads_acceleration = True`` is called ``step(x_hu, x_mm, a_hu)``: also the hand-unit accelerometer
         along each axis [m/s^2] (from rest), with the measurement's accelerometer noise (seeded by
-        ``accel_seed``), as late as the encoders.
+        ``accel_seed``, default the measurement's seed), as late as the encoders.
     friction : bool
         Actuation-VCA bearing friction on (the testbed as it is).
     quantize : bool
@@ -133,7 +132,8 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         t_loop = time.perf_counter()
         accel = None
         if getattr(controller, "reads_acceleration", False):
-            noise = meas.accel_noise(np.random.default_rng(accel_seed), (n, k_ax))
+            rng = np.random.default_rng(meas.seed if accel_seed is None else accel_seed)
+            noise = meas.accel_noise(rng, (n, k_ax))
             accel = (idx.hu_acc, np.array([physics.hand_unit_acceleration(a) for a in axes]), noise)
         _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
                      hu_sensor, accel, meas.delay)
@@ -229,7 +229,8 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
                     y = v
                 if hnoise is not None:
                     y += hnoise[k, a]
-                meas_hu[0, a] = quantize_reading(y, hu_q)
+                meas_hu[0, a] = y
+            quantize_array(meas_hu[0], hu_q, out=meas_hu[0])
         else:
             quantize_array(x, quantum, out=meas_hu[0])
         quantize_array(mm[k], quantum, out=meas_mm[0])

@@ -17,8 +17,9 @@ import control
 import mujoco
 import numpy as np
 
+from controllers.constants import SCENE_TF
 from controllers.lumped_model import lumped_ss
-from controllers.thesis_models import SCENE_TF, THESIS_TFS
+from controllers.thesis_models import THESIS_TFS
 from sysid.features import extrema, gain_normalization_db, match_extrema, rms_db_error
 from sysid.validation import excitation_profile, nrmse
 from twin import names

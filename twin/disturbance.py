@@ -58,7 +58,7 @@ class DisturbancePlan:
 
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,
-                     seed: int = 0, duration_s: float | None = None) -> DisturbancePlan:
+                     seed: int = 0, duration_s: float | None = None, kind: str = "joint-rings") -> DisturbancePlan:
     """Check a disturbance request before any work (bad input raises ``InputError``).
 
     Parameters
@@ -68,6 +68,8 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
         Neither: the seeded synthetic OHT reference.
     seed : int
         Seed of the synthetic reference.
+    kind : str
+        Kind of the synthetic reference (:data:`sysid.reference.KINDS`).
     duration_s : float, optional
         Length the scenario needs [s]; a profile shorter than that is refused.
     """
@@ -90,13 +92,15 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
         text = None
         with tempfile.TemporaryDirectory() as tmp:
             if reference_csv is None:
-                t, acc = oht_reference(seed, axes=axes)
+                t, acc = oht_reference(seed, kind=kind, axes=axes)
                 text = reference_csv_text(t, acc)
                 reference_csv = write_atomic(Path(tmp) / "reference_acc.csv", text)
-                source = f"ILC of the synthetic OHT reference, seed {seed}"
+                source = (f"ILC of the synthetic OHT reference, seed {seed}" if kind == "joint-rings" else
+                          f"ILC of the synthetic OHT reference of kind {kind}, seed {seed}")
             else:
                 source = f"ILC of {reference_csv}"
-            setup = learn_disturbance.prepare_ilc(scene, reference_csv)
+            # the synthetic reference is conditioned by construction; a user's record is conditioned here
+            setup = learn_disturbance.prepare_ilc(scene, reference_csv, condition=text is None)
         plan = DisturbancePlan(scene, axes, dt, duration_s, source, ilc_setup=setup, reference_text=text)
         length = setup.t[-1] + dt
     if duration_s is not None and length < duration_s - 1e-9:

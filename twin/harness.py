@@ -2,8 +2,8 @@
 
 A scenario script (``scenarios/NAME.py``) parses its options with :func:`scenario_parser` (plus its own),
 then :func:`start` checks the request, makes the output folder and realizes the disturbance, in that order,
-so bad input is refused before anything is written. Options are turned into SI quantities here and only
-here; the studies (:mod:`twin.studies`) take quantities, never command-line text.
+so bad input is refused before anything is written. Options become SI quantities here or in the scenario
+script; the studies (:mod:`twin.studies`) take quantities, never command-line text.
 """
 from __future__ import annotations
 
@@ -15,6 +15,8 @@ from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A
 from controllers.dobc import PIGains
 from controllers.lumped_model import lumped_ss
 from controllers.stability import closed_loop
+from sysid.conditioning import describe as describe_conditioning
+from sysid.reference import KINDS
 from twin.actuator import Actuator
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
@@ -30,6 +32,8 @@ def scenario_parser(description: str, gains: bool = True) -> argparse.ArgumentPa
     p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
     p.add_argument("--current", help="disturbance current CSV, played as is")
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference")
+    p.add_argument("--kind", default="joint-rings", choices=list(KINDS),
+                   help="kind of the synthetic OHT reference (default joint-rings)")
     p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
     if gains:
         p.add_argument("--gains", help="PI gains of the scenario's controllers as the thesis prints them (error in "
@@ -153,6 +157,16 @@ def check_stable(model, controllers: dict) -> None:
                              "nothing was run")
 
 
+def check_disturbance_options(args: argparse.Namespace) -> None:
+    """Refuse (``InputError`` naming the options) ``--current`` with ``--reference-acc`` and a ``--duration``
+    that is not > 0, before the disturbance is planned."""
+    if getattr(args, "current", None) is not None and getattr(args, "reference_acc", None) is not None:
+        raise InputError("give --current or --reference-acc, not both")
+    duration = getattr(args, "duration", None)
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise InputError(f"--duration {duration} s must be > 0")
+
+
 def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     """Check the request, then make the output folder and the disturbance (in that order).
 
@@ -170,15 +184,18 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     args.pi_gains = parse_gains(getattr(args, "gains", None))
     if args.pi_gains is not None and controllers is not None:
         check_stable(model, controllers(model, args.pi_gains))
-    if args.current is not None and args.reference_acc is not None:
-        raise InputError("give --current or --reference-acc, not both")
-    if args.duration is not None and not (np.isfinite(args.duration) and args.duration > 0):
-        raise InputError(f"--duration {args.duration} s must be > 0")
+    check_disturbance_options(args)
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
-                            duration_s=args.duration)
+                            duration_s=args.duration, kind=getattr(args, "kind", "joint-rings"))
     out = run_dir(args.out, name)
+    setup = plan.ilc_setup
+    if setup is not None and setup.conditioning is not None:
+        print(describe_conditioning(setup.conditioning))
     with partial_on_stop(out / "results.json", "learning the disturbance"):
         dist = plan.realize()
+    if setup is not None:  # a user's record: kept as given and as learnt
+        for fname, text in setup.reference_files().items():
+            write_atomic(out / fname, text)
     if dist.reference_text is not None:
         write_atomic(out / "reference_acc.csv", dist.reference_text)
     return model, dist, out

@@ -6,7 +6,7 @@ an ``mj_step``, so this module holds the same law (same state update, same satur
 stroke protection; tested equal to the reference) as two small compiled kernels that work in place on the
 arrays the simulator exposes:
 
-    before(k, sd, ctrl, state, log, par)   # control law on last sample's readings -> ctrl; disturbance
+    before(k, sd, ctrl, state, log, par)   # control law on the delayed readings -> ctrl; disturbance
     after(k, sd, state, log, par) -> code  # read, quantize, log; non-zero code = diverged
 
 The kernels are module-level functions compiled once per process and cached on disk (:mod:`twin.jit`).
@@ -15,7 +15,7 @@ argument: :func:`prepare_loop` packs the controller, sensor and indices into one
 once per run (few arguments: numba's dispatch costs ~0.2 us per argument and sample), so no per-run
 constant is frozen into compiled code and nothing is allocated per step. ``log`` is ``(6, n, n_axes)``:
 hand unit [m], stroke [m], control current [A], FOUP acceleration [m/s^2], the hand-unit reading the
-controller gets (before the one-sample delay) [m], and the disturbance current [A] (input); for a
+controller gets (before the loop delay) [m], and the disturbance current [A] (input); for a
 :class:`controllers.shaped_dobc.ShapedDOBC` a seventh row, the observer's disturbance estimate [N] before the
 cancellation filter. No MuJoCo here: indices and arrays come from the caller.
 
@@ -79,7 +79,7 @@ def _sections(par, p0, n, st, z0, v):  # pragma: no cover - compiled
 
 @kernel
 def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
-    """Sample ``k``: disturbance and control current into ``ctrl`` from the last sample's readings."""
+    """Sample ``k``: disturbance and control current into ``ctrl`` from the readings of sample ``k - delay``."""
     n_ax, kind, ns, nq = int(par[_NAX]), int(par[_KIND]), int(par[_NS]), int(par[_NQ])
     per_axis = 2 * ns + 2 * nq + _TAIL
     sec = _AXES + 7 * n_ax  # the observer's sections, then Q's
@@ -263,22 +263,3 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
                      + 2 * n_ax * int(delay_samples))
     return Loop(state, log, par)
-
-
-def compile_loop(ctl: DoublePI | None, **kw):
-    """Kernels bound to one run (the interface before :func:`prepare_loop`; the compiled code is shared).
-
-    Takes :func:`prepare_loop`'s arguments. Returns ``before(k, sd, ctrl, state, log)``,
-    ``after(k, sd, state, log) -> code``, ``state``, ``log``. Each call goes through Python once more than
-    calling :func:`before` / :func:`after` with the :class:`Loop` directly.
-    """
-    L = prepare_loop(ctl, **kw)
-    par = L.par
-
-    def bound_before(k, sd, ctrl, st, log):
-        before(k, sd, ctrl, st, log, par)
-
-    def bound_after(k, sd, st, log):
-        return after(k, sd, st, log, par)
-
-    return bound_before, bound_after, L.state, L.log

@@ -16,10 +16,10 @@ import numpy as np
 from controllers.constants import ILC_CRITICAL_RAD_S
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
-from sysid.csvio import read_reference_csv, resample
+from sysid.conditioning import HIGHPASS_HZ, TAPER_S, condition_reference, displacement_from_acceleration
+from sysid.csvio import read_reference_csv, reference_csv_text, resample
 from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc
 from sysid.plant import run_open_loop
-from sysid.reference import displacement_from_acceleration
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
 from twin.errors import InputError
@@ -31,6 +31,18 @@ from twin.scenes import has_foup, home_qpos, load_model
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
 D1_SI = THESIS_TFS["D.1"].tf * 1e6
 METHODS = ("acceleration", "displacement")
+#: rest before and after the record that the learnt current may use [s]: the plant's inverse is not causal (a
+#: lightly damped anti-resonance wants current before the motion it makes), so the current starts from rest
+#: a little before the record and brings the plant to rest after it
+LEAD_S = 0.25
+TAIL_S = 0.25
+#: pass band of the ILC's smoothing Q [Hz]: the twin's own linearization is its model, good to well above the
+#: 3-15 ms impacts of a recording
+BAND_HZ = (0.1, 300.0)
+#: what an open-loop replay must reach to count as the reference reproduced: NRMSE in 1-30 Hz and the
+#: largest peak's error (relative)
+REPLAY_NRMSE_MAX = 0.1
+REPLAY_PEAK_ERROR_MAX = 0.1
 
 
 @dataclass
@@ -39,14 +51,47 @@ class ILCSetup:
     model: mujoco.MjModel
     axes: str
     t: np.ndarray  # plant time grid [s]
-    reference: np.ndarray  # (n, n_axes) [m/s^2] on the plant grid
+    reference: np.ndarray  # (n, n_axes) [m/s^2] on the plant grid: the conditioned reference
     method: str
     iterations: int
+    #: rest around the record on the plant grid [s]: the record is ``reference[record]``
+    lead_s: float = 0.0
+    tail_s: float = 0.0
+    #: the record as read and as conditioned, at its own times: (t [s], acc (n, axes) [m/s^2]) each
+    raw: tuple | None = None
+    conditioned: tuple | None = None
+    conditioning: dict | None = None  # :meth:`sysid.conditioning.Conditioned.report`, None if not conditioned
+
+    @property
+    def record(self) -> slice:
+        """Rows of the plant grid that hold the record (between the lead-in and the run-out)."""
+        dt = float(self.t[1] - self.t[0])
+        lead, tail = int(round(self.lead_s / dt)), int(round(self.tail_s / dt))
+        return slice(lead, len(self.t) - tail)
+
+    def record_time(self) -> np.ndarray:
+        """The plant grid's times relative to the record's start [s] (negative in the lead-in)."""
+        return self.t - self.lead_s
+
+    def reference_files(self) -> dict[str, str]:
+        """CSV texts to keep beside the results: the raw and the conditioned record (none if not conditioned)."""
+        if self.conditioning is None:
+            return {}
+        return {"reference_raw.csv": reference_csv_text(*self.raw),
+                "reference_conditioned.csv": reference_csv_text(*self.conditioned)}
 
 
 def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration",
-                iterations: int | None = None) -> ILCSetup:
-    """Check the scene, the reference CSV and the method before any simulation."""
+                iterations: int | None = None, condition: bool = True, highpass_hz: float = HIGHPASS_HZ,
+                taper_s: float = TAPER_S, lead_s: float = LEAD_S, tail_s: float = TAIL_S) -> ILCSetup:
+    """Check the scene, the reference CSV and the method before any simulation.
+
+    ``condition``: condition the record first (:func:`sysid.conditioning.condition_reference`: offset and
+    drift removed, high-passed at ``highpass_hz`` [Hz], tapered over ``taper_s`` [s] at both ends), as a
+    measured record needs before a testbed can play it; a reference made by :func:`sysid.reference.oht_reference`
+    is conditioned by construction. ``lead_s`` / ``tail_s`` [s] of rest are put before and after the record
+    on the plant grid: the learnt current may start before it and settle the plant after it.
+    """
     if method not in METHODS:
         raise InputError(f"ILC method {method!r} must be one of {', '.join(METHODS)}")
     model = load_model(scene)
@@ -58,12 +103,22 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     if 1.0 / (t_ref[1] - t_ref[0]) < 60.0:
         raise InputError(f"{reference_csv}: sample rate {1.0 / (t_ref[1] - t_ref[0]):g} Hz is too low for the "
                          f"1-30 Hz band (need >= 60 Hz)")
-    t, ref = resample(t_ref, acc, dt)
+    raw, conditioned, report = (t_ref - t_ref[0], acc), None, None
+    if condition:
+        c = condition_reference(t_ref, acc, highpass_hz=highpass_hz, taper_s=taper_s, axes=axes)
+        conditioned, report = (c.t, c.acc), c.report()
+        acc = c.acc
+    if not (np.isfinite(lead_s) and np.isfinite(tail_s) and lead_s >= 0 and tail_s >= 0):
+        raise InputError(f"ILC lead-in {lead_s} s and run-out {tail_s} s must be >= 0")
+    _, ref = resample(t_ref, acc, dt)
+    lead, tail = int(round(lead_s / dt)), int(round(tail_s / dt))
+    ref = np.vstack([np.zeros((lead, ref.shape[1])), ref, np.zeros((tail, ref.shape[1]))])
+    t = np.arange(len(ref)) * dt
     if iterations is None:
         iterations = 6 if method == "acceleration" else 3
     if iterations < 1:
         raise InputError(f"iterations = {iterations} must be >= 1")
-    return ILCSetup(scene, model, axes, t, ref, method, iterations)
+    return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report)
 
 
 def acceleration_model(model: mujoco.MjModel, axes: str):
@@ -92,7 +147,7 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
     info: dict = {}
     if setup.method == "acceleration":
         res = acceleration_ilc(plant, setup.reference, inputs=inputs, outputs=acc_out, model_frf=frf,
-                               iterations=setup.iterations, progress=progress)
+                               iterations=setup.iterations, band_hz=BAND_HZ, progress=progress)
     else:
         x_ref = displacement_from_acceleration(setup.reference, plant.dt)
         conv = displacement_convergence(lin, axes)
@@ -107,9 +162,10 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
                                iterations=setup.iterations, lowpass_hz=None if wc is None else wc / (2 * np.pi),
                                progress=progress)
         res.extra["reference_m"] = x_ref
-    info.update(replay(model, setup.reference, res.current_a, axes))
+    info.update(replay(model, setup.reference, res.current_a, axes, setup.record))
     return {"result": res, "t": setup.t, "axes": axes, "method": setup.method, "reference": setup.reference,
-            **info}
+            "conditioning": setup.conditioning, "raw_reference": setup.raw if setup.conditioning else None,
+            "lead_s": setup.lead_s, "tail_s": setup.tail_s, **info}
 
 
 def displacement_convergence(lin, axes: str) -> dict:
@@ -126,8 +182,10 @@ def displacement_convergence(lin, axes: str) -> dict:
             "thesis_eq_3_8_critical_rad_s": thesis["critical_rad_s"], "thesis_reported_rad_s": ILC_CRITICAL_RAD_S}
 
 
-def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, axes: str) -> dict:
-    """The learnt current open loop on the scene (control VCAs at zero): the user's check."""
+def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, axes: str,
+           record: slice = slice(None)) -> dict:
+    """The learnt current open loop on the scene (control VCAs at zero): the user's check, over the ``record``
+    rows (the lead-in and run-out are reported by their largest hand-unit acceleration)."""
     outputs = [names.reading(names.HAND_UNIT_ACC, a) for a in axes] + [names.hand_unit_pos(a) for a in axes]
     foup = has_foup(model)
     outputs += [names.reading(names.FOUP_ACC, a) for a in axes] if foup else []
@@ -139,12 +197,16 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     acc, pos = y[:, :n], y[:, n:2 * n]
     dt = float(model.opt.timestep)
     out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if foup else None}, "metrics": {}}
+    outside = np.ones(len(acc), dtype=bool)
+    outside[record] = False
     for i, a in enumerate(axes):
-        m = {"nrmse_1_30hz": band_nrmse(acc[:, i], reference[:, i], dt),
-             "nrmse_raw": nrmse(acc[:, i], reference[:, i]),
-             "peak_error": peak_error(acc[:, i], reference[:, i]),
-             "hand_unit_acc_peak_mps2": float(np.max(np.abs(acc[:, i]))),
-             "reference_peak_mps2": float(np.max(np.abs(reference[:, i]))),
+        played, wanted = acc[record, i], reference[record, i]
+        m = {"nrmse_1_30hz": band_nrmse(played, wanted, dt),
+             "nrmse_raw": nrmse(played, wanted),
+             "peak_error": peak_error(played, wanted),
+             "hand_unit_acc_peak_mps2": float(np.max(np.abs(played))),
+             "reference_peak_mps2": float(np.max(np.abs(wanted))),
+             "lead_and_tail_acc_peak_mps2": float(np.max(np.abs(acc[outside, i]))) if outside.any() else 0.0,
              "hand_unit_peak_m": float(np.max(np.abs(pos[:, i]))),
              "current_peak_a": float(np.max(np.abs(current_a[:, i])))}
         if foup:
@@ -159,8 +221,14 @@ def ilc_report(run: dict, scene: str) -> dict:
            "rms_error_mps2" if run["method"] == "acceleration" else "rms_error_m": res.rms_error,
            "rms_error_axes": res.rms_error_axes, "iterations": len(res.rms_error) - 1,
            "last_iteration_open_loop": True, "saturation_fraction": res.saturation_fraction,
-           "open_loop_replay": run["metrics"],
+           "open_loop_replay": run["metrics"], "conditioning": run.get("conditioning"),
+           "lead_s": run["lead_s"], "tail_s": run["tail_s"],
            **{k: v for k, v in res.extra.items() if k != "reference_m"}}
+    missed = {a: {"nrmse_1_30hz": m["nrmse_1_30hz"], "peak_error": m["peak_error"]}
+              for a, m in run["metrics"].items()
+              if m["nrmse_1_30hz"] > REPLAY_NRMSE_MAX or abs(m["peak_error"]) > REPLAY_PEAK_ERROR_MAX}
+    rep["replay_targets"] = {"nrmse_1_30hz_max": REPLAY_NRMSE_MAX, "peak_error_max": REPLAY_PEAK_ERROR_MAX,
+                             "met": not missed, "missed": missed}
     if run["method"] == "displacement":
         # the contract's acceleration error, for the final open-loop profile
         rep["rms_error_mps2"] = [float(np.sqrt(np.mean((run["open_loop"]["acc"] - run["reference"]) ** 2)))]
@@ -173,11 +241,15 @@ def ilc_figure(run: dict, title: str):
     plt = pyplot()
 
     res: ILCResult = run["result"]
-    axes, t = run["axes"], run["t"]
+    axes, t = run["axes"], run["t"] - run["lead_s"]  # the record starts at 0
     fig, rows = plt.subplots(len(axes) + 1, 1, figsize=(9, 2.6 * (len(axes) + 1)))
+    raw = run.get("raw_reference")
     for ax, (i, a) in zip(rows, enumerate(axes)):
         m = run["metrics"][a]
-        ax.plot(t, run["reference"][:, i], "k-", lw=1.0, label="reference")
+        if raw is not None:
+            ax.plot(raw[0], raw[1][:, i], "-", color="0.7", lw=1.0, label="record as given")
+        ax.plot(t, run["reference"][:, i], "k-", lw=1.0, label="reference (conditioned)" if raw is not None
+                else "reference")
         ax.plot(t, run["open_loop"]["acc"][:, i], "r-", lw=0.8, alpha=0.85, label="twin, learnt current, open loop")
         ax.set_ylabel(f"a_HU,{a} [m/s^2]")
         ax.set_title(f"{a}: NRMSE (1-30 Hz) {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "

@@ -17,7 +17,6 @@ AXES = ("x", "y")
 COMPONENTS = "xyz"
 
 HOME = "home"
-WORLD = "world"
 FRAME = "frame"
 HAND_UNIT = "hand_unit"  # the hand unit's body and its free joint
 FOUP = "foup"
@@ -84,6 +83,22 @@ def disturbance_force(axis: str) -> str:
 def reading(sensor: str, axis: str) -> str:
     """A triaxial sensor's ``axis`` component as a plant names its readings (``foup_acc_x``)."""
     return f"{sensor}_{axis}"
+
+
+def is_encoder(sensor: str) -> bool:
+    """Whether a sensor (or reading) is one of the linear encoders (``hand_unit_pos_<axis>``,
+    ``moving_mass_pos_<axis>``)."""
+    return "_pos_" in sensor
+
+
+def is_moving_mass(joint: str) -> bool:
+    """Whether a joint is a control VCA magnet's slide (``moving_mass_<axis>``)."""
+    return joint.startswith("moving_mass_")
+
+
+def is_coil(actuator: str) -> bool:
+    """Whether an actuator is a VCA coil driven by a current (``control_<axis>``, ``disturbance_<axis>``)."""
+    return actuator.startswith(("control_", "disturbance_"))
 
 
 def component(axis: str) -> int:

@@ -16,7 +16,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from twin.errors import DivergenceError, InputError
-from twin.names import HOME, readings
+from twin.names import HOME, is_coil, readings
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel
 
@@ -56,7 +56,7 @@ class TwinPlant:
         self.dt = float(model.opt.timestep)
         actuators = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(model.nu)]
         if inputs is None:
-            inputs = [a for a in actuators if a.startswith(("disturbance_", "control_"))]
+            inputs = [a for a in actuators if is_coil(a)]
         available = output_names(model)
         outputs = available if outputs is None else list(outputs)
         for name, pool, what in [(n, actuators, "input (actuator)") for n in inputs] + \

@@ -10,9 +10,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from controllers.thesis_models import SCENE_TF
+from controllers.constants import SCENE_TF
 from twin import names
-from twin.errors import SceneError
+from twin.errors import InputError, SceneError
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 
@@ -108,13 +108,13 @@ def validate_model(model: mujoco.MjModel, path: str | Path) -> None:
             fail(f"joint '{_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}' frictionloss [N]", f, "must be >= 0")
     for j in range(model.njnt):
         name = _name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-        if name.startswith("moving_mass_"):
+        if names.is_moving_mass(name):
             lo, hi = model.jnt_range[j]
             if not model.jnt_limited[j] or not (lo < 0 < hi):
                 fail(f"joint '{name}' stroke [m]", min(-lo, hi), "range must enclose 0: stroke > 0 both ways")
     for a in range(model.nu):
         name = _name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
-        if name.startswith(("control_", "disturbance_")) and model.actuator_gear[a, 0] <= 0:
+        if names.is_coil(name) and model.actuator_gear[a, 0] <= 0:
             fail(f"actuator '{name}' force constant (gear) [N/A]", model.actuator_gear[a, 0], "must be > 0")
     if names.has(model, mujoco.mjtObj.mjOBJ_BODY, names.FOUP) and \
             not names.has(model, mujoco.mjtObj.mjOBJ_SENSOR, names.FOUP_ACC):
@@ -124,6 +124,13 @@ def validate_model(model: mujoco.MjModel, path: str | Path) -> None:
 def has_foup(model: mujoco.MjModel) -> bool:
     """Whether the scene carries a FOUP (its body; a loaded scene then has its ``foup_acc`` accelerometer)."""
     return names.has(model, mujoco.mjtObj.mjOBJ_BODY, names.FOUP)
+
+
+def require_foup(model: mujoco.MjModel, scene, purpose: str) -> None:
+    """Refuse (``InputError``, one line naming ``scene`` and ``purpose``) a scene without a FOUP for a job on
+    the FOUP's acceleration."""
+    if not has_foup(model):
+        raise InputError(f"scene {scene}: has no FOUP; {purpose}")
 
 
 def driven_axes(model: mujoco.MjModel) -> str:

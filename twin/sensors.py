@@ -15,7 +15,7 @@ from scipy import linalg, signal
 
 from controllers.constants import ACCELEROMETER_NOISE_MPS2, ANALOG_INPUT_BITS, ENCODER_RESOLUTION_M, LOOP_DELAY_SAMPLES
 from twin.jit import kernel
-from twin.names import readings
+from twin.names import is_encoder, readings
 
 
 @kernel
@@ -92,10 +92,6 @@ class MeasurementModel:
         self._buf[:] = 0.0 if sensordata is None else sensordata
         self._last = None
 
-    def quantize(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Encoder readings ``x`` [m] rounded to the count (:func:`quantize_array`)."""
-        return quantize_array(x, self.resolution, out)
-
     def accel_noise(self, rng: np.random.Generator, shape) -> np.ndarray:
         """Accelerometer noise of ``shape`` drawn from ``rng`` [m/s^2]."""
         return self.noise * rng.standard_normal(shape)
@@ -140,7 +136,7 @@ def _reading_kinds(model: mujoco.MjModel) -> dict[str, str]:
     """Every reading of ``model`` (:func:`twin.names.readings`) -> ``encoder``, ``accelerometer`` or ``other``."""
     out = {}
     for name, (s, _) in readings(model).items():
-        out[name] = ("encoder" if "_pos_" in name else
+        out[name] = ("encoder" if is_encoder(name) else
                      "accelerometer" if model.sensor_type[s] == mujoco.mjtSensor.mjSENS_ACCELEROMETER else "other")
     return out
 

@@ -119,7 +119,7 @@ def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWI
     Tustin by default. ZOH (``method="zoh"``) used to break the loop on ``foup_x`` (measured -74 to -83 %,
     25-29 end-stop hits): its sections' zeros were found by rooting the sampled numerator; with the zeros
     from the sampled state space it matches Tustin (``oht-twin run discretization``). ``gains`` replaces the
-    tuning's PI gains (``--gains``); ``dt`` [s] the sample period (default: the scene's step).
+    tuning's PI gains (SI); ``dt`` [s] the sample period (default: the scene's step).
     """
     dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning, dt)
     gains = tuning.gains(tuning.kp_hu) if gains is None else gains

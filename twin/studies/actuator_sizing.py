@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from controllers.constants import MOMENTUM_AVAILABLE_NS, MOMENTUM_NEEDED_NS
 from twin import names
-from twin.actuator import THESIS_ACTUATOR, Actuator, with_actuator
+from twin.actuator import THESIS_ACTUATOR, Actuator, moved_mass_kg, with_actuator
 from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, TwinTuning, twin_dobc
 from twin.disturbance import Disturbance
@@ -112,12 +112,6 @@ def sized_model(model: mujoco.MjModel, act: Actuator) -> mujoco.MjModel:
     """``model`` with ``act`` on its control VCAs, ``home`` at the new rest
     (:func:`twin.actuator.with_actuator`)."""
     return with_actuator(model, act)
-
-
-def moved_mass_kg(model: mujoco.MjModel, axes: str) -> float:
-    """What the control VCAs push against: the hand unit's subtree without the magnets (hand unit + FOUP) [kg]."""
-    magnets = [model.jnt_bodyid[model.joint(names.moving_mass(a)).id] for a in axes]
-    return float(model.body_subtreemass[model.body(names.HAND_UNIT).id] - sum(model.body_mass[b] for b in magnets))
 
 
 def _head(run: Run, n: int) -> Run:

@@ -80,7 +80,7 @@ def study(request: Request, out: Path) -> Result:
 
 def save(s: Result, out: Path) -> None:
     """``current.csv`` (``time_s,current_x_A[,current_y_A]``), ``ilc.png`` and ``results.json`` into ``out``."""
-    write_atomic(out / "current.csv", current_csv_text(s.setup.t, s.run["result"].current_a))
+    write_atomic(out / "current.csv", current_csv_text(s.setup.record_time(), s.run["result"].current_a))
     save_figure(ld.ilc_figure(s.run, f"{s.name}: {s.method} ILC"), out / "ilc.png")
     write_json(out / "results.json", s.report)
 

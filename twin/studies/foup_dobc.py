@@ -34,7 +34,7 @@ class Result:
 
 
 def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
-    """The controllers ``--gains`` replaces the PI gains of (checked stable before any run)."""
+    """The controllers whose PI gains a user may replace (each checked stable before any run)."""
     return {"dobc": twin_dobc(model, "x", gains=gains)}
 
 

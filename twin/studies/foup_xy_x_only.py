@@ -14,11 +14,12 @@ from twin.disturbance import Disturbance
 from twin.studies import foup_dobc
 from twin.studies.foup_dobc import Result, controllers_for_gains, print_summary, save
 
-__all__ = ["SCENE", "Result", "controllers_for_gains", "print_summary", "save", "study"]
+__all__ = ["NAME", "SCENE", "Result", "controllers_for_gains", "print_summary", "save", "study"]
 
+NAME = "foup_xy_x_only"
 SCENE = "foup_xy"
 
 
 def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains | None = None) -> Result:
     """Open loop, twin DOBC and the thesis' recipe on ``dist`` (:func:`twin.studies.foup_dobc.study`)."""
-    return foup_dobc.study(model, dist, out, scene=SCENE, name="foup_xy_x_only", thesis=FOUP_XY_X_ONLY_RESULTS, x_only=True, gains=gains)
+    return foup_dobc.study(model, dist, out, scene=SCENE, name=NAME, thesis=FOUP_XY_X_ONLY_RESULTS, x_only=True, gains=gains)

@@ -33,7 +33,7 @@ from scipy.optimize import linprog
 from tqdm import tqdm
 
 from controllers.constants import OBSERVER_Q_FOUP_RAD_S
-from twin import names
+from twin import names, scenes
 from twin.actuator import THESIS_ACTUATOR, Actuator, with_actuator
 from twin.closed_loop import Run, run
 from twin.design.tuning import thesis_dobc, twin_dobc, twin_pid
@@ -42,7 +42,6 @@ from twin.errors import InputError
 from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_json
 from twin.linearize import linearize_frictionless, modal_form
 from twin.metrics import peaks, results
-from twin.scenes import has_foup
 
 #: default LP step [s]: 200 Hz, 4 samples per period of the highest structural mode the FOUP sees (~48 Hz)
 BOUND_DT_S = 0.005
@@ -293,8 +292,7 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
 
 def require_foup(model: mujoco.MjModel, scene) -> None:
     """Refuse (``InputError``) a scene without a FOUP: the bound is on the FOUP's acceleration."""
-    if not has_foup(model):
-        raise InputError(f"scene {scene}: has no FOUP (foup_acc sensor); the bound is on the FOUP's acceleration")
+    scenes.require_foup(model, scene, "the bound is on the FOUP's acceleration")
 
 
 @dataclass

@@ -47,7 +47,7 @@ class Result:
 
 
 def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
-    """The controller ``--gains`` replaces the PI gains of (checked stable before any run)."""
+    """The controller whose PI gains a user may replace (checked stable before any run)."""
     return {"pid": DoublePI(float(model.opt.timestep), 1, gains)}
 
 

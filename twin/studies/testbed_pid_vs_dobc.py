@@ -50,7 +50,7 @@ def controllers(model: mujoco.MjModel, gains: PIGains | None = None) -> dict:
 
 
 def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
-    """The controllers ``--gains`` replaces the PI gains of (checked stable before any run)."""
+    """The controllers whose PI gains a user may replace (each checked stable before any run)."""
     return {k: v for k, v in controllers(model, gains).items() if k in ("pid", "dobc")}
 
 

@@ -1,0 +1,179 @@
+"""Condition a measured acceleration record so that a testbed can play it from rest (thesis Appendix D).
+
+A vehicle on the track drifts: the double integral of its hand-unit acceleration "keeps increasing", which a
+testbed that shakes the hand unit in place cannot follow. Appendix D high-passes the record at 1 Hz; here
+the record is turned into the displacement a testbed can play, and back:
+
+1. the offset (the record's mean acceleration) is removed;
+2. the displacement is the double integral within the pass band
+   (:func:`displacement_from_acceleration`: a zero-phase second-order Butterworth high-pass
+   at ``highpass_hz`` on each integration, so neither an offset nor a drift survives);
+3. the displacement is tapered to rest over ``taper_s`` at both ends (a smoothstep of zero slope and
+   curvature at its ends) and is exactly zero on its first and last two samples;
+4. the conditioned acceleration is its second derivative (in the frequency domain, exact in the band): it
+   starts and ends at rest, with no mean and no net velocity, at the record's own sample rate (any uniform
+   rate).
+
+What was removed (raw minus conditioned) is reported per axis, with the drift the raw record implied.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import integrate, signal
+
+from sysid.plant import InputError
+
+#: Appendix D's high-pass: the testbed cannot follow the vehicle's net travel [Hz]
+HIGHPASS_HZ = 1.0
+#: taper of the displacement at each end [s]
+TAPER_S = 0.2
+
+
+def highpass(x: np.ndarray, dt: float, f_hz: float = HIGHPASS_HZ) -> np.ndarray:
+    """Zero-phase second-order Butterworth high-pass at ``f_hz`` [Hz] per column."""
+    sos = signal.butter(2, f_hz, btype="highpass", fs=1.0 / dt, output="sos")
+    return signal.sosfiltfilt(sos, x, axis=0)
+
+
+def _second_derivative(x: np.ndarray, dt: float) -> np.ndarray:
+    """``x''`` column-wise by FFT (zero-padded to twice the length), exact in the band at any sample rate and
+    of zero mean; for an ``x`` at rest at both ends."""
+    n = x.shape[0]
+    pad = int(2 ** np.ceil(np.log2(2 * n)))
+    w = 2 * np.pi * np.fft.rfftfreq(pad, dt)
+    return np.fft.irfft(-(w ** 2)[:, None] * np.fft.rfft(x, n=pad, axis=0), n=pad, axis=0)[:n]
+
+
+def displacement_from_acceleration(acc: np.ndarray, dt: float, highpass_hz: float = HIGHPASS_HZ) -> np.ndarray:
+    """Displacement [m] whose second derivative is ``acc`` [m/s^2] within the pass band (Appendix D).
+
+    Integrated in the frequency domain, ``X = -A / w^2``, with a zero-phase 2nd-order high-pass at
+    ``highpass_hz`` (applied twice, once per integration) so that no DC or drift survives: the
+    "designed displacement profile" of Figure D-1(a). Works column-wise.
+    """
+    a = np.asarray(acc, dtype=float)
+    n = a.shape[0]
+    pad = int(2 ** np.ceil(np.log2(2 * n)))
+    w = 2 * np.pi * np.fft.rfftfreq(pad, dt)
+    hp = (w / (2 * np.pi * highpass_hz)) ** 4 / (1 + (w / (2 * np.pi * highpass_hz)) ** 4)  # |butter2 hp|^2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gain = np.where(w > 0, -hp / w**2, 0.0)
+    spec = np.fft.rfft(a - a.mean(axis=0), n=pad, axis=0)
+    shape = (-1,) + (1,) * (a.ndim - 1)
+    return np.fft.irfft(spec * gain.reshape(shape), n=pad, axis=0)[:n]
+
+
+def second_difference(x: np.ndarray, dt: float) -> np.ndarray:
+    """Acceleration [m/s^2] as the central second difference of ``x`` [m] per column; zero at both ends."""
+    a = np.zeros_like(x)
+    a[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2
+    return a
+
+
+@dataclass
+class Conditioned:
+    """A conditioned record: the acceleration [m/s^2] (n, axes) at the record's times, its displacement [m],
+    and per axis what was removed (see :meth:`report`)."""
+
+    t: np.ndarray
+    acc: np.ndarray
+    displacement: np.ndarray
+    raw: np.ndarray
+    highpass_hz: float
+    taper_s: float
+    axes: str
+    removed: dict = field(default_factory=dict)
+
+    def report(self) -> dict:
+        """JSON-ready: the pass band and tapers, and per axis the offset [m/s^2], the raw record's drift (its
+        plain double integral at the end: displacement [m] and velocity [m/s]), RMS and peak of the raw, the
+        conditioned and the removed acceleration [m/s^2], and the conditioned displacement's peak [m]."""
+        return {"highpass_hz": self.highpass_hz, "highpass": "2nd-order Butterworth, zero phase, on each "
+                "integration", "taper_s": self.taper_s, "sample_rate_hz": 1.0 / float(self.t[1] - self.t[0]),
+                "axes": self.removed}
+
+
+def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = HIGHPASS_HZ,
+                        taper_s: float = TAPER_S, axes: str | None = None) -> Conditioned:
+    """Condition ``acc`` (``(n, axes)`` [m/s^2] at uniform times ``t`` [s]) as the module docstring says.
+
+    Parameters
+    ----------
+    highpass_hz : float
+        Corner of the high-pass [Hz] (Appendix D: 1 Hz); must leave at least one period in the record.
+    taper_s : float
+        Length of the taper at each end [s]; at most a quarter of the record.
+    axes : str, optional
+        Names of the columns (default ``"xy"[:n_axes]``), for the report.
+    """
+    t = np.asarray(t, dtype=float)
+    a = np.asarray(acc, dtype=float)
+    a = a.reshape(len(a), -1)
+    if len(t) != len(a) or len(t) < 16:
+        raise InputError(f"reference has {len(t)} times for {len(a)} samples; need the same number, >= 16")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
+        raise InputError("reference has non-finite samples")
+    dt = float(t[1] - t[0])
+    duration = float(t[-1] - t[0])
+    if not (np.isfinite(highpass_hz) and highpass_hz > 0 and 1.0 / highpass_hz <= duration):
+        raise InputError(f"high-pass corner {highpass_hz} Hz must be > 0 with one period ({1 / highpass_hz:g} s) "
+                         f"within the {duration:g} s record")
+    if not (np.isfinite(taper_s) and 0 < taper_s <= duration / 4):
+        raise InputError(f"taper {taper_s} s must be in (0, {duration / 4:g}] (a quarter of the record)")
+    if not highpass_hz < 0.5 / dt:
+        raise InputError(f"high-pass corner {highpass_hz} Hz must be below Nyquist ({0.5 / dt:g} Hz)")
+    names = axes or "xy"[:a.shape[1]]
+    offset = a.mean(axis=0)
+    x = displacement_from_acceleration(a - offset, dt, highpass_hz)
+    x *= taper_window(len(t), taper_s / dt)[:, None]
+    # its second derivative in the frequency domain (a difference operator would cut the band near Nyquist);
+    # the tapered displacement is smooth and at rest, so the ends are zero to rounding
+    out = _second_derivative(x, dt)
+    out[:2] = out[-2:] = 0.0
+    # the raw record's drift: its plain double integral (nothing removed) at the end
+    v_raw = integrate.cumulative_trapezoid(a, t, axis=0, initial=0.0)
+    x_raw = integrate.cumulative_trapezoid(v_raw, t, axis=0, initial=0.0)
+    removed = a - out
+    rep = {}
+    for i, name in enumerate(names):
+        rep[name] = {"offset_mps2": float(offset[i]),
+                     "raw_drift_m": float(x_raw[-1, i]), "raw_end_velocity_mps": float(v_raw[-1, i]),
+                     "raw_rms_mps2": _rms(a[:, i]), "raw_peak_mps2": _peak(a[:, i]),
+                     "conditioned_rms_mps2": _rms(out[:, i]), "conditioned_peak_mps2": _peak(out[:, i]),
+                     "removed_rms_mps2": _rms(removed[:, i]), "removed_peak_mps2": _peak(removed[:, i]),
+                     "displacement_peak_m": _peak(x[:, i])}
+    return Conditioned(t - t[0], out, x, a, float(highpass_hz), float(taper_s), names, rep)
+
+
+def taper_window(n: int, samples: float) -> np.ndarray:
+    """0 on the first and last two samples, then a quintic smoothstep ``10 s^3 - 15 s^4 + 6 s^5`` up to 1 over
+    ``samples``: what it tapers leaves rest with zero slope and zero curvature, so an acceleration starts and
+    ends at zero without a step."""
+    w = np.ones(n)
+    m = max(int(round(samples)), 1)
+    s = np.arange(m) / m
+    ramp = s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    w[:2] = w[n - 2:] = 0.0
+    w[2:2 + m] = ramp
+    w[n - 2 - m:n - 2] = ramp[::-1]
+    return w
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(x ** 2)))
+
+
+def _peak(x: np.ndarray) -> float:
+    return float(np.max(np.abs(x)))
+
+
+def describe(report: dict) -> str:
+    """One line of a :meth:`Conditioned.report`: the band, and per axis what was removed."""
+    parts = [f"{a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {1e3 * r['raw_drift_m']:+.3g} mm removed "
+             f"(removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} m/s^2 of raw RMS "
+             f"{r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g})" for a, r in report["axes"].items()]
+    return (f"conditioned: {report['highpass_hz']:g} Hz high-pass, {report['taper_s']:g} s tapers at "
+            f"{report['sample_rate_hz']:g} Hz; " + "; ".join(parts))
+

@@ -1,0 +1,98 @@
+"""Conditioning a measured record (thesis Appendix D): offset and drift removed, high-passed, tapered to rest.
+
+Each record here is made in the test, with a known offset, drift, sample rate or spectrum; the conditioned
+record must start and end at rest, carry no mean and no net velocity, and report what was removed.
+"""
+import numpy as np
+import pytest
+from scipy import integrate, signal
+
+from sysid.conditioning import condition_reference
+from sysid.plant import InputError
+
+
+def _rings(fs_hz: float, duration_s: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
+    """Two axes of decaying 6 / 9 Hz rings, the same continuous signal at any sample rate."""
+    t = np.arange(int(round(duration_s * fs_hz))) / fs_hz
+    a = np.column_stack([np.exp(-((t - 1.2) / 0.4) ** 2) * np.sin(2 * np.pi * 6 * t),
+                         0.7 * np.exp(-((t - 1.8) / 0.3) ** 2) * np.cos(2 * np.pi * 9 * t)])
+    return t, a
+
+
+def _at_rest(c, tol_mps2: float) -> None:
+    a, dt = c.acc, c.t[1] - c.t[0]
+    assert np.all(a[[0, -1]] == 0.0)
+    assert np.max(np.abs(a[:3])) < tol_mps2 and np.max(np.abs(a[-3:])) < tol_mps2
+    v = integrate.cumulative_trapezoid(a, dx=dt, axis=0, initial=0.0)
+    x = integrate.cumulative_trapezoid(v, dx=dt, axis=0, initial=0.0)
+    scale = np.max(np.abs(c.displacement))
+    # the conditioned acceleration integrates back to a displacement at rest at both ends (no drift left):
+    # (trapezoids here): measured end velocity <= 1e-5 of the velocity's peak, end displacement <= 4e-5 of the
+    # displacement's
+    assert np.all(np.abs(v[-1]) < 2e-5 * np.max(np.abs(v), axis=0)) and np.all(np.abs(x[-1]) < 1e-4 * scale)
+    assert np.all(c.displacement[[0, 1, -2, -1]] == 0.0)
+
+
+def test_an_offset_is_removed_and_reported():
+    t, a = _rings(1000.0)
+    c = condition_reference(t, a + 0.05)
+    _at_rest(c, 0.05)
+    rep = c.report()["axes"]
+    assert rep["x"]["offset_mps2"] == pytest.approx(0.05 + a[:, 0].mean(), abs=1e-12)
+    # the offset alone drifts 0.05 t^2 / 2 (0.225 m in 3 s)
+    assert rep["x"]["raw_drift_m"] == pytest.approx(0.05 * t[-1] ** 2 / 2 + integrate.trapezoid(
+        integrate.cumulative_trapezoid(a[:, 0], t, initial=0.0), t), rel=1e-6)
+    removed = (a + 0.05) - c.acc
+    assert rep["y"]["removed_rms_mps2"] == pytest.approx(np.sqrt(np.mean(removed[:, 1] ** 2)))
+    assert rep["y"]["removed_peak_mps2"] == pytest.approx(np.max(np.abs(removed[:, 1])))
+
+
+def test_a_displacement_drift_is_removed():
+    """A constant 2 mm/s creep plus a slow 0.2 Hz sway in the displacement: gone after the 1 Hz high-pass,
+    the rings kept."""
+    t, a = _rings(2000.0)
+    x_drift = 0.002 * t + 0.003 * np.sin(2 * np.pi * 0.2 * t)
+    a_drift = np.gradient(np.gradient(x_drift, t), t)
+    c = condition_reference(t, a + a_drift[:, None])
+    _at_rest(c, 0.05)
+    ref = condition_reference(t, a)
+    # what is left of the drift in the conditioned record: measured 2.8 % of the rings' RMS
+    err = np.sqrt(np.mean((c.acc - ref.acc) ** 2, axis=0)) / np.sqrt(np.mean(ref.acc ** 2, axis=0))
+    assert np.all(err < 0.06)
+
+
+def test_any_uniform_sample_rate_gives_the_same_record():
+    """The same continuous record at 500 Hz and 2 kHz conditions to the same acceleration (compared at the
+    500 Hz times): measured within 0.3 % of the peak."""
+    t1, a1 = _rings(500.0)
+    t2, a2 = _rings(2000.0)
+    c1, c2 = condition_reference(t1, a1), condition_reference(t2, a2)
+    for c in (c1, c2):
+        _at_rest(c, 0.06)
+    on_t1 = np.column_stack([np.interp(c1.t, c2.t, c2.acc[:, i]) for i in range(2)])
+    assert np.max(np.abs(on_t1 - c1.acc)[5:-5]) < 0.006 * np.max(np.abs(c1.acc))
+    assert c1.report()["sample_rate_hz"] == pytest.approx(500.0) and c2.report()["sample_rate_hz"] == pytest.approx(2000.0)
+
+
+def test_pure_broadband_noise_keeps_its_band():
+    """Band-limited white noise (flat to 150 Hz, as an accelerometer's front end passes it): its spectrum in
+    3-150 Hz is kept."""
+    rng = np.random.default_rng(1)
+    fs = 1000.0
+    a = signal.sosfilt(signal.butter(4, 150.0, fs=fs, output="sos"), rng.standard_normal(6000))[:, None]
+    t = np.arange(len(a)) / fs
+    c = condition_reference(t, a)
+    _at_rest(c, 5.0)
+    f, p_raw = signal.welch(a[:, 0], fs=fs, nperseg=2048)
+    _, p_cond = signal.welch(c.acc[:, 0], fs=fs, nperseg=2048)
+    band = (f > 3) & (f < 150)
+    # Welch's windowed segments weigh the 0.2 s tapers little: measured 0.9999 of the power kept
+    assert np.sum(p_cond[band]) / np.sum(p_raw[band]) == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.parametrize("kw, match", [({"highpass_hz": 0.2}, "one period"), ({"taper_s": 1.0}, "quarter"),
+                                       ({"highpass_hz": 600.0}, "Nyquist"), ({"taper_s": 0.0}, "taper")])
+def test_bad_conditioning_parameters_are_refused(kw, match):
+    t, a = _rings(1000.0)
+    with pytest.raises(InputError, match=match):
+        condition_reference(t, a, **kw)

@@ -1,0 +1,90 @@
+"""The ILC on references the project did not write, every scene, checked without the project's code.
+
+A user's record (:mod:`foreign_references`: rings at random times, band noise, a sensor offset, a window cut
+out of a longer record) or a generated reference of each kind goes through ``oht-twin ilc`` as a user would
+run it; the learnt current is then played on the plain scene file with MuJoCo alone (control VCAs at zero)
+and compared with the conditioned reference the command wrote beside it.
+"""
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+from scipy import signal
+
+from conftest import ROOT, SCENE_FILES
+from foreign_references import ring_reference_csv
+
+
+def _x_only(path, out):
+    lines = path.read_text().splitlines()
+    out.write_text("\n".join(",".join(line.split(",")[:2]) for line in lines) + "\n")
+    return out
+
+
+def _replay(scene_file, current_csv):
+    """``current.csv`` on the plain scene from its ``home`` keyframe: times [s] (the record starts at 0) and the
+    hand-unit accelerometer's driven components [m/s^2] relative to rest, one row per played sample."""
+    cur = np.loadtxt(current_csv, delimiter=",", skiprows=1, ndmin=2)
+    model = mujoco.MjModel.from_xml_path(str(scene_file))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    axes = "xy"[:cur.shape[1] - 1]
+    acts = [model.actuator(f"disturbance_{a}").id for a in axes]
+    adr = model.sensor_adr[model.sensor("hand_unit_acc").id]
+    mujoco.mj_forward(model, data)
+    rest = data.sensordata[adr:adr + len(axes)].copy()
+    out = np.empty((len(cur), len(axes)))
+    for k in range(len(cur)):
+        data.ctrl[acts] = cur[k, 1:]
+        mujoco.mj_step(model, data)
+        out[k] = data.sensordata[adr:adr + len(axes)] - rest
+    return cur[:, 0], out, cur[:, 1:]
+
+
+def _cases():
+    out = []
+    for scene in ("hand_unit_x", "foup_x", "foup_xy"):
+        out += [(scene, "ring", 4, {"offset_mps2": 0.05}), (scene, "ring", 5, {"taper": False, "offset_mps2": 0.05})]
+        out += [(scene, "broadband", {"hand_unit_x": 0, "foup_x": 1, "foup_xy": 2}[scene], {})]
+    return out + [("foup_xy", "ring", 1, {}), ("foup_xy", "joint-rings", 3, {})]
+
+
+@pytest.mark.parametrize("scene, kind, seed, kw", _cases())
+def test_learnt_current_replays_the_conditioned_reference(tmp_path, scene, kind, seed, kw):
+    """Within the record: NRMSE (1-30 Hz) <= 0.1 and the largest peak within 10 % (the targets; measured on
+    these cases: NRMSE <= 0.04, peaks within 4.4 %); the current starts and ends at rest (|i| <= 1 % of its
+    peak at both ends: measured exactly 0, the rest window's)."""
+    if kind == "ring":
+        ref = ring_reference_csv(seed, tmp_path / "record.csv", **kw)
+    else:
+        proc = subprocess.run([sys.executable, "-m", "twin.cli", "reference", "--kind", kind, "--seed", str(seed),
+                               "--out", str(tmp_path / "gen")], cwd=ROOT, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        ref = tmp_path / "gen" / "reference_acc.csv"
+    if scene != "foup_xy":
+        ref = _x_only(ref, tmp_path / "record_x.csv")
+    out = tmp_path / "ilc"
+    proc = subprocess.run([sys.executable, "-m", "twin.cli", "ilc", scene, "--reference-acc", str(ref), "--quiet",
+                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "conditioned: 1 Hz high-pass" in proc.stdout and "warning" not in proc.stdout
+    report = json.loads((out / "ilc.json").read_text())
+    assert report["replay_targets"]["met"] and report["conditioning"]["highpass_hz"] == 1.0
+    if kw.get("offset_mps2"):
+        assert report["conditioning"]["axes"]["x"]["offset_mps2"] == pytest.approx(kw["offset_mps2"], abs=0.01)
+    t, acc, current = _replay(SCENE_FILES[scene], out / "current.csv")
+    cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
+    record = (t >= 0.0) & (t <= cond[-1, 0])
+    dt = t[1] - t[0]
+    sos = signal.butter(4, [1.0, 30.0], btype="bandpass", fs=1.0 / dt, output="sos")
+    for i in range(acc.shape[1]):
+        wanted = np.interp(t, cond[:, 0], cond[:, 1 + i])
+        played, wanted = signal.sosfiltfilt(sos, acc[:, i])[record], signal.sosfiltfilt(sos, wanted)[record]
+        nrmse = np.sqrt(np.mean((played - wanted) ** 2)) / np.sqrt(np.mean(wanted ** 2))
+        assert nrmse <= 0.1, (i, nrmse)
+        peak = np.max(np.abs(acc[record, i])) / np.max(np.abs(np.interp(t[record], cond[:, 0], cond[:, 1 + i])))
+        assert abs(peak - 1.0) <= 0.1, (i, peak)
+        assert max(abs(current[0, i]), abs(current[-1, i])) <= 0.01 * np.max(np.abs(current[:, i]))
