@@ -66,8 +66,8 @@ def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path):
     assert proc.returncode == 0, proc.stderr
     res = json.loads((tmp_path / "results.json").read_text())
     for kind in KINDS:
-        shares = res["kinds"][kind]["median"]["x"]["displacement_band_shares"]
-        assert sum(shares) == pytest.approx(1.0, abs=1e-6)
+        for row in res["kinds"][kind]["per_seed"].values():
+            assert sum(row["x"]["displacement_band_shares"]) == pytest.approx(1.0, abs=1e-9)
     # where the displacement sits: joint-rings at 5-15 Hz, broadband below 3 Hz (measured medians 94 % / 95 %)
     assert res["kinds"]["joint-rings"]["median"]["x"]["displacement_band_shares"][2] > 0.8
     assert res["kinds"]["broadband"]["median"]["x"]["displacement_band_shares"][0] > 0.8
