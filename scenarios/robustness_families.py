@@ -1,0 +1,71 @@
+"""Every shipped controller on every family of inputs (reference kinds, played impacts, slow forcing): harm and hits.
+
+Families: the synthetic references of each kind (``--seeds``, learnt by ILC), played impact currents
+(``--impact-seeds``), and slow forcing at the actuation VCAs' full current (a step, 0.5-3 Hz sines, a 0.5-50 Hz
+chirp); per family and controller the median and worst reduction per signal, the worst harm, end-stop hits and the
+stroke peak, and a sensitivity scan of small sines over 0.5-50 Hz (``--no-scan`` skips it).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from sysid.reference import KINDS
+from twin import harness
+from twin.cli import guarded
+from twin.disturbance import plan_disturbance
+from twin.errors import InputError
+from twin.io import partial_on_stop, run_dir
+from twin.scenes import load_model, require_foup, scene_name
+from twin.studies import robustness_families as rf
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
+    p.add_argument("--seeds", default="0-4", help="seeds of each reference kind (default %(default)s)")
+    p.add_argument("--impact-seeds", default="0-4", help="seeds of the played impact currents (default %(default)s)")
+    p.add_argument("--controllers", default=",".join(rf.CONTROLLERS),
+                   help="comma-separated, of " + ", ".join(rf.CONTROLLERS) + " (default all; shaped_dobc needs "
+                        "the scene its filter was trained for, foup_xy)")
+    p.add_argument("--duration", type=float, default=3.0, help="[s] of each impact and slow-forcing input (default 3)")
+    p.add_argument("--no-scan", action="store_true", help="skip the sensitivity scan")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", help="output folder (default runs/robustness_families-<scene>-<timestamp>/)")
+    args = p.parse_args(argv)
+    seeds = harness.parse_seeds(args.seeds, "--seeds")
+    impact_seeds = harness.parse_seeds(args.impact_seeds, "--impact-seeds")
+    chosen = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    unknown = [c for c in chosen if c not in rf.CONTROLLERS]
+    if unknown or not chosen:
+        raise InputError(f"--controllers {args.controllers!r}: each must be one of {', '.join(rf.CONTROLLERS)}")
+    if not (np.isfinite(args.duration) and args.duration >= 1.0):
+        raise InputError(f"--duration {args.duration} s must be >= 1")
+    model = load_model(args.scene, friction=True)
+    require_foup(model, args.scene, "the families are judged on the FOUP's acceleration")
+    if "shaped_dobc" in chosen and scene_name(args.scene) != "foup_xy":
+        raise InputError("--controllers shaped_dobc: its shipped filter is for foup_xy; leave it out on "
+                         f"{args.scene}")
+    plans = {kind: {f"seed {s}": plan_disturbance(args.scene, seed=s, kind=kind) for s in seeds} for kind in KINDS}
+    out = run_dir(args.out, f"{rf.NAME}-{scene_name(args.scene)}")
+    with partial_on_stop(out / "results.json", "learning the references"):
+        inputs = {kind: {name: plan.realize(progress=not args.quiet).current_a for name, plan in per.items()}
+                  for kind, per in plans.items()}
+    axes = next(iter(plans["joint-rings"].values())).axes
+    dt = float(model.opt.timestep)
+    inputs["impacts"] = {f"seed {s}": rf.impact_currents(s, dt, axes, args.duration) for s in impact_seeds}
+    inputs["slow"] = rf.slow_forcing(model, axes, args.duration)
+    controllers = rf.Controllers(model, axes, chosen)
+    with partial_on_stop(out / "results.json", rf.NAME):
+        result = rf.study(model, scene_name(args.scene), inputs, controllers, out=out, scan=not args.no_scan,
+                          progress=not args.quiet)
+    rf.save(result, out)
+    rf.print_summary(result)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(guarded(main))

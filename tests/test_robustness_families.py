@@ -1,0 +1,56 @@
+"""robustness_families: every controller on every family, judged against the open loop of the same input."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from twin.scenes import load_model
+from twin.studies import robustness_families as rf
+
+
+def test_slow_forcing_is_at_the_actuation_vcas_full_current():
+    model = load_model("foup_xy")
+    inputs = rf.slow_forcing(model, "xy", 2.0)
+    assert set(inputs) == {"step", "chirp", *(f"sine_{f:g}hz" for f in rf.SLOW_SINES_HZ)}
+    for cur in inputs.values():
+        assert np.max(np.abs(cur[:, 0])) == pytest.approx(rf.full_current(model, "xy")[0], rel=1e-3)
+        assert np.all(cur[0] == 0.0)  # from rest
+
+
+def test_the_scenario_summarizes_its_own_runs(tmp_path):
+    """The summary is the per-input rows' own median / worst / hits; the goal follows from the summary."""
+    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "robustness_families", "--scene", "foup_x",
+                           "--controllers", "pid,dobc", "--seeds", "0", "--impact-seeds", "0,1", "--duration", "1.5",
+                           "--no-scan", "--quiet", "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["partial"] is False and set(res["families"]) == set(rf.FAMILIES)
+    for family, rows in res["families"].items():
+        for c in ("pid", "dobc"):
+            sm = res["summary"][family][c]
+            runs = [r["controllers"][c] for r in rows.values()]
+            red = [r["reductions"]["foup_acc_x"] for r in runs]
+            assert sm["median"]["foup_acc_x"] == pytest.approx(np.median(red))
+            assert sm["worst"]["foup_acc_x"] == pytest.approx(min(red))
+            assert sm["end_stop_hits"] == sum(r["end_stop_hits"] for r in runs)
+            for r, row in zip(runs, rows.values()):
+                opened = row["open_loop"]["foup_acc_x"]
+                assert r["reductions"]["foup_acc_x"] <= 1.0 and opened > 0
+    for c, g in res["goal"].items():
+        sm = res["summary"]["broadband"][c]
+        assert g["met"] == (sm["median"]["foup_acc_x"] >= 0.35 and sm["worst"]["foup_acc_x"] >= 0.0
+                            and sm["end_stop_hits"] == 0)
+    assert (tmp_path / "robustness_families.png").stat().st_size > 0
+
+
+def test_bad_options_are_refused_before_work(tmp_path):
+    for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
+                         (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
+                         (["--seeds", "x"], "--seeds")):
+        out = tmp_path / "o"
+        proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "robustness_families", *args, "--out", str(out)],
+                              cwd=ROOT, capture_output=True, text=True)
+        assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr

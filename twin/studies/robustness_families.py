@@ -1,0 +1,303 @@
+"""Every shipped controller on every family of inputs: where it helps, where it does harm, whether it hits.
+
+Families (each judged apart, median and worst over its inputs):
+
+- ``joint-rings`` and ``broadband``: the synthetic references of each kind (:data:`sysid.reference.KINDS`),
+  seeds as given, learnt by ILC on the scene (read back from the disk cache when learnt before);
+- ``impacts``: played actuation-VCA currents, 10-40 ms half-sine pulses of 1-3 A from rest at random times
+  plus 2-40 Hz noise (:func:`impact_currents`);
+- ``slow``: adversarial slow forcing at the actuation VCAs' full current: a step, 0.5-3 Hz sines and a
+  0.5-50 Hz chirp (:func:`slow_forcing`), where an inertial actuator of 11.2 mm stroke has no authority.
+
+Per run: each contract signal's peak against the open loop on the same input (reduction ``1 - closed /
+open``), end-stop hits, the stroke peak; per family and controller: the median and worst reduction per
+signal, the worst harm (the largest ``closed / open - 1`` over signals and inputs), hits in all and the stroke
+peak. A sensitivity scan (:func:`sensitivity`) plays small sines across 0.5-50 Hz and reports the steady
+closed/open peak ratio of the hand unit and the FOUP per frequency: feedback that reduces somewhere amplifies
+elsewhere (Bode's sensitivity integral), and the scan shows where.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy import signal
+
+from twin import names
+from twin.closed_loop import run
+from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
+from twin.errors import DivergenceError, InputError
+from twin.io import pyplot, save_figure, write_json
+from twin.metrics import peaks, reductions
+from twin.scenes import driven_axes
+
+NAME = "robustness_families"
+#: the shipped controllers: name -> builder ``(model, axes) -> controller``
+CONTROLLERS = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}
+FAMILIES = ("joint-rings", "broadband", "impacts", "slow")
+#: the slow sines [Hz] and the chirp's band [Hz]
+SLOW_SINES_HZ = (0.5, 1.0, 2.0, 3.0)
+CHIRP_HZ = (0.5, 50.0)
+#: the sensitivity scan: frequencies [Hz], the actuation current's amplitude [A], periods played and how many of
+#: the last ones are measured
+SENSITIVITY_HZ = tuple(np.round(np.geomspace(0.5, 50.0, 16), 3))
+SENSITIVITY_A = 0.3
+SENSITIVITY_PERIODS, SENSITIVITY_MEASURED = 8, 3
+#: the goal on the broadband kind: median FOUP reduction in every axis, worst FOUP reduction, end-stop hits
+GOAL = {"family": "broadband", "median_foup_reduction": 0.35, "worst_foup_reduction": 0.0, "end_stop_hits": 0}
+
+
+def full_current(model: mujoco.MjModel, axes: str) -> np.ndarray:
+    """The actuation VCAs' current limit per axis [A]."""
+    return np.array([model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id, 1] for a in axes])
+
+
+def slow_forcing(model: mujoco.MjModel, axes: str, duration_s: float = 3.0) -> dict[str, np.ndarray]:
+    """The adversarial inputs at full current (Y a quarter period behind X): a step at 0.2 s, sines of
+    :data:`SLOW_SINES_HZ` (ramped in over 0.2 s) and a logarithmic chirp over :data:`CHIRP_HZ` [A]."""
+    dt = float(model.opt.timestep)
+    t = np.arange(int(round(duration_s / dt))) * dt
+    amp = full_current(model, axes)
+    ramp = np.clip(t / 0.2, 0.0, 1.0)
+    out = {"step": np.column_stack([np.where(t >= 0.2 + 0.3 * j, amp[j], 0.0) for j in range(len(axes))])}
+    for f in SLOW_SINES_HZ:
+        out[f"sine_{f:g}hz"] = np.column_stack([amp[j] * ramp * np.sin(2 * np.pi * f * t - j * np.pi / 2)
+                                                for j in range(len(axes))])
+    chirp = signal.chirp(t, CHIRP_HZ[0], t[-1], CHIRP_HZ[1], method="logarithmic", phi=-90.0) * ramp
+    out["chirp"] = np.column_stack([amp[j] * chirp for j in range(len(axes))])
+    return out
+
+
+def impact_currents(seed: int, dt: float, axes: str, duration_s: float = 3.0) -> np.ndarray:
+    """Played currents [A] (n, axes): 3-6 half-sine pulses per axis of 10-40 ms and 1-3 A at random times from
+    rest, plus 2-40 Hz noise of 0.1 A peak."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(round(duration_s / dt))) * dt
+    band = signal.butter(4, [2.0, 40.0], btype="bandpass", fs=1.0 / dt, output="sos")
+    out = []
+    for _ in axes:
+        cur = np.zeros_like(t)
+        for t0 in np.sort(rng.uniform(0.2, duration_s - 0.3, rng.integers(3, 7))):
+            width = rng.uniform(0.010, 0.040)
+            tau = t - t0
+            cur += np.where((tau >= 0) & (tau < width), rng.choice([-1.0, 1.0]) * rng.uniform(1.0, 3.0)
+                            * np.sin(np.pi * np.clip(tau, 0, None) / width), 0.0)
+        noise = signal.sosfilt(band, rng.standard_normal(len(t)))
+        out.append(cur + 0.1 * noise / np.max(np.abs(noise)))
+    return np.column_stack(out)
+
+
+@dataclass
+class Result:
+    """``results`` (results.json) and the per-run rows it summarizes."""
+
+    results: dict
+
+
+class Controllers:
+    """Each shipped controller designed once on the scene (``names`` of :data:`CONTROLLERS`), a fresh copy per
+    run."""
+
+    def __init__(self, model: mujoco.MjModel, axes: str, chosen):
+        unknown = [c for c in chosen if c not in CONTROLLERS]
+        if unknown:
+            raise InputError(f"controller {unknown[0]!r} must be one of {', '.join(CONTROLLERS)}")
+        self._made = {name: CONTROLLERS[name](model, axes) for name in chosen}
+
+    def names(self) -> list[str]:
+        return list(self._made)
+
+    def fresh(self, name: str):
+        return copy.deepcopy(self._made[name])
+
+
+def _judge(model, current: np.ndarray, axes: str, controllers: Controllers) -> dict:
+    """One input: open loop and every controller; per controller reductions, hits, stroke peak, harm."""
+    open_peaks = peaks(run(model, current, None, axes=axes))
+    row = {"open_loop": open_peaks, "controllers": {}}
+    for name in controllers.names():
+        try:
+            r = run(model, current, controllers.fresh(name), axes=axes)
+        except DivergenceError as exc:
+            row["controllers"][name] = {"diverged": str(exc)}
+            continue
+        red = reductions(open_peaks, peaks(r))
+        row["controllers"][name] = {"reductions": red, "end_stop_hits": int(r.end_stop_hits),
+                                    "stroke_peak_m": float(np.max(np.abs(r.moving_mass))),
+                                    "harm": float(max(-v for v in red.values())),
+                                    "saturation_fraction": float(r.saturation_fraction)}
+    return row
+
+
+def summarize(rows: dict, controller: str) -> dict:
+    """Over the inputs of one family (``rows``: input name -> :func:`_judge` row): per signal the median and
+    worst reduction, the worst harm, hits in all, inputs with hits, the stroke peak [m], runs that diverged."""
+    ok = [r["controllers"][controller] for r in rows.values() if "reductions" in r["controllers"][controller]]
+    out = {"inputs": len(rows), "diverged": len(rows) - len(ok)}
+    if not ok:
+        return out
+    sigs = list(ok[0]["reductions"])
+    out.update({"median": {s: float(np.median([e["reductions"][s] for e in ok])) for s in sigs},
+                "worst": {s: float(min(e["reductions"][s] for e in ok)) for s in sigs},
+                "worst_harm": float(max(e["harm"] for e in ok)),
+                "end_stop_hits": int(sum(e["end_stop_hits"] for e in ok)),
+                "inputs_with_hits": int(sum(e["end_stop_hits"] > 0 for e in ok)),
+                "stroke_peak_m": float(max(e["stroke_peak_m"] for e in ok))})
+    return out
+
+
+def goal(summary: dict, axes: str) -> dict:
+    """The broadband goal (:data:`GOAL`) per controller: met or not, with the numbers it rests on."""
+    out = {}
+    for name, s in summary.get(GOAL["family"], {}).items():
+        if "median" not in s:
+            out[name] = {"met": False, "why": "every run diverged"}
+            continue
+        med = {a: s["median"][f"foup_acc_{a}"] for a in axes}
+        worst = {a: s["worst"][f"foup_acc_{a}"] for a in axes}
+        met = (min(med.values()) >= GOAL["median_foup_reduction"] and min(worst.values()) >= GOAL["worst_foup_reduction"]
+               and s["end_stop_hits"] <= GOAL["end_stop_hits"])
+        out[name] = {"met": bool(met), "median_foup_reduction": med, "worst_foup_reduction": worst,
+                     "end_stop_hits": s["end_stop_hits"]}
+    return out
+
+
+def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ, amplitude_a: float = SENSITIVITY_A,
+                progress: bool = True) -> dict:
+    """Small sines of ``amplitude_a`` [A] on every actuation VCA (Y a quarter period behind) at each of ``f_hz``:
+    per controller the closed/open ratio of the steady peak (the last :data:`SENSITIVITY_MEASURED` of
+    :data:`SENSITIVITY_PERIODS` periods) of the hand unit and of the FOUP, worst over axes, and per controller
+    the largest ratio and where it sits."""
+    from tqdm import tqdm
+
+    dt = float(model.opt.timestep)
+    out = {"f_hz": [float(f) for f in f_hz], "amplitude_a": amplitude_a, "controllers": {}}
+    ratios = {name: {"hand_unit": [], "foup_acc": []} for name in controllers.names()}
+    for f in tqdm(f_hz, desc="sensitivity", unit="freq", disable=not progress):
+        n = int(round(max(SENSITIVITY_PERIODS / f, 0.6) / dt))
+        t = np.arange(n) * dt
+        cur = np.column_stack([amplitude_a * np.clip(t * f, 0, 1) * np.sin(2 * np.pi * f * t - j * np.pi / 2)
+                               for j in range(len(axes))])
+        tail = slice(n - int(round(SENSITIVITY_MEASURED / f / dt)), n)
+        ol = run(model, cur, None, axes=axes)
+        for name in controllers.names():
+            r = run(model, cur, controllers.fresh(name), axes=axes)
+            for sig, a, b in (("hand_unit", ol.hand_unit, r.hand_unit), ("foup_acc", ol.foup_acc, r.foup_acc)):
+                if a is None:
+                    continue
+                ratios[name][sig].append(float(np.max(np.max(np.abs(b[tail]), axis=0) / np.max(np.abs(a[tail]), axis=0))))
+    for name, per in ratios.items():
+        entry = {}
+        for sig, v in per.items():
+            if v:
+                k = int(np.argmax(v))
+                entry[sig] = {"ratio": v, "max_ratio": v[k], "at_hz": float(f_hz[k])}
+        out["controllers"][name] = entry
+    return out
+
+
+def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndarray]], controllers: Controllers, *,
+          out: Path | None = None, scan: bool = True, progress: bool = True) -> Result:
+    """Every controller on every input of ``inputs`` (family -> input name -> current (n, axes) [A]); the
+    sensitivity scan if ``scan``. Partial results go to ``out / "results.json"`` after each input."""
+    from tqdm import tqdm
+
+    axes = driven_axes(model)
+    res = {"scene": scene, "axes": axes, "controllers": controllers.names(), "families": {}, "summary": {},
+           "goal_definition": GOAL, "partial": True}
+    bar = tqdm(total=sum(len(v) for v in inputs.values()), desc=NAME, unit="input", disable=not progress)
+    try:
+        for family, currents in inputs.items():
+            rows = res["families"].setdefault(family, {})
+            for name, cur in currents.items():
+                rows[name] = _judge(model, cur, axes, controllers)
+                bar.update()
+                if out is not None:
+                    write_json(out / "results.json", res)
+            res["summary"][family] = {c: summarize(rows, c) for c in controllers.names()}
+    finally:
+        bar.close()
+    res["goal"] = goal(res["summary"], axes)
+    if scan:
+        res["sensitivity"] = sensitivity(model, axes, controllers, progress=progress)
+    res["partial"] = False
+    return Result(res)
+
+
+def save(s: Result, out: Path) -> None:
+    """``results.json`` and ``robustness_families.png`` into ``out``."""
+    save_figure(figure(s), out / f"{NAME}.png")
+    write_json(out / "results.json", s.results)
+
+
+def print_summary(s: Result) -> None:
+    """Per family and controller: median / worst FOUP reduction per axis, worst harm, hits, stroke peak."""
+    res = s.results
+    axes = res["axes"]
+    print(f"{'family':<12} {'controller':<12} " + " ".join(f"{'FOUP ' + a + ' med/worst':>17}" for a in axes)
+          + f" {'worst harm':>10} {'hits':>5} {'stroke':>8}")
+    for family, per in res["summary"].items():
+        for name, sm in per.items():
+            if "median" not in sm:
+                print(f"{family:<12} {name:<12} every run diverged")
+                continue
+            foup = " ".join(f"{100 * sm['median'].get(f'foup_acc_{a}', np.nan):>8.0f}/{100 * sm['worst'].get(f'foup_acc_{a}', np.nan):<4.0f}%  "
+                            for a in axes)
+            print(f"{family:<12} {name:<12} {foup} {100 * sm['worst_harm']:>9.0f}% {sm['end_stop_hits']:>5} "
+                  f"{1e3 * sm['stroke_peak_m']:>6.2f}mm")
+    for name, g in res.get("goal", {}).items():
+        print(f"goal on {GOAL['family']} (median FOUP >= {100 * GOAL['median_foup_reduction']:.0f} %, worst >= "
+              f"{100 * GOAL['worst_foup_reduction']:.0f} %, no hit), {name}: {'met' if g['met'] else 'not met'}")
+    for name, e in res.get("sensitivity", {}).get("controllers", {}).items():
+        parts = [f"{sig} max {v['max_ratio']:.2f}x at {v['at_hz']:g} Hz" for sig, v in e.items()]
+        print(f"sensitivity {name}: " + ", ".join(parts))
+
+
+def figure(s: Result):
+    """Per family: each controller's median (bar) and worst (dot) FOUP reduction per axis, hits written on top;
+    and the sensitivity scan (closed/open ratio vs frequency)."""
+    plt = pyplot()
+    res = s.results
+    fams = list(res["summary"])
+    scan = "sensitivity" in res
+    ncol = len(fams) + (1 if scan else 0)
+    fig, axs = plt.subplots(1, ncol, figsize=(4.0 * ncol, 4.0), squeeze=False)
+    ctls = res["controllers"]
+    width = 0.8 / max(1, len(res["axes"]))
+    for ax, family in zip(axs[0], fams):
+        for j, a in enumerate(res["axes"]):
+            x = np.arange(len(ctls)) + (j - (len(res["axes"]) - 1) / 2) * width
+            med = [100 * res["summary"][family][c].get("median", {}).get(f"foup_acc_{a}", np.nan) for c in ctls]
+            worst = [100 * res["summary"][family][c].get("worst", {}).get(f"foup_acc_{a}", np.nan) for c in ctls]
+            ax.bar(x, med, width, label=f"FOUP {a} median")
+            ax.plot(x, worst, "kv", ms=5, label="worst" if j == 0 else None)
+        hits = [res["summary"][family][c].get("end_stop_hits", 0) for c in ctls]
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_xticks(np.arange(len(ctls)), [f"{c.replace('_', ' ')}\n{h} hits" for c, h in zip(ctls, hits)],
+                      fontsize=7)
+        for label, h in zip(ax.get_xticklabels(), hits):
+            label.set_color("tab:red" if h else "0.2")
+        ax.set_title(family, fontsize=9)
+        ax.set_ylabel("FOUP peak reduction [%]")
+        ax.grid(True, axis="y", alpha=0.3)
+    axs[0][0].legend(fontsize=7)
+    if scan:
+        ax = axs[0][-1]
+        sens = res["sensitivity"]
+        for c, e in sens["controllers"].items():
+            for sig, style in (("hand_unit", "-"), ("foup_acc", "--")):
+                if sig in e:
+                    ax.loglog(sens["f_hz"], e[sig]["ratio"], style, label=f"{c} {sig.replace('_acc', '')}")
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.axhline(1.3, color="tab:red", lw=0.8, ls=":")
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel("closed / open steady peak")
+        ax.set_title("sensitivity (small sines)", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=6)
+    fig.suptitle(f"{res['scene']}: every controller on every family", fontsize=10)
+    fig.tight_layout()
+    return fig
