@@ -1,7 +1,8 @@
 """Discrete-time LTI filters run one sample at a time, as the FPGA runs them.
 
 A continuous controller is sampled with ``control.sample_system`` (Tustin or ZOH) and stepped as a
-preallocated state update ``x <- A x + B e``, ``u = C x + D e``: no allocation per sample.
+preallocated state update ``x <- A x + B e``, ``u = C x + D e`` (:class:`DiscreteFilter`); second-order
+sections run on a batch of channels at once (:class:`SOSBank`). No allocation per sample.
 """
 from __future__ import annotations
 
@@ -51,3 +52,29 @@ class DiscreteFilter:
         np.dot(self._M, self._xe, out=self._out)
         self._xe[:-1] = self._out[:-1]
         return float(self._out[-1])
+
+
+class SOSBank:
+    """Second-order sections run on a (batch, channels) state, transposed direct form II, no allocation."""
+
+    def __init__(self, sos: np.ndarray):
+        self.sos = np.atleast_2d(np.asarray(sos, dtype=float))
+        self.z = np.zeros((0, 0, 0, 2))
+
+    def reset(self, batch: int, channels: int) -> None:
+        self.z = np.zeros((len(self.sos), batch, channels, 2))
+        self._y = np.zeros((batch, channels))
+        self._x = np.zeros((batch, channels))
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """Filter one sample ``x`` (batch, channels); returns the output (a view, valid until next call)."""
+        xin, y = self._x, self._y
+        xin[...] = x
+        for s, (b0, b1, b2, _, a1, a2) in enumerate(self.sos):
+            z = self.z[s]
+            np.multiply(b0, xin, out=y)
+            y += z[..., 0]
+            z[..., 0] = b1 * xin - a1 * y + z[..., 1]
+            z[..., 1] = b2 * xin - a2 * y
+            xin[...] = y
+        return y

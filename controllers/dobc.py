@@ -26,6 +26,8 @@ from controllers.constants import (
     CONTROL_STROKE_M,
     THESIS_PI_GAINS_UM,
 )
+from controllers.discrete import SOSBank
+from controllers.stroke import GovernorSettings, StrokeGovernor
 
 _UM = 1e-6
 
@@ -62,34 +64,10 @@ class PIGains:
 THESIS_GAINS = PIGains.from_thesis(*THESIS_PI_GAINS_UM)
 
 
-class SOSBank:
-    """Second-order sections run on a (batch, channels) state, transposed direct form II, no allocation."""
-
-    def __init__(self, sos: np.ndarray):
-        self.sos = np.atleast_2d(np.asarray(sos, dtype=float))
-        self.z = np.zeros((0, 0, 0, 2))
-
-    def reset(self, batch: int, channels: int) -> None:
-        self.z = np.zeros((len(self.sos), batch, channels, 2))
-        self._y = np.zeros((batch, channels))
-        self._x = np.zeros((batch, channels))
-
-    def step(self, x: np.ndarray) -> np.ndarray:
-        """Filter one sample ``x`` (batch, channels); returns the output (a view, valid until next call)."""
-        xin, y = self._x, self._y
-        xin[...] = x
-        for s, (b0, b1, b2, _, a1, a2) in enumerate(self.sos):
-            z = self.z[s]
-            np.multiply(b0, xin, out=y)
-            y += z[..., 0]
-            z[..., 0] = b1 * xin - a1 * y + z[..., 1]
-            z[..., 1] = b2 * xin - a2 * y
-            xin[...] = y
-        return y
-
-
 class DoublePI:
-    """Hand-unit PI + moving-mass PI (the thesis' "PID" baseline), per axis, with anti-windup.
+    """Hand-unit PI + moving-mass PI (the thesis' "PID" baseline), per axis, with anti-windup and the stroke
+    governor of :mod:`controllers.stroke` (the command is clipped into the band that can still brake the magnet
+    before its end stops, then to the current limit).
 
     Parameters
     ----------
@@ -105,20 +83,34 @@ class DoublePI:
         Force on the hand unit per coil ampere [N/A] (``-6.8`` for the twin's inertial actuator).
     current_limit_a : float
         Saturation of the coil current [A] (33 N / 6.8 N/A).
+    stroke_m, moving_mass_kg : float
+        The magnet's half-stroke [m] and mass [kg], for the governor.
+    governor : GovernorSettings or None
+        The stroke governor's settings; None runs the law ungoverned (the thesis' recipe as printed has no
+        protection; a magnet then strikes its stops).
     """
 
     def __init__(self, dt: float, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
                  derivative_hz: float = 100.0, hu_force_per_amp: float = -CONTROL_FORCE_CONSTANT_N_PER_A,
-                 current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A):
+                 current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
+                 stroke_m: float = CONTROL_STROKE_M, moving_mass_kg: float = CONTROL_MOVING_MASS_KG,
+                 governor: GovernorSettings | None = GovernorSettings()):
         if not dt > 0 or n_axes < 1 or current_limit_a <= 0 or hu_force_per_amp == 0:
             raise ValueError("DoublePI needs dt > 0, n_axes >= 1, a positive current limit, non-zero force sign")
         if not 0 < derivative_hz < 0.5 / dt:
             raise ValueError(f"derivative corner {derivative_hz} Hz must be in (0, Nyquist)")
+        if not (stroke_m > 0 and moving_mass_kg > 0):
+            raise ValueError(f"DoublePI needs a positive stroke and magnet mass, got {stroke_m} m, {moving_mass_kg} kg")
         self.dt, self.n_axes, self.gains = float(dt), int(n_axes), gains
         self.derivative_hz = float(derivative_hz)
         self.alpha = float(np.exp(-2 * np.pi * derivative_hz * dt))  # velocity low-pass pole
+        self.hu_force_per_amp = float(hu_force_per_amp)
         self.hu_sign = float(np.sign(hu_force_per_amp))
         self.limit = float(current_limit_a)
+        self.stroke, self.moving_mass_kg = float(stroke_m), float(moving_mass_kg)
+        self.governor = None if governor is None else StrokeGovernor(
+            self.dt, stroke_m=self.stroke, moving_mass_kg=self.moving_mass_kg,
+            force_per_amp=abs(self.hu_force_per_amp), limit_a=self.limit, settings=governor)
         self.reset(1)
 
     def reset(self, batch: int = 1) -> None:
@@ -127,6 +119,8 @@ class DoublePI:
         self.saturated = np.zeros((batch, self.n_axes), dtype=bool)
         self.last_mm = np.zeros((batch, self.n_axes))
         self.vel_mm = np.zeros((batch, self.n_axes))  # filtered moving-mass velocity [m/s]
+        if self.governor is not None:
+            self.governor.reset(batch, self.n_axes)
 
     def pi_current(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
         """Unsaturated PI current [A] for errors ``r - x`` with ``r = 0``; the integrators are frozen while
@@ -144,16 +138,20 @@ class DoublePI:
         return (self.hu_sign * (g.kp_hu * e_hu + g.ki_hu * self.int_hu)
                 + (g.kp_mm * e_mm + g.ki_mm * self.int_mm - g.kd_mm * self.vel_mm))
 
-    def saturate(self, current: np.ndarray) -> np.ndarray:
-        out = np.clip(current, -self.limit, self.limit)
+    def bound(self, current: np.ndarray, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        """``current`` [A] through the stroke governor (after :meth:`pi_current` has updated the magnet's
+        velocity estimate for this sample), then the current limit; the integrators freeze next sample if
+        either changed it."""
+        out = current if self.governor is None else self.governor(current, x_hu, x_mm, self.vel_mm)
+        out = np.clip(out, -self.limit, self.limit)
         self.saturated = out != current
         return out
 
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        return self.saturate(self.pi_current(x_hu, x_mm))
+        return self.bound(self.pi_current(x_hu, x_mm), x_hu, x_mm)
 
     def linear_step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        """:meth:`step` without saturation and stroke protection (the linear law, for stability analysis)."""
+        """:meth:`step` without saturation and stroke governor (the linear law, for stability analysis)."""
         return self.pi_current(x_hu, x_mm)
 
     def _state(self) -> list[np.ndarray]:
@@ -167,11 +165,9 @@ class DOBC(DoublePI):
     the total force on the hand unit [N]) sees the disturbance plus the control force; the control force
     of the previous sample is subtracted -- through the observer's own low-pass ``Q`` when ``q_sos`` is
     given (the textbook DOB, consistent in phase), or as is (the thesis' Figure 4-2) -- and the actuator
-    is asked for the opposite of what is left, plus the double PI. Stroke protection: near the end stops
-    (beyond ``stroke_guard`` of the stroke) a command that would drive the magnet further out is faded to
-    zero, and a magnet moving outward faster than it can be stopped in the room left (braking at
-    ``brake_fraction`` of the peak force) is braked: twice the current that stops it in time is blended in
-    as the deceleration it needs grows from half the brake's to all of it.
+    is asked for the opposite of what is left, plus the double PI; the sum goes through the stroke governor
+    (:class:`DoublePI`) and the current limit, and the control force actually commanded is what the next
+    sample subtracts.
 
     Parameters
     ----------
@@ -179,29 +175,15 @@ class DOBC(DoublePI):
         ``(n_sections, 6)`` discrete observer, [N per m] of hand-unit displacement (one per axis: same SOS).
     q_sos : ndarray, optional
         The observer's low-pass ``Q`` discretized the same way; None: the thesis' unfiltered subtraction.
-    stroke_m, stroke_guard : float
-        Magnet stroke [m] and the fraction of it where protection starts.
-    moving_mass_kg, brake_fraction : float
-        Magnet mass [kg] and the share of the peak force counted on for braking it.
+    **kw
+        :class:`DoublePI`'s keywords (actuator, stroke, governor, derivative corner).
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
-                 q_sos: np.ndarray | None = None, hu_force_per_amp: float = -CONTROL_FORCE_CONSTANT_N_PER_A,
-                 current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
-                 stroke_m: float = CONTROL_STROKE_M, stroke_guard: float = 0.8,
-                 moving_mass_kg: float = CONTROL_MOVING_MASS_KG, brake_fraction: float = 0.5,
-                 derivative_hz: float = 100.0):
+                 q_sos: np.ndarray | None = None, **kw):
         self.observer = SOSBank(observer_sos)
         self.q = SOSBank(q_sos) if q_sos is not None else None
-        self.hu_force_per_amp = float(hu_force_per_amp)
-        self.stroke, self.guard = float(stroke_m), float(stroke_guard)
-        if not (moving_mass_kg > 0 and 0 < brake_fraction <= 1):
-            raise ValueError("DOBC needs a positive moving mass and a brake fraction in (0, 1]")
-        super().__init__(dt, n_axes, gains, derivative_hz=derivative_hz, hu_force_per_amp=hu_force_per_amp,
-                         current_limit_a=current_limit_a)
-        # deceleration the brake counts on [m/s^2]: the coil pushes the magnet with |gear| N/A
-        self.brake_mps2 = float(brake_fraction * self.limit * abs(hu_force_per_amp) / moving_mass_kg)
-        self.amps_per_mps2 = float(moving_mass_kg / abs(hu_force_per_amp))
+        super().__init__(dt, n_axes, gains, **kw)
 
     def reset(self, batch: int = 1) -> None:
         super().reset(batch)
@@ -211,13 +193,12 @@ class DOBC(DoublePI):
         self.prev_force = np.zeros((batch, self.n_axes))  # control force on the hand unit last sample [N]
 
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        current = self._law(x_hu, x_mm)
-        current = self.saturate(self._protect_stroke(current, np.asarray(x_mm)))
+        current = self.bound(self._law(x_hu, x_mm), x_hu, x_mm)
         self.prev_force = current * self.hu_force_per_amp
         return current
 
     def linear_step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        """:meth:`step` without saturation and stroke protection (the linear law, for stability analysis)."""
+        """:meth:`step` without saturation and stroke governor (the linear law, for stability analysis)."""
         current = self._law(x_hu, x_mm)
         self.prev_force = current * self.hu_force_per_amp
         return current
@@ -230,32 +211,10 @@ class DOBC(DoublePI):
     def _state(self) -> list[np.ndarray]:
         return super()._state() + [self.observer.z, self.prev_force] + ([self.q.z] if self.q is not None else [])
 
-    def _protect_stroke(self, current: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        return protect_stroke(current, x_mm, self.vel_mm, stroke_m=self.stroke, guard=self.guard,
-                              brake_mps2=self.brake_mps2, amps_per_mps2=self.amps_per_mps2, limit_a=self.limit)
-
-
-def protect_stroke(current: np.ndarray, x_mm: np.ndarray, v_mm: np.ndarray, *, stroke_m: float, guard: float,
-                   brake_mps2: float, amps_per_mps2: float, limit_a: float) -> np.ndarray:
-    """The DOBC's stroke protection (class docstring) on a command ``current`` [A], for a magnet at ``x_mm``
-    [m] moving at ``v_mm`` [m/s]: outward commands faded beyond ``guard`` of the stroke, and a brake blended
-    in when the magnet could not stop in the room left at half of ``brake_mps2``."""
-    # the coil pushes the magnet with +gear * i: outward when sign(i) == sign(x_mm)
-    outward = np.sign(current) == np.sign(x_mm)
-    room = np.clip((stroke_m - np.abs(x_mm)) / ((1 - guard) * stroke_m), 0.0, 1.0)
-    out = np.where(outward, current * room, current)
-    # a magnet moving outward needs v^2 / (2 room) to stop before the end stop: blend in twice that
-    # braking current as the need grows from half the brake deceleration to all of it
-    away = np.sign(v_mm) == np.sign(x_mm)
-    need = np.where(away, v_mm * v_mm / (2.0 * np.maximum(stroke_m - np.abs(x_mm), 1e-6)), 0.0)
-    w = np.clip(need / (0.5 * brake_mps2) - 1.0, 0.0, 1.0)
-    brake = -np.sign(x_mm) * np.minimum(limit_a, 2.0 * need * amps_per_mps2)
-    return out + w * (brake - out)
-
 
 def state_space(ctl: DoublePI) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One axis of ``ctl``'s linear law as ``x[k+1] = A x + B u``, ``i = C x + D u``, ``u = [x_hu, x_mm]`` [m],
-    ``i`` [A] (saturation and stroke protection left out).
+    ``i`` [A] (saturation and stroke governor left out).
 
     Read off the law itself: the law is linear in its state and inputs, so each column is its response to
     one unit state or input (no second derivation of the equations to drift from the code).

@@ -16,9 +16,8 @@ Gauss-Markov process (``d' = e^{-w_d dt} d + w``, corner ``disturbance_hz``, whi
   + (i / current_scale_a)^2`` (:func:`control.dlqr`, the FOUP acceleration through the state and the
   currents). The disturbance states are uncontrollable but stable, so the optimal gain on them is the
   optimal feed-forward of the estimated disturbance: a disturbance observer, weighed against the stroke.
-- Near the end stops the command goes through the DOBC's stroke protection
-  (:func:`controllers.dobc.protect_stroke`, with the filter's magnet velocity) and the coil's current limit;
-  the filter is told the currents actually applied.
+- The command goes through the stroke governor (:class:`controllers.stroke.StrokeGovernor`, with the magnet's
+  velocity from its encoder) and the coil's current limit; the filter is told the currents actually applied.
 """
 from __future__ import annotations
 
@@ -36,8 +35,8 @@ from controllers.constants import (
     CONTROL_STROKE_M,
     ENCODER_RESOLUTION_M,
 )
-from controllers.dobc import protect_stroke
 from controllers.lumped_model import LumpedParameters, lumped_ss
+from controllers.stroke import GovernorSettings, StrokeGovernor
 
 #: the 1.25 um encoder's rounding as white noise [m RMS]
 ENCODER_NOISE_M = ENCODER_RESOLUTION_M / np.sqrt(12.0)
@@ -253,24 +252,27 @@ class LQGController:
     """An :class:`LQGDesign` behind the twin's controller interface (batch axis first).
 
     ``step(x_hu, x_mm, a_hu)`` [m, m, m/s^2] (``reads_acceleration``) -> coil currents [A]. The filter's FOUP
-    acceleration estimate of the last step is kept in :attr:`foup_acc_estimate` (batch, axes) [m/s^2].
+    acceleration estimate of the last step is kept in :attr:`foup_acc_estimate` (batch, axes) [m/s^2]. The
+    stroke governor reads the magnet's velocity off its encoder (a difference through a ``derivative_hz``
+    low-pass, as the DOBC does), not off the filter: a filter whose model is left behind by saturation can
+    think a magnet moves inwards as it creeps into its stop (measured under a 10 A step).
     """
 
     reads_acceleration = True
 
-    def __init__(self, design: LQGDesign, *, stroke_m: float = CONTROL_STROKE_M, stroke_guard: float = 0.8,
+    def __init__(self, design: LQGDesign, *, stroke_m: float = CONTROL_STROKE_M,
                  current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
-                 moving_mass_kg: float = CONTROL_MOVING_MASS_KG,
-                 brake_fraction: float = 0.5, force_per_amp: float = CONTROL_FORCE_CONSTANT_N_PER_A):
-        if not (stroke_m > 0 and 0 < stroke_guard < 1 and current_limit_a > 0 and moving_mass_kg > 0
-                and 0 < brake_fraction <= 1):
-            raise ValueError("LQGController needs stroke > 0, guard in (0, 1), limit > 0, mass > 0, brake in (0, 1]")
+                 moving_mass_kg: float = CONTROL_MOVING_MASS_KG, force_per_amp: float = CONTROL_FORCE_CONSTANT_N_PER_A,
+                 governor: GovernorSettings = GovernorSettings(), derivative_hz: float = 100.0):
+        if not 0 < derivative_hz < 0.5 / design.dt:
+            raise ValueError(f"derivative corner {derivative_hz} Hz must be in (0, Nyquist)")
+        self.alpha = float(np.exp(-2 * np.pi * derivative_hz * design.dt))  # encoder-velocity low-pass pole
         self.design = design
         self.n_axes = design.n_axes
         self.dt = design.dt
-        self.stroke, self.guard, self.limit = float(stroke_m), float(stroke_guard), float(current_limit_a)
-        self.brake_mps2 = float(brake_fraction * current_limit_a * force_per_amp / moving_mass_kg)
-        self.amps_per_mps2 = float(moving_mass_kg / force_per_amp)
+        self.stroke, self.limit = float(stroke_m), float(current_limit_a)
+        self.governor = StrokeGovernor(self.dt, stroke_m=stroke_m, moving_mass_kg=moving_mass_kg,
+                                       force_per_amp=force_per_amp, limit_a=current_limit_a, settings=governor)
         Af, bf, cf, df = design.accel_filter
         self._Af_T, self._bf, self._cf, self._df = Af.T.copy(), bf, cf, df
         self._F_T, self._G_T, self._L_T = design.F.T.copy(), design.G.T.copy(), design.L.T.copy()
@@ -290,9 +292,12 @@ class LQGController:
         self.xf = np.zeros((batch, m, nf))
         self._y = np.zeros((batch, 3 * m))
         self.u_prev = np.zeros((batch, m))
-        self.v_mm = np.zeros((batch, m))
+        self.v_mm = np.zeros((batch, m))  # the filter's magnet velocity [m/s]
+        self.last_mm = np.zeros((batch, m))
+        self.vel_mm = np.zeros((batch, m))  # the encoder's, low-passed [m/s]
         self.foup_acc_estimate = np.zeros((batch, m))
         self._cmd = np.zeros((batch, m))
+        self.governor.reset(batch, m)
 
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray, a_hu: np.ndarray) -> np.ndarray:
         m, y = self.n_axes, self._y
@@ -311,8 +316,10 @@ class LQGController:
         if log is not None and self._k < len(log):
             log[self._k] = self.foup_acc_estimate[0]
         self._k += 1
-        cur = protect_stroke(self._cmd, np.asarray(x_mm), self.v_mm, stroke_m=self.stroke, guard=self.guard,
-                             brake_mps2=self.brake_mps2, amps_per_mps2=self.amps_per_mps2, limit_a=self.limit)
+        self.vel_mm *= self.alpha
+        self.vel_mm += (1.0 - self.alpha) * (x_mm - self.last_mm) / self.dt
+        self.last_mm[...] = x_mm
+        cur = self.governor(self._cmd, x_hu, x_mm, self.vel_mm)
         np.clip(cur, -self.limit, self.limit, out=cur)
         self.u_prev[...] = cur
         return cur

@@ -13,7 +13,7 @@ over discrete Laguerre networks ``L_j`` (orthonormal, complete for stable causal
 pole), with its own ``theta`` per axis. The coefficients are chosen by a linear program on the twin
 (:mod:`twin.design.shaping`) -- the best filter of the family for the FOUP peak within the stroke and current
 limits on the training references. The magnet's damped PD centring, the double-PI structure and the
-stroke protection are the DOBC's (:class:`controllers.dobc.DOBC`).
+stroke governor are the DOBC's (:class:`controllers.dobc.DOBC`).
 """
 from __future__ import annotations
 
@@ -128,7 +128,7 @@ class CancellationFilter:
 class ShapedDOBC(DOBC):
     """:class:`controllers.dobc.DOBC` whose cancellation is ``W(z)`` of a :class:`CancellationFilter`
     applied to the observer's disturbance estimate (give the observer at gain 1: the filter carries the
-    share). Everything else -- Q-filtered previous effort, double PI, stroke protection, saturation -- is
+    share). Everything else -- Q-filtered previous effort, double PI, stroke governor, saturation -- is
     the DOBC's. :meth:`record` keeps the disturbance estimate of a run (what :mod:`twin.design.shaping` trains on).
     """
 

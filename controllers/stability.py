@@ -2,7 +2,7 @@
 
 The plant is continuous (python-control state space with a control-force input and the two displacement
 outputs the controllers read), sampled by ZOH at the controller's period; the law is
-:func:`controllers.dobc.state_space` (saturation and stroke protection left out: a saturated actuator
+:func:`controllers.dobc.state_space` (saturation and stroke governor left out: a saturated actuator
 keeps an unstable loop bounded, so instability has to be found in the linear loop, before a run).
 """
 from __future__ import annotations

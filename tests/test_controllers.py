@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains, SOSBank, state_space
+from controllers.discrete import SOSBank
+from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains, state_space
 from controllers.lumped_model import lumped_ss, transfer_function_311
 from controllers.observer import discretize, observer_tf
 from controllers.shaped_dobc import CancellationFilter, ShapedDOBC
@@ -101,16 +102,6 @@ def test_saturation_freezes_the_integrators():
     frozen = ctl.int_hu.copy()
     ctl.step(big, np.zeros((1, 1)))
     np.testing.assert_array_equal(ctl.int_hu, frozen)
-
-
-def test_stroke_protection_fades_outward_commands_near_the_end_stop():
-    do = discretize(observer_tf(control.tf([1.0], [1.0, 3.0, 900.0]), 150.0), DT, "tustin")
-    ctl = DOBC(DT, do.sos)
-    ctl.reset(2)
-    near_end = np.array([[0.0112 * 0.99], [-0.0112 * 0.99]])
-    out = ctl._protect_stroke(np.array([[1.0], [1.0]]), near_end)
-    assert out[0, 0] == pytest.approx(0.05, rel=1e-6)  # outward at 99 % of the stroke: 5 % left
-    assert out[1, 0] == 1.0  # inward: untouched
 
 
 def test_closed_loop_runner_open_loop_matches_the_plant_and_counts_end_stop_hits():

@@ -36,7 +36,7 @@ def closed_loop_matrix(d, ctl_factory):
     ny = C.shape[0]
     ns = nx + ny + sum(sizes)
     M = np.zeros((ns, ns))
-    eps = 1e-9  # small enough that the stroke protection and the limit stay out of it
+    eps = 1e-9  # small enough that the stroke governor and the limit stay out of it
     for j in range(ns):
         s = np.zeros(ns)
         s[j] = eps

@@ -54,3 +54,17 @@ def test_bad_options_are_refused_before_work(tmp_path):
         proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "robustness_families", *args, "--out", str(out)],
                               cwd=ROOT, capture_output=True, text=True)
         assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr
+
+
+def test_the_sensitivity_scan_shows_the_loops_reduction_in_band_and_its_amplification_below():
+    """On foup_x, 0.3 A sines: at 8 Hz the DOBC leaves 0.545 of the hand unit's open-loop amplitude and the PID
+    0.362, at 1 Hz both amplify it a little (1.046, 1.060) -- feedback that reduces somewhere amplifies elsewhere.
+    In this linear regime peak and first-harmonic ratios agree (measured within 4 %)."""
+    model = load_model("foup_x")
+    s = rf.sensitivity(model, "x", rf.Controllers(model, "x", ["dobc", "pid"]), f_hz=(1.0, 8.0), progress=False)
+    for name, in_band in (("dobc", 0.545), ("pid", 0.362)):
+        e = s["controllers"][name]["hand_unit"]
+        low, band = e["harmonic_ratio"]
+        assert band == pytest.approx(in_band, abs=0.03)
+        assert 1.0 < low < 1.1 and e["max_harmonic_ratio"] == low and e["harmonic_at_hz"] == 1.0
+        np.testing.assert_allclose(e["ratio"], e["harmonic_ratio"], rtol=0.08)

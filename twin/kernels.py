@@ -3,7 +3,7 @@
 The numpy controllers in :mod:`controllers.dobc` are the reference: vectorized over a batch, readable,
 85 us per two-axis step. A closed loop on one simulation needs the control law in well under the ~10 us of
 an ``mj_step``, so this module holds the same law (same state update, same saturation, anti-windup and
-stroke protection; tested equal to the reference) as two small compiled kernels that work in place on the
+stroke governor; tested equal to the reference) as two small compiled kernels that work in place on the
 arrays the simulator exposes:
 
     before(k, sd, ctrl, state, log, par)   # control law on the delayed readings -> ctrl; disturbance
@@ -37,21 +37,24 @@ from controllers.shaped_dobc import ShapedDOBC
 from twin.jit import kernel
 from twin.sensors import quantize
 
-#: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, last_mm, vel_mm; the
-#: ring of delayed readings (hu, mm per axis and slot) comes last in the state
-_TAIL = 6
+#: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, last_mm, vel_mm, the stroke
+#: governor's housing reader (2) and envelope; the ring of delayed readings (hu, mm per axis and slot) comes
+#: last in the state
+_TAIL = 9
 
-# par (float64, integers stored exactly): [n_axes, kind (0 open loop, 1 double PI, 2 DOBC), ns, nq, nf,
-# has_foup, has_sensor, has_noise], [kp_hu, ki_hu, kp_mm, ki_mm, kd_mm, dt [s], hu_sign, limit [A],
-# hu_force_per_amp [N/A], stroke [m], guard, alpha, brake [m/s^2], amps_per_mps2 [A s^2/m], quantum [m],
-# hu_quantum [m], runaway [m], delay [samples]], then per axis (n_axes each): the sensor-data / actuator indices hu, mm, ctrl,
-# dist, foup, the rest readings hu [m] and foup [m/s^2]; last the (ns + nq + nf) x 6 second-order sections
-# of the observer, the Q filter and the hand-unit sensor, row after row
+# par (float64, integers stored exactly): [n_axes, kind (0 open loop, 1 double PI, 2 DOBC, 3 shaped DOBC), ns, nq,
+# nf, has_foup, has_sensor, has_noise], [kp_hu, ki_hu, kp_mm, ki_mm, kd_mm, dt [s], hu_sign, limit [A],
+# hu_force_per_amp [N/A], alpha, quantum [m], hu_quantum [m], runaway [m], delay [samples], governed], the
+# governor (:meth:`controllers.stroke.StrokeGovernor.parameters`, 16), then per axis (n_axes each): the
+# sensor-data / actuator indices hu, mm, ctrl, dist, foup, the rest readings hu [m] and foup [m/s^2]; last the
+# (ns + nq + nf) x 6 second-order sections of the observer, the Q filter and the hand-unit sensor, row after row
 _NAX, _KIND, _NS, _NQ, _NF, _FOUP, _SENSOR, _NOISE = range(8)
 _GAINS = 8
-_DT, _SIGN, _LIMIT, _FPA, _STROKE, _GUARD, _ALPHA, _BRAKE, _APM, _Q, _HUQ, _RUN, _DELAY = range(_GAINS + 5,
-                                                                                          _GAINS + 18)
-_AXES = _GAINS + 18
+_DT, _SIGN, _LIMIT, _FPA, _ALPHA, _Q, _HUQ, _RUN, _DELAY, _GOVERNED = range(_GAINS + 5, _GAINS + 15)
+_GOV = _GAINS + 15
+_G_FLOOR, _G_GAIN, _G_DECAY, _G_CAP, _G_COIL, _G_STROKE, _G_RATE, _G_MASS, _G_GEAR, _G_LIMIT, _G_SOS = range(
+    _GOV, _GOV + 11)
+_AXES = _GOV + 16
 _HU, _MM, _CTRL, _DIST, _FOUP_IDX, _REST_HU, _REST_FOUP = range(7)  # blocks of n_axes after _AXES
 
 
@@ -78,6 +81,22 @@ def _sections(par, p0, n, st, z0, v):  # pragma: no cover - compiled
 
 
 @kernel
+def _governed_side(par, x, v, a):  # pragma: no cover - compiled
+    """The largest current [A] towards the stop at ``+S`` (:meth:`controllers.stroke.StrokeGovernor._side`,
+    operation for operation) for a magnet at ``x`` [m] moving at ``v`` [m/s], housing bound ``a`` [m/s^2]."""
+    a_b = par[_G_COIL] - a
+    room = max(par[_G_STROKE] - x, 0.0)
+    w_max = np.sqrt(2.0 * a_b * room)
+    outward = max(v, 0.0)
+    if outward < w_max:
+        follow = a_b * outward / max(w_max, 1e-12)
+    else:
+        follow = np.inf if outward > 0.0 else 0.0
+    dw_max = par[_G_RATE] * (w_max - v) - follow
+    return max(par[_G_MASS] * (dw_max - a) / par[_G_GEAR], -par[_G_LIMIT])
+
+
+@kernel
 def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
     """Sample ``k``: disturbance and control current into ``ctrl`` from the readings of sample ``k - delay``."""
     n_ax, kind, ns, nq = int(par[_NAX]), int(par[_KIND]), int(par[_NS]), int(par[_NQ])
@@ -89,7 +108,7 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
     shp = sec + 6 * (ns + nq + int(par[_NF]))
     n_l = int(par[shp]) if kind == 3 else 0
     lag0 = n_ax * per_axis + n_ax * 2 * int(par[_NF])
-    stroke, guard, alpha, brake, amps_per_mps2 = par[_STROKE], par[_GUARD], par[_ALPHA], par[_BRAKE], par[_APM]
+    alpha, governed = par[_ALPHA], par[_GOVERNED] != 0.0
     g = _GAINS
     for a in range(n_ax):
         ctrl[int(par[_AXES + _DIST * n_ax + a])] = log[5, k, a]
@@ -123,7 +142,7 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
                 log[6, k, a] = d
                 d = ff
             c = -d / hu_fpa
-        # double PI, integrators frozen while the last output was saturated
+        # double PI, integrators frozen while the last output was governed or saturated
         if st[t + 3] == 0.0:
             st[t + 1] += -x * dt
             st[t + 2] += -xm * dt
@@ -131,24 +150,22 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
         st[t + 4] = xm
         c += hu_sign * (par[g] * -x + par[g + 1] * st[t + 1]) + (par[g + 2] * -xm + par[g + 3] * st[t + 2]
                                                                 - par[g + 4] * st[t + 5])
-        if kind >= 2:  # stroke protection: fade outward commands near the end stops, brake a fleeing magnet
-            room = (stroke - abs(xm)) / ((1.0 - guard) * stroke)
-            room = 0.0 if room < 0.0 else (1.0 if room > 1.0 else room)
-            if np.sign(c) == np.sign(xm):
-                c *= room
+        law = c
+        if governed:  # the stroke governor: read the housing, clip into the band that can still brake
+            acc = _sections(par, _G_SOS, 1, st, t + 6, x)
+            env = max(abs(acc), st[t + 8] * par[_G_DECAY])
+            st[t + 8] = env
+            bound = min(par[_G_FLOOR] + par[_G_GAIN] * env, par[_G_CAP])
             v = st[t + 5]
-            if np.sign(v) == np.sign(xm):
-                need = v * v / (2.0 * max(stroke - abs(xm), 1e-6))
-                w = need / (0.5 * brake) - 1.0
-                w = 0.0 if w < 0.0 else (1.0 if w > 1.0 else w)
-                bc = -np.sign(xm) * min(limit, 2.0 * need * amps_per_mps2)
-                c = c + w * (bc - c)
+            low = max(-_governed_side(par, -xm, -v, bound), -par[_G_LIMIT])
+            high = min(_governed_side(par, xm, v, bound), par[_G_LIMIT])
+            c = min(max(c, low), high)
         sat = c
         if sat > limit:
             sat = limit
         elif sat < -limit:
             sat = -limit
-        st[t + 3] = 1.0 if sat != c else 0.0
+        st[t + 3] = 1.0 if sat != law else 0.0
         st[t] = sat * hu_fpa
         ctrl[int(par[_AXES + _CTRL * n_ax + a])] = sat
         log[2, k, a] = sat
@@ -228,34 +245,34 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     hu_quantum = float(quantum_m if hu_quantum_m is None else hu_quantum_m)
     kind = 0 if ctl is None else (3 if shaped else 2 if isinstance(ctl, DOBC) else 1)
     sos = qsos = np.zeros((0, 6))
+    governor = np.zeros(16)
     if ctl is None:
         gains = np.zeros(5)
-        dt = hu_sign = limit = hu_fpa = stroke = guard = alpha = brake = amps_per_mps2 = 1.0
+        dt = hu_sign = limit = hu_fpa = alpha = 1.0
+        governed = 0.0
     else:
         g = ctl.gains
         gains = np.array([g.kp_hu, g.ki_hu, g.kp_mm, g.ki_mm, g.kd_mm], dtype=float)
-        dt, hu_sign, limit, alpha = ctl.dt, ctl.hu_sign, ctl.limit, ctl.alpha
+        dt, hu_sign, limit, alpha, hu_fpa = ctl.dt, ctl.hu_sign, ctl.limit, ctl.alpha, ctl.hu_force_per_amp
+        governed = float(ctl.governor is not None)
+        if ctl.governor is not None:
+            governor = ctl.governor.parameters()
         if kind >= 2:
             sos = np.asarray(ctl.observer.sos, dtype=float).reshape(-1, 6)
             qsos = np.asarray(ctl.q.sos, dtype=float).reshape(-1, 6) if ctl.q is not None else qsos
-            hu_fpa, stroke, guard, brake = ctl.hu_force_per_amp, ctl.stroke, ctl.guard, ctl.brake_mps2
-            amps_per_mps2 = ctl.amps_per_mps2
-        else:
-            hu_fpa, stroke, guard, brake, amps_per_mps2 = -1.0, 1.0, 1.0, 1.0, 1.0
     ns, nq, nf = len(sos), len(qsos), len(hsos)
     head = [n_ax, kind, ns, nq, nf, has_foup, has_sensor, has_noise]
     if int(delay_samples) != delay_samples or delay_samples < 1:
         raise ValueError(f"loop delay {delay_samples!r} must be a whole number of samples >= 1 (a reading is taken "
                          "after the step it starts)")
-    scalars = [dt, hu_sign, limit, hu_fpa, stroke, guard, alpha, brake, amps_per_mps2, quantum_m, hu_quantum,
-               runaway_m, delay_samples]
+    scalars = [dt, hu_sign, limit, hu_fpa, alpha, quantum_m, hu_quantum, runaway_m, delay_samples, governed]
     shaping = []
     n_l = 0
     if shaped:
         A, b = ctl.shaping.network()
         n_l = len(b)
         shaping = [np.array([n_l], dtype=float), ctl.shaping.theta[:n_ax].ravel(), A.ravel(), b]
-    par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), *idx, rest_hu,
+    par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), governor, *idx, rest_hu,
                           rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
     assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
     # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch, then the

@@ -45,7 +45,7 @@ LP_DECIMATION = 20
 #: the filter family the shipped filter was trained with
 DEFAULT_POLES_HZ = (8.0,)
 DEFAULT_SIZES = (16,)
-#: share of the stroke / current limit the LP may plan to use (the stroke protection starts at 0.8 S)
+#: share of the stroke / current limit the LP may plan to use (the stroke governor keeps the last 0.5 mm free)
 STROKE_SHARE = 0.75
 CURRENT_SHARE = 0.9
 #: bound on each coefficient (keeps the LP bounded when a basis signal is ~0 on the training data)

@@ -144,13 +144,14 @@ def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING, gains: PIGains 
     act = scene_actuator(model, axes[0])
     tuning = replace(tuning, moving_mass_kg=act["moving_mass_kg"])
     return DoublePI(float(model.opt.timestep), len(axes), tuning.gains(tuning.pid_kp_hu) if gains is None else gains,
-                    current_limit_a=act["current_limit_a"])
+                    current_limit_a=act["current_limit_a"], stroke_m=act["stroke_m"],
+                    moving_mass_kg=act["moving_mass_kg"])
 
 
 def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
     """The LQG of :mod:`controllers.lqg` for the scene, all axes in one design, on the twin's own linearization
     (``design_model="twin"``, :func:`twin.design.lqg_plant.twin_plant`) or the axes' lumped models (``"lumped"``, uncoupled);
-    the scene's actuator for the stroke protection and current limit."""
+    the scene's actuator for the stroke governor and current limit."""
     weights = LQGWeights() if weights is None else weights
     dt = float(model.opt.timestep)
     qpos = home_qpos(model)
@@ -163,19 +164,11 @@ def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
                          moving_mass_kg=act["moving_mass_kg"])
 
 
-#: the shaped DOBC brakes its magnet earlier than the twin DOBC (counts on a quarter of the peak force, not
-#: half): its filter plans up to 0.75 of the stroke on the training references and goes further on others
-#: (measured with a filter trained on 100-106: one end-stop hit in six unseen references at 0.5; on the three
-#: references tried, none at 0.25 and the FOUP peaks within 1.1 points)
-SHAPED_BRAKE_FRACTION = 0.25
-
-
 def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tuning: TwinTuning = SHAPED_TUNING):
     """:class:`controllers.shaped_dobc.ShapedDOBC` for the scene: the observer of :func:`twin_observer` at
-    ``tuning`` (gain 1), its Q, the damped centring, the scene's actuator, the earlier brake of
-    :data:`SHAPED_BRAKE_FRACTION`, and the cancellation filter ``shaping`` (default: the one shipped for
+    ``tuning`` (gain 1), its Q, the damped centring, the scene's actuator and stroke governor, and the
+    cancellation filter ``shaping`` (default: the one shipped for
     ``scene_foup_xy``, :data:`twin.design.filters.SHIPPED_FILTER`)."""
     shaping = read_filter(SHIPPED_FILTER) if shaping is None else shaping
     dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning)
-    return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0),
-                      brake_fraction=SHAPED_BRAKE_FRACTION, **kw)
+    return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0), **kw)

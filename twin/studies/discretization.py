@@ -28,7 +28,7 @@ from controllers.constants import (
     OBSERVER_Q_HAND_UNIT_RAD_S,
     TABLE_4_1,
 )
-from controllers.dobc import SOSBank
+from controllers.discrete import SOSBank
 from controllers.lumped_model import lumped_ss
 from controllers.observer import METHODS, discretize, observer_q, section_chain, sections
 from controllers.stability import UNSTABLE_MARGIN, closed_loop_poles

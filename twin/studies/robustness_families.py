@@ -168,33 +168,44 @@ def goal(summary: dict, axes: str) -> dict:
 def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ, amplitude_a: float = SENSITIVITY_A,
                 progress: bool = True) -> dict:
     """Small sines of ``amplitude_a`` [A] on every actuation VCA (Y a quarter period behind) at each of ``f_hz``:
-    per controller the closed/open ratio of the steady peak (the last :data:`SENSITIVITY_MEASURED` of
-    :data:`SENSITIVITY_PERIODS` periods) of the hand unit and of the FOUP, worst over axes, and per controller
-    the largest ratio and where it sits."""
+    per controller and signal (hand unit, FOUP), worst over axes, over the steady tail (the last
+    :data:`SENSITIVITY_MEASURED` of :data:`SENSITIVITY_PERIODS` periods):
+
+    - ``ratio``: closed / open peak -- what a user sees, harmonics, quantization and governor events included;
+    - ``harmonic_ratio``: closed / open amplitude at the driving frequency (a lock-in on the tail) -- the loop's
+      sensitivity function ``|S(j w)|``, the quantity Bode's integral speaks of;
+
+    and per measure the largest value and where it sits (``max_ratio``/``at_hz``, ``max_harmonic_ratio``/
+    ``harmonic_at_hz``)."""
     from tqdm import tqdm
 
     dt = float(model.opt.timestep)
     out = {"f_hz": [float(f) for f in f_hz], "amplitude_a": amplitude_a, "controllers": {}}
-    ratios = {name: {"hand_unit": [], "foup_acc": []} for name in controllers.names()}
+    ratios = {name: {"hand_unit": ([], []), "foup_acc": ([], [])} for name in controllers.names()}
     for f in tqdm(f_hz, desc="sensitivity", unit="freq", disable=not progress):
         n = int(round(max(SENSITIVITY_PERIODS / f, 0.6) / dt))
         t = np.arange(n) * dt
         cur = np.column_stack([amplitude_a * np.clip(t * f, 0, 1) * np.sin(2 * np.pi * f * t - j * np.pi / 2)
                                for j in range(len(axes))])
         tail = slice(n - int(round(SENSITIVITY_MEASURED / f / dt)), n)
+        lock_in = np.exp(-2j * np.pi * f * t[tail])
         ol = run(model, cur, None, axes=axes)
         for name in controllers.names():
             r = run(model, cur, controllers.fresh(name), axes=axes)
             for sig, a, b in (("hand_unit", ol.hand_unit, r.hand_unit), ("foup_acc", ol.foup_acc, r.foup_acc)):
                 if a is None:
                     continue
-                ratios[name][sig].append(float(np.max(np.max(np.abs(b[tail]), axis=0) / np.max(np.abs(a[tail]), axis=0))))
+                peak, harmonic = ratios[name][sig]
+                peak.append(float(np.max(np.max(np.abs(b[tail]), axis=0) / np.max(np.abs(a[tail]), axis=0))))
+                harmonic.append(float(np.max(np.abs(lock_in @ b[tail]) / np.abs(lock_in @ a[tail]))))
     for name, per in ratios.items():
         entry = {}
-        for sig, v in per.items():
-            if v:
-                k = int(np.argmax(v))
-                entry[sig] = {"ratio": v, "max_ratio": v[k], "at_hz": float(f_hz[k])}
+        for sig, (peak, harmonic) in per.items():
+            if peak:
+                k, h = int(np.argmax(peak)), int(np.argmax(harmonic))
+                entry[sig] = {"ratio": peak, "max_ratio": peak[k], "at_hz": float(f_hz[k]),
+                              "harmonic_ratio": harmonic, "max_harmonic_ratio": harmonic[h],
+                              "harmonic_at_hz": float(f_hz[h])}
         out["controllers"][name] = entry
     return out
 
@@ -252,18 +263,19 @@ def print_summary(s: Result) -> None:
         print(f"goal on {GOAL['family']} (median FOUP >= {100 * GOAL['median_foup_reduction']:.0f} %, worst >= "
               f"{100 * GOAL['worst_foup_reduction']:.0f} %, no hit), {name}: {'met' if g['met'] else 'not met'}")
     for name, e in res.get("sensitivity", {}).get("controllers", {}).items():
-        parts = [f"{sig} max {v['max_ratio']:.2f}x at {v['at_hz']:g} Hz" for sig, v in e.items()]
+        parts = [f"{sig} peak max {v['max_ratio']:.2f}x at {v['at_hz']:g} Hz, first harmonic max "
+                 f"{v['max_harmonic_ratio']:.2f}x at {v['harmonic_at_hz']:g} Hz" for sig, v in e.items()]
         print(f"sensitivity {name}: " + ", ".join(parts))
 
 
 def figure(s: Result):
-    """Per family: each controller's median (bar) and worst (dot) FOUP reduction per axis, hits written on top;
-    and the sensitivity scan (closed/open ratio vs frequency)."""
+    """Per family: each controller's median (bar) and worst (dot) FOUP reduction per axis, hits written under;
+    and the sensitivity scan (closed/open peak, and closed/open at the drive frequency, vs frequency)."""
     plt = pyplot()
     res = s.results
     fams = list(res["summary"])
     scan = "sensitivity" in res
-    ncol = len(fams) + (1 if scan else 0)
+    ncol = len(fams) + (2 if scan else 0)
     fig, axs = plt.subplots(1, ncol, figsize=(4.0 * ncol, 4.0), squeeze=False)
     ctls = res["controllers"]
     width = 0.8 / max(1, len(res["axes"]))
@@ -285,19 +297,20 @@ def figure(s: Result):
         ax.grid(True, axis="y", alpha=0.3)
     axs[0][0].legend(fontsize=7)
     if scan:
-        ax = axs[0][-1]
         sens = res["sensitivity"]
-        for c, e in sens["controllers"].items():
-            for sig, style in (("hand_unit", "-"), ("foup_acc", "--")):
-                if sig in e:
-                    ax.loglog(sens["f_hz"], e[sig]["ratio"], style, label=f"{c} {sig.replace('_acc', '')}")
-        ax.axhline(1.0, color="k", lw=0.8)
-        ax.axhline(1.3, color="tab:red", lw=0.8, ls=":")
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel("closed / open steady peak")
-        ax.set_title("sensitivity (small sines)", fontsize=9)
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=6)
+        for ax, key, title in ((axs[0][-2], "ratio", "closed / open steady peak"),
+                               (axs[0][-1], "harmonic_ratio", "closed / open at the drive frequency |S|")):
+            for c, e in sens["controllers"].items():
+                for sig, style in (("hand_unit", "-"), ("foup_acc", "--")):
+                    if sig in e:
+                        ax.loglog(sens["f_hz"], e[sig][key], style, label=f"{c} {sig.replace('_acc', '')}")
+            ax.axhline(1.0, color="k", lw=0.8)
+            ax.axhline(1.3, color="tab:red", lw=0.8, ls=":")
+            ax.set_xlabel("frequency [Hz]")
+            ax.set_ylabel(title, fontsize=8)
+            ax.set_title(f"sensitivity, {sens['amplitude_a']:g} A sines", fontsize=9)
+            ax.grid(True, which="both", alpha=0.3)
+        axs[0][-1].legend(fontsize=6)
     fig.suptitle(f"{res['scene']}: every controller on every family", fontsize=10)
     fig.tight_layout()
     return fig

@@ -99,7 +99,7 @@ def hf_rms(x: np.ndarray, dt: float, f_hz: float = HF_HZ) -> np.ndarray:
 
 def law_gain(ctl, f_hz: np.ndarray, dt: float) -> np.ndarray:
     """``|G(f)|`` [A/m]: the controller's linear law from the hand-unit reading to its current (one axis;
-    saturation and stroke protection left out, :func:`controllers.dobc.state_space`)."""
+    saturation and stroke governor left out, :func:`controllers.dobc.state_space`)."""
     a, b, c, d = state_space(ctl)
     eye = np.eye(len(a))
     z = np.exp(2j * np.pi * np.asarray(f_hz, dtype=float) * dt)

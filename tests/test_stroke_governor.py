@@ -1,0 +1,134 @@
+"""The stroke governor: the braking curve's algebra, a magnet pushed outward by everything stopping in time, the
+housing reader, and every shipped controller kept off its end stops by slow forcing at full actuation current
+and by a reference written elsewhere."""
+import numpy as np
+import pytest
+
+from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_PEAK_FORCE_N, CONTROL_STROKE_M
+from controllers.stroke import MOST_OF_THE_COIL, GovernorSettings, StrokeGovernor, housing_sos
+from foreign_references import ring_reference_csv
+from twin.closed_loop import run
+from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
+from twin.disturbance import plan_disturbance
+from twin.scenes import load_model
+from twin.studies.robustness_families import slow_forcing
+
+DT = 1e-4
+LIMIT_A = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A
+COIL_MPS2 = CONTROL_PEAK_FORCE_N / 1.0  # 33 N on the 1 kg magnet
+
+
+def _governor(**settings) -> StrokeGovernor:
+    return StrokeGovernor(DT, stroke_m=CONTROL_STROKE_M, moving_mass_kg=1.0,
+                          force_per_amp=CONTROL_FORCE_CONSTANT_N_PER_A, limit_a=LIMIT_A,
+                          settings=GovernorSettings(**settings))
+
+
+@pytest.mark.parametrize("housing_mps2", [0.0, 10.0, 30.0])
+def test_on_the_braking_curve_the_band_is_the_full_brake_and_at_rest_the_full_current(housing_mps2):
+    """w = sqrt(2 a_b r) with a_b = 33 - A: towards the stop the band's edge is exactly -limit (derivation in
+    controllers.stroke); a magnet at rest in the centre may use the whole current either way."""
+    gov = _governor()
+    a_b = COIL_MPS2 - housing_mps2
+    for room in (1e-3, 4e-3, 9e-3):
+        x = gov.governed_stroke_m - room
+        w = np.sqrt(2 * a_b * room)
+        low, high = gov.band(np.array([x, -x]), np.array([w, -w]), np.full(2, housing_mps2))
+        assert high[0] == pytest.approx(-LIMIT_A, rel=1e-9)  # towards +S: brake
+        assert low[1] == pytest.approx(LIMIT_A, rel=1e-9)  # the mirror image towards -S
+    low, high = gov.band(np.zeros(1), np.zeros(1), np.full(1, housing_mps2))
+    assert low[0] == -LIMIT_A and high[0] == LIMIT_A
+
+
+@pytest.mark.parametrize("housing_mps2", [0.0, 10.0, 30.0])
+@pytest.mark.parametrize("share_of_the_curve", [0.0, 0.95])
+def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governed_stroke(housing_mps2,
+                                                                                          share_of_the_curve):
+    """The worst case the curve is built for: from the centre at rest or at 95 % of the curve's speed there
+    (sqrt(2 a_b S_g)), the controller asks for the full current outward every sample and the housing accelerates
+    at its bound the same way. The magnet (exact state, 10 kHz) never passes S_g by more than 1 um, and the
+    governor still lets it use the stroke (it comes within 0.2 mm)."""
+    gov = _governor()
+    a = np.full(1, housing_mps2)
+    v0_mps = share_of_the_curve * np.sqrt(2 * (COIL_MPS2 - housing_mps2) * gov.governed_stroke_m)
+    x, v, x_max = np.zeros(1), np.full(1, v0_mps), 0.0
+    for _ in range(20000):
+        low, high = gov.band(x, v, a)
+        i = np.minimum(np.maximum(LIMIT_A, low), high)
+        v = v + (CONTROL_FORCE_CONSTANT_N_PER_A * i + housing_mps2) * DT  # relative: coil force plus the housing
+        x = x + v * DT
+        x_max = max(x_max, float(x[0]))
+    assert x_max <= gov.governed_stroke_m + 1e-6
+    assert x_max >= gov.governed_stroke_m - 0.2e-3
+
+
+def test_the_housing_reader_reads_a_sines_acceleration_and_holds_its_peak():
+    """s^2 w^2 / (s + w)^2 at 5 Hz with a 100 Hz corner: |H| = w^2 / (1 + (f / fc)^2) -> 0.9975 of X w^2; the
+    bound counted on is floor + gain * that peak."""
+    gov = _governor()
+    gov.reset(1, 1)
+    f, amp = 5.0, 1e-3
+    t = np.arange(int(1.0 / DT)) * DT
+    for x in amp * np.sin(2 * np.pi * f * t):
+        bound = gov.read_housing(np.full((1, 1), x))
+    peak = amp * (2 * np.pi * f) ** 2 / (1 + (f / 100.0) ** 2)
+    s = gov.settings
+    assert float(bound[0, 0]) == pytest.approx(s.housing_floor_mps2 + s.housing_gain * peak, rel=0.01)
+    assert housing_sos(DT, 100.0).shape == (1, 6)
+
+
+def test_the_housing_bound_never_takes_more_than_most_of_the_coil():
+    gov = _governor()
+    gov.reset(1, 1)
+    for x in (0.0, 1e-3, -1e-3, 0.0):  # a violent shake
+        bound = gov.read_housing(np.full((1, 1), x))
+    assert float(bound[0, 0]) == pytest.approx(MOST_OF_THE_COIL * COIL_MPS2)
+
+
+def test_bad_settings_are_refused():
+    for kw, needle in (({"margin_m": -1.0}, "margin_m"), ({"rate_hz": 0.0}, "rate_hz"),
+                       ({"sense_hz": 6000.0}, "sense_hz"), ({"housing_gain": np.nan}, "housing_gain")):
+        with pytest.raises(ValueError, match=needle):
+            _governor(**kw)
+    with pytest.raises(ValueError, match="margin_m"):
+        _governor(margin_m=CONTROL_STROKE_M)
+
+
+#: every shipped controller, as the scenarios build it
+SHIPPED = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}
+
+
+@pytest.fixture(scope="module")
+def hard_inputs(tmp_path_factory):
+    """foup_xy's slow forcing at the actuation VCAs' full 10 A (a step, 0.5-3 Hz sines, a 0.5-50 Hz chirp), and a
+    ring reference written apart from the project (tests/foreign_references.py), learnt by the ILC."""
+    model = load_model("foup_xy")
+    inputs = slow_forcing(model, "xy", 3.0)
+    ref = ring_reference_csv(1, tmp_path_factory.mktemp("foreign") / "ref.csv")
+    inputs["foreign ring 1"] = plan_disturbance("foup_xy", reference_csv=ref).realize(progress=False).current_a
+    return model, inputs
+
+
+def _hits(r) -> list[tuple[int, int]]:
+    """(sample, axis) of each arrival at an end stop (as twin.closed_loop counts them)."""
+    at = np.abs(r.moving_mass) >= CONTROL_STROKE_M - 1e-5
+    k, a = np.nonzero(at[1:] & ~at[:-1])
+    return list(zip(k + 1, a))
+
+
+@pytest.mark.parametrize("name", list(SHIPPED))
+def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_within_the_coils_authority(
+        name, hard_inputs):
+    """Before the governor these inputs made 91-1566 hits per controller (slow forcing, foup_xy, measured) and
+    the twin DOBC 9-15 per foreign reference. Now a hit can only come where the hand unit, in the 50 ms before
+    it, accelerated harder than the coil can push its magnet (33 m/s^2): the chirp shakes it at up to 51 m/s^2
+    near 10 Hz, where no coil force keeps a magnet with the housing. Measured: none for the PID and the DOBC
+    anywhere; on the chirp alone 3 for the shaped DOBC (2 Hz centring, at <= 0.4 m/s) and 4 for the LQG."""
+    model, inputs = hard_inputs
+    for label, current in inputs.items():
+        r = run(model, current, SHIPPED[name](model, "xy"), axes="xy")
+        housing = np.abs(np.gradient(np.gradient(r.hand_unit, DT, axis=0), DT, axis=0))
+        for k, a in _hits(r):
+            shake = housing[max(k - 500, 0):k, a].max()
+            assert shake > COIL_MPS2, f"{name} on {label}: hit at {k * DT:.4f} s with the hand unit at {shake:.1f} m/s^2"
+        assert r.end_stop_hits <= (6 if label == "chirp" else 0), f"{name} on {label}: {r.end_stop_hits} hits"
