@@ -57,7 +57,7 @@ class GovernorSettings:
         :data:`MOST_OF_THE_COIL` of the coil's: a weak coil brakes with what it has).
     housing_gain : float
         Safety factor on the housing's measured acceleration envelope (measured on ``foup_xy``'s 10 A chirp with a
-        twin DOBC: 1.2 left 2 end-stop hits, 1.6 one, 2.0 none).
+        twin DOBC: with a 5 m/s^2 floor 1.2 left 2 end-stop hits and 1.6 one; with 3 m/s^2, 2.0 none).
     envelope_s : float
         Decay time of the envelope's peak hold [s].
     sense_hz : float

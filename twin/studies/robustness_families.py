@@ -275,11 +275,15 @@ def figure(s: Result):
     res = s.results
     fams = list(res["summary"])
     scan = "sensitivity" in res
-    ncol = len(fams) + (2 if scan else 0)
-    fig, axs = plt.subplots(1, ncol, figsize=(4.0 * ncol, 4.0), squeeze=False)
+    n = len(fams)
+    fig = plt.figure(figsize=(4.0 * n, 8.0 if scan else 4.0))
+    grid = fig.add_gridspec(2 if scan else 1, 2 * n)
+    # a row of families, and under it the two sensitivity measures side by side
+    family_axes = [fig.add_subplot(grid[0, 2 * j:2 * j + 2]) for j in range(n)]
+    scan_axes = [fig.add_subplot(grid[1, :n]), fig.add_subplot(grid[1, n:])] if scan else []
     ctls = res["controllers"]
     width = 0.8 / max(1, len(res["axes"]))
-    for ax, family in zip(axs[0], fams):
+    for ax, family in zip(family_axes, fams):
         for j, a in enumerate(res["axes"]):
             x = np.arange(len(ctls)) + (j - (len(res["axes"]) - 1) / 2) * width
             med = [100 * res["summary"][family][c].get("median", {}).get(f"foup_acc_{a}", np.nan) for c in ctls]
@@ -295,11 +299,11 @@ def figure(s: Result):
         ax.set_title(family, fontsize=9)
         ax.set_ylabel("FOUP peak reduction [%]")
         ax.grid(True, axis="y", alpha=0.3)
-    axs[0][0].legend(fontsize=7)
+    family_axes[0].legend(fontsize=7)
     if scan:
         sens = res["sensitivity"]
-        for ax, key, title in ((axs[0][-2], "ratio", "closed / open steady peak"),
-                               (axs[0][-1], "harmonic_ratio", "closed / open at the drive frequency |S|")):
+        for ax, key, title in ((scan_axes[0], "ratio", "closed / open steady peak"),
+                               (scan_axes[1], "harmonic_ratio", "closed / open at the drive frequency |S|")):
             for c, e in sens["controllers"].items():
                 for sig, style in (("hand_unit", "-"), ("foup_acc", "--")):
                     if sig in e:
@@ -307,10 +311,10 @@ def figure(s: Result):
             ax.axhline(1.0, color="k", lw=0.8)
             ax.axhline(1.3, color="tab:red", lw=0.8, ls=":")
             ax.set_xlabel("frequency [Hz]")
-            ax.set_ylabel(title, fontsize=8)
+            ax.set_ylabel(title, fontsize=9)
             ax.set_title(f"sensitivity, {sens['amplitude_a']:g} A sines", fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
-        axs[0][-1].legend(fontsize=6)
+        scan_axes[1].legend(fontsize=7, ncol=2)
     fig.suptitle(f"{res['scene']}: every controller on every family", fontsize=10)
     fig.tight_layout()
     return fig
