@@ -40,26 +40,25 @@ def test_on_the_braking_curve_the_band_is_the_full_brake_and_at_rest_the_full_cu
     assert low[0] == -LIMIT_A and high[0] == LIMIT_A
 
 
-@pytest.mark.parametrize("housing_mps2", [0.0, 10.0, 30.0])
-@pytest.mark.parametrize("share_of_the_curve", [0.0, 0.95])
-def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governed_stroke(housing_mps2,
-                                                                                          share_of_the_curve):
+def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governed_stroke():
     """The worst case the curve is built for: from the centre at rest or at 95 % of the curve's speed there
-    (sqrt(2 a_b S_g)), the controller asks for the full current outward every sample and the housing accelerates
-    at its bound the same way. The magnet (exact state, 10 kHz) never passes S_g by more than 1 um, and the
-    governor still lets it use the stroke (it comes within 0.2 mm)."""
+    (sqrt(2 a_b S_g)), with housing bounds of 0, 10 and 30 m/s^2, the controller asks for the full current
+    outward every sample and the housing accelerates at its bound the same way. The magnet (exact state,
+    10 kHz, all six cases as one batch) never passes S_g by more than 1 um, and the governor still lets it use
+    the stroke (it comes within 0.2 mm)."""
     gov = _governor()
-    a = np.full(1, housing_mps2)
-    v0_mps = share_of_the_curve * np.sqrt(2 * (COIL_MPS2 - housing_mps2) * gov.governed_stroke_m)
-    x, v, x_max = np.zeros(1), np.full(1, v0_mps), 0.0
+    a, share = np.meshgrid([0.0, 10.0, 30.0], [0.0, 0.95])
+    a, share = a.ravel(), share.ravel()
+    x, v = np.zeros_like(a), share * np.sqrt(2 * (COIL_MPS2 - a) * gov.governed_stroke_m)
+    x_max = np.zeros_like(a)
     for _ in range(20000):
         low, high = gov.band(x, v, a)
         i = np.minimum(np.maximum(LIMIT_A, low), high)
-        v = v + (CONTROL_FORCE_CONSTANT_N_PER_A * i + housing_mps2) * DT  # relative: coil force plus the housing
+        v = v + (CONTROL_FORCE_CONSTANT_N_PER_A * i + a) * DT  # relative: coil force plus the housing
         x = x + v * DT
-        x_max = max(x_max, float(x[0]))
-    assert x_max <= gov.governed_stroke_m + 1e-6
-    assert x_max >= gov.governed_stroke_m - 0.2e-3
+        np.maximum(x_max, x, out=x_max)
+    assert np.all(x_max <= gov.governed_stroke_m + 1e-6), x_max
+    assert np.all(x_max >= gov.governed_stroke_m - 0.2e-3), x_max
 
 
 def test_the_housing_reader_reads_a_sines_acceleration_and_holds_its_peak():
