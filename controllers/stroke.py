@@ -1,8 +1,10 @@
 """A stroke governor for an inertial actuator: the magnet is braked in time before its end stops, by construction.
 
 A magnet of mass ``m`` on a stroke of ``+-S`` inside a housing that accelerates at most ``A`` [m/s^2] can
-always be stopped relative to the housing at ``a_b = F_max / m - A`` (the coil's full force less the worst the
-housing can do to it). Moving towards the stop on side ``sigma`` (+1 or -1) at ``w = sigma * v`` with room
+always be stopped relative to the housing at ``F_max / m - A`` (the coil's full force less the worst the
+housing can do to it). The curve is drawn for a share ``beta`` of that, ``a_b = beta (F_max / m - A)``: a magnet
+kept below it is stopped with at most that share of the coil, so the brake that the governor adds to the
+hand unit is a gentle push over a longer time, not a 33 N knock that rings the FOUP on its clamp. Moving towards the stop on side ``sigma`` (+1 or -1) at ``w = sigma * v`` with room
 ``r = S_g - sigma * x`` left before the governed limit ``S_g = S - margin``, it stops in time as long as
 
     w <= w_max(r) = sqrt(2 a_b r)                                   (the braking curve)
@@ -12,10 +14,11 @@ stop at most at
 
     dw/dt <= lam (w_max - w) - a_b max(w, 0) / w_max
 
-(approach the curve at rate ``lam``; on the curve, follow it down at ``-a_b``; beyond it, brake with all there is). With the housing's worst ``A``
+(approach the curve at rate ``lam``; on the curve, follow it down at ``-a_b``; beyond it, brake with all there
+is). With the housing's worst ``A``
 counted against it, the command is limited to ``sigma * i <= m (dw/dt_max - A) / gear``. On the curve that
-bound is the full current backwards: the brake is always within the current limit, whatever the controller
-asked for. A command inside the admissible band passes unchanged, so away from the stops and at moderate
+bound is ``beta`` of the coil backwards, and beyond it the full current: the brake is always within the
+current limit, whatever the controller asked for. A command inside the admissible band passes unchanged, so away from the stops and at moderate
 speeds the governor is invisible.
 
 ``A`` is not a constant the governor must guess: a housing shaken at full actuation current can accelerate
@@ -67,6 +70,9 @@ class GovernorSettings:
         Room kept free before each end stop [m] (encoder rounding, velocity-filter lag, the loop's delay).
     rate_hz : float
         How fast a state may approach the braking curve, ``lam = 2 pi rate_hz`` [Hz].
+    brake_share : float
+        The share ``beta`` of the coil's braking authority the curve is drawn for, in (0, 1] (1: brake at the
+        last moment with all there is; chosen on the tuning seeds, docs/stroke_governor.md).
     """
 
     housing_floor_mps2: float = 3.0
@@ -75,6 +81,7 @@ class GovernorSettings:
     sense_hz: float = 100.0
     margin_m: float = 0.5e-3
     rate_hz: float = 50.0
+    brake_share: float = 0.25
 
     def __post_init__(self) -> None:
         for name in ("housing_floor_mps2", "housing_gain", "margin_m"):
@@ -85,6 +92,8 @@ class GovernorSettings:
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"stroke governor {name} = {v!r} must be finite and > 0")
+        if not (np.isfinite(self.brake_share) and 0 < self.brake_share <= 1):
+            raise ValueError(f"stroke governor brake_share = {self.brake_share!r} must be in (0, 1]")
 
 
 def housing_sos(dt: float, sense_hz: float) -> np.ndarray:
@@ -158,7 +167,7 @@ class StrokeGovernor:
 
     def _side(self, x: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The largest current [A] towards the stop at ``+S`` for states ``(x, v)`` and housing bound ``a``."""
-        a_b = self.coil_acc_mps2 - a
+        a_b = self.settings.brake_share * (self.coil_acc_mps2 - a)
         room = np.maximum(self.governed_stroke_m - x, 0.0)
         w_max = np.sqrt(2.0 * a_b * room)
         outward = np.maximum(v, 0.0)
@@ -176,9 +185,9 @@ class StrokeGovernor:
 
     def parameters(self) -> np.ndarray:
         """The governor as numbers for a compiled loop: ``[floor, gain, decay, cap, coil_acc, S_g, lam, m, gear,
-        limit]`` then the reader's section ``b0 b1 b2 a0 a1 a2``."""
+        limit, beta]`` then the reader's section ``b0 b1 b2 a0 a1 a2``."""
         s = self.settings
         head = [s.housing_floor_mps2, s.housing_gain, self.decay, self.housing_cap_mps2, self.coil_acc_mps2,
                 self.governed_stroke_m, 2.0 * np.pi * s.rate_hz, self.moving_mass_kg, self.force_per_amp,
-                self.limit_a]
+                self.limit_a, s.brake_share]
         return np.concatenate([np.array(head, dtype=float), self.reader.sos.ravel()])

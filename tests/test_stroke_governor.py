@@ -24,29 +24,38 @@ def _governor(**settings) -> StrokeGovernor:
                           settings=GovernorSettings(**settings))
 
 
+@pytest.mark.parametrize("brake_share", [1.0, GovernorSettings().brake_share])
 @pytest.mark.parametrize("housing_mps2", [0.0, 10.0, 30.0])
-def test_on_the_braking_curve_the_band_is_the_full_brake_and_at_rest_the_full_current(housing_mps2):
-    """w = sqrt(2 a_b r) with a_b = 33 - A: towards the stop the band's edge is exactly -limit (derivation in
-    controllers.stroke); a magnet at rest in the centre may use the whole current either way."""
-    gov = _governor()
-    a_b = COIL_MPS2 - housing_mps2
+def test_on_the_braking_curve_the_band_is_the_curves_brake_and_at_rest_the_full_current(housing_mps2, brake_share):
+    """w = sqrt(2 a_b r) with a_b = beta (33 - A): towards the stop the band's edge is exactly the current that
+    decelerates the magnet at a_b against the housing's A, -m (a_b + A) / gear (-limit at beta = 1; derivation
+    in controllers.stroke), and beyond the curve the full current. A magnet at rest in the centre may use the whole current either way while the housing
+    leaves the coil room (A <= 10 m/s^2: the band's edge is m (lam sqrt(2 a_b S_g) - A) / gear >= 14 A)."""
+    gov = _governor(brake_share=brake_share)
+    a_b = brake_share * (COIL_MPS2 - housing_mps2)
+    brake = -(a_b + housing_mps2) / CONTROL_FORCE_CONSTANT_N_PER_A  # the 1 kg magnet
     for room in (1e-3, 4e-3, 9e-3):
         x = gov.governed_stroke_m - room
-        w = np.sqrt(2 * a_b * room)
+        w = np.sqrt(2 * a_b * room) * (1 - 1e-12)  # on the curve, from below
         low, high = gov.band(np.array([x, -x]), np.array([w, -w]), np.full(2, housing_mps2))
-        assert high[0] == pytest.approx(-LIMIT_A, rel=1e-9)  # towards +S: brake
-        assert low[1] == pytest.approx(LIMIT_A, rel=1e-9)  # the mirror image towards -S
-    low, high = gov.band(np.zeros(1), np.zeros(1), np.full(1, housing_mps2))
-    assert low[0] == -LIMIT_A and high[0] == LIMIT_A
+        assert high[0] == pytest.approx(brake, rel=1e-6)  # towards +S: brake
+        assert low[1] == pytest.approx(-brake, rel=1e-6)  # the mirror image towards -S
+        low, high = gov.band(np.array([x]), np.array([1.01 * w]), np.full(1, housing_mps2))
+        assert high[0] == -LIMIT_A  # beyond the curve: all there is
+    assert brake_share < 1 or brake == pytest.approx(-LIMIT_A, rel=1e-9)
+    if housing_mps2 <= 10.0:
+        low, high = gov.band(np.zeros(1), np.zeros(1), np.full(1, housing_mps2))
+        assert low[0] == -LIMIT_A and high[0] == LIMIT_A
 
 
-def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governed_stroke():
-    """The worst case the curve is built for: from the centre at rest or at 95 % of the curve's speed there
-    (sqrt(2 a_b S_g)), with housing bounds of 0, 10 and 30 m/s^2, the controller asks for the full current
-    outward every sample and the housing accelerates at its bound the same way. The magnet (exact state,
-    10 kHz, all six cases as one batch) never passes S_g by more than 1 um, and the governor still lets it use
-    the stroke (it comes within 0.2 mm)."""
-    gov = _governor()
+@pytest.mark.parametrize("brake_share", [1.0, GovernorSettings().brake_share])
+def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governed_stroke(brake_share):
+    """The worst case the curve is built for: from the centre at rest or at 95 % of the full coil's braking
+    speed there (sqrt(2 (33 - A) S_g): beyond the curve when beta < 1), with housing bounds of 0, 10 and
+    30 m/s^2, the controller asks for the full current outward every sample and the housing accelerates at its
+    bound the same way. The magnet (exact state, 10 kHz, all six cases as one batch) never passes S_g by more
+    than 1 um, and the governor still lets it use the stroke (it comes within 0.2 mm)."""
+    gov = _governor(brake_share=brake_share)
     a, share = np.meshgrid([0.0, 10.0, 30.0], [0.0, 0.95])
     a, share = a.ravel(), share.ravel()
     x, v = np.zeros_like(a), share * np.sqrt(2 * (COIL_MPS2 - a) * gov.governed_stroke_m)
@@ -91,6 +100,9 @@ def test_bad_settings_are_refused():
             _governor(**kw)
     with pytest.raises(ValueError, match="margin_m"):
         _governor(margin_m=CONTROL_STROKE_M)
+    for share in (0.0, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="brake_share"):
+            _governor(brake_share=share)
 
 
 #: every shipped controller, as the scenarios build it
@@ -115,19 +127,25 @@ def _hits(r) -> list[tuple[int, int]]:
     return list(zip(k + 1, a))
 
 
+#: the inputs of :func:`hard_inputs`, by name
+HARD = ("step", "sine_0.5hz", "sine_1hz", "sine_2hz", "sine_3hz", "chirp", "foreign ring 1")
+
+
+@pytest.mark.parametrize("label", HARD)
 @pytest.mark.parametrize("name", list(SHIPPED))
 def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_within_the_coils_authority(
-        name, hard_inputs):
+        name, label, hard_inputs):
     """Before the governor these inputs made 91-1566 hits per controller (slow forcing, foup_xy, measured) and
     the twin DOBC 9-15 per foreign reference. Now a hit can only come where the hand unit, in the 50 ms before
     it, accelerated harder than the coil can push its magnet (33 m/s^2): the chirp shakes it at up to 51 m/s^2
-    near 10 Hz, where no coil force keeps a magnet with the housing. Measured: none for the PID and the DOBC
-    anywhere; on the chirp alone 3 for the shaped DOBC (2 Hz centring, at <= 0.4 m/s) and 4 for the LQG."""
+    near 10 Hz, where no coil force keeps a magnet with the housing. Measured with the shipped brake share
+    (0.25): none for any controller on any of these inputs; with the full-coil curve (1.0) 3 for the shaped DOBC
+    and 4 for the LQG on the chirp, so no hit is allowed anywhere."""
     model, inputs = hard_inputs
-    for label, current in inputs.items():
-        r = run(model, current, SHIPPED[name](model, "xy"), axes="xy")
-        housing = np.abs(np.gradient(np.gradient(r.hand_unit, DT, axis=0), DT, axis=0))
-        for k, a in _hits(r):
-            shake = housing[max(k - 500, 0):k, a].max()
-            assert shake > COIL_MPS2, f"{name} on {label}: hit at {k * DT:.4f} s with the hand unit at {shake:.1f} m/s^2"
-        assert r.end_stop_hits <= (6 if label == "chirp" else 0), f"{name} on {label}: {r.end_stop_hits} hits"
+    assert set(inputs) == set(HARD)
+    r = run(model, inputs[label], SHIPPED[name](model, "xy"), axes="xy")
+    housing = np.abs(np.gradient(np.gradient(r.hand_unit, DT, axis=0), DT, axis=0))
+    for k, a in _hits(r):
+        shake = housing[max(k - 500, 0):k, a].max()
+        assert shake > COIL_MPS2, f"{name} on {label}: hit at {k * DT:.4f} s with the hand unit at {shake:.1f} m/s^2"
+    assert r.end_stop_hits == 0, f"{name} on {label}: {r.end_stop_hits} hits"

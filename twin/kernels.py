@@ -45,16 +45,16 @@ _TAIL = 9
 # par (float64, integers stored exactly): [n_axes, kind (0 open loop, 1 double PI, 2 DOBC, 3 shaped DOBC), ns, nq,
 # nf, has_foup, has_sensor, has_noise], [kp_hu, ki_hu, kp_mm, ki_mm, kd_mm, dt [s], hu_sign, limit [A],
 # hu_force_per_amp [N/A], alpha, quantum [m], hu_quantum [m], runaway [m], delay [samples], governed], the
-# governor (:meth:`controllers.stroke.StrokeGovernor.parameters`, 16), then per axis (n_axes each): the
+# governor (:meth:`controllers.stroke.StrokeGovernor.parameters`, 17), then per axis (n_axes each): the
 # sensor-data / actuator indices hu, mm, ctrl, dist, foup, the rest readings hu [m] and foup [m/s^2]; last the
 # (ns + nq + nf) x 6 second-order sections of the observer, the Q filter and the hand-unit sensor, row after row
 _NAX, _KIND, _NS, _NQ, _NF, _FOUP, _SENSOR, _NOISE = range(8)
 _GAINS = 8
 _DT, _SIGN, _LIMIT, _FPA, _ALPHA, _Q, _HUQ, _RUN, _DELAY, _GOVERNED = range(_GAINS + 5, _GAINS + 15)
 _GOV = _GAINS + 15
-_G_FLOOR, _G_GAIN, _G_DECAY, _G_CAP, _G_COIL, _G_STROKE, _G_RATE, _G_MASS, _G_GEAR, _G_LIMIT, _G_SOS = range(
-    _GOV, _GOV + 11)
-_AXES = _GOV + 16
+_G_FLOOR, _G_GAIN, _G_DECAY, _G_CAP, _G_COIL, _G_STROKE, _G_RATE, _G_MASS, _G_GEAR, _G_LIMIT, _G_SHARE, _G_SOS = (
+    range(_GOV, _GOV + 12))
+_AXES = _GOV + 17
 _HU, _MM, _CTRL, _DIST, _FOUP_IDX, _REST_HU, _REST_FOUP = range(7)  # blocks of n_axes after _AXES
 
 
@@ -84,7 +84,7 @@ def _sections(par, p0, n, st, z0, v):  # pragma: no cover - compiled
 def _governed_side(par, x, v, a):  # pragma: no cover - compiled
     """The largest current [A] towards the stop at ``+S`` (:meth:`controllers.stroke.StrokeGovernor._side`,
     operation for operation) for a magnet at ``x`` [m] moving at ``v`` [m/s], housing bound ``a`` [m/s^2]."""
-    a_b = par[_G_COIL] - a
+    a_b = par[_G_SHARE] * (par[_G_COIL] - a)
     room = max(par[_G_STROKE] - x, 0.0)
     w_max = np.sqrt(2.0 * a_b * room)
     outward = max(v, 0.0)
@@ -245,7 +245,7 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     hu_quantum = float(quantum_m if hu_quantum_m is None else hu_quantum_m)
     kind = 0 if ctl is None else (3 if shaped else 2 if isinstance(ctl, DOBC) else 1)
     sos = qsos = np.zeros((0, 6))
-    governor = np.zeros(16)
+    governor = np.zeros(_AXES - _GOV)
     if ctl is None:
         gains = np.zeros(5)
         dt = hu_sign = limit = hu_fpa = alpha = 1.0
