@@ -27,7 +27,7 @@ from controllers.constants import (
     THESIS_PI_GAINS_UM,
 )
 from controllers.discrete import SOSBank
-from controllers.stroke import GovernorSettings, StrokeGovernor
+from controllers.stroke import AuthorityGain, AuthoritySettings, GovernorSettings, StrokeGovernor
 
 _UM = 1e-6
 
@@ -69,6 +69,10 @@ class DoublePI:
     governor of :mod:`controllers.stroke` (the command is clipped into the band that can still brake the magnet
     before its end stops, then to the current limit).
 
+    The law has two parts: the suppression (everything that acts for the hand unit: here its PI) and the
+    magnet's centring (the moving-mass PI). The authority gain of :mod:`controllers.stroke` scales the
+    suppression while the magnet runs out of stroke: the command is ``kappa * suppression + centring``.
+
     Parameters
     ----------
     dt : float
@@ -88,13 +92,17 @@ class DoublePI:
     governor : GovernorSettings or None
         The stroke governor's settings; None runs the law ungoverned (the thesis' recipe as printed has no
         protection; a magnet then strikes its stops).
+    authority : AuthoritySettings or None
+        The authority gain's settings; None (the law as written, as the thesis' recipes run) keeps the
+        suppression at full gain. It reads the governor's curve, so an ungoverned law has none.
     """
 
     def __init__(self, dt: float, n_axes: int = 1, gains: PIGains = THESIS_GAINS, *,
                  derivative_hz: float = 100.0, hu_force_per_amp: float = -CONTROL_FORCE_CONSTANT_N_PER_A,
                  current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
                  stroke_m: float = CONTROL_STROKE_M, moving_mass_kg: float = CONTROL_MOVING_MASS_KG,
-                 governor: GovernorSettings | None = GovernorSettings()):
+                 governor: GovernorSettings | None = GovernorSettings(),
+                 authority: AuthoritySettings | None = None):
         if not dt > 0 or n_axes < 1 or current_limit_a <= 0 or hu_force_per_amp == 0:
             raise ValueError("DoublePI needs dt > 0, n_axes >= 1, a positive current limit, non-zero force sign")
         if not 0 < derivative_hz < 0.5 / dt:
@@ -111,6 +119,8 @@ class DoublePI:
         self.governor = None if governor is None else StrokeGovernor(
             self.dt, stroke_m=self.stroke, moving_mass_kg=self.moving_mass_kg,
             force_per_amp=abs(self.hu_force_per_amp), limit_a=self.limit, settings=governor)
+        self.authority = None if (self.governor is None or authority is None) else AuthorityGain(
+            self.dt, self.governor, authority)
         self.reset(1)
 
     def reset(self, batch: int = 1) -> None:
@@ -121,10 +131,17 @@ class DoublePI:
         self.vel_mm = np.zeros((batch, self.n_axes))  # filtered moving-mass velocity [m/s]
         if self.governor is not None:
             self.governor.reset(batch, self.n_axes)
+        if self.authority is not None:
+            self.authority.reset(batch, self.n_axes)
 
     def pi_current(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        """Unsaturated PI current [A] for errors ``r - x`` with ``r = 0``; the integrators are frozen while
-        the last output was saturated (conditional-integration anti-windup)."""
+        """Unsaturated PI current [A] for errors ``r - x`` with ``r = 0`` (:meth:`pi_parts` summed)."""
+        hu, mm = self.pi_parts(x_hu, x_mm)
+        return hu + mm
+
+    def pi_parts(self, x_hu: np.ndarray, x_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The hand unit's and the magnet's PI currents [A] for errors ``r - x`` with ``r = 0``; the integrators
+        are frozen while the last output was saturated (conditional-integration anti-windup)."""
         g = self.gains
         e_hu, e_mm = -np.asarray(x_hu), -np.asarray(x_mm)
         grow = ~self.saturated
@@ -135,8 +152,20 @@ class DoublePI:
         self.vel_mm += (1.0 - self.alpha) * (x_mm - self.last_mm) / self.dt
         self.last_mm[...] = x_mm
         # the hand unit is pushed by the reaction (hu_sign), the magnet by the coil force itself
-        return (self.hu_sign * (g.kp_hu * e_hu + g.ki_hu * self.int_hu)
-                + (g.kp_mm * e_mm + g.ki_mm * self.int_mm - g.kd_mm * self.vel_mm))
+        return (self.hu_sign * (g.kp_hu * e_hu + g.ki_hu * self.int_hu),
+                g.kp_mm * e_mm + g.ki_mm * self.int_mm - g.kd_mm * self.vel_mm)
+
+    def _law(self, x_hu: np.ndarray, x_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """This sample's suppression and centring currents [A] (both unbounded)."""
+        return self.pi_parts(x_hu, x_mm)
+
+    def command(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+        """The law's command [A] before the governor: ``kappa * suppression + centring``, the authority gain
+        advanced by this sample (after :meth:`_law` has updated the magnet's velocity estimate)."""
+        suppress, centre = self._law(x_hu, x_mm)
+        if self.authority is None:
+            return suppress + centre
+        return self.authority(x_mm, self.vel_mm) * suppress + centre
 
     def bound(self, current: np.ndarray, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
         """``current`` [A] through the stroke governor (after :meth:`pi_current` has updated the magnet's
@@ -148,11 +177,13 @@ class DoublePI:
         return out
 
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        return self.bound(self.pi_current(x_hu, x_mm), x_hu, x_mm)
+        return self.bound(self.command(x_hu, x_mm), x_hu, x_mm)
 
     def linear_step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        """:meth:`step` without saturation and stroke governor (the linear law, for stability analysis)."""
-        return self.pi_current(x_hu, x_mm)
+        """:meth:`step` without saturation, stroke governor and authority gain (the linear law, for stability
+        analysis)."""
+        suppress, centre = self._law(x_hu, x_mm)
+        return suppress + centre
 
     def _state(self) -> list[np.ndarray]:
         return [self.int_hu, self.int_mm, self.last_mm, self.vel_mm]
@@ -193,20 +224,24 @@ class DOBC(DoublePI):
         self.prev_force = np.zeros((batch, self.n_axes))  # control force on the hand unit last sample [N]
 
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        current = self.bound(self._law(x_hu, x_mm), x_hu, x_mm)
+        current = self.bound(self.command(x_hu, x_mm), x_hu, x_mm)
         self.prev_force = current * self.hu_force_per_amp
         return current
 
     def linear_step(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        """:meth:`step` without saturation and stroke governor (the linear law, for stability analysis)."""
-        current = self._law(x_hu, x_mm)
+        """:meth:`step` without saturation, stroke governor and authority gain (the linear law, for stability
+        analysis)."""
+        suppress, centre = self._law(x_hu, x_mm)
+        current = suppress + centre
         self.prev_force = current * self.hu_force_per_amp
         return current
 
-    def _law(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+    def _law(self, x_hu: np.ndarray, x_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The cancellation plus the hand unit's PI (the suppression), and the magnet's PI [A]."""
         total = self.observer.step(x_hu)  # disturbance + control force, as the hand unit felt them
         disturbance = total - (self.prev_force if self.q is None else self.q.step(self.prev_force))
-        return -disturbance / self.hu_force_per_amp + self.pi_current(x_hu, x_mm)
+        hu, mm = self.pi_parts(x_hu, x_mm)
+        return -disturbance / self.hu_force_per_amp + hu, mm
 
     def _state(self) -> list[np.ndarray]:
         return super()._state() + [self.observer.z, self.prev_force] + ([self.q.z] if self.q is not None else [])

@@ -36,7 +36,7 @@ from controllers.constants import (
     ENCODER_RESOLUTION_M,
 )
 from controllers.lumped_model import LumpedParameters, lumped_ss
-from controllers.stroke import GovernorSettings, StrokeGovernor
+from controllers.stroke import AuthorityGain, AuthoritySettings, GovernorSettings, StrokeGovernor
 
 #: the 1.25 um encoder's rounding as white noise [m RMS]
 ENCODER_NOISE_M = ENCODER_RESOLUTION_M / np.sqrt(12.0)
@@ -256,6 +256,16 @@ class LQGController:
     stroke governor reads the magnet's velocity off its encoder (a difference through a ``derivative_hz``
     low-pass, as the DOBC does), not off the filter: a filter whose model is left behind by saturation can
     think a magnet moves inwards as it creeps into its stop (measured under a 10 A step).
+
+    ``magnet_rest_m`` is where the design's zero of each magnet sits on its encoder [m]: the linear model is
+    one of deviations from the pose it was linearized at, and a magnet resting off centre there (``foup_xy``'s
+    home: -96 um) read as a deviation is a stroke error the LQG would kick at 4 A from the first sample (measured:
+    0.37 m/s^2 at the FOUP with no disturbance at all). The governor and the authority gain read the encoder as
+    it is: the end stops do not move.
+
+    With ``centring`` given, the authority gain of :mod:`controllers.stroke` backs the LQG off while its magnet
+    runs out of stroke: the command is ``kappa * (lqg - centring) + centring``, the centring a PD on the encoder,
+    ``-(kp x_mm + kd v_mm)``, with ``centring = (kp [A/m], kd [A s/m])``.
     """
 
     reads_acceleration = True
@@ -263,7 +273,9 @@ class LQGController:
     def __init__(self, design: LQGDesign, *, stroke_m: float = CONTROL_STROKE_M,
                  current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
                  moving_mass_kg: float = CONTROL_MOVING_MASS_KG, force_per_amp: float = CONTROL_FORCE_CONSTANT_N_PER_A,
-                 governor: GovernorSettings = GovernorSettings(), derivative_hz: float = 100.0):
+                 governor: GovernorSettings = GovernorSettings(), derivative_hz: float = 100.0,
+                 centring: tuple[float, float] | None = None, authority: AuthoritySettings = AuthoritySettings(),
+                 magnet_rest_m=0.0):
         if not 0 < derivative_hz < 0.5 / design.dt:
             raise ValueError(f"derivative corner {derivative_hz} Hz must be in (0, Nyquist)")
         self.alpha = float(np.exp(-2 * np.pi * derivative_hz * design.dt))  # encoder-velocity low-pass pole
@@ -273,6 +285,14 @@ class LQGController:
         self.stroke, self.limit = float(stroke_m), float(current_limit_a)
         self.governor = StrokeGovernor(self.dt, stroke_m=stroke_m, moving_mass_kg=moving_mass_kg,
                                        force_per_amp=force_per_amp, limit_a=current_limit_a, settings=governor)
+        if centring is not None and not all(np.isfinite(g) and g >= 0 for g in centring):
+            raise ValueError(f"LQG centring gains {centring!r} must be finite and >= 0")
+        self.centring = None if centring is None else (float(centring[0]), float(centring[1]))
+        rest = np.broadcast_to(np.asarray(magnet_rest_m, dtype=float), (design.n_axes,))
+        if not np.all(np.isfinite(rest)) or np.any(np.abs(rest) >= stroke_m):
+            raise ValueError(f"LQG magnet_rest_m {magnet_rest_m!r} must be finite and within the stroke {stroke_m} m")
+        self.magnet_rest_m = rest.copy()
+        self.authority = None if centring is None else AuthorityGain(self.dt, self.governor, authority)
         Af, bf, cf, df = design.accel_filter
         self._Af_T, self._bf, self._cf, self._df = Af.T.copy(), bf, cf, df
         self._F_T, self._G_T, self._L_T = design.F.T.copy(), design.G.T.copy(), design.L.T.copy()
@@ -298,10 +318,13 @@ class LQGController:
         self.foup_acc_estimate = np.zeros((batch, m))
         self._cmd = np.zeros((batch, m))
         self.governor.reset(batch, m)
+        if self.authority is not None:
+            self.authority.reset(batch, m)
 
     def step(self, x_hu: np.ndarray, x_mm: np.ndarray, a_hu: np.ndarray) -> np.ndarray:
         m, y = self.n_axes, self._y
-        y[:, :m], y[:, m:2 * m] = x_hu, x_mm
+        y[:, :m] = x_hu
+        np.subtract(x_mm, self.magnet_rest_m, out=y[:, m:2 * m])
         y[:, 2 * m:] = self.xf @ self._cf + self._df * a_hu
         self.xf[...] = self.xf @ self._Af_T + a_hu[..., None] * self._bf
         # predict this sample's state from last sample's reading and applied currents
@@ -319,6 +342,10 @@ class LQGController:
         self.vel_mm *= self.alpha
         self.vel_mm += (1.0 - self.alpha) * (x_mm - self.last_mm) / self.dt
         self.last_mm[...] = x_mm
+        if self.authority is not None:
+            kp, kd = self.centring
+            centre = -(kp * x_mm + kd * self.vel_mm)
+            self._cmd[...] = self.authority(x_mm, self.vel_mm) * (self._cmd - centre) + centre
         cur = self.governor(self._cmd, x_hu, x_mm, self.vel_mm)
         np.clip(cur, -self.limit, self.limit, out=cur)
         self.u_prev[...] = cur

@@ -128,8 +128,8 @@ class CancellationFilter:
 class ShapedDOBC(DOBC):
     """:class:`controllers.dobc.DOBC` whose cancellation is ``W(z)`` of a :class:`CancellationFilter`
     applied to the observer's disturbance estimate (give the observer at gain 1: the filter carries the
-    share). Everything else -- Q-filtered previous effort, double PI, stroke governor, saturation -- is
-    the DOBC's. :meth:`record` keeps the disturbance estimate of a run (what :mod:`twin.design.shaping` trains on).
+    share). Everything else -- Q-filtered previous effort, double PI, stroke governor, authority gain,
+    saturation -- is the DOBC's. :meth:`record` keeps the disturbance estimate of a run (what :mod:`twin.design.shaping` trains on).
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, shaping: CancellationFilter, n_axes: int = 1, **kw):
@@ -161,7 +161,7 @@ class ShapedDOBC(DOBC):
     def _state(self) -> list[np.ndarray]:
         return super()._state() + [self.lag]
 
-    def _law(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
+    def _law(self, x_hu: np.ndarray, x_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         total = self.observer.step(x_hu)
         d = total - self.q.step(self.prev_force)
         log = self.disturbance_log
@@ -174,7 +174,8 @@ class ShapedDOBC(DOBC):
         np.matmul(self.lag, self._AT, out=self._next)
         self._next += self._b * d[..., None]
         self.lag[...] = self._next
-        return -self._ff / self.hu_force_per_amp + self.pi_current(x_hu, x_mm)
+        hu, mm = self.pi_parts(x_hu, x_mm)
+        return -self._ff / self.hu_force_per_amp + hu, mm
 
     def axis(self, i: int) -> "ShapedDOBC":
         """A one-axis copy carrying axis ``i``'s filter (for :func:`controllers.dobc.state_space`, which reads

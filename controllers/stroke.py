@@ -29,6 +29,11 @@ at :data:`MOST_OF_THE_COIL` of the coil. When the housing shakes as hard as the 
 shrinks to the centre and the magnet is held there, riding with the housing: the controller gives up
 suppression rather than strike a stop.
 
+:class:`AuthorityGain` is the governor's companion for the controller itself: where the magnet's stopping
+point on that curve passes a share of the stroke, it scales the controller's suppression (everything but the
+magnet's centring) down, fast, and lets it back over seconds. A controller that has run out of stroke then
+stops fighting a disturbance it has no authority over instead of being braked at the governor's edge.
+
 What it counts on: the housing's acceleration stays within ``A`` while a magnet is braked, and the readings
 (position, filtered velocity) are good to ``margin``; the magnet's own suspension and bearing damping, which
 push it back towards the centre, are left out (they only help). A housing shock far beyond ``A`` within one
@@ -191,3 +196,80 @@ class StrokeGovernor:
                 self.governed_stroke_m, 2.0 * np.pi * s.rate_hz, self.moving_mass_kg, self.force_per_amp,
                 self.limit_a, s.brake_share]
         return np.concatenate([np.array(head, dtype=float), self.reader.sos.ravel()])
+
+
+@dataclass(frozen=True)
+class AuthoritySettings:
+    """When and how fast :class:`AuthorityGain` backs a controller off (SI).
+
+    Attributes
+    ----------
+    usage_on : float
+        The share of the governed stroke the magnet's stopping point may reach before the gain falls, in (0, 1].
+    attack_s : float
+        The gain falls at ``(usage - usage_on) / attack_s`` per second [s].
+    release_s : float
+        The gain comes back from 0 to 1 in this time [s], at a constant rate.
+    """
+
+    usage_on: float = 0.6
+    attack_s: float = 0.05
+    release_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.usage_on) and 0 < self.usage_on <= 1):
+            raise ValueError(f"authority gain usage_on = {self.usage_on!r} must be in (0, 1]")
+        for name in ("attack_s", "release_s"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"authority gain {name} = {v!r} must be finite and > 0")
+
+
+class AuthorityGain:
+    """A gain ``kappa`` in [0, 1] per axis on a controller's suppression, from the magnet's stroke usage.
+
+    The usage is where the magnet would stop if braked along ``governor``'s curve now, as a share of the governed
+    stroke: ``rho = (|x| + w^2 / (2 a_b)) / S_g`` with ``w`` its outward speed and ``a_b`` the curve's
+    deceleration for the housing acceleration the governor last read. While ``rho > usage_on`` the gain falls
+    by ``(rho - usage_on) dt / attack_s`` each sample (to no less than 0); otherwise it rises by
+    ``dt / release_s`` (to no more than 1). The controller asks for ``kappa * suppression + centring``.
+
+    Parameters
+    ----------
+    dt : float
+        Sample period [s].
+    governor : StrokeGovernor
+        The governor whose curve and housing reading define the usage.
+    settings : AuthoritySettings
+    """
+
+    def __init__(self, dt: float, governor: StrokeGovernor, settings: AuthoritySettings = AuthoritySettings()):
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"authority gain dt = {dt!r} must be finite and > 0")
+        self.dt, self.governor, self.settings = float(dt), governor, settings
+        self.attack = self.dt / settings.attack_s
+        self.release = self.dt / settings.release_s
+        self.reset(1, 1)
+
+    def reset(self, batch: int, n_axes: int) -> None:
+        self.kappa = np.ones((batch, n_axes))
+
+    def usage(self, x_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
+        """The stroke usage ``rho`` of magnets at ``x_m`` [m] moving at ``v_mps`` [m/s] (matching the gain's shape)."""
+        g = self.governor
+        a_b = g.settings.brake_share * (g.coil_acc_mps2 - g.housing_acc)
+        x, v = np.asarray(x_m, dtype=float), np.asarray(v_mps, dtype=float)
+        stop = np.where(v * x > 0.0, v * v / (2.0 * a_b), 0.0)
+        return (np.abs(x) + stop) / g.governed_stroke_m
+
+    def __call__(self, x_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
+        """Advance the gain by one sample for magnets at ``x_m`` [m] moving at ``v_mps`` [m/s]; the gain (a view,
+        valid until the next call)."""
+        over = self.usage(x_m, v_mps) - self.settings.usage_on
+        k = self.kappa
+        self.kappa = np.where(over > 0.0, np.maximum(0.0, k - over * self.attack), np.minimum(1.0, k + self.release))
+        return self.kappa
+
+    def parameters(self) -> np.ndarray:
+        """The gain as numbers for a compiled loop: ``[usage_on, dt / attack_s, dt / release_s]``."""
+        return np.array([self.settings.usage_on, self.attack, self.release], dtype=float)

@@ -142,18 +142,23 @@ def short_training():
 
 def test_training_beats_theta_zero_and_keeps_its_limits(short_training):
     """The LP's filter: a large FOUP reduction on its own reference, the LP's prediction borne out by the
-    twin within a few points, inside the stroke it planned for (plus the margin to the protection)."""
+    twin within a few points, inside the stroke it planned for (plus the margin to the protection). The LP
+    plans a linear law, so its prediction is checked with the authority gain off; the shipped controller backs
+    off where the plan takes the magnet past 60 % of the stroke and keeps less (measured 0.48 against 0.59)."""
     model, cur, tr = short_training
     hist = tr.history
     assert hist[0]["twin_reduction_before"]["ring"][0] < 0.1  # theta = 0: the centring alone does little
     predicted = hist[-1]["lp_predicted_reduction"]
     open_peak = np.abs(run(model, cur, None, axes="x").foup_acc).max()
-    r = run(model, cur, twin_shaped_dobc(model, "x", tr.shaping), axes="x")
+    r = run(model, cur, twin_shaped_dobc(model, "x", tr.shaping, authority=None), axes="x")
     reduction = 1 - np.abs(r.foup_acc).max() / open_peak
     assert reduction > 0.5
     assert reduction == pytest.approx(predicted, abs=0.06)
     assert r.end_stop_hits == 0
     assert np.abs(r.moving_mass).max() < (STROKE_SHARE + 0.05) * scene_actuator(model)["stroke_m"]
+    shipped = run(model, cur, twin_shaped_dobc(model, "x", tr.shaping), axes="x")
+    assert 1 - np.abs(shipped.foup_acc).max() / open_peak > 0.44
+    assert shipped.end_stop_hits == 0
 
 
 def test_lp_optimum_is_no_worse_than_a_plain_gain(short_training):

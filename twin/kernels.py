@@ -38,14 +38,15 @@ from twin.jit import kernel
 from twin.sensors import quantize
 
 #: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, last_mm, vel_mm, the stroke
-#: governor's housing reader (2) and envelope; the ring of delayed readings (hu, mm per axis and slot) comes
-#: last in the state
-_TAIL = 9
+#: governor's housing reader (2) and envelope, the authority gain; the ring of delayed readings (hu, mm per axis
+#: and slot) comes last in the state
+_TAIL = 10
 
 # par (float64, integers stored exactly): [n_axes, kind (0 open loop, 1 double PI, 2 DOBC, 3 shaped DOBC), ns, nq,
 # nf, has_foup, has_sensor, has_noise], [kp_hu, ki_hu, kp_mm, ki_mm, kd_mm, dt [s], hu_sign, limit [A],
 # hu_force_per_amp [N/A], alpha, quantum [m], hu_quantum [m], runaway [m], delay [samples], governed], the
-# governor (:meth:`controllers.stroke.StrokeGovernor.parameters`, 17), then per axis (n_axes each): the
+# governor (:meth:`controllers.stroke.StrokeGovernor.parameters`, 17), the authority gain (1 if on, then
+# :meth:`controllers.stroke.AuthorityGain.parameters`, 3), then per axis (n_axes each): the
 # sensor-data / actuator indices hu, mm, ctrl, dist, foup, the rest readings hu [m] and foup [m/s^2]; last the
 # (ns + nq + nf) x 6 second-order sections of the observer, the Q filter and the hand-unit sensor, row after row
 _NAX, _KIND, _NS, _NQ, _NF, _FOUP, _SENSOR, _NOISE = range(8)
@@ -54,7 +55,9 @@ _DT, _SIGN, _LIMIT, _FPA, _ALPHA, _Q, _HUQ, _RUN, _DELAY, _GOVERNED = range(_GAI
 _GOV = _GAINS + 15
 _G_FLOOR, _G_GAIN, _G_DECAY, _G_CAP, _G_COIL, _G_STROKE, _G_RATE, _G_MASS, _G_GEAR, _G_LIMIT, _G_SHARE, _G_SOS = (
     range(_GOV, _GOV + 12))
-_AXES = _GOV + 17
+_AUTH = _GOV + 17
+_A_ON, _A_USAGE, _A_ATTACK, _A_RELEASE = range(_AUTH, _AUTH + 4)
+_AXES = _AUTH + 4
 _HU, _MM, _CTRL, _DIST, _FOUP_IDX, _REST_HU, _REST_FOUP = range(7)  # blocks of n_axes after _AXES
 
 
@@ -148,8 +151,21 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
             st[t + 2] += -xm * dt
         st[t + 5] = alpha * st[t + 5] + (1.0 - alpha) * (xm - st[t + 4]) / dt
         st[t + 4] = xm
-        c += hu_sign * (par[g] * -x + par[g + 1] * st[t + 1]) + (par[g + 2] * -xm + par[g + 3] * st[t + 2]
-                                                                - par[g + 4] * st[t + 5])
+        c += hu_sign * (par[g] * -x + par[g + 1] * st[t + 1])  # the suppression
+        centre = par[g + 2] * -xm + par[g + 3] * st[t + 2] - par[g + 4] * st[t + 5]
+        if par[_A_ON] != 0.0:  # the authority gain, on the housing bound the governor read last sample
+            bound = min(par[_G_FLOOR] + par[_G_GAIN] * st[t + 8], par[_G_CAP])
+            a_b = par[_G_SHARE] * (par[_G_COIL] - bound)
+            v = st[t + 5]
+            stop = v * v / (2.0 * a_b) if v * xm > 0.0 else 0.0
+            over = (abs(xm) + stop) / par[_G_STROKE] - par[_A_USAGE]
+            if over > 0.0:
+                st[t + 9] = max(0.0, st[t + 9] - over * par[_A_ATTACK])
+            else:
+                st[t + 9] = min(1.0, st[t + 9] + par[_A_RELEASE])
+            c = st[t + 9] * c + centre
+        else:
+            c = c + centre
         law = c
         if governed:  # the stroke governor: read the housing, clip into the band that can still brake
             acc = _sections(par, _G_SOS, 1, st, t + 6, x)
@@ -245,7 +261,8 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     hu_quantum = float(quantum_m if hu_quantum_m is None else hu_quantum_m)
     kind = 0 if ctl is None else (3 if shaped else 2 if isinstance(ctl, DOBC) else 1)
     sos = qsos = np.zeros((0, 6))
-    governor = np.zeros(_AXES - _GOV)
+    governor = np.zeros(_AUTH - _GOV)
+    authority = np.zeros(_AXES - _AUTH)
     if ctl is None:
         gains = np.zeros(5)
         dt = hu_sign = limit = hu_fpa = alpha = 1.0
@@ -257,6 +274,8 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
         governed = float(ctl.governor is not None)
         if ctl.governor is not None:
             governor = ctl.governor.parameters()
+        if ctl.authority is not None:
+            authority = np.concatenate([[1.0], ctl.authority.parameters()])
         if kind >= 2:
             sos = np.asarray(ctl.observer.sos, dtype=float).reshape(-1, 6)
             qsos = np.asarray(ctl.q.sos, dtype=float).reshape(-1, 6) if ctl.q is not None else qsos
@@ -272,11 +291,12 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
         A, b = ctl.shaping.network()
         n_l = len(b)
         shaping = [np.array([n_l], dtype=float), ctl.shaping.theta[:n_ax].ravel(), A.ravel(), b]
-    par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), governor, *idx, rest_hu,
+    par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), governor, authority, *idx, rest_hu,
                           rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
     assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
     # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch, then the
     # ring of delayed readings (zero: the loop starts at rest)
     state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
                      + 2 * n_ax * int(delay_samples))
+    state[np.arange(n_ax) * (2 * ns + 2 * nq + _TAIL) + 2 * ns + 2 * nq + 9] = 1.0  # the authority gain starts at 1
     return Loop(state, log, par)

@@ -257,7 +257,10 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
     response = FeedforwardResponse(model, axes, tuning.gains(0.0))
 
     def make(theta):
-        return twin_shaped_dobc(model, axes, CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), tuning=tuning)
+        # the LP linearizes the twin's outputs in theta and keeps the stroke itself: the law it plans is linear,
+        # without the authority gain the shipped controller adds
+        return twin_shaped_dobc(model, axes, CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), tuning=tuning,
+                                authority=None)
 
     bar = tqdm(total=len(disturbances) * (iterations + 2), desc="shaping", unit="run", disable=not progress)
     opens = {}
@@ -297,7 +300,7 @@ def preview_study(model, disturbances: dict[str, np.ndarray], shaping: Cancellat
     response = FeedforwardResponse(model, axes, SHAPED_TUNING.gains(0.0))
     runs = {}  # one run of ``shaping`` per reference serves every preview
     for name, cur in disturbances.items():
-        ctl = twin_shaped_dobc(model, axes, shaping)
+        ctl = twin_shaped_dobc(model, axes, shaping, authority=None)  # linearized as train() does
         ctl.record(len(cur))
         open_peak = (open_peaks or {}).get(name)
         open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak

@@ -31,10 +31,12 @@ from controllers.lqg import LQGController, LQGWeights, design, lumped_plant
 from controllers.lumped_model import transfer_function_311
 from controllers.observer import discretize, observer_q, observer_tf
 from controllers.shaped_dobc import ShapedDOBC
+from controllers.stroke import AuthoritySettings
 from twin.actuator import scene_actuator
 from twin.design.filters import SHIPPED_FILTER, read_filter
 from twin.design.lqg_plant import twin_plant
 from twin.parameters import lumped_parameters
+from twin.physics import Physics
 from twin.scenes import home_qpos
 
 #: the synthetic-reference seeds the twin tuning was chosen on (never used to judge it)
@@ -94,6 +96,12 @@ TWIN_TUNING = TwinTuning()
 SHAPED_TUNING = TwinTuning(centring_hz=2.0, observer_gain=1.0)
 
 
+#: the authority gain of the twin's controllers (the thesis' recipes run without): chosen on the tuning seeds of
+#: every family (docs/stroke_governor.md): usage_on 0.6 took the twin DOBC's broadband FOUP median from -69 to
+#: -42 % and the shaped DOBC's from -147 to -2 %, for 0-5 points on joint-rings; 0.8 and 0.9 bought less
+TWIN_AUTHORITY = AuthoritySettings(usage_on=0.6, attack_s=0.05, release_s=2.0)
+
+
 def _nominal(model):
     return transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
 
@@ -113,17 +121,19 @@ def twin_observer(model, tuning: TwinTuning = TWIN_TUNING):
 
 
 def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWIN_TUNING,
-              gains: PIGains | None = None, dt: float | None = None) -> DOBC:
+              gains: PIGains | None = None, dt: float | None = None,
+              authority: AuthoritySettings | None = TWIN_AUTHORITY) -> DOBC:
     """The thesis' structure with :class:`TwinTuning`: damped centring, Q-filtered previous effort.
 
     Tustin by default. ZOH (``method="zoh"``) used to break the loop on ``foup_x`` (measured -74 to -83 %,
     25-29 end-stop hits): its sections' zeros were found by rooting the sampled numerator; with the zeros
     from the sampled state space it matches Tustin (``oht-twin run discretization``). ``gains`` replaces the
-    tuning's PI gains (SI); ``dt`` [s] the sample period (default: the scene's step).
+    tuning's PI gains (SI); ``dt`` [s] the sample period (default: the scene's step); ``authority`` the
+    authority gain (None: the linear law behind the governor).
     """
     dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning, dt)
     gains = tuning.gains(tuning.kp_hu) if gains is None else gains
-    return DOBC(dt, do_sos, n_axes=len(axes), gains=gains, **kw)
+    return DOBC(dt, do_sos, n_axes=len(axes), gains=gains, authority=authority, **kw)
 
 
 def _observer_and_actuator(model, axes: str, method: str, tuning: TwinTuning, dt: float | None = None):
@@ -138,20 +148,22 @@ def _observer_and_actuator(model, axes: str, method: str, tuning: TwinTuning, dt
     return dt, tuning, discretize(observer, dt, method).sos, kw
 
 
-def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING, gains: PIGains | None = None) -> DoublePI:
+def twin_pid(model, axes: str, tuning: TwinTuning = TWIN_TUNING, gains: PIGains | None = None,
+             authority: AuthoritySettings | None = TWIN_AUTHORITY) -> DoublePI:
     """The double-PI baseline with the twin's centring and hand-unit gain (or ``gains``), for the scene's
-    actuator."""
+    actuator, with the authority gain ``authority``."""
     act = scene_actuator(model, axes[0])
     tuning = replace(tuning, moving_mass_kg=act["moving_mass_kg"])
     return DoublePI(float(model.opt.timestep), len(axes), tuning.gains(tuning.pid_kp_hu) if gains is None else gains,
                     current_limit_a=act["current_limit_a"], stroke_m=act["stroke_m"],
-                    moving_mass_kg=act["moving_mass_kg"])
+                    moving_mass_kg=act["moving_mass_kg"], authority=authority)
 
 
 def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
     """The LQG of :mod:`controllers.lqg` for the scene, all axes in one design, on the twin's own linearization
     (``design_model="twin"``, :func:`twin.design.lqg_plant.twin_plant`) or the axes' lumped models (``"lumped"``, uncoupled);
-    the scene's actuator for the stroke governor and current limit."""
+    the scene's actuator for the stroke governor and current limit; the twin tuning's centring is what the
+    authority gain leaves it; the magnets' readings at home are the design's zero."""
     weights = LQGWeights() if weights is None else weights
     dt = float(model.opt.timestep)
     qpos = home_qpos(model)
@@ -160,15 +172,20 @@ def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
         raise ValueError(f"design model {design_model!r} must be twin or lumped")
     plant = (twin_plant(model, axes) if design_model == "twin" else
              lumped_plant([lumped_parameters(model, a, qpos) for a in axes], dt))
+    physics = Physics.from_model(model)
+    physics.reset_to_home()
+    rest = [float(physics.stroke(a)) for a in axes]  # the magnets where the design's zero is
     return LQGController(design(plant, weights), stroke_m=act["stroke_m"], current_limit_a=act["current_limit_a"],
-                         moving_mass_kg=act["moving_mass_kg"])
+                         moving_mass_kg=act["moving_mass_kg"], centring=TWIN_TUNING.centring(), authority=TWIN_AUTHORITY,
+                         magnet_rest_m=rest)
 
 
-def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tuning: TwinTuning = SHAPED_TUNING):
+def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tuning: TwinTuning = SHAPED_TUNING,
+                     authority: AuthoritySettings | None = TWIN_AUTHORITY):
     """:class:`controllers.shaped_dobc.ShapedDOBC` for the scene: the observer of :func:`twin_observer` at
-    ``tuning`` (gain 1), its Q, the damped centring, the scene's actuator and stroke governor, and the
-    cancellation filter ``shaping`` (default: the one shipped for
-    ``scene_foup_xy``, :data:`twin.design.filters.SHIPPED_FILTER`)."""
+    ``tuning`` (gain 1), its Q, the damped centring, the scene's actuator, stroke governor and authority gain
+    (None: the linear law, as :mod:`twin.design.shaping` plans it), and the cancellation filter ``shaping``
+    (default: the one shipped for ``scene_foup_xy``, :data:`twin.design.filters.SHIPPED_FILTER`)."""
     shaping = read_filter(SHIPPED_FILTER) if shaping is None else shaping
     dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning)
-    return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0), **kw)
+    return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0), authority=authority, **kw)
