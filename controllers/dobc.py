@@ -168,7 +168,7 @@ class DoublePI:
         return self.authority(x_mm, self.vel_mm) * suppress + centre
 
     def bound(self, current: np.ndarray, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
-        """``current`` [A] through the stroke governor (after :meth:`pi_current` has updated the magnet's
+        """``current`` [A] through the stroke governor (after the law (:meth:`pi_parts`) has updated the magnet's
         velocity estimate for this sample), then the current limit; the integrators freeze next sample if
         either changed it."""
         out = current if self.governor is None else self.governor(current, x_hu, x_mm, self.vel_mm)

@@ -263,7 +263,7 @@ class LQGController:
     0.37 m/s^2 at the FOUP with no disturbance at all). The governor and the authority gain read the encoder as
     it is: the end stops do not move.
 
-    With ``centring`` given, the authority gain of :mod:`controllers.stroke` backs the LQG off while its magnet
+    With ``centring`` given (and ``authority`` not None), the authority gain of :mod:`controllers.stroke` backs the LQG off while its magnet
     runs out of stroke: the command is ``kappa * (lqg - centring) + centring``, the centring a PD on the encoder,
     ``-(kp x_mm + kd v_mm)``, with ``centring = (kp [A/m], kd [A s/m])``.
     """
@@ -274,7 +274,8 @@ class LQGController:
                  current_limit_a: float = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A,
                  moving_mass_kg: float = CONTROL_MOVING_MASS_KG, force_per_amp: float = CONTROL_FORCE_CONSTANT_N_PER_A,
                  governor: GovernorSettings = GovernorSettings(), derivative_hz: float = 100.0,
-                 centring: tuple[float, float] | None = None, authority: AuthoritySettings = AuthoritySettings(),
+                 centring: tuple[float, float] | None = None,
+                 authority: AuthoritySettings | None = AuthoritySettings(),
                  magnet_rest_m=0.0):
         if not 0 < derivative_hz < 0.5 / design.dt:
             raise ValueError(f"derivative corner {derivative_hz} Hz must be in (0, Nyquist)")
@@ -292,7 +293,8 @@ class LQGController:
         if not np.all(np.isfinite(rest)) or np.any(np.abs(rest) >= stroke_m):
             raise ValueError(f"LQG magnet_rest_m {magnet_rest_m!r} must be finite and within the stroke {stroke_m} m")
         self.magnet_rest_m = rest.copy()
-        self.authority = None if centring is None else AuthorityGain(self.dt, self.governor, authority)
+        self.authority = None if (centring is None or authority is None) else AuthorityGain(
+            self.dt, self.governor, authority)
         Af, bf, cf, df = design.accel_filter
         self._Af_T, self._bf, self._cf, self._df = Af.T.copy(), bf, cf, df
         self._F_T, self._G_T, self._L_T = design.F.T.copy(), design.G.T.copy(), design.L.T.copy()

@@ -129,7 +129,8 @@ class ShapedDOBC(DOBC):
     """:class:`controllers.dobc.DOBC` whose cancellation is ``W(z)`` of a :class:`CancellationFilter`
     applied to the observer's disturbance estimate (give the observer at gain 1: the filter carries the
     share). Everything else -- Q-filtered previous effort, double PI, stroke governor, authority gain,
-    saturation -- is the DOBC's. :meth:`record` keeps the disturbance estimate of a run (what :mod:`twin.design.shaping` trains on).
+    saturation -- is the DOBC's. :meth:`record` keeps the disturbance estimate of a run (what
+    :mod:`twin.design.shaping` trains on).
     """
 
     def __init__(self, dt: float, observer_sos: np.ndarray, shaping: CancellationFilter, n_axes: int = 1, **kw):

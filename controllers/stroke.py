@@ -2,9 +2,9 @@
 
 A magnet of mass ``m`` on a stroke of ``+-S`` inside a housing that accelerates at most ``A`` [m/s^2] can
 always be stopped relative to the housing at ``F_max / m - A`` (the coil's full force less the worst the
-housing can do to it). The curve is drawn for a share ``beta`` of that, ``a_b = beta (F_max / m - A)``: a magnet
-kept below it is stopped with at most that share of the coil, so the brake that the governor adds to the
-hand unit is a gentle push over a longer time, not a 33 N knock that rings the FOUP on its clamp. Moving towards the stop on side ``sigma`` (+1 or -1) at ``w = sigma * v`` with room
+housing can do to it). The curve is drawn for a share ``beta`` of that, ``a_b = beta (F_max / m - A)``: a
+magnet kept below it is stopped early and gently, not with a 33 N knock on the hand unit that rings the FOUP on
+its clamp. Moving towards the stop on side ``sigma`` (+1 or -1) at ``w = sigma * v`` with room
 ``r = S_g - sigma * x`` left before the governed limit ``S_g = S - margin``, it stops in time as long as
 
     w <= w_max(r) = sqrt(2 a_b r)                                   (the braking curve)
@@ -15,11 +15,11 @@ stop at most at
     dw/dt <= lam (w_max - w) - a_b max(w, 0) / w_max
 
 (approach the curve at rate ``lam``; on the curve, follow it down at ``-a_b``; beyond it, brake with all there
-is). With the housing's worst ``A``
-counted against it, the command is limited to ``sigma * i <= m (dw/dt_max - A) / gear``. On the curve that
-bound is ``beta`` of the coil backwards, and beyond it the full current: the brake is always within the
-current limit, whatever the controller asked for. A command inside the admissible band passes unchanged, so away from the stops and at moderate
-speeds the governor is invisible.
+is). With the housing's worst ``A`` counted against it, the command is limited to
+``sigma * i <= m (dw/dt_max - A) / gear``. On the curve that bound is ``-m (a_b + A) / gear`` (the full current
+backwards at ``beta = 1``), beyond it the full current backwards: the brake is always within the current
+limit, whatever the controller asked for. A command inside the admissible band passes unchanged, so away from
+the stops and at moderate speeds the governor is invisible.
 
 ``A`` is not a constant the governor must guess: a housing shaken at full actuation current can accelerate
 harder than the coil can push its magnet (measured on the twin's ``foup_xy`` under a 10 A chirp: 35 m/s^2
@@ -263,8 +263,8 @@ class AuthorityGain:
         return (np.abs(x) + stop) / g.governed_stroke_m
 
     def __call__(self, x_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
-        """Advance the gain by one sample for magnets at ``x_m`` [m] moving at ``v_mps`` [m/s]; the gain (a view,
-        valid until the next call)."""
+        """Advance the gain by one sample for magnets at ``x_m`` [m] moving at ``v_mps`` [m/s]; the gain
+        (batch, axes)."""
         over = self.usage(x_m, v_mps) - self.settings.usage_on
         k = self.kappa
         self.kappa = np.where(over > 0.0, np.maximum(0.0, k - over * self.attack), np.minimum(1.0, k + self.release))

@@ -15,8 +15,8 @@ LIMIT_A = CONTROL_PEAK_FORCE_N / CONTROL_FORCE_CONSTANT_N_PER_A
 
 
 def _gain(**settings) -> AuthorityGain:
-    gov = StrokeGovernor(DT, stroke_m=CONTROL_STROKE_M, moving_mass_kg=1.0, force_per_amp=CONTROL_FORCE_CONSTANT_N_PER_A,
-                         limit_a=LIMIT_A, settings=GovernorSettings())
+    gov = StrokeGovernor(DT, stroke_m=CONTROL_STROKE_M, moving_mass_kg=1.0,
+                         force_per_amp=CONTROL_FORCE_CONSTANT_N_PER_A, limit_a=LIMIT_A, settings=GovernorSettings())
     gov.reset(1, 2)
     gain = AuthorityGain(DT, gov, AuthoritySettings(**settings))
     gain.reset(1, 2)

@@ -29,8 +29,9 @@ def _governor(**settings) -> StrokeGovernor:
 def test_on_the_braking_curve_the_band_is_the_curves_brake_and_at_rest_the_full_current(housing_mps2, brake_share):
     """w = sqrt(2 a_b r) with a_b = beta (33 - A): towards the stop the band's edge is exactly the current that
     decelerates the magnet at a_b against the housing's A, -m (a_b + A) / gear (-limit at beta = 1; derivation
-    in controllers.stroke), and beyond the curve the full current. A magnet at rest in the centre may use the whole current either way while the housing
-    leaves the coil room (A <= 10 m/s^2: the band's edge is m (lam sqrt(2 a_b S_g) - A) / gear >= 14 A)."""
+    in controllers.stroke), and beyond the curve the full current. A magnet at rest in the centre may use the
+    whole current either way while the housing leaves the coil room (A <= 10 m/s^2: the band's edge is
+    m (lam sqrt(2 a_b S_g) - A) / gear >= 14 A)."""
     gov = _governor(brake_share=brake_share)
     a_b = brake_share * (COIL_MPS2 - housing_mps2)
     brake = -(a_b + housing_mps2) / CONTROL_FORCE_CONSTANT_N_PER_A  # the 1 kg magnet

@@ -291,8 +291,8 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
         A, b = ctl.shaping.network()
         n_l = len(b)
         shaping = [np.array([n_l], dtype=float), ctl.shaping.theta[:n_ax].ravel(), A.ravel(), b]
-    par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), governor, authority, *idx, rest_hu,
-                          rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
+    par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), governor, authority,
+                          *idx, rest_hu, rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
     assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
     # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch, then the
     # ring of delayed readings (zero: the loop starts at rest)

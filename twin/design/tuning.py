@@ -175,8 +175,9 @@ def twin_lqg(model, axes: str, weights=None, design_model: str = "twin"):
     physics = Physics.from_model(model)
     physics.reset_to_home()
     rest = [float(physics.stroke(a)) for a in axes]  # the magnets where the design's zero is
+    centring = replace(TWIN_TUNING, moving_mass_kg=act["moving_mass_kg"]).centring()
     return LQGController(design(plant, weights), stroke_m=act["stroke_m"], current_limit_a=act["current_limit_a"],
-                         moving_mass_kg=act["moving_mass_kg"], centring=TWIN_TUNING.centring(), authority=TWIN_AUTHORITY,
+                         moving_mass_kg=act["moving_mass_kg"], centring=centring, authority=TWIN_AUTHORITY,
                          magnet_rest_m=rest)
 
 
