@@ -129,6 +129,7 @@ class DoublePI:
         self.saturated = np.zeros((batch, self.n_axes), dtype=bool)
         self.last_mm = np.zeros((batch, self.n_axes))
         self.vel_mm = np.zeros((batch, self.n_axes))  # filtered moving-mass velocity [m/s]
+        self._fresh = True  # the first reading after a reset starts the velocity filter (in :meth:`command`)
         if self.governor is not None:
             self.governor.reset(batch, self.n_axes)
         if self.authority is not None:
@@ -161,7 +162,11 @@ class DoublePI:
 
     def command(self, x_hu: np.ndarray, x_mm: np.ndarray) -> np.ndarray:
         """The law's command [A] before the governor: ``kappa * suppression + centring``, the authority gain
-        advanced by this sample (after :meth:`_law` has updated the magnet's velocity estimate)."""
+        advanced by this sample (after :meth:`_law` has updated the magnet's velocity estimate). The first
+        reading after a reset is where the velocity filter starts (a magnet resting off centre is not a step)."""
+        if self._fresh:
+            self.last_mm[...] = x_mm
+            self._fresh = False
         suppress, centre = self._law(x_hu, x_mm)
         if self.authority is None:
             return suppress + centre

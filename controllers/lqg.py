@@ -317,6 +317,7 @@ class LQGController:
         self.v_mm = np.zeros((batch, m))  # the filter's magnet velocity [m/s]
         self.last_mm = np.zeros((batch, m))
         self.vel_mm = np.zeros((batch, m))  # the encoder's, low-passed [m/s]
+        self._fresh = True  # the first reading starts the velocity filter
         self.foup_acc_estimate = np.zeros((batch, m))
         self._cmd = np.zeros((batch, m))
         self.governor.reset(batch, m)
@@ -341,6 +342,9 @@ class LQGController:
         if log is not None and self._k < len(log):
             log[self._k] = self.foup_acc_estimate[0]
         self._k += 1
+        if self._fresh:
+            self.last_mm[...] = x_mm
+            self._fresh = False
         self.vel_mm *= self.alpha
         self.vel_mm += (1.0 - self.alpha) * (x_mm - self.last_mm) / self.dt
         self.last_mm[...] = x_mm

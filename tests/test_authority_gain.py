@@ -88,3 +88,19 @@ def test_the_compiled_loop_runs_the_authority_gain_sample_for_sample(make, sine_
     ungained = make(model, "xy")
     ungained.authority = None
     assert np.abs(run(model, cur, ungained, axes="xy").control_current - compiled.control_current).max() > 0.1
+
+
+@pytest.mark.parametrize("make", [twin_pid, twin_dobc, twin_shaped_dobc], ids=["pid", "dobc", "shaped_dobc"])
+def test_with_nothing_to_suppress_the_controllers_leave_the_foup_still(make):
+    """The magnets rest ~96 um off centre at foup_xy's home. Read from a ring of zero readings and a velocity
+    filter started at 0, that offset arrived as a one-sample step: the centring's derivative answered with 0.3 A
+    and the FOUP moved 0.005-0.007 m/s^2 with no disturbance (measured). Started at rest, 0.0007-0.0019 m/s^2
+    (measured, 0.5 s), in the compiled loop and the Python loop alike (the shaped DOBC's Laguerre sums to 1e-9
+    of the peak)."""
+    model = load_model("foup_xy")
+    runs = [run(model, np.zeros((5000, 2)), make(model, "xy"), axes="xy", compiled=c) for c in (True, False)]
+    peak = np.abs(runs[1].control_current).max()  # the shaped DOBC's Laguerre sums: to 1e-9 of the peak
+    np.testing.assert_allclose(runs[0].control_current, runs[1].control_current, rtol=0,
+                               atol=0.0 if make is not twin_shaped_dobc else 1e-9 * peak)
+    assert np.abs(runs[0].foup_acc).max() < 0.004
+    assert np.abs(runs[0].control_current).max() < 0.2  # measured 0.004-0.09 A

@@ -140,14 +140,15 @@ def test_controller_reads_the_accelerometer():
 def test_with_nothing_to_suppress_the_lqg_leaves_the_foup_still():
     """foup_xy's home pose rests each magnet ~96 um off its centre. Read as a deviation of the design's state,
     that offset made the LQG kick its coils at 4.4 A from the first sample and shake the FOUP to 0.37 m/s^2
-    with no disturbance at all (measured); regulated about the magnets' home readings, 0.004-0.005 m/s^2
-    (measured; the accelerometer's noise and the encoder's counts)."""
+    with no disturbance at all (measured); regulated about the magnets' home readings, and with its velocity
+    filter started at the first reading, 0.0006 / 0.0011 m/s^2 (measured: the accelerometer's noise and the
+    encoder's counts)."""
     model = load_model("foup_xy")
     ctl = twin_lqg(model, "xy")
     assert np.all(np.abs(np.abs(ctl.magnet_rest_m) - 96e-6) < 5e-6)
     r = run(model, np.zeros((3000, 2)), ctl, axes="xy")
-    assert np.abs(r.foup_acc).max() < 0.01
-    assert np.abs(r.control_current).max() < 0.7  # measured 0.35-0.36 A
+    assert np.abs(r.foup_acc).max() < 0.0025
+    assert np.abs(r.control_current).max() < 0.07  # measured 0.034 A
 
 
 @pytest.mark.parametrize("field", ["stroke_scale_m", "disturbance_hz", "accel_noise_mps2"])

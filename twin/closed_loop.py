@@ -90,6 +90,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     n, k_ax = dist.shape
     # the readings at rest, which the logs are relative to
     hu0 = np.array([physics.hand_unit_position(a) for a in axes])
+    mm0 = np.array([physics.stroke(a) for a in axes])  # the magnets' encoders at rest: the first readings
     foup0 = np.array([physics.foup_acceleration(a) for a in axes]) if idx.foup is not None else None
     logs = {"hand_unit": np.zeros((n, k_ax)), "moving_mass": np.zeros((n, k_ax)), "current": np.zeros((n, k_ax))}
     if idx.foup is not None:
@@ -106,8 +107,9 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     if compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
         loop = prepare_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist,
                             foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0, quantum_m=quantum,
-                            runaway_m=runaway_m, delay_samples=meas.delay, **({} if hu_sensor is None else dict(
-                                hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1], hu_noise=hu_sensor[2])))
+                            runaway_m=runaway_m, delay_samples=meas.delay, rest_mm=mm0,
+                            **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
+                                                                 hu_noise=hu_sensor[2])))
         st, log, par = loop
         logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4]}
         if idx.foup is not None:
@@ -136,7 +138,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
             noise = meas.accel_noise(rng, (n, k_ax))
             accel = (idx.hu_acc, np.array([physics.hand_unit_acceleration(a) for a in axes]), noise)
         _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
-                     hu_sensor, accel, meas.delay)
+                     hu_sensor, accel, meas.delay, mm0)
     loop_s = time.perf_counter() - t_loop
     if data.warning.number.any():
         _diverged(n - 1, dt, axes, logs["hand_unit"][-1], runaway_m)
@@ -181,12 +183,13 @@ class _Poses:
 
 
 def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
-                 hu_sensor=None, accel=None, delay=1):
+                 hu_sensor=None, accel=None, delay=1, mm0=None):
     """The same loop with ``controller.step`` called from Python (any controller with the interface);
     ``hu_sensor`` = (quantum, sos, noise) of a hand-unit sensor, as in :func:`twin.kernels.prepare_loop`;
     ``accel`` = (sensor rows, reading at rest, noise (n, axes)) of the hand-unit accelerometer for a
     controller that reads it; ``delay`` [samples] the age of the readings the controller acts on (a ring:
-    sample k acts on slot k % delay, written after the step of sample k - delay)."""
+    sample k acts on slot k % delay, written after the step of sample k - delay); until the first reading arrives
+    the controller reads the plant at rest, the magnets at ``mm0`` [m] (default 0)."""
     n, k_ax = dist.shape
     if delay < 1:
         raise ValueError(f"loop delay {delay!r} must be >= 1 sample (a reading is taken after the step it starts)")
@@ -196,6 +199,8 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
     measured = logs["measured"]
     ring_hu = np.zeros((delay, 1, k_ax))
     ring_mm = np.zeros((delay, 1, k_ax))
+    if mm0 is not None:
+        ring_mm[:] = quantize_array(np.asarray(mm0, float), quantum)
     ring_acc = np.zeros((delay, 1, k_ax))
     sd = data.sensordata
     dt = float(model.opt.timestep)

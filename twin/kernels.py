@@ -232,14 +232,16 @@ class Loop(NamedTuple):
 def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, foup_idx, disturbance: np.ndarray,
                  rest_hu: np.ndarray, rest_foup: np.ndarray | None, quantum_m: float, runaway_m: float,
                  delay_samples: int = 1, hu_quantum_m: float | None = None, hu_sos: np.ndarray | None = None,
-                 hu_noise: np.ndarray | None = None) -> Loop:
+                 hu_noise: np.ndarray | None = None, rest_mm: np.ndarray | None = None) -> Loop:
     """Pack one run of ``ctl`` (a :class:`ShapedDOBC`, a :class:`DOBC`, a :class:`DoublePI` or None = open loop)
     for the kernels.
 
     ``disturbance`` ``(n, n_axes)`` [A]. ``quantum_m`` [m] rounds both readings unless a hand-unit sensor is
     given: ``hu_quantum_m`` [m] (its rounding), ``hu_sos`` ``(nf, 6)`` (its filter), ``hu_noise``
     ``(n, n_axes)`` [m] (its noise per sample); then ``quantum_m`` rounds the stroke only. The controller acts
-    on readings ``delay_samples`` (>= 1) samples old. A run is then
+    on readings ``delay_samples`` (>= 1) samples old; until the first arrives it reads the plant at rest: the
+    hand unit at 0 and the magnets at their encoders' readings ``rest_mm`` [m] (default 0), which is also where
+    its velocity estimate starts. A run is then
     ``before(k, sd, ctrl, L.state, L.log, L.par)``, ``mj_step``, ``after(k, sd, L.state, L.log, L.par)``
     for each sample ``k``.
     """
@@ -298,5 +300,12 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     # ring of delayed readings (zero: the loop starts at rest)
     state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
                      + 2 * n_ax * int(delay_samples))
-    state[np.arange(n_ax) * (2 * ns + 2 * nq + _TAIL) + 2 * ns + 2 * nq + 9] = 1.0  # the authority gain starts at 1
+    tails = np.arange(n_ax) * (2 * ns + 2 * nq + _TAIL) + 2 * ns + 2 * nq
+    state[tails + 9] = 1.0  # the authority gain starts at 1
+    if rest_mm is not None:  # the readings in flight at the start, and the velocity filter's last reading
+        mm0 = np.array([quantize(float(v), float(quantum_m)) for v in np.asarray(rest_mm, float).ravel()])
+        ring = len(state) - 2 * n_ax * int(delay_samples)
+        for slot in range(int(delay_samples)):
+            state[ring + 2 * (slot * n_ax + np.arange(n_ax)) + 1] = mm0
+        state[tails + 4] = mm0
     return Loop(state, log, par)

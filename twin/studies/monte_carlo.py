@@ -291,6 +291,7 @@ def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -
     fa = np.zeros((ns, k_ax))
     pk_hu, pk_mm, pk_foup = np.zeros((ns, k_ax)), np.zeros((ns, k_ax)), np.zeros((ns, k_ax))
     ring_hu, ring_mm = np.zeros((delay, nb, k_ax)), np.zeros((delay, nb, k_ax))  # the readings in flight
+    ring_mm[:] = quantize_array(sd[nb:][:, idx.mm], quantum)  # the plant at rest until the first reading arrives
     at, prev, new = np.zeros((nb, k_ax), bool), np.zeros((nb, k_ax), bool), np.zeros((nb, k_ax), bool)
     hits = np.zeros(nb, np.int64)
     sat_count = np.zeros(nb, np.int64)
