@@ -263,9 +263,9 @@ class LQGController:
     0.37 m/s^2 at the FOUP with no disturbance at all). The governor and the authority gain read the encoder as
     it is: the end stops do not move.
 
-    With ``centring`` given (and ``authority`` not None), the authority gain of :mod:`controllers.stroke` backs the LQG off while its magnet
-    runs out of stroke: the command is ``kappa * (lqg - centring) + centring``, the centring a PD on the encoder,
-    ``-(kp x_mm + kd v_mm)``, with ``centring = (kp [A/m], kd [A s/m])``.
+    With ``centring`` given (and ``authority`` not None), the authority gain of :mod:`controllers.stroke` backs
+    the LQG off while its magnet runs out of stroke: the command is ``kappa * (lqg - centring) + centring``, the
+    centring a PD on the encoder, ``-(kp x_mm + kd v_mm)``, with ``centring = (kp [A/m], kd [A s/m])``.
     """
 
     reads_acceleration = True

@@ -170,9 +170,13 @@ class StrokeGovernor:
         low = -self._side(-x, -v, a)  # towards -S: -i <= -low
         return np.maximum(low, -self.limit_a), np.minimum(high, self.limit_a)
 
+    def curve_deceleration(self, housing_acc_mps2) -> np.ndarray:
+        """The braking curve's ``a_b = beta (F_max / m - A)`` [m/s^2] for the housing bound ``A`` [m/s^2]."""
+        return self.settings.brake_share * (self.coil_acc_mps2 - housing_acc_mps2)
+
     def _side(self, x: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The largest current [A] towards the stop at ``+S`` for states ``(x, v)`` and housing bound ``a``."""
-        a_b = self.settings.brake_share * (self.coil_acc_mps2 - a)
+        a_b = self.curve_deceleration(a)
         room = np.maximum(self.governed_stroke_m - x, 0.0)
         w_max = np.sqrt(2.0 * a_b * room)
         outward = np.maximum(v, 0.0)
@@ -257,7 +261,7 @@ class AuthorityGain:
     def usage(self, x_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
         """The stroke usage ``rho`` of magnets at ``x_m`` [m] moving at ``v_mps`` [m/s] (matching the gain's shape)."""
         g = self.governor
-        a_b = g.settings.brake_share * (g.coil_acc_mps2 - g.housing_acc)
+        a_b = g.curve_deceleration(g.housing_acc)
         x, v = np.asarray(x_m, dtype=float), np.asarray(v_mps, dtype=float)
         stop = np.where(v * x > 0.0, v * v / (2.0 * a_b), 0.0)
         return (np.abs(x) + stop) / g.governed_stroke_m

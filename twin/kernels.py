@@ -35,7 +35,7 @@ import numpy as np
 from controllers.dobc import DOBC, DoublePI
 from controllers.shaped_dobc import ShapedDOBC
 from twin.jit import kernel
-from twin.sensors import quantize
+from twin.sensors import quantize, quantize_array
 
 #: state layout per axis after the sections: prev_force, int_hu, int_mm, saturated, last_mm, vel_mm, the stroke
 #: governor's housing reader (2) and envelope, the authority gain; the ring of delayed readings (hu, mm per axis
@@ -297,13 +297,13 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
                           *idx, rest_hu, rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
     assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
     # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch, then the
-    # ring of delayed readings (zero: the loop starts at rest)
+    # ring of delayed readings (the plant at rest: the hand unit at 0, the magnets at ``rest_mm``, set below)
     state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
                      + 2 * n_ax * int(delay_samples))
     tails = np.arange(n_ax) * (2 * ns + 2 * nq + _TAIL) + 2 * ns + 2 * nq
     state[tails + 9] = 1.0  # the authority gain starts at 1
     if rest_mm is not None:  # the readings in flight at the start, and the velocity filter's last reading
-        mm0 = np.array([quantize(float(v), float(quantum_m)) for v in np.asarray(rest_mm, float).ravel()])
+        mm0 = quantize_array(np.asarray(rest_mm, float).ravel(), float(quantum_m))  # as the Python loop rounds
         ring = len(state) - 2 * n_ax * int(delay_samples)
         for slot in range(int(delay_samples)):
             state[ring + 2 * (slot * n_ax + np.arange(n_ax)) + 1] = mm0
