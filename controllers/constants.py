@@ -83,3 +83,20 @@ FOUP_XY_RESULTS = {"hand_unit_x": "816.25 -> 506.25 um (-38 %)", "foup_acc_x": "
 MOMENTUM_AVAILABLE_NS = 0.86
 MOMENTUM_NEEDED_NS = 0.924
 MOMENTUM_DELTA_V_MPS = 0.077
+
+# --- the FOUP experiments in numbers (section 4.3, Figures 4-9, 4-11, 4-12; SI) ---------------------------
+#: per thesis figure: scene, whether only the X actuation VCA disturbs, and per axis the open-loop and DOBC
+#: peaks of the hand-unit displacement [m] and of the FOUP acceleration [m/s^2], as printed in section 4.3
+FOUP_FIGURES = {
+    "4-9": {"scene": "foup_x", "x_only": False,
+            "axes": {"x": {"hand_unit_m": (773.75e-6, 352.5e-6), "foup_acc_mps2": (2.55, 2.15)}}},
+    "4-11": {"scene": "foup_xy", "x_only": True,
+             "axes": {"x": {"hand_unit_m": (445e-6, 275e-6), "foup_acc_mps2": (4.70, 4.09)}}},
+    "4-12": {"scene": "foup_xy", "x_only": False,
+             "axes": {"x": {"hand_unit_m": (816.25e-6, 506.25e-6), "foup_acc_mps2": (6.11, 3.53)},
+                      "y": {"hand_unit_m": (736.25e-6, 538.75e-6), "foup_acc_mps2": (3.85, 2.59)}}},
+}
+#: eq 5.1's FOUP pulse: Figure 4-12's open-loop X peak [m/s^2] carries MOMENTUM_DELTA_V_MPS; as a half sine
+#: a peak A with velocity change dv lasts pi dv / (2 A) [s] (19.8 ms)
+FOUP_PULSE_PEAK_MPS2 = 6.11
+FOUP_PULSE_WIDTH_S = 3.141592653589793 * MOMENTUM_DELTA_V_MPS / (2.0 * FOUP_PULSE_PEAK_MPS2)

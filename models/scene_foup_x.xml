@@ -7,8 +7,8 @@
     <default class="cable"><tendon stiffness="400000" damping="50" springlength="0.502387" width="0.003" material="cable" /></default>
     <default class="hoist_gripper"><tendon stiffness="20057.7" damping="40.9889" width="0.006" material="frame" /></default>
     <default class="actuation_vca_x"><joint stiffness="3173.16" damping="60.0504" frictionloss="0.493952" /></default>
-    <default class="clamp_x"><joint stiffness="1885.19" damping="19.3402" /></default>
-    <default class="clamp_y"><joint stiffness="1885.19" damping="19.3402" /></default>
+    <default class="clamp_x"><joint stiffness="1885.19" damping="19.3402" range="-0.000929553 0.000929553" solreflimit="-26412.2 -70.0303" solimplimit="0.99 0.99 0.001 0.5 2" /></default>
+    <default class="clamp_y"><joint stiffness="1885.19" damping="19.3402" range="-0.000929553 0.000929553" solreflimit="-26412.2 -70.0303" solimplimit="0.99 0.99 0.001 0.5 2" /></default>
   </default>
   <include file="frame.xml" />
   <worldbody>

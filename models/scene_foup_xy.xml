@@ -8,8 +8,8 @@
     <default class="hoist_gripper"><tendon stiffness="9107.66" damping="0.343853" width="0.006" material="frame" /></default>
     <default class="actuation_vca_x"><joint stiffness="41887" damping="211.058" frictionloss="1.06605" /></default>
     <default class="actuation_vca_y"><joint stiffness="41887" damping="211.058" frictionloss="1.06605" /></default>
-    <default class="clamp_x"><joint stiffness="3357.52" damping="52.4349" /></default>
-    <default class="clamp_y"><joint stiffness="3357.52" damping="52.4349" /></default>
+    <default class="clamp_x"><joint stiffness="3357.52" damping="52.4349" range="-0.000748364 0.000748364" solreflimit="-26412.2 -70.0303" solimplimit="0.99 0.99 0.001 0.5 2" /></default>
+    <default class="clamp_y"><joint stiffness="3357.52" damping="52.4349" range="-0.000748364 0.000748364" solreflimit="-26412.2 -70.0303" solimplimit="0.99 0.99 0.001 0.5 2" /></default>
   </default>
   <include file="frame.xml" />
   <worldbody>

@@ -85,3 +85,14 @@ def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
     res = json.loads((out / "ilc.json").read_text())
     assert res == {"partial": True, "stopped": "ILC: interrupted"} and not (out / "current.csv").exists()
     assert os.listdir(out) == ["ilc.json"]
+
+
+def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path):
+    """foup_xy: the FOUP meets its clamp ends (gap 748 um) between 894 and 1069 um of hand unit (measured, seed 0);
+    compare.json, amplitude.png and the summary line say so."""
+    r = _cli("compare", "foup_xy", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    amp = json.loads((tmp_path / "compare.json").read_text())["amplitude_sweep"]
+    assert (tmp_path / "amplitude.png").stat().st_size > 10000
+    assert amp["clamp_gap_m"] < amp["linear_up_to_hand_unit_m"] < amp["onset_hand_unit_m"] < 1.5 * amp["clamp_gap_m"]
+    assert f"{amp['onset_hand_unit_m'] * 1e6:.0f} um" in r.stdout

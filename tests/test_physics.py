@@ -29,15 +29,21 @@ def test_passive_energy_never_increases(scene):
     m, d = _start(scene)
     m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     rng = np.random.default_rng(1)
-    d.qvel[:] = 0.02 * rng.standard_normal(m.nv)  # kick every dof, then no input
+    # kick every dof, then no input; small enough that the FOUP stays inside its clamp gap: MuJoCo's energy
+    # leaves out a stop's spring (the impact's loss is test_clamp_stroke's rebound test)
+    d.qvel[:] = 0.01 * rng.standard_normal(m.nv)
     energy = []
+    clamps = [j for j in range(m.njnt) if m.jnt_limited[j] and "clamp" in m.joint(j).name]
+    touched = False
     for k in range(20000):
         mujoco.mj_step(m, d)
+        touched |= any(abs(d.qpos[m.jnt_qposadr[j]]) >= m.jnt_range[j, 1] for j in clamps)
         if k % 20 == 0:
             mujoco.mj_energyPos(m, d)
             mujoco.mj_energyVel(m, d)
             energy.append(d.energy.sum() + _stinger_energy(m, d))
     energy = np.array(energy)
+    assert not touched, "the kick put the FOUP on its clamp end"
     scale = energy[0] - energy.min()
     assert scale > 0
     # non-increasing up to the integrator's bounded energy error: a discrete oscillator's energy wobbles by

@@ -15,6 +15,7 @@ from controllers.stability import closed_loop
 from sysid.csvio import current_csv_text
 from sysid.plant import InputError
 from twin.actuator import Actuator, resized, scene_actuator
+from twin.clamp_stroke import apply_stop
 from twin.closed_loop import run
 from twin.design import filters, shaping
 from twin.design.filters import SHIPPED_FILTER, read_filter
@@ -131,8 +132,12 @@ def test_feedforward_response_matches_the_frictionless_twin():
 
 @pytest.fixture(scope="module")
 def short_training():
-    """One short training reference: a decaying 7 Hz ring plus a slow sway, on foup_x."""
+    """One short training reference: a decaying 7 Hz ring plus a slow sway, on foup_x with an unlimited clamp
+    stroke. The LP plans for a linear plant; this reference swings the hand unit 1.12 mm, past where the FOUP
+    meets its clamp ends, and there the LP's plan is void (measured with the ends on: open-loop FOUP 5.2 instead
+    of 0.80 m/s^2, LP prediction -204 %, twin -180 %)."""
     model = load_model("foup_x")
+    apply_stop(model, None)
     t = np.arange(int(1.2 / DT)) * DT
     cur = (0.8 * np.sin(2 * np.pi * 7.0 * t) * np.exp(-(t - 0.2).clip(0) / 0.25) * (t > 0.2)
            + 0.25 * np.sin(2 * np.pi * 2.5 * t))[:, None]

@@ -7,6 +7,11 @@ phase weighted in as well. The anchors (12 kg hand unit + FOUP, 1 kg moving mass
 geometry) are fixed; the free knobs are the frame modal mass, stiffness and damping, the actuation-VCA
 spring and damper, the hoist cables' axial stiffness and damping and the FOUP clamp.
 
+A last step gives the FOUP clamp its ends (:mod:`twin.clamp_stroke`): the gap is the clamp travel the
+thesis' 200 um sweep asks for, with :data:`STOP_GAP_MARGIN` (a smaller gap bends the identified transfer
+function: measured on ``foup_x``, a 0.6 mm gap moves the first resonance by 20 %); an impact lasts eq 5.1's
+pulse (:data:`controllers.constants.FOUP_PULSE_WIDTH_S`) and rebounds at :data:`STOP_RESTITUTION`.
+
 The Y axis has no thesis TF: it mirrors X (same VCA, frame and clamp values), as the thesis designs
 the Y controller "by the same procedure".
 
@@ -26,12 +31,19 @@ import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
-from controllers.constants import FRICTION_LAG_DEG, SCENE_TF, SWEEP_AMPLITUDE_M
+from controllers.constants import (
+    FOUP_PULSE_WIDTH_S,
+    FRICTION_LAG_DEG,
+    SCENE_TF,
+    SWEEP_AMPLITUDE_M,
+    SWEEP_GRID_FOUP_HZ,
+)
 from controllers.lumped_model import LumpedParameters, transfer_function_311
 from controllers.thesis_models import THESIS_TFS
 from sysid.features import magnitude_db
 from twin import names
 from twin import parameters as P
+from twin.clamp_stroke import STOP_SOLIMP, ClampStop, apply_stop, sweep_travel_m
 from twin.equilibrium import settle
 from twin.linearize import linearize
 from twin.names import CABLES, has
@@ -44,6 +56,12 @@ PHASE_DEG_PER_DB = 10.0
 #: weight of the log-magnitude slope error (dB per grid step): keeps sharp resonance/anti-resonance
 #: pairs, which are a small share of the band-wide RMS, from being smoothed away
 SLOPE_WEIGHT = 4.0
+#: clamp gap over the sweep's largest clamp travel: the sweep's amplitude adaptation overshoots its target by a
+#: few % where the gain changes fast, and the stop must stay untouched
+STOP_GAP_MARGIN = 1.15
+#: rebound of an impact on the clamp end over its approach speed (assumption: the thesis shows no rebound; a
+#: padded steel stop, between a dead 0.2 and an elastic 0.8)
+STOP_RESTITUTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -109,6 +127,8 @@ def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
         t = model.tendon(names.hoist_gripper(ax)).id
         model.tendon_stiffness[t] = values["gripper_stiffness_Npm"]
         model.tendon_damping[t] = values["gripper_damping_Nspm"]
+    if "clamp_gap_m" in values:
+        apply_stop(model, ClampStop(values["clamp_gap_m"], values["clamp_contact_s"], values["clamp_restitution"]))
     rest = P.cable_rest_length(model, float(model.tendon_stiffness[model.tendon(CABLES[0]).id]))
     for c in CABLES:
         model.tendon_lengthspring[model.tendon(c).id] = rest
@@ -184,10 +204,21 @@ def calibrate(scene: str, *, verbose: bool = True) -> tuple[dict[str, float], np
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     static = abs(twin_response(model, np.array([lo]), home)[0]) / gear
     vals["bearing_friction_N"] = bearing_friction_n(static, FRICTION_LAG_DEG[eq])
+    if has_foup(model):
+        vals.update(clamp_stop_values(model, home))
     if verbose:
         rms = np.sqrt(np.mean(sol.fun[: len(f_hz)] ** 2))
         print(f"{scene}: eq {eq}, RMS {rms:.3f} dB (at qpos0) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
     return vals, home
+
+
+def clamp_stop_values(model: mujoco.MjModel, home: np.ndarray) -> dict[str, float]:
+    """The clamp ends' knobs: the gap (:data:`STOP_GAP_MARGIN` over the 200 um sweep's clamp travel on the
+    FOUP scenes' grid), eq 5.1's pulse as the contact time, and :data:`STOP_RESTITUTION`."""
+    lo, hi, df = SWEEP_GRID_FOUP_HZ
+    travel = sweep_travel_m(model, home, SWEEP_AMPLITUDE_M, np.arange(lo, hi + 1e-9, df / 10.0))
+    return {"clamp_gap_m": STOP_GAP_MARGIN * travel, "clamp_contact_s": FOUP_PULSE_WIDTH_S,
+            "clamp_restitution": STOP_RESTITUTION}
 
 
 def _fmt(v: float) -> str:
@@ -212,6 +243,14 @@ def write_scene(scene: str, vals: dict[str, float], home: np.ndarray) -> Path:
     for cls in ("actuation_vca_x", "actuation_vca_y"):
         if cls in classes:
             classes[cls].find("joint").set("frictionloss", _fmt(vals["bearing_friction_N"]))
+    if "clamp_gap_m" in vals:
+        stop = ClampStop(vals["clamp_gap_m"], vals["clamp_contact_s"], vals["clamp_restitution"])
+        for cls in ("clamp_x", "clamp_y"):
+            if cls in classes:
+                joint = classes[cls].find("joint")
+                joint.set("range", f"{_fmt(-stop.gap_m)} {_fmt(stop.gap_m)}")
+                joint.set("solreflimit", " ".join(_fmt(v) for v in stop.solref()))
+                joint.set("solimplimit", " ".join(_fmt(v) for v in STOP_SOLIMP))
     classes["cable"].find("tendon").set("springlength", _fmt(model.tendon_lengthspring[model.tendon(CABLES[0]).id, 0]))
     keyframe = root.find("keyframe")
     if keyframe is None:

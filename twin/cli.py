@@ -64,6 +64,12 @@ def cmd_compare(args) -> int:
     report["time_domain"] = compare.time_domain_summary(td)
     save_figure(compare.bode_figure(fc, f"{name}: thesis eq {fc.eq}, lumped model, twin"), out / "bode.png")
     save_figure(compare.time_figure(td, f"{name}: twin vs lumped model, same force"), out / "time_domain.png")
+    amp = None
+    if has_foup(load_model(args.scene)):
+        amp = compare.amplitude_sweep(args.scene, seed=args.seed)
+        report["amplitude_sweep"] = amp
+        save_figure(compare.amplitude_figure(amp, f"{name}: FOUP peak per hand-unit peak, same force scaled"),
+                    out / "amplitude.png")
     write_json(out / "compare.json", report)
     c = report["curves"]
     print(f"{name}: thesis eq {fc.eq}; twin RMS {c['twin']['rms_db_vs_thesis']:.2f} dB, "
@@ -71,6 +77,14 @@ def cmd_compare(args) -> int:
           f"{c['twin']['rms_db_vs_lumped']:.2f} dB")
     for k, v in report["time_domain"].items():
         print(f"  time domain {k}: NRMSE twin vs lumped {v['nrmse']:.3f}")
+    if amp is not None:
+        onset = amp["onset_hand_unit_m"]
+        print(f"  amplitude sweep: FOUP/hand-unit peak ratio lumped {amp['lumped_ratio_per_s2']:.0f} 1/s^2, twin "
+              f"{amp['twin']['ratio_per_s2'][0]:.0f} -> {amp['twin']['ratio_per_s2'][-1]:.0f} 1/s^2 from "
+              f"{amp['twin']['hand_unit_peak_m'][0] * 1e6:.0f} to {amp['twin']['hand_unit_peak_m'][-1] * 1e6:.0f} um; "
+              + ("the linear model holds over the whole sweep" if onset is None else
+                 f"the linear model holds up to {amp['linear_up_to_hand_unit_m'] * 1e6:.0f} um of hand unit and no "
+                 f"longer at {onset * 1e6:.0f} um (the FOUP meets its clamp ends)"))
     print(f"  wrote {out}")
     return 0
 
@@ -198,7 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("list", help="scenarios with one-line descriptions")
     s.set_defaults(func=cmd_list)
-    s = sub.add_parser("compare", help="thesis TF vs lumped model vs twin: compare.json, bode.png")
+    s = sub.add_parser("compare", help="thesis TF vs lumped model vs twin: compare.json, bode.png, time_domain.png, "
+                                           "amplitude.png (scenes with a FOUP)")
     s.add_argument("scene", help="scene file or short name (hand_unit_x, foup_x, foup_xy)")
     s.add_argument("--out", help="output folder (default runs/compare-<scene>-<timestamp>/)")
     s.add_argument("--seed", type=int, default=0, help="seed of the time-domain force profile")

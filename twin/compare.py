@@ -8,6 +8,11 @@ stated: the normalization gain, thesis units -> m/A, is reported).
 Time domain: the same force profile into the twin and the lumped model, at small amplitude (where they must
 agree), at large amplitude (pendulum and cable-geometry nonlinearity, moving mass near its end stops) and at
 large amplitude with bearing friction on; overlaid, with NRMSE.
+
+Amplitude sweep (scenes with a FOUP): the same force profile scaled so that the lumped model's hand-unit peak
+steps from 50 um to 1.5 mm; the FOUP acceleration peak per hand-unit peak of both. The lumped model's is one
+number at every amplitude (it is linear, its clamp has no ends); the twin's leaves it where the FOUP starts to
+bump into the clamp ends (:mod:`twin.clamp_stroke`), and that amplitude is where the linear model stops holding.
 """
 from __future__ import annotations
 
@@ -23,14 +28,21 @@ from controllers.thesis_models import THESIS_TFS
 from sysid.features import extrema, gain_normalization_db, match_extrema, rms_db_error
 from sysid.validation import excitation_profile, nrmse
 from twin import names
+from twin.clamp_stroke import read_stop
 from twin.errors import DivergenceError
 from twin.io import pyplot
 from twin.linearize import linearize
 from twin.parameters import lumped_parameters
 from twin.physics import Physics
-from twin.scenes import home_qpos, load_model, scene_name
+from twin.scenes import home_qpos, load_model, require_foup, scene_name
 
 DF_HZ = 0.01
+#: hand-unit peaks of the amplitude sweep, set on the lumped model [m]: from a quarter of the sweeps' 200 um to
+#: twice the thesis' travel peaks
+AMPLITUDES_M = tuple(np.geomspace(50e-6, 1.5e-3, 20))
+#: the linear model holds while the twin's FOUP peak per hand-unit peak stays within this share of its value at
+#: the smallest amplitude
+LINEAR_TOLERANCE = 0.10
 
 
 @dataclass
@@ -98,6 +110,95 @@ def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
         raise DivergenceError(f"twin simulation diverged at t = {bad * model.opt.timestep:.4f} s: "
                               f"{names.hand_unit_pos('x')}")
     return out - x0
+
+
+def simulate_twin_foup(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hand-unit X displacement [m], FOUP X acceleration [m/s^2] and clamp-X travel [m] of the twin driven by
+    ``force_n`` on disturbance_x from home (each from its rest value)."""
+    physics = Physics.from_model(model)
+    physics.reset_to_home()
+    data = physics.data.ptr
+    act = model.actuator(names.disturbance("x")).id
+    hu_row = names.sensor_row(model, names.hand_unit_pos("x"))
+    foup_row = names.sensor_row(model, names.FOUP_ACC)
+    clamp = int(model.jnt_qposadr[model.joint(names.clamp("x")).id])
+    rest = np.array([data.sensordata[hu_row], physics.foup_acceleration("x"), data.qpos[clamp]])
+    out = np.empty((len(force_n), 3))
+    current = force_n / physics.force_constants("x").disturbance
+    for k in range(len(force_n)):
+        data.ctrl[act] = current[k]
+        mujoco.mj_step(model, data)
+        out[k] = data.sensordata[hu_row], data.sensordata[foup_row], data.qpos[clamp]
+    if not np.all(np.isfinite(out)):
+        raise DivergenceError(f"twin simulation diverged at t = {int(np.argmax(~np.isfinite(out).all(1))) * model.opt.timestep:.4f} s")
+    out -= rest
+    return out[:, 0], out[:, 1], out[:, 2]
+
+
+def amplitude_sweep(scene, *, amplitudes_m=AMPLITUDES_M, duration_s: float = 4.0, seed: int = 0,
+                    progress: bool = False) -> dict:
+    """FOUP peak per hand-unit peak of the twin and the lumped model under one seeded force profile scaled to
+    each of ``amplitudes_m`` (the lumped model's hand-unit peak [m]); see the module docstring.
+
+    Returns the per-amplitude peaks and ratios [1/s^2], the twin's largest clamp travel [m], the clamp's gap [m]
+    and ``onset_hand_unit_m``: the twin's hand-unit peak at the first amplitude whose ratio leaves the smallest
+    amplitude's by more than :data:`LINEAR_TOLERANCE` (None if none does), ``linear_up_to_hand_unit_m`` the one
+    before it (the linear model holds in between the two)."""
+    from tqdm import tqdm
+
+    model = load_model(scene)
+    require_foup(model, scene, "the amplitude sweep compares FOUP accelerations")
+    amps = np.asarray(amplitudes_m, dtype=float)
+    if amps.ndim != 1 or len(amps) < 2 or not np.all(np.isfinite(amps) & (amps > 0)) or np.any(np.diff(amps) <= 0):
+        raise ValueError("amplitudes_m must be two or more increasing amplitudes > 0 [m]")
+    dt = float(model.opt.timestep)
+    unit = excitation_profile(duration_s, dt, 1.0, seed)
+    sysd = control.sample_system(lumped_ss(lumped_parameters(model, "x", home_qpos(model))), dt, "zoh")
+    t = np.arange(len(unit)) * dt
+    y = np.asarray(control.forced_response(sysd[:, 0], t, unit).outputs, dtype=float)
+    rows = list(sysd.output_labels)
+    per_newton = float(np.max(np.abs(y[rows.index("x_hu")])))
+    lumped_ratio = float(np.max(np.abs(y[rows.index("acc_foup")])) / per_newton)
+    twin = {"hand_unit_peak_m": [], "foup_peak_mps2": [], "ratio_per_s2": [], "clamp_travel_peak_m": []}
+    for a in tqdm(amps, desc="amplitude sweep", unit="amplitude", disable=not progress):
+        x, acc, travel = simulate_twin_foup(model, unit * a / per_newton)
+        hu, fa = float(np.max(np.abs(x))), float(np.max(np.abs(acc)))
+        twin["hand_unit_peak_m"].append(hu)
+        twin["foup_peak_mps2"].append(fa)
+        twin["ratio_per_s2"].append(fa / hu)
+        twin["clamp_travel_peak_m"].append(float(np.max(np.abs(travel))))
+    ratio = np.array(twin["ratio_per_s2"])
+    off = np.abs(ratio / ratio[0] - 1.0) > LINEAR_TOLERANCE
+    first = int(np.argmax(off)) if off.any() else len(ratio)
+    stop = read_stop(model, "x")
+    return {"seed": seed, "duration_s": duration_s, "force_per_lumped_metre_n": 1.0 / per_newton,
+            "amplitudes_m": amps.tolist(), "lumped_ratio_per_s2": lumped_ratio, "twin": twin,
+            "clamp_gap_m": None if stop is None else stop.gap_m, "linear_tolerance": LINEAR_TOLERANCE,
+            "onset_hand_unit_m": float(twin["hand_unit_peak_m"][first]) if off.any() else None,
+            "linear_up_to_hand_unit_m": float(twin["hand_unit_peak_m"][first - 1]) if first > 0 else None}
+
+
+def amplitude_figure(sweep: dict, title: str):
+    """FOUP peak per hand-unit peak against hand-unit peak, twin and lumped model, with the clamp's gap and
+    the onset marked."""
+    plt = pyplot()
+    tw = sweep["twin"]
+    hu = np.array(tw["hand_unit_peak_m"]) * 1e6
+    fig, ax = plt.subplots(figsize=(8, 4.4))
+    ax.loglog(hu, tw["ratio_per_s2"], "ro-", ms=4, label="MuJoCo twin")
+    ax.loglog(hu, [sweep["lumped_ratio_per_s2"]] * len(hu), "b--", label="lumped model (unlimited clamp stroke)")
+    if sweep["onset_hand_unit_m"] is not None:
+        ax.axvline(sweep["onset_hand_unit_m"] * 1e6, color="0.4", ls=":",
+                   label=f"twin leaves its small-amplitude ratio by {100 * sweep['linear_tolerance']:.0f} %: "
+                         f"{sweep['onset_hand_unit_m'] * 1e6:.0f} um")
+    ax.set_xlabel("hand-unit peak [um]")
+    ax.set_ylabel("FOUP peak / hand-unit peak [1/s^2]")
+    gap = sweep["clamp_gap_m"]
+    ax.set_title(title + ("" if gap is None else f" (clamp gap {gap * 1e6:.0f} um)"), fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
 
 
 def simulate_lumped(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:

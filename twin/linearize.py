@@ -42,8 +42,21 @@ class Linearization:
     def frequency_response(self, actuator: str, sensor: str, f_hz: np.ndarray, component: int = 0) -> np.ndarray:
         """Complex response [sensor unit / A] at ``f_hz`` [Hz] of the discrete system (z = e^{j w dt})."""
         A, b, c, d = self.siso(actuator, sensor, component)
+        return self._response(b, c, d, f_hz)
+
+    def dof_response(self, actuator: str, dof: int, f_hz: np.ndarray) -> np.ndarray:
+        """Complex response [m/A or rad/A] of generalized coordinate ``dof`` (a DOF index: the state's
+        position rows) at ``f_hz`` [Hz]."""
+        if actuator not in self.actuators:
+            raise KeyError(f"no actuator {actuator!r}; have {', '.join(self.actuators)}")
+        b = self.B[:, [self.actuators.index(actuator)]]
+        c = np.zeros((1, self.A.shape[0]))
+        c[0, dof] = 1.0
+        return self._response(b, c, np.zeros((1, 1)), f_hz)
+
+    def _response(self, b: np.ndarray, c: np.ndarray, d: np.ndarray, f_hz: np.ndarray) -> np.ndarray:
         # diagonalize once: H(z) = c V (z - lam)^-1 V^-1 b + d
-        lam, V = np.linalg.eig(A)
+        lam, V = np.linalg.eig(self.A)
         cv = (c @ V).ravel()
         vb = np.linalg.solve(V, b).ravel()
         z = np.exp(1j * 2 * np.pi * np.asarray(f_hz, dtype=float) * self.dt)

@@ -88,6 +88,13 @@ def peak_momentum(t: np.ndarray, acc: np.ndarray, mass_kg: float) -> dict:
             "momentum_ns": abs(dv) * mass_kg, "window_s": [float(t[lo]), float(t[hi])]}
 
 
+def pulse_width_s(t: np.ndarray, acc: np.ndarray) -> float:
+    """Width [s] of the largest acceleration peak as a half sine: ``pi dv / (2 A)`` with ``A`` the peak and ``dv``
+    its velocity change (:func:`peak_momentum`), the way eq 5.1's 6.11 m/s^2 and 0.077 m/s make ~20 ms."""
+    p = peak_momentum(t, acc, 1.0)
+    return float(np.pi * abs(p["delta_v_mps"]) / (2.0 * abs(p["acc_peak_mps2"])))
+
+
 def peak_ratios(t: np.ndarray, open_loop: np.ndarray, controlled: dict[str, np.ndarray],
                 prominence: float = 0.15, window_s: float = 0.05) -> list[dict]:
     """Table 4.2: the open-loop displacement peaks and, per controller, the matching controlled peak.

@@ -1,0 +1,115 @@
+"""The FOUP clamp's ends: the stop's impact, the linear regime it leaves alone, and where bumping starts."""
+import mujoco
+import numpy as np
+import pytest
+
+from controllers.constants import FOUP_PULSE_WIDTH_S, SWEEP_AMPLITUDE_M
+from sysid.sweep import sweep
+from twin import calibrate, compare, names
+from twin.clamp_stroke import ClampStop, apply_stop, read_stop
+from twin.identify import prepare_sweep
+from twin.linearize import linearize
+from twin.physics import Physics
+from twin.plant import TwinPlant
+from twin.scenes import home_qpos, load_model
+
+
+def test_stop_round_trips_through_solref():
+    stop = ClampStop(8e-4, 0.02, 0.5)
+    back = ClampStop.from_solref(stop.gap_m, stop.solref())
+    assert back.contact_s == pytest.approx(0.02, rel=1e-12)
+    assert back.restitution == pytest.approx(0.5, rel=1e-12)
+
+
+@pytest.mark.parametrize("bad", [dict(gap_m=0.0), dict(contact_s=-1.0), dict(restitution=1.0),
+                                 dict(restitution=float("nan"))])
+def test_stop_refuses_nonphysical_values(bad):
+    with pytest.raises(ValueError, match="clamp stop"):
+        ClampStop(**{"gap_m": 8e-4, "contact_s": 0.02, "restitution": 0.5, **bad})
+
+
+@pytest.mark.parametrize("scene", ["foup_x", "foup_xy"])
+def test_shipped_stop_is_what_the_calibration_step_derives(scene):
+    """Gap = margin x the 200 um sweep's clamp travel; contact = eq 5.1's 19.8 ms pulse; the calibrated rebound."""
+    model = load_model(scene)
+    derived = calibrate.clamp_stop_values(model, home_qpos(model))
+    for axis in ("x", "y") if scene == "foup_xy" else ("x",):
+        stop = read_stop(model, axis)
+        # the scene file keeps 6 significant digits
+        assert stop.gap_m == pytest.approx(derived["clamp_gap_m"], rel=1e-5)
+        assert stop.contact_s == pytest.approx(FOUP_PULSE_WIDTH_S, rel=1e-4)
+        assert stop.restitution == pytest.approx(derived["clamp_restitution"], rel=1e-4)
+
+
+def test_impact_lasts_the_contact_time_and_rebounds_at_the_restitution():
+    """The FOUP sent into its clamp end at 0.04 m/s (eq 5.1's pulse: half of 0.077 m/s): the time spent past the
+    gap and the rebound speed are the stop's. Measured: 20.1 ms for 19.8 ms (1.5 %), rebound 0.49 for 0.5."""
+    model = load_model("foup_x")
+    stop = read_stop(model, "x")
+    physics = Physics.from_model(model)
+    physics.reset_to_home()
+    data = physics.data.ptr
+    j = model.joint(names.clamp("x")).id
+    qa, va = model.jnt_qposadr[j], model.jnt_dofadr[j]
+    rest = float(data.qpos[qa])
+    data.qpos[qa] = rest + 0.9 * stop.gap_m
+    data.qvel[va] = 0.04
+    inside, v_in, v_out = 0, None, None
+    for _ in range(5000):
+        mujoco.mj_step(model, data)
+        past = data.qpos[qa] - rest > stop.gap_m
+        if past:
+            inside += 1
+            v_in = float(data.qvel[va]) if v_in is None else v_in
+        elif v_in is not None:
+            v_out = float(data.qvel[va])
+            break
+    assert v_out is not None
+    assert inside * model.opt.timestep == pytest.approx(stop.contact_s, rel=0.04)
+    assert -v_out / v_in == pytest.approx(stop.restitution, abs=0.05)
+
+
+@pytest.mark.parametrize("scene", ["foup_x", "foup_xy"])
+def test_stop_leaves_the_linearization_unchanged(scene):
+    """At home the FOUP sits well inside its gap: the small-signal model (and every fitted TF) is the same."""
+    model = load_model(scene)
+    with_stop = linearize(model, home_qpos(model))
+    apply_stop(model, None)
+    without = linearize(model, home_qpos(model))
+    np.testing.assert_array_equal(with_stop.A, without.A)
+    np.testing.assert_array_equal(with_stop.B, without.B)
+
+
+@pytest.mark.parametrize("scene", ["foup_x", "foup_xy"])
+def test_sweep_at_200_um_is_unchanged_by_the_stop(scene):
+    """The thesis' 200 um lock-in sweep over the band of the FOUP's largest swing (3-6.5 Hz: the clamp travels
+    up to 4.1x / 3.3x the hand unit there) measures the same response with and without the stop. Only the
+    start transients of the sweep's blocks (the hand unit overshoots to 388 um) graze the stop: measured
+    3.1e-4 of the response on foup_x, so the fitted extrema cannot move by 1 %."""
+    grid = (3.0, 6.5, 0.25)
+    responses = []
+    for stop in ("shipped", None):
+        setup = prepare_sweep(scene, grid=grid, timestep=2e-4)
+        if stop is None:
+            apply_stop(setup.model, None)
+        plant = TwinPlant(setup.model, inputs=[setup.actuator], outputs=[setup.sensor])
+        r = sweep(plant, setup.f_hz, input=setup.actuator, output=setup.sensor,
+                  target_amplitude=SWEEP_AMPLITUDE_M, progress=False)
+        responses.append(r.response)
+    np.testing.assert_allclose(responses[0], responses[1], rtol=1e-3)
+
+
+def test_amplitude_sweep_departs_from_linear_only_once_the_foup_reaches_its_clamp_end():
+    """Below the gap the twin's FOUP peak per hand-unit peak is one number (measured: constant to 0.02 %); at the
+    first amplitude whose clamp travel passes the gap it jumps (measured on foup_x: 530 -> 3560 1/s^2 at 1.14 mm).
+    The lumped model (unlimited clamp stroke) sits within 16 % of the twin's linear value (measured 612 vs 530:
+    the twin's hand unit also tilts)."""
+    amp = compare.amplitude_sweep("foup_x", amplitudes_m=np.geomspace(100e-6, 1.5e-3, 8), duration_s=3.0)
+    ratio = np.array(amp["twin"]["ratio_per_s2"])
+    travel = np.array(amp["twin"]["clamp_travel_peak_m"])
+    inside = travel < amp["clamp_gap_m"]
+    assert inside[0] and not inside[-1]
+    np.testing.assert_allclose(ratio[inside], ratio[0], rtol=1e-3)
+    assert np.all(ratio[~inside] > 2.0 * ratio[0])
+    assert amp["onset_hand_unit_m"] == pytest.approx(amp["twin"]["hand_unit_peak_m"][int(np.argmin(inside))])
+    assert amp["lumped_ratio_per_s2"] == pytest.approx(ratio[0], rel=0.3)
