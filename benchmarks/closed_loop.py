@@ -1,7 +1,7 @@
 """Benchmark: a closed-loop two-axis DOBC run on foup_xy against a bare mj_step loop, in one run (and the
 shaped DOBC, compiled and from Python).
 
-Prints us/step of both and their ratio (the target: closed loop >= 0.7x the bare loop's speed), and the
+Prints us/step of both and their ratio (the target: closed loop >= 0.9x the bare loop's speed), and the
 wall time of the first and the second ``run()`` call in the process (the first one compiles the kernels of
 twin.kernels, or loads them from numba's disk cache: ``kernels_from_disk_cache``). Last line: one JSON
 object.
@@ -55,7 +55,7 @@ def main() -> None:
            "shaped_dobc_us": shaped_c * 1e6, "shaped_speed_ratio": bare / shaped_c,
            "numpy_shaped_dobc_us": shaped_py * 1e6}
     print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop two-axis DOBC (compiled) {closed * 1e6:.2f} us/step: "
-          f"ratio {bare / closed:.2f} (target >= 0.7); numpy controller from Python {python * 1e6:.2f} us/step")
+          f"ratio {bare / closed:.2f} (target >= 0.9); numpy controller from Python {python * 1e6:.2f} us/step")
     print(f"run() of {args.steps} steps: first call {first_run:.2f} s (kernels "
           f"{'loaded from the disk cache' if from_disk else 'compiled'}), second call {second_run:.2f} s")
     print(f"shaped DOBC: compiled {shaped_c * 1e6:.2f} us/step (ratio {bare / shaped_c:.2f}), numpy from Python "

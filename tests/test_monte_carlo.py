@@ -93,9 +93,9 @@ def test_a_perturbed_plant_is_scaled_and_starts_at_its_own_rest(model):
 
 
 def test_the_batch_runner_reproduces_closed_loop_run_exactly(model):
-    """mujoco.batch steps each simulation bit-identically to mj_step on one MjData, the numpy DOBC equals
-    the compiled one bit for bit (tests/test_controllers.py), and the quantization and one-sample delay
-    are the same operations in the same order: so the peaks must be equal, not merely close."""
+    """The batch runner runs each draw's loops as closed_loop.run does, on threads: the peaks must be equal to a
+    single run's, not merely close, and equal to the law stepped from Python (``compiled=False``), which the
+    compiled one matches bit for bit (tests/test_controllers.py)."""
     cur = _burst(2000)
     study = mc.Study(SCENE, "xy", {0: cur}, nthread=2)
     draws = mc.nominal_draws(model, [0]) + [mc.make_draw(model, 2, 0, 0.2, [0])]
@@ -114,8 +114,8 @@ def test_the_batch_runner_reproduces_closed_loop_run_exactly(model):
 
 
 def test_the_batch_runner_runs_the_shaped_dobc_like_closed_loop_run(model):
-    """``controller_name="shaped_dobc"``: the batched numpy shaped DOBC gives the peaks a single run gives
-    (to 1e-9: its filter sums may run in another order for another batch size)."""
+    """``controller_name="shaped_dobc"``: the batch runner gives the peaks the shaped DOBC's law stepped from
+    Python gives (to 1e-9: the compiled filter sums in another order)."""
     cur = _burst(2000)
     study = mc.Study(SCENE, "xy", {0: cur}, nthread=2, controller_name="shaped_dobc")
     draws = [mc.make_draw(model, 3, 0, 0.2, [0]), mc.make_draw(model, 3, 1, 0.2, [0])]

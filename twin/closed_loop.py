@@ -1,6 +1,7 @@
 """Closed-loop runs of a scene: disturbance current in, controller on the control VCAs, signals logged.
 
-One MjData stepped by ``mj_step``; names resolved to indices once; the readings are measured by
+One MjData stepped by ``mj_step`` (from compiled code for the controllers with kernels,
+:mod:`twin.native_step`); names resolved to indices once; the readings are measured by
 :class:`twin.sensors.MeasurementModel` (encoders quantized to 1.25 um, every reading one 10 kHz sample late,
 as on the FPGA); logs are preallocated.
 A run that diverges (non-finite reading, MuJoCo warning, hand unit beyond ``runaway_m``) stops with the
@@ -17,8 +18,9 @@ import numpy as np
 from controllers.dobc import DOBC, DoublePI
 from controllers.shaped_dobc import ShapedDOBC
 from twin.errors import DivergenceError
-from twin.kernels import after, before, prepare_loop
+from twin.kernels import after, before, prepare_loop, steps
 from twin.names import Indices, hand_unit_pos
+from twin.native_step import MJ_STEP
 from twin.physics import Physics
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel, PositionSensor, quantize_array
@@ -118,14 +120,20 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         # compiled once per process (or loaded from numba's disk cache), outside the timed loop
         before(0, sd, ctrl.copy(), st.copy(), log.copy(), par)
         after(0, sd, st.copy(), log.copy(), par)
+        if MJ_STEP is not None:
+            warn = data.warning.number
+            steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
         t_loop = time.perf_counter()
-        for k in range(n):
-            before(k, sd, ctrl, st, log, par)
-            mujoco.mj_step(model, data)
-            if after(k, sd, st, log, par) or (k % 256 == 0 and data.warning.number.any()):
-                _diverged(k, dt, axes, log[0, k], runaway_m)
-            if poses is not None and k % pose_every == 0:
-                poses.take(k // pose_every, data)
+        if MJ_STEP is not None:
+            _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m)
+        else:
+            for k in range(n):
+                before(k, sd, ctrl, st, log, par)
+                mujoco.mj_step(model, data)
+                if after(k, sd, st, log, par) or (k % 256 == 0 and data.warning.number.any()):
+                    _diverged(k, dt, axes, log[0, k], runaway_m)
+                if poses is not None and k % pose_every == 0:
+                    poses.take(k // pose_every, data)
         if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
             m = min(n, len(controller.disturbance_log))
             controller.disturbance_log[:m] = log[6, :m]
@@ -153,6 +161,21 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         extra["poses"] = poses.as_dict(dt)
     return Run(np.arange(n) * dt, logs["hand_unit"], mm, logs.get("foup_acc"), logs["current"], dist, hits, sat,
                axes, extra)
+
+
+def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m) -> None:
+    """The compiled loop (:func:`twin.kernels.steps`) over all ``n`` samples, back in Python only to keep a
+    pose (after sample ``k`` with ``k % pose_every == 0``, as the Python loop) or to report a divergence."""
+    sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
+    k = 0
+    while k < n:
+        end = n if poses is None else min(n, -(-k // pose_every) * pose_every + 1)
+        got = steps(k, end, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
+        if got < end:
+            _diverged(got, dt, axes, log[0, got], runaway_m)
+        if poses is not None and (end - 1) % pose_every == 0:
+            poses.take((end - 1) // pose_every, data)
+        k = end
 
 
 def _diverged(k: int, dt: float, axes: str, x: np.ndarray, runaway_m: float):

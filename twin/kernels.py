@@ -9,6 +9,8 @@ arrays the simulator exposes:
     before(k, sd, ctrl, state, log, par)   # control law on the delayed readings -> ctrl; disturbance
     after(k, sd, state, log, par) -> code  # read, quantize, log; non-zero code = diverged
 
+and :func:`steps`, which runs both around the physics step for a whole stretch of samples.
+
 The kernels are module-level functions compiled once per process and cached on disk (:mod:`twin.jit`).
 Everything that differs between runs is an
 argument: :func:`prepare_loop` packs the controller, sensor and indices into one float64 vector ``par``
@@ -17,7 +19,7 @@ constant is frozen into compiled code and nothing is allocated per step. ``log``
 hand unit [m], stroke [m], control current [A], FOUP acceleration [m/s^2], the hand-unit reading the
 controller gets (before the loop delay) [m], and the disturbance current [A] (input); for a
 :class:`controllers.shaped_dobc.ShapedDOBC` a seventh row, the observer's disturbance estimate [N] before the
-cancellation filter. No MuJoCo here: indices and arrays come from the caller.
+cancellation filter. No MuJoCo here: indices, arrays and the physics step come from the caller.
 
 The readings are measured as :class:`twin.sensors.MeasurementModel` measures them: the encoder's rounding
 to ``quantum_m`` (:func:`twin.sensors.quantize`) and ``delay_samples`` loop samples of delay (a ring of
@@ -219,6 +221,24 @@ def after(k, sd, st, log, par):  # pragma: no cover - compiled
         if not np.isfinite(x) or abs(x) >= runaway_m:
             code = a + 1
     return code
+
+
+@kernel
+def steps(k0, k1, step, mp, dp, sd, ctrl, st, log, par, warn):  # pragma: no cover - compiled
+    """Samples ``k0 .. k1 - 1`` of the loop with no Python between them: :func:`before`, the physics step
+    ``step(mp, dp)`` (MuJoCo's ``mj_step`` on the raw model and data, :data:`twin.native_step.MJ_STEP`), then
+    :func:`after`. ``warn`` is the data's warning counters (``MjData.warning.number``), looked at every 256th
+    sample as the Python loop does. Returns the first sample that diverged (a runaway or a warning), else ``k1``."""
+    for k in range(k0, k1):
+        before(k, sd, ctrl, st, log, par)
+        step(mp, dp)
+        if after(k, sd, st, log, par) != 0:
+            return k
+        if k % 256 == 0:
+            for w in range(warn.shape[0]):
+                if warn[w] != 0:
+                    return k
+    return k1
 
 
 class Loop(NamedTuple):

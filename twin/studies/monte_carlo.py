@@ -15,10 +15,9 @@ weigh). Draw ``i`` uses disturbance ``seeds[i % len(seeds)]`` (balanced) and its
 ``np.random.SeedSequence(seed, spawn_key=(i,))`` -- ``SeedSequence(seed).spawn(n)[i]`` without ``n`` -- so a
 draw's numbers never depend on how draws are split into batches or workers.
 
-Runners: :func:`run_batch` steps the draws of a chunk together on a :class:`mujoco.batch.Batch` (per-
-simulation models, the numpy DOBC vectorized over the batch axis, the encoder quantization and measurement
-delay of :class:`twin.sensors.MeasurementModel`, as :func:`twin.closed_loop.run`); :func:`run_sequential` runs
-each draw through ``twin.closed_loop.run`` (one MjData, compiled control law). :func:`run_draws` fans chunks
+Runners: :func:`run_batch` runs the draws of a chunk side by side on threads, each draw's runs the compiled
+loop of :func:`twin.closed_loop.run` (control law, measurement and MuJoCo's step in compiled code, the GIL
+released); :func:`run_sequential` runs each draw through ``twin.closed_loop.run`` one after the other. :func:`run_draws` fans chunks
 out to a ``dask.distributed`` client, or runs them in-process. :func:`study` is the whole study: the nominal
 plant per disturbance, then the draws, summarized (:func:`summary`).
 """
@@ -27,25 +26,22 @@ from __future__ import annotations
 import copy
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
-from mujoco import batch as mjbatch
 from tqdm import tqdm
 
-from twin import names
 from twin.closed_loop import RUNAWAY_M, run
 from twin.design.tuning import SHAPED_TUNING, TWIN_TUNING, twin_dobc, twin_shaped_dobc
 from twin.disturbance import DisturbancePlan
 from twin.equilibrium import resettle_home
 from twin.errors import DivergenceError, InputError
 from twin.io import partial_on_stop, pyplot, save_figure, write_atomic, write_json
-from twin.metrics import peak_dict, peaks, reductions
-from twin.names import Indices
+from twin.metrics import peaks, reductions
 from twin.scenes import load_model, scene_name
-from twin.sensors import MeasurementModel, quantize_array
 
 #: the model fields a draw scales, as (group, MjModel array, element kind)
 GROUPS = (("body_mass", "body_mass", mujoco.mjtObj.mjOBJ_BODY),
@@ -222,159 +218,56 @@ def _result(draw: Draw, open_peaks: dict | None, closed_peaks: dict | None, hits
             "end_stop_hits": int(hits), "saturation_fraction": float(sat), "diverged": diverged}
 
 
-def run_sequential(study: Study, draws: list[Draw]) -> list[dict]:
-    """Each draw through :func:`twin.closed_loop.run` (one MjData, compiled DOBC), open then closed loop."""
-    nominal = study.nominal_model()
-    els = elements(nominal)
-    out = []
-    for d in draws:
-        m = perturbed_model(nominal, d.factors)
-        dist = study.disturbances[d.disturbance_seed]
-        try:
-            ol = run(m, dist, None, axes=study.axes, quantize=study.quantize)
-            cl = run(m, dist, study.controller(), axes=study.axes, quantize=study.quantize)
-        except DivergenceError as exc:
-            out.append(_result(d, None, None, 0, 0.0, str(exc), els))
-            continue
-        out.append(_result(d, peaks(ol), peaks(cl), cl.end_stop_hits, cl.saturation_fraction, None, els))
-    return out
+def _draw_runs(study: Study, draw: Draw, runaway_m: float) -> tuple:
+    """Open and closed loop of one draw on its perturbed plant (:func:`twin.closed_loop.run`); a divergence
+    comes back as its message."""
+    model = perturbed_model(study.nominal_model(), draw.factors)
+    dist = study.disturbances[draw.disturbance_seed]
+    ctl = study.controller()
+    try:
+        ol = run(model, dist, None, axes=study.axes, quantize=study.quantize, runaway_m=runaway_m)
+        cl = run(model, dist, ctl, axes=study.axes, quantize=study.quantize, runaway_m=runaway_m)
+    except DivergenceError as exc:
+        return None, None, str(exc)
+    return ol, cl, None
 
 
 def run_batch(study: Study, draws: list[Draw], runaway_m: float | None = None) -> list[dict]:
-    """The draws of a chunk stepped together on one :class:`mujoco.batch.Batch`.
+    """The draws of a chunk side by side on ``study.nthread`` threads.
 
-    Simulations ``0..nb-1`` are the draws' open loops, ``nb..2nb-1`` their closed loops, each on its draw's
-    perturbed model (``set_models``). Per 10 kHz sample, as :func:`twin.closed_loop.run`: the controller
-    acts on the readings of :class:`twin.sensors.MeasurementModel` (quantized to the encoder's count,
-    ``delay`` samples late: a ring of readings, sample k acting on slot k % delay), the disturbance and
-    control currents are written, the batch steps, and the readings after the step (the state the step
-    started from, as ``mj_step`` leaves ``sensordata``) are reduced online to peaks, end-stop arrivals and
-    saturated samples, in preallocated buffers. A simulation that runs away (non-finite or beyond
-    ``runaway_m`` hand unit, a MuJoCo warning or error) stops stepping; its draw reports where.
+    Each draw's open and closed loop is :func:`twin.closed_loop.run` on the draw's perturbed plant: the
+    compiled loop (:func:`twin.kernels.steps`, MuJoCo's ``mj_step`` called from compiled code) runs every
+    sample without Python and without the GIL, so the threads step their simulations in parallel, and every
+    draw's numbers are those of a single run, bit for bit, whatever the chunk. A run that diverges (non-finite
+    or beyond ``runaway_m`` hand unit, a MuJoCo warning) stops; its draw reports where.
     """
+    return _rows(study, draws, max(1, min(study.nthread, len(draws))), runaway_m)
+
+
+def run_sequential(study: Study, draws: list[Draw]) -> list[dict]:
+    """Each draw through :func:`twin.closed_loop.run`, open then closed loop, one after the other."""
+    return _rows(study, draws, 1)
+
+
+def _rows(study: Study, draws: list[Draw], threads: int, runaway_m: float | None = None) -> list[dict]:
     runaway_m = RUNAWAY_M if runaway_m is None else runaway_m
-    nominal = study.nominal_model()
-    els = elements(nominal)
-    axes, k_ax, nb = study.axes, len(study.axes), len(draws)
-    if nb == 0:
+    if not draws:
         return []
-    models = [perturbed_model(nominal, d.factors) for d in draws]
-    idx = Indices(nominal, axes)
-    meas = MeasurementModel(nominal)
-    delay = meas.delay
-    if delay < 1:
-        raise ValueError(f"loop delay {delay!r} must be >= 1 sample (a reading is taken after the step it starts)")
-    home = mujoco.mj_name2id(nominal, mujoco.mjtObj.mjOBJ_KEY, names.HOME)
-    n = min(len(study.disturbances[d.disturbance_seed]) for d in draws)
-    if any(len(study.disturbances[d.disturbance_seed]) != n for d in draws):
-        raise ValueError("the disturbances of one chunk must have the same length")
-    ns = 2 * nb
-    batch = mjbatch.Batch(nominal, nsim=ns, nthread=max(1, min(study.nthread, ns)))
-    batch.set_models(models + models)
-    sd, ctrl = batch.bind("sensordata"), batch.bind("ctrl")  # bound before the reset, which fills them
-    batch.reset(keyframe=home)
-    warn = batch.warning
-    hu0 = sd[:, idx.hu].copy()
-    has_foup = idx.foup is not None
-    foup0 = sd[:, idx.foup].copy() if has_foup else None
-    # per-simulation disturbance, sample-major so that one sample is one contiguous (ns, k_ax) block
-    dist = np.empty((n, ns, k_ax))
-    for j, d in enumerate(draws):
-        dist[:, j] = dist[:, nb + j] = study.disturbances[d.disturbance_seed][:n]
-    ctl = study.controller()
-    ctl.reset(nb)
-    quantum = meas.resolution if study.quantize else 0.0
-    lo = np.broadcast_to(idx.mm_range[:, 0] + 1e-5, (nb, k_ax))
-    hi = np.broadcast_to(idx.mm_range[:, 1] - 1e-5, (nb, k_ax))
-    # preallocated per-sample buffers
-    x, xm, tmp = np.zeros((ns, k_ax)), np.zeros((ns, k_ax)), np.zeros((ns, k_ax))
-    fa = np.zeros((ns, k_ax))
-    pk_hu, pk_mm, pk_foup = np.zeros((ns, k_ax)), np.zeros((ns, k_ax)), np.zeros((ns, k_ax))
-    ring_hu, ring_mm = np.zeros((delay, nb, k_ax)), np.zeros((delay, nb, k_ax))  # the readings in flight
-    ring_mm[:] = quantize_array(sd[nb:][:, idx.mm], quantum)  # the plant at rest until the first reading arrives
-    at, prev, new = np.zeros((nb, k_ax), bool), np.zeros((nb, k_ax), bool), np.zeros((nb, k_ax), bool)
-    hits = np.zeros(nb, np.int64)
-    sat_count = np.zeros(nb, np.int64)
-    cur_abs = np.zeros((nb, k_ax))
-    sat_any = np.zeros(nb, bool)
-    active = np.ones(ns, bool)
-    ids = None  # all simulations step
-    stopped: dict[int, str] = {}
-    dt = float(nominal.opt.timestep)
-    dcols, ccols = idx.dist, idx.ctrl
-    cl = slice(nb, ns)
-
-    def stop(sims, k, why):
-        nonlocal ids
-        for s in np.atleast_1d(sims):
-            s = int(s)
-            if active[s]:
-                run_name = "closed_loop" if s >= nb else "open_loop"
-                stopped[s] = f"{run_name} diverged at t = {k * dt:.4f} s: {why}"
-                active[s] = False
-        ids = np.flatnonzero(active).astype(np.int32)
-
+    els = elements(study.nominal_model())
+    study.controller()  # designed once, before the threads copy it
     t0 = time.perf_counter()
-    for k in range(n):
-        meas_hu, meas_mm = ring_hu[k % delay], ring_mm[k % delay]
-        ctrl[:, dcols] = dist[k]
-        cur = ctl.step(meas_hu, meas_mm)
-        ctrl[cl, ccols] = cur
-        np.abs(cur, out=cur_abs)
-        np.any(cur_abs >= ctl.limit, axis=1, out=sat_any)
-        sat_count += sat_any
-        if ids is not None and len(ids) == 0:
-            break
-        try:
-            batch.step(ids)
-        except mjbatch.SimulationError as exc:
-            stop(exc.ids, k, f"MuJoCo error {batch.error(int(exc.ids[0]))}")
-        np.take(sd, idx.hu, axis=1, out=x)
-        x -= hu0
-        np.take(sd, idx.mm, axis=1, out=xm)
-        np.abs(x, out=tmp)
-        if ids is not None:  # a stopped simulation's readings no longer count
-            tmp[~active] = 0.0
-        if not tmp.max() < runaway_m:
-            bad = np.flatnonzero(~np.all(tmp < runaway_m, axis=1))
-            stop(bad, k, f"hand_unit_pos = {np.round(x[bad[0]], 6).tolist()} m")
-            tmp[~active] = 0.0
-        np.maximum(pk_hu, tmp, out=pk_hu)
-        np.abs(xm, out=tmp)
-        np.maximum(pk_mm, tmp, out=pk_mm)
-        if has_foup:
-            np.take(sd, idx.foup, axis=1, out=fa)
-            fa -= foup0
-            np.abs(fa, out=tmp)
-            if ids is not None:
-                tmp[~active] = 0.0
-            np.maximum(pk_foup, tmp, out=pk_foup)
-        # end-stop arrivals of the closed-loop magnets (not counted at the first sample, as run())
-        np.less_equal(xm[cl], lo, out=at)
-        np.greater_equal(xm[cl], hi, out=new)
-        np.logical_or(at, new, out=at)
-        if k > 0:
-            np.logical_not(prev, out=new)
-            np.logical_and(at, new, out=new)
-            hits += new.sum(axis=1)
-        prev[...] = at
-        # what the controller reads ``delay`` samples later: quantized
-        quantize_array(x[cl], quantum, out=meas_hu)
-        quantize_array(xm[cl], quantum, out=meas_mm)
-        if k % 256 == 255 and warn[:, :, 1].any():
-            bad = np.flatnonzero(warn[:, :, 1].any(axis=1) & active)
-            if len(bad):
-                stop(bad, k, "MuJoCo warning")
+    if threads == 1:
+        runs = [_draw_runs(study, d, runaway_m) for d in draws]
+    else:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            runs = list(pool.map(lambda d: _draw_runs(study, d, runaway_m), draws))
     wall = time.perf_counter() - t0
     out = []
-    for j, d in enumerate(draws):
-        why = stopped.get(j) or stopped.get(nb + j)
+    for d, (ol, cl, why) in zip(draws, runs):
         if why is not None:
-            out.append(_result(d, None, None, int(hits[j]), 0.0, why, els))
+            out.append(_result(d, None, None, 0, 0.0, why, els))
         else:
-            op = peak_dict(axes, pk_hu[j], pk_foup[j] if has_foup else None, pk_mm[j])
-            cp = peak_dict(axes, pk_hu[nb + j], pk_foup[nb + j] if has_foup else None, pk_mm[nb + j])
-            out.append(_result(d, op, cp, int(hits[j]), float(sat_count[j]) / n, None, els))
+            out.append(_result(d, peaks(ol), peaks(cl), cl.end_stop_hits, cl.saturation_fraction, None, els))
         out[-1]["chunk_wall_s"] = wall
     return out
 

@@ -1,0 +1,63 @@
+"""MuJoCo's own ``mj_step``, callable from compiled (numba) loops.
+
+A closed loop that calls ``mujoco.mj_step`` from Python pays the interpreter's dispatch on every 10 kHz sample
+(~3 us of a ~9 us step on this model). The ``mujoco`` package ships its C library (``libmujoco``), the same one
+its bindings call; :data:`MJ_STEP` hands its ``mj_step`` to numba as a first-class function
+(``numba.types.WrapperAddressProtocol``), so a compiled loop steps the raw ``mjModel`` / ``mjData`` (their
+addresses: ``MjModel._address``, ``MjData._address``) with no Python per sample. The step is the same C
+function on the same structs as ``mujoco.mj_step``: results are bit-identical. The function is an argument of
+the compiled loop, not a constant in it, so the loop's machine code is cached on disk like the other kernels.
+
+:data:`MJ_STEP` is None where the library is not found; callers then step from Python.
+"""
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+
+import mujoco
+from numba import types
+
+__all__ = ["MJ_STEP", "library_path"]
+
+
+def library_path() -> str | None:
+    """The C library of the installed ``mujoco`` package (the one its bindings load), or None."""
+    folder = os.path.dirname(mujoco.__file__)
+    for pattern in (f"libmujoco.so.{mujoco.__version__}", "libmujoco.so*", f"libmujoco.{mujoco.__version__}.dylib",
+                    "libmujoco*.dylib", "mujoco.dll"):
+        found = sorted(glob.glob(os.path.join(folder, pattern)))
+        if found:
+            return found[0]
+    return None
+
+
+class _Step(types.WrapperAddressProtocol):
+    """``void mj_step(const mjModel*, mjData*)``, its pointers passed as integers."""
+
+    def __init__(self, function):
+        self._function = function  # keeps the library loaded while the address is in use
+        self._address = ctypes.cast(function, ctypes.c_void_p).value
+
+    def __wrapper_address__(self) -> int:
+        return self._address
+
+    def signature(self):
+        return types.void(types.intp, types.intp)
+
+
+def _load() -> _Step | None:
+    path = library_path()
+    if path is None:
+        return None
+    try:
+        function = ctypes.CDLL(path).mj_step
+    except (OSError, AttributeError):
+        return None
+    function.argtypes, function.restype = [ctypes.c_void_p, ctypes.c_void_p], None
+    return _Step(function)
+
+
+#: ``mj_step`` for compiled loops (None: not available here)
+MJ_STEP = _load()
