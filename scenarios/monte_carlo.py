@@ -2,8 +2,8 @@
 
 The controller is designed on the nominal scene; every draw scales the plant's body masses, joint and
 tendon stiffnesses and dampings by independent uniform factors and replays the disturbance current of
-one of a few references (learnt once by ILC on the nominal scene). In-process by default (draws stepped
-together on ``mujoco.batch``), ``--workers N`` on a LocalCluster bound to 127.0.0.1, ``--scheduler
+one of a few references (learnt once by ILC on the nominal scene). In-process by default (a chunk's draws
+side by side on threads), ``--workers N`` on a LocalCluster bound to 127.0.0.1, ``--scheduler
 ADDRESS`` on a running dask cluster. Results do not depend on how the draws are split.
 """
 from __future__ import annotations
@@ -32,8 +32,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--reference-acc", help="one acceleration reference CSV instead of the synthetic ones (ILC)")
     p.add_argument("--current", help="one disturbance current CSV instead, played as is")
     p.add_argument("--duration", type=float, help="[s] of each disturbance to play (default: all of it)")
-    p.add_argument("--batch", type=int, default=16, help="draws stepped together in one mujoco.batch (default 16)")
-    p.add_argument("--runner", default="batch", help="batch (mujoco.batch) or sequential (twin.closed_loop.run)")
+    p.add_argument("--batch", type=int, default=16, help="draws per chunk, run side by side on the chunk's threads (default 16)")
+    p.add_argument("--runner", default="batch", help="batch (a chunk's draws on threads) or sequential (one draw after the other)")
     p.add_argument("--threads", type=int, help="threads of each batch (default: all cores in-process, 1 per "
                                                "dask worker)")
     g = p.add_mutually_exclusive_group()
