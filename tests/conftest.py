@@ -12,7 +12,14 @@ SCENE_FILES = {"hand_unit_x": MODELS / "scene_hand_unit_x.xml", "foup_x": MODELS
                "foup_xy": MODELS / "scene_foup_xy.xml"}
 
 # the suite learns its disturbances into a cache of its own (twin.disturbance_cache), not the user's; the
-# scenarios it starts as subprocesses inherit it
-_CACHE = tempfile.mkdtemp(prefix="oht-twin-test-cache-")
+# scenarios it starts as subprocesses inherit it. The workers of one pytest-xdist run share it (the cache
+# writes atomically and checks every entry's key on reading), so a reference one worker learnt is not learnt
+# again by the other; the last worker to exit removes it
+_RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+if _RUN:
+    _CACHE = os.path.join(tempfile.gettempdir(), f"oht-twin-test-cache-{_RUN}")
+    os.makedirs(_CACHE, exist_ok=True)
+else:
+    _CACHE = tempfile.mkdtemp(prefix="oht-twin-test-cache-")
 os.environ["OHT_TWIN_CACHE"] = _CACHE
 atexit.register(shutil.rmtree, _CACHE, True)

@@ -59,8 +59,8 @@ SLOPE_WEIGHT = 4.0
 #: clamp gap over the sweep's largest clamp travel: the sweep's amplitude adaptation overshoots its target by a
 #: few % where the gain changes fast, and the stop must stay untouched
 STOP_GAP_MARGIN = 1.15
-#: rebound of an impact on the clamp end over its approach speed (assumption: the thesis shows no rebound; a
-#: padded steel stop, between a dead 0.2 and an elastic 0.8)
+#: rebound of an impact on the clamp end over its approach speed (assumption: no thesis number shows a rebound,
+#: and at the gap above the thesis' open-loop pairs cannot set it: from 0.2 to 0.8 their medians do not move)
 STOP_RESTITUTION = 0.5
 
 
