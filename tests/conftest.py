@@ -23,3 +23,25 @@ else:
     _CACHE = tempfile.mkdtemp(prefix="oht-twin-test-cache-")
 os.environ["OHT_TWIN_CACHE"] = _CACHE
 atexit.register(shutil.rmtree, _CACHE, True)
+
+
+class Ran:
+    """What ``oht-twin ARGS`` returned and printed (the fields of ``subprocess.CompletedProcess`` it shares)."""
+
+    def __init__(self, returncode: int, stdout: str, stderr: str):
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
+def run_cli(capsys, *argv) -> Ran:
+    """``oht-twin ARGV`` in this process: :func:`twin.cli.main` as the console script calls it, with what it
+    printed. For refusals, which must come before any work: no interpreter start-up and imports (~2.5 s) per
+    call. The console script and ``python -m twin.cli`` themselves are tested by subprocess elsewhere."""
+    from twin import cli
+
+    capsys.readouterr()
+    try:
+        code = cli.main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code if isinstance(exc.code, int) else 2
+    out = capsys.readouterr()
+    return Ran(code, out.out, out.err)

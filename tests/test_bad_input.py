@@ -62,6 +62,7 @@ def test_unknown_scene_and_missing_file():
 
 
 def test_cli_bad_scene_exit_2(tmp_path):
+    """Through the console entry (``python -m twin.cli``), as a user types it."""
     r = subprocess.run([sys.executable, "-m", "twin.cli", "compare", "nope", "--out", str(tmp_path / "o")],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2

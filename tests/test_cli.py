@@ -3,7 +3,7 @@ import json
 import subprocess
 import sys
 
-from conftest import ROOT
+from conftest import ROOT, run_cli
 
 
 def _cli(*args):
@@ -50,12 +50,12 @@ def test_reference_command_writes_the_contract_csv(tmp_path):
     assert (tmp_path / "reference_acc.csv").read_text().splitlines()[0] == "time_s,acc_x_mps2"
 
 
-def test_bad_sweep_input_exits_2_before_writing(tmp_path):
+def test_bad_sweep_input_exits_2_before_writing(tmp_path, capsys):
     out = tmp_path / "never"
     for args, needle in ((["foup_x", "--fmax", "6000"], "Nyquist"), (["foup_x", "--fmin", "5", "--fmax", "1"], "empty"),
                          (["foup_x", "--amplitude-um", "0"], "amplitude"), (["hand_unit_x", "--axis", "y"], "axis y"),
                          (["foup_x", "--df", "0"], "df")):
-        r = _cli("sweep", *args, "--out", str(out))
+        r = run_cli(capsys, "sweep", *args, "--out", out)
         assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not out.exists()
 

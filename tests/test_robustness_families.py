@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, run_cli
 from twin.scenes import load_model
 from twin.studies import robustness_families as rf
 
@@ -46,13 +46,12 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path):
     assert (tmp_path / "robustness_families.png").stat().st_size > 0
 
 
-def test_bad_options_are_refused_before_work(tmp_path):
+def test_bad_options_are_refused_before_work(tmp_path, capsys):
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
                          (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
                          (["--seeds", "x"], "--seeds")):
         out = tmp_path / "o"
-        proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "robustness_families", *args, "--out", str(out)],
-                              cwd=ROOT, capture_output=True, text=True)
+        proc = run_cli(capsys, "run", "robustness_families", *args, "--out", out)
         assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr
 
 

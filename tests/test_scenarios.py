@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, run_cli
 from sysid.csvio import current_csv_text
 from twin.closed_loop import run
 from twin.errors import DivergenceError
@@ -56,10 +56,10 @@ def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current):
         assert row["measured_lag_deg"] == pytest.approx(np.degrees(w * (row["t3_s"] - row["t1_s"])))
 
 
-def test_bad_scenario_input_exits_2(tmp_path, short_current):
-    r = _run("nope")
+def test_bad_scenario_input_exits_2(tmp_path, short_current, capsys):
+    r = run_cli(capsys, "run", "nope")
     assert r.returncode == 2 and "unknown scenario" in r.stderr
-    r = _run("pid_simulation", "--current", str(short_current), "--duration", "5", "--out", str(tmp_path / "x"))
+    r = run_cli(capsys, "run", "pid_simulation", "--current", short_current, "--duration", "5", "--out", tmp_path / "x")
     assert r.returncode == 2 and "lasts" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()  # refused before anything was written
 
@@ -126,11 +126,11 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
         assert res["runs"]["open_loop"]["hand_unit_y"] < 0.2 * res["runs"]["open_loop"]["hand_unit_x"]
 
 
-def test_gains_that_make_the_loop_unstable_are_refused_before_any_run_exit_2(tmp_path, short_current):
+def test_gains_that_make_the_loop_unstable_are_refused_before_any_run_exit_2(tmp_path, short_current, capsys):
     """1 A/um on the hand unit: the sampled loop has a pole outside the unit circle (~143 Hz). The saturated
     actuator would keep it bounded (a limit cycle, not a runaway), so it is found in the linear loop."""
     out = tmp_path / "o"
-    r = _run("testbed_pid_vs_dobc", "--current", str(short_current), "--gains", "1,0,0.0002,0", "--out", str(out))
+    r = run_cli(capsys, "run", "testbed_pid_vs_dobc", "--current", short_current, "--gains", "1,0,0.0002,0", "--out", out)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "unstable" in r.stderr and "|z| = 1.0" in r.stderr and " Hz" in r.stderr
     assert not out.exists()
@@ -154,8 +154,8 @@ def _unlimited(scene):
 
 @pytest.mark.parametrize("gains,why", [("1,2,3", "got 3 values"), ("a,b,c,d", "comma-separated numbers"),
                                        ("0.006,0.025,-0.0002,0", "must be finite and >= 0")])
-def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, why):
-    r = _run("foup_x_dobc", "--current", str(short_current), "--gains", gains, "--out", str(tmp_path / "x"))
+def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, why, capsys):
+    r = run_cli(capsys, "run", "foup_x_dobc", "--current", short_current, "--gains", gains, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
 
@@ -192,8 +192,8 @@ def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path):
 
 @pytest.mark.parametrize("grid,why", [("nonsense=1", "NAME=V1"), ("q_rad_s=-5", "must be > 0"),
                                       ("observer_gain=x", "numbers")])
-def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why):
-    r = _run("tune_dobc", "--grid", grid, "--out", str(tmp_path / "x"))
+def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why, capsys):
+    r = run_cli(capsys, "run", "tune_dobc", "--grid", grid, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and not (tmp_path / "x").exists()
 
 

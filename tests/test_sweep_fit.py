@@ -56,7 +56,9 @@ def test_sweep_and_fit_recover_the_thesis_tf_coefficients_within_1_percent(eq, f
     assert fit.gain == pytest.approx(tf.num[0], rel=0.01)
 
 
-@pytest.mark.parametrize("scene,axis,df", [("hand_unit_x", "x", 0.1), ("foup_x", "x", 0.2), ("foup_xy", "y", 0.2)])
+# every 0.2 Hz: on hand_unit_x the features are as close as on the thesis' 0.1 Hz grid (worst 0.31 % against
+# 0.29 %, measured) for half the simulated time
+@pytest.mark.parametrize("scene,axis,df", [("hand_unit_x", "x", 0.2), ("foup_x", "x", 0.2), ("foup_xy", "y", 0.2)])
 def test_sweep_on_the_twin_recovers_its_linearization_features_within_2_percent(scene, axis, df):
     """Friction off, 200 um: resonances and anti-resonances of the fit vs the twin's mjd_transitionFD.
 
