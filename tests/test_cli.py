@@ -96,3 +96,44 @@ def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_p
     assert (tmp_path / "amplitude.png").stat().st_size > 10000
     assert amp["clamp_gap_m"] < amp["linear_up_to_hand_unit_m"] < amp["onset_hand_unit_m"] < 1.5 * amp["clamp_gap_m"]
     assert f"{amp['onset_hand_unit_m'] * 1e6:.0f} um" in r.stdout
+
+
+def test_version_is_the_installed_package_version(capsys):
+    import importlib.metadata
+
+    r = run_cli(capsys, "--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"oht-twin {importlib.metadata.version('oht-twin')}"
+
+
+def test_run_help_lists_every_scenario_and_exits_0(capsys):
+    from twin.cli import scenarios
+
+    r = run_cli(capsys, "run", "--help")
+    assert r.returncode == 0 and "oht-twin run NAME" in r.stdout
+    listed = [line.split()[0] for line in r.stdout.splitlines() if line.startswith("  ")]
+    assert listed == list(scenarios())
+
+
+def test_a_scenarios_usage_and_errors_name_oht_twin_run_name(capsys):
+    r = run_cli(capsys, "run", "foup_x_dobc", "--bogus")
+    assert r.returncode == 2 and "oht-twin run foup_x_dobc: error: unrecognized arguments: --bogus" in r.stderr
+    r = run_cli(capsys, "run", "foup_x_dobc", "--help")
+    assert r.returncode == 0 and r.stdout.startswith("usage: oht-twin run foup_x_dobc ")
+
+
+def test_list_gives_each_scenario_its_whole_first_paragraph(capsys):
+    """foup_xy_advanced's docstring opens with a paragraph that wraps over two lines: both are listed."""
+    r = run_cli(capsys, "list")
+    line = next(line for line in r.stdout.splitlines() if line.startswith("foup_xy_advanced "))
+    assert line.rstrip().endswith("against the twin DOBC and the LP bound.")
+
+
+def test_written_files_get_the_mode_an_ordinary_write_gives(tmp_path):
+    import os
+
+    from twin.io import write_atomic, write_json
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    for path in (write_atomic(tmp_path / "a.csv", "x\n"), write_json(tmp_path / "results.json", {"a": 1})):
+        assert os.stat(path).st_mode & 0o777 == 0o666 & ~mask

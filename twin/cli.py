@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import importlib.metadata
 import importlib.util
 import json
 import shutil
@@ -36,13 +37,13 @@ SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def scenarios() -> dict[str, str]:
-    """Scenario name -> first line of its module docstring, from ``scenarios/*.py``."""
+    """Scenario name -> the first paragraph of its module docstring (one line), from ``scenarios/*.py``."""
     out = {}
     for path in sorted(SCENARIOS_DIR.glob("*.py")):
         if path.name.startswith("_"):
             continue
-        doc = ast.get_docstring(ast.parse(path.read_text())) or ""
-        out[path.stem] = doc.strip().splitlines()[0] if doc.strip() else ""
+        doc = (ast.get_docstring(ast.parse(path.read_text())) or "").strip()
+        out[path.stem] = " ".join(doc.split("\n\n")[0].split()) if doc else ""
     return out
 
 
@@ -198,17 +199,40 @@ def cmd_calibrate(args) -> int:
 
 def cmd_run(args, rest: list[str]) -> int:
     items = scenarios()
+    if args.scenario in (None, "-h", "--help"):
+        print(RUN_USAGE)
+        width = max(len(k) for k in items)
+        for name, desc in items.items():
+            print(f"  {name:<{width}}  {desc}")
+        return 0
     if args.scenario not in items:
         raise InputError(f"unknown scenario {args.scenario!r}; see oht-twin list ({', '.join(items)})")
     spec = importlib.util.spec_from_file_location(f"scenarios.{args.scenario}",
                                                   SCENARIOS_DIR / f"{args.scenario}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.main(rest)
+    # the scenario's own parser names itself after sys.argv[0]: its usage and errors then read "oht-twin run NAME"
+    argv0, sys.argv[0] = sys.argv[0], f"oht-twin run {args.scenario}"
+    try:
+        return module.main(rest)
+    finally:
+        sys.argv[0] = argv0
+
+
+RUN_USAGE = ("usage: oht-twin run NAME [options]   (oht-twin run NAME --help: the scenario's options)\n\n"
+             "scenarios:")
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("oht-twin")
+    except importlib.metadata.PackageNotFoundError:  # run from a source tree that was never installed
+        return "unknown (not installed)"
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
+    p.add_argument("--version", action="version", version=f"oht-twin {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("list", help="scenarios with one-line descriptions")
     s.set_defaults(func=cmd_list)
@@ -278,8 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--web", action="store_true", help="web viewer instead of the native one")
     s.add_argument("--bind", default="127.0.0.1", help="address the web viewer binds to (default 127.0.0.1)")
     s.set_defaults(func=cmd_view)
-    s = sub.add_parser("run", help="run a scenario script (its own options follow its name)", add_help=False)
-    s.add_argument("scenario", help="scenario name (oht-twin list)")
+    s = sub.add_parser("run", help="run a scenario script (its own options follow its name)", add_help=False,
+                       usage=RUN_USAGE.removeprefix("usage: "))
+    s.add_argument("scenario", nargs="?", help="scenario name (oht-twin list)")
     s.set_defaults(func=cmd_run, passthrough=True)
     return p
 
