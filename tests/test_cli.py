@@ -42,6 +42,11 @@ def test_sweep_writes_the_contract_files(tmp_path):
         assert key in fit
     assert len(fit["den"]) == 5 and fit["den"][0] == 1.0  # eq 3.2: two pole pairs, monic
     assert (tmp_path / "bode.png").stat().st_size > 10000 and (tmp_path / "validation.png").exists()
+    # the summary quotes the curve's peaks and dips, as the docs do, and the fitted factors apart
+    feats = fit["features"]["fit"]
+    assert f"fitted resonances {', '.join(f'{v:.2f}' for v in feats['resonances_hz'])} Hz" in r.stdout
+    assert f"anti-resonances {', '.join(f'{v:.2f}' for v in feats['antiresonances_hz'])} Hz" in r.stdout
+    assert "fitted factors" in r.stdout and f"{fit['zeros_hz'][0]:.3f}" in r.stdout
 
 
 def test_reference_command_writes_the_contract_csv(tmp_path):

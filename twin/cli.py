@@ -104,10 +104,15 @@ def cmd_sweep(args) -> int:
     save_figure(identify.validation_figure(ident["validation"], f"{name} {args.axis}"), out / "validation.png")
     write_json(out / "fit.json", report)
     sw = report["sweep"]
+    feats = report["features"]["fit"]
     print(f"{name} {args.axis}: {sw['n_frequencies']} frequencies, {sw['simulated_s']:.0f} s simulated in "
-          f"{sw['wall_s']:.1f} s; poles {', '.join(f'{v:.3f}' for v in report['poles_hz'])} Hz, zeros "
-          f"{', '.join(f'{v:.3f}' for v in report['zeros_hz'])} Hz; phase lag {report['phase_lag_deg']:.1f} deg; "
-          f"validation NRMSE {report['validation']['nrmse']:.3f}, lead {report['validation']['lead_deg']:.1f} deg")
+          f"{sw['wall_s']:.1f} s; fitted resonances {', '.join(f'{v:.2f}' for v in feats['resonances_hz'])} Hz, "
+          f"anti-resonances {', '.join(f'{v:.2f}' for v in feats['antiresonances_hz'])} Hz (the curve's peaks and "
+          f"dips); phase lag {report['phase_lag_deg']:.1f} deg; validation NRMSE {report['validation']['nrmse']:.3f}, "
+          f"lead {report['validation']['lead_deg']:.1f} deg")
+    print(f"  fitted factors (undamped natural frequencies, not the curve's extrema): poles "
+          f"{', '.join(f'{v:.3f}' for v in report['poles_hz'])} Hz, zeros "
+          f"{', '.join(f'{v:.3f}' for v in report['zeros_hz'])} Hz")
     print(f"  wrote {out}")
     return 0
 
