@@ -92,10 +92,10 @@ def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
     assert os.listdir(out) == ["ilc.json"]
 
 
-def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path):
+def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path, capsys):
     """foup_xy: the FOUP meets its clamp ends (gap 748 um) between 894 and 1069 um of hand unit (measured, seed 0);
     compare.json, amplitude.png and the summary line say so."""
-    r = _cli("compare", "foup_xy", "--out", str(tmp_path))
+    r = run_cli(capsys, "compare", "foup_xy", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     amp = json.loads((tmp_path / "compare.json").read_text())["amplitude_sweep"]
     assert (tmp_path / "amplitude.png").stat().st_size > 10000

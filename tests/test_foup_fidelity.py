@@ -1,11 +1,10 @@
 """``oht-twin run foup_fidelity``: the twin's FOUP beside the thesis' Figures 4-9, 4-11, 4-12 and eq 5.1."""
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from controllers.constants import FOUP_FIGURES, FOUP_PULSE_WIDTH_S
 from twin.metrics import pulse_width_s
 
@@ -27,10 +26,9 @@ def test_eq_5_1_pulse_is_19_8_ms():
     assert FOUP_PULSE_WIDTH_S == pytest.approx(0.0198, abs=1e-4)
 
 
-def test_scenario_reports_each_figure_beside_the_thesis(tmp_path):
+def test_scenario_reports_each_figure_beside_the_thesis(tmp_path, capsys):
     out = tmp_path / "ff"
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "run", "foup_fidelity", "--seeds", "0",
-                        "--kinds", "joint-rings", "--quiet", "--out", str(out)], capture_output=True, text=True)
+    r = run_cli(capsys, "run", "foup_fidelity", "--seeds", "0", "--kinds", "joint-rings", "--quiet", "--out", out)
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "results.json").read_text())
     assert res["partial"] is False
