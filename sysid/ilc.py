@@ -28,6 +28,7 @@ from scipy import signal
 
 from sysid.conditioning import taper_window
 from sysid.plant import InputError, Plant, index_of
+from sysid.progress import progress_bar
 
 #: the learnt current is brought to rest over this long at both ends [s] (a smoothstep, so it starts and ends
 #: at zero without a step)
@@ -94,18 +95,16 @@ def _run(plant: Plant, ff: np.ndarray, in_idx, out_idx, rest, reference, feedbac
     return applied, y
 
 
-def _record(e: np.ndarray, errors: list, errors_axes: list, bar) -> None:
-    """Append one iteration's RMS error (all axes, and per axis) and show it on the bar."""
+def _record(e: np.ndarray, errors: list, errors_axes: list, bar, unit: str) -> None:
+    """Append one iteration's RMS error (all axes, and per axis) and show it on the bar in ``unit``."""
     errors.append(float(np.sqrt(np.mean(e**2))))
     errors_axes.append([float(v) for v in np.sqrt(np.mean(e**2, axis=0))])
     bar.update(1)
-    bar.set_postfix(rms=f"{errors[-1]:.3g}")
+    bar.set_postfix(rms=f"{errors[-1]:.3g} {unit}")
 
 
 def _progress(total: int, desc: str, enabled: bool):
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, unit="it", disable=not enabled, leave=False)
+    return progress_bar(total=total, desc=desc, unit="it", enabled=enabled, leave=False)
 
 
 def _check(plant: Plant, reference: np.ndarray, inputs: Sequence[str], outputs: Sequence[str]):
@@ -187,7 +186,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             applied, y = _run(plant, rest_window * best[1] if last else ff, in_idx, out_idx, rest, ref,
                               None if last else fb)
             e = ref - y
-            _record(e, errors, errors_axes, bar)
+            _record(e, errors, errors_axes, bar, "m/s^2")
             if last:
                 break
             if errors[-1] < best[0]:
@@ -261,7 +260,7 @@ def displacement_ilc(plant: Plant, reference_m: np.ndarray, *, inputs: Sequence[
             last = k == iterations
             applied, y = _run(plant, ff, in_idx, out_idx, rest, ref, None if last else controller_step())
             e = ref - y
-            _record(e, errors, errors_axes, bar)
+            _record(e, errors, errors_axes, bar, "m")
             if last:
                 break
             ff = applied  # eq D.2: ff[k+1] = i[k] = ff[k] + C e[k]

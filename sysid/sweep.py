@@ -24,6 +24,7 @@ import numpy as np
 from controllers.constants import SWEEP_AMPLITUDE_M
 from sysid.lockin import lockin
 from sysid.plant import InputError, Plant, index_of
+from sysid.progress import progress_bar
 
 
 def frequency_grid(fmin_hz: float, fmax_hz: float, df_hz: float) -> np.ndarray:
@@ -248,7 +249,5 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
 
 
 def _progress(total: int, dt: float, enabled: bool, desc: str):
-    from tqdm import tqdm
-
-    return tqdm(total=round(total * dt, 3), unit="sim-s", desc=desc, disable=not enabled, leave=False,
-                bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim-s [{elapsed}<{remaining}]")
+    return progress_bar(total=round(total * dt, 3), unit="sim-s", desc=desc, enabled=enabled, leave=False,
+                        bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim-s [{elapsed}<{remaining}]")

@@ -26,6 +26,7 @@ from controllers.constants import SCENE_TF
 from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import THESIS_TFS
 from sysid.features import extrema, gain_normalization_db, match_extrema, rms_db_error
+from sysid.progress import progress_bar
 from sysid.validation import excitation_profile, nrmse
 from twin import names
 from twin.clamp_stroke import read_stop
@@ -144,8 +145,6 @@ def amplitude_sweep(scene, *, amplitudes_m=AMPLITUDES_M, duration_s: float = 4.0
     and ``onset_hand_unit_m``: the twin's hand-unit peak at the first amplitude whose ratio leaves the smallest
     amplitude's by more than :data:`LINEAR_TOLERANCE` (None if none does), ``linear_up_to_hand_unit_m`` the one
     before it (the linear model holds in between the two)."""
-    from tqdm import tqdm
-
     model = load_model(scene)
     require_foup(model, scene, "the amplitude sweep compares FOUP accelerations")
     amps = np.asarray(amplitudes_m, dtype=float)
@@ -160,7 +159,7 @@ def amplitude_sweep(scene, *, amplitudes_m=AMPLITUDES_M, duration_s: float = 4.0
     per_newton = float(np.max(np.abs(y[rows.index("x_hu")])))
     lumped_ratio = float(np.max(np.abs(y[rows.index("acc_foup")])) / per_newton)
     twin = {"hand_unit_peak_m": [], "foup_peak_mps2": [], "ratio_per_s2": [], "clamp_travel_peak_m": []}
-    for a in tqdm(amps, desc="amplitude sweep", unit="amplitude", disable=not progress):
+    for a in progress_bar(amps, desc="amplitude sweep", unit="amplitude", enabled=progress):
         x, acc, travel = simulate_twin_foup(model, unit * a / per_newton)
         hu, fa = float(np.max(np.abs(x))), float(np.max(np.abs(acc)))
         twin["hand_unit_peak_m"].append(hu)

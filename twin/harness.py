@@ -192,7 +192,7 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     if setup is not None and setup.conditioning is not None:
         print(describe_conditioning(setup.conditioning))
     with partial_on_stop(out / "results.json", "learning the disturbance"):
-        dist = plan.realize()
+        dist = plan.realize(progress=not getattr(args, "quiet", False))
     if setup is not None:  # a user's record: kept as given and as learnt
         for fname, text in setup.reference_files().items():
             write_atomic(out / fname, text)

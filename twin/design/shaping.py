@@ -27,10 +27,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import linprog
 from scipy.signal import lfilter
-from tqdm import tqdm
 
 from controllers.dobc import DoublePI, state_space
 from controllers.shaped_dobc import CancellationFilter
+from sysid.progress import progress_bar
 from twin import names
 from twin.actuator import scene_actuator
 from twin.closed_loop import run
@@ -262,7 +262,7 @@ def train(model, disturbances: dict[str, np.ndarray], *, axes: str, tuning=None,
         return twin_shaped_dobc(model, axes, CancellationFilter(theta, zero.pole_hz, zero.sizes, dt), tuning=tuning,
                                 authority=None)
 
-    bar = tqdm(total=len(disturbances) * (iterations + 2), desc="shaping", unit="run", disable=not progress)
+    bar = progress_bar(total=len(disturbances) * (iterations + 2), desc="shaping", unit="run", enabled=progress)
     opens = {}
     for name, cur in disturbances.items():
         opens[name] = open_loop_peaks(model, cur, axes)
@@ -306,7 +306,7 @@ def preview_study(model, disturbances: dict[str, np.ndarray], shaping: Cancellat
         open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak
         runs[name] = (run(model, cur, ctl, axes=axes), ctl, open_peak)
     out = {}
-    for tau in tqdm((0.0, *previews_s), desc="preview LP", disable=not progress):
+    for tau in progress_bar((0.0, *previews_s), desc="preview LP", enabled=progress):
         blocks = [_linearized(r, ctl, shaping.theta, response, open_peak, name, (tau,) if tau else ())
                   for name, (r, ctl, open_peak) in runs.items()]
         sol = solve(blocks, act["stroke_m"], act["current_limit_a"], stroke_share=stroke_share)

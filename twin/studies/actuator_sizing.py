@@ -24,9 +24,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
 from controllers.constants import MOMENTUM_AVAILABLE_NS, MOMENTUM_NEEDED_NS
+from sysid.progress import progress_bar
 from twin import names
 from twin.actuator import THESIS_ACTUATOR, Actuator, moved_mass_kg, with_actuator
 from twin.closed_loop import Run, run
@@ -294,9 +294,9 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str,
     bounds: list[dict] = []
     kept = lambda: {**info, "grid_points": points, "bounds": bounds}  # noqa: E731
     with partial_on_stop(out / "results.json", "actuator sizing", kept):
-        for act in tqdm(points_to_run, desc="actuator_sizing DOBC", disable=not progress):
+        for act in progress_bar(points_to_run, desc="actuator_sizing DOBC", enabled=progress):
             points.append(sweep.dobc_point(act))
-        for act in tqdm(bound_at, desc="actuator_sizing LP bound", disable=not progress):
+        for act in progress_bar(bound_at, desc="actuator_sizing LP bound", enabled=progress):
             bounds.append(sweep.bound_point(act, bound_dt_s))
     thesis = next(q for q in points if q["changed"] == "thesis")
     chosen, best = smallest(points)

@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from controllers.constants import FOUP_FIGURES, FOUP_PULSE_WIDTH_S
+from sysid.progress import progress_bar
 from twin.clamp_stroke import clamp_axes, read_stop
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc
@@ -115,8 +116,6 @@ def study(models: dict[str, mujoco.MjModel], inputs: dict, *, out: Path | None =
 
     ``models``: scene name -> its model (friction on). Partial results go to ``out / "results.json"`` after each
     input."""
-    from tqdm import tqdm
-
     thesis = thesis_numbers()
     res: dict = {"goal_tolerance": GOAL_TOLERANCE, "thesis": thesis, "clamp_stops": {}, "figures": {},
                  "summary": {}, "partial": True}
@@ -125,7 +124,7 @@ def study(models: dict[str, mujoco.MjModel], inputs: dict, *, out: Path | None =
                                      for a in clamp_axes(model)}
     todo = [(fig, kind, label) for fig, spec in FOUP_FIGURES.items() if spec["scene"] in inputs
             for kind, per in inputs[spec["scene"]].items() for label in per]
-    bar = tqdm(total=len(todo), desc=NAME, unit="run", disable=not progress)
+    bar = progress_bar(total=len(todo), desc=NAME, unit="run", enabled=progress)
     try:
         for fig, kind, label in todo:
             scene = FOUP_FIGURES[fig]["scene"]

@@ -29,6 +29,7 @@ from scipy.optimize import brentq
 from controllers.constants import FRICTION_LAG_DEG, SWEEP_AMPLITUDE_M
 from sysid.features import extrema
 from sysid.lockin import lockin
+from sysid.progress import progress_bar
 from sysid.sweep import check_grid
 from twin import friction
 from twin.errors import InputError
@@ -331,8 +332,6 @@ def study(scenes=STUDY_SCENES, *, out: Path | None = None, points: int = 6, fmin
 def _study(scenes, points: int, fmin_hz: float, periods: int, tol_deg: float, workers: int | None, progress: bool,
            on_case) -> dict:
     """:func:`study`'s cases; ``on_case(results)`` after each."""
-    from tqdm import tqdm
-
     names = [scene_name(s) for s in scenes]
     workers = workers or min(2, os.cpu_count() or 1)
     res = {"amplitude_m": SWEEP_AMPLITUDE_M, "periods": periods, "tol_deg": tol_deg,
@@ -343,8 +342,8 @@ def _study(scenes, points: int, fmin_hz: float, periods: int, tol_deg: float, wo
              for law in ("none", "coulomb_mujoco")]
     tasks += [("calibrate", s, law, points, fmin_hz, periods, tol_deg, None) for s in scenes for law in SHAPES]
     # a calibration takes 1-3 sweeps: counted as 2 until it is done
-    bar = tqdm(total=points * (len(tasks) + len(SHAPES) * (len(scenes) + len(scenes) - 1)), unit="freq",
-               desc="friction study", disable=not progress)
+    bar = progress_bar(total=points * (len(tasks) + len(SHAPES) * (len(scenes) + len(scenes) - 1)), unit="freq",
+               desc="friction study", enabled=progress)
 
     def done(result):
         kind, name, law_name, case = result

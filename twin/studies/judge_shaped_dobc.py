@@ -13,9 +13,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
 from controllers.shaped_dobc import CancellationFilter
+from sysid.progress import progress_bar
 from twin.actuator import Actuator, describe, resized, scene_actuator
 from twin.closed_loop import Run, run
 from twin.design.shaping import open_loop_peaks
@@ -69,7 +69,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, shaping: Cance
         out, info)
     with partial_on_stop(out / "results.json", "learning the references", lambda: info):
         currents = {main_name: dist.current_a}
-        for name, plan in tqdm(references.items(), desc="references (ILC)", unit="reference", disable=not progress):
+        for name, plan in progress_bar(references.items(), desc="references (ILC)", unit="reference", enabled=progress):
             currents[name] = plan.realize().current_a
     judgement = judge(model, currents, shaping, axes, trained_on=trained_on, progress=progress)
     res = results(runs, "shaped_dobc", extra={**info, "judged": judgement})
@@ -84,7 +84,7 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
     were trained on), ``end_stop_hits_untrained`` and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
     open-loop FOUP peaks, e.g. :attr:`twin.design.shaping.Training.open_peaks`) spares those open loops."""
     per = {}
-    for name, cur in tqdm(disturbances.items(), desc="judging", unit="reference", disable=not progress):
+    for name, cur in progress_bar(disturbances.items(), desc="judging", unit="reference", enabled=progress):
         open_peak = (open_peaks or {}).get(name)
         open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak
         entry = {"trained_on": name in trained_on}

@@ -32,8 +32,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
+from sysid.progress import progress_bar
 from twin.closed_loop import RUNAWAY_M, run
 from twin.design.tuning import SHAPED_TUNING, TWIN_TUNING, twin_dobc, twin_shaped_dobc
 from twin.disturbance import DisturbancePlan
@@ -301,7 +301,7 @@ def run_draws(study: Study, draws: list[Draw], batch_size: int, client=None, pro
     rows: list[dict] = []
     wall_total, samples = 0.0, 0
     t0 = time.perf_counter()
-    bar = tqdm(total=len(draws), desc="monte_carlo", unit="draw", disable=not progress)
+    bar = progress_bar(total=len(draws), desc="monte_carlo", unit="draw", enabled=progress)
     try:
         if client is None:
             results = (run_chunk(study, p) for p in parts)

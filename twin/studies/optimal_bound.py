@@ -30,9 +30,9 @@ import mujoco
 import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import linprog
-from tqdm import tqdm
 
 from controllers.constants import OBSERVER_Q_FOUP_RAD_S
+from sysid.progress import progress_bar
 from twin import names, scenes
 from twin.actuator import THESIS_ACTUATOR, Actuator, with_actuator
 from twin.closed_loop import Run, run
@@ -268,7 +268,7 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
     open_run = run(model, padded, None, axes=axes)
     open_peaks = np.max(np.abs(open_run.foup_acc[:n]), axis=0)
     bounds, out = {}, {}
-    for j, a in enumerate(tqdm(axes, desc="optimal-bound LP per axis", disable=not progress)):
+    for j, a in enumerate(progress_bar(axes, desc="optimal-bound LP per axis", enabled=progress)):
         b, path = axis_bound(model, open_run, a, actuator, dt_s, n_record=n)
         bounds[a] = b
         entry = {**b.summary(), "modes_hz": np.round(path.modes_hz, 2).tolist(),

@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 from scipy import signal
 
+from sysid.progress import progress_bar
 from twin import names
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
@@ -177,12 +178,10 @@ def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ,
 
     and per measure the largest value and where it sits (``max_ratio``/``at_hz``, ``max_harmonic_ratio``/
     ``harmonic_at_hz``)."""
-    from tqdm import tqdm
-
     dt = float(model.opt.timestep)
     out = {"f_hz": [float(f) for f in f_hz], "amplitude_a": amplitude_a, "controllers": {}}
     ratios = {name: {"hand_unit": ([], []), "foup_acc": ([], [])} for name in controllers.names()}
-    for f in tqdm(f_hz, desc="sensitivity", unit="freq", disable=not progress):
+    for f in progress_bar(f_hz, desc="sensitivity", unit="freq", enabled=progress):
         n = int(round(max(SENSITIVITY_PERIODS / f, 0.6) / dt))
         t = np.arange(n) * dt
         cur = np.column_stack([amplitude_a * np.clip(t * f, 0, 1) * np.sin(2 * np.pi * f * t - j * np.pi / 2)
@@ -214,12 +213,10 @@ def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndar
           out: Path | None = None, scan: bool = True, progress: bool = True) -> Result:
     """Every controller on every input of ``inputs`` (family -> input name -> current (n, axes) [A]); the
     sensitivity scan if ``scan``. Partial results go to ``out / "results.json"`` after each input."""
-    from tqdm import tqdm
-
     axes = driven_axes(model)
     res = {"scene": scene, "axes": axes, "controllers": controllers.names(), "families": {}, "summary": {},
            "goal_definition": GOAL, "partial": True}
-    bar = tqdm(total=sum(len(v) for v in inputs.values()), desc=NAME, unit="input", disable=not progress)
+    bar = progress_bar(total=sum(len(v) for v in inputs.values()), desc=NAME, unit="input", enabled=progress)
     try:
         for family, currents in inputs.items():
             rows = res["families"].setdefault(family, {})

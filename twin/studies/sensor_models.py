@@ -26,6 +26,7 @@ from scipy import signal
 
 from controllers.constants import ENCODER_RESOLUTION_M, LOOP_DT_S
 from controllers.dobc import state_space
+from sysid.progress import progress_bar
 from twin.closed_loop import Run, run
 from twin.design.tuning import twin_dobc
 from twin.disturbance import Disturbance
@@ -166,8 +167,6 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, sensors: dict, *,
     each run ``out / "results.json"`` holds the peaks and rows so far, marked partial. ``noise_seed`` (the
     photodiodes' noise seed, set in :func:`grid`) is recorded in the results.
     """
-    from tqdm import tqdm
-
     axes, current_a = dist.axes, dist.current_a
     info = {"scene": SCENE, "disturbance": dist.source, "noise_seed": noise_seed, "hf_hz": HF_HZ}
     dt = float(model.opt.timestep)
@@ -175,7 +174,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, sensors: dict, *,
     open_peaks = peaks(runs["open_loop"])
     quiet = quiet_window(runs["open_loop"].foup_acc, dt)
     rows, psd = {}, {}
-    for name, (sensor, stroke_encoder) in tqdm(sensors.items(), desc="sensor_models", disable=not progress):
+    for name, (sensor, stroke_encoder) in progress_bar(sensors.items(), desc="sensor_models", enabled=progress):
         ctl = twin_dobc(model, axes)
         try:
             r = run(model, current_a, ctl, axes=axes, quantize=stroke_encoder,

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
+from sysid.progress import progress_bar
 from twin.closed_loop import run
 from twin.design.tuning import TWIN_TUNING, TwinTuning, twin_dobc
 from twin.disturbance import DisturbancePlan
@@ -110,7 +110,7 @@ def search(model, axes: str, cases: list[Case], grid: dict[str, list[float]], pr
            on_row=None) -> list[dict]:
     """Every grid point evaluated (``on_row(row)`` after each, for partial results); best first."""
     out = []
-    for point in tqdm(points(grid), desc="tune_dobc", disable=not progress):
+    for point in progress_bar(points(grid), desc="tune_dobc", enabled=progress):
         rows = evaluate(model, axes, cases, replace(TWIN_TUNING, **point))
         out.append({"point": point, "tuning": asdict(replace(TWIN_TUNING, **point)), "score": score(rows),
                     "runs": rows})
