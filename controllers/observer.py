@@ -117,6 +117,10 @@ class DiscreteObserver:
         return {"b": self.b.tolist(), "a": self.a.tolist(), "sos": self.sos.tolist(), "dt": self.dt,
                 "method": self.method}
 
+    def tf(self) -> control.TransferFunction:
+        """The observer as a discrete ``control.TransferFunction`` (``b / a``, sample period ``dt``)."""
+        return control.tf(self.b, self.a, self.dt)
+
 
 #: discretization methods of :func:`discretize`
 METHODS = ("tustin", "zoh", "matched")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT
+from conftest import ROOT, run_cli
 from controllers.observer import discretize, observer_q, observer_tf
 from controllers.thesis_models import THESIS_TFS
 
@@ -110,3 +110,15 @@ def test_observer_q_is_the_low_pass_built_into_the_observer():
     q = observer_q(observer_tf(THESIS_TFS["3.8"].tf, 150.0), 150.0)
     assert control.dcgain(q) == pytest.approx(1.0)
     np.testing.assert_allclose(np.sort(np.real(control.poles(q))), [-150.0, -150.0], atol=1e-3)
+
+
+def test_the_observer_as_a_python_control_tf_and_as_a_file(tmp_path, capsys):
+    """``DiscreteObserver.tf()`` is eq 4.3 as a discrete control.TransferFunction with eq 4.1's DC gain (Tustin
+    keeps it); ``--out`` writes the JSON the command prints."""
+    obs = discretize(THESIS_TFS["4.1"].tf, 1e-4, "tustin")
+    tf = obs.tf()
+    assert isinstance(tf, control.TransferFunction) and tf.dt == 1e-4
+    assert tf.dcgain() == pytest.approx(float(np.real(THESIS_TFS["4.1"].tf(0))), rel=1e-9)
+    r = run_cli(capsys, "observer", "--eq", "4.1", "--method", "tustin", "--out", tmp_path / "obs")
+    assert r.returncode == 0
+    assert json.loads((tmp_path / "obs" / "observer.json").read_text()) == json.loads(r.stdout)

@@ -173,8 +173,12 @@ def cmd_observer(args) -> int:
         nominal = transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
         tf, dt = observer_tf(nominal, q), args.dt or float(model.opt.timestep)
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
+    folder = None if args.out is None else run_dir(args.out, "observer")
     out = {**discretize(tf, dt, args.method).to_json(), "source": source}
     print(json.dumps(out))
+    if folder is not None:
+        write_json(folder / "observer.json", out)
+        print(f"  wrote {folder / 'observer.json'}", file=sys.stderr)
     return 0
 
 
@@ -297,6 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dt", type=float, help=f"sample period [s] (default {LOOP_DT_S:g}, the FPGA loop)")
     s.add_argument("--q", type=float, help=f"observer low-pass corner [rad/s] (default {OBSERVER_Q_HAND_UNIT_RAD_S:g}, "
                                            f"{OBSERVER_Q_FOUP_RAD_S:g} with a FOUP)")
+    s.add_argument("--out", help="also write observer.json into this folder (the JSON always goes to stdout)")
     s.set_defaults(func=cmd_observer)
     s = sub.add_parser("calibrate", help="refit scenes' physical parameters to their thesis TFs and rewrite them")
     s.add_argument("scenes", nargs="*", help="scene short names (default: all)")
