@@ -56,8 +56,9 @@ PHASE_DEG_PER_DB = 10.0
 #: weight of the log-magnitude slope error (dB per grid step): keeps sharp resonance/anti-resonance
 #: pairs, which are a small share of the band-wide RMS, from being smoothed away
 SLOPE_WEIGHT = 4.0
-#: clamp gap over the sweep's largest clamp travel: the sweep's amplitude adaptation overshoots its target by a
-#: few % where the gain changes fast, and the stop must stay untouched
+#: clamp gap over the sweep's largest steady clamp travel: room for the amplitude adaptation's overshoot where the
+#: gain changes fast; only the start transients of the sweep's blocks (the hand unit at up to 1.9x its target)
+#: still graze the stop, which moves the measured response by 3e-4 (tests/test_clamp_stroke.py)
 STOP_GAP_MARGIN = 1.15
 #: rebound of an impact on the clamp end over its approach speed (assumption: no thesis number shows a rebound,
 #: and at the gap above the thesis' open-loop pairs cannot set it: from 0.2 to 0.8 their medians do not move)
