@@ -102,8 +102,8 @@ def test_sweep_at_200_um_is_unchanged_by_the_stop(scene):
 def test_amplitude_sweep_departs_from_linear_only_once_the_foup_reaches_its_clamp_end():
     """Below the gap the twin's FOUP peak per hand-unit peak is one number (measured: constant to 0.02 %); at the
     first amplitude whose clamp travel passes the gap it jumps (measured on foup_x: 530 -> 3560 1/s^2 at 1.14 mm).
-    The lumped model (unlimited clamp stroke) sits within 16 % of the twin's linear value (measured 612 vs 530;
-    the lumped model leaves out the hand unit's tilt and the cable geometry)."""
+    The lumped model (unlimited clamp stroke) sits 16 % above the twin's linear value (measured 612 vs 530; it
+    leaves out the hand unit's tilt and the cable geometry): held within 30 %, about twice that."""
     amp = compare.amplitude_sweep("foup_x", amplitudes_m=np.geomspace(100e-6, 1.5e-3, 8), duration_s=3.0)
     ratio = np.array(amp["twin"]["ratio_per_s2"])
     travel = np.array(amp["twin"]["clamp_travel_peak_m"])
