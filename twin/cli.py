@@ -56,7 +56,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    load_model(args.scene)  # bad scene: refused before any folder is made
+    model = load_model(args.scene)  # bad scene: refused before any folder is made
     name = scene_name(args.scene)
     out = run_dir(args.out, f"compare-{name}")
     fc = compare.frequency_comparison(args.scene)
@@ -66,7 +66,7 @@ def cmd_compare(args) -> int:
     save_figure(compare.bode_figure(fc, f"{name}: thesis eq {fc.eq}, lumped model, twin"), out / "bode.png")
     save_figure(compare.time_figure(td, f"{name}: twin vs lumped model, same force"), out / "time_domain.png")
     amp = None
-    if has_foup(load_model(args.scene)):
+    if has_foup(model):
         amp = compare.amplitude_sweep(args.scene, seed=args.seed)
         report["amplitude_sweep"] = amp
         save_figure(compare.amplitude_figure(amp, f"{name}: FOUP peak per hand-unit peak, same force scaled"),

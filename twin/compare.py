@@ -92,48 +92,44 @@ def frequency_report(fc: FrequencyComparison) -> dict:
 
 def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     """Hand-unit X position [m] (ideal encoder) of the twin driven by ``force_n`` on disturbance_x from home."""
-    physics = Physics.from_model(model)
-    physics.reset_to_home()
-    gear = physics.force_constants("x").disturbance
-    x0 = physics.hand_unit_position("x")
-    # the loop itself on the raw arrays, its indices resolved once
-    data = physics.data.ptr
-    act = model.actuator(names.disturbance("x")).id
-    sensor = names.sensor_row(model, names.hand_unit_pos("x"))
-    out = np.empty(len(force_n))
-    current = force_n / gear
-    for k in range(len(force_n)):
-        data.ctrl[act] = current[k]
-        mujoco.mj_step(model, data)
-        out[k] = data.sensordata[sensor]
-    if not np.all(np.isfinite(out)):
-        bad = int(np.argmax(~np.isfinite(out)))
-        raise DivergenceError(f"twin simulation diverged at t = {bad * model.opt.timestep:.4f} s: "
-                              f"{names.hand_unit_pos('x')}")
-    return out - x0
+    return _drive(model, force_n, foup=False)[:, 0]
 
 
 def simulate_twin_foup(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Hand-unit X displacement [m], FOUP X acceleration [m/s^2] and clamp-X travel [m] of the twin driven by
     ``force_n`` on disturbance_x from home (each from its rest value)."""
+    out = _drive(model, force_n, foup=True)
+    return out[:, 0], out[:, 1], out[:, 2]
+
+
+def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, foup: bool) -> np.ndarray:
+    """The twin from home under ``force_n`` [N] on disturbance_x: per sample the hand-unit X position and, with
+    ``foup``, the FOUP's X acceleration and the clamp-X slide, each from its rest value."""
     physics = Physics.from_model(model)
     physics.reset_to_home()
+    # the loop itself on the raw arrays, its indices resolved once
     data = physics.data.ptr
     act = model.actuator(names.disturbance("x")).id
     hu_row = names.sensor_row(model, names.hand_unit_pos("x"))
-    foup_row = names.sensor_row(model, names.FOUP_ACC)
-    clamp = int(model.jnt_qposadr[model.joint(names.clamp("x")).id])
-    rest = np.array([data.sensordata[hu_row], physics.foup_acceleration("x"), data.qpos[clamp]])
-    out = np.empty((len(force_n), 3))
+    if foup:
+        foup_row = names.sensor_row(model, names.FOUP_ACC)
+        clamp = int(model.jnt_qposadr[model.joint(names.clamp("x")).id])
+        rest = np.array([physics.hand_unit_position("x"), physics.foup_acceleration("x"), data.qpos[clamp]])
+    else:
+        rest = np.array([physics.hand_unit_position("x")])
+    out = np.empty((len(force_n), len(rest)))
     current = force_n / physics.force_constants("x").disturbance
     for k in range(len(force_n)):
         data.ctrl[act] = current[k]
         mujoco.mj_step(model, data)
-        out[k] = data.sensordata[hu_row], data.sensordata[foup_row], data.qpos[clamp]
+        out[k, 0] = data.sensordata[hu_row]
+        if foup:
+            out[k, 1], out[k, 2] = data.sensordata[foup_row], data.qpos[clamp]
     if not np.all(np.isfinite(out)):
-        raise DivergenceError(f"twin simulation diverged at t = {int(np.argmax(~np.isfinite(out).all(1))) * model.opt.timestep:.4f} s")
-    out -= rest
-    return out[:, 0], out[:, 1], out[:, 2]
+        bad = int(np.argmax(~np.all(np.isfinite(out), axis=1)))
+        raise DivergenceError(f"twin simulation diverged at t = {bad * model.opt.timestep:.4f} s: "
+                              f"{names.hand_unit_pos('x')}")
+    return out - rest
 
 
 def amplitude_sweep(scene, *, amplitudes_m=AMPLITUDES_M, duration_s: float = 4.0, seed: int = 0,

@@ -32,7 +32,7 @@ from twin.clamp_stroke import clamp_axes, read_stop
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc
 from twin.io import pyplot, save_figure, write_json
-from twin.metrics import pulse_width_s, reduction
+from twin.metrics import peaks, pulse_width_s, reductions
 
 NAME = "foup_fidelity"
 #: how far from the thesis' value a median may lie and still meet the goal (relative)
@@ -77,17 +77,16 @@ def judge(model: mujoco.MjModel, current: np.ndarray, axes: str, figure: str) ->
         cur[:, 1:] = 0.0
     open_loop = run(model, cur, None, axes=axes)
     closed = run(model, cur, twin_dobc(model, axes), axes=axes)
+    po, red = peaks(open_loop), reductions(peaks(open_loop), peaks(closed))
     row = {}
     for i, a in enumerate(axes):
         if a not in FOUP_FIGURES[figure]["axes"]:
             continue
-        hu_o, fa_o = np.max(np.abs(open_loop.hand_unit[:, i])), np.max(np.abs(open_loop.foup_acc[:, i]))
-        row[a] = {"hand_unit_peak_m": float(hu_o), "foup_peak_mps2": float(fa_o),
-                  "ratio_per_s2": float(fa_o / hu_o),
+        hu_o, fa_o = po[f"hand_unit_{a}"], po[f"foup_acc_{a}"]
+        row[a] = {"hand_unit_peak_m": hu_o, "foup_peak_mps2": fa_o, "ratio_per_s2": fa_o / hu_o,
                   "rigid_ratio_per_s2": _rigid_ratio(open_loop.t, open_loop.hand_unit[:, i]),
                   "pulse_width_s": pulse_width_s(open_loop.t, open_loop.foup_acc[:, i]),
-                  "hand_unit_reduction": reduction(hu_o, np.max(np.abs(closed.hand_unit[:, i]))),
-                  "foup_reduction": reduction(fa_o, np.max(np.abs(closed.foup_acc[:, i]))),
+                  "hand_unit_reduction": red[f"hand_unit_{a}"], "foup_reduction": red[f"foup_acc_{a}"],
                   "end_stop_hits": closed.end_stop_hits}
     return row
 
@@ -120,8 +119,8 @@ def study(models: dict[str, mujoco.MjModel], inputs: dict, *, out: Path | None =
     res: dict = {"goal_tolerance": GOAL_TOLERANCE, "thesis": thesis, "clamp_stops": {}, "figures": {},
                  "summary": {}, "partial": True}
     for scene, model in models.items():
-        res["clamp_stops"][scene] = {a: (None if read_stop(model, a) is None else vars(read_stop(model, a)))
-                                     for a in clamp_axes(model)}
+        stops = {a: read_stop(model, a) for a in clamp_axes(model)}
+        res["clamp_stops"][scene] = {a: None if stop is None else vars(stop) for a, stop in stops.items()}
     todo = [(fig, kind, label) for fig, spec in FOUP_FIGURES.items() if spec["scene"] in inputs
             for kind, per in inputs[spec["scene"]].items() for label in per]
     bar = progress_bar(total=len(todo), desc=NAME, unit="run", enabled=progress)
