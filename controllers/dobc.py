@@ -17,6 +17,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass
 
+import control
 import numpy as np
 
 from controllers.constants import (
@@ -282,3 +283,12 @@ def state_space(ctl: DoublePI) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     for j in range(2):
         B[:, j], D[0, j] = run(np.zeros(n), np.eye(2)[j])
     return A, B, C, D
+
+
+def linear_system(ctl: DoublePI) -> control.StateSpace:
+    """One axis of ``ctl``'s linear law (:func:`state_space`) as a discrete ``control.StateSpace``, sample
+    period ``ctl.dt`` [s]: inputs ``x_hu``, ``x_mm`` [m], output ``i`` [A] (saturation, stroke governor and
+    authority gain left out). For python-control's analysis: ``control.bode_plot``, ``control.feedback``,
+    ``control.tf(...)``."""
+    A, B, C, D = state_space(ctl)
+    return control.ss(A, B, C, D, ctl.dt, inputs=["x_hu", "x_mm"], outputs=["i"], name=type(ctl).__name__)

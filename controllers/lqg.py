@@ -202,6 +202,29 @@ class LQGDesign:
     def n_axes(self) -> int:
         return self.K.shape[0]
 
+    def controller_ss(self) -> control.StateSpace:
+        """The controller's linear law as a discrete ``control.StateSpace`` (sample period ``dt`` [s]), from the
+        raw readings to the coil currents, as :class:`LQGController` runs it without its stroke governor, limit
+        and authority gain: inputs ``x_hu_<k>``, ``stroke_<k>`` [m] (magnet encoder minus its rest) and
+        ``a_hu_<k>`` [m/s^2] (before the accelerometer filter) for each axis k, outputs ``i_<k>`` [A].
+
+        State ``[xh, xf]``: the predictor's estimate after its update and the accelerometer filters. With the
+        applied current ``-K xh``, ``xh' = (F - G K) xh + L y`` and ``i = -K xh'``: the reading of a sample
+        reaches that sample's current (a direct term), as in the controller."""
+        m = self.n_axes
+        Af, bf, cf, df = self.accel_filter
+        Afb, bfb, cfb = block_diag(*[Af] * m), block_diag(*[bf[:, None]] * m), block_diag(*[cf[None, :]] * m)
+        n, nf = self.F.shape[0], Afb.shape[0]
+        L12, La = self.L[:, :2 * m], self.L[:, 2 * m:]
+        top = np.hstack([self.F - self.G @ self.K, La @ cfb])
+        top_in = np.hstack([L12, La * df])
+        A = np.vstack([top, np.hstack([np.zeros((nf, n)), Afb])])
+        B = np.vstack([top_in, np.hstack([np.zeros((nf, 2 * m)), bfb])])
+        C, D = -self.K @ top, -self.K @ top_in
+        k = range(m)
+        inputs = [f"x_hu_{i}" for i in k] + [f"stroke_{i}" for i in k] + [f"a_hu_{i}" for i in k]
+        return control.ss(A, B, C, D, self.dt, inputs=inputs, outputs=[f"i_{i}" for i in k], name="lqg")
+
 
 def design(plant: DiscretePlant, weights: LQGWeights = LQGWeights()) -> LQGDesign:
     """Kalman predictor + LQR (module docstring) on ``plant``; design state ``[x, d, xf]``: the plant, the

@@ -74,12 +74,16 @@ def matrices(p: LumpedParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray, l
     return M, C, K, names
 
 
-def lumped_ss(p: LumpedParameters) -> control.StateSpace:
-    """MIMO state space of Figure 3-1.
+def lumped_ss(p: LumpedParameters, dt: float | None = None) -> control.StateSpace:
+    """MIMO state space of Figure 3-1: continuous, or sampled with a zero-order hold every ``dt`` [s].
 
     Inputs (N): ``F_dist`` on the hand unit, ``F_ctrl`` on the moving mass (reaction on the hand unit).
     Outputs: ``x_hu`` [m], ``stroke`` = x_mm - x1 [m], ``acc_hu`` [m/s^2] and, with a FOUP, ``acc_foup`` [m/s^2].
     """
+    if dt is not None:
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"sample period {dt!r} s must be finite and > 0")
+        return control.sample_system(lumped_ss(p), float(dt), "zoh", name="lumped")
     M, C, K, names = matrices(p)
     n = len(names)
     Minv = np.linalg.inv(M)

@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--bound", default="cuts", help="where the LP bound runs: cuts (default), grid or none")
     harness.add_bound_step_argument(p, actuator_sizing.SIZING_BOUND_DT_S)
     p.add_argument("--observer-gain", type=float, default=TWIN_TUNING.observer_gain,
-                   help=f"the DOBC observer's free gain on every point (default {TWIN_TUNING.observer_gain:g}, "
+                   help=f"the DOBC observer's free gain on every point [1] (default {TWIN_TUNING.observer_gain:g}, "
                         "chosen for the thesis' stroke; 1 = the exact inverse)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)

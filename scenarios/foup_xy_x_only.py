@@ -9,10 +9,10 @@ from twin.studies import foup_xy_x_only
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = harness.scenario_parser(__doc__).parse_args(argv)
+    args = harness.scenario_parser(__doc__, recording=True).parse_args(argv)
     model, dist, out = harness.start(args, foup_xy_x_only.SCENE, foup_xy_x_only.NAME, foup_xy_x_only.controllers_for_gains)
     result = foup_xy_x_only.study(model, dist, out, gains=args.pi_gains)
-    foup_xy_x_only.save(result, out)
+    foup_xy_x_only.save(result, out, full_rate=args.full_rate_recording)
     foup_xy_x_only.print_summary(result)
     print(f"wrote {out}")
     return 0

@@ -15,9 +15,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--points", type=int, default=6, help="log-spaced sweep frequencies per case (default 6)")
     p.add_argument("--fmin", type=float, default=0.5, help="lowest sweep frequency [Hz] (default 0.5)")
     p.add_argument("--periods", type=int, default=4, help="lock-in periods per frequency (default 4)")
-    p.add_argument("--tol-deg", type=float, default=0.5, help="calibration tolerance on the median lag [deg]")
+    p.add_argument("--tol-deg", type=float, default=0.5, help="calibration tolerance on the median lag [deg] (default 0.5)")
     p.add_argument("--workers", type=int, help="processes (default: 2 or the cores there are)")
-    p.add_argument("--out")
+    p.add_argument("--out", help="output folder (default runs/friction_models-<timestamp>/)")
     args = p.parse_args(argv)
     if args.periods < 1:
         raise InputError(f"--periods = {args.periods} must be >= 1")

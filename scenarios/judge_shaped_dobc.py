@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--test-seeds", default="10-29", help="synthetic OHT references to judge on (default "
                                                          "%(default)s; '' for none)")
     p.add_argument("--test-current", action="append", default=[], help="a disturbance current CSV to judge on "
-                                                                       "(repeat)")
+                                                                       "(repeat; default none)")
     harness.add_actuator_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)

@@ -28,12 +28,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--draws", type=int, default=50, help="number of perturbed plants (default 50)")
     p.add_argument("--spread", type=float, default=0.2, help="factors uniform in [1 - s, 1 + s] (default 0.2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the parameter draws")
-    p.add_argument("--seeds", default="0,5,7", help="synthetic OHT references (disturbance seeds), comma-separated")
+    p.add_argument("--seeds", default="0,5,7", help="synthetic OHT references (disturbance seeds), comma-separated (default 0,5,7)")
     p.add_argument("--reference-acc", help="one acceleration reference CSV instead of the synthetic ones (ILC)")
     p.add_argument("--current", help="one disturbance current CSV instead, played as is")
     p.add_argument("--duration", type=float, help="[s] of each disturbance to play (default: all of it)")
     p.add_argument("--batch", type=int, default=16, help="draws per chunk, run side by side on the chunk's threads (default 16)")
-    p.add_argument("--runner", default="batch", help="batch (a chunk's draws on threads) or sequential (one draw after the other)")
+    p.add_argument("--runner", default="batch", help="batch (a chunk's draws on threads; the default) or sequential (one draw after the other)")
     p.add_argument("--threads", type=int, help="threads of each batch (default: all cores in-process, 1 per "
                                                "dask worker)")
     g = p.add_mutually_exclusive_group()
@@ -65,11 +65,13 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--threads {args.threads} must be >= 1")
     if args.controller not in mc.CONTROLLERS:
         raise InputError(f"--controller {args.controller!r} must be {' or '.join(mc.CONTROLLERS)}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers!r} must be an integer >= 1")
+    if args.scheduler is not None or args.workers is not None:
+        mc.require_cluster()
     model = load_model(args.scene, friction=True)
     plans = {s: plan_disturbance(args.scene, current_csv=args.current, reference_csv=args.reference_acc, seed=s,
                                  duration_s=args.duration) for s in seeds}
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers {args.workers!r} must be an integer >= 1")
     try:
         client, cluster = mc.connect(scheduler=args.scheduler, workers=args.workers, timeout_s=args.connect_timeout)
     except mc.SchedulerUnreachable as exc:

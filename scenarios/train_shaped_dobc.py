@@ -52,13 +52,13 @@ def main(argv: list[str] | None = None) -> int:
                                                      "'' for none)")
     p.add_argument("--iterations", type=int, default=2, help="LP reruns around the last filter (default 2)")
     p.add_argument("--stroke-share", type=float, default=shaping.STROKE_SHARE,
-                   help="share of the stroke the LP may plan to use (default %(default)s)")
+                   help="share of the stroke the LP may plan to use [1] (default %(default)s)")
     p.add_argument("--poles-hz", default=",".join(f"{f:g}" for f in shaping.DEFAULT_POLES_HZ),
                    help="poles of the filter's Laguerre networks [Hz] (default %(default)s)")
     p.add_argument("--sizes", default=",".join(map(str, shaping.DEFAULT_SIZES)),
                    help="states of each network (default %(default)s)")
     p.add_argument("--preview-ms", default="", help="also the LP's optimum if the disturbance estimate were known "
-                                                    "this far ahead, e.g. 10,25,50 (non-causal; LP only)")
+                                                    "this far ahead [ms], e.g. 10,25,50 (non-causal; LP only; default none)")
     harness.add_actuator_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)

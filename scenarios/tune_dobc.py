@@ -18,11 +18,11 @@ GRID = ["centring_hz=3,4,5.5", "q_rad_s=300,500", "observer_gain=0.6,0.8,1.0"]
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--scene", default="foup_xy")
-    p.add_argument("--seeds", default=",".join(map(str, TUNING_SEEDS)), help="tuning references (comma-separated)")
+    p.add_argument("--scene", default="foup_xy", help="scene to tune on (default foup_xy)")
+    p.add_argument("--seeds", default=",".join(map(str, TUNING_SEEDS)), help="tuning references, comma-separated (default %(default)s)")
     p.add_argument("--grid", action="append", help=f"NAME=V1,V2 (repeat; default {' '.join(GRID)})")
     p.add_argument("--duration", type=float, help="[s] of each reference to use (default: all)")
-    p.add_argument("--out")
+    p.add_argument("--out", help="output folder (default runs/tune_dobc-<timestamp>/)")
     args = p.parse_args(argv)
     harness.check_disturbance_options(args)
     grid = harness.parse_grid(args.grid or GRID, tune_dobc.FIELDS)

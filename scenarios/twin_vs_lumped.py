@@ -15,10 +15,10 @@ from twin.studies import twin_vs_lumped
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--scene", default="foup_x")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--duration", type=float, default=6.0, help="[s]")
-    p.add_argument("--out")
+    p.add_argument("--scene", default="foup_x", help="scene (default foup_x)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the force profile (default 0)")
+    p.add_argument("--duration", type=float, default=6.0, help="length of the force profile [s] (default 6)")
+    p.add_argument("--out", help="output folder (default runs/twin_vs_lumped-<timestamp>/)")
     args = p.parse_args(argv)
     load_model(args.scene)  # a bad scene is refused before the folder is made
     if not (np.isfinite(args.duration) and args.duration > 0):

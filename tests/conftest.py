@@ -1,4 +1,5 @@
 import atexit
+import json
 import os
 import shutil
 import sys
@@ -45,3 +46,17 @@ def run_cli(capsys, *argv) -> Ran:
         code = exc.code if isinstance(exc.code, int) else 2
     out = capsys.readouterr()
     return Ran(code, out.out, out.err)
+
+
+def read_result(path) -> dict:
+    """A result file (``results.json``, ``compare.json``, ``fit.json``, ``ilc.json``) as a dict, after checking that
+    it names its units once: a ``units`` block first, for every key that holds a number, and no number under a
+    key whose unit a reader would have to guess."""
+    from twin.result_units import units_block, unnamed
+
+    res = json.loads(Path(path).read_text())
+    assert next(iter(res)) == "units", f"{path}: no units block first"
+    body = {k: v for k, v in res.items() if k != "units"}
+    assert res["units"] == units_block(body), f"{path}: units block out of date"
+    assert not unnamed(body), f"{path}: numbers under keys that name no unit: {unnamed(body)}"
+    return res

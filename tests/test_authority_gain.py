@@ -73,6 +73,7 @@ def sine_2hz():
 
 
 @pytest.mark.parametrize("make", [twin_pid, twin_dobc, twin_shaped_dobc], ids=["pid", "dobc", "shaped_dobc"])
+@pytest.mark.slow
 def test_the_compiled_loop_runs_the_authority_gain_sample_for_sample(make, sine_2hz):
     """The gain acts here (the run differs from one without it) and the compiled loop gives the Python loop's
     currents to the last digit (the shaped DOBC's filter sums its Laguerre states in another order there: to

@@ -81,6 +81,7 @@ def test_stop_leaves_the_linearization_unchanged(scene):
 
 
 @pytest.mark.parametrize("scene", ["foup_x", "foup_xy"])
+@pytest.mark.slow
 def test_sweep_at_200_um_is_unchanged_by_the_stop(scene):
     """The thesis' 200 um lock-in sweep over the band of the FOUP's largest swing (3-6.5 Hz: the clamp travels
     up to 4.1x / 3.3x the hand unit there) measures the same response with and without the stop. Only the

@@ -1,9 +1,10 @@
 """oht-twin list and compare end to end."""
-import json
 import subprocess
 import sys
 
-from conftest import ROOT, run_cli
+import pytest
+
+from conftest import ROOT, read_result, run_cli
 
 
 def _cli(*args):
@@ -16,10 +17,11 @@ def test_list():
     assert "twin_vs_lumped" in r.stdout
 
 
+@pytest.mark.slow
 def test_compare_writes_json_and_bode(tmp_path):
     r = _cli("compare", "hand_unit_x", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
-    report = json.loads((tmp_path / "compare.json").read_text())
+    report = read_result(tmp_path / "compare.json")
     assert (tmp_path / "bode.png").stat().st_size > 10000
     assert report["thesis_eq"] == "3.8"
     curves = report["curves"]
@@ -32,12 +34,13 @@ def test_compare_writes_json_and_bode(tmp_path):
     assert set(td) == {"small_amplitude", "large_amplitude", "large_amplitude_friction"}
 
 
+@pytest.mark.slow
 def test_sweep_writes_the_contract_files(tmp_path):
     r = _cli("sweep", "hand_unit_x", "--fmin", "2", "--fmax", "12", "--df", "0.5", "--quiet", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     lines = (tmp_path / "frf.csv").read_text().splitlines()
     assert lines[0] == "f_hz,mag,phase_deg" and len(lines) == 22
-    fit = json.loads((tmp_path / "fit.json").read_text())
+    fit = read_result(tmp_path / "fit.json")
     for key in ("num", "den", "poles_hz", "zeros_hz", "phase_lag_deg"):
         assert key in fit
     assert len(fit["den"]) == 5 and fit["den"][0] == 1.0  # eq 3.2: two pole pairs, monic
@@ -65,6 +68,7 @@ def test_bad_sweep_input_exits_2_before_writing(tmp_path, capsys):
         assert not out.exists()
 
 
+@pytest.mark.slow
 def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
     import os
     import signal
@@ -87,17 +91,18 @@ def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
     p.send_signal(signal.SIGINT)
     err = p.communicate(timeout=120)[1]
     assert p.returncode == 130 and "interrupted" in err and len(err.strip().splitlines()) == 1
-    res = json.loads((out / "ilc.json").read_text())
-    assert res == {"partial": True, "stopped": "ILC: interrupted"} and not (out / "current.csv").exists()
+    res = read_result(out / "ilc.json")
+    assert res == {"units": {}, "partial": True, "stopped": "ILC: interrupted"} and not (out / "current.csv").exists()
     assert os.listdir(out) == ["ilc.json"]
 
 
+@pytest.mark.slow
 def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path, capsys):
     """foup_xy: the FOUP meets its clamp ends (gap 748 um) between 894 and 1069 um of hand unit (measured, seed 0);
     compare.json, amplitude.png and the summary line say so."""
     r = run_cli(capsys, "compare", "foup_xy", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
-    amp = json.loads((tmp_path / "compare.json").read_text())["amplitude_sweep"]
+    amp = read_result(tmp_path / "compare.json")["amplitude_sweep"]
     assert (tmp_path / "amplitude.png").stat().st_size > 10000
     assert amp["clamp_gap_m"] < amp["linear_up_to_hand_unit_m"] < amp["onset_hand_unit_m"] < 1.5 * amp["clamp_gap_m"]
     assert f"{amp['onset_hand_unit_m'] * 1e6:.0f} um" in r.stdout

@@ -5,7 +5,7 @@ import pytest
 from scipy import signal
 
 from controllers.discrete import SOSBank
-from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains, state_space
+from controllers.dobc import DOBC, THESIS_GAINS, DoublePI, PIGains, linear_system, state_space
 from controllers.lumped_model import lumped_ss, transfer_function_311
 from controllers.observer import discretize, observer_tf
 from controllers.shaped_dobc import CancellationFilter, ShapedDOBC
@@ -78,6 +78,7 @@ def _closed_loop(controller, force):
     return out
 
 
+@pytest.mark.slow
 def test_double_pi_and_dobc_suppress_an_8_hz_disturbance_within_the_actuators_authority():
     """Figure 4-3(c): at 8 Hz (above the 5.9 Hz magnet suspension the moving-mass PI makes) the inertial
     actuator has authority and both controllers cut the hand unit's amplitude by more than 2x."""
@@ -212,6 +213,28 @@ def test_state_space_of_the_law_reproduces_its_steps():
         got = (C @ x + D @ u[k])[0]
         x = A @ x + B @ u[k]
         assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
+
+
+def test_the_linear_parts_are_python_control_systems_continuous_and_discrete():
+    """The DOBC's linear law as a discrete ``control.StateSpace`` has :func:`state_space`'s matrices and its
+    sample period; the lumped model sampled with a zero-order hold keeps its DC gains (a c2d identity: the
+    ZOH of a stable system maps s = 0 to z = 1 with the same gain) and its poles map to exp(p dt)."""
+    model = load_model("foup_x")
+    p = lumped_parameters(model, "x", home_qpos(model))
+    ctl = twin_dobc(load_model("foup_x", friction=True), "x")
+    sys_d = linear_system(ctl)
+    A, B, C, D = state_space(ctl)
+    assert isinstance(sys_d, control.StateSpace) and sys_d.dt == ctl.dt
+    assert np.array_equal(sys_d.A, A) and np.array_equal(sys_d.D, D)
+    assert sys_d.input_labels == ["x_hu", "x_mm"] and sys_d.output_labels == ["i"]
+    cont, disc = lumped_ss(p), lumped_ss(p, dt=DT)
+    assert control.isctime(cont) and disc.dt == DT and disc.output_labels == cont.output_labels
+    x_over_f = lambda s: s[0, 0]  # noqa: E731  x_hu per F_dist [m/N]
+    assert control.dcgain(x_over_f(disc)) == pytest.approx(control.dcgain(x_over_f(cont)), rel=1e-9)
+    want = np.sort_complex(np.exp(cont.poles() * DT))
+    assert np.allclose(np.sort_complex(disc.poles()), want, rtol=1e-6, atol=1e-9)
+    with pytest.raises(ValueError, match="sample period"):
+        lumped_ss(p, dt=0.0)
 
 
 def test_closed_loop_poles_find_the_thesis_recipes_limit_cycle():

@@ -32,6 +32,7 @@ def _no_ilc(*a, **k):
     raise AssertionError("the ILC ran although its current was cached")
 
 
+@pytest.mark.slow
 def test_a_cached_current_is_the_ilcs_current_bit_for_bit(reference, cache, monkeypatch):
     fresh = ld.run_ilc(ld.prepare_ilc("hand_unit_x", reference), progress=False)["result"].current_a
     first = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
@@ -57,6 +58,7 @@ def test_the_key_changes_with_every_input_the_current_depends_on(reference):
     assert k0 not in keys and len(set(keys)) == len(keys)
 
 
+@pytest.mark.slow
 def test_a_corrupt_cache_file_is_learnt_again_and_replaced(reference, cache):
     first = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
     (path,) = cache.glob("ilc-*.npz")
@@ -68,6 +70,7 @@ def test_a_corrupt_cache_file_is_learnt_again_and_replaced(reference, cache):
         assert dc._read(path, dc.key(ld.prepare_ilc("hand_unit_x", reference)), first.shape) is not None
 
 
+@pytest.mark.slow
 def test_off_disables_the_cache_and_an_unwritable_folder_only_costs_the_ilc(reference, tmp_path, monkeypatch):
     monkeypatch.setenv(dc.ENV, "off")
     assert dc.cache_dir() is None

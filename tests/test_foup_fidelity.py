@@ -1,10 +1,9 @@
 """``oht-twin run foup_fidelity``: the twin's FOUP beside the thesis' Figures 4-9, 4-11, 4-12 and eq 5.1."""
-import json
 
 import numpy as np
 import pytest
 
-from conftest import run_cli
+from conftest import read_result, run_cli
 from controllers.constants import FOUP_FIGURES, FOUP_PULSE_WIDTH_S
 from twin.metrics import pulse_width_s
 
@@ -26,11 +25,12 @@ def test_eq_5_1_pulse_is_19_8_ms():
     assert FOUP_PULSE_WIDTH_S == pytest.approx(0.0198, abs=1e-4)
 
 
+@pytest.mark.slow
 def test_scenario_reports_each_figure_beside_the_thesis(tmp_path, capsys):
     out = tmp_path / "ff"
     r = run_cli(capsys, "run", "foup_fidelity", "--seeds", "0", "--kinds", "joint-rings", "--quiet", "--out", out)
     assert r.returncode == 0, r.stderr
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     assert res["partial"] is False
     assert (out / "foup_fidelity.png").stat().st_size > 10_000
     assert set(res["summary"]) == set(FOUP_FIGURES)

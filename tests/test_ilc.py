@@ -1,5 +1,4 @@
 """Iterative learning control: convergence theory, learning on a linear plant, and the twin replay check."""
-import json
 import subprocess
 import sys
 
@@ -9,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, SCENE_FILES
+from conftest import ROOT, SCENE_FILES, read_result
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import reference_csv_text
@@ -94,6 +93,7 @@ def _replay_independently(scene_file, current_csv, reference_csv):
     return t, out, ref_on_t
 
 
+@pytest.mark.slow
 def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path):
     """The ILC's replay: NRMSE <= 0.3 in 1-30 Hz and the largest peak within 15 %, checked without our code."""
     t, acc = oht_reference(20261213, duration_s=3.0)  # a seed no development run used
@@ -104,7 +104,7 @@ def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path
            "--quiet"]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    report = json.loads((out / "ilc.json").read_text())
+    report = read_result(out / "ilc.json")
     assert len(report["rms_error_mps2"]) == report["iterations"] + 1
     t_cur, y, ref = _replay_independently(SCENE_FILES["foup_xy"], out / "current.csv", ref_csv)
     dt = t_cur[1] - t_cur[0]
@@ -120,6 +120,7 @@ def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path
     assert 500e-6 < hu < 1100e-6
 
 
+@pytest.mark.slow
 def test_displacement_ilc_reduces_the_displacement_error_and_reports_the_critical_frequency(tmp_path):
     t, acc = oht_reference(2, duration_s=2.0, axes="x")
     p = tmp_path / "ref.csv"
@@ -132,6 +133,7 @@ def test_displacement_ilc_reduces_the_displacement_error_and_reports_the_critica
     assert conv["thesis_eq_3_8_critical_rad_s"] == pytest.approx(216.0, rel=0.05)
 
 
+@pytest.mark.slow
 def test_ilc_cli_refuses_bad_input(tmp_path):
     t, acc = oht_reference(0, duration_s=2.0)
     p = tmp_path / "ref_xy.csv"

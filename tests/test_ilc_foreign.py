@@ -5,7 +5,6 @@ out of a longer record) or a generated reference of each kind goes through ``oht
 run it; the learnt current is then played on the plain scene file with MuJoCo alone (control VCAs at zero)
 and compared with the conditioned reference the command wrote beside it.
 """
-import json
 import subprocess
 import sys
 
@@ -14,7 +13,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, SCENE_FILES
+from conftest import ROOT, SCENE_FILES, read_result
 from foreign_references import ring_reference_csv
 
 
@@ -53,6 +52,7 @@ def _cases():
 
 
 @pytest.mark.parametrize("scene, kind, seed, kw", _cases())
+@pytest.mark.slow
 def test_learnt_current_replays_the_conditioned_reference(tmp_path, scene, kind, seed, kw):
     """Within the record: NRMSE (1-30 Hz) <= 0.1 and the largest peak within 10 % (the targets; measured on
     these cases: NRMSE <= 0.04, peaks within 4.4 %); the current starts and ends at rest (|i| <= 1 % of its
@@ -71,7 +71,7 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, scene, kind,
                            "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert "conditioned: 1 Hz high-pass" in proc.stdout and "warning" not in proc.stdout
-    report = json.loads((out / "ilc.json").read_text())
+    report = read_result(out / "ilc.json")
     assert report["replay_targets"]["met"] and report["conditioning"]["highpass_hz"] == 1.0
     if kw.get("offset_mps2"):
         assert report["conditioning"]["axes"]["x"]["offset_mps2"] == pytest.approx(kw["offset_mps2"], abs=0.01)

@@ -11,6 +11,7 @@ import sys
 
 import control
 import numpy as np
+import pytest
 
 from conftest import ROOT
 from controllers.dobc import DOBC, DoublePI, PIGains
@@ -91,6 +92,7 @@ np.save(__import__("sys").argv[1], np.column_stack([r.hand_unit, r.moving_mass, 
 """
 
 
+@pytest.mark.slow
 def test_kernels_compile_in_memory_when_no_cache_directory_is_writable(tmp_path):
     """A read-only checkout (and home) must not break the import: numba's cache is skipped, results unchanged."""
     from twin.closed_loop import run
@@ -105,3 +107,31 @@ def test_kernels_compile_in_memory_when_no_cache_directory_is_writable(tmp_path)
     r = run(load_model("hand_unit_x"), 0.5 * np.sin(2 * np.pi * 6 * t)[:, None], DoublePI(1e-4))
     np.testing.assert_array_equal(np.load(out), np.column_stack([r.hand_unit, r.moving_mass, r.control_current]))
 
+
+
+def test_a_first_compile_is_announced_once_and_a_cached_kernel_is_not(tmp_path, capsys):
+    """A kernel that has neither been compiled in this process nor cached on disk gets a status line before and
+    one with its time after; once compiled (and once cached: a fresh import of the same file) it gets none."""
+    import importlib.util
+
+    from twin.jit import compile_status, needs_compiling
+
+    (tmp_path / "fresh_kernel.py").write_text("from twin.jit import kernel\n\n\n@kernel\ndef add_one(x):\n"
+                                              "    return x + 1.0\n")
+
+    def load():
+        spec = importlib.util.spec_from_file_location("fresh_kernel", tmp_path / "fresh_kernel.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module.add_one
+
+    f = load()
+    assert needs_compiling(f)
+    with compile_status("test kernel", f):
+        assert f(1.0) == 2.0
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "test kernel: compiling (once per installation) ..." and err[1].startswith("test kernel: compiled in")
+    assert not needs_compiling(f) and not needs_compiling(load())  # compiled here; cached on disk
+    with compile_status("test kernel", load()):
+        pass
+    assert capsys.readouterr().err == ""

@@ -122,6 +122,7 @@ def test_no_import_cycle():
             visit(m)
 
 
+@pytest.mark.slow
 def test_every_scenario_has_its_study():
     """``scenarios/NAME.py`` -> ``twin/studies/NAME.py``, and the script imports that study."""
     for path in sorted((ROOT / "scenarios").glob("*.py")):

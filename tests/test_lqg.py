@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import read_result
 from controllers.constants import ACCELEROMETER_NOISE_MPS2
 from controllers.lqg import LQGController, LQGWeights, accel_filter, design, disturbance_model, lumped_plant
 from sysid.csvio import current_csv_text
@@ -157,6 +158,7 @@ def test_bad_weights_are_refused(field):
         LQGWeights(**{field: -1.0})
 
 
+@pytest.mark.slow
 def test_scenario_writes_kalman_accuracy(tmp_path):
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
@@ -167,7 +169,7 @@ def test_scenario_writes_kalman_accuracy(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "foup_xy_advanced", "--current", str(csv),
                            "--no-bound", "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "lqg", "shaped_dobc"}
     assert res["kalman_foup_estimate"]["x"]["correlation"] > 0.98
     assert (out / "foup_xy_advanced.png").stat().st_size > 0
@@ -175,6 +177,7 @@ def test_scenario_writes_kalman_accuracy(tmp_path):
 
 @pytest.mark.parametrize("content", ["{}", json.dumps({"filter": {"theta": [[0.5, 0.0]], "pole_hz": [8.0],
                                                                   "sizes": [1], "dt_s": 1e-4}})])
+@pytest.mark.slow
 def test_scenario_refuses_a_bad_filter_file(tmp_path, content):
     """Not a filter, or a one-axis filter for the two-axis scene: one line, nothing written."""
     bad = tmp_path / "f.json"
@@ -184,3 +187,21 @@ def test_scenario_refuses_a_bad_filter_file(tmp_path, content):
                            "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 2 and "f.json" in proc.stderr and "\n" not in proc.stderr.strip()
     assert not out.exists()
+
+
+def test_controller_state_space_reproduces_the_controllers_steps(lumped):
+    """``LQGDesign.controller_ss()`` is the law ``LQGController.step`` runs: on readings small enough that the
+    stroke governor and the current limit stay out (1e-8 m, 1e-4 m/s^2), the two agree sample by sample."""
+    d = design(lumped, LQGWeights())
+    sys_c = d.controller_ss()
+    assert sys_c.dt == DT and sys_c.ninputs == 3 and sys_c.noutputs == 1
+    ctl = LQGController(d)
+    ctl.reset(1)
+    rng = np.random.default_rng(3)
+    y = rng.normal(size=(400, 3)) * [1e-8, 1e-8, 1e-4]
+    x = np.zeros(sys_c.nstates)
+    for k in range(len(y)):
+        want = ctl.step(y[k:k + 1, :1], y[k:k + 1, 1:2], y[k:k + 1, 2:])[0, 0]
+        got = (sys_c.C @ x + sys_c.D @ y[k])[0]
+        x = sys_c.A @ x + sys_c.B @ y[k]
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-15)

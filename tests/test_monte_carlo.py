@@ -6,12 +6,13 @@ numbers from batching and workers, not the robustness itself (the scenario measu
 """
 import importlib.util
 import json
+import re
 
 import mujoco
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, read_result
 from sysid.csvio import current_csv_text
 from sysid.plant import InputError
 from twin.closed_loop import run
@@ -152,7 +153,7 @@ def test_scenario_writes_distribution_worst_case_and_nominal(tmp_path, capsys):
     out = tmp_path / "mc"
     assert _scenario().main(["--current", str(csv), "--duration", "0.2", "--draws", "3", "--batch", "2", "--quiet",
                              "--out", str(out)]) == 0
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     assert res["partial"] is False and len(res["per_draw"]) == 3 and (out / "monte_carlo.png").exists()
     s = res["summary"]
     for sig, d in s["reductions"].items():
@@ -164,7 +165,11 @@ def test_scenario_writes_distribution_worst_case_and_nominal(tmp_path, capsys):
     nom = res["nominal_runs"][0]
     assert res["metrics"]["hand_unit_x"]["reduction"] == nom["reductions"]["hand_unit_x"]
     assert nom["parameters"]["factor_min"] == nom["parameters"]["factor_max"] == 1.0
-    assert "hand_unit_x" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    # the console shows each reduction r as the signed change -100 r (negative: the peak got smaller)
+    assert f"worst peak change {-100 * worst['score']:+.1f} %" in printed
+    p5 = -100 * s["reductions"]["hand_unit_x"]["p95"]  # the change's p5 is the reduction's p95, sign turned
+    assert re.search(rf"^hand_unit_x +\S+ % +{p5:+.1f} %", printed, re.M)
 
 
 @pytest.mark.parametrize("argv, why", [
@@ -178,3 +183,24 @@ def test_bad_input_is_refused_before_any_work(tmp_path, argv, why):
         _scenario().main([*argv, "--out", str(out)])
     assert "\n" not in str(exc.value)
     assert not out.exists()
+
+
+def test_a_cluster_without_the_cluster_extra_is_refused_with_the_install_hint(tmp_path, monkeypatch):
+    """With ``distributed`` not importable (the ``cluster`` extra not installed), ``--workers`` is refused in
+    one line naming the extra, before the scene is loaded or a folder written; in-process runs need no dask."""
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_distributed(name, *args, **kwargs):
+        if name.split(".")[0] in ("distributed", "dask"):
+            raise ImportError(f"No module named {name!r}")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_distributed)
+    out = tmp_path / "x"
+    with pytest.raises(InputError, match=r'pip install -e "\.\[cluster\]"') as exc:
+        _scenario().main(["--workers", "2", "--out", str(out)])
+    assert "\n" not in str(exc.value)
+    assert not out.exists()
+    assert mc.connect() == (None, None)

@@ -4,13 +4,12 @@ runs them.
 The twin-tuned controllers (twin.design.tuning) were chosen on synthetic references of seeds 100-102 only; these
 tests judge them on seed 0 (the scenarios' default) and on seeds no tuning or development run used.
 """
-import json
 import subprocess
 import sys
 
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, read_result
 from twin.design.tuning import TUNING_SEEDS
 
 UNSEEN = (20261213, 7)
@@ -21,7 +20,7 @@ def _results(tmp_path, scenario, seed):
     r = subprocess.run([sys.executable, "-m", "twin.cli", "run", scenario, "--seed", str(seed), "--out", str(out)],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    return json.loads((out / "results.json").read_text())
+    return read_result(out / "results.json")
 
 
 def test_judged_on_references_the_tuning_never_saw():
@@ -29,6 +28,7 @@ def test_judged_on_references_the_tuning_never_saw():
 
 
 @pytest.mark.parametrize("seed", (0,) + UNSEEN)
+@pytest.mark.slow
 def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, seed):
     res = _results(tmp_path, "testbed_pid_vs_dobc", seed)
     dobc, pid = res["metrics"]["hand_unit_x"]["reduction"], res["pid_metrics"]["hand_unit_x"]["reduction"]
@@ -37,6 +37,7 @@ def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, seed):
 
 
 @pytest.mark.parametrize("seed", (0,) + UNSEEN)
+@pytest.mark.slow
 def test_foup_xy_dobc_reduces_hand_unit_and_foup_peaks_in_both_axes_without_end_stop_impact(tmp_path, seed):
     res = _results(tmp_path, "foup_xy_dobc", seed)
     m = res["metrics"]

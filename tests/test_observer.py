@@ -86,6 +86,7 @@ def test_table_4_1_theoretical_lag_of_the_low_pass():
         assert -np.degrees(np.angle(1 / (1j * w + 150) ** 2)) == pytest.approx(lag, abs=0.05)
 
 
+@pytest.mark.slow
 def test_observer_cli_prints_the_contract_json():
     r = subprocess.run([sys.executable, "-m", "twin.cli", "observer", "--eq", "4.1", "--method", "tustin"],
                        cwd=ROOT, capture_output=True, text=True)

@@ -1,11 +1,11 @@
 """The physical limit (twin/studies/optimal_bound.py): analytic truths of the LP and of its linear model."""
-import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+from conftest import read_result
 from twin.actuator import Actuator, with_actuator
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc
@@ -122,6 +122,7 @@ def test_bad_lp_step_and_scene_are_refused(foup_x):
         ob.require_foup(load_model("hand_unit_x"), "hand_unit_x")
 
 
+@pytest.mark.slow
 def test_cli_writes_the_bound_in_results(tmp_path):
     """``oht-twin run optimal_bound``: bound.foup_acc_x.peak in results.json, every controller against it."""
     dt = 1e-4
@@ -133,7 +134,7 @@ def test_cli_writes_the_bound_in_results(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "optimal_bound", "--scene", "foup_x",
                            "--current", str(csv), "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     e = res["bound"]["foup_acc_x"]
     assert 0 < e["peak"] < res["metrics"]["foup_acc_x"]["closed_loop_peak"]
     assert set(e["controllers"]) == {"open_loop", "pid", "dobc", "dobc_thesis"}

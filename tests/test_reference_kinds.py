@@ -1,5 +1,4 @@
 """The synthetic reference kinds: each what its description says, none shaped for a controller."""
-import json
 import subprocess
 import sys
 
@@ -7,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT
+from conftest import ROOT, read_result
 from sysid.plant import InputError
 from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
 from twin.studies.reference_kinds import crest
@@ -60,11 +59,12 @@ def test_an_unknown_kind_is_refused():
         oht_reference(0, kind="white")
 
 
+@pytest.mark.slow
 def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "reference_kinds", "--seeds", "0-2", "--out",
                            str(tmp_path)], cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    res = json.loads((tmp_path / "results.json").read_text())
+    res = read_result(tmp_path / "results.json")
     for kind in KINDS:
         for row in res["kinds"][kind]["per_seed"].values():
             assert sum(row["x"]["displacement_band_shares"]) == pytest.approx(1.0, abs=1e-9)

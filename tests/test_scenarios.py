@@ -1,18 +1,21 @@
 """Chapter-4 scenarios through `oht-twin run`: the contract's results.json, recording and figures."""
 import json
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, read_result, run_cli
 from sysid.csvio import current_csv_text
+from twin.cli import rerun_executable
 from twin.closed_loop import run
 from twin.errors import DivergenceError
 from twin.io import run_each
 from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios
 from twin.scenes import load_model
+from twin.studies import testbed_pid_vs_dobc
 
 
 def _run(*args):
@@ -29,10 +32,11 @@ def short_current(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_current):
     r = _run("pid_simulation", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
-    res = json.loads((tmp_path / "results.json").read_text())
+    res = read_result(tmp_path / "results.json")
     assert set(res["runs"]) == {"open_loop", "pid"} and res["partial"] is False
     m = res["metrics"]["hand_unit_x"]
     assert m["reduction"] == pytest.approx(1 - m["closed_loop_peak"] / m["open_loop_peak"])
@@ -44,11 +48,12 @@ def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_
     assert (tmp_path / "recording.rrd").stat().st_size > 10000 and (tmp_path / "pid_simulation.png").exists()
 
 
+@pytest.mark.slow
 def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current):
     r = _run("do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
-    res = json.loads((tmp_path / "results.json").read_text())
-    assert res["phase_lag"]
+    res = read_result(tmp_path / "results.json")
+    assert res["phase_lag"] and "metrics" not in res  # no controller ran: no reductions
     for row in res["phase_lag"]:
         w = row["omega_rad_s"]
         assert w == pytest.approx(2 * np.pi / (row["t2_s"] - row["t1_s"]))
@@ -76,16 +81,20 @@ def test_eq_5_1_and_the_momentum_of_a_half_cycle():
     assert out["momentum_ns"] == pytest.approx(12.0 * 2 * 5.0 / w, rel=1e-4)
 
 
+@pytest.mark.slow
 def test_momentum_budget_scenario(tmp_path, short_current):
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     two_axis = tmp_path / "cur_xy.csv"
     two_axis.write_text(current_csv_text(cur[:, 0], np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])))
     r = _run("momentum_budget", "--current", str(two_axis), "--out", str(tmp_path / "mb"))
     assert r.returncode == 0, r.stderr
-    res = json.loads((tmp_path / "mb" / "results.json").read_text())
+    res = read_result(tmp_path / "mb" / "results.json")
     assert res["available_ns"] == pytest.approx(0.86, abs=0.005)
     assert res["mass_moved_kg"] == pytest.approx(12.0, abs=0.1)  # hand unit + FOUP, as the thesis counts it
     assert set(res["needed"]) == {"x", "y"}
+    # open loop only: no closed-loop metric (a "reduction" of the open loop against itself) is reported
+    assert set(res["runs"]) == {"open_loop"} and "metrics" not in res and "reduction" not in r.stdout
+    assert "reduction" not in json.dumps(res)
 
 
 def test_peak_ratios_match_controlled_peaks_of_the_same_sign():
@@ -99,18 +108,50 @@ def test_peak_ratios_match_controlled_peaks_of_the_same_sign():
         assert np.sign(r["shifted_m"]) == np.sign(r["open_loop_m"])
 
 
+@pytest.mark.slow
 def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current):
     r = _run("testbed_pid_vs_dobc", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
-    res = json.loads((tmp_path / "results.json").read_text())
+    res = read_result(tmp_path / "results.json")
     assert set(res["runs"]) == {"open_loop", "pid", "dobc", "pid_thesis", "dobc_thesis"}
     assert res["main_controller"] == "dobc"
     assert res["table_4_2"] and {"pid_ratio", "dobc_ratio"} <= set(res["table_4_2"][0])
     assert res["threshold_30_percent_m"] == pytest.approx(0.3 * res["runs"]["open_loop"]["hand_unit_x"])
-    assert (tmp_path / "recording.rrd").exists()
+    # the recording holds every run results.json reports, the thesis recipes included
+    stats = subprocess.run([rerun_executable(), "rrd", "stats", str(tmp_path / "recording.rrd")], capture_output=True,
+                           text=True)
+    assert stats.returncode == 0, stats.stderr
+    for name in res["runs"]:
+        assert f"/hand_unit/x/{name}:" in stats.stdout and f"/control_vca/x/stroke/{name}:" in stats.stdout, name
+    # the console: Table 4.2 at the few largest open-loop peaks only (results.json keeps every row) ...
+    lines = r.stdout.splitlines()
+    head = next(i for i, line in enumerate(lines) if line.lstrip().startswith("peak"))
+    shown = lines[head + 1:head + 1 + testbed_pid_vs_dobc.SHOWN_PEAKS]
+    assert len(res["table_4_2"]) > testbed_pid_vs_dobc.SHOWN_PEAKS
+    assert all(re.match(r"\s*\d+ ", line) for line in shown) and lines[head + 1 + len(shown)].startswith("largest")
+    largest = max(abs(row["open_loop_m"]) for row in res["table_4_2"])
+    for line in shown:  # ... none of them a ratio to a negligible peak
+        assert abs(float(line.split()[2])) * 1e-6 >= testbed_pid_vs_dobc.RATIO_FLOOR_SHARE * largest
+    # ... and each controller's largest peak with its change vs open loop signed (negative: smaller)
+    change = -100 * res["metrics"]["hand_unit_x"]["reduction"]
+    dobc = next(line for line in lines if line.startswith("twin DOBC"))
+    assert f" {change:+.0f} % " in dobc and not re.search(r"\(\+\d+ %\)", r.stdout)
+    assert re.search(r"^thesis DOBC .* -74 % ", r.stdout, re.M)
+
+
+def test_table_4_2_on_the_console_leaves_out_ratios_to_near_zero_peaks(monkeypatch):
+    monkeypatch.setattr(testbed_pid_vs_dobc, "SHOWN_PEAKS", 5)
+    table = [{"t_s": 0.1 * k, "open_loop_m": v, "pid_m": 1e-5, "pid_ratio": 1e-5 / abs(v), "dobc_m": 1e-5,
+              "dobc_ratio": 1e-5 / abs(v)} for k, v in enumerate([-2.3e-6, 6e-4, -4e-4, 3e-4, 2e-4, 1e-4, -5e-5])]
+    shown = testbed_pid_vs_dobc.shown_peaks(table)
+    assert [k for k, _ in shown] == [2, 3, 4, 5, 6]  # the five largest, in time order
+    floor = testbed_pid_vs_dobc.RATIO_FLOOR_SHARE * 6e-4
+    assert testbed_pid_vs_dobc.ratio_text(table[0], "dobc", floor) == "n/a (peak < 60 um)"
+    assert testbed_pid_vs_dobc.ratio_text(table[1], "dobc", floor) == "0.017"
 
 
 @pytest.mark.parametrize("scenario,axes", [("foup_x_dobc", "x"), ("foup_xy_x_only", "xy")])
+@pytest.mark.slow
 def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes):
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     values = cur[:, 1:] if axes == "x" else np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])
@@ -118,7 +159,7 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
     path.write_text(current_csv_text(cur[:, 0], values))
     r = _run(scenario, "--current", str(path), "--out", str(tmp_path / "o"))
     assert r.returncode == 0, r.stderr
-    res = json.loads((tmp_path / "o" / "results.json").read_text())
+    res = read_result(tmp_path / "o" / "results.json")
     for a in axes:
         assert {f"hand_unit_{a}", f"foup_acc_{a}"} <= set(res["metrics"])
     if scenario == "foup_xy_x_only":  # Y is not disturbed: its open-loop motion is X's cross-talk only
@@ -141,7 +182,7 @@ def test_a_loop_that_runs_away_stops_with_time_and_signal_and_keeps_the_finished
     with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.]+ s: hand_unit_pos_x"):
         run_each({"open_loop": lambda: run("hand_unit_x", np.zeros((500, 1)), None),
                   "pushed": lambda: run(_unlimited("hand_unit_x"), huge, None)}, tmp_path, {})
-    res = json.loads((tmp_path / "results.json").read_text())
+    res = read_result(tmp_path / "results.json")
     assert res["partial"] is True and set(res["runs"]) == {"open_loop"} and "hand_unit_pos_x" in res["stopped"]
 
 
@@ -172,15 +213,16 @@ def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
 
     with pytest.raises(KeyboardInterrupt):
         run_each({"open_loop": first, "dobc": interrupted}, tmp_path, {"scene": "hand_unit_x"})
-    res = json.loads((tmp_path / "results.json").read_text())
+    res = read_result(tmp_path / "results.json")
     assert res["partial"] is True and set(res["runs"]) == {"open_loop"} and res["stopped"] == "dobc: interrupted"
 
 
+@pytest.mark.slow
 def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path):
     r = _run("tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
              "--duration", "2", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
-    res = json.loads((tmp_path / "results.json").read_text())
+    res = read_result(tmp_path / "results.json")
     assert res["partial"] is False and res["seeds"] == [100] and len(res["ranked"]) == 2
     scores = [row["score"] for row in res["ranked"]]
     assert scores == sorted(scores, reverse=True) and res["best"] == res["ranked"][0]

@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from conftest import read_result
 from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A
 from controllers.dobc import DoublePI, state_space
 from controllers.lumped_model import lumped_ss
@@ -135,7 +136,7 @@ def short_training():
     """One short training reference: a decaying 7 Hz ring plus a slow sway, on foup_x with an unlimited clamp
     stroke. The LP plans for a linear plant; this reference swings the hand unit 1.12 mm, past where the FOUP
     meets its clamp ends, and there the LP's plan is void (measured with the ends on: open-loop FOUP 5.2 instead
-    of 0.80 m/s^2, LP prediction -204 %, twin -180 %)."""
+    of 0.80 m/s^2; FOUP peak change vs open loop: LP prediction +204 %, twin +180 %)."""
     model = load_model("foup_x")
     apply_stop(model, None)
     t = np.arange(int(1.2 / DT)) * DT
@@ -211,6 +212,7 @@ def test_filter_file_round_trip_and_bad_file(tmp_path, short_training):
         filters.read_filter(tmp_path / "missing.json")
 
 
+@pytest.mark.slow
 def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen():
     """The shipped filter: each axis' linear law stable with the scene's lumped model, and on a synthetic
     reference neither it nor the choice of its training recipe saw (seed 20; trained on 100-106, the recipe
@@ -231,6 +233,7 @@ def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen(
     assert np.max(np.abs(r.foup_acc).max(axis=0) / open_peak) < np.max(dobc / open_peak)  # worst axis
 
 
+@pytest.mark.slow
 def test_scenario_trains_and_judges(tmp_path):
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
@@ -242,7 +245,7 @@ def test_scenario_trains_and_judges(tmp_path):
                            "--train-current", str(csv), "--current", str(csv), "--test-seeds", "", "--iterations", "0",
                            "--sizes", "6", "--quiet", "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}
     assert res["metrics"]["foup_acc_x"]["reduction"] > 0.3
     assert len(res["iterations"]) == 1 and (out / "shaped_dobc_filter.json").exists()
@@ -283,6 +286,7 @@ def _decaying_currents(tmp_path, freqs_hz):
     return paths
 
 
+@pytest.mark.slow
 def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path):
     """The summary is the per-reference table's own worst / median / goal count / hits; a reference the
     filter file names as its training is reported as trained and left out of the summary."""
@@ -296,7 +300,7 @@ def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path
                            "--current", str(main), "--test-current", str(other), "--test-current", str(seen),
                            "--test-seeds", "", "--quiet", "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}
     refs = res["judged"]["references"]
     assert len(refs) == 3 and refs[str(seen)]["trained_on"] and "dobc" not in refs[str(seen)]

@@ -1,12 +1,11 @@
 """Actuator sizing (twin/studies/actuator_sizing.py, scenarios/actuator_sizing.py): physical truths of the sweep."""
 import copy
 import importlib.util
-import json
 
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, read_result
 from twin import cli
 from twin.actuator import Actuator
 from twin.closed_loop import run
@@ -145,7 +144,7 @@ def test_an_interrupted_sweep_keeps_the_finished_points_marked_partial(tmp_path,
     out = tmp_path / "out"
     assert cli.main(["run", "actuator_sizing", "--scene", "foup_x", "--current", str(short_csv), "--grid",
                      "stroke_mm=5,11.2", "--quiet", "--out", str(out)]) == 130
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     assert res["partial"] is True and len(res["grid_points"]) == 1 and "interrupted" in res["stopped"]
 
 
@@ -155,7 +154,7 @@ def test_scenario_end_to_end_on_a_short_current(tmp_path, short_csv):
     out = tmp_path / "out"
     assert cli.main(["run", "actuator_sizing", "--scene", "foup_x", "--current", str(csv), "--grid", "force_n=4,33",
                      "--grid", "stroke_mm=1.5,11.2", "--quiet", "--out", str(out)]) == 0
-    res = json.loads((out / "results.json").read_text())
+    res = read_result(out / "results.json")
     assert res["partial"] is False and len(res["grid_points"]) == 4 and len(res["bounds"]) == 3
     for p in res["grid_points"]:
         assert p["momentum_ns"] == pytest.approx(np.sqrt(2 * p["stroke_m"] * p["moving_mass_kg"] * p["force_n"]))

@@ -136,6 +136,7 @@ HARD = ("step", "sine_0.5hz", "sine_1hz", "sine_2hz", "sine_3hz", "chirp", "fore
 
 @pytest.mark.parametrize("label", HARD)
 @pytest.mark.parametrize("name", list(SHIPPED))
+@pytest.mark.slow
 def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_within_the_coils_authority(
         name, label, hard_inputs):
     """Before the governor these inputs made 91-1566 hits per controller (slow forcing, foup_xy, measured) and

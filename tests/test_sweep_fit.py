@@ -31,6 +31,7 @@ def test_lockin_over_whole_periods_is_eqs_3_3_and_3_4():
 
 
 @pytest.mark.parametrize("eq,fmax,structure", [("3.8", 25.0, "3.2"), ("3.12", 15.0, "3.11"), ("3.13", 15.0, "3.11")])
+@pytest.mark.slow
 def test_sweep_and_fit_recover_the_thesis_tf_coefficients_within_1_percent(eq, fmax, structure):
     """The thesis' own TF as the plant (gain in its units): every printed coefficient comes back."""
     tf = THESIS_TFS[eq]
@@ -59,6 +60,7 @@ def test_sweep_and_fit_recover_the_thesis_tf_coefficients_within_1_percent(eq, f
 # every 0.2 Hz: on hand_unit_x the features are as close as on the thesis' 0.1 Hz grid (worst 0.31 % against
 # 0.29 %, measured) for half the simulated time
 @pytest.mark.parametrize("scene,axis,df", [("hand_unit_x", "x", 0.2), ("foup_x", "x", 0.2), ("foup_xy", "y", 0.2)])
+@pytest.mark.slow
 def test_sweep_on_the_twin_recovers_its_linearization_features_within_2_percent(scene, axis, df):
     """Friction off, 200 um: resonances and anti-resonances of the fit vs the twin's mjd_transitionFD.
 
@@ -76,6 +78,7 @@ def test_sweep_on_the_twin_recovers_its_linearization_features_within_2_percent(
     assert val.nrmse < 0.1 and abs(val.lead["lead_deg"]) < 3.0
 
 
+@pytest.mark.slow
 def test_friction_on_shows_as_a_phase_lag_against_the_fit():
     setup = prepare_sweep("hand_unit_x", grid=(1.0, 12.0, 0.5), friction=True)
     ident = identify(setup, progress=False)

@@ -6,6 +6,7 @@ import ast
 import importlib.metadata
 import importlib.util
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -29,7 +30,7 @@ from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
 from twin import calibrate, compare, identify
 from twin import learn_disturbance as ld
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
-from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json
+from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json, write_results
 from twin.parameters import lumped_parameters
 from twin.scenes import SCENES, has_foup, home_qpos, load_model, scene_name
 
@@ -71,7 +72,7 @@ def cmd_compare(args) -> int:
         report["amplitude_sweep"] = amp
         save_figure(compare.amplitude_figure(amp, f"{name}: FOUP peak per hand-unit peak, same force scaled"),
                     out / "amplitude.png")
-    write_json(out / "compare.json", report)
+    write_results(out / "compare.json", report)
     c = report["curves"]
     print(f"{name}: thesis eq {fc.eq}; twin RMS {c['twin']['rms_db_vs_thesis']:.2f} dB, "
           f"lumped RMS {c['lumped']['rms_db_vs_thesis']:.2f} dB vs thesis; twin vs lumped "
@@ -102,7 +103,7 @@ def cmd_sweep(args) -> int:
     write_atomic(out / "frf.csv", identify.frf_csv(ident["sweep"]))
     save_figure(identify.bode_figure(ident, f"{name} {args.axis}: lock-in sweep and fit"), out / "bode.png")
     save_figure(identify.validation_figure(ident["validation"], f"{name} {args.axis}"), out / "validation.png")
-    write_json(out / "fit.json", report)
+    write_results(out / "fit.json", report)
     sw = report["sweep"]
     feats = report["features"]["fit"]
     print(f"{name} {args.axis}: {sw['n_frequencies']} frequencies, {sw['simulated_s']:.0f} s simulated in "
@@ -132,7 +133,7 @@ def cmd_ilc(args) -> int:
     # times relative to the record: the lead-in before it is negative
     write_atomic(out / "current.csv", current_csv_text(setup.record_time(), run["result"].current_a))
     save_figure(ld.ilc_figure(run, f"{name}: {args.method} ILC"), out / "ilc.png")
-    write_json(out / "ilc.json", report)
+    write_results(out / "ilc.json", report)
     err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} over {report['iterations']} "
           f"iterations (last: open-loop check)")
@@ -186,13 +187,34 @@ def cmd_view(args) -> int:
     path = Path(args.path)
     if path.suffix != ".rrd" or not path.is_file():
         raise InputError(f"{path}: not an .rrd recording file")
-    exe = shutil.which("rerun")
+    exe = rerun_executable()
     if exe is None:
-        raise InputError("the rerun viewer is not on PATH (it comes with rerun-sdk: pip install -e .)")
-    cmd = [exe, str(path)]
-    if args.web:  # served locally only unless the user binds elsewhere
+        raise InputError("the rerun viewer is neither beside this Python nor on PATH (it comes with rerun-sdk: "
+                         "pip install -e .)")
+    if not args.web and not has_display():
+        raise InputError("no display to open the native viewer on (DISPLAY / WAYLAND_DISPLAY unset): "
+                         f"oht-twin view {path} --web serves it to a browser")
+    # rerun's own default is 0.0.0.0: both viewers listen on loopback unless the user binds elsewhere
+    cmd = [exe, "--bind", args.bind, str(path)]
+    if args.web:
         cmd = [exe, "--web-viewer", "--bind", args.bind, str(path)]
     return subprocess.call(cmd)
+
+
+def rerun_executable() -> str | None:
+    """The ``rerun`` CLI that came with this interpreter's rerun-sdk (beside ``sys.executable``, found in a venv
+    that is not activated), else the one on PATH, else None."""
+    beside = Path(sys.executable).with_name("rerun.exe" if sys.platform.startswith("win") else "rerun")
+    return str(beside) if beside.is_file() else shutil.which("rerun")
+
+
+def has_display(env=None, platform: str = sys.platform) -> bool:
+    """Whether a native window can open: always on macOS and Windows, on Linux/BSD only with an X11 or
+    Wayland display in ``env`` (default ``os.environ``)."""
+    env = os.environ if env is None else env
+    if platform == "darwin" or platform.startswith("win"):
+        return True
+    return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
 
 def cmd_calibrate(args) -> int:
@@ -253,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_compare)
     s = sub.add_parser("sweep", help="lock-in sweep + TF fit of one axis: frf.csv, fit.json, bode.png, validation.png")
     s.add_argument("scene", help="scene file or short name")
-    s.add_argument("--axis", default="x", help="x or y (y only in foup_xy)")
+    s.add_argument("--axis", default="x", help="x or y (y only in foup_xy; default x)")
     s.add_argument("--fmin", type=float, help=f"first frequency [Hz] (default {SWEEP_GRID_HAND_UNIT_HZ[0]:g})")
     s.add_argument("--fmax", type=float, help=f"last frequency [Hz] (default {SWEEP_GRID_HAND_UNIT_HZ[1]:g} without "
                                               f"FOUP, {SWEEP_GRID_FOUP_HZ[1]:g} with)")
@@ -270,7 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("ilc", help="learn the disturbance current for a reference acceleration: current.csv, ilc.json")
     s.add_argument("scene", help="scene file or short name")
     s.add_argument("--reference-acc", required=True, help="CSV time_s,acc_x_mps2[,acc_y_mps2]")
-    s.add_argument("--method", default="acceleration", help="acceleration (section 3.3) or displacement (App. D)")
+    s.add_argument("--method", default="acceleration", help="acceleration (section 3.3, the default) or displacement (App. D)")
     s.add_argument("--iterations", type=int, help="learning iterations (default 6 acceleration, 3 displacement)")
     s.add_argument("--no-condition", action="store_true",
                    help="learn the record as it is (default: offset and drift removed, high-passed, tapered)")
@@ -283,12 +305,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_ilc)
     s = sub.add_parser("reference", help="seeded synthetic OHT hand-unit acceleration: reference_acc.csv")
     s.add_argument("--kind", default="joint-rings", choices=list(KINDS),
-                   help="joint-rings (track joints ringing the suspension modes) or broadband (the thesis' "
-                        "description: no dominant frequency, motion changes, track gaps)")
+                   help="joint-rings (track joints ringing the suspension modes; the default) or broadband (the "
+                        "thesis' description: no dominant frequency, motion changes, track gaps)")
     s.add_argument("--seed", type=int, default=0, help="seed of the reference (same seed, same reference)")
-    s.add_argument("--duration", type=float, default=4.0, help="length [s]")
-    s.add_argument("--fs", type=float, default=1000.0, help="sample rate [Hz]")
-    s.add_argument("--axes", default="xy", help="x or xy")
+    s.add_argument("--duration", type=float, default=4.0, help="length [s] (default 4)")
+    s.add_argument("--fs", type=float, default=1000.0, help="sample rate [Hz] (default 1000)")
+    s.add_argument("--axes", default="xy", help="x or xy (default xy)")
     s.add_argument("--hand-unit-peak-um", type=float, default=HAND_UNIT_PEAK_M * 1e6,
                    help=f"X displacement peak it implies [um] (default {HAND_UNIT_PEAK_M * 1e6:g})")
     s.add_argument("--out", help="output folder (default runs/reference-<seed>-<timestamp>/)")
@@ -310,7 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("view", help="open a recording.rrd in the rerun viewer")
     s.add_argument("path", help="PATH.rrd")
     s.add_argument("--web", action="store_true", help="web viewer instead of the native one")
-    s.add_argument("--bind", default="127.0.0.1", help="address the web viewer binds to (default 127.0.0.1)")
+    s.add_argument("--bind", default="127.0.0.1", help="address the viewer listens on (default 127.0.0.1, loopback only; 0.0.0.0 for every interface)")
     s.set_defaults(func=cmd_view)
     s = sub.add_parser("run", help="run a scenario script (its own options follow its name)", add_help=False,
                        usage=RUN_USAGE.removeprefix("usage: "))

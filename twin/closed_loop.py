@@ -18,6 +18,7 @@ import numpy as np
 from controllers.dobc import DOBC, DoublePI
 from controllers.shaped_dobc import ShapedDOBC
 from twin.errors import DivergenceError
+from twin.jit import compile_status
 from twin.kernels import after, before, prepare_loop, steps
 from twin.names import Indices, hand_unit_pos
 from twin.native_step import MJ_STEP
@@ -118,11 +119,12 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
             logs["foup_acc"] = log[3]
         sd, ctrl = data.sensordata, data.ctrl
         # compiled once per process (or loaded from numba's disk cache), outside the timed loop
-        before(0, sd, ctrl.copy(), st.copy(), log.copy(), par)
-        after(0, sd, st.copy(), log.copy(), par)
-        if MJ_STEP is not None:
-            warn = data.warning.number
-            steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
+        with compile_status("closed-loop kernels", before, after, steps):
+            before(0, sd, ctrl.copy(), st.copy(), log.copy(), par)
+            after(0, sd, st.copy(), log.copy(), par)
+            if MJ_STEP is not None:
+                warn = data.warning.number
+                steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
         t_loop = time.perf_counter()
         if MJ_STEP is not None:
             _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m)

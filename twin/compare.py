@@ -16,6 +16,7 @@ bump into the clamp ends (:mod:`twin.clamp_stroke`), and that amplitude is where
 """
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 
 import control
@@ -95,6 +96,13 @@ def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     return _drive(model, force_n, foup=False)[:, 0]
 
 
+def simulate_twin_yaw(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Hand-unit X position [m] (ideal encoder) and the hand unit's yaw about the vertical [rad], both from
+    their rest values, of the twin driven by ``force_n`` on disturbance_x from home."""
+    out = _drive(model, force_n, foup=False, yaw=True)
+    return out[:, 0], out[:, 1]
+
+
 def simulate_twin_foup(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Hand-unit X displacement [m], FOUP X acceleration [m/s^2] and clamp-X travel [m] of the twin driven by
     ``force_n`` on disturbance_x from home (each from its rest value)."""
@@ -102,9 +110,10 @@ def simulate_twin_foup(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.n
     return out[:, 0], out[:, 1], out[:, 2]
 
 
-def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, foup: bool) -> np.ndarray:
+def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, foup: bool, yaw: bool = False) -> np.ndarray:
     """The twin from home under ``force_n`` [N] on disturbance_x: per sample the hand-unit X position and, with
-    ``foup``, the FOUP's X acceleration and the clamp-X slide, each from its rest value."""
+    ``foup``, the FOUP's X acceleration and the clamp-X slide, with ``yaw`` the hand unit's rotation about the
+    vertical [rad], each from its rest value."""
     physics = Physics.from_model(model)
     physics.reset_to_home()
     # the loop itself on the raw arrays, its indices resolved once
@@ -117,6 +126,11 @@ def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, foup: bool) -> np.ndar
         rest = np.array([physics.hand_unit_position("x"), physics.foup_acceleration("x"), data.qpos[clamp]])
     else:
         rest = np.array([physics.hand_unit_position("x")])
+    if yaw:
+        rest = np.append(rest, 0.0)
+        hand_unit = model.body(names.HAND_UNIT).id
+        home_inv, rel = np.empty(4), np.empty(4)  # the home orientation's inverse, the rotation since home
+        mujoco.mju_negQuat(home_inv, data.xquat[hand_unit])
     out = np.empty((len(force_n), len(rest)))
     current = force_n / physics.force_constants("x").disturbance
     for k in range(len(force_n)):
@@ -125,6 +139,9 @@ def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, foup: bool) -> np.ndar
         out[k, 0] = data.sensordata[hu_row]
         if foup:
             out[k, 1], out[k, 2] = data.sensordata[foup_row], data.qpos[clamp]
+        if yaw:
+            mujoco.mju_mulQuat(rel, home_inv, data.xquat[hand_unit])
+            out[k, -1] = np.arctan2(2.0 * (rel[0] * rel[3] + rel[1] * rel[2]), 1.0 - 2.0 * (rel[2] ** 2 + rel[3] ** 2))
     if not np.all(np.isfinite(out)):
         bad = int(np.argmax(~np.all(np.isfinite(out), axis=1)))
         raise DivergenceError(f"twin simulation diverged at t = {bad * model.opt.timestep:.4f} s: "
@@ -221,18 +238,51 @@ def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0
         peak = x_peak / per_newton
         force = unit * peak
         m = load_model(scene, friction=friction)
-        twin = simulate_twin(m, force)
+        twin, yaw = simulate_twin_yaw(m, force)
         lumped = unit_lumped * peak
+        tail = slice(-max(1, len(twin) // 3), None)
         out["cases"][name] = {"force_peak_n": peak, "friction": friction, "nrmse": nrmse(twin, lumped),
                               "twin_peak_m": float(np.max(np.abs(twin))),
-                              "lumped_peak_m": float(np.max(np.abs(lumped))), "twin": twin, "lumped": lumped}
+                              "lumped_peak_m": float(np.max(np.abs(lumped))),
+                              "twin_offset_m": float(np.mean(twin[tail]) - np.mean(lumped[tail])),
+                              "yaw_peak_rad": float(np.max(np.abs(yaw))), "yaw_hz": dominant_hz(yaw, dt),
+                              "twin": twin, "lumped": lumped, "yaw": yaw}
     out["t"] = np.arange(len(force)) * dt
     return out
 
 
+def dominant_hz(x: np.ndarray, dt: float) -> float:
+    """The frequency [Hz] of the largest line of ``x``'s spectrum (its mean left out); 0 for a constant."""
+    spec = np.abs(np.fft.rfft(np.asarray(x, dtype=float) - np.mean(x)))
+    return float(np.fft.rfftfreq(len(x), dt)[int(np.argmax(spec))]) if np.any(spec > 0) else 0.0
+
+
+#: hand-unit yaw [rad] above which :func:`time_figure` explains it in its caption
+YAW_CAPTION_RAD = 0.01
+
+
 def time_domain_summary(td: dict) -> dict:
     """The per-case figures of :func:`time_domain_comparison` without the time series (for JSON)."""
-    return {k: {kk: vv for kk, vv in c.items() if kk not in ("twin", "lumped")} for k, c in td["cases"].items()}
+    return {k: {kk: vv for kk, vv in c.items() if kk not in ("twin", "lumped", "yaw")}
+            for k, c in td["cases"].items()}
+
+
+def time_caption(td: dict) -> str:
+    """What :func:`time_figure` shows, in words, from the comparison's own numbers."""
+    cases = td["cases"]
+    small = cases.get("small_amplitude")
+    text = ("x_HU is the actuation VCA coil's encoder, as on the testbed; the lumped model has no rotation. "
+            + (f"At small amplitude the twin follows it (NRMSE {small['nrmse']:.3f}). " if small else ""))
+    name, worst = max(cases.items(), key=lambda kv: kv[1]["yaw_peak_rad"])
+    if worst["yaw_peak_rad"] > YAW_CAPTION_RAD:
+        text += (f"In '{name.replace('_', ' ')}' the hand unit yaws up to {worst['yaw_peak_rad'] * 1e3:.0f} mrad "
+                 f"({worst['yaw_hz']:.2f} Hz, its yaw mode on the cables, pumped by the stinger's push, which acts "
+                 "off the yaw axis); as it turns, the stinger draws the coil after its attachment point, so the "
+                 f"encoder reads a one-sided offset ({worst['twin_offset_m'] * 1e3:+.1f} mm over the last third) "
+                 "that no linear model has.")
+    else:
+        text += "The hand unit's yaw stays below 10 mrad in every case."
+    return text
 
 
 def bode_figure(fc: FrequencyComparison, title: str):
@@ -268,10 +318,12 @@ def time_figure(td: dict, title: str):
         ax.plot(td["t"], c["lumped"] * 1e6, "b-", lw=1.0, label="lumped model")
         ax.plot(td["t"], c["twin"] * 1e6, "r-", lw=0.8, alpha=0.8, label="MuJoCo twin")
         ax.set_ylabel("x_HU [um]")
-        ax.set_title(f"{name.replace('_', ' ')}: force peak {c['force_peak_n']:g} N, NRMSE {c['nrmse']:.3f}", fontsize=9)
+        ax.set_title(f"{name.replace('_', ' ')}: force peak {c['force_peak_n']:.3g} N, NRMSE {c['nrmse']:.3f}, "
+                     f"hand-unit yaw peak {c['yaw_peak_rad'] * 1e3:.1f} mrad", fontsize=9)
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.text(0.01, 0.01, textwrap.fill(time_caption(td), 150), fontsize=7.5, va="bottom", ha="left")
     return fig

@@ -25,9 +25,9 @@ from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
 
 
-def scenario_parser(description: str, gains: bool = True) -> argparse.ArgumentParser:
+def scenario_parser(description: str, gains: bool = True, recording: bool = False) -> argparse.ArgumentParser:
     """The options every chapter-4 scenario takes (the contract's ``oht-twin run``); ``--gains`` only where
-    there is a PI controller to take them (``gains``)."""
+    there is a PI controller to take them (``gains``), ``--full-rate-recording`` where it writes a recording."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
     p.add_argument("--current", help="disturbance current CSV, played as is")
@@ -38,6 +38,10 @@ def scenario_parser(description: str, gains: bool = True) -> argparse.ArgumentPa
     if gains:
         p.add_argument("--gains", help="PI gains of the scenario's controllers as the thesis prints them (error in "
                                        "um -> current in A): KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM] (KD_MM in A per um/s)")
+    if recording:
+        p.add_argument("--full-rate-recording", action="store_true",
+                       help="recording.rrd with every sample (default: min/max per 2 ms, every peak kept, ~1/10 "
+                            "the size)")
     p.add_argument("--out", help="output folder (default runs/<scenario>-<timestamp>/)")
     return p
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from twin.errors import DivergenceError, OutputError
 from twin.metrics import peaks
+from twin.result_units import with_units
 
 
 def run_dir(out: str | Path | None, name: str) -> Path:
@@ -56,6 +57,12 @@ def write_json(path: Path, obj) -> Path:
     return write_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 
+def write_results(path: Path, result: dict) -> Path:
+    """A result file (``results.json``, ``fit.json``, ...): :func:`write_json` of ``result`` with its ``units``
+    block first (:func:`twin.result_units.with_units`)."""
+    return write_json(path, with_units(result))
+
+
 def pyplot():
     """matplotlib's pyplot on the Agg backend (figures go to files); imported on first use, as it is heavy."""
     import matplotlib
@@ -81,7 +88,7 @@ def partial_on_stop(path: Path, what: str, kept=None):
     try:
         yield
     except (KeyboardInterrupt, DivergenceError) as exc:
-        write_json(path, {**(kept() if kept is not None else {}),
+        write_results(path, {**(kept() if kept is not None else {}),
                           "stopped": f"{what}: {exc}" if str(exc) else f"{what}: interrupted", "partial": True})
         raise
 
@@ -112,3 +119,14 @@ def finish_time_grid(fig, grid, fontsize: int = 7):
         ax.set_xlabel("time [s]")
     fig.tight_layout()
     return fig
+
+
+def plot_stroke(ax, runs: dict, axis: int, stroke_m: float, styles=("k-", "r-", "y-", "b-", "g-")):
+    """The magnet stroke [mm] of ``runs`` (name -> :class:`twin.closed_loop.Run`) on ``axis`` against its end
+    stops at +-``stroke_m`` [m]: the quantity that limits every controller, beside the signals it protects."""
+    for (name, r), style in zip(runs.items(), styles):
+        ax.plot(r.t, r.moving_mass[:, axis] * 1e3, style, lw=0.8, label=name.replace("_", " "))
+    for v in (stroke_m, -stroke_m):
+        ax.axhline(v * 1e3, color="k", ls="--", lw=0.8)
+    ax.set_ylim(-1.15 * stroke_m * 1e3, 1.15 * stroke_m * 1e3)
+    ax.set_ylabel("magnet stroke [mm] (--: end stops)")

@@ -2,7 +2,8 @@
 
 A run's contract signals are ``hand_unit_<axis>`` [m], ``foup_acc_<axis>`` [m/s^2] and, beside them,
 ``moving_mass_stroke_<axis>`` [m]; a reduction is ``1 - closed / open`` of a peak (positive: the
-controller helped). ``results.json`` follows the contract: ``runs.<run>.<signal>`` = peak,
+controller helped). Consoles, figures and docs show it as the peak's change, ``-100 reduction`` [%] with its
+sign (:func:`change_text`: ``-25 %`` smaller, ``+60 %`` larger). ``results.json`` follows the contract: ``runs.<run>.<signal>`` = peak,
 ``metrics.<signal>`` = open/closed peaks and reduction for the scenario's main controller.
 """
 from __future__ import annotations
@@ -41,6 +42,26 @@ def reduction(open_peak, closed_peak):
 def reductions(open_peaks: dict, closed_peaks: dict) -> dict:
     """Reduction of every contract signal (strokes left out) from two :func:`peaks` dicts."""
     return {k: reduction(v, closed_peaks[k]) for k, v in open_peaks.items() if not k.startswith(STROKE_PREFIX)}
+
+
+def change_pct(reduction):
+    """What a reader sees of a reduction: the peak's change vs open loop, ``-100 reduction = 100 (closed /
+    open - 1)`` [%] (scalars or arrays; negative: the peak got smaller)."""
+    return -100.0 * np.asarray(reduction, dtype=float) if np.ndim(reduction) else -100.0 * float(reduction)
+
+
+def change_text(reduction, digits: int = 0) -> str:
+    """A reduction (``1 - closed / open``) as the signed change a reader sees, with ``digits`` decimals.
+
+    ``0.25`` -> ``"-25 %"`` (25 % smaller), ``-0.6`` -> ``"+60 %"`` (60 % larger); a change that rounds to
+    zero reads ``"0 %"`` (no sign: neither smaller nor larger); None or NaN -> ``"n/a"``.
+    """
+    if reduction is None or not np.isfinite(reduction):
+        return "n/a"
+    text = f"{change_pct(reduction):+.{digits}f}"
+    if float(text) == 0.0:
+        text = text[1:]
+    return f"{text} %"
 
 
 def results(runs: dict, main: str, *, extra: dict | None = None, partial: bool = False) -> dict:

@@ -11,6 +11,11 @@ Entity tree (SI units, one child per run so open and closed loop overlay in the 
 
 Bulk data goes through ``rr.send_columns``; static metadata (names, colours, geometry) is logged once.
 The file is written by a recording stream of its own (no viewer, no display needed).
+
+By default each time series is decimated for display by min/max: per bucket of samples (2 ms at 10 kHz) the
+smallest and the largest sample are kept at their own times, so every peak and every end-stop approach stays
+in the plot, at a tenth of the size (measured: 2.9 MB against 26.7 MB for three two-axis runs of 4 s of noise).
+``full_rate=True`` keeps every sample.
 """
 from __future__ import annotations
 
@@ -29,9 +34,33 @@ TIMELINE = "time"
 _COLORS = [(120, 120, 120), (220, 60, 40), (40, 120, 220), (40, 170, 90), (200, 150, 30)]
 
 
-def _series(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
+#: points per second per series the display decimation keeps (two per bucket) [1/s]
+DISPLAY_POINTS_PER_S = 1000.0
+
+
+def minmax_decimate(t: np.ndarray, x: np.ndarray, bucket: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, x)`` reduced to the smallest and the largest sample of each run of ``bucket`` samples, each at its
+    own time and in time order (a shorter last bucket included): the envelope a plot of every sample shows, the
+    global extremes among them. ``bucket`` <= 2 returns the series as it is."""
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    if bucket <= 2 or len(x) <= 2:
+        return t, x
+    n_full = len(x) // bucket
+    idx = np.arange(n_full * bucket).reshape(n_full, bucket)
+    rows = x[:n_full * bucket].reshape(n_full, bucket)
+    pair = np.sort(np.stack([idx[np.arange(n_full), rows.argmin(axis=1)],
+                             idx[np.arange(n_full), rows.argmax(axis=1)]], axis=1), axis=1).ravel()
+    if len(x) > n_full * bucket:
+        rest = np.arange(n_full * bucket, len(x))
+        pair = np.concatenate([pair, np.sort([rest[x[rest].argmin()], rest[x[rest].argmax()]])])
+    keep = np.unique(pair)
+    return t[keep], x[keep]
+
+
+def _series(rec, path: str, t: np.ndarray, values: np.ndarray, bucket: int = 1) -> None:
+    t, values = minmax_decimate(t, values, bucket)
     rr.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
-                    columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)), recording=rec)
+                    columns=rr.Scalars.columns(scalars=values), recording=rec)
 
 
 def blueprint(axes: str, has_foup: bool, with_3d: bool) -> rrb.Blueprint:
@@ -75,11 +104,12 @@ def _geometry(rec, model: mujoco.MjModel) -> list[int]:
 
 
 def write_recording(path: str | Path, runs: dict[str, Run], *, title: str, model: mujoco.MjModel | None = None,
-                    poses: dict | None = None, recording_id: str | None = None) -> Path:
+                    poses: dict | None = None, recording_id: str | None = None, full_rate: bool = False) -> Path:
     """Write ``runs`` (name -> :class:`twin.closed_loop.Run`) to ``path`` (.rrd).
 
     ``poses`` (from :func:`twin.closed_loop.run` with ``pose_every``) and ``model`` add the 3D view of the
-    run they belong to. Written to a temporary name, then renamed (atomic).
+    run they belong to. The time series are min/max-decimated to :data:`DISPLAY_POINTS_PER_S` unless
+    ``full_rate``. Written to a temporary name, then renamed (atomic).
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp")
@@ -89,6 +119,8 @@ def write_recording(path: str | Path, runs: dict[str, Run], *, title: str, model
     rec = rr.RecordingStream("oht_twin", recording_id=recording_id or title)
     rec.save(str(tmp), default_blueprint=blueprint(axes, has_foup, poses is not None and model is not None))
     rr.log("description", rr.TextDocument(title), static=True, recording=rec)
+    dt = float(first.t[1] - first.t[0]) if len(first.t) > 1 else 1.0
+    bucket = 1 if full_rate else max(1, int(round(2.0 / (DISPLAY_POINTS_PER_S * dt))))
     for c, (name, r) in enumerate(runs.items()):
         color = _COLORS[c % len(_COLORS)]
         for i, a in enumerate(axes):
@@ -100,7 +132,7 @@ def write_recording(path: str | Path, runs: dict[str, Run], *, title: str, model
                 signals[f"foup/acc/{a}/{name}"] = r.foup_acc[:, i]
             for entity, values in signals.items():
                 rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5]), static=True, recording=rec)
-                _series(rec, entity, r.t, values)
+                _series(rec, entity, r.t, values, bucket)
     stroke = scene_actuator(model, axes[0])["stroke_m"] if model is not None else CONTROL_STROKE_M
     for a in axes:
         for label, v in (("limit_hi", stroke), ("limit_lo", -stroke)):

@@ -92,13 +92,15 @@ TWIN_TUNING = TwinTuning()
 
 #: the shaped DOBC's settings (:mod:`controllers.shaped_dobc`): the observer at gain 1 (the filter carries
 #: the share) and a 2 Hz centring, which leaves the LP the band from 2 Hz up (measured on references 100-102:
-#: LP optimum 58 % with a 4 Hz centring and 12 Laguerre states, 62 % with 2 Hz or 1 Hz and 16)
+#: LP optimum, worst FOUP peak change, -58 % with a 4 Hz centring and 12 Laguerre states, -62 % with 2 Hz or
+#: 1 Hz and 16)
 SHAPED_TUNING = TwinTuning(centring_hz=2.0, observer_gain=1.0)
 
 
 #: the authority gain of the twin's controllers (the thesis' recipes run without): chosen on the tuning seeds of
-#: every family (docs/stroke_governor.md): usage_on 0.6 took the twin DOBC's broadband FOUP median from -69 to
-#: -42 % and the shaped DOBC's from -147 to -2 %, for 0-5 points on joint-rings; 0.8 and 0.9 bought less
+#: every family (docs/stroke_governor.md): usage_on 0.6 took the twin DOBC's broadband FOUP median peak change
+#: from +69 to +42 % and the shaped DOBC's from +147 to +2 %, for 0-5 points on joint-rings; 0.8 and 0.9 bought
+#: less
 TWIN_AUTHORITY = AuthoritySettings(usage_on=0.6, attack_s=0.05, release_s=2.0)
 
 
@@ -125,11 +127,11 @@ def twin_dobc(model, axes: str, method: str = "tustin", tuning: TwinTuning = TWI
               authority: AuthoritySettings | None = TWIN_AUTHORITY) -> DOBC:
     """The thesis' structure with :class:`TwinTuning`: damped centring, Q-filtered previous effort.
 
-    Tustin by default. ZOH (``method="zoh"``) used to break the loop on ``foup_x`` (measured -74 to -83 %,
-    25-29 end-stop hits): its sections' zeros were found by rooting the sampled numerator; with the zeros
-    from the sampled state space it matches Tustin (``oht-twin run discretization``). ``gains`` replaces the
-    tuning's PI gains (SI); ``dt`` [s] the sample period (default: the scene's step); ``authority`` the
-    authority gain (None: the linear law behind the governor).
+    Tustin by default. ZOH (``method="zoh"``) used to break the loop on ``foup_x`` (measured: hand-unit peak
+    +74 to +83 % vs open loop, 25-29 end-stop hits): its sections' zeros were found by rooting the sampled
+    numerator; with the zeros from the sampled state space it matches Tustin (``oht-twin run discretization``).
+    ``gains`` replaces the tuning's PI gains (SI); ``dt`` [s] the sample period (default: the scene's step);
+    ``authority`` the authority gain (None: the linear law behind the governor).
     """
     dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning, dt)
     gains = tuning.gains(tuning.kp_hu) if gains is None else gains

@@ -33,8 +33,8 @@ from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, TwinTuning, twin_dobc
 from twin.disturbance import Disturbance
 from twin.errors import InputError
-from twin.io import partial_on_stop, pyplot, save_figure, write_json
-from twin.metrics import peak_momentum, peaks, reduction, reductions, results
+from twin.io import partial_on_stop, pyplot, save_figure, write_results
+from twin.metrics import change_pct, change_text, peak_momentum, peaks, reduction, reductions, results
 from twin.studies.optimal_bound import axis_bound, require_foup
 
 #: grid names: the Actuator field and the factor from the grid's unit to SI
@@ -314,7 +314,7 @@ def save(result: Result, out: Path) -> None:
     save_figure(scatter_figure(result.points, result.bounds, result.momentum["needed_ns"]), out / "actuator_sizing.png")
     if result.bounds:
         save_figure(cuts_figure(result.points, result.bounds), out / "actuator_sizing_cuts.png")
-    write_json(out / "results.json", result.results)
+    write_results(out / "results.json", result.results)
 
 
 def print_summary(result: Result) -> None:
@@ -324,28 +324,30 @@ def print_summary(result: Result) -> None:
     momentum, chosen, best = result.momentum, result.chosen, result.best
     print(f"momentum (eq 5.1): thesis VCA {momentum['available_ns']:.3f} N s, the largest open-loop FOUP peak takes "
           f"{momentum['needed_ns']:.3f} N s (thesis {MOMENTUM_AVAILABLE_NS:g} vs {MOMENTUM_NEEDED_NS:g})")
+    target = f"a worst FOUP peak change <= {change_text(TARGET_REDUCTION)}"
     if chosen is not None:
-        print(f"smallest VCA reaching {100 * TARGET_REDUCTION:.0f} %: {chosen['force_n']:g} N, "
+        print(f"smallest VCA reaching {target}: {chosen['force_n']:g} N, "
               f"{chosen['stroke_m'] * 1e3:g} mm, {chosen['moving_mass_kg']:g} kg (P = {chosen['momentum_ns']:.3f} N s, "
-              f"worst FOUP reduction {100 * chosen['foup_reduction_worst']:.1f} %)")
+              f"worst FOUP change {change_text(chosen['foup_reduction_worst'], 1)})")
     else:
-        print(f"no grid point reaches {100 * TARGET_REDUCTION:.0f} % without an end-stop hit; best "
-              f"{100 * best['foup_reduction_worst']:.1f} % at {best['force_n']:g} N, {best['stroke_m'] * 1e3:g} mm, "
-              f"{best['moving_mass_kg']:g} kg")
+        print(f"no grid point reaches {target} without an end-stop hit; best "
+              f"{change_text(best['foup_reduction_worst'], 1)} at {best['force_n']:g} N, "
+              f"{best['stroke_m'] * 1e3:g} mm, {best['moving_mass_kg']:g} kg")
 
 
 def print_table(points: list[dict], bounds: list[dict]) -> None:
-    """One row per point, by momentum capacity: the twin DOBC's reductions, end-stop hits and the bound."""
+    """One row per point, by momentum capacity: the twin DOBC's peak changes, end-stop hits and the bound."""
     by_key = {(b["force_n"], b["stroke_m"], b["moving_mass_kg"]): b for b in bounds}
     axes = "".join(k[-1] for k in points[0]["reductions"] if k.startswith("foup")) if points else ""
-    print(f"{'F [N]':>6} {'S [mm]':>6} {'m [kg]':>6} {'P [Ns]':>6} " + " ".join(f"{'FOUP ' + a:>6}" for a in axes)
-          + f" {'HU worst':>8} {'hits':>4} {'bound':>6}  (reductions; bound: worst over axes)")
+    print(f"{'F [N]':>6} {'S [mm]':>6} {'m [kg]':>6} {'P [Ns]':>6} " + " ".join(f"{'FOUP ' + a:>7}" for a in axes)
+          + f" {'HU worst':>8} {'hits':>4} {'bound':>8}  (peak changes vs open loop, negative: smaller; "
+          "bound: worst over axes)")
     for p in sorted(points, key=lambda p: p["momentum_ns"]):
         b = by_key.get((p["force_n"], p["stroke_m"], p["moving_mass_kg"]))
-        bs = "" if b is None or b["reduction_worst"] is None else f"{100 * b['reduction_worst']:5.1f}%"
-        fx = "  ".join(f"{100 * p['reductions'][k]:5.1f}%" for k in p["reductions"] if k.startswith("foup"))
+        bs = "" if b is None or b["reduction_worst"] is None else change_text(b["reduction_worst"], 1)
+        fx = " ".join(f"{change_text(p['reductions'][k], 1):>7}" for k in p["reductions"] if k.startswith("foup"))
         print(f"{p['force_n']:>6.1f} {p['stroke_m'] * 1e3:>6.1f} {p['moving_mass_kg']:>6.2f} {p['momentum_ns']:>6.3f} "
-              f"{fx} {100 * p['hand_unit_reduction_worst']:>7.1f}% {p['end_stop_hits']:>4d} {bs:>6}")
+              f"{fx} {change_text(p['hand_unit_reduction_worst'], 1):>8} {p['end_stop_hits']:>4d} {bs:>8}")
 
 
 COLORS = {"thesis": "k", "force_n": "tab:red", "stroke_mm": "tab:blue", "moving_mass_kg": "tab:green",
@@ -360,36 +362,37 @@ def _thesis_text() -> str:
 
 
 def scatter_figure(points: list[dict], bounds: list[dict], needed_ns: float | None):
-    """Worst FOUP reduction against the momentum capacity (eq 5.1): the twin DOBC (filled; crossed: an
-    end-stop hit) and the LP bound (hollow squares), coloured by the parameter changed from the thesis'
-    VCA; the thesis' VCA starred, the 70 % target and the momentum the largest open-loop peak takes."""
+    """Worst FOUP peak change vs open loop [%] against the momentum capacity (eq 5.1): the twin DOBC (filled;
+    crossed: an end-stop hit) and the LP bound (hollow squares), coloured by the parameter changed from the
+    thesis' VCA; the thesis' VCA starred, the -70 % target and the momentum the largest open-loop peak takes."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     for key, col in COLORS.items():
         sel = [p for p in points if p["changed"] == key]
         if sel:
-            ax.scatter([p["momentum_ns"] for p in sel], [100 * p["foup_reduction_worst"] for p in sel], c=col, s=30,
-                       label=f"twin DOBC, {LABELS[key]}" if key != "thesis" else None, zorder=3)
+            ax.scatter([p["momentum_ns"] for p in sel], [change_pct(p["foup_reduction_worst"]) for p in sel], c=col,
+                       s=30, label=f"twin DOBC, {LABELS[key]}" if key != "thesis" else None, zorder=3)
         hit = [p for p in sel if p["end_stop_hits"]]
         if hit:
-            ax.scatter([p["momentum_ns"] for p in hit], [100 * p["foup_reduction_worst"] for p in hit], c="m",
+            ax.scatter([p["momentum_ns"] for p in hit], [change_pct(p["foup_reduction_worst"]) for p in hit], c="m",
                        marker="x", s=60, zorder=4)
         bs = [b for b in bounds if b["changed"] == key and b["reduction_worst"] is not None]
         if bs:
-            ax.scatter([b["momentum_ns"] for b in bs], [100 * b["reduction_worst"] for b in bs], facecolors="none",
-                       edgecolors=col, marker="s", s=45, zorder=3)
+            ax.scatter([b["momentum_ns"] for b in bs], [change_pct(b["reduction_worst"]) for b in bs],
+                       facecolors="none", edgecolors=col, marker="s", s=45, zorder=3)
     th = [p for p in points if p["changed"] == "thesis"]
     if th:
-        ax.scatter([th[0]["momentum_ns"]], [100 * th[0]["foup_reduction_worst"]], marker="*", s=220, c="gold",
+        ax.scatter([th[0]["momentum_ns"]], [change_pct(th[0]["foup_reduction_worst"])], marker="*", s=220, c="gold",
                    edgecolors="k", zorder=5, label=f"thesis VCA ({_thesis_text()})")
-    ax.axhline(100 * TARGET_REDUCTION, color="k", ls="--", lw=0.8, label=f"{100 * TARGET_REDUCTION:.0f} % target")
+    ax.axhline(change_pct(TARGET_REDUCTION), color="k", ls="--", lw=0.8,
+               label=f"{change_text(TARGET_REDUCTION)} target")
     if needed_ns is not None:
         ax.axvline(needed_ns, color="0.4", ls=":", lw=1, label=f"momentum of the largest open-loop peak ({needed_ns:.2f} N s)")
     ax.scatter([], [], facecolors="none", edgecolors="k", marker="s", label="LP bound (any controller)")
     ax.scatter([], [], c="m", marker="x", label="end-stop hit")
     ax.set_xscale("log")
     ax.set_xlabel("momentum capacity sqrt(2 S m F) [N s] (eq 5.1)")
-    ax.set_ylabel("worst FOUP peak reduction over axes [%]")
+    ax.set_ylabel("worst FOUP peak change over axes\nvs open loop [%] (negative: smaller)")
     ax.grid(True, alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
@@ -409,17 +412,18 @@ def cuts_figure(points: list[dict], bounds: list[dict]):
             sel = sorted((r for r in rows if r["changed"] in (name, "thesis") and r[key] is not None),
                          key=lambda r: r[field_name])
             if sel:
-                ax.plot([r[field_name] * scale for r in sel], [100 * r[key] for r in sel], style,
+                ax.plot([r[field_name] * scale for r in sel], [change_pct(r[key]) for r in sel], style,
                         color=COLORS[name], mfc="none" if what == "LP bound" else COLORS[name], label=what)
         hit = [r for r in points if r["changed"] in (name, "thesis") and r["end_stop_hits"]]
         if hit:
-            ax.scatter([r[field_name] * scale for r in hit], [100 * r["foup_reduction_worst"] for r in hit], c="m",
-                       marker="x", s=60, zorder=4, label="end-stop hit")
-        ax.axhline(100 * TARGET_REDUCTION, color="k", ls="--", lw=0.8)
+            ax.scatter([r[field_name] * scale for r in hit], [change_pct(r["foup_reduction_worst"]) for r in hit],
+                       c="m", marker="x", s=60, zorder=4, label="end-stop hit")
+        ax.axhline(change_pct(TARGET_REDUCTION), color="k", ls="--", lw=0.8)
         ax.set_xlabel(label)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-    axs[0].set_ylabel("worst FOUP peak reduction [%]")
-    fig.suptitle(f"cuts through the thesis' VCA ({_thesis_text()}); dashed: {100 * TARGET_REDUCTION:.0f} %", fontsize=9)
+    axs[0].set_ylabel("worst FOUP peak change\nvs open loop [%] (negative: smaller)")
+    fig.suptitle(f"cuts through the thesis' VCA ({_thesis_text()}); dashed: the {change_text(TARGET_REDUCTION)} target",
+                 fontsize=9)
     fig.tight_layout()
     return fig

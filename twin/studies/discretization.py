@@ -36,8 +36,8 @@ from controllers.thesis_models import THESIS_TFS
 from twin.closed_loop import Run, run
 from twin.design.tuning import twin_dobc, twin_observer
 from twin.disturbance import Disturbance
-from twin.io import pyplot, run_each, save_figure, write_json
-from twin.metrics import results
+from twin.io import pyplot, run_each, save_figure, write_results
+from twin.metrics import change_pct, change_text, results
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
 
@@ -235,7 +235,7 @@ def save(result: Result, out: Path) -> None:
     save_figure(bode_figure(show, SLOW_DT_S), out / "discretization_bode_1khz.png")
     save_figure(peaks_figure(res["methods"], res["runs"]["open_loop"]), out / "discretization_peaks.png")
     save_figure(stability_figure(res["stability"]), out / "discretization_stability.png")
-    write_json(out / "results.json", res)
+    write_results(out / "results.json", res)
 
 
 def print_summary(result: Result) -> None:
@@ -276,22 +276,22 @@ def bode_figure(cases: list[ObserverCase], dt: float):
 
 
 def peaks_figure(methods: dict, open_loop: dict):
-    """Closed-loop peak reduction per signal for each variant (hatched: an end-stop hit)."""
+    """Closed-loop peak change vs open loop [%] per signal for each variant (hatched: an end-stop hit)."""
     plt = pyplot()
 
     signals = [s for s in open_loop if not s.startswith("moving_mass")]
     fig, ax = plt.subplots(figsize=(8, 3.8))
     width = 0.8 / len(methods)
     for i, (name, m) in enumerate(methods.items()):
-        red = [100 * m[s]["reduction"] for s in signals]
+        change = [change_pct(m[s]["reduction"]) for s in signals]
         x = np.arange(len(signals)) + (i - (len(methods) - 1) / 2) * width
-        bars = ax.bar(x, red, width, label=f"{name} ({m['end_stop_hits']} end-stop hits)")
+        bars = ax.bar(x, change, width, label=f"{name} ({m['end_stop_hits']} end-stop hits)")
         if m["end_stop_hits"]:
             for b in bars:
                 b.set_hatch("//")
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xticks(np.arange(len(signals)), [s.replace("_", " ") for s in signals])
-    ax.set_ylabel("peak reduction vs open loop [%]")
+    ax.set_ylabel("peak change vs open loop [%]\n(negative: smaller)")
     ax.legend(fontsize=8)
     ax.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()
@@ -333,9 +333,9 @@ def print_tables(res: dict) -> None:
                 ba = r.get("direct_form_vs_exact")
                 print(f"{name:<18} {v:<11} {r['sos_vs_exact']:>12.2e} {'-' if ba is None else f'{ba:.2e}':>12} "
                       f"{r['vs_continuous']:>13.2e} {r['added_lag_deg'][0]:>7.2f} {r['q_added_lag_deg'][0]:>7.2f}")
-    print(f"twin closed loop on {res['scene']} (reduction of the peak; end-stop hits)")
+    print(f"twin closed loop on {res['scene']} (peak change vs open loop, negative: smaller; end-stop hits)")
     for name, m in res["methods"].items():
-        sig = "  ".join(f"{s} {100 * v['reduction']:+.0f} %" for s, v in m.items() if isinstance(v, dict))
+        sig = "  ".join(f"{s} {change_text(v['reduction'])}" for s, v in m.items() if isinstance(v, dict))
         print(f"  {name:<16} {sig}  hits {m['end_stop_hits']}")
     print("lumped closed loop (X): least damped oscillatory pole zeta @ Hz, * = unstable")
     for scene, table in res["stability"].items():

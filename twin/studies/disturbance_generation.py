@@ -14,7 +14,7 @@ from pathlib import Path
 from sysid.csvio import current_csv_text, reference_csv_text
 from sysid.reference import oht_reference
 from twin import learn_disturbance as ld
-from twin.io import save_figure, write_atomic, write_json
+from twin.io import save_figure, write_atomic, write_results
 from twin.scenes import driven_axes, load_model, scene_name
 
 NAME = "disturbance_generation"
@@ -82,7 +82,7 @@ def save(s: Result, out: Path) -> None:
     """``current.csv`` (``time_s,current_x_A[,current_y_A]``), ``ilc.png`` and ``results.json`` into ``out``."""
     write_atomic(out / "current.csv", current_csv_text(s.setup.record_time(), s.run["result"].current_a))
     save_figure(ld.ilc_figure(s.run, f"{s.name}: {s.method} ILC"), out / "ilc.png")
-    write_json(out / "results.json", s.report)
+    write_results(out / "results.json", s.report)
 
 
 def print_summary(s: Result) -> None:

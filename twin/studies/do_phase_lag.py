@@ -22,8 +22,8 @@ from sysid.linear_plant import LinearPlant
 from twin import names
 from twin.closed_loop import Run, run
 from twin.disturbance import Disturbance
-from twin.io import pyplot, save_figure, write_json
-from twin.metrics import results
+from twin.io import pyplot, save_figure, write_results
+from twin.metrics import peaks
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos
 from twin.sensors import quantize_array
@@ -91,18 +91,18 @@ def study(model: mujoco.MjModel, dist: Disturbance) -> Result:
     actual = gear * dist.current_a[:, 0]  # the actuation VCA force [N]
     t = open_loop.t
     table = lags(t, actual, f_disc)
-    res = results({"open_loop": open_loop}, "open_loop",
-                  extra={"scene": SCENE, "disturbance": dist.source, "q_rad_s": Q_RAD_S,
-                         "phase_lag": table, "thesis_table_4_1": THESIS,
-                         "observer_nrmse": float(np.sqrt(np.mean((f_disc - actual) ** 2))
-                                                 / np.sqrt(np.mean(actual**2)))})
+    # no controller runs here: the open loop's peaks, and no reductions
+    res = {"runs": {"open_loop": peaks(open_loop)}, "scene": SCENE, "disturbance": dist.source, "q_rad_s": Q_RAD_S,
+           "phase_lag": table, "thesis_table_4_1": THESIS,
+           "observer_nrmse": float(np.sqrt(np.mean((f_disc - actual) ** 2)) / np.sqrt(np.mean(actual**2))),
+           "partial": False}
     return Result(open_loop, t, actual, f_cont, f_disc, table, res)
 
 
 def save(result: Result, out: Path) -> None:
     """``do_phase_lag.png`` (:func:`figure`) and ``results.json`` into ``out``."""
     save_figure(figure(result), out / "do_phase_lag.png")
-    write_json(out / "results.json", result.results)
+    write_results(out / "results.json", result.results)
 
 
 def print_summary(result: Result) -> None:

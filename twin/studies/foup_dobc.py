@@ -14,11 +14,12 @@ import mujoco
 
 from controllers.constants import OBSERVER_Q_FOUP_RAD_S
 from controllers.dobc import PIGains
+from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 from twin.disturbance import Disturbance
-from twin.io import pyplot, run_each, save_figure, write_json
-from twin.metrics import results
+from twin.io import plot_stroke, pyplot, run_each, save_figure, write_results
+from twin.metrics import change_text, results
 from twin.recording import write_recording
 
 
@@ -64,38 +65,43 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
     return Result(name, model, runs, res, thesis)
 
 
-def save(s: Result, out: Path) -> None:
-    """``recording.rrd``, ``<name>.png`` and ``results.json`` into ``out``."""
+def save(s: Result, out: Path, full_rate: bool = False) -> None:
+    """``recording.rrd`` (every run ``results.json`` reports; ``full_rate``: every sample), ``<name>.png`` and
+    ``results.json`` into ``out``."""
+    write_recording(out / "recording.rrd", s.runs, title=s.name, model=s.model, poses=s.runs["dobc"].extra["poses"],
+                    full_rate=full_rate)
     shown = {k: s.runs[k] for k in ("open_loop", "dobc")}
-    write_recording(out / "recording.rrd", shown, title=s.name, model=s.model, poses=s.runs["dobc"].extra["poses"])
-    save_figure(figure(shown, s.runs["open_loop"].axes), out / f"{s.name}.png")
-    write_json(out / "results.json", s.results)
+    save_figure(figure(shown, s.runs["open_loop"].axes, scene_actuator(s.model, "x")["stroke_m"]),
+                out / f"{s.name}.png")
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:
     """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
     res, thesis = s.results, s.thesis
     th = res["thesis_recipe_metrics"]
-    print(f"{'signal':<14} {'open loop':>11} {'DOBC':>11} {'reduction':>10} {'thesis recipe':>14}   thesis")
+    print(f"{'signal':<14} {'open loop':>11} {'DOBC':>11} {'change':>10} {'thesis recipe':>14}   thesis")
     for sig, m in res["metrics"].items():
         if isinstance(m, dict):
             scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
             print(f"{sig:<14} {m['open_loop_peak'] * scale:>8.2f} {unit:<2} {m['closed_loop_peak'] * scale:>8.2f} "
-                  f"{unit:<2} {100 * m['reduction']:>8.0f} % {100 * th[sig]['reduction']:>12.0f} %   "
+                  f"{unit:<2} {change_text(m['reduction']):>10} {change_text(th[sig]['reduction']):>14}   "
                   f"{thesis.get(sig, '')}")
     m = res["metrics"]
     print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
           f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")
 
 
-def figure(runs: dict, axes: str):
-    """Hand-unit displacement and FOUP acceleration per axis, open loop and DOBC."""
+def figure(runs: dict, axes: str, stroke_m: float):
+    """Hand-unit displacement, FOUP acceleration and magnet stroke (against its end stops at +-``stroke_m``
+    [m]) per axis, open loop and DOBC."""
     plt = pyplot()
-    fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
+    fig, grid = plt.subplots(len(axes), 3, figsize=(15, 3.0 * len(axes)), squeeze=False)
     for i, a in enumerate(axes):
         for (name, r), style in zip(runs.items(), ("k-", "r-")):
             grid[i, 0].plot(r.t, r.hand_unit[:, i] * 1e6, style, lw=0.8, label=name.replace("_", " "))
             grid[i, 1].plot(r.t, r.foup_acc[:, i], style, lw=0.8, label=name.replace("_", " "))
+        plot_stroke(grid[i, 2], runs, i, stroke_m)
         grid[i, 0].set_ylabel(f"x_HU,{a} [um]")
         grid[i, 1].set_ylabel(f"a_FOUP,{a} [m/s^2]")
         for ax in grid[i]:

@@ -31,8 +31,8 @@ from sysid.progress import progress_bar
 from twin.clamp_stroke import clamp_axes, read_stop
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc
-from twin.io import pyplot, save_figure, write_json
-from twin.metrics import peaks, pulse_width_s, reductions
+from twin.io import pyplot, save_figure, write_results
+from twin.metrics import change_pct, change_text, peaks, pulse_width_s, reductions
 
 NAME = "foup_fidelity"
 #: how far from the thesis' value a median may lie and still meet the goal (relative)
@@ -134,7 +134,7 @@ def study(models: dict[str, mujoco.MjModel], inputs: dict, *, out: Path | None =
             per_fig["kinds"].setdefault(kind, {})[label] = judge(model, inputs[scene][kind][label], axes, fig)
             bar.update()
             if out is not None:
-                write_json(out / "results.json", res)
+                write_results(out / "results.json", res)
     finally:
         bar.close()
     for fig, per_fig in res["figures"].items():
@@ -153,14 +153,15 @@ def study(models: dict[str, mujoco.MjModel], inputs: dict, *, out: Path | None =
 def save(s: Result, out: Path) -> None:
     """``results.json`` and ``foup_fidelity.png`` into ``out``."""
     save_figure(figure(s), out / f"{NAME}.png")
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:
-    """Per figure, axis and kind: the twin's median [range] beside the thesis'."""
+    """Per figure, axis and kind: the twin's median [range] beside the thesis'; the DOBC's peak changes vs open
+    loop (negative: smaller)."""
     summ = s.results["summary"]
     print(f"{'figure':<7}{'axis':<5}{'kind':<13}{'FOUP/HU [1/s^2]':>22}{'thesis':>9}{'rigid FOUP':>12}"
-          f"{'pulse [ms]':>12}{'HU red.':>9}{'FOUP red.':>10}  thesis HU / FOUP")
+          f"{'pulse [ms]':>12}{'HU chg':>9}{'FOUP chg':>10}  thesis HU / FOUP")
     for fig, per_axis in summ.items():
         for a, per_kind in per_axis.items():
             th = s.results["thesis"][fig][a]
@@ -168,16 +169,16 @@ def print_summary(s: Result) -> None:
                 r = q["ratio_per_s2"]
                 print(f"{fig:<7}{a:<5}{kind:<13}{r['median']:>9.3g} [{r['min']:.2g}, {r['max']:.2g}]"
                       f"{th['ratio_per_s2']:>9.3g}{q['rigid_ratio_per_s2']['median']:>12.3g}"
-                      f"{q['pulse_width_s']['median'] * 1e3:>12.1f}{-100 * q['hand_unit_reduction']['median']:>8.0f} %"
-                      f"{-100 * q['foup_reduction']['median']:>8.0f} %  {-100 * th['hand_unit_reduction']:.0f} % / "
-                      f"{-100 * th['foup_reduction']:.0f} %")
+                      f"{q['pulse_width_s']['median'] * 1e3:>12.1f}{change_text(q['hand_unit_reduction']['median']):>9}"
+                      f"{change_text(q['foup_reduction']['median']):>10}  {change_text(th['hand_unit_reduction'])} / "
+                      f"{change_text(th['foup_reduction'])}")
     print(f"pulse width: thesis (eq 5.1, Figure 4-12 X) {FOUP_PULSE_WIDTH_S * 1e3:.1f} ms; "
           f"goal: medians within +-{100 * GOAL_TOLERANCE:.0f} % of the thesis")
 
 
 def figure(s: Result):
     """Left: open-loop FOUP / hand-unit ratio per figure and axis, each kind's seeds beside the thesis' value
-    and the rigid-FOUP ratio. Right: hand-unit against FOUP reduction under the DOBC, twin seeds and thesis."""
+    and the rigid-FOUP ratio. Right: hand-unit against FOUP peak change under the DOBC, twin seeds and thesis."""
     plt = pyplot()
     res = s.results
     fig, (ax_r, ax_d) = plt.subplots(1, 2, figsize=(12, 4.6))
@@ -195,14 +196,14 @@ def figure(s: Result):
             ax_r.plot([x] * len(vals), vals, "o", color=colors[kind], ms=5, label=kind if i == 0 else None)
             ax_r.plot([x] * len(rigid), rigid, "_", color=colors[kind], ms=12, mew=1.5,
                       label=f"{kind}: rigid FOUP" if i == 0 else None)
-            hu = [-100 * r[a]["hand_unit_reduction"] for r in rows.values()]
-            fo = [-100 * r[a]["foup_reduction"] for r in rows.values()]
+            hu = [change_pct(r[a]["hand_unit_reduction"]) for r in rows.values()]
+            fo = [change_pct(r[a]["foup_reduction"]) for r in rows.values()]
             ax_d.plot(hu, fo, "o", color=colors[kind], ms=5, alpha=0.8,
                       label=kind if i == 0 else None)
         th = res["thesis"][f][a]
-        ax_d.plot(-100 * th["hand_unit_reduction"], -100 * th["foup_reduction"], "k*", ms=12,
-                  label="thesis" if i == 0 else None)
-        ax_d.annotate(f"{f} {a}", (-100 * th["hand_unit_reduction"], -100 * th["foup_reduction"]), fontsize=8,
+        th_change = (change_pct(th["hand_unit_reduction"]), change_pct(th["foup_reduction"]))
+        ax_d.plot(*th_change, "k*", ms=12, label="thesis" if i == 0 else None)
+        ax_d.annotate(f"{f} {a}", th_change, fontsize=8,
                       xytext=(4, 4), textcoords="offset points")
     ax_r.set_yscale("log")
     ax_r.set_xticks(range(len(cases)), [f"Fig {f} {a}" for f, a in cases])
@@ -211,7 +212,7 @@ def figure(s: Result):
     ax_r.legend(fontsize=7, loc="lower right")
     lim = [-100, 20]
     ax_d.plot(lim, lim, ":", color="0.5", lw=1)
-    ax_d.set_xlabel("hand-unit peak change under the DOBC [%]")
+    ax_d.set_xlabel("hand-unit peak change under the DOBC [%] (negative: smaller)")
     ax_d.set_ylabel("FOUP peak change under the DOBC [%]")
     ax_d.set_title("DOBC: hand unit against FOUP (dotted: equal change)", fontsize=10)
     ax_d.legend(fontsize=7)

@@ -19,8 +19,8 @@ from twin import names
 from twin.closed_loop import Run, run
 from twin.design.tuning import twin_dobc, twin_lqg, twin_shaped_dobc
 from twin.disturbance import Disturbance
-from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_json
-from twin.metrics import STROKE_PREFIX, results
+from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_results
+from twin.metrics import STROKE_PREFIX, change_text, results
 from twin.studies.optimal_bound import bound_section
 
 SCENE = "foup_xy"
@@ -98,12 +98,12 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, shaping: Cance
 def save(result: Result, out: Path) -> None:
     """``foup_xy_advanced.png`` and ``results.json`` into ``out``."""
     save_figure(figure(result.runs, result.estimate), out / "foup_xy_advanced.png")
-    write_json(out / "results.json", result.results)
+    write_results(out / "results.json", result.results)
 
 
 def print_summary(result: Result) -> None:
     """Every run's peaks, the Kalman filter's accuracy, the bound (if run) and the main controller's
-    reductions."""
+    peak changes."""
     res = result.results
     runs = res["runs"]
     print(f"{'signal':<14}" + "".join(f"{k:>12}" for k in runs))
@@ -122,8 +122,8 @@ def print_summary(result: Result) -> None:
                 print(f"bound foup_acc_{a}: {e['peak']:.4f} m/s^2; " + ", ".join(
                     f"{k} {v['peak']:.3f}" for k, v in e["controllers"].items() if k != "open_loop"))
     m = res["metrics"]
-    print(f"{res['main_controller']}: FOUP reduction " + " / ".join(
-        f"{100 * m[f'foup_acc_{a}']['reduction']:.1f} %" for a in names.AXES if f"foup_acc_{a}" in m)
+    print(f"{res['main_controller']}: FOUP peak change " + " / ".join(
+        change_text(m[f"foup_acc_{a}"]["reduction"], 1) for a in names.AXES if f"foup_acc_{a}" in m)
         + f", end-stop hits {m['end_stop_hits']}, saturated {100 * m['saturation_fraction']:.1f} % of samples")
 
 

@@ -34,7 +34,7 @@ from sysid.sweep import check_grid
 from twin import friction
 from twin.errors import InputError
 from twin.identify import FEATURE_DF_HZ, axis_names, default_grid
-from twin.io import partial_on_stop, pyplot, save_figure, write_json
+from twin.io import partial_on_stop, pyplot, save_figure, write_results
 from twin.linearize import linearize
 from twin.scenes import SCENES, home_qpos, load_model, scene_name
 
@@ -320,7 +320,7 @@ def study(scenes=STUDY_SCENES, *, out: Path | None = None, points: int = 6, fmin
         done.clear()
         done.update(res)
         if out is not None:
-            write_json(out / "results.json", {**res, "partial": True})
+            write_results(out / "results.json", {**res, "partial": True})
 
     stop = nullcontext() if out is None else partial_on_stop(out / "results.json", "friction_models",
                                                              kept=lambda: dict(done))
@@ -377,7 +377,7 @@ def _study(scenes, points: int, fmin_hz: float, periods: int, tol_deg: float, wo
 
 def save(result: Result, out: Path) -> None:
     """``results.json`` and ``friction_models.png`` into ``out``."""
-    write_json(out / "results.json", {**result.results, "partial": False})
+    write_results(out / "results.json", {**result.results, "partial": False})
     save_figure(figure(result.results), out / "friction_models.png")
 
 

@@ -21,8 +21,8 @@ from twin.closed_loop import Run, run
 from twin.design.shaping import open_loop_peaks
 from twin.design.tuning import twin_dobc, twin_shaped_dobc
 from twin.disturbance import Disturbance, DisturbancePlan
-from twin.io import partial_on_stop, pyplot, run_each, save_figure, write_json
-from twin.metrics import reduction, results
+from twin.io import partial_on_stop, pyplot, run_each, save_figure, write_results
+from twin.metrics import change_pct, change_text, reduction, results
 
 #: the project's goal: this FOUP peak reduction in both axes on references the controller was not tuned on
 GOAL_REDUCTION = 0.6
@@ -125,23 +125,25 @@ def summarize(entries: list[dict], label: str, goal: float = GOAL_REDUCTION) -> 
 def save(s: Result, out: Path) -> None:
     """``judge_shaped_dobc.png`` and ``results.json`` into ``out``."""
     save_figure(judgement_figure(s.judgement, s.actuator), out / "judge_shaped_dobc.png")
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(judgement: dict) -> None:
-    """One line per controller of ``judgement["summary"]`` (:func:`judge`)."""
+    """One line per controller of ``judgement["summary"]`` (:func:`judge`): FOUP peak changes vs open loop
+    (negative: smaller) of the worst axis, and per axis."""
     for label, sm in (judgement.get("summary") or {}).items():
-        med = ", ".join(f"{a} {100 * v:.1f}" for a, v in sm["median_by_axis"].items())
-        print(f"{label:<12} {sm['references']} unseen references: worst axis worst {100 * sm['worst']:.1f} %, "
-              f"median {100 * sm['median']:.1f} %, mean {100 * sm['mean']:.1f} % (median per axis {med}); "
-              f"{sm['meeting_goal']} reach {100 * sm['goal']:.0f} % in every axis; end-stop hits "
+        med = ", ".join(f"{a} {change_text(v, 1)}" for a, v in sm["median_by_axis"].items())
+        print(f"{label:<12} {sm['references']} unseen references, FOUP peak change of the worst axis: worst "
+              f"{change_text(sm['worst'], 1)}, median {change_text(sm['median'], 1)}, mean "
+              f"{change_text(sm['mean'], 1)} (median per axis {med}); {sm['meeting_goal']} reach "
+              f"{change_text(sm['goal'])} or less in every axis; end-stop hits "
               f"{sm['end_stop_hits']} on {sm['references_with_hits']} references; stroke peak "
               f"{1e3 * sm['stroke_peak_m']:.2f} mm")
 
 
 def judgement_figure(judgement: dict, actuator: dict | None = None):
-    """Per untrained reference, FOUP peak reduction of the twin DOBC and the shaped DOBC: worst axis (sorted,
-    with the goal) and X against Y; references with end-stop hits circled. ``actuator``
+    """Per untrained reference, FOUP peak change vs open loop [%] of the twin DOBC and the shaped DOBC: worst
+    axis (sorted, worst first, with the goal) and X against Y; references with end-stop hits circled. ``actuator``
     (:func:`twin.actuator.scene_actuator`) goes into the title."""
     plt = pyplot()
     entries = [e for e in judgement["references"].values() if not e["trained_on"]]
@@ -152,24 +154,25 @@ def judgement_figure(judgement: dict, actuator: dict | None = None):
         ax0.text(0.5, 0.5, "every reference was a training reference", ha="center", transform=ax0.transAxes)
         return fig
     for label, colour in (("dobc", "tab:red"), ("shaped_dobc", "tab:blue")):
-        red = np.array([[100 * v for v in e[label]["reduction"].values()] for e in entries])
+        change = change_pct([list(e[label]["reduction"].values()) for e in entries])
         hits = np.array([e[label]["end_stop_hits"] > 0 for e in entries])
-        order = np.argsort(red.min(axis=1))
-        ax0.plot(red.min(axis=1)[order], "o-", color=colour, ms=3, lw=0.8, label=label.replace("_", " "))
-        ax0.plot(np.flatnonzero(hits[order]), red.min(axis=1)[order][hits[order]], "ko", mfc="none", ms=8)
-        if red.shape[1] == 2:
-            ax1.plot(red[:, 0], red[:, 1], "o", color=colour, ms=4, label=label.replace("_", " "))
-            ax1.plot(red[hits, 0], red[hits, 1], "ko", mfc="none", ms=9)
-    goal = 100 * GOAL_REDUCTION
-    ax0.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:.0f} %")
+        worst = change.max(axis=1)  # the worst axis: the largest change
+        order = np.argsort(-worst)
+        ax0.plot(worst[order], "o-", color=colour, ms=3, lw=0.8, label=label.replace("_", " "))
+        ax0.plot(np.flatnonzero(hits[order]), worst[order][hits[order]], "ko", mfc="none", ms=8)
+        if change.shape[1] == 2:
+            ax1.plot(change[:, 0], change[:, 1], "o", color=colour, ms=4, label=label.replace("_", " "))
+            ax1.plot(change[hits, 0], change[hits, 1], "ko", mfc="none", ms=9)
+    goal = change_pct(GOAL_REDUCTION)
+    ax0.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {change_text(GOAL_REDUCTION)}")
     ax0.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
     ax0.set_xlabel("reference (sorted per controller)")
-    ax0.set_ylabel("FOUP peak reduction, worst axis [%]")
+    ax0.set_ylabel("FOUP peak change vs open loop,\nworst axis [%] (negative: smaller)")
     ax0.legend(fontsize=8, title="o: end-stop hits", title_fontsize=8)
     ax1.axvline(goal, color="k", ls="--", lw=0.8)
     ax1.axhline(goal, color="k", ls="--", lw=0.8)
-    ax1.set_xlabel("X reduction [%]")
-    ax1.set_ylabel("Y reduction [%]")
+    ax1.set_xlabel("X FOUP peak change [%]")
+    ax1.set_ylabel("Y FOUP peak change [%]")
     ax1.legend(fontsize=8)
     for g in (ax0, ax1):
         g.grid(True, alpha=0.3)

@@ -21,8 +21,8 @@ from controllers.constants import (
 from twin.actuator import moved_mass_kg, scene_actuator
 from twin.closed_loop import run
 from twin.disturbance import Disturbance
-from twin.io import write_json
-from twin.metrics import momentum_capacity_ns, peak_momentum, results
+from twin.io import write_results
+from twin.metrics import momentum_capacity_ns, peak_momentum, peaks
 
 SCENE = "foup_xy"
 NAME = "momentum_budget"
@@ -53,16 +53,16 @@ def study(model: mujoco.MjModel, dist: Disturbance) -> Result:
     stroke, m_mm = act["stroke_m"], act["moving_mass_kg"]
     available = momentum_capacity_ns(stroke, m_mm, CONTROL_PEAK_FORCE_N)
     needed = {a: peak_momentum(open_loop.t, open_loop.foup_acc[:, i], mass) for i, a in enumerate(dist.axes)}
-    res = results({"open_loop": open_loop}, "open_loop",
-                  extra={"scene": SCENE, "disturbance": dist.source, "moving_mass_kg": m_mm, "stroke_m": stroke,
-                         "force_n": CONTROL_PEAK_FORCE_N, "mass_moved_kg": mass, "available_ns": available,
-                         "needed": needed, "thesis": THESIS})
+    # no controller runs: open-loop peaks only, since a closed-loop metric would compare the open loop with itself
+    res = {"runs": {"open_loop": peaks(open_loop)}, "scene": SCENE, "disturbance": dist.source,
+           "moving_mass_kg": m_mm, "stroke_m": stroke, "force_n": CONTROL_PEAK_FORCE_N, "mass_moved_kg": mass,
+           "available_ns": available, "needed": needed, "thesis": THESIS, "partial": False}
     return Result(res, m_mm, stroke, CONTROL_PEAK_FORCE_N, mass, available, needed)
 
 
 def save(s: Result, out: Path) -> None:
     """``results.json`` into ``out``."""
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:

@@ -39,8 +39,8 @@ from twin.design.tuning import SHAPED_TUNING, TWIN_TUNING, twin_dobc, twin_shape
 from twin.disturbance import DisturbancePlan
 from twin.equilibrium import resettle_home
 from twin.errors import DivergenceError, InputError
-from twin.io import partial_on_stop, pyplot, save_figure, write_atomic, write_json
-from twin.metrics import peaks, reductions
+from twin.io import partial_on_stop, pyplot, save_figure, write_atomic, write_results
+from twin.metrics import change_pct, change_text, peaks, reductions
 from twin.scenes import load_model, scene_name
 
 #: the model fields a draw scales, as (group, MjModel array, element kind)
@@ -466,6 +466,17 @@ class SchedulerUnreachable(InputError):
         self.address, self.reason = address, reason
 
 
+def require_cluster():
+    """``distributed``'s ``Client`` and ``LocalCluster``, or ``InputError`` (one line) when the optional
+    ``cluster`` extra is not installed."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise InputError("a dask cluster needs dask and distributed: pip install -e \".[cluster]\" "
+                         "(without --scheduler / --workers the draws run in-process)") from None
+    return Client, LocalCluster
+
+
 def connect(scheduler: str | None = None, workers: int | None = None, processes: bool = True,
             timeout_s: float = 10.0):
     """A ``dask.distributed`` client: on ``scheduler`` (an address), on a LocalCluster of ``workers`` (bound
@@ -476,8 +487,7 @@ def connect(scheduler: str | None = None, workers: int | None = None, processes:
         return None, None
     if scheduler is not None and workers is not None:
         raise InputError("a dask client is on a scheduler or on a LocalCluster of workers, not both")
-    from distributed import Client, LocalCluster
-
+    Client, LocalCluster = require_cluster()
     if workers is not None:
         if not (isinstance(workers, (int, np.integer)) and workers >= 1):
             raise InputError(f"worker count {workers!r} must be an integer >= 1")
@@ -502,7 +512,7 @@ def disconnect(client, cluster) -> None:
 def save(s: Result, out: Path) -> None:
     """``monte_carlo.png`` and ``results.json`` into ``out``."""
     save_figure(histogram_figure(s.rows, s.nominal, s.title), out / "monte_carlo.png")
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:
@@ -517,38 +527,44 @@ def speed_text(s: Result) -> str:
 
 
 def print_table(summ: dict) -> None:
-    """The distribution as a table: nominal (mean over seeds), percentiles, worst."""
-    print(f"{'signal':<13} {'nominal':>8} {'p5':>7} {'p25':>7} {'median':>7} {'p95':>7} {'worst':>7}  (reduction)")
+    """The distribution as a table of peak changes vs open loop: nominal (mean over seeds), percentiles, worst.
+
+    A change's percentile p is the reduction's percentile 100 - p with the sign turned, so the columns run
+    from the best draws (p5, most negative) to the worst.
+    """
+    print(f"{'signal':<13} {'nominal':>8} {'p5':>8} {'median':>8} {'p75':>8} {'p95':>8} {'worst':>8}"
+          "  (peak change vs open loop, negative: smaller)")
     for s, d in summ["reductions"].items():
         nom = [v[s] for v in summ["nominal"].values() if v is not None]
-        nm = f"{100 * np.mean(nom):>7.1f}%" if nom else f"{'-':>8}"
-        print(f"{s:<13} {nm} " + " ".join(f"{100 * d[k]:>6.1f}%" for k in ("p5", "p25", "p50", "p95", "min")))
+        nm = change_text(np.mean(nom), 1) if nom else "-"
+        print(f"{s:<13} {nm:>8} " + " ".join(f"{change_text(d[k], 1):>8}"
+                                            for k in ("p95", "p50", "p25", "p5", "min")))
     w = summ.get("worst")
     if w is not None:
-        what = w["diverged"] or f"worst reduction {100 * w['score']:.1f} %"
+        what = w["diverged"] or f"worst peak change {change_text(w['score'], 1)}"
         print(f"worst draw {w['index']} (disturbance seed {w['disturbance_seed']}): {what}, end-stop hits "
               f"{w['end_stop_hits']}; {summ['n_with_end_stop_hits']} of {summ['n_draws']} draws hit an end stop, "
               f"{summ['n_diverged']} diverged")
 
 
 def histogram_figure(rows: list[dict], nominal: list[dict], title: str):
-    """Histogram of the reduction of each signal over the draws, stacked by disturbance seed; the nominal
-    plant per seed (dashed) and the worst draw of each signal (red) marked."""
+    """Histogram of each signal's peak change vs open loop [%] over the draws, stacked by disturbance seed; the
+    nominal plant per seed (dashed) and the worst draw of each signal (red) marked."""
     plt = pyplot()
     ok = [r for r in rows if r["reductions"] is not None]
     sigs = list(ok[0]["reductions"]) if ok else []
     seeds = sorted({r["disturbance_seed"] for r in ok})
     fig, axs = plt.subplots(1, max(1, len(sigs)), figsize=(3.4 * max(1, len(sigs)), 3.2), squeeze=False)
     for ax, s in zip(axs[0], sigs):
-        v = 100 * np.array([r["reductions"][s] for r in ok])
-        per_seed = [[100 * r["reductions"][s] for r in ok if r["disturbance_seed"] == sd] for sd in seeds]
+        v = change_pct([r["reductions"][s] for r in ok])
+        per_seed = [change_pct([r["reductions"][s] for r in ok if r["disturbance_seed"] == sd]) for sd in seeds]
         ax.hist(per_seed, bins=np.linspace(v.min(), v.max(), max(5, min(30, len(v) // 3)) + 1), stacked=True,
                 label=[f"seed {sd}" for sd in seeds], alpha=0.85)
         for r in nominal:
             if r["reductions"] is not None:
-                ax.axvline(100 * r["reductions"][s], color="k", ls="--", lw=0.8)
-        ax.axvline(v.min(), color="tab:red", lw=1.2)
-        ax.set_xlabel(f"{s} reduction [%]")
+                ax.axvline(change_pct(r["reductions"][s]), color="k", ls="--", lw=0.8)
+        ax.axvline(v.max(), color="tab:red", lw=1.2)  # the worst draw: the largest change
+        ax.set_xlabel(f"{s} peak change [%]\n(negative: smaller)")
         ax.grid(True, alpha=0.3)
     axs[0][0].set_ylabel("draws")
     axs[0][0].legend(fontsize=7, title="disturbance", title_fontsize=7)

@@ -39,9 +39,9 @@ from twin.closed_loop import Run, run
 from twin.design.tuning import thesis_dobc, twin_dobc, twin_pid
 from twin.disturbance import Disturbance
 from twin.errors import InputError
-from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_json
+from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_results
 from twin.linearize import linearize_frictionless, modal_form
-from twin.metrics import peaks, results
+from twin.metrics import change_text, peaks, reduction, results
 
 #: default LP step [s]: 200 Hz, 4 samples per period of the highest structural mode the FOUP sees (~48 Hz)
 BOUND_DT_S = 0.005
@@ -345,7 +345,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, ac
 def save(result: Result, out: Path) -> None:
     """``optimal_bound.png`` and ``results.json`` into ``out``."""
     save_figure(figure(result.runs, result.plans), out / "optimal_bound.png")
-    write_json(out / "results.json", result.results)
+    write_results(out / "results.json", result.results)
 
 
 def print_summary(result: Result) -> None:
@@ -354,14 +354,18 @@ def print_summary(result: Result) -> None:
 
 
 def print_bound(section: dict) -> None:
-    """One line per axis: open loop, bound, each controller's peak over the bound."""
+    """One line per axis: open loop, bound and each controller's peak, with its change vs open loop (negative:
+    smaller), its ratio to the bound and the share of the possible reduction it achieved."""
     for sig, e in section.items():
         if not sig.startswith("foup_acc"):
             continue
-        ctl = ", ".join(f"{k} {v['peak']:.3f} ({v['peak_over_bound']:.0f}x, {100 * v['share_of_possible_reduction']:.0f} %"
-                        " of the possible reduction)" for k, v in e["controllers"].items() if k != "open_loop")
+        op = e["open_loop_peak"]
+        ctl = ", ".join(f"{k} {v['peak']:.3f} ({change_text(reduction(op, v['peak']))}, {v['peak_over_bound']:.0f}x "
+                        f"the bound, {100 * v['share_of_possible_reduction']:.0f} % of the possible reduction)"
+                        for k, v in e["controllers"].items() if k != "open_loop")
         rep = f"; plan replayed on the twin {e['replayed_on_twin_peak']:.3f}" if "replayed_on_twin_peak" in e else ""
-        print(f"{sig}: open loop {e['open_loop_peak']:.3f} m/s^2, bound {e['peak']:.4f} m/s^2 (stroke "
+        print(f"{sig}: open loop {op:.3f} m/s^2, bound {e['peak']:.4f} m/s^2 "
+              f"({change_text(reduction(op, e['peak']))}, stroke "
               f"{e['plan_stroke_peak_m'] * 1e3:.1f} mm, current {e['current_peak_a']:.2f} A{rep}); {ctl}")
 
 

@@ -16,8 +16,8 @@ from controllers.constants import FIGURE_4_3_SINES_HZ, TESTBED_RESULTS
 from controllers.dobc import THESIS_GAINS, DoublePI, PIGains
 from twin.closed_loop import Run, run
 from twin.disturbance import Disturbance
-from twin.io import pyplot, save_figure, write_json
-from twin.metrics import results
+from twin.io import pyplot, save_figure, write_results
+from twin.metrics import change_text, results
 from twin.recording import write_recording
 
 SCENE = "hand_unit_x"
@@ -90,11 +90,12 @@ def study(model: mujoco.MjModel, dist: Disturbance, *, gains: PIGains | None = N
     return Result(model, rows, table, runs, res)
 
 
-def save(s: Result, out: Path) -> None:
-    """``recording.rrd``, ``pid_simulation.png`` and ``results.json`` into ``out``."""
-    write_recording(out / "recording.rrd", s.runs, title=NAME, model=s.model, poses=s.runs["pid"].extra["poses"])
+def save(s: Result, out: Path, full_rate: bool = False) -> None:
+    """``recording.rrd`` (``full_rate``: every sample), ``pid_simulation.png`` and ``results.json`` into ``out``."""
+    write_recording(out / "recording.rrd", s.runs, title=NAME, model=s.model, poses=s.runs["pid"].extra["poses"],
+                    full_rate=full_rate)
     save_figure(figure({**s.cases, "profile": (s.runs["open_loop"], s.runs["pid"])}), out / f"{NAME}.png")
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:
@@ -103,9 +104,9 @@ def print_summary(s: Result) -> None:
     for name, r in s.table.items():
         print(f"{name:<12} {r['open_loop_peak_m'] * 1e6:>15.1f} {r['pid_peak_m'] * 1e6:>15.1f}")
     m = s.results["metrics"]["hand_unit_x"]
-    print(f"{'profile':<12} {m['open_loop_peak'] * 1e6:>15.1f} {m['closed_loop_peak'] * 1e6:>15.1f}   reduction "
-          f"{100 * m['reduction']:.0f} % (thesis: {THESIS['open_loop_peak_um']:g} -> {THESIS['pid_peak_um']:g} um, "
-          f"{100 * THESIS['reduction']:.0f} %); end-stop hits {s.results['metrics']['end_stop_hits']}")
+    print(f"{'profile':<12} {m['open_loop_peak'] * 1e6:>15.1f} {m['closed_loop_peak'] * 1e6:>15.1f}   change "
+          f"{change_text(m['reduction'])} (thesis: {THESIS['open_loop_peak_um']:g} -> {THESIS['pid_peak_um']:g} um, "
+          f"{change_text(THESIS['reduction'])}); end-stop hits {s.results['metrics']['end_stop_hits']}")
 
 
 def figure(rows: dict):

@@ -16,7 +16,7 @@ from scipy import signal
 
 from sysid.conditioning import displacement_from_acceleration
 from sysid.reference import KINDS, oht_reference
-from twin.io import pyplot, save_figure, write_json
+from twin.io import pyplot, save_figure, write_results
 
 NAME = "reference_kinds"
 #: bands of the displacement-power distribution [Hz]; the control VCA has authority from ~5 Hz (its stroke
@@ -83,7 +83,7 @@ def study(seeds: list[int], *, axes: str = "xy", duration_s: float = 4.0, fs_hz:
 def save(s: Result, out: Path) -> None:
     """``results.json`` and ``reference_kinds.png`` into ``out``."""
     save_figure(figure(s), out / f"{NAME}.png")
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:

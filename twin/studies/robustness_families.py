@@ -31,8 +31,8 @@ from twin import names
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
 from twin.errors import DivergenceError, InputError
-from twin.io import pyplot, save_figure, write_json
-from twin.metrics import peaks, reductions
+from twin.io import pyplot, save_figure, write_results
+from twin.metrics import change_pct, change_text, peaks, reductions
 from twin.scenes import driven_axes
 
 NAME = "robustness_families"
@@ -224,7 +224,7 @@ def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndar
                 rows[name] = _judge(model, cur, axes, controllers)
                 bar.update()
                 if out is not None:
-                    write_json(out / "results.json", res)
+                    write_results(out / "results.json", res)
             res["summary"][family] = {c: summarize(rows, c) for c in controllers.names()}
     finally:
         bar.close()
@@ -238,27 +238,29 @@ def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndar
 def save(s: Result, out: Path) -> None:
     """``results.json`` and ``robustness_families.png`` into ``out``."""
     save_figure(figure(s), out / f"{NAME}.png")
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:
-    """Per family and controller: median / worst FOUP reduction per axis, worst harm, hits, stroke peak."""
+    """Per family and controller: median / worst FOUP peak change per axis, worst harm (the largest change over
+    the signals), hits, stroke peak; changes vs open loop, negative: smaller."""
     res = s.results
     axes = res["axes"]
     print(f"{'family':<12} {'controller':<12} " + " ".join(f"{'FOUP ' + a + ' med/worst':>17}" for a in axes)
-          + f" {'worst harm':>10} {'hits':>5} {'stroke':>8}")
+          + f" {'worst harm':>10} {'hits':>5} {'stroke':>8}  (peak changes vs open loop, negative: smaller)")
     for family, per in res["summary"].items():
         for name, sm in per.items():
             if "median" not in sm:
                 print(f"{family:<12} {name:<12} every run diverged")
                 continue
-            foup = " ".join(f"{100 * sm['median'].get(f'foup_acc_{a}', np.nan):>8.0f}/{100 * sm['worst'].get(f'foup_acc_{a}', np.nan):<4.0f}%  "
-                            for a in axes)
-            print(f"{family:<12} {name:<12} {foup} {100 * sm['worst_harm']:>9.0f}% {sm['end_stop_hits']:>5} "
+            foup = " ".join(f"{change_text(sm['median'].get(f'foup_acc_{a}')):>7} / "
+                            f"{change_text(sm['worst'].get(f'foup_acc_{a}')):<7}" for a in axes)
+            # the harm is already a change (closed / open - 1), i.e. minus a reduction
+            print(f"{family:<12} {name:<12} {foup} {change_text(-sm['worst_harm']):>10} {sm['end_stop_hits']:>5} "
                   f"{1e3 * sm['stroke_peak_m']:>6.2f}mm")
     for name, g in res.get("goal", {}).items():
-        print(f"goal on {GOAL['family']} (median FOUP >= {100 * GOAL['median_foup_reduction']:.0f} %, worst >= "
-              f"{100 * GOAL['worst_foup_reduction']:.0f} %, no hit), {name}: {'met' if g['met'] else 'not met'}")
+        print(f"goal on {GOAL['family']} (median FOUP change <= {change_text(GOAL['median_foup_reduction'])}, worst "
+              f"<= {change_text(GOAL['worst_foup_reduction'])}, no hit), {name}: {'met' if g['met'] else 'not met'}")
     for name, e in res.get("sensitivity", {}).get("controllers", {}).items():
         parts = [f"{sig} peak max {v['max_ratio']:.2f}x at {v['at_hz']:g} Hz, first harmonic max "
                  f"{v['max_harmonic_ratio']:.2f}x at {v['harmonic_at_hz']:g} Hz" for sig, v in e.items()]
@@ -266,7 +268,7 @@ def print_summary(s: Result) -> None:
 
 
 def figure(s: Result):
-    """Per family: each controller's median (bar) and worst (dot) FOUP reduction per axis, hits written under;
+    """Per family: each controller's median (bar) and worst (dot) FOUP peak change per axis, hits written under;
     and the sensitivity scan (closed/open peak, and closed/open at the drive frequency, vs frequency)."""
     plt = pyplot()
     res = s.results
@@ -283,8 +285,8 @@ def figure(s: Result):
     for ax, family in zip(family_axes, fams):
         for j, a in enumerate(res["axes"]):
             x = np.arange(len(ctls)) + (j - (len(res["axes"]) - 1) / 2) * width
-            med = [100 * res["summary"][family][c].get("median", {}).get(f"foup_acc_{a}", np.nan) for c in ctls]
-            worst = [100 * res["summary"][family][c].get("worst", {}).get(f"foup_acc_{a}", np.nan) for c in ctls]
+            med = change_pct([res["summary"][family][c].get("median", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
+            worst = change_pct([res["summary"][family][c].get("worst", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
             ax.bar(x, med, width, label=f"FOUP {a} median")
             ax.plot(x, worst, "kv", ms=5, label="worst" if j == 0 else None)
         hits = [res["summary"][family][c].get("end_stop_hits", 0) for c in ctls]
@@ -294,7 +296,7 @@ def figure(s: Result):
         for label, h in zip(ax.get_xticklabels(), hits):
             label.set_color("tab:red" if h else "0.2")
         ax.set_title(family, fontsize=9)
-        ax.set_ylabel("FOUP peak reduction [%]")
+        ax.set_ylabel("FOUP peak change vs open loop [%]\n(negative: smaller)")
         ax.grid(True, axis="y", alpha=0.3)
     family_axes[0].legend(fontsize=7)
     if scan:

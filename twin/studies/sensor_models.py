@@ -31,8 +31,8 @@ from twin.closed_loop import Run, run
 from twin.design.tuning import twin_dobc
 from twin.disturbance import Disturbance
 from twin.errors import DivergenceError, InputError
-from twin.io import pyplot, save_figure, write_json
-from twin.metrics import peaks, reductions, results
+from twin.io import pyplot, save_figure, write_results
+from twin.metrics import change_pct, peaks, reductions, results
 from twin.sensors import PositionSensor
 
 #: the scene of the study (both axes disturbed)
@@ -185,7 +185,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, sensors: dict, *,
             runs[name] = r
             rows[name] = figures_of_merit(r, open_peaks, quiet, sensor, dt, ctl)
             psd[name] = current_psd(r, dt)
-        write_json(out / "results.json", {"runs": {k: peaks(v) for k, v in runs.items()}, **info, "sensors": rows,
+        write_results(out / "results.json", {"runs": {k: peaks(v) for k, v in runs.items()}, **info, "sensors": rows,
                                           "partial": True})
     _excess_over_ideal(rows, axes)
     info["quiet_window_s"] = [quiet.start * dt, quiet.stop * dt]
@@ -210,7 +210,7 @@ def _excess_over_ideal(rows: dict, axes: str) -> None:
 def save(result: Result, out: Path) -> None:
     """``results.json``, ``sensor_models.png`` (:func:`figure_summary`) and ``sensor_models_current_psd.png``
     (:func:`figure_psd`) into ``out``."""
-    write_json(out / "results.json", result.results)
+    write_results(out / "results.json", result.results)
     save_figure(figure_summary(result.rows, result.axes), out / "sensor_models.png")
     save_figure(figure_psd(result.psd, result.rows, result.axes), out / "sensor_models_current_psd.png")
 
@@ -221,8 +221,8 @@ def print_summary(result: Result) -> None:
 
 
 def table(rows: dict, axes: str) -> str:
-    """The printed summary: one line per sensor."""
-    head = (f"{'sensor':<30} {'noise':>8} " + " ".join(f"{'red HU' + a:>7} {'red FP' + a:>7}" for a in axes)
+    """The printed summary: one line per sensor; ``chg``: a peak's change vs open loop [%] (negative: smaller)."""
+    head = (f"{'sensor':<30} {'noise':>8} " + " ".join(f"{'chg HU' + a:>7} {'chg FP' + a:>7}" for a in axes)
             + " " + " ".join(f"{'I>100' + a:>8}" for a in axes) + f" {'excess':>7} {'pred.':>6} "
             + " ".join(f"{'aHU>100' + a:>9}" for a in axes) + " " + " ".join(f"{'aFP>100' + a:>9}" for a in axes)
             + f" {'hits':>4}")
@@ -235,7 +235,8 @@ def table(rows: dict, axes: str) -> str:
             continue
         red = r["reductions"]
         lines.append(f"{r['sensor']:<30} {r['sensor_noise_rms_m'] * 1e6:>8.3f} "
-                     + " ".join(f"{100 * red[f'hand_unit_{a}']:>7.1f} {100 * red[f'foup_acc_{a}']:>7.1f}" for a in axes)
+                     + " ".join(f"{change_pct(red[f'hand_unit_{a}']):>+7.1f} {change_pct(red[f'foup_acc_{a}']):>+7.1f}"
+                                for a in axes)
                      + " " + " ".join(f"{1e3 * r[f'current_hf_rms_a_{a}']:>8.2f}" for a in axes)
                      + f" {1e3 * r.get(f'current_hf_rms_excess_a_{axes[0]}', np.nan):>7.2f}"
                      + f" {1e3 * r.get('current_hf_rms_predicted_a', np.nan):>6.2f} "
@@ -246,7 +247,8 @@ def table(rows: dict, axes: str) -> str:
 
 
 def figure_summary(rows: dict, axes: str):
-    """Reductions (top) and in-loop noise above 100 Hz (bottom) per sensor."""
+    """Per sensor, side by side: the peak changes vs open loop, the control current and the FOUP acceleration
+    above 100 Hz."""
     plt = pyplot()
 
     ok = {k: r for k, r in rows.items() if "diverged" not in r}
@@ -256,9 +258,9 @@ def figure_summary(rows: dict, axes: str):
     sigs = [f"{s}_{a}" for a in axes for s in ("hand_unit", "foup_acc")]
     h = 0.8 / len(sigs)
     for j, s in enumerate(sigs):
-        ax0.barh(y + (j - (len(sigs) - 1) / 2) * h, [100 * r["reductions"][s] for r in ok.values()], h,
+        ax0.barh(y + (j - (len(sigs) - 1) / 2) * h, [change_pct(r["reductions"][s]) for r in ok.values()], h,
                  label=s.replace("_", " "))
-    ax0.set_xlabel("peak reduction vs open loop [%]")
+    ax0.set_xlabel("peak change vs open loop [%] (negative: smaller)")
     ax0.legend(fontsize=7)
     for j, a in enumerate(axes):
         ax1.barh(y + (j - 0.5) * 0.4, [1e3 * r[f"current_hf_rms_a_{a}"] for r in ok.values()], 0.4, label=a)

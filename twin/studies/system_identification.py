@@ -11,7 +11,7 @@ from pathlib import Path
 
 from twin import identify
 from twin.identify import SweepSetup
-from twin.io import save_figure, write_atomic, write_json
+from twin.io import save_figure, write_atomic, write_results
 from twin.scenes import SCENES, scene_name
 
 NAME = "system_identification"
@@ -54,7 +54,7 @@ def study(setups: list[SweepSetup], out: Path, *, friction: bool, done=None) -> 
         report = identify.fit_report(ident)
         save_scene(ident, name, out)
         result.scenes[name] = report
-        write_json(out / "results.json", result.results(partial=True))
+        write_results(out / "results.json", result.results(partial=True))
         if done is not None:
             done(name, report)
     return result
@@ -69,7 +69,7 @@ def save_scene(ident: dict, name: str, out: Path) -> None:
 
 def save(s: Result, out: Path) -> None:
     """The finished ``results.json`` into ``out``."""
-    write_json(out / "results.json", s.results(partial=False))
+    write_results(out / "results.json", s.results(partial=False))
 
 
 def print_scene(name: str, report: dict) -> None:

@@ -16,17 +16,23 @@ import numpy as np
 
 from controllers.constants import OBSERVER_Q_HAND_UNIT_RAD_S, TESTBED_RESULTS, THRESHOLD_SHARE
 from controllers.dobc import DoublePI, PIGains
+from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc, twin_pid
 from twin.disturbance import Disturbance
-from twin.io import pyplot, run_each, save_figure, write_json
-from twin.metrics import peak_ratios, results
+from twin.io import plot_stroke, pyplot, run_each, save_figure, write_results
+from twin.metrics import change_text, peak_ratios, results
 from twin.recording import write_recording
 
 SCENE = "hand_unit_x"
 NAME = "testbed_pid_vs_dobc"
 #: the controllers the recording and the figure show
 SHOWN = ("open_loop", "pid", "dobc")
+#: the console shows Table 4.2's ratios at this many of the largest open-loop peaks (``results.json``: all)
+SHOWN_PEAKS = 5
+#: no ratio is printed for an open-loop peak below this share of the largest: a ratio to a near-zero peak
+#: (a local extremum close to the rest position) is large whatever the controller does
+RATIO_FLOOR_SHARE = 0.1
 
 
 @dataclass
@@ -75,46 +81,76 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains
     return Result(model, runs, threshold, res)
 
 
-def save(s: Result, out: Path) -> None:
-    """``recording.rrd``, ``testbed_pid_vs_dobc.png`` and ``results.json`` into ``out``."""
-    write_recording(out / "recording.rrd", {k: s.runs[k] for k in SHOWN}, title=NAME, model=s.model,
-                    poses=s.runs["dobc"].extra["poses"])
-    save_figure(figure(s.runs, s.threshold_m), out / f"{NAME}.png")
-    write_json(out / "results.json", s.results)
+def save(s: Result, out: Path, full_rate: bool = False) -> None:
+    """``recording.rrd`` (every run ``results.json`` reports; ``full_rate``: every sample),
+    ``testbed_pid_vs_dobc.png`` and ``results.json`` into ``out``."""
+    write_recording(out / "recording.rrd", s.runs, title=NAME, model=s.model, poses=s.runs["dobc"].extra["poses"],
+                    full_rate=full_rate)
+    save_figure(figure(s.runs, s.threshold_m, scene_actuator(s.model, "x")["stroke_m"]), out / f"{NAME}.png")
+    write_results(out / "results.json", s.results)
+
+
+def shown_peaks(table: list[dict]) -> list[tuple[int, dict]]:
+    """The :data:`SHOWN_PEAKS` largest open-loop peaks of Table 4.2, in time order, each with its 1-based row in
+    ``table`` (``results.json``'s ``table_4_2``)."""
+    largest = sorted(range(len(table)), key=lambda k: -abs(table[k]["open_loop_m"]))[:SHOWN_PEAKS]
+    return [(k + 1, table[k]) for k in sorted(largest)]
+
+
+def ratio_text(row: dict, name: str, floor_m: float) -> str:
+    """Controller ``name``'s Table 4.2 ratio at ``row``, or why there is none (open-loop peak below ``floor_m``
+    [m])."""
+    if abs(row["open_loop_m"]) < floor_m:
+        return f"n/a (peak < {floor_m * 1e6:.0f} um)"
+    return f"{row[f'{name}_ratio']:.3f}"
 
 
 def print_summary(s: Result) -> None:
-    """Table 4.2, each controller's largest peak, end-stop hits and threshold verdict, and the thesis'."""
+    """Table 4.2 at the largest open-loop peaks, then each controller's largest peak, its change, end-stop hits
+    and threshold verdict beside the thesis'."""
     res = s.results
     share = f"{100 * THRESHOLD_SHARE:.0f} %"
+    table = res["table_4_2"]
+    floor = RATIO_FLOOR_SHARE * max((abs(r["open_loop_m"]) for r in table), default=0.0)
+    print(f"Table 4.2 (controlled / open-loop peak) at the {min(SHOWN_PEAKS, len(table))} largest of {len(table)} "
+          "open-loop peaks (all in results.json)")
     print(f"{'peak':>4} {'t [s]':>6} {'open [um]':>10} {'PID [um]':>9} {'DOBC [um]':>10} {'PID ratio':>10} "
           f"{'DOBC ratio':>11}")
-    for k, r in enumerate(res["table_4_2"], 1):
+    for k, r in shown_peaks(table):
         print(f"{k:>4} {r['t_s']:>6.2f} {r['open_loop_m'] * 1e6:>10.1f} {r['pid_m'] * 1e6:>9.1f} "
-              f"{r['dobc_m'] * 1e6:>10.1f} {r['pid_ratio']:>10.3f} {r['dobc_ratio']:>11.3f}")
+              f"{r['dobc_m'] * 1e6:>10.1f} {ratio_text(r, 'pid', floor):>10} {ratio_text(r, 'dobc', floor):>11}")
+    print("largest hand-unit peak, twin vs thesis (change vs open loop, negative: smaller)")
+    print(f"{'':<22} {'open [um]':>9} {'closed [um]':>11} {'change':>7} {'end-stop hits':>13}  within {share}")
     for name in ("pid", "dobc", "pid_thesis", "dobc_thesis"):
         m = res["metrics"] if name == "dobc" else res["thesis_recipe_metrics"][name]
+        hu = m["hand_unit_x"]
         hit = res["within_threshold"].get(name)
-        print(f"{name}: largest peak {m['hand_unit_x']['open_loop_peak'] * 1e6:.0f} -> "
-              f"{m['hand_unit_x']['closed_loop_peak'] * 1e6:.0f} um ({100 * m['hand_unit_x']['reduction']:+.0f} %), "
-              f"end-stop hits {m['end_stop_hits']}" + ("" if hit is None else f", within {share}: {hit}"))
+        within = "-" if hit is None else "yes" if hit else "no"
+        label = {"pid": "twin PID", "dobc": "twin DOBC", "pid_thesis": "thesis recipe PID",
+                 "dobc_thesis": "thesis recipe DOBC"}[name]
+        print(f"{label:<22} {hu['open_loop_peak'] * 1e6:>9.0f} {hu['closed_loop_peak'] * 1e6:>11.0f} "
+              f"{change_text(hu['reduction']):>7} {m['end_stop_hits']:>13}  {within}")
     t = TESTBED_RESULTS
-    print(f"thesis: PID {t['open_loop_peak_um']:g} -> {t['pid_peak_um']:g} um ({100 * t['pid_reduction']:.0f} %), "
-          f"DOBC {t['open_loop_peak_um']:g} -> {t['dobc_peak_um']:g} um ({100 * t['dobc_reduction']:.0f} %), "
-          f"DOBC always within {share}")
+    for label, peak, red, within in (("thesis PID", t["pid_peak_um"], t["pid_reduction"], "-"),
+                                     ("thesis DOBC", t["dobc_peak_um"], t["dobc_reduction"], "yes (always)")):
+        print(f"{label:<22} {t['open_loop_peak_um']:>9g} {peak:>11g} {change_text(red):>7} {'-':>13}  {within}")
 
 
-def figure(runs: dict, threshold_m: float):
-    """Hand-unit displacement of the open loop, double PI and DOBC, and the threshold band [um]."""
+def figure(runs: dict, threshold_m: float, stroke_m: float):
+    """Hand-unit displacement of the open loop, double PI and DOBC, and the threshold band [um]; below, their
+    magnet strokes against the end stops at +-``stroke_m`` [m]."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(10, 4))
-    for (name, r), style in zip(((k, runs[k]) for k in SHOWN), ("k-", "r-", "y-")):
+    fig, (ax, ax_s) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, height_ratios=[3, 2])
+    shown = {k: runs[k] for k in SHOWN}
+    for (name, r), style in zip(shown.items(), ("k-", "r-", "y-")):
         ax.plot(r.t, r.hand_unit[:, 0] * 1e6, style, lw=0.9, label=name.replace("_", " "))
     ax.axhspan(-threshold_m * 1e6, threshold_m * 1e6, color="b", alpha=0.12,
                label=f"{100 * THRESHOLD_SHARE:.0f} % of the open-loop peak")
-    ax.set_xlabel("time [s]")
     ax.set_ylabel("x_HU [um]")
     ax.legend(fontsize=8, loc="upper right")
-    ax.grid(True, alpha=0.3)
+    plot_stroke(ax_s, shown, 0, stroke_m)
+    ax_s.set_xlabel("time [s]")
+    for a in (ax, ax_s):
+        a.grid(True, alpha=0.3)
     fig.tight_layout()
     return fig

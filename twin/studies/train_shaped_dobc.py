@@ -23,8 +23,8 @@ from twin.design.filters import write_filter
 from twin.design.tuning import SHAPED_TUNING, twin_dobc, twin_shaped_dobc
 from twin.disturbance import Disturbance, DisturbancePlan
 from twin.errors import InputError
-from twin.io import partial_on_stop, pyplot, run_each, save_figure, write_json
-from twin.metrics import results
+from twin.io import partial_on_stop, pyplot, run_each, save_figure, write_results
+from twin.metrics import change_text, results
 from twin.studies.judge_shaped_dobc import judge
 
 
@@ -100,31 +100,33 @@ def save(s: Result, out: Path) -> None:
     """``train_shaped_dobc.png`` and ``results.json`` into ``out`` (the filter file is written by :func:`study`,
     as soon as it is trained)."""
     save_figure(figure(s.training.shaping, s.runs), out / "train_shaped_dobc.png")
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
 
 
 def print_summary(s: Result) -> None:
     """The judgement table (:func:`print_judgement`) and, if asked for, the LP's optimum per preview."""
     print_judgement(s.judgement, s.results)
     for ms, v in s.results.get("preview_study", {}).get("lp_worst_reduction_by_preview_ms", {}).items():
-        print(f"LP optimum with the estimate known {ms} ms ahead: {100 * v:.1f} %"
+        print(f"LP optimum with the estimate known {ms} ms ahead: worst FOUP peak change {change_text(v, 1)}"
               + (" (causal: the filter's own family)" if float(ms) == 0 else " (non-causal)"))
 
 
 def print_judgement(judgement: dict, res: dict) -> None:
-    """Per reference, trained or unseen, each controller's FOUP peak reduction per axis and end-stop hits; then
-    the LP's last predicted worst reduction over the training references (``res["iterations"]``)."""
-    print(f"{'reference':<22}{'':>8}{'DOBC x':>9}{'y':>7}{'hits':>6}{'shaped x':>10}{'y':>7}{'hits':>6}")
+    """Per reference, trained or unseen, each controller's FOUP peak change vs open loop per axis (negative:
+    smaller) and end-stop hits; then the LP's last predicted worst change over the training references
+    (``res["iterations"]``)."""
+    print(f"{'reference':<22}{'':>8}{'DOBC x':>9}{'y':>9}{'hits':>6}{'shaped x':>10}{'y':>9}{'hits':>6}"
+          "  (FOUP peak change vs open loop)")
     for name, e in judgement["references"].items():
         s = e["shaped_dobc"]
         d = e.get("dobc", {"reduction": {}, "end_stop_hits": "-"})
         print(f"{name[-22:]:<22}{'trained' if e['trained_on'] else 'unseen':>8}"
-              f"{100 * d['reduction'].get('x', np.nan):>8.1f}%{100 * d['reduction'].get('y', np.nan):>6.1f}%"
-              f"{d['end_stop_hits']:>6}{100 * s['reduction'].get('x', np.nan):>9.1f}%"
-              f"{100 * s['reduction'].get('y', np.nan):>6.1f}%{s['end_stop_hits']:>6}")
+              f"{change_text(d['reduction'].get('x'), 1):>9}{change_text(d['reduction'].get('y'), 1):>9}"
+              f"{d['end_stop_hits']:>6}{change_text(s['reduction'].get('x'), 1):>10}"
+              f"{change_text(s['reduction'].get('y'), 1):>9}{s['end_stop_hits']:>6}")
     last = res["iterations"][-1]
-    print("LP: worst predicted FOUP reduction over the training references "
-          f"{100 * last['lp_predicted_reduction']:.1f} %")
+    print("LP: worst predicted FOUP peak change over the training references "
+          f"{change_text(last['lp_predicted_reduction'], 1)}")
 
 
 def figure(shaping_filter: CancellationFilter, runs: dict):

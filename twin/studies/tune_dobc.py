@@ -18,8 +18,8 @@ from twin.closed_loop import run
 from twin.design.tuning import TWIN_TUNING, TwinTuning, twin_dobc
 from twin.disturbance import DisturbancePlan
 from twin.errors import InputError
-from twin.io import pyplot, save_figure, write_json
-from twin.metrics import peaks, reductions
+from twin.io import pyplot, save_figure, write_results
+from twin.metrics import change_pct, change_text, peaks, reductions
 
 #: the fields of :class:`twin.design.tuning.TwinTuning` a grid may vary
 FIELDS = tuple(sorted(f.name for f in fields(TwinTuning)))
@@ -78,7 +78,7 @@ def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], grid: dict[s
     axes = next(iter(plans.values())).axes
 
     def partial(rows):
-        write_json(out / "results.json", {**info, "ranked": ranked(rows), "partial": True})
+        write_results(out / "results.json", {**info, "ranked": ranked(rows), "partial": True})
 
     rows = search(model, axes, cases, grid, progress=progress, on_row=partial)
     return Result(rows, {**info, "best": rows[0], "ranked": rows, "partial": False})
@@ -121,32 +121,33 @@ def search(model, axes: str, cases: list[Case], grid: dict[str, list[float]], pr
 
 def save(s: Result, out: Path) -> None:
     """``results.json`` and ``tune_dobc.png`` into ``out``."""
-    write_json(out / "results.json", s.results)
+    write_results(out / "results.json", s.results)
     save_figure(figure(s.ranked), out / "tune_dobc.png")
 
 
 def print_summary(s: Result) -> None:
-    """The ten best points and the best one's score."""
-    print(f"{'score':>7}  point")
+    """The ten best points and the best one's score, as the worst peak change (negative: smaller)."""
+    print(f"{'worst change':>12}  point")
     for r in s.ranked[:10]:
-        print(("   hit " if r["score"] is None else f"{100 * r['score']:>6.1f}%") + f"  {r['point']}")
+        print(f"{'hit' if r['score'] is None else change_text(r['score'], 1):>12}  {r['point']}")
     best = s.ranked[0]
-    print(f"best: {best['point']} (worst reduction "
-          + ("- : every point hit an end stop" if best["score"] is None else f"{100 * best['score']:.1f} %")
+    print(f"best: {best['point']} (worst peak change vs open loop "
+          + ("- : every point hit an end stop" if best["score"] is None else change_text(best["score"], 1))
           + f" over {len(s.results['seeds'])} references)")
 
 
 def figure(rows: list[dict]):
-    """The ranked points' scores as bars (red: an end-stop hit)."""
+    """The ranked points' scores as bars of the worst peak change [%] (red: an end-stop hit)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 0.3 * len(rows) + 1.5))
     labels = [", ".join(f"{k}={v:g}" for k, v in r["point"].items()) or "shipped" for r in rows]
-    worst = [0.0 if r["score"] is None else 100 * r["score"] for r in rows]
+    worst = [0.0 if r["score"] is None else change_pct(r["score"]) for r in rows]
     colors = ["tab:red" if r["score"] is None else "tab:green" for r in rows]
     ax.barh(range(len(rows)), worst, color=colors)
     ax.set_yticks(range(len(rows)), labels, fontsize=7)
     ax.invert_yaxis()
-    ax.set_xlabel("worst peak reduction over signals and tuning references [%] (red: an end-stop hit)")
+    ax.set_xlabel("worst peak change vs open loop over signals and tuning references [%]\n"
+                  "(negative: smaller; red: an end-stop hit)")
     ax.grid(True, axis="x", alpha=0.3)
     fig.tight_layout()
     return fig

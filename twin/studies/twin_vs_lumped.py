@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from twin import compare
-from twin.io import save_figure, write_json
+from twin.io import save_figure, write_results
 from twin.scenes import has_foup, load_model, scene_name
 
 NAME = "twin_vs_lumped"
@@ -43,7 +43,7 @@ def save(s: Result, out: Path) -> None:
     if s.amplitude is not None:
         save_figure(compare.amplitude_figure(s.amplitude, f"{s.name}: FOUP peak per hand-unit peak"),
                     out / "amplitude.png")
-    write_json(out / "results.json", {"scene": s.name, "seed": s.seed, "cases": s.summary,
+    write_results(out / "results.json", {"scene": s.name, "seed": s.seed, "cases": s.summary,
                                       "amplitude_sweep": s.amplitude, "partial": False})
 
 

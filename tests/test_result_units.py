@@ -1,0 +1,36 @@
+"""The units block of result files (twin/result_units.py): each key's unit read off its name, once."""
+import json
+
+from twin.io import write_results
+from twin.result_units import REDUCTION, unit_of, units_block, unnamed, with_units
+
+
+def test_contract_signals_and_named_units_are_read_off_the_keys():
+    # the contract (twin.metrics): hand-unit displacement [m], FOUP acceleration [m/s^2], magnet stroke [m]
+    assert unit_of("hand_unit_x") == unit_of("moving_mass_stroke_peak_y") == "m"
+    assert unit_of("foup_acc_y") == "m/s^2"
+    assert unit_of("reduction") == unit_of("foup_reduction_worst") == REDUCTION
+    cases = {"wall_s": "s", "chunk_wall_s_sum": "s", "dobc_peak_um": "um", "poles_hz": "Hz", "q_rad_s": "rad/s",
+             "phase_lag_deg_p10_p90": "deg", "rms_db_vs_thesis": "dB", "thesis_gain_to_m_per_A_db": "dB",
+             "needed_ns_per_axis": "N s", "force_peak_n": "N", "current_peak_a": "A", "us_per_sim_sample": "us",
+             "draws_per_min": "1/min", "kp_hu": "A/m", "rms_error_mps2": "m/s^2", "yaw_peak_rad": "rad",
+             "end_stop_hits": "count", "iterations": "count", "nrmse_1_30hz": "1 (a ratio)",
+             "saturation_fraction": "1 (a ratio)", "body_mass:foup": "1 (factor of the nominal value)"}
+    assert {k: unit_of(k) for k in cases} == cases
+    assert unit_of("banana") is None and unit_of("label") is None
+
+
+def test_the_block_lists_what_a_result_holds_and_axes_take_their_parents_unit():
+    res = {"scene": "foup_x", "metrics": {"hand_unit_x": {"open_loop_peak": 1e-3, "reduction": 0.3}},
+           "reduction": {"x": 0.2, "y": 0.1}, "wall_s": [1.0, 2.0], "ok": True, "banana": 3}
+    block = units_block(res)
+    assert block == {"open_loop_peak": "the signal's own unit (m or m/s^2)", "reduction": REDUCTION, "wall_s": "s"}
+    assert unnamed(res) == ["banana"]  # a bool is not a number; "x" / "y" count for "reduction"
+    assert list(with_units(res))[0] == "units" and with_units({"units": {"stale": "m"}, "t_s": 1.0})["units"] == \
+        {"t_s": "s"}
+
+
+def test_result_files_are_written_with_their_units_first(tmp_path):
+    path = write_results(tmp_path / "results.json", {"runs": {"open_loop": {"foup_acc_x": 2.0}}, "partial": False})
+    data = json.loads(path.read_text())
+    assert list(data) == ["units", "runs", "partial"] and data["units"] == {"foup_acc_x": "m/s^2"}
