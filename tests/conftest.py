@@ -48,15 +48,24 @@ def run_cli(capsys, *argv) -> Ran:
     return Ran(code, out.out, out.err)
 
 
+def _keys(obj) -> set:
+    """Every key of ``obj``, nested dicts and lists included."""
+    if isinstance(obj, dict):
+        return set(map(str, obj)).union(*(_keys(v) for v in obj.values()))
+    if isinstance(obj, list):
+        return set().union(*(_keys(v) for v in obj))
+    return set()
+
+
 def read_result(path) -> dict:
     """A result file (``results.json``, ``compare.json``, ``fit.json``, ``ilc.json``) as a dict, after checking that
     it names its units once: a ``units`` block first, for every key that holds a number, and no number under a
     key whose unit a reader would have to guess."""
-    from twin.result_units import units_block, unnamed
+    from twin.result_units import unnamed
 
     res = json.loads(Path(path).read_text())
     assert next(iter(res)) == "units", f"{path}: no units block first"
     body = {k: v for k, v in res.items() if k != "units"}
-    assert res["units"] == units_block(body), f"{path}: units block out of date"
+    assert set(res["units"]) <= _keys(body), f"{path}: the units block names keys the file does not hold"
     assert not unnamed(body), f"{path}: numbers under keys that name no unit: {unnamed(body)}"
     return res

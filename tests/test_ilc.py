@@ -95,7 +95,8 @@ def _replay_independently(scene_file, current_csv, reference_csv):
 
 @pytest.mark.slow
 def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path):
-    """The ILC's replay: NRMSE <= 0.3 in 1-30 Hz and the largest peak within 15 %, checked without our code."""
+    """The ILC's replay, checked without our code: measured NRMSE (1-30 Hz) 0.016 / 0.054 and largest peaks
+    within 0.04 % / 0.08 % on X / Y; held at about twice that."""
     t, acc = oht_reference(20261213, duration_s=3.0)  # a seed no development run used
     ref_csv = tmp_path / "reference.csv"
     ref_csv.write_text(reference_csv_text(t, acc))
@@ -112,8 +113,8 @@ def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path
     for i in range(2):
         yb, rb = signal.sosfiltfilt(sos, y[:, i]), signal.sosfiltfilt(sos, ref[:, i])
         nrmse = np.sqrt(np.mean((yb - rb) ** 2)) / np.sqrt(np.mean(rb**2))
-        assert nrmse <= 0.3
-        assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= 0.15
+        assert nrmse <= (0.035, 0.11)[i]
+        assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= 0.002
     # the hand unit moves as the thesis' open-loop runs do (~800 um); the twin's FOUP sees far less than
     # the thesis' 4-6 m/s^2 (docs/known_gaps.md)
     hu = report["open_loop_replay"]["x"]["hand_unit_peak_m"]
@@ -129,7 +130,7 @@ def test_displacement_ilc_reduces_the_displacement_error_and_reports_the_critica
     err = run["result"].rms_error
     assert err[1] < err[0] and err[2] < err[1]  # eq D.4: shrinks below the critical frequency
     conv = run["convergence"]
-    assert 20.0 < conv["critical_rad_s"] < 300.0
+    assert conv["critical_rad_s"] == pytest.approx(70.35, rel=0.02)  # measured 70.35 rad/s on hand_unit_x
     assert conv["thesis_eq_3_8_critical_rad_s"] == pytest.approx(216.0, rel=0.05)
 
 

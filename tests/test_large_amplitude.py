@@ -28,8 +28,8 @@ def test_foup_x_large_amplitude_offset_is_the_hand_units_yaw():
     """On ``foup_x`` at 6 mm the hand unit's ~1.2 Hz yaw mode is pumped by the stinger's push (it acts 0.25 m
     off the yaw axis) and the coil encoder reads the yaw as a one-sided offset. Measured (seed 0): yaw peak
     180 mrad at 1.17 Hz, offset +2.79 mm over the last third. With the yaw damped out (a 1e4 N m s/rad
-    damper on the hand unit's yaw, nothing else changed) the offset goes (measured +0.025 mm, yaw 0.06 mrad):
-    the yaw is the cause, not the clamp ends, the magnet's stop or the coil's stroke."""
+    damper on the hand unit's yaw, nothing else changed; the joint limits left as they are) the offset goes
+    (measured +0.025 mm, yaw 0.06 mrad): the yaw is its cause."""
     force, lumped = _six_mm_force("foup_x")
     model = load_model("foup_x")
     twin, yaw = compare.simulate_twin_yaw(model, force)
@@ -55,3 +55,4 @@ def test_yaw_is_measured_from_home_and_caption_names_it():
     loud = {"cases": {"large_amplitude": {"nrmse": 1.4, "yaw_peak_rad": 0.18, "yaw_hz": 1.17,
                                           "twin_offset_m": 2.8e-3}}}
     assert "yaws up to 180 mrad" in compare.time_caption(loud) and "+2.8 mm" in compare.time_caption(loud)
+    assert compare.time_caption({"cases": {}}).startswith("x_HU is")

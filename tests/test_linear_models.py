@@ -73,16 +73,19 @@ def _twin_frf(scene, f):
 
 @pytest.mark.parametrize("scene", SCENE_FILES)
 def test_calibration_targets(scene):
-    """Every visible thesis resonance / anti-resonance within 3 %, RMS log-magnitude <= 1.5 dB."""
+    """Every visible thesis resonance / anti-resonance within 3 % and RMS log-magnitude <= 1.5 dB (the
+    calibration's targets), held at what the shipped scenes reach: measured 0.05 / 0.12 / 0.72 dB RMS and worst
+    feature errors 0.10 / 1.76 / 0.90 % (hand_unit_x / foup_x / foup_xy), limits about twice that."""
     tf = THESIS_TFS[SCENE_TF[scene]]
     f = np.arange(tf.band_hz[0], tf.band_hz[1] + 1e-9, 0.01)
     h, _ = _twin_frf(scene, f)
     ref = tf.response(f)
-    assert rms_db_error(h, ref) <= 1.5
+    assert rms_db_error(h, ref) <= {"hand_unit_x": 0.1, "foup_x": 0.25, "foup_xy": 1.45}[scene]
     e_ref, e_twin = extrema(f, ref), extrema(f, h)
+    worst = {"hand_unit_x": 0.003, "foup_x": 0.03, "foup_xy": 0.02}[scene]
     for key in ("resonances_hz", "antiresonances_hz"):
         errors = match_extrema(e_twin[key], e_ref[key])
-        assert max(errors, default=0.0) <= 0.03, (key, e_ref[key], e_twin[key])
+        assert max(errors, default=0.0) <= worst, (key, e_ref[key], e_twin[key])
 
 
 @pytest.mark.parametrize("scene", SCENE_FILES)
@@ -94,7 +97,8 @@ def test_twin_linearization_matches_lumped_model(scene):
     h_l = m.actuator("disturbance_x").gear[0] * control.frequency_response(lumped, 2 * np.pi * f).complex.ravel()
     # same units (m/A), no normalization. What the lumped model leaves out (hand-unit tilt and twist on the
     # cables, the stinger line above the centre of mass, the stingers' own modes) shifts the sharp pairs a
-    # little: measured 0.25 / 0.46 / 0.69 dB RMS, worst 0.4 / 0.9 / 2.0 dB right beside a resonance.
+    # little: measured 0.25 / 0.46 / 0.69 dB RMS, worst 0.39 / 0.93 / 2.0 dB right beside a resonance (held at
+    # about twice that, foup_xy's worst at 1.25 x)
     err_db = 20 * np.log10(np.abs(h / h_l))
-    assert np.sqrt(np.mean(err_db**2)) < 1.0
-    assert np.max(np.abs(err_db)) < 2.5
+    assert np.sqrt(np.mean(err_db**2)) < {"hand_unit_x": 0.5, "foup_x": 0.9, "foup_xy": 1.4}[scene]
+    assert np.max(np.abs(err_db)) < {"hand_unit_x": 0.8, "foup_x": 1.9, "foup_xy": 2.5}[scene]

@@ -88,7 +88,8 @@ def test_lqg_stabilizes_its_design_model(lumped):
 
 def test_kalman_filter_sees_the_foup_on_the_twin():
     """Future work 5: the FOUP acceleration from hand-unit encoder, magnet encoder and accelerometer only,
-    on the twin (friction on, quantized encoders, noisy accelerometer): correlation > 0.99."""
+    on the twin (friction on, quantized encoders, noisy accelerometer): measured relative RMS error 0.53 %,
+    correlation 0.99999; held at about twice the error."""
     model = load_model("foup_x", friction=True)
     t = np.arange(int(0.8 / DT)) * DT
     cur = (0.6 * np.sin(2 * np.pi * 9.0 * t) * np.exp(-t / 0.3))[:, None]
@@ -96,8 +97,8 @@ def test_kalman_filter_sees_the_foup_on_the_twin():
     ctl.record(len(cur))
     r = run(model, cur, ctl, axes="x")
     acc = estimate_accuracy(r, ctl.estimate_log)["x"]
-    assert acc["correlation"] > 0.99
-    assert acc["relative_rms_error"] < 0.25
+    assert acc["correlation"] > 0.9999
+    assert acc["relative_rms_error"] < 0.011
     assert r.end_stop_hits == 0
 
 

@@ -4,6 +4,8 @@ runs them.
 The twin-tuned controllers (twin.design.tuning) were chosen on synthetic references of seeds 100-102 only; these
 tests judge them on seed 0 (the scenarios' default) and on seeds no tuning or development run used.
 """
+import argparse
+import importlib.util
 import subprocess
 import sys
 
@@ -23,7 +25,32 @@ def _results(tmp_path, scenario, seed):
     return read_result(out / "results.json")
 
 
-def test_judged_on_references_the_tuning_never_saw():
+#: measured reductions (1 - closed/open of the peak), one run per seed; each test holds them less 5 points
+MEASURED_TESTBED = {0: {"dobc": 0.553, "pid": 0.317}, 7: {"dobc": 0.482, "pid": 0.209},
+                    20261213: {"dobc": 0.591, "pid": 0.192}}
+MEASURED_FOUP_XY = {0: {"hand_unit_x": 0.565, "hand_unit_y": 0.438, "foup_acc_x": 0.400, "foup_acc_y": 0.497},
+                    7: {"hand_unit_x": 0.423, "hand_unit_y": 0.583, "foup_acc_x": 0.444, "foup_acc_y": 0.522},
+                    20261213: {"hand_unit_x": 0.591, "hand_unit_y": 0.185, "foup_acc_x": 0.348, "foup_acc_y": 0.292}}
+MARGIN = 0.05
+
+
+def test_the_tuning_recipe_tunes_on_seeds_these_tests_do_not_judge_on():
+    """``oht-twin run tune_dobc``, the recipe behind the shipped tuning, defaults to the tuning seeds, and none of
+    them is a seed judged here."""
+    spec = importlib.util.spec_from_file_location("scenario_tune_dobc", ROOT / "scenarios" / "tune_dobc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    captured = {}
+
+    def grab(self, args=None, namespace=None):
+        captured["seeds"] = self.get_default("seeds")
+        raise SystemExit(0)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(argparse.ArgumentParser, "parse_args", grab)
+        with pytest.raises(SystemExit):
+            module.main([])
+    assert [int(s) for s in captured["seeds"].split(",")] == list(TUNING_SEEDS)
     assert not set(UNSEEN + (0,)) & set(TUNING_SEEDS)
 
 
@@ -32,7 +59,9 @@ def test_judged_on_references_the_tuning_never_saw():
 def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, seed):
     res = _results(tmp_path, "testbed_pid_vs_dobc", seed)
     dobc, pid = res["metrics"]["hand_unit_x"]["reduction"], res["pid_metrics"]["hand_unit_x"]["reduction"]
-    assert dobc > pid > 0.0
+    want = MEASURED_TESTBED[seed]
+    assert dobc > want["dobc"] - MARGIN and pid > want["pid"] - MARGIN
+    assert dobc - pid > 0.18  # measured 0.24 / 0.27 / 0.40
     assert res["metrics"]["end_stop_hits"] == 0 and res["pid_metrics"]["end_stop_hits"] == 0
 
 
@@ -41,7 +70,7 @@ def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, seed):
 def test_foup_xy_dobc_reduces_hand_unit_and_foup_peaks_in_both_axes_without_end_stop_impact(tmp_path, seed):
     res = _results(tmp_path, "foup_xy_dobc", seed)
     m = res["metrics"]
-    for signal in ("hand_unit_x", "hand_unit_y", "foup_acc_x", "foup_acc_y"):
-        assert m[signal]["reduction"] > 0.1, (signal, m[signal])
+    for signal, measured in MEASURED_FOUP_XY[seed].items():
+        assert m[signal]["reduction"] > measured - MARGIN, (signal, m[signal])
     assert m["end_stop_hits"] == 0
     assert max(m["moving_mass_stroke_peak_x"], m["moving_mass_stroke_peak_y"]) < 0.0112

@@ -8,7 +8,7 @@ import pytest
 from conftest import read_result
 from twin.actuator import Actuator, with_actuator
 from twin.closed_loop import run
-from twin.design.tuning import twin_dobc
+from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
 from twin.errors import InputError
 from twin.linearize import linearize
 from twin.scenes import home_qpos, load_model
@@ -77,20 +77,42 @@ def test_bound_falls_with_force_and_stroke_and_plan_respects_limits(foup_x):
     assert tight.peak_mps2 > peaks[2] * 1.5  # a 1.5 mm stroke binds where 11.2 mm does not (open loop the magnet, on its weak spring, already drifts ~1 mm)
 
 
-def test_no_causal_controller_beats_the_bound(foup_x):
-    """The twin DOBC knows the disturbance only as it comes: its FOUP peak is above the non-causal bound."""
+def test_the_bound_is_below_the_dobc_on_its_grid_and_its_plan_replays(foup_x):
+    """On the bound's own grid the twin DOBC's FOUP peak is above the non-causal bound and below the open loop;
+    the open loop achieves none of the possible reduction."""
     model, cur, open_run = foup_x
     closed = run(model, cur, twin_dobc(model, "x"), axes="x")
     section, plans = ob.bound_section(model, cur, "x", {"open_loop": open_run, "dobc": closed}, dt_s=DT,
                                       progress=False)
     e = section["foup_acc_x"]
-    assert e["peak"] < e["controllers"]["dobc"]["peak"] < e["open_loop_peak"]
+    assert e["peak"] < e["controllers"]["dobc"]["peak_lp_grid"] < e["open_loop_peak_lp_grid"]
     assert e["controllers"]["open_loop"]["share_of_possible_reduction"] == pytest.approx(0.0, abs=1e-12)
     assert 0 < e["controllers"]["dobc"]["share_of_possible_reduction"] < 1
     # the plan is a feedforward current; on the frictionless twin it does what the linear model said (up to
     # the peaks between the LP's 5 ms samples, measured +15 %)
     assert e["replayed_on_twin_peak"] < 1.3 * e["plan_acc_peak"]
     assert e["replayed_end_stop_hits"] == 0
+
+
+@pytest.mark.slow
+def test_no_shipped_controller_beats_the_bound_on_its_grid():
+    """Every shipped controller (double PI, twin DOBC, shaped DOBC, LQG) on frictionless foup_xy, a 9 Hz burst
+    on X and a later, smaller one on Y: on the LP's own grid each FOUP peak stays above the non-causal bound.
+    Measured peak / bound: 4.4 (DOBC) to 8.4 (LQG) on X, 25 to 50 on Y; held at half the smallest."""
+    model = load_model("foup_xy")
+    x = burst(int(1.0 / model.opt.timestep), model.opt.timestep)[:, 0]
+    cur = np.column_stack([x, 0.6 * np.roll(x, 300)])
+    runs = {"open_loop": run(model, cur, None, axes="xy")}
+    for name, make in (("pid", twin_pid), ("dobc", twin_dobc), ("shaped_dobc", twin_shaped_dobc), ("lqg", twin_lqg)):
+        runs[name] = run(model, cur, make(model, "xy"), axes="xy")
+    section, _ = ob.bound_section(model, cur, "xy", runs, dt_s=DT, do_replay=False, progress=False)
+    floor = {"x": 2.2, "y": 12.5}
+    for a in "xy":
+        e = section[f"foup_acc_{a}"]
+        for name in ("pid", "dobc", "shaped_dobc", "lqg"):
+            c = e["controllers"][name]
+            assert c["peak_over_bound"] > floor[a], (a, name, c)
+            assert 0.0 < c["share_of_possible_reduction"] < 1.0, (a, name, c)
 
 
 def test_with_actuator_resizes_the_control_vca():

@@ -82,7 +82,7 @@ def test_minmax_decimation_keeps_every_buckets_extremes():
         seg = slice(b, b + 10)
         for k in (b + int(np.argmax(x[seg])), b + int(np.argmin(x[seg]))):
             assert kept[t[k]] == x[k]
-    assert minmax_decimate(t, x, 1)[1] is not None and len(minmax_decimate(t, x, 2)[0]) == len(t)
+    assert len(minmax_decimate(t, x, 1)[0]) == len(minmax_decimate(t, x, 2)[0]) == len(t)  # nothing to drop
 
 
 def _long_runs(seconds: float = 4.0) -> dict:

@@ -34,3 +34,12 @@ def test_result_files_are_written_with_their_units_first(tmp_path):
     path = write_results(tmp_path / "results.json", {"runs": {"open_loop": {"foup_acc_x": 2.0}}, "partial": False})
     data = json.loads(path.read_text())
     assert list(data) == ["units", "runs", "partial"] and data["units"] == {"foup_acc_x": "m/s^2"}
+
+
+def test_a_signal_under_a_reduction_is_that_reduction_and_a_count_gives_a_list_no_unit():
+    """``reductions.foup_acc_x`` is a reduction, ``runs.dobc.foup_acc_x`` a peak in m/s^2; the records of a
+    list under a count (``iterations``) take no unit from it."""
+    res = {"runs": {"dobc": {"foup_acc_x": 0.3}}, "summary": {"reductions": {"foup_acc_x": {"p5": 0.2}}},
+           "iterations": [{"lp_shape": [3, 9], "mystery": 1.5}]}
+    assert units_block(res) == {"foup_acc_x": "m/s^2", "reductions": REDUCTION, "lp_shape": "count"}
+    assert unnamed(res) == ["mystery"]

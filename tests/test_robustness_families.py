@@ -33,15 +33,15 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path):
             sm = res["summary"][family][c]
             runs = [r["controllers"][c] for r in rows.values()]
             red = [r["reductions"]["foup_acc_x"] for r in runs]
-            assert sm["median"]["foup_acc_x"] == pytest.approx(np.median(red))
-            assert sm["worst"]["foup_acc_x"] == pytest.approx(min(red))
+            assert sm["median_reduction"]["foup_acc_x"] == pytest.approx(np.median(red))
+            assert sm["worst_reduction"]["foup_acc_x"] == pytest.approx(min(red))
             assert sm["end_stop_hits"] == sum(r["end_stop_hits"] for r in runs)
             for r, row in zip(runs, rows.values()):
                 opened = row["open_loop"]["foup_acc_x"]
                 assert r["reductions"]["foup_acc_x"] <= 1.0 and opened > 0
     for c, g in res["goal"].items():
         sm = res["summary"]["broadband"][c]
-        assert g["met"] == (sm["median"]["foup_acc_x"] >= 0.35 and sm["worst"]["foup_acc_x"] >= 0.0
+        assert g["met"] == (sm["median_reduction"]["foup_acc_x"] >= 0.35 and sm["worst_reduction"]["foup_acc_x"] >= 0.0
                             and sm["end_stop_hits"] == 0)
     assert (tmp_path / "robustness_families.png").stat().st_size > 0
 

@@ -6,16 +6,23 @@ import sys
 
 import numpy as np
 import pytest
+from scipy import signal
 
 from conftest import ROOT, read_result, run_cli
-from sysid.csvio import current_csv_text
+from controllers.lumped_model import transfer_function_311
+from controllers.observer import discretize, observer_tf
+from sysid.csvio import current_csv_text, read_current_csv
+from twin import names
 from twin.cli import rerun_executable
 from twin.closed_loop import run
 from twin.errors import DivergenceError
 from twin.io import run_each
 from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios
-from twin.scenes import load_model
+from twin.parameters import lumped_parameters
+from twin.scenes import home_qpos, load_model
+from twin.sensors import quantize_array
 from twin.studies import testbed_pid_vs_dobc
+from twin.studies.do_phase_lag import lags, q_filtered
 
 
 def _run(*args):
@@ -48,17 +55,56 @@ def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_
     assert (tmp_path / "recording.rrd").stat().st_size > 10000 and (tmp_path / "pid_simulation.png").exists()
 
 
+def test_the_lag_estimator_reads_a_known_delay_and_qs_phase_on_a_sine():
+    """Eqs 4.4-4.6's peak-to-peak method (twin.studies.do_phase_lag.lags) on sines whose amplitude ramps up (the
+    largest peaks last): an exact 4 ms delay reads as omega tau (measured within 0.24 deg), Q = 150^2/(s+150)^2
+    alone as its phase lag, eq 4.6 (measured within 0.65 deg)."""
+    t = np.arange(15000) * 1e-4
+    for w in (100.0, 296.5, 432.3):
+        x = (t / t[-1]) * np.sin(w * t)
+        delayed = lags(t, x, (t / t[-1]) * np.sin(w * (t - 0.004)), n=1)[0]
+        assert delayed["measured_lag_deg"] == pytest.approx(np.degrees(w * 0.004), abs=0.5)
+        through_q = lags(t, x, q_filtered(x, 1e-4), n=1)[0]
+        assert through_q["measured_lag_deg"] == pytest.approx(2 * np.degrees(np.arctan(w / 150.0)), abs=1.3)
+
+
+def test_the_observer_lags_as_q_does_and_bearing_friction_adds_to_it(short_current):
+    """The discrete observer on the encoder's view of hand_unit_x, on the 6 Hz burst: friction off, its lag is
+    Q's read the same way on the actual force (measured 29.9 / 30.9 vs 28.5 / 28.1 deg, the lumped model's
+    mismatch with the twin); friction on, the observer takes the bearing's Coulomb force for disturbance and lags
+    more (measured 41.8 / 40.8 deg: +13 deg at this 0.8 A)."""
+    t, cur, _ = read_current_csv(short_current)
+    extra = {}
+    for friction in (False, True):
+        model = load_model("hand_unit_x", friction=friction)
+        gear = float(model.actuator(names.disturbance("x")).gear[0])
+        do = observer_tf(transfer_function_311(lumped_parameters(model, "x", home_qpos(model))), 150.0)
+        x = quantize_array(run(model, cur, None).hand_unit[:, 0], 1.25e-6)
+        actual = gear * cur[:, 0]
+        rows = lags(t, actual, signal.sosfilt(discretize(do, 1e-4, "tustin").sos, x),
+                    reference=q_filtered(actual, 1e-4))
+        extra[friction] = [r["measured_lag_deg"] - r["q_filtered_lag_deg"] for r in rows]
+    assert len(extra[False]) == 2 and all(0.0 < e < 6.0 for e in extra[False])
+    assert all(e > 8.0 for e in extra[True])
+
+
 @pytest.mark.slow
 def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current):
+    """On Table 4.1's frequencies as steady sines the twin's observer lags by eq 4.6 (measured 129.1 vs 126.3 deg
+    at 296.5 rad/s, 134.1 vs 141.8 at 432.3: the encoder's 28 counts there). On a disturbance the method reads
+    the lag of a ringing transient, not a sine's: on seed 0, 50.4 vs 70.5 deg at 106 rad/s, where the same method
+    on the actual force through Q alone reads 52.2. Every row carries that Q-alone reading."""
     r = _run("do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert res["phase_lag"] and "metrics" not in res  # no controller ran: no reductions
-    for row in res["phase_lag"]:
-        w = row["omega_rad_s"]
-        assert w == pytest.approx(2 * np.pi / (row["t2_s"] - row["t1_s"]))
-        assert row["theoretical_lag_deg"] == pytest.approx(2 * np.degrees(np.arctan(w / 150.0)), abs=1e-9)
-        assert row["measured_lag_deg"] == pytest.approx(np.degrees(w * (row["t3_s"] - row["t1_s"])))
+    assert all(row["q_filtered_lag_deg"] is not None for row in res["phase_lag"])
+    tolerance_deg = {296.5: 6.0, 432.3: 15.0}
+    for sine in res["table_4_1_sines"]:
+        row = sine["lags"][0]
+        assert row["omega_rad_s"] == pytest.approx(sine["thesis_omega_rad_s"], rel=0.01)
+        assert row["measured_lag_deg"] == pytest.approx(row["theoretical_lag_deg"],
+                                                        abs=tolerance_deg[sine["thesis_omega_rad_s"]])
 
 
 def test_bad_scenario_input_exits_2(tmp_path, short_current, capsys):

@@ -165,6 +165,11 @@ def test_scenario_end_to_end_on_a_short_current(tmp_path, short_csv):
     assert res["thesis_actuator_bound"]["reduction_worst"] > th["foup_reduction_worst"]
     force_cut = sorted((b for b in res["bounds"] if b["changed"] in ("thesis", "force_n")), key=lambda b: b["force_n"])
     assert force_cut[0]["axes"]["x"]["peak"] >= force_cut[1]["axes"]["x"]["peak"]
+    # the choice is the grid's least-momentum point that reaches the target, or none where no point does
+    reaching = [p for p in res["grid_points"] if p["reaches_target"]]
     chosen = res["smallest_reaching_target"]
-    assert chosen is None or (chosen["reaches_target"] and chosen["end_stop_hits"] == 0)
+    if reaching:
+        assert chosen["momentum_ns"] == min(p["momentum_ns"] for p in reaching) and chosen["end_stop_hits"] == 0
+    else:
+        assert chosen is None
     assert (out / "actuator_sizing.png").stat().st_size > 0 and (out / "actuator_sizing_cuts.png").stat().st_size > 0

@@ -82,9 +82,10 @@ def test_sweep_on_the_twin_recovers_its_linearization_features_within_2_percent(
 def test_friction_on_shows_as_a_phase_lag_against_the_fit():
     setup = prepare_sweep("hand_unit_x", grid=(1.0, 12.0, 0.5), friction=True)
     ident = identify(setup, progress=False)
-    assert ident["phase"]["phase_lag_deg"] > 2.0
+    # measured on this grid: 6.8 deg of Bode lag, an 11.1 deg lead in time (the thesis: 15 / 16.98 deg)
+    assert 5.0 < ident["phase"]["phase_lag_deg"] < 8.6
     # and the fitted model leads the frictional twin in time (eqs 3.9-3.10)
-    assert ident["validation"].lead["lead_deg"] > 0.0
+    assert 8.0 < ident["validation"].lead["lead_deg"] < 14.0
 
 
 def test_peak_lead_of_a_shifted_sine_is_its_phase_shift():

@@ -208,10 +208,11 @@ def rerun_executable() -> str | None:
     return str(beside) if beside.is_file() else shutil.which("rerun")
 
 
-def has_display(env=None, platform: str = sys.platform) -> bool:
+def has_display(env=None, platform: str | None = None) -> bool:
     """Whether a native window can open: always on macOS and Windows, on Linux/BSD only with an X11 or
-    Wayland display in ``env`` (default ``os.environ``)."""
+    Wayland display in ``env`` (default ``os.environ``); ``platform`` defaults to ``sys.platform``."""
     env = os.environ if env is None else env
+    platform = sys.platform if platform is None else platform
     if platform == "darwin" or platform.startswith("win"):
         return True
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))

@@ -119,7 +119,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
             logs["foup_acc"] = log[3]
         sd, ctrl = data.sensordata, data.ctrl
         # compiled once per process (or loaded from numba's disk cache), outside the timed loop
-        with compile_status("closed-loop kernels", before, after, steps):
+        with compile_status("closed-loop kernels", before, after, *(() if MJ_STEP is None else (steps,))):
             before(0, sd, ctrl.copy(), st.copy(), log.copy(), par)
             after(0, sd, st.copy(), log.copy(), par)
             if MJ_STEP is not None:

@@ -273,15 +273,18 @@ def time_caption(td: dict) -> str:
     small = cases.get("small_amplitude")
     text = ("x_HU is the actuation VCA coil's encoder, as on the testbed; the lumped model has no rotation. "
             + (f"At small amplitude the twin follows it (NRMSE {small['nrmse']:.3f}). " if small else ""))
+    if not cases:
+        return text
     name, worst = max(cases.items(), key=lambda kv: kv[1]["yaw_peak_rad"])
     if worst["yaw_peak_rad"] > YAW_CAPTION_RAD:
+        # what the figure shows, from this run; the cause (the stinger pumping the yaw mode, the coil drawn after
+        # the stinger's end) is measured in docs/twin_vs_lumped.md
         text += (f"In '{name.replace('_', ' ')}' the hand unit yaws up to {worst['yaw_peak_rad'] * 1e3:.0f} mrad "
-                 f"({worst['yaw_hz']:.2f} Hz, its yaw mode on the cables, pumped by the stinger's push, which acts "
-                 "off the yaw axis); as it turns, the stinger draws the coil after its attachment point, so the "
-                 f"encoder reads a one-sided offset ({worst['twin_offset_m'] * 1e3:+.1f} mm over the last third) "
-                 "that no linear model has.")
+                 f"(mostly at {worst['yaw_hz']:.2f} Hz). The coil encoder, on the stinger's far end, reads a yaw as "
+                 f"x; the twin's mean over the last third is {worst['twin_offset_m'] * 1e3:+.1f} mm from the lumped "
+                 "model's, which has no yaw.")
     else:
-        text += "The hand unit's yaw stays below 10 mrad in every case."
+        text += f"The hand unit's yaw stays below {YAW_CAPTION_RAD * 1e3:.0f} mrad in every case."
     return text
 
 

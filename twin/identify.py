@@ -147,7 +147,7 @@ def fit_report(ident: dict) -> dict:
         "num": fit.num.tolist(), "den": fit.den.tolist(), "poles_hz": fit.poles_hz, "zeros_hz": fit.zeros_hz,
         "phase_lag_deg": ident["phase"]["phase_lag_deg"],
         "phase_lag_deg_p10_p90": ident["phase"]["phase_lag_deg_p10_p90"],
-        "units": "num/den: hand-unit displacement [m] per actuation-VCA coil current [A]",
+        "tf_units": "num/den: hand-unit displacement [m] per actuation-VCA coil current [A]",
         "structure": f"eq {ident['structure']}",
         "zero_factors": [q.tolist() for q in fit.zero_factors], "pole_factors": [q.tolist() for q in fit.pole_factors],
         "gain": fit.gain, "fit_rms_db": fit.rms_db,

@@ -28,6 +28,14 @@ EXACT: dict[str, str] = {
     "dt": "s", "timestep": "s", "duration": "s", "f": "Hz", "q": "rad/s",
     "target_amplitude": "m", "settle_tol": "1 (relative)",
     "parameters": "each parameter's own SI unit (kg, N/m, N s/m)",
+    "level": "1 (factor on the friction law's force)", "reductions": REDUCTION, "score": REDUCTION + ", the worst over signals",
+    "share_of_possible_reduction": "1 ((open - run) / (open - bound) of the peak)",
+    "gain": "the fitted TF's gain (tf_units)",
+    "max_abs_pole": "1 (|z| of the largest closed-loop pole)", "min_zeta": "1 (a damping ratio)",
+    "sos_vs_exact": "1 (largest relative error of the frequency response)",
+    "direct_form_vs_exact": "1 (largest relative error of the frequency response)",
+    "vs_continuous": "1 (largest relative error of the frequency response)",
+    "q_vs_continuous": "1 (largest relative error of the frequency response)",
     "harm": "closed/open - 1 of the worst signal's peak (> 0: larger than open loop)",
     "worst_harm": "closed/open - 1 of the worst signal's peak (> 0: larger than open loop)",
     "goal": REDUCTION_GOAL, "theta": "the cancellation filter's coefficients (controllers.shaped_dobc)",
@@ -46,14 +54,14 @@ SIGNALS: tuple[tuple[re.Pattern, str], ...] = (
 UNIT_WORDS: dict[str, str] = {
     "m": "m", "um": "um", "mm": "mm", "s": "s", "ms": "ms", "us": "us", "hz": "Hz", "mps2": "m/s^2",
     "mps": "m/s", "a": "A", "n": "N", "ns": "N s", "kg": "kg", "deg": "deg", "rad": "rad", "db": "dB",
-    "pct": "%", "v": "V",
+    "pct": "%", "v": "V", "npm": "N/m", "nspm": "N s/m",
 }
 
 #: last words that end in a compound unit
 COMPOUND: dict[tuple[str, ...], str] = {
     ("rad", "s"): "rad/s", ("n", "per", "a"): "N/A", ("a", "per", "m"): "A/m", ("ns", "per", "m"): "N s/m",
     ("n", "per", "m"): "N/m", ("1", "per", "s2"): "1/s^2", ("m", "per", "a"): "m/A", ("n", "kg"): "N kg",
-    ("per", "min"): "1/min", ("per", "s2"): "1/s^2",
+    ("per", "min"): "1/min", ("per", "s2"): "1/s^2", ("m", "rthz"): "m/sqrt(Hz)",
 }
 
 #: words that make a key a statistic of what precedes them
@@ -88,6 +96,8 @@ def unit_of(key: str) -> str | None:
     words = k.split("_")
     if "reduction" in words:
         return REDUCTION
+    if len(words) > 2 and words[-1] in ("x", "y"):  # "current_hf_rms_a_x": per axis
+        words = words[:-1]
     if words[0] in ("nrmse", "correlation") or "nrmse" in words:
         return "1 (a ratio)"
     if "vs" in words[1:]:  # "rms_db_vs_thesis": the unit sits before what it is compared with
@@ -137,16 +147,28 @@ _LIST = "[]"  # marks, among a number's ancestors, where its path went through a
 
 def _resolve(key: str, ancestors: tuple[str, ...]) -> tuple[str, str] | None:
     """(key, unit) of the nearest of ``key`` and its ancestors that names a unit; a count above a list (the
-    ``iterations`` a list of records sits under) gives the records' numbers no unit."""
-    through_list = False
+    ``iterations`` a list of records sits under) gives the records' numbers no unit. A contract signal's name
+    ("foup_acc_x") says which signal, not what of it: under a key that names a reduction or a ratio
+    (``reductions.foup_acc_x``) the number is that."""
+    through_list, found = False, None
     for k in (key, *reversed(ancestors)):
         if k == _LIST:
             through_list = True
             continue
         unit = unit_of(k)
-        if unit is not None and not (unit == "count" and through_list):
+        if unit is None or (unit == "count" and through_list):
+            continue
+        if found is None:
+            found = (k, unit)
+            if not _is_signal(k):
+                return found
+        elif unit == REDUCTION or unit.startswith("1 "):
             return k, unit
-    return None
+    return found
+
+
+def _is_signal(key: str) -> bool:
+    return any(pattern.fullmatch(key.lower()) for pattern, _ in SIGNALS)
 
 
 def _holds_number(v) -> bool:

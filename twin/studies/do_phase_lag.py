@@ -4,7 +4,9 @@ The observer of eq 4.1's form (the scene's lumped X1/F inverted behind the low-p
 ``q`` = 150 rad/s) reads the encoder's view of the open-loop hand unit on ``hand_unit_x``; the force it
 observes, continuous (sampled by ZOH as a plant) and discrete (Tustin at the loop's rate), is compared
 with the actual actuation-VCA force. The lag is measured as the thesis does, peak to peak (:func:`lags`),
-beside Q's theoretical lag and Table 4.1.
+beside Q's theoretical lag, the same method on the actual force through Q alone (:func:`q_filtered`: what the
+method reads of Q's lag on this signal) and Table 4.1, and on steady sines at Table 4.1's frequencies
+(:func:`sine_lags`), where the method reads the phase lag of eq 4.6.
 """
 from __future__ import annotations
 
@@ -33,15 +35,19 @@ SCENE = "hand_unit_x"
 Q_RAD_S = OBSERVER_Q_HAND_UNIT_RAD_S
 #: Table 4.1: (omega [rad/s], theoretical lag [deg], measured lag [deg])
 THESIS = TABLE_4_1
-#: share of the actual force's largest value a peak must stand out by (the quantized encoder readings make
-#: the observed force fuzzy at 10 kHz)
+#: share of its signal's largest value a peak must stand out by (the quantized encoder readings make the
+#: observed force fuzzy at 10 kHz)
 PEAK_PROMINENCE = 0.2
+#: the steady sines at Table 4.1's frequencies: length [s] and actuation-VCA current amplitudes [A] (the hand
+#: unit moves ~57 / ~35 um, 45 / 28 encoder counts)
+SINE_DURATION_S = 1.5
+SINE_CURRENT_A = (2.0, 3.0)
 
 
 @dataclass
 class Result:
-    """The open-loop run, the actual and observed disturbance force [N] on its time base [s], the lags
-    (:func:`lags`) and ``results.json``'s content."""
+    """The open-loop run, the actual and observed disturbance force [N] on its time base [s], the lags on the
+    disturbance (:func:`lags`) and on Table 4.1's sines (:func:`sine_lags`), and ``results.json``'s content."""
 
     open_loop: Run
     t: np.ndarray
@@ -49,17 +55,25 @@ class Result:
     observed_continuous_n: np.ndarray
     observed_discrete_n: np.ndarray
     lags: list[dict]
+    sines: list[dict]
     results: dict
 
 
-def lags(t: np.ndarray, actual: np.ndarray, observed: np.ndarray, n: int = 2) -> list[dict]:
+def lags(t: np.ndarray, actual: np.ndarray, observed: np.ndarray, n: int = 2,
+         reference: np.ndarray | None = None) -> list[dict]:
     """Eqs 4.4-4.6 on the ``n`` largest peaks of the actual disturbance.
 
     ``t1`` a peak of the actual signal and ``t2`` the next one (omega = 2 pi / (t2 - t1)), ``t3`` the
     first observed peak after ``t1``: measured lag = omega (t3 - t1), theoretical = -angle(1/(j omega + q)^2).
+    Peaks count where they stand out by :data:`PEAK_PROMINENCE` of their own signal's largest value. With
+    ``reference`` (the actual force through ``Q`` alone), each row also has ``q_filtered_lag_deg``: the same
+    method on it, what Q's lag reads as on this signal.
     """
-    pk, _ = signal.find_peaks(actual, prominence=PEAK_PROMINENCE * np.max(np.abs(actual)))
-    po, _ = signal.find_peaks(observed, prominence=PEAK_PROMINENCE * np.max(np.abs(actual)))
+    def peaks_of(x):
+        return signal.find_peaks(x, prominence=PEAK_PROMINENCE * np.max(np.abs(x)))[0]
+
+    pk, po = peaks_of(actual), peaks_of(observed)
+    pr = None if reference is None else peaks_of(reference)
     out = []
     for i in sorted(range(len(pk) - 1), key=lambda j: -actual[pk[j]]):
         t1, t2 = t[pk[i]], t[pk[i + 1]]
@@ -68,12 +82,40 @@ def lags(t: np.ndarray, actual: np.ndarray, observed: np.ndarray, n: int = 2) ->
             continue
         t3 = t[after[0]]
         w = 2 * np.pi / (t2 - t1)
-        out.append({"t1_s": float(t1), "t2_s": float(t2), "t3_s": float(t3), "omega_rad_s": float(w),
-                    "theoretical_lag_deg": float(-np.degrees(np.angle(1 / (1j * w + Q_RAD_S) ** 2))),
-                    "measured_lag_deg": float(np.degrees(w * (t3 - t1)))})
+        row = {"t1_s": float(t1), "t2_s": float(t2), "t3_s": float(t3), "omega_rad_s": float(w),
+               "theoretical_lag_deg": float(-np.degrees(np.angle(1 / (1j * w + Q_RAD_S) ** 2))),
+               "measured_lag_deg": float(np.degrees(w * (t3 - t1)))}
+        if pr is not None:
+            ref_after = pr[t[pr] > t1]
+            row["q_filtered_lag_deg"] = float(np.degrees(w * (t[ref_after[0]] - t1))) if len(ref_after) else None
+        out.append(row)
         if len(out) == n:
             break
     return out
+
+
+def q_filtered(force_n: np.ndarray, dt: float) -> np.ndarray:
+    """``force_n`` through the observer's low-pass ``Q = q^2 / (s + q)^2`` alone (Tustin at ``dt``): the
+    observed force of an exact observer."""
+    b, a, _ = signal.cont2discrete(([Q_RAD_S ** 2], [1.0, 2 * Q_RAD_S, Q_RAD_S ** 2]), dt, method="bilinear")
+    return signal.lfilter(np.ravel(b), a, force_n)
+
+
+def sine_lags(model: mujoco.MjModel, observer_sos: np.ndarray, *, duration_s: float = SINE_DURATION_S) -> list[dict]:
+    """Table 4.1's frequencies as steady sines: the actuation VCA driven at each ``omega`` (amplitude ramped up
+    over ``duration_s``, so the largest peaks come last, after Q's transient), the encoder's view of the hand
+    unit through the discrete observer, and the lag at the two largest peaks (:func:`lags`). On a sine the
+    method reads the phase lag eq 4.6 gives."""
+    dt = float(model.opt.timestep)
+    gear = float(model.actuator(names.disturbance("x")).gear[0])
+    t = np.arange(int(round(duration_s / dt))) * dt
+    rows = []
+    for (w, _, measured_thesis), amp in zip(THESIS, SINE_CURRENT_A):
+        cur = amp * (t / t[-1]) * np.sin(w * t)
+        x = quantize_array(run(model, cur[:, None], None).hand_unit[:, 0], ENCODER_RESOLUTION_M)
+        got = lags(t, gear * cur, signal.sosfilt(observer_sos, x), n=2)
+        rows.append({"thesis_omega_rad_s": w, "thesis_measured_lag_deg": measured_thesis, "lags": got})
+    return rows
 
 
 def study(model: mujoco.MjModel, dist: Disturbance) -> Result:
@@ -90,13 +132,14 @@ def study(model: mujoco.MjModel, dist: Disturbance) -> Result:
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     actual = gear * dist.current_a[:, 0]  # the actuation VCA force [N]
     t = open_loop.t
-    table = lags(t, actual, f_disc)
+    table = lags(t, actual, f_disc, reference=q_filtered(actual, dt))
+    sines = sine_lags(model, discretize(do, dt, "tustin").sos)
     # no controller runs here: the open loop's peaks, and no reductions
     res = {"runs": {"open_loop": peaks(open_loop)}, "scene": SCENE, "disturbance": dist.source, "q_rad_s": Q_RAD_S,
-           "phase_lag": table, "thesis_table_4_1": THESIS,
+           "phase_lag": table, "table_4_1_sines": sines, "thesis_table_4_1": THESIS,
            "observer_nrmse": float(np.sqrt(np.mean((f_disc - actual) ** 2)) / np.sqrt(np.mean(actual**2))),
            "partial": False}
-    return Result(open_loop, t, actual, f_cont, f_disc, table, res)
+    return Result(open_loop, t, actual, f_cont, f_disc, table, sines, res)
 
 
 def save(result: Result, out: Path) -> None:
@@ -107,9 +150,16 @@ def save(result: Result, out: Path) -> None:
 
 def print_summary(result: Result) -> None:
     """The measured and theoretical lags, beside Table 4.1."""
-    print(f"{'omega [rad/s]':>14} {'theoretical [deg]':>18} {'measured [deg]':>15}")
+    print(f"{'on':<24} {'omega [rad/s]':>14} {'theoretical [deg]':>18} {'measured [deg]':>15} "
+          f"{'Q alone, same method [deg]':>27}")
     for r in result.lags:
-        print(f"{r['omega_rad_s']:>14.1f} {r['theoretical_lag_deg']:>18.1f} {r['measured_lag_deg']:>15.1f}")
+        ref = r.get("q_filtered_lag_deg")
+        print(f"{'the disturbance':<24} {r['omega_rad_s']:>14.1f} {r['theoretical_lag_deg']:>18.1f} "
+              f"{r['measured_lag_deg']:>15.1f} {'n/a' if ref is None else f'{ref:.1f}':>27}")
+    for s in result.sines:
+        for r in s["lags"][:1]:
+            print(f"{'a sine, thesis ' + format(s['thesis_omega_rad_s'], 'g'):<24} {r['omega_rad_s']:>14.1f} "
+                  f"{r['theoretical_lag_deg']:>18.1f} {r['measured_lag_deg']:>15.1f}")
     print("thesis Table 4.1: " + "; ".join(f"{w:g} rad/s {theory:g} / {measured:g} deg"
                                            for w, theory, measured in THESIS))
 

@@ -437,7 +437,7 @@ def summary(rows: list[dict], nominal: list[dict], els: list[Element], draws: di
                    "worst_draw": worst["index"]}
     out = {"n_draws": len(rows), "n_diverged": len(rows) - len(ok),
            "n_with_end_stop_hits": sum(1 for r in rows if r["end_stop_hits"] > 0),
-           "reductions": dist, "nominal": {str(r["disturbance_seed"]): r["reductions"] for r in nominal}}
+           "reductions": dist, "nominal_reductions": {str(r["disturbance_seed"]): r["reductions"] for r in nominal}}
     if rows:
         w = min(rows, key=score)
         d = draws[w["index"]]
@@ -535,7 +535,7 @@ def print_table(summ: dict) -> None:
     print(f"{'signal':<13} {'nominal':>8} {'p5':>8} {'median':>8} {'p75':>8} {'p95':>8} {'worst':>8}"
           "  (peak change vs open loop, negative: smaller)")
     for s, d in summ["reductions"].items():
-        nom = [v[s] for v in summ["nominal"].values() if v is not None]
+        nom = [v[s] for v in summ["nominal_reductions"].values() if v is not None]
         nm = change_text(np.mean(nom), 1) if nom else "-"
         print(f"{s:<13} {nm:>8} " + " ".join(f"{change_text(d[k], 1):>8}"
                                             for k in ("p95", "p50", "p25", "p5", "min")))

@@ -200,6 +200,12 @@ def check_step(model: mujoco.MjModel, dt_s: float) -> int:
     return int(round(ratio))
 
 
+def lp_grid_rows(n: int, step: int) -> np.ndarray:
+    """The twin's log rows on the LP's grid: sample k of the grid is the state after k x ``step`` twin steps,
+    the log's row k x step - 1 (of ``n`` rows)."""
+    return np.arange(step - 1, n, step)
+
+
 def axis_bound(model: mujoco.MjModel, open_run, axis: str, actuator: Actuator = THESIS_ACTUATOR,
                dt_s: float = BOUND_DT_S, n_record: int | None = None) -> tuple[Bound, ModalPath]:
     """The bound of one axis for the disturbance of ``open_run`` (a :class:`twin.closed_loop.Run` of the
@@ -208,8 +214,7 @@ def axis_bound(model: mujoco.MjModel, open_run, axis: str, actuator: Actuator = 
     step = check_step(model, dt_s)
     i = open_run.axes.index(axis)
     path = control_path(model, axis, dt_s)
-    # sample k of the LP grid is the state after k x step twin steps: the twin's log row k x step - 1
-    rows = np.arange(step - 1, len(open_run.t), step)
+    rows = lp_grid_rows(len(open_run.t), step)
     acc0 = np.concatenate([[0.0], open_run.foup_acc[rows, i]])[:len(rows)]
     s0 = np.concatenate([[0.0], open_run.moving_mass[rows, i]])[:len(rows)]
     # the record ends with the state after its last step, LP sample n_record / step
@@ -252,10 +257,12 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
     """``results.json["bound"]``: per ``foup_acc_<axis>`` the bound and every run's peak against it.
 
     The open loop is run again with ``tail_s`` of quiet after the record (the plan must leave the magnet
-    able to stop). For each of ``runs``: ``peak_over_bound`` (>= 1 unless the linear model errs) and
+    able to stop). For each of ``runs``, on the LP's own grid (the samples the bound's peak is over:
+    :func:`lp_grid_rows`): ``peak_lp_grid``, ``peak_over_bound`` (>= 1 unless the linear model errs) and
     ``share_of_possible_reduction`` = (open - run) / (open - bound), the part of the reduction the actuator
-    allows that the run achieved (10 kHz peaks over the record; ``open_loop_peak_lp_grid`` is the open loop
-    on the LP's grid). ``do_replay``: also play the plan on the twin (:func:`replay`).
+    allows that the run achieved; ``peak`` is the run's 10 kHz peak over the record, ``open_loop_peak`` the
+    open loop's, ``open_loop_peak_lp_grid`` its peak on the grid. ``do_replay``: also play the plan on the twin
+    (:func:`replay`).
 
     Returns
     -------
@@ -273,13 +280,14 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
         bounds[a] = b
         entry = {**b.summary(), "modes_hz": np.round(path.modes_hz, 2).tolist(),
                  "dropped_modes_hz": path.dropped_hz.tolist(), "tail_s": tail_s, "controllers": {}}
-        entry["open_loop_peak_lp_grid"] = entry["open_loop_peak"]
+        entry["open_loop_peak_lp_grid"] = open_grid = entry["open_loop_peak"]
         entry["open_loop_peak"] = float(open_peaks[j])
+        grid = lp_grid_rows(n, check_step(model, dt_s))
         for name, r in runs.items():
-            p = peaks(r)[f"foup_acc_{a}"]
-            entry["controllers"][name] = {"peak": p, "peak_over_bound": p / b.peak_mps2,
-                                          "share_of_possible_reduction":
-                                              (entry["open_loop_peak"] - p) / (entry["open_loop_peak"] - b.peak_mps2)}
+            p_grid = float(np.max(np.abs(r.foup_acc[grid, j])))
+            entry["controllers"][name] = {"peak": peaks(r)[f"foup_acc_{a}"], "peak_lp_grid": p_grid,
+                                          "peak_over_bound": p_grid / b.peak_mps2,
+                                          "share_of_possible_reduction": (open_grid - p_grid) / (open_grid - b.peak_mps2)}
         out[f"foup_acc_{a}"] = entry
     if do_replay:
         rep = replay(model, padded, bounds, axes)
@@ -354,14 +362,16 @@ def print_summary(result: Result) -> None:
 
 
 def print_bound(section: dict) -> None:
-    """One line per axis: open loop, bound and each controller's peak, with its change vs open loop (negative:
-    smaller), its ratio to the bound and the share of the possible reduction it achieved."""
+    """One line per axis: open loop, bound and each controller's 10 kHz peak with its change vs open loop
+    (negative: smaller); its ratio to the bound and the share of the possible reduction it achieved, both on the
+    bound's grid."""
     for sig, e in section.items():
         if not sig.startswith("foup_acc"):
             continue
         op = e["open_loop_peak"]
         ctl = ", ".join(f"{k} {v['peak']:.3f} ({change_text(reduction(op, v['peak']))}, {v['peak_over_bound']:.0f}x "
-                        f"the bound, {100 * v['share_of_possible_reduction']:.0f} % of the possible reduction)"
+                        f"the bound on its grid, {100 * v['share_of_possible_reduction']:.0f} % of the possible "
+                        "reduction)"
                         for k, v in e["controllers"].items() if k != "open_loop")
         rep = f"; plan replayed on the twin {e['replayed_on_twin_peak']:.3f}" if "replayed_on_twin_peak" in e else ""
         print(f"{sig}: open loop {op:.3f} m/s^2, bound {e['peak']:.4f} m/s^2 "

@@ -141,8 +141,8 @@ def summarize(rows: dict, controller: str) -> dict:
     if not ok:
         return out
     sigs = list(ok[0]["reductions"])
-    out.update({"median": {s: float(np.median([e["reductions"][s] for e in ok])) for s in sigs},
-                "worst": {s: float(min(e["reductions"][s] for e in ok)) for s in sigs},
+    out.update({"median_reduction": {s: float(np.median([e["reductions"][s] for e in ok])) for s in sigs},
+                "worst_reduction": {s: float(min(e["reductions"][s] for e in ok)) for s in sigs},
                 "worst_harm": float(max(e["harm"] for e in ok)),
                 "end_stop_hits": int(sum(e["end_stop_hits"] for e in ok)),
                 "inputs_with_hits": int(sum(e["end_stop_hits"] > 0 for e in ok)),
@@ -154,11 +154,11 @@ def goal(summary: dict, axes: str) -> dict:
     """The broadband goal (:data:`GOAL`) per controller: met or not, with the numbers it rests on."""
     out = {}
     for name, s in summary.get(GOAL["family"], {}).items():
-        if "median" not in s:
+        if "median_reduction" not in s:
             out[name] = {"met": False, "why": "every run diverged"}
             continue
-        med = {a: s["median"][f"foup_acc_{a}"] for a in axes}
-        worst = {a: s["worst"][f"foup_acc_{a}"] for a in axes}
+        med = {a: s["median_reduction"][f"foup_acc_{a}"] for a in axes}
+        worst = {a: s["worst_reduction"][f"foup_acc_{a}"] for a in axes}
         met = (min(med.values()) >= GOAL["median_foup_reduction"] and min(worst.values()) >= GOAL["worst_foup_reduction"]
                and s["end_stop_hits"] <= GOAL["end_stop_hits"])
         out[name] = {"met": bool(met), "median_foup_reduction": med, "worst_foup_reduction": worst,
@@ -250,11 +250,11 @@ def print_summary(s: Result) -> None:
           + f" {'worst harm':>10} {'hits':>5} {'stroke':>8}  (peak changes vs open loop, negative: smaller)")
     for family, per in res["summary"].items():
         for name, sm in per.items():
-            if "median" not in sm:
+            if "median_reduction" not in sm:
                 print(f"{family:<12} {name:<12} every run diverged")
                 continue
-            foup = " ".join(f"{change_text(sm['median'].get(f'foup_acc_{a}')):>7} / "
-                            f"{change_text(sm['worst'].get(f'foup_acc_{a}')):<7}" for a in axes)
+            foup = " ".join(f"{change_text(sm['median_reduction'].get(f'foup_acc_{a}')):>7} / "
+                            f"{change_text(sm['worst_reduction'].get(f'foup_acc_{a}')):<7}" for a in axes)
             # the harm is already a change (closed / open - 1), i.e. minus a reduction
             print(f"{family:<12} {name:<12} {foup} {change_text(-sm['worst_harm']):>10} {sm['end_stop_hits']:>5} "
                   f"{1e3 * sm['stroke_peak_m']:>6.2f}mm")
@@ -285,8 +285,8 @@ def figure(s: Result):
     for ax, family in zip(family_axes, fams):
         for j, a in enumerate(res["axes"]):
             x = np.arange(len(ctls)) + (j - (len(res["axes"]) - 1) / 2) * width
-            med = change_pct([res["summary"][family][c].get("median", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
-            worst = change_pct([res["summary"][family][c].get("worst", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
+            med = change_pct([res["summary"][family][c].get("median_reduction", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
+            worst = change_pct([res["summary"][family][c].get("worst_reduction", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
             ax.bar(x, med, width, label=f"FOUP {a} median")
             ax.plot(x, worst, "kv", ms=5, label="worst" if j == 0 else None)
         hits = [res["summary"][family][c].get("end_stop_hits", 0) for c in ctls]

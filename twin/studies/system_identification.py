@@ -73,7 +73,13 @@ def save(s: Result, out: Path) -> None:
 
 
 def print_scene(name: str, report: dict) -> None:
-    """One line of a scene's fit: poles and zeros [Hz], phase lag and the model's lead [deg], NRMSE."""
-    print(f"{name}: poles {', '.join(f'{v:.2f}' for v in report['poles_hz'])} Hz, zeros "
-          f"{', '.join(f'{v:.2f}' for v in report['zeros_hz'])} Hz, phase lag {report['phase_lag_deg']:.1f} deg, "
-          f"model lead {report['validation']['lead_deg']:.1f} deg, NRMSE {report['validation']['nrmse']:.3f}")
+    """A scene's fit: its resonances and anti-resonances [Hz] (the fitted curve's peaks and dips, as the docs
+    quote them), phase lag and the model's lead [deg], NRMSE; then, labelled apart, the fitted factors'
+    undamped natural frequencies."""
+    feats = report["features"]["fit"]
+    print(f"{name}: resonances {', '.join(f'{v:.2f}' for v in feats['resonances_hz'])} Hz, anti-resonances "
+          f"{', '.join(f'{v:.2f}' for v in feats['antiresonances_hz'])} Hz, phase lag {report['phase_lag_deg']:.1f} "
+          f"deg, model lead {report['validation']['lead_deg']:.1f} deg, NRMSE {report['validation']['nrmse']:.3f}")
+    print(f"  fitted factors (undamped natural frequencies, not the curve's extrema): poles "
+          f"{', '.join(f'{v:.3f}' for v in report['poles_hz'])} Hz, zeros "
+          f"{', '.join(f'{v:.3f}' for v in report['zeros_hz'])} Hz")
