@@ -13,6 +13,7 @@ from controllers.dobc import DoublePI, state_space
 from controllers.lumped_model import lumped_ss
 from controllers.shaped_dobc import CancellationFilter, laguerre_network
 from controllers.stability import closed_loop
+from foreign_references import impact_current
 from sysid.csvio import current_csv_text
 from sysid.plant import InputError
 from twin.actuator import Actuator, resized, scene_actuator
@@ -212,42 +213,66 @@ def test_filter_file_round_trip_and_bad_file(tmp_path, short_training):
         filters.read_filter(tmp_path / "missing.json")
 
 
-@pytest.mark.slow
-def test_shipped_filter_is_stable_on_the_lumped_model_and_beats_the_dobc_unseen():
-    """The shipped filter: each axis' linear law stable with the scene's lumped model, and on a synthetic
-    reference neither it nor the choice of its training recipe saw (seed 20; trained on 100-106, the recipe
-    picked looking at seeds 0-9) a larger worst-axis FOUP reduction than the twin DOBC, no end-stop hit. The
-    reference is learnt by ILC here (~5 s)."""
-    assert 20 not in SHAPING_SEEDS
+def test_shipped_filter_is_stable_on_the_lumped_model():
+    """Each axis' linear law of the shipped shaped DOBC is stable with the scene's lumped model."""
     model = load_model("foup_xy")
     shaped = twin_shaped_dobc(model, "xy")
     assert read_filter(SHIPPED_FILTER).n_axes == 2
     plant = lumped_ss(lumped_parameters(model, "x", home_qpos(model)))[[0, 1], [1]]
     for i in range(2):
         assert closed_loop(plant, shaped.axis(i), CONTROL_FORCE_CONSTANT_N_PER_A).stable
-    cur = plan_disturbance("foup_xy", seed=20).realize().current_a
-    open_peak = np.abs(run(model, cur, None, axes="xy").foup_acc).max(axis=0)
-    dobc = np.abs(run(model, cur, twin_dobc(model, "xy"), axes="xy").foup_acc).max(axis=0)
-    r = run(model, cur, shaped, axes="xy")
-    assert r.end_stop_hits == 0
-    assert np.max(np.abs(r.foup_acc).max(axis=0) / open_peak) < np.max(dobc / open_peak)  # worst axis
+
+
+#: worst-axis FOUP peak, shaped DOBC minus twin DOBC (closed / open), measured on foup_xy with friction, 2 s each
+MEASURED_SHAPED_MINUS_DOBC = {"joint-rings": {20: -0.210, 21: +0.006, 22: -0.005, 23: -0.118, 24: -0.072},
+                              "impacts": {10: +0.210, 11: -0.363, 12: +0.077, 13: +0.102, 14: +0.010}}
 
 
 @pytest.mark.slow
-def test_scenario_trains_and_judges(tmp_path):
+def test_shipped_filter_on_ten_unseen_inputs_helps_on_joint_rings_and_not_on_played_impacts():
+    """The shipped filter against the twin DOBC on inputs neither it nor the choice of its training recipe saw
+    (trained on seeds 100-106, the recipe picked on 0-9): five joint-rings references (seeds 20-24, learnt by
+    ILC here) and five played impact currents written apart from the project (seeds 10-14). Measured
+    (MEASURED_SHAPED_MINUS_DOBC): better on 4 of the 5 joint-rings inputs, median -0.072; on the impacts worse on
+    4 of 5, median +0.077, at most +0.21. Neither hits an end stop. Held: joint-rings median below -0.02, the
+    impacts' median above 0 and no input worse than +0.3."""
+    assert not set(MEASURED_SHAPED_MINUS_DOBC["joint-rings"]) & set(SHAPING_SEEDS)
+    model = load_model("foup_xy", friction=True)
+    inputs = {("joint-rings", s): plan_disturbance("foup_xy", seed=s, duration_s=2.0).realize(progress=False).current_a
+              for s in MEASURED_SHAPED_MINUS_DOBC["joint-rings"]}
+    inputs.update({("impacts", s): impact_current(s, duration_s=2.0)[1] for s in MEASURED_SHAPED_MINUS_DOBC["impacts"]})
+    diff = {"joint-rings": [], "impacts": []}
+    for (kind, _), cur in inputs.items():
+        open_peak = np.abs(run(model, cur, None, axes="xy").foup_acc).max(axis=0)
+        d = run(model, cur, twin_dobc(model, "xy"), axes="xy")
+        s = run(model, cur, twin_shaped_dobc(model, "xy"), axes="xy")
+        assert d.end_stop_hits == 0 and s.end_stop_hits == 0
+        worst = lambda r: np.max(np.abs(r.foup_acc).max(axis=0) / open_peak)  # noqa: E731
+        diff[kind].append(worst(s) - worst(d))
+    assert np.median(diff["joint-rings"]) < -0.02
+    assert np.median(diff["impacts"]) > 0.0
+    assert max(diff["joint-rings"] + diff["impacts"]) < 0.3
+
+
+@pytest.mark.slow
+def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path):
+    """Trained on an 8 Hz ring, judged on a 10 Hz one it never saw (``--current``): the judged run is the
+    other current's, and the shaped DOBC cuts its FOUP peak there too (measured −75 %; held at −70 %)."""
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
-    cur = 0.6 * np.sin(2 * np.pi * 8.0 * t) * np.exp(-t / 0.25)
-    csv = tmp_path / "current.csv"
-    csv.write_text(current_csv_text(t, cur))
+    train, judge = tmp_path / "train.csv", tmp_path / "judge.csv"
+    train.write_text(current_csv_text(t, 0.6 * np.sin(2 * np.pi * 8.0 * t) * np.exp(-t / 0.25)))
+    judge.write_text(current_csv_text(t, 0.5 * np.sin(2 * np.pi * 10.0 * t) * np.exp(-t / 0.3)))
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", "--scene", "foup_x",
-                           "--train-current", str(csv), "--current", str(csv), "--test-seeds", "", "--iterations", "0",
-                           "--sizes", "6", "--quiet", "--out", str(out)], capture_output=True, text=True)
+                           "--train-current", str(train), "--current", str(judge), "--test-seeds", "", "--iterations",
+                           "0", "--sizes", "6", "--quiet", "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}
-    assert res["metrics"]["foup_acc_x"]["reduction"] > 0.3
+    judged = res["judged"]["references"]
+    assert judged[str(judge)]["trained_on"] is False and judged[str(train)]["trained_on"] is True
+    assert res["metrics"]["foup_acc_x"]["reduction"] > 0.70
     assert len(res["iterations"]) == 1 and (out / "shaped_dobc_filter.json").exists()
     assert (out / "train_shaped_dobc.png").stat().st_size > 0
     # the file says which control VCA it was trained for: foup_x's, the thesis' (11.2 mm, 33 N / 6.8 N/A, 1 kg)
