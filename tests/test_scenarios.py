@@ -128,7 +128,7 @@ def test_eq_5_1_and_the_momentum_of_a_half_cycle():
 
 
 @pytest.mark.slow
-def test_momentum_budget_scenario(tmp_path, short_current):
+def test_momentum_budget_reports_eq_5_1s_capacity_what_each_axis_needs_and_no_reduction(tmp_path, short_current):
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     two_axis = tmp_path / "cur_xy.csv"
     two_axis.write_text(current_csv_text(cur[:, 0], np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])))
@@ -162,6 +162,9 @@ def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current):
     assert set(res["runs"]) == {"open_loop", "pid", "dobc", "pid_thesis", "dobc_thesis"}
     assert res["main_controller"] == "dobc"
     assert res["table_4_2"] and {"pid_ratio", "dobc_ratio"} <= set(res["table_4_2"][0])
+    for row in res["table_4_2"]:  # Table 4.2's ratio: each controlled peak over its open-loop peak
+        assert row["pid_ratio"] == pytest.approx(row["pid_m"] / row["open_loop_m"])
+        assert row["dobc_ratio"] == pytest.approx(row["dobc_m"] / row["open_loop_m"])
     assert res["threshold_30_percent_m"] == pytest.approx(0.3 * res["runs"]["open_loop"]["hand_unit_x"])
     # the recording holds every run results.json reports, the thesis recipes included
     stats = subprocess.run([rerun_executable(), "rrd", "stats", str(tmp_path / "recording.rrd")], capture_output=True,

@@ -16,10 +16,11 @@ import numpy as np
 
 from controllers.shaped_dobc import CancellationFilter
 from twin import names
+from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
 from twin.design.tuning import twin_dobc, twin_lqg, twin_shaped_dobc
 from twin.disturbance import Disturbance
-from twin.io import finish_time_grid, pyplot, run_each, save_figure, write_results
+from twin.io import finish_time_grid, plot_stroke, pyplot, run_each, save_figure, write_results
 from twin.metrics import STROKE_PREFIX, change_text, results
 from twin.studies.optimal_bound import bound_section
 
@@ -29,12 +30,13 @@ SCENE = "foup_xy"
 @dataclass
 class Result:
     """The runs (``open_loop``, ``dobc``, ``lqg``, ``shaped_dobc``), the Kalman filter's FOUP acceleration
-    estimate of the LQG run (``(n, axes)`` [m/s^2], row k predicting the state after step k - 1) and
-    ``results.json``'s content."""
+    estimate of the LQG run (``(n, axes)`` [m/s^2], row k predicting the state after step k - 1),
+    ``results.json``'s content and the control VCA's stroke [m] (its end stops)."""
 
     runs: dict[str, Run]
     estimate: np.ndarray
     results: dict
+    stroke_m: float
 
 
 def estimate_accuracy(run: Run, estimate: np.ndarray) -> dict:
@@ -92,12 +94,13 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, shaping: Cance
     extra = {**info, "kalman_foup_estimate": kalman, "lqg": describe(lqg)}
     if bound:
         extra["bound"], _ = bound_section(model, cur, axes, runs)
-    return Result(runs, lqg.estimate_log, results(runs, "shaped_dobc", extra=extra))
+    return Result(runs, lqg.estimate_log, results(runs, "shaped_dobc", extra=extra),
+                  scene_actuator(model, axes[0])["stroke_m"])
 
 
 def save(result: Result, out: Path) -> None:
     """``foup_xy_advanced.png`` and ``results.json`` into ``out``."""
-    save_figure(figure(result.runs, result.estimate), out / "foup_xy_advanced.png")
+    save_figure(figure(result.runs, result.estimate, result.stroke_m), out / "foup_xy_advanced.png")
     write_results(out / "results.json", result.results)
 
 
@@ -127,19 +130,19 @@ def print_summary(result: Result) -> None:
         + f", end-stop hits {m['end_stop_hits']}, saturated {100 * m['saturation_fraction']:.1f} % of samples")
 
 
-def figure(runs: dict, estimate: np.ndarray):
-    """Per axis: the FOUP acceleration open loop / DOBC / LQG / shaped DOBC, and the Kalman estimate over the
-    twin's."""
+def figure(runs: dict, estimate: np.ndarray, stroke_m: float):
+    """Per axis: the FOUP acceleration open loop / DOBC / LQG / shaped DOBC, the Kalman estimate over the
+    twin's, and the magnets' strokes against their end stops at +-``stroke_m`` [m]."""
     plt = pyplot()
     axes = runs["open_loop"].axes
-    fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
+    fig, grid = plt.subplots(len(axes), 3, figsize=(15, 3.0 * len(axes)), squeeze=False)
     lq = runs["lqg"]
+    styles = {"open_loop": "k-", "dobc": "r-", "lqg": "b-", "shaped_dobc": "g-"}
+    shown = {name: runs[name] for name in styles if name in runs}
     for i, a in enumerate(axes):
-        for name, style in (("open_loop", "k-"), ("dobc", "r-"), ("lqg", "b-"), ("shaped_dobc", "g-")):
-            if name not in runs:
-                continue
-            r = runs[name]
-            grid[i, 0].plot(r.t, r.foup_acc[:, i], style, lw=0.7, label=name.replace("_", " "))
+        for name, r in shown.items():
+            grid[i, 0].plot(r.t, r.foup_acc[:, i], styles[name], lw=0.7, label=name.replace("_", " "))
+        plot_stroke(grid[i, 2], shown, i, stroke_m, styles=tuple(styles[n] for n in shown))
         grid[i, 1].plot(lq.t[:-1], lq.foup_acc[:-1, i], "k-", lw=0.8, label="twin (LQG run)")
         grid[i, 1].plot(lq.t[:-1], estimate[1:len(lq.t), i], "c--", lw=0.8, label="Kalman estimate")
         grid[i, 0].set_ylabel(f"a_FOUP,{a} [m/s^2]")

@@ -14,9 +14,10 @@ import numpy as np
 
 from controllers.constants import FIGURE_4_3_SINES_HZ, TESTBED_RESULTS
 from controllers.dobc import THESIS_GAINS, DoublePI, PIGains
+from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
 from twin.disturbance import Disturbance
-from twin.io import pyplot, save_figure, write_results
+from twin.io import plot_stroke, pyplot, save_figure, write_results
 from twin.metrics import change_text, results
 from twin.recording import write_recording
 
@@ -94,7 +95,8 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
     """``recording.rrd`` (``full_rate``: every sample), ``pid_simulation.png`` and ``results.json`` into ``out``."""
     write_recording(out / "recording.rrd", s.runs, title=NAME, model=s.model, poses=s.runs["pid"].extra["poses"],
                     full_rate=full_rate)
-    save_figure(figure({**s.cases, "profile": (s.runs["open_loop"], s.runs["pid"])}), out / f"{NAME}.png")
+    save_figure(figure({**s.cases, "profile": (s.runs["open_loop"], s.runs["pid"])},
+                       scene_actuator(s.model, "x")["stroke_m"]), out / f"{NAME}.png")
     write_results(out / "results.json", s.results)
 
 
@@ -109,17 +111,23 @@ def print_summary(s: Result) -> None:
           f"{change_text(THESIS['reduction'])}); end-stop hits {s.results['metrics']['end_stop_hits']}")
 
 
-def figure(rows: dict):
-    """Hand-unit displacement, open loop and double PI, one panel per case (name -> (open, PI) runs)."""
+def figure(rows: dict, stroke_m: float):
+    """Per case (name -> (open, PI) runs): the hand-unit displacement, open loop and double PI, and beside it
+    the magnets' strokes against their end stops at +-``stroke_m`` [m]."""
     plt = pyplot()
-    fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.2 * len(rows)), sharex=False)
-    for ax, (name, (ol, pi)) in zip(axes, rows.items()):
+    fig, grid = plt.subplots(len(rows), 2, figsize=(13, 2.2 * len(rows)), sharex=False, squeeze=False,
+                             width_ratios=[3, 2])
+    for (ax, ax_s), (name, (ol, pi)) in zip(grid, rows.items()):
         ax.plot(ol.t, ol.hand_unit[:, 0] * 1e6, "k-", lw=0.9, label="open loop")
         ax.plot(pi.t, pi.hand_unit[:, 0] * 1e6, "r-", lw=0.9, label="double PI")
         ax.set_ylabel("x_HU [um]")
         ax.set_title(name.replace("_", " "), fontsize=9)
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8, loc="upper right")
-    axes[-1].set_xlabel("time [s]")
+        plot_stroke(ax_s, {"open loop": ol, "double PI": pi}, 0, stroke_m)
+        ax_s.set_ylabel("stroke [mm]")
+        for a in (ax, ax_s):
+            a.grid(True, alpha=0.3)
+    grid[0, 0].legend(fontsize=8, loc="upper right")
+    for a in grid[-1]:
+        a.set_xlabel("time [s]")
     fig.tight_layout()
     return fig
