@@ -1,13 +1,11 @@
 """Future work 7: Tustin, ZOH and matched observers against analytic truths, and what ZOH's old sections did."""
-import subprocess
-import sys
 
 import control
 import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT
+from conftest import run_cli
 from controllers.observer import METHODS, discretize, section_chain, zoh_zeros
 from controllers.thesis_models import THESIS_TFS
 from twin.scenes import load_model
@@ -157,9 +155,8 @@ def test_lumped_closed_loop_per_method_and_sample_period(models):
     assert slow["zoh"][0]["min_zeta"] < 0.5 * min(slow["tustin"][0]["min_zeta"], slow["matched"][0]["min_zeta"])
 
 
-def test_unknown_method_and_bad_scene_are_refused():
+def test_unknown_method_and_bad_scene_are_refused(capsys):
     with pytest.raises(ValueError, match="tustin, zoh, matched"):
         discretize(THESIS_TFS["4.1"].tf, DT, "bilinear")
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "run", "discretization", "--scene", "nope"], cwd=ROOT,
-                       capture_output=True, text=True)
+    r = run_cli(capsys, "run", "discretization", "--scene", "nope")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1

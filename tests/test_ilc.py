@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, SCENE_FILES, read_result
+from conftest import ROOT, SCENE_FILES, read_result, run_cli
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import reference_csv_text
@@ -135,7 +135,7 @@ def test_displacement_ilc_reduces_the_displacement_error_and_reports_the_critica
 
 
 @pytest.mark.slow
-def test_ilc_cli_refuses_bad_input(tmp_path):
+def test_ilc_cli_refuses_bad_input(tmp_path, capsys):
     t, acc = oht_reference(0, duration_s=2.0)
     p = tmp_path / "ref_xy.csv"
     p.write_text(reference_csv_text(t, acc))
@@ -144,7 +144,6 @@ def test_ilc_cli_refuses_bad_input(tmp_path):
     for args, needle in ((["hand_unit_x", "--reference-acc", str(p)], "disturbance_y"),
                          (["foup_x", "--reference-acc", str(bad)], "header"),
                          (["foup_x", "--reference-acc", str(p), "--method", "magic"], "method")):
-        proc = subprocess.run([sys.executable, "-m", "twin.cli", "ilc", *args, "--out", str(tmp_path / "o")],
-                              cwd=ROOT, capture_output=True, text=True)
+        proc = run_cli(capsys, "ilc", *args, "--out", str(tmp_path / "o"))
         assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
         assert not (tmp_path / "o").exists()

@@ -5,15 +5,13 @@ out of a longer record) or a generated reference of each kind goes through ``oht
 run it; the learnt current is then played on the plain scene file with MuJoCo alone (control VCAs at zero)
 and compared with the conditioned reference the command wrote beside it.
 """
-import subprocess
-import sys
 
 import mujoco
 import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, SCENE_FILES, read_result
+from conftest import SCENE_FILES, read_result, run_cli
 from foreign_references import ring_reference_csv
 
 
@@ -53,22 +51,20 @@ def _cases():
 
 @pytest.mark.parametrize("scene, kind, seed, kw", _cases())
 @pytest.mark.slow
-def test_learnt_current_replays_the_conditioned_reference(tmp_path, scene, kind, seed, kw):
+def test_learnt_current_replays_the_conditioned_reference(tmp_path, capsys, scene, kind, seed, kw):
     """Within the record: NRMSE (1-30 Hz) <= 0.1 and the largest peak within 10 % (the targets; measured on
     these cases: NRMSE <= 0.04, peaks within 4.4 %); the current starts and ends at rest (|i| <= 1 % of its
     peak at both ends: measured exactly 0, the rest window's)."""
     if kind == "ring":
         ref = ring_reference_csv(seed, tmp_path / "record.csv", **kw)
     else:
-        proc = subprocess.run([sys.executable, "-m", "twin.cli", "reference", "--kind", kind, "--seed", str(seed),
-                               "--out", str(tmp_path / "gen")], cwd=ROOT, capture_output=True, text=True)
+        proc = run_cli(capsys, "reference", "--kind", kind, "--seed", seed, "--out", tmp_path / "gen")
         assert proc.returncode == 0, proc.stderr
         ref = tmp_path / "gen" / "reference_acc.csv"
     if scene != "foup_xy":
         ref = _x_only(ref, tmp_path / "record_x.csv")
     out = tmp_path / "ilc"
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "ilc", scene, "--reference-acc", str(ref), "--quiet",
-                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+    proc = run_cli(capsys, "ilc", scene, "--reference-acc", ref, "--quiet", "--out", out)
     assert proc.returncode == 0, proc.stderr
     assert "conditioned: 1 Hz high-pass" in proc.stdout and "warning" not in proc.stdout
     report = read_result(out / "ilc.json")

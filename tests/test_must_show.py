@@ -6,21 +6,20 @@ tests judge them on seed 0 (the scenarios' default) and on seeds no tuning or de
 """
 import argparse
 import importlib.util
-import subprocess
-import sys
 
 import pytest
 
-from conftest import ROOT, read_result
+from conftest import ROOT, read_result, run_cli
 from twin.design.tuning import TUNING_SEEDS
 
 UNSEEN = (20261213, 7)
 
 
-def _results(tmp_path, scenario, seed):
+def _results(tmp_path, capsys, scenario, seed):
+    """``oht-twin run SCENARIO --seed SEED`` (in this process: the console script's entry point) and its
+    ``results.json``."""
     out = tmp_path / f"{scenario}-{seed}"
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "run", scenario, "--seed", str(seed), "--out", str(out)],
-                       cwd=ROOT, capture_output=True, text=True)
+    r = run_cli(capsys, "run", scenario, "--seed", seed, "--out", out)
     assert r.returncode == 0, r.stderr
     return read_result(out / "results.json")
 
@@ -56,8 +55,8 @@ def test_the_tuning_recipe_tunes_on_seeds_these_tests_do_not_judge_on():
 
 @pytest.mark.parametrize("seed", (0,) + UNSEEN)
 @pytest.mark.slow
-def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, seed):
-    res = _results(tmp_path, "testbed_pid_vs_dobc", seed)
+def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, capsys, seed):
+    res = _results(tmp_path, capsys, "testbed_pid_vs_dobc", seed)
     dobc, pid = res["metrics"]["hand_unit_x"]["reduction"], res["pid_metrics"]["hand_unit_x"]["reduction"]
     want = MEASURED_TESTBED[seed]
     assert dobc > want["dobc"] - MARGIN and pid > want["pid"] - MARGIN
@@ -67,8 +66,8 @@ def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, seed):
 
 @pytest.mark.parametrize("seed", (0,) + UNSEEN)
 @pytest.mark.slow
-def test_foup_xy_dobc_reduces_hand_unit_and_foup_peaks_in_both_axes_without_end_stop_impact(tmp_path, seed):
-    res = _results(tmp_path, "foup_xy_dobc", seed)
+def test_foup_xy_dobc_reduces_hand_unit_and_foup_peaks_in_both_axes_without_end_stop_impact(tmp_path, capsys, seed):
+    res = _results(tmp_path, capsys, "foup_xy_dobc", seed)
     m = res["metrics"]
     for signal, measured in MEASURED_FOUP_XY[seed].items():
         assert m[signal]["reduction"] > measured - MARGIN, (signal, m[signal])

@@ -1,14 +1,12 @@
 """Disturbance observers: construction from the nominal TF, discretization to the thesis' printed digits."""
 import json
-import subprocess
-import sys
 
 import control
 import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, run_cli
+from conftest import run_cli
 from controllers.observer import discretize, observer_q, observer_tf
 from controllers.thesis_models import THESIS_TFS
 
@@ -87,19 +85,16 @@ def test_table_4_1_theoretical_lag_of_the_low_pass():
 
 
 @pytest.mark.slow
-def test_observer_cli_prints_the_contract_json():
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "observer", "--eq", "4.1", "--method", "tustin"],
-                       cwd=ROOT, capture_output=True, text=True)
+def test_observer_cli_prints_the_contract_json(capsys):
+    r = run_cli(capsys, "observer", "--eq", "4.1", "--method", "tustin")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert set(out) >= {"b", "a", "sos", "dt"} and out["a"][0] == 1.0 and out["dt"] == 1e-4
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "observer", "--eq", "9.9", "--method", "zoh"],
-                       cwd=ROOT, capture_output=True, text=True)
+    r = run_cli(capsys, "observer", "--eq", "9.9", "--method", "zoh")
     assert r.returncode == 2 and "4.1" in r.stderr
     # matched keeps the continuous DC gain (eq 4.7: 3.587e6 / 8.275e6 = 0.4334); the direct form at 10 kHz
     # loses ~5 digits of it (docs/discretization.md), hence the tolerance
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "observer", "--eq", "4.7", "--method", "matched"],
-                       cwd=ROOT, capture_output=True, text=True)
+    r = run_cli(capsys, "observer", "--eq", "4.7", "--method", "matched")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert sum(out["b"]) / sum(out["a"]) == pytest.approx(float(np.real(THESIS_TFS["4.7"].tf(0))), rel=1e-4)

@@ -1,11 +1,9 @@
 """The physical limit (twin/studies/optimal_bound.py): analytic truths of the LP and of its linear model."""
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import read_result
+from conftest import read_result, run_cli
 from twin.actuator import Actuator, with_actuator
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
@@ -145,7 +143,7 @@ def test_bad_lp_step_and_scene_are_refused(foup_x):
 
 
 @pytest.mark.slow
-def test_cli_writes_the_bound_in_results(tmp_path):
+def test_cli_writes_the_bound_in_results(tmp_path, capsys):
     """``oht-twin run optimal_bound``: bound.foup_acc_x.peak in results.json, every controller against it."""
     dt = 1e-4
     n = int(1.2 / dt)
@@ -153,17 +151,14 @@ def test_cli_writes_the_bound_in_results(tmp_path):
     csv = tmp_path / "current.csv"
     csv.write_text("time_s,current_x_A\n" + "\n".join(f"{k * dt:.6f},{v:.9f}" for k, v in enumerate(cur[:, 0])))
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "optimal_bound", "--scene", "foup_x",
-                           "--current", str(csv), "--out", str(out)], capture_output=True, text=True)
+    proc = run_cli(capsys, "run", "optimal_bound", "--scene", "foup_x", "--current", str(csv), "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     e = res["bound"]["foup_acc_x"]
     assert 0 < e["peak"] < res["metrics"]["foup_acc_x"]["closed_loop_peak"]
     assert set(e["controllers"]) == {"open_loop", "pid", "dobc", "dobc_thesis"}
     assert (out / "optimal_bound.png").stat().st_size > 0
-    bad = subprocess.run([sys.executable, "-m", "twin.cli", "run", "optimal_bound", "--scene", "hand_unit_x",
-                          "--current", str(csv), "--out", str(tmp_path / "bad")], capture_output=True, text=True)
+    bad = run_cli(capsys, "run", "optimal_bound", "--scene", "hand_unit_x", "--current", str(csv), "--out", str(tmp_path / "bad"))
     assert bad.returncode == 2 and "no FOUP" in bad.stderr and not (tmp_path / "bad").exists()
-    step = subprocess.run([sys.executable, "-m", "twin.cli", "run", "optimal_bound", "--scene", "foup_x",
-                           "--bound-dt-ms", "0.123", "--out", str(tmp_path / "step")], capture_output=True, text=True)
+    step = run_cli(capsys, "run", "optimal_bound", "--scene", "foup_x", "--bound-dt-ms", "0.123", "--out", str(tmp_path / "step"))
     assert step.returncode == 2 and "multiple" in step.stderr and not (tmp_path / "step").exists()

@@ -1,12 +1,10 @@
 """The synthetic reference kinds: each what its description says, none shaped for a controller."""
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, read_result
+from conftest import read_result, run_cli
 from sysid.plant import InputError
 from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
 from twin.studies.reference_kinds import crest
@@ -60,9 +58,8 @@ def test_an_unknown_kind_is_refused():
 
 
 @pytest.mark.slow
-def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "reference_kinds", "--seeds", "0-2", "--out",
-                           str(tmp_path)], cwd=ROOT, capture_output=True, text=True)
+def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path, capsys):
+    proc = run_cli(capsys, "run", "reference_kinds", "--seeds", "0-2", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     res = read_result(tmp_path / "results.json")
     for kind in KINDS:

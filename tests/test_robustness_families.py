@@ -1,11 +1,9 @@
 """robustness_families: every controller on every family, judged against the open loop of the same input."""
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, read_result, run_cli
+from conftest import read_result, run_cli
 from twin.scenes import load_model
 from twin.studies import robustness_families as rf
 
@@ -20,11 +18,9 @@ def test_slow_forcing_is_at_the_actuation_vcas_full_current():
 
 
 @pytest.mark.slow
-def test_the_scenario_summarizes_its_own_runs(tmp_path):
+def test_the_scenario_summarizes_its_own_runs(tmp_path, capsys):
     """The summary is the per-input rows' own median / worst / hits; the goal follows from the summary."""
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "robustness_families", "--scene", "foup_x",
-                           "--controllers", "pid,dobc", "--seeds", "0", "--impact-seeds", "0,1", "--duration", "1.5",
-                           "--no-scan", "--quiet", "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True)
+    proc = run_cli(capsys, "run", "robustness_families", "--scene", "foup_x", "--controllers", "pid,dobc", "--seeds", "0", "--impact-seeds", "0,1", "--duration", "1.5", "--no-scan", "--quiet", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     res = read_result(tmp_path / "results.json")
     assert res["partial"] is False and set(res["families"]) == set(rf.FAMILIES)

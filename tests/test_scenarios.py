@@ -2,13 +2,12 @@
 import json
 import re
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, read_result, run_cli
+from conftest import read_result, run_cli
 from controllers.lumped_model import transfer_function_311
 from controllers.observer import discretize, observer_tf
 from sysid.csvio import current_csv_text, read_current_csv
@@ -25,8 +24,9 @@ from twin.studies import testbed_pid_vs_dobc
 from twin.studies.do_phase_lag import lags, q_filtered
 
 
-def _run(*args):
-    return subprocess.run([sys.executable, "-m", "twin.cli", "run", *args], cwd=ROOT, capture_output=True, text=True)
+def _run(capsys, *args):
+    """``oht-twin run ARGS`` in this process (the console script's entry point, :func:`conftest.run_cli`)."""
+    return run_cli(capsys, "run", *args)
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +40,8 @@ def short_current(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_current):
-    r = _run("pid_simulation", "--current", str(short_current), "--out", str(tmp_path))
+def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_current, capsys):
+    r = _run(capsys, "pid_simulation", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert set(res["runs"]) == {"open_loop", "pid"} and res["partial"] is False
@@ -89,12 +89,12 @@ def test_the_observer_lags_as_q_does_and_bearing_friction_adds_to_it(short_curre
 
 
 @pytest.mark.slow
-def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current):
+def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current, capsys):
     """On Table 4.1's frequencies as steady sines the twin's observer lags by eq 4.6 (measured 129.1 vs 126.3 deg
     at 296.5 rad/s, 134.1 vs 141.8 at 432.3: the encoder's 28 counts there). On a disturbance the method reads
     the lag of a ringing transient, not a sine's: on seed 0, 50.4 vs 70.5 deg at 106 rad/s, where the same method
     on the actual force through Q alone reads 52.2. Every row carries that Q-alone reading."""
-    r = _run("do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))
+    r = _run(capsys, "do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert res["phase_lag"] and "metrics" not in res  # no controller ran: no reductions
@@ -128,11 +128,11 @@ def test_eq_5_1_and_the_momentum_of_a_half_cycle():
 
 
 @pytest.mark.slow
-def test_momentum_budget_reports_eq_5_1s_capacity_what_each_axis_needs_and_no_reduction(tmp_path, short_current):
+def test_momentum_budget_reports_eq_5_1s_capacity_what_each_axis_needs_and_no_reduction(tmp_path, short_current, capsys):
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     two_axis = tmp_path / "cur_xy.csv"
     two_axis.write_text(current_csv_text(cur[:, 0], np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])))
-    r = _run("momentum_budget", "--current", str(two_axis), "--out", str(tmp_path / "mb"))
+    r = _run(capsys, "momentum_budget", "--current", str(two_axis), "--out", str(tmp_path / "mb"))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "mb" / "results.json")
     assert res["available_ns"] == pytest.approx(0.86, abs=0.005)
@@ -155,8 +155,8 @@ def test_peak_ratios_match_controlled_peaks_of_the_same_sign():
 
 
 @pytest.mark.slow
-def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current):
-    r = _run("testbed_pid_vs_dobc", "--current", str(short_current), "--out", str(tmp_path))
+def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current, capsys):
+    r = _run(capsys, "testbed_pid_vs_dobc", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert set(res["runs"]) == {"open_loop", "pid", "dobc", "pid_thesis", "dobc_thesis"}
@@ -201,12 +201,12 @@ def test_table_4_2_on_the_console_leaves_out_ratios_to_near_zero_peaks(monkeypat
 
 @pytest.mark.parametrize("scenario,axes", [("foup_x_dobc", "x"), ("foup_xy_x_only", "xy")])
 @pytest.mark.slow
-def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes):
+def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes, capsys):
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     values = cur[:, 1:] if axes == "x" else np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])
     path = tmp_path / "cur.csv"
     path.write_text(current_csv_text(cur[:, 0], values))
-    r = _run(scenario, "--current", str(path), "--out", str(tmp_path / "o"))
+    r = _run(capsys, scenario, "--current", str(path), "--out", str(tmp_path / "o"))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "o" / "results.json")
     for a in axes:
@@ -267,8 +267,8 @@ def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
 
 
 @pytest.mark.slow
-def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path):
-    r = _run("tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
+def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path, capsys):
+    r = _run(capsys, "tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
              "--duration", "2", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
@@ -288,7 +288,7 @@ def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why, capsys):
     assert r.returncode == 2 and why in r.stderr and not (tmp_path / "x").exists()
 
 
-def test_gains_go_only_where_there_is_a_pi_to_take_them(tmp_path, short_current):
-    r = _run("momentum_budget", "--current", str(short_current), "--gains", "0.006,0.025,0.0002,0",
+def test_gains_go_only_where_there_is_a_pi_to_take_them(tmp_path, short_current, capsys):
+    r = _run(capsys, "momentum_budget", "--current", str(short_current), "--gains", "0.006,0.025,0.0002,0",
              "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "--gains" in r.stderr and not (tmp_path / "x").exists()

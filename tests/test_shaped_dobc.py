@@ -7,15 +7,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from conftest import read_result
+from conftest import read_result, run_cli
 from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A
 from controllers.dobc import DoublePI, state_space
 from controllers.lumped_model import lumped_ss
 from controllers.shaped_dobc import CancellationFilter, laguerre_network
 from controllers.stability import closed_loop
 from foreign_references import impact_current
-from sysid.csvio import current_csv_text
+from sysid.csvio import current_csv_text, reference_csv_text
 from sysid.plant import InputError
+from sysid.reference import oht_reference
 from twin.actuator import Actuator, resized, scene_actuator
 from twin.clamp_stroke import apply_stop
 from twin.closed_loop import run
@@ -223,23 +224,27 @@ def test_shipped_filter_is_stable_on_the_lumped_model():
         assert closed_loop(plant, shaped.axis(i), CONTROL_FORCE_CONSTANT_N_PER_A).stable
 
 
-#: worst-axis FOUP peak, shaped DOBC minus twin DOBC (closed / open), measured on foup_xy with friction, 2 s each
-MEASURED_SHAPED_MINUS_DOBC = {"joint-rings": {20: -0.210, 21: +0.006, 22: -0.005, 23: -0.118, 24: -0.072},
+#: worst-axis FOUP peak, shaped DOBC minus twin DOBC (closed / open), measured on foup_xy with friction, on
+#: 2 s joint-rings references (learnt by ILC) and 2 s played impact currents
+MEASURED_SHAPED_MINUS_DOBC = {"joint-rings": {20: +0.003, 21: +0.004, 22: -0.013, 23: -0.111, 24: -0.014},
                               "impacts": {10: +0.210, 11: -0.363, 12: +0.077, 13: +0.102, 14: +0.010}}
 
 
 @pytest.mark.slow
-def test_shipped_filter_on_ten_unseen_inputs_helps_on_joint_rings_and_not_on_played_impacts():
+def test_shipped_filter_on_ten_unseen_inputs_matches_the_dobc_on_joint_rings_and_loses_on_played_impacts(tmp_path):
     """The shipped filter against the twin DOBC on inputs neither it nor the choice of its training recipe saw
-    (trained on seeds 100-106, the recipe picked on 0-9): five joint-rings references (seeds 20-24, learnt by
-    ILC here) and five played impact currents written apart from the project (seeds 10-14). Measured
-    (MEASURED_SHAPED_MINUS_DOBC): better on 4 of the 5 joint-rings inputs, median -0.072; on the impacts worse on
-    4 of 5, median +0.077, at most +0.21. Neither hits an end stop. Held: joint-rings median below -0.02, the
-    impacts' median above 0 and no input worse than +0.3."""
+    (trained on seeds 100-106, the recipe picked on 0-9): five 2 s joint-rings references (seeds 20-24, learnt
+    by ILC here) and five 2 s played impact currents written apart from the project (seeds 10-14). Measured
+    (MEASURED_SHAPED_MINUS_DOBC): on joint-rings better on 3 of 5, median -0.013; on the impacts worse on 4 of 5,
+    median +0.077, at most +0.21. Neither hits an end stop. Held: the joint-rings median within +-0.05, the
+    impacts' median above +0.02, no input worse than +0.3."""
     assert not set(MEASURED_SHAPED_MINUS_DOBC["joint-rings"]) & set(SHAPING_SEEDS)
     model = load_model("foup_xy", friction=True)
-    inputs = {("joint-rings", s): plan_disturbance("foup_xy", seed=s, duration_s=2.0).realize(progress=False).current_a
-              for s in MEASURED_SHAPED_MINUS_DOBC["joint-rings"]}
+    inputs = {}
+    for s in MEASURED_SHAPED_MINUS_DOBC["joint-rings"]:
+        path = tmp_path / f"joint_rings_{s}.csv"
+        path.write_text(reference_csv_text(*oht_reference(s, duration_s=2.0)))
+        inputs["joint-rings", s] = plan_disturbance("foup_xy", reference_csv=path).realize(progress=False).current_a
     inputs.update({("impacts", s): impact_current(s, duration_s=2.0)[1] for s in MEASURED_SHAPED_MINUS_DOBC["impacts"]})
     diff = {"joint-rings": [], "impacts": []}
     for (kind, _), cur in inputs.items():
@@ -249,13 +254,13 @@ def test_shipped_filter_on_ten_unseen_inputs_helps_on_joint_rings_and_not_on_pla
         assert d.end_stop_hits == 0 and s.end_stop_hits == 0
         worst = lambda r: np.max(np.abs(r.foup_acc).max(axis=0) / open_peak)  # noqa: E731
         diff[kind].append(worst(s) - worst(d))
-    assert np.median(diff["joint-rings"]) < -0.02
-    assert np.median(diff["impacts"]) > 0.0
+    assert abs(np.median(diff["joint-rings"])) < 0.05
+    assert np.median(diff["impacts"]) > 0.02
     assert max(diff["joint-rings"] + diff["impacts"]) < 0.3
 
 
 @pytest.mark.slow
-def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path):
+def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path, capsys):
     """Trained on an 8 Hz ring, judged on a 10 Hz one it never saw (``--current``): the judged run is the
     other current's, and the shaped DOBC cuts its FOUP peak there too (measured −75 %; held at −70 %)."""
     dt = DT
@@ -264,9 +269,7 @@ def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path):
     train.write_text(current_csv_text(t, 0.6 * np.sin(2 * np.pi * 8.0 * t) * np.exp(-t / 0.25)))
     judge.write_text(current_csv_text(t, 0.5 * np.sin(2 * np.pi * 10.0 * t) * np.exp(-t / 0.3)))
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", "--scene", "foup_x",
-                           "--train-current", str(train), "--current", str(judge), "--test-seeds", "", "--iterations",
-                           "0", "--sizes", "6", "--quiet", "--out", str(out)], capture_output=True, text=True)
+    proc = run_cli(capsys, "run", "train_shaped_dobc", "--scene", "foup_x", "--train-current", str(train), "--current", str(judge), "--test-seeds", "", "--iterations", "0", "--sizes", "6", "--quiet", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}
@@ -284,10 +287,9 @@ def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path):
                                          (["--test-seeds", "a"], "--test-seeds"), (["--iterations", "-1"], "--iterations"),
                                          (["--preview-ms", "900"], "--preview-ms"),
                                          (["--force-n", "0"], "--force-n"), (["--stroke-mm", "-3"], "stroke_m")])
-def test_scenario_refuses_bad_input_before_work(tmp_path, args, match):
+def test_scenario_refuses_bad_input_before_work(tmp_path, args, match, capsys):
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "train_shaped_dobc", *args, "--out", str(out)],
-                          capture_output=True, text=True)
+    proc = run_cli(capsys, "run", "train_shaped_dobc", *args, "--out", str(out))
     assert proc.returncode == 2 and match in proc.stderr
     assert not out.exists()
 
@@ -312,7 +314,7 @@ def _decaying_currents(tmp_path, freqs_hz):
 
 
 @pytest.mark.slow
-def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path):
+def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path, capsys):
     """The summary is the per-reference table's own worst / median / goal count / hits; a reference the
     filter file names as its training is reported as trained and left out of the summary."""
     main, other, seen = _decaying_currents(tmp_path, (8.0, 11.0, 9.5))
@@ -321,9 +323,7 @@ def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path
     filt = tmp_path / "filter.json"
     filt.write_text(json.dumps(meta))
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "judge_shaped_dobc", "--filter", str(filt),
-                           "--current", str(main), "--test-current", str(other), "--test-current", str(seen),
-                           "--test-seeds", "", "--quiet", "--out", str(out)], capture_output=True, text=True)
+    proc = run_cli(capsys, "run", "judge_shaped_dobc", "--filter", str(filt), "--current", str(main), "--test-current", str(other), "--test-current", str(seen), "--test-seeds", "", "--quiet", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}

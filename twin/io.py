@@ -74,9 +74,11 @@ def pyplot():
 
 
 def save_figure(fig, path: Path) -> Path:
-    """Save a matplotlib figure atomically as PNG."""
+    """Save a matplotlib figure atomically as PNG, then close it (pyplot keeps every open figure: a process that
+    runs many studies would otherwise hold them all)."""
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
+    pyplot().close(fig)
     return write_atomic(path, buf.getvalue())
 
 
