@@ -4,6 +4,7 @@ import os
 import shutil
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -13,7 +14,7 @@ SCENE_FILES = {"hand_unit_x": MODELS / "scene_hand_unit_x.xml", "foup_x": MODELS
                "foup_xy": MODELS / "scene_foup_xy.xml"}
 
 # the suite learns its disturbances into a cache of its own (twin.disturbance_cache), not the user's; the
-# scenarios it starts as subprocesses inherit it. The workers of one pytest-xdist run share it (the cache
+# commands it runs, in process or as subprocesses, use it too. The workers of one pytest-xdist run share it (the cache
 # writes atomically and checks every entry's key on reading), so a reference one worker learnt is not learnt
 # again by the other; the last worker to exit removes it
 _RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID")
@@ -33,18 +34,28 @@ class Ran:
         self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
 
 
-def run_cli(capsys, *argv) -> Ran:
+def run_cli(capfd, *argv) -> Ran:
     """``oht-twin ARGV`` in this process: :func:`twin.cli.main` as the console script calls it, with what it
-    printed. For refusals, which must come before any work: no interpreter start-up and imports (~2.5 s) per
-    call. The console script and ``python -m twin.cli`` themselves are tested by subprocess elsewhere."""
+    wrote to stdout and stderr as a process would have: ``capfd`` (pytest's fixture) takes the file
+    descriptors, so output from C code counts, and Python warnings are printed to stderr as an interpreter
+    prints them, not kept aside by pytest. No interpreter start-up and imports (~2.5 s) per call; the console
+    script and ``python -m twin.cli`` themselves are tested by subprocess elsewhere."""
     from twin import cli
 
-    capsys.readouterr()
-    try:
-        code = cli.main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse's own refusals
-        code = exc.code if isinstance(exc.code, int) else 2
-    out = capsys.readouterr()
+    capfd.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        try:
+            code = cli.main([str(a) for a in argv])
+        except SystemExit as exc:  # argparse's own exits, as the interpreter turns them into a status
+            if exc.code is None or isinstance(exc.code, int):
+                code = exc.code or 0
+            else:
+                print(exc.code, file=sys.stderr)
+                code = 1
+        for w in caught:
+            sys.stderr.write(warnings.formatwarning(w.message, w.category, w.filename, w.lineno))
+    out = capfd.readouterr()
     return Ran(code, out.out, out.err)
 
 
@@ -61,11 +72,12 @@ def read_result(path) -> dict:
     """A result file (``results.json``, ``compare.json``, ``fit.json``, ``ilc.json``) as a dict, after checking that
     it names its units once: a ``units`` block first, for every key that holds a number, and no number under a
     key whose unit a reader would have to guess."""
-    from twin.result_units import unnamed
+    from twin.result_units import units_block, unnamed
 
     res = json.loads(Path(path).read_text())
     assert next(iter(res)) == "units", f"{path}: no units block first"
     body = {k: v for k, v in res.items() if k != "units"}
+    assert res["units"] == units_block(body), f"{path}: the units block is not the one its keys give"
     assert set(res["units"]) <= _keys(body), f"{path}: the units block names keys the file does not hold"
     assert not unnamed(body), f"{path}: numbers under keys that name no unit: {unnamed(body)}"
     return res

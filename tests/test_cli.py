@@ -58,12 +58,12 @@ def test_reference_command_writes_the_contract_csv(tmp_path):
     assert (tmp_path / "reference_acc.csv").read_text().splitlines()[0] == "time_s,acc_x_mps2"
 
 
-def test_bad_sweep_input_exits_2_before_writing(tmp_path, capsys):
+def test_bad_sweep_input_exits_2_before_writing(tmp_path, capfd):
     out = tmp_path / "never"
     for args, needle in ((["foup_x", "--fmax", "6000"], "Nyquist"), (["foup_x", "--fmin", "5", "--fmax", "1"], "empty"),
                          (["foup_x", "--amplitude-um", "0"], "amplitude"), (["hand_unit_x", "--axis", "y"], "axis y"),
                          (["foup_x", "--df", "0"], "df")):
-        r = run_cli(capsys, "sweep", *args, "--out", out)
+        r = run_cli(capfd, "sweep", *args, "--out", out)
         assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not out.exists()
 
@@ -97,10 +97,10 @@ def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
 
 
 @pytest.mark.slow
-def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path, capsys):
+def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path, capfd):
     """foup_xy: the FOUP meets its clamp ends (gap 748 um) between 894 and 1069 um of hand unit (measured, seed 0);
     compare.json, amplitude.png and the summary line say so."""
-    r = run_cli(capsys, "compare", "foup_xy", "--out", tmp_path)
+    r = run_cli(capfd, "compare", "foup_xy", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     amp = read_result(tmp_path / "compare.json")["amplitude_sweep"]
     assert (tmp_path / "amplitude.png").stat().st_size > 10000
@@ -108,32 +108,32 @@ def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_p
     assert f"{amp['onset_hand_unit_m'] * 1e6:.0f} um" in r.stdout
 
 
-def test_version_is_the_installed_package_version(capsys):
+def test_version_is_the_installed_package_version(capfd):
     import importlib.metadata
 
-    r = run_cli(capsys, "--version")
+    r = run_cli(capfd, "--version")
     assert r.returncode == 0 and r.stdout.strip() == f"oht-twin {importlib.metadata.version('oht-twin')}"
 
 
-def test_run_help_lists_every_scenario_and_exits_0(capsys):
+def test_run_help_lists_every_scenario_and_exits_0(capfd):
     from twin.cli import scenarios
 
-    r = run_cli(capsys, "run", "--help")
+    r = run_cli(capfd, "run", "--help")
     assert r.returncode == 0 and "oht-twin run NAME" in r.stdout
     listed = [line.split()[0] for line in r.stdout.splitlines() if line.startswith("  ")]
     assert listed == list(scenarios())
 
 
-def test_a_scenarios_usage_and_errors_name_oht_twin_run_name(capsys):
-    r = run_cli(capsys, "run", "foup_x_dobc", "--bogus")
+def test_a_scenarios_usage_and_errors_name_oht_twin_run_name(capfd):
+    r = run_cli(capfd, "run", "foup_x_dobc", "--bogus")
     assert r.returncode == 2 and "oht-twin run foup_x_dobc: error: unrecognized arguments: --bogus" in r.stderr
-    r = run_cli(capsys, "run", "foup_x_dobc", "--help")
+    r = run_cli(capfd, "run", "foup_x_dobc", "--help")
     assert r.returncode == 0 and r.stdout.startswith("usage: oht-twin run foup_x_dobc ")
 
 
-def test_list_gives_each_scenario_its_whole_first_paragraph(capsys):
+def test_list_gives_each_scenario_its_whole_first_paragraph(capfd):
     """foup_xy_advanced's docstring opens with a paragraph that wraps over two lines: both are listed."""
-    r = run_cli(capsys, "list")
+    r = run_cli(capfd, "list")
     line = next(line for line in r.stdout.splitlines() if line.startswith("foup_xy_advanced "))
     assert line.rstrip().endswith("against the twin DOBC and the LP bound.")
 

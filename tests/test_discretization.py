@@ -155,8 +155,8 @@ def test_lumped_closed_loop_per_method_and_sample_period(models):
     assert slow["zoh"][0]["min_zeta"] < 0.5 * min(slow["tustin"][0]["min_zeta"], slow["matched"][0]["min_zeta"])
 
 
-def test_unknown_method_and_bad_scene_are_refused(capsys):
+def test_unknown_method_and_bad_scene_are_refused(capfd):
     with pytest.raises(ValueError, match="tustin, zoh, matched"):
         discretize(THESIS_TFS["4.1"].tf, DT, "bilinear")
-    r = run_cli(capsys, "run", "discretization", "--scene", "nope")
+    r = run_cli(capfd, "run", "discretization", "--scene", "nope")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1

@@ -26,9 +26,9 @@ def test_eq_5_1_pulse_is_19_8_ms():
 
 
 @pytest.mark.slow
-def test_scenario_reports_each_figure_beside_the_thesis(tmp_path, capsys):
+def test_scenario_reports_each_figure_beside_the_thesis(tmp_path, capfd):
     out = tmp_path / "ff"
-    r = run_cli(capsys, "run", "foup_fidelity", "--seeds", "0", "--kinds", "joint-rings", "--quiet", "--out", out)
+    r = run_cli(capfd, "run", "foup_fidelity", "--seeds", "0", "--kinds", "joint-rings", "--quiet", "--out", out)
     assert r.returncode == 0, r.stderr
     res = read_result(out / "results.json")
     assert res["partial"] is False

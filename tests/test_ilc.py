@@ -134,8 +134,7 @@ def test_displacement_ilc_reduces_the_displacement_error_and_reports_the_critica
     assert conv["thesis_eq_3_8_critical_rad_s"] == pytest.approx(216.0, rel=0.05)
 
 
-@pytest.mark.slow
-def test_ilc_cli_refuses_bad_input(tmp_path, capsys):
+def test_ilc_cli_refuses_bad_input(tmp_path, capfd):
     t, acc = oht_reference(0, duration_s=2.0)
     p = tmp_path / "ref_xy.csv"
     p.write_text(reference_csv_text(t, acc))
@@ -144,6 +143,6 @@ def test_ilc_cli_refuses_bad_input(tmp_path, capsys):
     for args, needle in ((["hand_unit_x", "--reference-acc", str(p)], "disturbance_y"),
                          (["foup_x", "--reference-acc", str(bad)], "header"),
                          (["foup_x", "--reference-acc", str(p), "--method", "magic"], "method")):
-        proc = run_cli(capsys, "ilc", *args, "--out", str(tmp_path / "o"))
+        proc = run_cli(capfd, "ilc", *args, "--out", str(tmp_path / "o"))
         assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
         assert not (tmp_path / "o").exists()

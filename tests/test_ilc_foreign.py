@@ -51,20 +51,20 @@ def _cases():
 
 @pytest.mark.parametrize("scene, kind, seed, kw", _cases())
 @pytest.mark.slow
-def test_learnt_current_replays_the_conditioned_reference(tmp_path, capsys, scene, kind, seed, kw):
+def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene, kind, seed, kw):
     """Within the record: NRMSE (1-30 Hz) <= 0.1 and the largest peak within 10 % (the targets; measured on
     these cases: NRMSE <= 0.04, peaks within 4.4 %); the current starts and ends at rest (|i| <= 1 % of its
     peak at both ends: measured exactly 0, the rest window's)."""
     if kind == "ring":
         ref = ring_reference_csv(seed, tmp_path / "record.csv", **kw)
     else:
-        proc = run_cli(capsys, "reference", "--kind", kind, "--seed", seed, "--out", tmp_path / "gen")
+        proc = run_cli(capfd, "reference", "--kind", kind, "--seed", seed, "--out", tmp_path / "gen")
         assert proc.returncode == 0, proc.stderr
         ref = tmp_path / "gen" / "reference_acc.csv"
     if scene != "foup_xy":
         ref = _x_only(ref, tmp_path / "record_x.csv")
     out = tmp_path / "ilc"
-    proc = run_cli(capsys, "ilc", scene, "--reference-acc", ref, "--quiet", "--out", out)
+    proc = run_cli(capfd, "ilc", scene, "--reference-acc", ref, "--quiet", "--out", out)
     assert proc.returncode == 0, proc.stderr
     assert "conditioned: 1 Hz high-pass" in proc.stdout and "warning" not in proc.stdout
     report = read_result(out / "ilc.json")

@@ -158,14 +158,14 @@ def test_bad_weights_are_refused(field):
 
 
 @pytest.mark.slow
-def test_scenario_writes_kalman_accuracy(tmp_path, capsys):
+def test_scenario_writes_kalman_accuracy(tmp_path, capfd):
     dt = DT
     t = np.arange(int(1.2 / dt)) * dt
     cur = 0.5 * np.sin(2 * np.pi * 9.0 * t) * np.exp(-t / 0.2)
     csv = tmp_path / "current.csv"
     csv.write_text(current_csv_text(t, np.column_stack([cur, 0.6 * cur])))
     out = tmp_path / "out"
-    proc = run_cli(capsys, "run", "foup_xy_advanced", "--current", str(csv), "--no-bound", "--out", str(out))
+    proc = run_cli(capfd, "run", "foup_xy_advanced", "--current", str(csv), "--no-bound", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "lqg", "shaped_dobc"}
@@ -175,13 +175,12 @@ def test_scenario_writes_kalman_accuracy(tmp_path, capsys):
 
 @pytest.mark.parametrize("content", ["{}", json.dumps({"filter": {"theta": [[0.5, 0.0]], "pole_hz": [8.0],
                                                                   "sizes": [1], "dt_s": 1e-4}})])
-@pytest.mark.slow
-def test_scenario_refuses_a_bad_filter_file(tmp_path, content, capsys):
+def test_scenario_refuses_a_bad_filter_file(tmp_path, content, capfd):
     """Not a filter, or a one-axis filter for the two-axis scene: one line, nothing written."""
     bad = tmp_path / "f.json"
     bad.write_text(content)
     out = tmp_path / "out"
-    proc = run_cli(capsys, "run", "foup_xy_advanced", "--filter", str(bad), "--out", str(out))
+    proc = run_cli(capfd, "run", "foup_xy_advanced", "--filter", str(bad), "--out", str(out))
     assert proc.returncode == 2 and "f.json" in proc.stderr and "\n" not in proc.stderr.strip()
     assert not out.exists()
 

@@ -15,11 +15,11 @@ from twin.design.tuning import TUNING_SEEDS
 UNSEEN = (20261213, 7)
 
 
-def _results(tmp_path, capsys, scenario, seed):
+def _results(tmp_path, capfd, scenario, seed):
     """``oht-twin run SCENARIO --seed SEED`` (in this process: the console script's entry point) and its
     ``results.json``."""
     out = tmp_path / f"{scenario}-{seed}"
-    r = run_cli(capsys, "run", scenario, "--seed", seed, "--out", out)
+    r = run_cli(capfd, "run", scenario, "--seed", seed, "--out", out)
     assert r.returncode == 0, r.stderr
     return read_result(out / "results.json")
 
@@ -55,8 +55,8 @@ def test_the_tuning_recipe_tunes_on_seeds_these_tests_do_not_judge_on():
 
 @pytest.mark.parametrize("seed", (0,) + UNSEEN)
 @pytest.mark.slow
-def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, capsys, seed):
-    res = _results(tmp_path, capsys, "testbed_pid_vs_dobc", seed)
+def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, capfd, seed):
+    res = _results(tmp_path, capfd, "testbed_pid_vs_dobc", seed)
     dobc, pid = res["metrics"]["hand_unit_x"]["reduction"], res["pid_metrics"]["hand_unit_x"]["reduction"]
     want = MEASURED_TESTBED[seed]
     assert dobc > want["dobc"] - MARGIN and pid > want["pid"] - MARGIN
@@ -66,8 +66,8 @@ def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, capsys, se
 
 @pytest.mark.parametrize("seed", (0,) + UNSEEN)
 @pytest.mark.slow
-def test_foup_xy_dobc_reduces_hand_unit_and_foup_peaks_in_both_axes_without_end_stop_impact(tmp_path, capsys, seed):
-    res = _results(tmp_path, capsys, "foup_xy_dobc", seed)
+def test_foup_xy_dobc_reduces_hand_unit_and_foup_peaks_in_both_axes_without_end_stop_impact(tmp_path, capfd, seed):
+    res = _results(tmp_path, capfd, "foup_xy_dobc", seed)
     m = res["metrics"]
     for signal, measured in MEASURED_FOUP_XY[seed].items():
         assert m[signal]["reduction"] > measured - MARGIN, (signal, m[signal])

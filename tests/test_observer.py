@@ -84,17 +84,16 @@ def test_table_4_1_theoretical_lag_of_the_low_pass():
         assert -np.degrees(np.angle(1 / (1j * w + 150) ** 2)) == pytest.approx(lag, abs=0.05)
 
 
-@pytest.mark.slow
-def test_observer_cli_prints_the_contract_json(capsys):
-    r = run_cli(capsys, "observer", "--eq", "4.1", "--method", "tustin")
+def test_observer_cli_prints_the_contract_json(capfd):
+    r = run_cli(capfd, "observer", "--eq", "4.1", "--method", "tustin")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert set(out) >= {"b", "a", "sos", "dt"} and out["a"][0] == 1.0 and out["dt"] == 1e-4
-    r = run_cli(capsys, "observer", "--eq", "9.9", "--method", "zoh")
+    r = run_cli(capfd, "observer", "--eq", "9.9", "--method", "zoh")
     assert r.returncode == 2 and "4.1" in r.stderr
     # matched keeps the continuous DC gain (eq 4.7: 3.587e6 / 8.275e6 = 0.4334); the direct form at 10 kHz
     # loses ~5 digits of it (docs/discretization.md), hence the tolerance
-    r = run_cli(capsys, "observer", "--eq", "4.7", "--method", "matched")
+    r = run_cli(capfd, "observer", "--eq", "4.7", "--method", "matched")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert sum(out["b"]) / sum(out["a"]) == pytest.approx(float(np.real(THESIS_TFS["4.7"].tf(0))), rel=1e-4)
@@ -108,13 +107,13 @@ def test_observer_q_is_the_low_pass_built_into_the_observer():
     np.testing.assert_allclose(np.sort(np.real(control.poles(q))), [-150.0, -150.0], atol=1e-3)
 
 
-def test_the_observer_as_a_python_control_tf_and_as_a_file(tmp_path, capsys):
+def test_the_observer_as_a_python_control_tf_and_as_a_file(tmp_path, capfd):
     """``DiscreteObserver.tf()`` is eq 4.3 as a discrete control.TransferFunction with eq 4.1's DC gain (Tustin
     keeps it); ``--out`` writes the JSON the command prints."""
     obs = discretize(THESIS_TFS["4.1"].tf, 1e-4, "tustin")
     tf = obs.tf()
     assert isinstance(tf, control.TransferFunction) and tf.dt == 1e-4
     assert tf.dcgain() == pytest.approx(float(np.real(THESIS_TFS["4.1"].tf(0))), rel=1e-9)
-    r = run_cli(capsys, "observer", "--eq", "4.1", "--method", "tustin", "--out", tmp_path / "obs")
+    r = run_cli(capfd, "observer", "--eq", "4.1", "--method", "tustin", "--out", tmp_path / "obs")
     assert r.returncode == 0
     assert json.loads((tmp_path / "obs" / "observer.json").read_text()) == json.loads(r.stdout)

@@ -96,15 +96,15 @@ def test_the_bound_is_below_the_dobc_on_its_grid_and_its_plan_replays(foup_x):
 def test_no_shipped_controller_beats_the_bound_on_its_grid():
     """Every shipped controller (double PI, twin DOBC, shaped DOBC, LQG) on frictionless foup_xy, a 9 Hz burst
     on X and a later, smaller one on Y: on the LP's own grid each FOUP peak stays above the non-causal bound.
-    Measured peak / bound: 4.4 (DOBC) to 8.4 (LQG) on X, 25 to 50 on Y; held at half the smallest."""
+    Measured peak / bound: 4.4 (DOBC) to 8.4 (LQG) on X, 22 to 43 on Y; held at half the smallest."""
     model = load_model("foup_xy")
     x = burst(int(1.0 / model.opt.timestep), model.opt.timestep)[:, 0]
-    cur = np.column_stack([x, 0.6 * np.roll(x, 300)])
+    cur = np.column_stack([x, 0.6 * np.concatenate([np.zeros(300), x[:-300]])])  # Y: 30 ms later, from rest
     runs = {"open_loop": run(model, cur, None, axes="xy")}
     for name, make in (("pid", twin_pid), ("dobc", twin_dobc), ("shaped_dobc", twin_shaped_dobc), ("lqg", twin_lqg)):
         runs[name] = run(model, cur, make(model, "xy"), axes="xy")
     section, _ = ob.bound_section(model, cur, "xy", runs, dt_s=DT, do_replay=False, progress=False)
-    floor = {"x": 2.2, "y": 12.5}
+    floor = {"x": 2.2, "y": 11.0}
     for a in "xy":
         e = section[f"foup_acc_{a}"]
         for name in ("pid", "dobc", "shaped_dobc", "lqg"):
@@ -143,7 +143,7 @@ def test_bad_lp_step_and_scene_are_refused(foup_x):
 
 
 @pytest.mark.slow
-def test_cli_writes_the_bound_in_results(tmp_path, capsys):
+def test_cli_writes_the_bound_in_results(tmp_path, capfd):
     """``oht-twin run optimal_bound``: bound.foup_acc_x.peak in results.json, every controller against it."""
     dt = 1e-4
     n = int(1.2 / dt)
@@ -151,14 +151,14 @@ def test_cli_writes_the_bound_in_results(tmp_path, capsys):
     csv = tmp_path / "current.csv"
     csv.write_text("time_s,current_x_A\n" + "\n".join(f"{k * dt:.6f},{v:.9f}" for k, v in enumerate(cur[:, 0])))
     out = tmp_path / "out"
-    proc = run_cli(capsys, "run", "optimal_bound", "--scene", "foup_x", "--current", str(csv), "--out", str(out))
+    proc = run_cli(capfd, "run", "optimal_bound", "--scene", "foup_x", "--current", str(csv), "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     e = res["bound"]["foup_acc_x"]
     assert 0 < e["peak"] < res["metrics"]["foup_acc_x"]["closed_loop_peak"]
     assert set(e["controllers"]) == {"open_loop", "pid", "dobc", "dobc_thesis"}
     assert (out / "optimal_bound.png").stat().st_size > 0
-    bad = run_cli(capsys, "run", "optimal_bound", "--scene", "hand_unit_x", "--current", str(csv), "--out", str(tmp_path / "bad"))
+    bad = run_cli(capfd, "run", "optimal_bound", "--scene", "hand_unit_x", "--current", str(csv), "--out", str(tmp_path / "bad"))
     assert bad.returncode == 2 and "no FOUP" in bad.stderr and not (tmp_path / "bad").exists()
-    step = run_cli(capsys, "run", "optimal_bound", "--scene", "foup_x", "--bound-dt-ms", "0.123", "--out", str(tmp_path / "step"))
+    step = run_cli(capfd, "run", "optimal_bound", "--scene", "foup_x", "--bound-dt-ms", "0.123", "--out", str(tmp_path / "step"))
     assert step.returncode == 2 and "multiple" in step.stderr and not (tmp_path / "step").exists()

@@ -39,24 +39,24 @@ def test_view_refuses_what_is_not_a_recording(tmp_path):
     assert r.returncode == 2 and "not an .rrd" in r.stderr
 
 
-def test_view_without_a_display_says_so_in_one_line_and_suggests_web(tmp_path, capsys, monkeypatch):
+def test_view_without_a_display_says_so_in_one_line_and_suggests_web(tmp_path, capfd, monkeypatch):
     rec = tmp_path / "r.rrd"
     rec.write_bytes(b"\0")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(sys, "platform", "linux")
-    r = run_cli(capsys, "view", rec)
+    r = run_cli(capfd, "view", rec)
     assert r.returncode == 2 and "no display" in r.stderr and "--web" in r.stderr and r.stderr.count("\n") == 1
 
 
-def test_both_viewers_listen_on_loopback_unless_told_otherwise(tmp_path, capsys, monkeypatch):
+def test_both_viewers_listen_on_loopback_unless_told_otherwise(tmp_path, capfd, monkeypatch):
     rec = tmp_path / "r.rrd"
     rec.write_bytes(b"\0")
     calls = []
     monkeypatch.setattr(subprocess, "call", lambda cmd: calls.append(cmd) or 0)
     monkeypatch.setenv("DISPLAY", ":0")
     for argv in (["view", rec], ["view", rec, "--web"], ["view", rec, "--web", "--bind", "0.0.0.0"]):
-        assert run_cli(capsys, *argv).returncode == 0
+        assert run_cli(capfd, *argv).returncode == 0
     binds = [c[c.index("--bind") + 1] for c in calls]
     assert binds == ["127.0.0.1", "127.0.0.1", "0.0.0.0"]
     assert "--web-viewer" not in calls[0] and "--web-viewer" in calls[1]

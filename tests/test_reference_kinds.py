@@ -58,8 +58,8 @@ def test_an_unknown_kind_is_refused():
 
 
 @pytest.mark.slow
-def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path, capsys):
-    proc = run_cli(capsys, "run", "reference_kinds", "--seeds", "0-2", "--out", str(tmp_path))
+def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path, capfd):
+    proc = run_cli(capfd, "run", "reference_kinds", "--seeds", "0-2", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     res = read_result(tmp_path / "results.json")
     for kind in KINDS:

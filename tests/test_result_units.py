@@ -43,3 +43,8 @@ def test_a_signal_under_a_reduction_is_that_reduction_and_a_count_gives_a_list_n
            "iterations": [{"lp_shape": [3, 9], "mystery": 1.5}]}
     assert units_block(res) == {"foup_acc_x": "m/s^2", "reductions": REDUCTION, "lp_shape": "count"}
     assert unnamed(res) == ["mystery"]
+    nominal = {"nominal_reductions": {"0": {"foup_acc_x": 0.4}}}
+    assert units_block(nominal) == {"nominal_reductions": REDUCTION}
+    # a factor above a signal (a Monte Carlo draw) does not make its peak a factor
+    assert units_block({"body_mass:foup": {"foup_acc_x": 0.3}}) == {"foup_acc_x": "m/s^2"}
+    assert unit_of("per_axis") is None and unit_of("needed_ns_per_axis") == "N s"

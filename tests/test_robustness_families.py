@@ -18,9 +18,9 @@ def test_slow_forcing_is_at_the_actuation_vcas_full_current():
 
 
 @pytest.mark.slow
-def test_the_scenario_summarizes_its_own_runs(tmp_path, capsys):
+def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
     """The summary is the per-input rows' own median / worst / hits; the goal follows from the summary."""
-    proc = run_cli(capsys, "run", "robustness_families", "--scene", "foup_x", "--controllers", "pid,dobc", "--seeds", "0", "--impact-seeds", "0,1", "--duration", "1.5", "--no-scan", "--quiet", "--out", str(tmp_path))
+    proc = run_cli(capfd, "run", "robustness_families", "--scene", "foup_x", "--controllers", "pid,dobc", "--seeds", "0", "--impact-seeds", "0,1", "--duration", "1.5", "--no-scan", "--quiet", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     res = read_result(tmp_path / "results.json")
     assert res["partial"] is False and set(res["families"]) == set(rf.FAMILIES)
@@ -42,12 +42,12 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capsys):
     assert (tmp_path / "robustness_families.png").stat().st_size > 0
 
 
-def test_bad_options_are_refused_before_work(tmp_path, capsys):
+def test_bad_options_are_refused_before_work(tmp_path, capfd):
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
                          (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
                          (["--seeds", "x"], "--seeds")):
         out = tmp_path / "o"
-        proc = run_cli(capsys, "run", "robustness_families", *args, "--out", out)
+        proc = run_cli(capfd, "run", "robustness_families", *args, "--out", out)
         assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr
 
 

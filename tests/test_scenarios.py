@@ -11,6 +11,7 @@ from conftest import read_result, run_cli
 from controllers.lumped_model import transfer_function_311
 from controllers.observer import discretize, observer_tf
 from sysid.csvio import current_csv_text, read_current_csv
+from sysid.reference import oht_reference
 from twin import names
 from twin.cli import rerun_executable
 from twin.closed_loop import run
@@ -24,9 +25,9 @@ from twin.studies import testbed_pid_vs_dobc
 from twin.studies.do_phase_lag import lags, q_filtered
 
 
-def _run(capsys, *args):
+def _run(capfd, *args):
     """``oht-twin run ARGS`` in this process (the console script's entry point, :func:`conftest.run_cli`)."""
-    return run_cli(capsys, "run", *args)
+    return run_cli(capfd, "run", *args)
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +41,8 @@ def short_current(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_current, capsys):
-    r = _run(capsys, "pid_simulation", "--current", str(short_current), "--out", str(tmp_path))
+def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_current, capfd):
+    r = _run(capfd, "pid_simulation", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert set(res["runs"]) == {"open_loop", "pid"} and res["partial"] is False
@@ -58,7 +59,7 @@ def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_
 def test_the_lag_estimator_reads_a_known_delay_and_qs_phase_on_a_sine():
     """Eqs 4.4-4.6's peak-to-peak method (twin.studies.do_phase_lag.lags) on sines whose amplitude ramps up (the
     largest peaks last): an exact 4 ms delay reads as omega tau (measured within 0.24 deg), Q = 150^2/(s+150)^2
-    alone as its phase lag, eq 4.6 (measured within 0.65 deg)."""
+    alone as its phase lag, eq 4.6 (measured within 0.67 deg)."""
     t = np.arange(15000) * 1e-4
     for w in (100.0, 296.5, 432.3):
         x = (t / t[-1]) * np.sin(w * t)
@@ -85,16 +86,31 @@ def test_the_observer_lags_as_q_does_and_bearing_friction_adds_to_it(short_curre
                     reference=q_filtered(actual, 1e-4))
         extra[friction] = [r["measured_lag_deg"] - r["q_filtered_lag_deg"] for r in rows]
     assert len(extra[False]) == 2 and all(0.0 < e < 6.0 for e in extra[False])
-    assert all(e > 8.0 for e in extra[True])
+    assert len(extra[True]) == 2 and all(e > 8.0 for e in extra[True])
+
+
+def test_on_a_ringing_transient_the_peak_method_strays_from_eq_4_6_with_q_alone():
+    """No twin, no observer: the synthetic references' X acceleration (seeds 0-5, joint-rings) through Q alone,
+    read by eqs 4.4-4.6 at the two largest peaks. The method, exact on a sine (the test above), strays from eq 4.6
+    on these transients both ways: measured -10.3 to +23.7 deg. So a gap like do_phase_lag's on seed 0 (50.4 vs
+    70.5 deg, Q alone 52.2) is the method's reading of a transient, not the observer's lag."""
+    deviation = []
+    for seed in range(6):
+        t, acc = oht_reference(seed)
+        x = acc[:, 0]
+        for row in lags(t, x, q_filtered(x, float(t[1] - t[0])), n=2):
+            deviation.append(row["measured_lag_deg"] - row["theoretical_lag_deg"])
+    assert len(deviation) == 12
+    assert min(deviation) < -5.0 and max(deviation) > 12.0  # measured -10.3 / +23.7
+    assert max(abs(d) for d in deviation) < 40.0
 
 
 @pytest.mark.slow
-def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current, capsys):
+def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current, capfd):
     """On Table 4.1's frequencies as steady sines the twin's observer lags by eq 4.6 (measured 129.1 vs 126.3 deg
-    at 296.5 rad/s, 134.1 vs 141.8 at 432.3: the encoder's 28 counts there). On a disturbance the method reads
-    the lag of a ringing transient, not a sine's: on seed 0, 50.4 vs 70.5 deg at 106 rad/s, where the same method
-    on the actual force through Q alone reads 52.2. Every row carries that Q-alone reading."""
-    r = _run(capsys, "do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))
+    at 296.5 rad/s, 134.1 vs 141.8 at 432.3: the encoder's 28 counts there). Every row read on the disturbance
+    carries the same method's reading of Q alone on the actual force."""
+    r = _run(capfd, "do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert res["phase_lag"] and "metrics" not in res  # no controller ran: no reductions
@@ -107,10 +123,10 @@ def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current, capsys):
                                                         abs=tolerance_deg[sine["thesis_omega_rad_s"]])
 
 
-def test_bad_scenario_input_exits_2(tmp_path, short_current, capsys):
-    r = run_cli(capsys, "run", "nope")
+def test_bad_scenario_input_exits_2(tmp_path, short_current, capfd):
+    r = run_cli(capfd, "run", "nope")
     assert r.returncode == 2 and "unknown scenario" in r.stderr
-    r = run_cli(capsys, "run", "pid_simulation", "--current", short_current, "--duration", "5", "--out", tmp_path / "x")
+    r = run_cli(capfd, "run", "pid_simulation", "--current", short_current, "--duration", "5", "--out", tmp_path / "x")
     assert r.returncode == 2 and "lasts" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()  # refused before anything was written
 
@@ -128,11 +144,11 @@ def test_eq_5_1_and_the_momentum_of_a_half_cycle():
 
 
 @pytest.mark.slow
-def test_momentum_budget_reports_eq_5_1s_capacity_what_each_axis_needs_and_no_reduction(tmp_path, short_current, capsys):
+def test_momentum_budget_reports_eq_5_1s_capacity_what_each_axis_needs_and_no_reduction(tmp_path, short_current, capfd):
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     two_axis = tmp_path / "cur_xy.csv"
     two_axis.write_text(current_csv_text(cur[:, 0], np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])))
-    r = _run(capsys, "momentum_budget", "--current", str(two_axis), "--out", str(tmp_path / "mb"))
+    r = _run(capfd, "momentum_budget", "--current", str(two_axis), "--out", str(tmp_path / "mb"))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "mb" / "results.json")
     assert res["available_ns"] == pytest.approx(0.86, abs=0.005)
@@ -155,8 +171,8 @@ def test_peak_ratios_match_controlled_peaks_of_the_same_sign():
 
 
 @pytest.mark.slow
-def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current, capsys):
-    r = _run(capsys, "testbed_pid_vs_dobc", "--current", str(short_current), "--out", str(tmp_path))
+def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current, capfd):
+    r = _run(capfd, "testbed_pid_vs_dobc", "--current", str(short_current), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert set(res["runs"]) == {"open_loop", "pid", "dobc", "pid_thesis", "dobc_thesis"}
@@ -201,12 +217,12 @@ def test_table_4_2_on_the_console_leaves_out_ratios_to_near_zero_peaks(monkeypat
 
 @pytest.mark.parametrize("scenario,axes", [("foup_x_dobc", "x"), ("foup_xy_x_only", "xy")])
 @pytest.mark.slow
-def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes, capsys):
+def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes, capfd):
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     values = cur[:, 1:] if axes == "x" else np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])
     path = tmp_path / "cur.csv"
     path.write_text(current_csv_text(cur[:, 0], values))
-    r = _run(capsys, scenario, "--current", str(path), "--out", str(tmp_path / "o"))
+    r = _run(capfd, scenario, "--current", str(path), "--out", str(tmp_path / "o"))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "o" / "results.json")
     for a in axes:
@@ -216,11 +232,11 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
         assert res["runs"]["open_loop"]["hand_unit_y"] < 0.2 * res["runs"]["open_loop"]["hand_unit_x"]
 
 
-def test_gains_that_make_the_loop_unstable_are_refused_before_any_run_exit_2(tmp_path, short_current, capsys):
+def test_gains_that_make_the_loop_unstable_are_refused_before_any_run_exit_2(tmp_path, short_current, capfd):
     """1 A/um on the hand unit: the sampled loop has a pole outside the unit circle (~143 Hz). The saturated
     actuator would keep it bounded (a limit cycle, not a runaway), so it is found in the linear loop."""
     out = tmp_path / "o"
-    r = run_cli(capsys, "run", "testbed_pid_vs_dobc", "--current", short_current, "--gains", "1,0,0.0002,0", "--out", out)
+    r = run_cli(capfd, "run", "testbed_pid_vs_dobc", "--current", short_current, "--gains", "1,0,0.0002,0", "--out", out)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "unstable" in r.stderr and "|z| = 1.0" in r.stderr and " Hz" in r.stderr
     assert not out.exists()
@@ -244,8 +260,8 @@ def _unlimited(scene):
 
 @pytest.mark.parametrize("gains,why", [("1,2,3", "got 3 values"), ("a,b,c,d", "comma-separated numbers"),
                                        ("0.006,0.025,-0.0002,0", "must be finite and >= 0")])
-def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, why, capsys):
-    r = run_cli(capsys, "run", "foup_x_dobc", "--current", short_current, "--gains", gains, "--out", tmp_path / "x")
+def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, why, capfd):
+    r = run_cli(capfd, "run", "foup_x_dobc", "--current", short_current, "--gains", gains, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
 
@@ -267,8 +283,8 @@ def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
 
 
 @pytest.mark.slow
-def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path, capsys):
-    r = _run(capsys, "tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
+def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path, capfd):
+    r = _run(capfd, "tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
              "--duration", "2", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
@@ -283,12 +299,12 @@ def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path, capsys):
 
 @pytest.mark.parametrize("grid,why", [("nonsense=1", "NAME=V1"), ("q_rad_s=-5", "must be > 0"),
                                       ("observer_gain=x", "numbers")])
-def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why, capsys):
-    r = run_cli(capsys, "run", "tune_dobc", "--grid", grid, "--out", tmp_path / "x")
+def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why, capfd):
+    r = run_cli(capfd, "run", "tune_dobc", "--grid", grid, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and not (tmp_path / "x").exists()
 
 
-def test_gains_go_only_where_there_is_a_pi_to_take_them(tmp_path, short_current, capsys):
-    r = _run(capsys, "momentum_budget", "--current", str(short_current), "--gains", "0.006,0.025,0.0002,0",
+def test_gains_go_only_where_there_is_a_pi_to_take_them(tmp_path, short_current, capfd):
+    r = _run(capfd, "momentum_budget", "--current", str(short_current), "--gains", "0.006,0.025,0.0002,0",
              "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "--gains" in r.stderr and not (tmp_path / "x").exists()

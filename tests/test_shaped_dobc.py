@@ -260,7 +260,7 @@ def test_shipped_filter_on_ten_unseen_inputs_matches_the_dobc_on_joint_rings_and
 
 
 @pytest.mark.slow
-def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path, capsys):
+def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path, capfd):
     """Trained on an 8 Hz ring, judged on a 10 Hz one it never saw (``--current``): the judged run is the
     other current's, and the shaped DOBC cuts its FOUP peak there too (measured −75 %; held at −70 %)."""
     dt = DT
@@ -269,7 +269,7 @@ def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path, capsys):
     train.write_text(current_csv_text(t, 0.6 * np.sin(2 * np.pi * 8.0 * t) * np.exp(-t / 0.25)))
     judge.write_text(current_csv_text(t, 0.5 * np.sin(2 * np.pi * 10.0 * t) * np.exp(-t / 0.3)))
     out = tmp_path / "out"
-    proc = run_cli(capsys, "run", "train_shaped_dobc", "--scene", "foup_x", "--train-current", str(train), "--current", str(judge), "--test-seeds", "", "--iterations", "0", "--sizes", "6", "--quiet", "--out", str(out))
+    proc = run_cli(capfd, "run", "train_shaped_dobc", "--scene", "foup_x", "--train-current", str(train), "--current", str(judge), "--test-seeds", "", "--iterations", "0", "--sizes", "6", "--quiet", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}
@@ -287,9 +287,9 @@ def test_scenario_trains_on_one_current_and_judges_on_another(tmp_path, capsys):
                                          (["--test-seeds", "a"], "--test-seeds"), (["--iterations", "-1"], "--iterations"),
                                          (["--preview-ms", "900"], "--preview-ms"),
                                          (["--force-n", "0"], "--force-n"), (["--stroke-mm", "-3"], "stroke_m")])
-def test_scenario_refuses_bad_input_before_work(tmp_path, args, match, capsys):
+def test_scenario_refuses_bad_input_before_work(tmp_path, args, match, capfd):
     out = tmp_path / "out"
-    proc = run_cli(capsys, "run", "train_shaped_dobc", *args, "--out", str(out))
+    proc = run_cli(capfd, "run", "train_shaped_dobc", *args, "--out", str(out))
     assert proc.returncode == 2 and match in proc.stderr
     assert not out.exists()
 
@@ -314,7 +314,7 @@ def _decaying_currents(tmp_path, freqs_hz):
 
 
 @pytest.mark.slow
-def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path, capsys):
+def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path, capfd):
     """The summary is the per-reference table's own worst / median / goal count / hits; a reference the
     filter file names as its training is reported as trained and left out of the summary."""
     main, other, seen = _decaying_currents(tmp_path, (8.0, 11.0, 9.5))
@@ -323,7 +323,7 @@ def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path
     filt = tmp_path / "filter.json"
     filt.write_text(json.dumps(meta))
     out = tmp_path / "out"
-    proc = run_cli(capsys, "run", "judge_shaped_dobc", "--filter", str(filt), "--current", str(main), "--test-current", str(other), "--test-current", str(seen), "--test-seeds", "", "--quiet", "--out", str(out))
+    proc = run_cli(capfd, "run", "judge_shaped_dobc", "--filter", str(filt), "--current", str(main), "--test-current", str(other), "--test-current", str(seen), "--test-seeds", "", "--quiet", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     res = read_result(out / "results.json")
     assert res["main_controller"] == "shaped_dobc" and set(res["runs"]) == {"open_loop", "dobc", "shaped_dobc"}

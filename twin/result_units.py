@@ -5,6 +5,10 @@ contract signal (``hand_unit_x`` [m], ``foup_acc_y`` [m/s^2], ``moving_mass_stro
 its unit in its name (``wall_s``, ``peak_um``, ``f_hz``) or a ratio (``reduction``, ``nrmse``). The block maps
 each such key that occurs in the result to its unit, so a reader need not guess; a key that names neither is
 not listed (:func:`unnamed` finds them, and the tests hold the shipped results to having none).
+
+The block maps key names, not paths: a contract signal ("foup_acc_x") is listed with its signal's unit, the
+unit of its peaks (``runs.<run>.foup_acc_x``); where the same name sits under a key the block lists as a
+reduction (``reductions.foup_acc_x``), the number is that reduction.
 """
 from __future__ import annotations
 
@@ -94,7 +98,7 @@ def unit_of(key: str) -> str | None:
         if pattern.fullmatch(k):
             return unit
     words = k.split("_")
-    if "reduction" in words:
+    if "reduction" in words or "reductions" in words:
         return REDUCTION
     if len(words) > 2 and words[-1] in ("x", "y"):  # "current_hf_rms_a_x": per axis
         words = words[:-1]
@@ -102,7 +106,7 @@ def unit_of(key: str) -> str | None:
         return "1 (a ratio)"
     if "vs" in words[1:]:  # "rms_db_vs_thesis": the unit sits before what it is compared with
         words = words[:words.index("vs", 1)]
-    if words[-2:] == ["per", "axis"]:
+    if len(words) > 2 and words[-2:] == ["per", "axis"]:
         words = words[:-2]
     while len(words) > 1 and words[-1] in STAT_WORDS and words[-2] != "per":
         words = words[:-1]
@@ -148,8 +152,8 @@ _LIST = "[]"  # marks, among a number's ancestors, where its path went through a
 def _resolve(key: str, ancestors: tuple[str, ...]) -> tuple[str, str] | None:
     """(key, unit) of the nearest of ``key`` and its ancestors that names a unit; a count above a list (the
     ``iterations`` a list of records sits under) gives the records' numbers no unit. A contract signal's name
-    ("foup_acc_x") says which signal, not what of it: under a key that names a reduction or a ratio
-    (``reductions.foup_acc_x``) the number is that."""
+    ("foup_acc_x") says which signal, not what of it: under a key that names a reduction
+    (``reductions.foup_acc_x``) the number is that reduction."""
     through_list, found = False, None
     for k in (key, *reversed(ancestors)):
         if k == _LIST:
@@ -162,7 +166,7 @@ def _resolve(key: str, ancestors: tuple[str, ...]) -> tuple[str, str] | None:
             found = (k, unit)
             if not _is_signal(k):
                 return found
-        elif unit == REDUCTION or unit.startswith("1 "):
+        elif unit == REDUCTION:
             return k, unit
     return found
 
