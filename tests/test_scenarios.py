@@ -54,6 +54,13 @@ def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_
     case = res["cases"]["sine_8hz"]
     assert case["pid_peak_m"] < 0.5 * case["open_loop_peak_m"]
     assert (tmp_path / "recording.rrd").stat().st_size > 10000 and (tmp_path / "pid_simulation.png").exists()
+    # the recording holds the profile's runs and, in a tab each, Figure 4-3's cases that results.json reports
+    stats = subprocess.run([rerun_executable(), "rrd", "stats", str(tmp_path / "recording.rrd")], capture_output=True,
+                           text=True)
+    assert stats.returncode == 0, stats.stderr
+    for case in res["cases"]:
+        for run_name in ("open_loop", "pid"):
+            assert f"/cases/{case}/hand_unit/x/{run_name}:" in stats.stdout, (case, run_name)
 
 
 def test_the_lag_estimator_reads_a_known_delay_and_qs_phase_on_a_sine():

@@ -8,6 +8,7 @@ Entity tree (SI units, one child per run so open and closed loop overlay in the 
     control_vca/{x,y}/current/<run>          control coil current [A]
     disturbance/{x,y}/<run>                  actuation coil current [A]
     world/...                                bodies and cables of the main run, downsampled
+    cases/<case>/hand_unit/{x,y}/<run>, ...  more runs, by case (``cases``), each case in its own tab
 
 Bulk data goes through ``rr.send_columns``; static metadata (names, colours, geometry) is logged once.
 The file is written by a recording stream of its own (no viewer, no display needed).
@@ -63,18 +64,28 @@ def _series(rec, path: str, t: np.ndarray, values: np.ndarray, bucket: int = 1) 
                     columns=rr.Scalars.columns(scalars=values), recording=rec)
 
 
-def blueprint(axes: str, has_foup: bool, with_3d: bool) -> rrb.Blueprint:
-    plots = [rrb.TimeSeriesView(origin=f"/hand_unit/{a}", name=f"hand unit {a} [m]") for a in axes]
+def _plots(axes: str, has_foup: bool, prefix: str = "") -> list:
+    """One time-series view per signal and axis, under ``prefix`` (a case's subtree, or the main runs')."""
+    plots = [rrb.TimeSeriesView(origin=f"{prefix}/hand_unit/{a}", name=f"hand unit {a} [m]") for a in axes]
     if has_foup:
-        plots += [rrb.TimeSeriesView(origin=f"/foup/acc/{a}", name=f"FOUP acc {a} [m/s^2]") for a in axes]
-    plots += [rrb.TimeSeriesView(origin=f"/control_vca/{a}/stroke", name=f"stroke {a} [m]") for a in axes]
-    plots += [rrb.TimeSeriesView(origin=f"/control_vca/{a}/current", name=f"control current {a} [A]") for a in axes]
-    plots += [rrb.TimeSeriesView(origin=f"/disturbance/{a}", name=f"disturbance current {a} [A]") for a in axes]
-    grid = rrb.Grid(*plots)
-    if with_3d:
-        return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="/world", name="twin"), grid,
-                                            column_shares=[2, 3]), collapse_panels=True)
-    return rrb.Blueprint(grid, collapse_panels=True)
+        plots += [rrb.TimeSeriesView(origin=f"{prefix}/foup/acc/{a}", name=f"FOUP acc {a} [m/s^2]") for a in axes]
+    plots += [rrb.TimeSeriesView(origin=f"{prefix}/control_vca/{a}/stroke", name=f"stroke {a} [m]") for a in axes]
+    plots += [rrb.TimeSeriesView(origin=f"{prefix}/control_vca/{a}/current", name=f"control current {a} [A]")
+              for a in axes]
+    plots += [rrb.TimeSeriesView(origin=f"{prefix}/disturbance/{a}", name=f"disturbance current {a} [A]")
+              for a in axes]
+    return plots
+
+
+def blueprint(axes: str, has_foup: bool, with_3d: bool, cases=()) -> rrb.Blueprint:
+    """The main runs' views (beside the 3D view ``with_3d``) and, with ``cases``, one more tab per case."""
+    grid = rrb.Grid(*_plots(axes, has_foup))
+    main = rrb.Horizontal(rrb.Spatial3DView(origin="/world", name="twin"), grid, column_shares=[2, 3]) \
+        if with_3d else grid
+    if cases:
+        main = rrb.Tabs(rrb.Vertical(main, name="runs"),
+                        *(rrb.Grid(*_plots(axes, has_foup, f"/cases/{c}"), name=c) for c in cases))
+    return rrb.Blueprint(main, collapse_panels=True)
 
 
 def _geometry(rec, model: mujoco.MjModel) -> list[int]:
@@ -103,13 +114,38 @@ def _geometry(rec, model: mujoco.MjModel) -> list[int]:
     return bodies
 
 
+def _runs(rec, prefix: str, runs: dict[str, Run], axes: str, has_foup: bool, bucket: int, stroke_m: float) -> None:
+    """``runs``' time series under ``prefix``, and the end stops at +-``stroke_m`` [m] beside the strokes."""
+    first = next(iter(runs.values()))
+    for c, (name, r) in enumerate(runs.items()):
+        color = _COLORS[c % len(_COLORS)]
+        for i, a in enumerate(axes):
+            signals = {f"{prefix}hand_unit/{a}/{name}": r.hand_unit[:, i],
+                       f"{prefix}control_vca/{a}/stroke/{name}": r.moving_mass[:, i],
+                       f"{prefix}control_vca/{a}/current/{name}": r.control_current[:, i],
+                       f"{prefix}disturbance/{a}/{name}": r.disturbance_current[:, i]}
+            if has_foup:
+                signals[f"{prefix}foup/acc/{a}/{name}"] = r.foup_acc[:, i]
+            for entity, values in signals.items():
+                rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5]), static=True, recording=rec)
+                _series(rec, entity, r.t, values, bucket)
+    for a in axes:
+        for label, v in (("limit_hi", stroke_m), ("limit_lo", -stroke_m)):
+            entity = f"{prefix}control_vca/{a}/stroke/{label}"
+            rr.log(entity, rr.SeriesLines(colors=[(0, 0, 0)], names=["end stop"], widths=[1.0]), static=True,
+                   recording=rec)
+            _series(rec, entity, np.array([first.t[0], first.t[-1]]), np.array([v, v]))
+
+
 def write_recording(path: str | Path, runs: dict[str, Run], *, title: str, model: mujoco.MjModel | None = None,
-                    poses: dict | None = None, recording_id: str | None = None, full_rate: bool = False) -> Path:
+                    poses: dict | None = None, recording_id: str | None = None, full_rate: bool = False,
+                    cases: dict[str, dict[str, Run]] | None = None) -> Path:
     """Write ``runs`` (name -> :class:`twin.closed_loop.Run`) to ``path`` (.rrd).
 
     ``poses`` (from :func:`twin.closed_loop.run` with ``pose_every``) and ``model`` add the 3D view of the
-    run they belong to. The time series are min/max-decimated to :data:`DISPLAY_POINTS_PER_S` unless
-    ``full_rate``. Written to a temporary name, then renamed (atomic).
+    run they belong to. ``cases`` (case -> runs) go under ``cases/<case>/``, one tab each. The time series are
+    min/max-decimated to :data:`DISPLAY_POINTS_PER_S` unless ``full_rate``. Written to a temporary name, then
+    renamed (atomic).
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp")
@@ -117,29 +153,14 @@ def write_recording(path: str | Path, runs: dict[str, Run], *, title: str, model
     axes = first.axes
     has_foup = first.foup_acc is not None
     rec = rr.RecordingStream("oht_twin", recording_id=recording_id or title)
-    rec.save(str(tmp), default_blueprint=blueprint(axes, has_foup, poses is not None and model is not None))
+    rec.save(str(tmp), default_blueprint=blueprint(axes, has_foup, poses is not None and model is not None,
+                                                   tuple(cases or ())))
     rr.log("description", rr.TextDocument(title), static=True, recording=rec)
     dt = float(first.t[1] - first.t[0]) if len(first.t) > 1 else 1.0
     bucket = 1 if full_rate else max(1, int(round(2.0 / (DISPLAY_POINTS_PER_S * dt))))
-    for c, (name, r) in enumerate(runs.items()):
-        color = _COLORS[c % len(_COLORS)]
-        for i, a in enumerate(axes):
-            signals = {f"hand_unit/{a}/{name}": r.hand_unit[:, i],
-                       f"control_vca/{a}/stroke/{name}": r.moving_mass[:, i],
-                       f"control_vca/{a}/current/{name}": r.control_current[:, i],
-                       f"disturbance/{a}/{name}": r.disturbance_current[:, i]}
-            if has_foup:
-                signals[f"foup/acc/{a}/{name}"] = r.foup_acc[:, i]
-            for entity, values in signals.items():
-                rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5]), static=True, recording=rec)
-                _series(rec, entity, r.t, values, bucket)
     stroke = scene_actuator(model, axes[0])["stroke_m"] if model is not None else CONTROL_STROKE_M
-    for a in axes:
-        for label, v in (("limit_hi", stroke), ("limit_lo", -stroke)):
-            entity = f"control_vca/{a}/stroke/{label}"
-            rr.log(entity, rr.SeriesLines(colors=[(0, 0, 0)], names=["end stop"], widths=[1.0]), static=True,
-                   recording=rec)
-            _series(rec, entity, np.array([first.t[0], first.t[-1]]), np.array([v, v]))
+    for prefix, group in (("", runs), *((f"cases/{c}/", g) for c, g in (cases or {}).items())):
+        _runs(rec, prefix, group, axes, has_foup, bucket, stroke)
     if poses is not None and model is not None:
         bodies = _geometry(rec, model)
         t = poses["t"]

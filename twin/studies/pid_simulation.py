@@ -94,7 +94,8 @@ def study(model: mujoco.MjModel, dist: Disturbance, *, gains: PIGains | None = N
 def save(s: Result, out: Path, full_rate: bool = False) -> None:
     """``recording.rrd`` (``full_rate``: every sample), ``pid_simulation.png`` and ``results.json`` into ``out``."""
     write_recording(out / "recording.rrd", s.runs, title=NAME, model=s.model, poses=s.runs["pid"].extra["poses"],
-                    full_rate=full_rate)
+                    full_rate=full_rate,
+                    cases={c: {"open_loop": ol, "pid": pi} for c, (ol, pi) in s.cases.items()})
     save_figure(figure({**s.cases, "profile": (s.runs["open_loop"], s.runs["pid"])},
                        scene_actuator(s.model, "x")["stroke_m"]), out / f"{NAME}.png")
     write_results(out / "results.json", s.results)
