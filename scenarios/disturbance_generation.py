@@ -14,7 +14,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="scene to learn on (default foup_xy)")
     p.add_argument("--reference-acc", help="a measured CSV time_s,acc_x_mps2[,acc_y_mps2] (default: synthetic)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic reference")
+    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic reference (default 0)")
     p.add_argument("--method", default="acceleration", help="acceleration (section 3.3, the default) or displacement (App. D)")
     p.add_argument("--out", help="output folder (default runs/disturbance_generation-<timestamp>/)")
     args = p.parse_args(argv)

@@ -27,7 +27,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--scene", default="foup_xy", help="scene short name or file (default foup_xy)")
     p.add_argument("--draws", type=int, default=50, help="number of perturbed plants (default 50)")
     p.add_argument("--spread", type=float, default=0.2, help="factors uniform in [1 - s, 1 + s] (default 0.2)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the parameter draws")
+    p.add_argument("--seed", type=int, default=0, help="seed of the parameter draws (default 0)")
     p.add_argument("--seeds", default="0,5,7", help="synthetic OHT references (disturbance seeds), comma-separated (default 0,5,7)")
     p.add_argument("--reference-acc", help="one acceleration reference CSV instead of the synthetic ones (ILC)")
     p.add_argument("--current", help="one disturbance current CSV instead, played as is")

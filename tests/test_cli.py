@@ -1,10 +1,13 @@
 """oht-twin list and compare end to end."""
+import argparse
+import importlib.util
 import subprocess
 import sys
 
 import pytest
 
 from conftest import ROOT, read_result, run_cli
+from twin import cli
 
 
 def _cli(*args):
@@ -99,9 +102,12 @@ def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
 @pytest.mark.slow
 def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path, capfd):
     """foup_xy: the FOUP meets its clamp ends (gap 748 um) between 894 and 1069 um of hand unit (measured, seed 0);
-    compare.json, amplitude.png and the summary line say so."""
+    compare.json, amplitude.png and the summary line say so; stderr (not a terminal here) has a start and an end
+    line for each phase that takes seconds."""
     r = run_cli(capfd, "compare", "foup_xy", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
+    for phase in ("time-domain comparison", "amplitude sweep"):
+        assert f"{phase}: started" in r.stderr and f"{phase}: " in r.stderr.split(f"{phase}: started")[1]
     amp = read_result(tmp_path / "compare.json")["amplitude_sweep"]
     assert (tmp_path / "amplitude.png").stat().st_size > 10000
     assert amp["clamp_gap_m"] < amp["linear_up_to_hand_unit_m"] < amp["onset_hand_unit_m"] < 1.5 * amp["clamp_gap_m"]
@@ -147,3 +153,45 @@ def test_written_files_get_the_mode_an_ordinary_write_gives(tmp_path):
     os.umask(mask)
     for path in (write_atomic(tmp_path / "a.csv", "x\n"), write_json(tmp_path / "results.json", {"a": 1})):
         assert os.stat(path).st_mode & 0o777 == 0o666 & ~mask
+
+
+def _parsers():
+    """Every parser a user meets: each ``oht-twin`` command's and each scenario's (caught as its ``main`` builds
+    it, before it parses anything)."""
+    root = cli.build_parser()
+    out = {"oht-twin": root}
+    for action in root._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            out.update(action.choices)
+    for path in sorted((ROOT / "scenarios").glob("*.py")):
+        spec = importlib.util.spec_from_file_location(f"help_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        caught = {}
+
+        def grab(self, args=None, namespace=None):
+            caught["parser"] = self
+            raise SystemExit(0)
+
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(argparse.ArgumentParser, "parse_args", grab)
+            with pytest.raises(SystemExit):
+                module.main([])
+        out[f"run {path.stem}"] = caught["parser"]
+    return out
+
+
+def test_every_option_has_help_naming_its_default_and_a_float_its_unit():
+    missing = []
+    for name, parser in _parsers().items():
+        for a in parser._actions:
+            if isinstance(a, (argparse._HelpAction, argparse._SubParsersAction, argparse._VersionAction)):
+                continue
+            h, flag = a.help or "", "/".join(a.option_strings) or a.dest
+            if not h:
+                missing.append(f"{name} {flag}: no help")
+            if not (a.default is None or a.default is False) and "default" not in h.lower():
+                missing.append(f"{name} {flag}: default {a.default!r} not named")
+            if a.type is float and "[" not in h:
+                missing.append(f"{name} {flag}: a float without its [unit]")
+    assert not missing, "\n".join(missing)

@@ -62,13 +62,13 @@ def cmd_compare(args) -> int:
     out = run_dir(args.out, f"compare-{name}")
     fc = compare.frequency_comparison(args.scene)
     report = {"scene": name, **compare.frequency_report(fc)}
-    td = compare.time_domain_comparison(args.scene, seed=args.seed)
+    td = compare.time_domain_comparison(args.scene, seed=args.seed, progress=not args.quiet)
     report["time_domain"] = compare.time_domain_summary(td)
     save_figure(compare.bode_figure(fc, f"{name}: thesis eq {fc.eq}, lumped model, twin"), out / "bode.png")
     save_figure(compare.time_figure(td, f"{name}: twin vs lumped model, same force"), out / "time_domain.png")
     amp = None
     if has_foup(model):
-        amp = compare.amplitude_sweep(args.scene, seed=args.seed)
+        amp = compare.amplitude_sweep(args.scene, seed=args.seed, progress=not args.quiet)
         report["amplitude_sweep"] = amp
         save_figure(compare.amplitude_figure(amp, f"{name}: FOUP peak per hand-unit peak, same force scaled"),
                     out / "amplitude.png")
@@ -272,7 +272,8 @@ def build_parser() -> argparse.ArgumentParser:
                                            "amplitude.png (scenes with a FOUP)")
     s.add_argument("scene", help="scene file or short name (hand_unit_x, foup_x, foup_xy)")
     s.add_argument("--out", help="output folder (default runs/compare-<scene>-<timestamp>/)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the time-domain force profile")
+    s.add_argument("--seed", type=int, default=0, help="seed of the time-domain force profile (default 0)")
+    s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.set_defaults(func=cmd_compare)
     s = sub.add_parser("sweep", help="lock-in sweep + TF fit of one axis: frf.csv, fit.json, bode.png, validation.png")
     s.add_argument("scene", help="scene file or short name")
@@ -286,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--friction", action="store_true", help="bearing friction on (the testbed as measured)")
     s.add_argument("--timestep", type=float, help="physics step for the sweep [s] (default: the scene's; 2e-4 "
                                                   "halves the time, friction off only)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the validation excitation")
+    s.add_argument("--seed", type=int, default=0, help="seed of the validation excitation (default 0)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/sweep-<scene>-<axis>-<timestamp>/)")
     s.set_defaults(func=cmd_sweep)
@@ -308,7 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--kind", default="joint-rings", choices=list(KINDS),
                    help="joint-rings (track joints ringing the suspension modes; the default) or broadband (the "
                         "thesis' description: no dominant frequency, motion changes, track gaps)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the reference (same seed, same reference)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the reference (same seed, same reference; default 0)")
     s.add_argument("--duration", type=float, default=4.0, help="length [s] (default 4)")
     s.add_argument("--fs", type=float, default=1000.0, help="sample rate [Hz] (default 1000)")
     s.add_argument("--axes", default="xy", help="x or xy (default xy)")

@@ -221,8 +221,9 @@ def simulate_lumped(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     return np.asarray(control.forced_response(sysd, t, force_n).outputs, dtype=float).ravel()
 
 
-def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0) -> dict:
-    """Twin vs lumped model under the same force at small and large amplitude, friction off and on."""
+def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0, progress: bool = False) -> dict:
+    """Twin vs lumped model under the same force at small and large amplitude, friction off and on (a progress
+    line per case with ``progress``)."""
     model = load_model(scene)
     dt = float(model.opt.timestep)
     # amplitudes set by the lumped model's hand-unit peak: 100 um (the sweep regime) and 6 mm (cable
@@ -234,7 +235,8 @@ def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0
     cases = {"small_amplitude": (100e-6, False), "large_amplitude": (6e-3, False),
              "large_amplitude_friction": (6e-3, True)}
     out = {"dt_s": dt, "t": None, "cases": {}}
-    for name, (x_peak, friction) in cases.items():
+    for name in progress_bar(list(cases), desc="time-domain comparison", unit="case", enabled=progress):
+        x_peak, friction = cases[name]
         peak = x_peak / per_newton
         force = unit * peak
         m = load_model(scene, friction=friction)

@@ -31,7 +31,7 @@ def scenario_parser(description: str, gains: bool = True, recording: bool = Fals
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
     p.add_argument("--current", help="disturbance current CSV, played as is")
-    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference")
+    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference (default 0)")
     p.add_argument("--kind", default="joint-rings", choices=list(KINDS),
                    help="kind of the synthetic OHT reference (default joint-rings)")
     p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")

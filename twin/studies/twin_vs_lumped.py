@@ -30,10 +30,11 @@ class Result:
     amplitude: dict | None = None
 
 
-def study(scene, *, duration_s: float = 6.0, seed: int = 0) -> Result:
-    """Twin and lumped model under the same seeded force profile of ``duration_s`` [s] on ``scene``."""
-    td = compare.time_domain_comparison(scene, duration_s=duration_s, seed=seed)
-    amp = compare.amplitude_sweep(scene, seed=seed) if has_foup(load_model(scene)) else None
+def study(scene, *, duration_s: float = 6.0, seed: int = 0, progress: bool = True) -> Result:
+    """Twin and lumped model under the same seeded force profile of ``duration_s`` [s] on ``scene`` (progress
+    lines per case and amplitude with ``progress``)."""
+    td = compare.time_domain_comparison(scene, duration_s=duration_s, seed=seed, progress=progress)
+    amp = compare.amplitude_sweep(scene, seed=seed, progress=progress) if has_foup(load_model(scene)) else None
     return Result(scene_name(scene), seed, td, compare.time_domain_summary(td), amp)
 
 
