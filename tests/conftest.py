@@ -1,4 +1,6 @@
+import argparse
 import atexit
+import importlib.util
 import json
 import os
 import shutil
@@ -6,6 +8,8 @@ import sys
 import tempfile
 import warnings
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -81,3 +85,23 @@ def read_result(path) -> dict:
     assert set(res["units"]) <= _keys(body), f"{path}: the units block names keys the file does not hold"
     assert not unnamed(body), f"{path}: numbers under keys that name no unit: {unnamed(body)}"
     return res
+
+
+def scenario_parser(name: str) -> argparse.ArgumentParser:
+    """The parser ``scenarios/NAME.py`` builds, caught as its ``main`` calls ``parse_args`` (so nothing runs)."""
+    spec = importlib.util.spec_from_file_location(f"parser_of_{name}", ROOT / "scenarios" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    caught = {}
+
+    def grab(self, args=None, namespace=None):
+        caught["parser"] = self
+        raise SystemExit(0)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(argparse.ArgumentParser, "parse_args", grab)
+        try:
+            module.main([])
+        except SystemExit:
+            pass
+    return caught["parser"]

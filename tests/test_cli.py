@@ -1,12 +1,11 @@
 """oht-twin list and compare end to end."""
 import argparse
-import importlib.util
 import subprocess
 import sys
 
 import pytest
 
-from conftest import ROOT, read_result, run_cli
+from conftest import ROOT, read_result, run_cli, scenario_parser
 from twin import cli
 
 
@@ -164,20 +163,7 @@ def _parsers():
         if isinstance(action, argparse._SubParsersAction):
             out.update(action.choices)
     for path in sorted((ROOT / "scenarios").glob("*.py")):
-        spec = importlib.util.spec_from_file_location(f"help_{path.stem}", path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        caught = {}
-
-        def grab(self, args=None, namespace=None):
-            caught["parser"] = self
-            raise SystemExit(0)
-
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(argparse.ArgumentParser, "parse_args", grab)
-            with pytest.raises(SystemExit):
-                module.main([])
-        out[f"run {path.stem}"] = caught["parser"]
+        out[f"run {path.stem}"] = scenario_parser(path.stem)
     return out
 
 

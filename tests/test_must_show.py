@@ -4,12 +4,10 @@ runs them.
 The twin-tuned controllers (twin.design.tuning) were chosen on synthetic references of seeds 100-102 only; these
 tests judge them on seed 0 (the scenarios' default) and on seeds no tuning or development run used.
 """
-import argparse
-import importlib.util
 
 import pytest
 
-from conftest import ROOT, read_result, run_cli
+from conftest import read_result, run_cli, scenario_parser
 from twin.design.tuning import TUNING_SEEDS
 
 UNSEEN = (20261213, 7)
@@ -36,20 +34,8 @@ MARGIN = 0.05
 def test_the_tuning_recipe_tunes_on_seeds_these_tests_do_not_judge_on():
     """``oht-twin run tune_dobc``, the recipe behind the shipped tuning, defaults to the tuning seeds, and none of
     them is a seed judged here."""
-    spec = importlib.util.spec_from_file_location("scenario_tune_dobc", ROOT / "scenarios" / "tune_dobc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    captured = {}
-
-    def grab(self, args=None, namespace=None):
-        captured["seeds"] = self.get_default("seeds")
-        raise SystemExit(0)
-
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(argparse.ArgumentParser, "parse_args", grab)
-        with pytest.raises(SystemExit):
-            module.main([])
-    assert [int(s) for s in captured["seeds"].split(",")] == list(TUNING_SEEDS)
+    seeds = scenario_parser("tune_dobc").get_default("seeds")
+    assert [int(s) for s in seeds.split(",")] == list(TUNING_SEEDS)
     assert not set(UNSEEN + (0,)) & set(TUNING_SEEDS)
 
 

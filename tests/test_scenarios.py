@@ -8,8 +8,7 @@ import pytest
 from scipy import signal
 
 from conftest import read_result, run_cli
-from controllers.lumped_model import transfer_function_311
-from controllers.observer import discretize, observer_tf
+from controllers.observer import discretize
 from sysid.csvio import current_csv_text, read_current_csv
 from sysid.reference import oht_reference
 from twin import names
@@ -18,11 +17,10 @@ from twin.closed_loop import run
 from twin.errors import DivergenceError
 from twin.io import run_each
 from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios
-from twin.parameters import lumped_parameters
-from twin.scenes import home_qpos, load_model
+from twin.scenes import load_model
 from twin.sensors import quantize_array
 from twin.studies import testbed_pid_vs_dobc
-from twin.studies.do_phase_lag import lags, q_filtered
+from twin.studies.do_phase_lag import lags, observer, q_filtered
 
 
 def _run(capfd, *args):
@@ -86,10 +84,9 @@ def test_the_observer_lags_as_q_does_and_bearing_friction_adds_to_it(short_curre
     for friction in (False, True):
         model = load_model("hand_unit_x", friction=friction)
         gear = float(model.actuator(names.disturbance("x")).gear[0])
-        do = observer_tf(transfer_function_311(lumped_parameters(model, "x", home_qpos(model))), 150.0)
         x = quantize_array(run(model, cur, None).hand_unit[:, 0], 1.25e-6)
         actual = gear * cur[:, 0]
-        rows = lags(t, actual, signal.sosfilt(discretize(do, 1e-4, "tustin").sos, x),
+        rows = lags(t, actual, signal.sosfilt(discretize(observer(model), 1e-4, "tustin").sos, x),
                     reference=q_filtered(actual, 1e-4))
         extra[friction] = [r["measured_lag_deg"] - r["q_filtered_lag_deg"] for r in rows]
     assert len(extra[False]) == 2 and all(0.0 < e < 6.0 for e in extra[False])

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import control
 import mujoco
 import numpy as np
 from scipy import signal
@@ -94,11 +95,16 @@ def lags(t: np.ndarray, actual: np.ndarray, observed: np.ndarray, n: int = 2,
     return out
 
 
+def observer(model: mujoco.MjModel) -> control.TransferFunction:
+    """Eq 4.1's recipe on ``model``: its lumped X1/F inverted behind ``Q`` at :data:`Q_RAD_S` [N per m]."""
+    return observer_tf(transfer_function_311(lumped_parameters(model, "x", home_qpos(model))), Q_RAD_S)
+
+
 def q_filtered(force_n: np.ndarray, dt: float) -> np.ndarray:
-    """``force_n`` through the observer's low-pass ``Q = q^2 / (s + q)^2`` alone (Tustin at ``dt``): the
-    observed force of an exact observer."""
-    b, a, _ = signal.cont2discrete(([Q_RAD_S ** 2], [1.0, 2 * Q_RAD_S, Q_RAD_S ** 2]), dt, method="bilinear")
-    return signal.lfilter(np.ravel(b), a, force_n)
+    """``force_n`` through the observer's low-pass ``Q = q^2 / (s + q)^2`` alone (Tustin at ``dt``, as the
+    observer is sampled): the observed force of an exact observer."""
+    s = control.tf("s")
+    return signal.sosfilt(discretize((Q_RAD_S / (s + Q_RAD_S)) ** 2, dt, "tustin").sos, force_n)
 
 
 def sine_lags(model: mujoco.MjModel, observer_sos: np.ndarray, *, duration_s: float = SINE_DURATION_S) -> list[dict]:
@@ -124,16 +130,17 @@ def study(model: mujoco.MjModel, dist: Disturbance) -> Result:
     dt = float(model.opt.timestep)
     open_loop = run(model, dist.current_a, None)
     x = quantize_array(open_loop.hand_unit[:, 0], ENCODER_RESOLUTION_M)  # the encoder's view
-    do = observer_tf(transfer_function_311(lumped_parameters(model, "x", home_qpos(model))), Q_RAD_S)
+    do = observer(model)
+    do_sos = discretize(do, dt, "tustin").sos
     continuous = LinearPlant(do, dt, ["x"], ["f"])  # the continuous observer, sampled by ZOH as a plant
     continuous.reset(1)
     f_cont = continuous.advance(x[None, :, None])[0, :, 0]
-    f_disc = signal.sosfilt(discretize(do, dt, "tustin").sos, x)
+    f_disc = signal.sosfilt(do_sos, x)
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     actual = gear * dist.current_a[:, 0]  # the actuation VCA force [N]
     t = open_loop.t
     table = lags(t, actual, f_disc, reference=q_filtered(actual, dt))
-    sines = sine_lags(model, discretize(do, dt, "tustin").sos)
+    sines = sine_lags(model, do_sos)
     # no controller runs here: the open loop's peaks, and no reductions
     res = {"runs": {"open_loop": peaks(open_loop)}, "scene": SCENE, "disturbance": dist.source, "q_rad_s": Q_RAD_S,
            "phase_lag": table, "table_4_1_sines": sines, "thesis_table_4_1": THESIS,

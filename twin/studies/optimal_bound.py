@@ -275,6 +275,7 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
     open_run = run(model, padded, None, axes=axes)
     open_peaks = np.max(np.abs(open_run.foup_acc[:n]), axis=0)
     bounds, out = {}, {}
+    grid = lp_grid_rows(n, check_step(model, dt_s))  # the samples each bound's peak is over
     for j, a in enumerate(progress_bar(axes, desc="optimal-bound LP per axis", enabled=progress)):
         b, path = axis_bound(model, open_run, a, actuator, dt_s, n_record=n)
         bounds[a] = b
@@ -282,7 +283,6 @@ def bound_section(model: mujoco.MjModel, disturbance_a: np.ndarray, axes: str, r
                  "dropped_modes_hz": path.dropped_hz.tolist(), "tail_s": tail_s, "controllers": {}}
         entry["open_loop_peak_lp_grid"] = open_grid = entry["open_loop_peak"]
         entry["open_loop_peak"] = float(open_peaks[j])
-        grid = lp_grid_rows(n, check_step(model, dt_s))
         for name, r in runs.items():
             p_grid = float(np.max(np.abs(r.foup_acc[grid, j])))
             entry["controllers"][name] = {"peak": peaks(r)[f"foup_acc_{a}"], "peak_lp_grid": p_grid,
