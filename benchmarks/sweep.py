@@ -4,7 +4,7 @@ Prints the wall time at the scene's own 1e-4 s step and at 2e-4 s, the simulated
 step (bare ``mj_step`` loop and ``mujoco.batch`` per simulation), the fitted features against the twin's
 linearization, and the testbed's own sine-dwell time for the same grid. Last line: one JSON object.
 
-    python benchmarks/sweep.py [--scene hand_unit_x] [--skip-fine]
+    python benchmarks/sweep.py [--scene hand_unit_x] [--skip-fine] [--friction]
 """
 from __future__ import annotations
 
@@ -22,8 +22,8 @@ from twin.identify import default_grid, identify, prepare_sweep
 from twin.scenes import home_qpos, load_model
 
 
-def step_costs(scene: str, n: int = 20000) -> dict:
-    model = load_model(scene)
+def step_costs(scene: str, friction: bool, n: int = 20000) -> dict:
+    model = load_model(scene, friction=friction)
     data = mujoco.MjData(model)
     data.qpos[:] = home_qpos(model)
     t = time.perf_counter()
@@ -41,17 +41,20 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scene", default="hand_unit_x")
     ap.add_argument("--skip-fine", action="store_true", help="skip the run at the scene's own 1e-4 s step")
+    ap.add_argument("--friction", action="store_true",
+                    help="bearing friction on, as `oht-twin sweep --friction` (only at the scene's step)")
     args = ap.parse_args()
-    out = {"scene": args.scene, "cpus": os.cpu_count(), **step_costs(args.scene)}
+    out = {"scene": args.scene, "cpus": os.cpu_count(), "friction": args.friction,
+           **step_costs(args.scene, args.friction)}
     grid = default_grid(load_model(args.scene))
     f = frequency_grid(*grid)
     out["grid_hz"] = list(grid)
     out["n_frequencies"] = len(f)
     out["testbed_dwell_s"] = float(np.sum(10.0 / f))  # 10 periods per frequency, nothing else
     for label, dt in (("scene_step", None), ("step_2e-4", 2e-4)):
-        if label == "scene_step" and args.skip_fine:
+        if (label == "scene_step" and args.skip_fine) or (dt is not None and args.friction):
             continue
-        setup = prepare_sweep(args.scene, timestep=dt)
+        setup = prepare_sweep(args.scene, timestep=dt, friction=args.friction)
         t = time.perf_counter()
         ident = identify(setup, progress=False)
         wall = time.perf_counter() - t

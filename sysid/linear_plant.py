@@ -55,6 +55,7 @@ class LinearPlant:
         self.D = np.asarray(sysd.D, dtype=float).reshape(len(outputs), len(inputs))
         if A.size:
             lam, V = np.linalg.eig(A)
+            lam, V = lam.astype(complex), V.astype(complex)  # real modes too: the modal state is complex
             if np.linalg.cond(V) > 1e10:
                 raise InputError("linear plant is not diagonalizable (repeated modes): cannot run it modally")
             self.lam = lam

@@ -4,14 +4,18 @@ At each frequency the plant is excited with ``I[k] sin(2 pi f t)``, the transien
 are correlated with sin and cos (:func:`sysid.lockin.lockin`). Settling is watched, not guessed: the
 response of each further period is locked in and compared with the previous one, and the 10-period window
 starts once they agree to ``settle_tol`` (lightly damped resonances wait longer, the rest of the grid
-does not wait at all). The current follows eqs 3.5-3.7:
+does not wait at all); the period that showed the agreement is settled and opens the window. The current
+follows eqs 3.5-3.7:
 ``I[k] = I[0] / ratio[k]`` with ``ratio[k] = |H[k-1]| / |H[0]|``, i.e. ``I[k] = x_target / |H[k-1]|``,
 which keeps the output near ``x_target`` (200 um in the thesis) as the gain changes. The sine phase runs on
 continuously from one frequency to the next, as on the testbed, so each step starts near steady state.
 
 The grid is split into contiguous blocks of equal simulated time, one per plant copy, run side by side
 (``mujoco.batch`` threads on the twin): each block is a sweep of its own, started by a short pilot at
-its first frequency that sets ``I`` there (the thesis sets ``I[0]`` by hand).
+its first frequency that sets ``I`` there (the thesis sets ``I[0]`` by hand). Settling is not known in
+advance, so a copy whose block ends first takes over the upper part of the longest remaining block
+(with a pilot of its own) instead of idling: the split depends on simulated samples only, so the same
+grid gives the same result on any machine.
 """
 from __future__ import annotations
 
@@ -92,6 +96,62 @@ class _Block:
     buf: np.ndarray | None = None
     settled: int = 0  # samples settled at this frequency
     last: complex | None = None  # lock-in of the previous settling period
+    taken_over: int = 0  # parts of other blocks this copy has taken over
+    pilot_tol: float | None = None  # a pilot from a moving state repeats until it agrees to this fraction
+
+
+# A block taken over starts from a copy still ringing at its last frequency, not from rest: its pilot
+# repeats a period at a time until two lock-ins agree this closely, so the current it sets (eq 3.7) is
+# not skewed by that ringing (measured on eq 3.8 as the plant: 100x too little current without it).
+_TAKE_OVER_PILOT_TOL = 0.05
+
+
+def _new_block(freqs: np.ndarray, n_pilot: np.ndarray, n_window: np.ndarray, pilot_a: float,
+               taken_over: int = 0) -> _Block:
+    """A block of ``freqs`` (grid indices) that starts with a pilot at its first frequency."""
+    k = freqs[0]
+    return _Block(freqs=freqs, phase="pilot", left=int(n_pilot[k]), amp=pilot_a, taken_over=taken_over,
+                  pilot_tol=_TAKE_OVER_PILOT_TOL if taken_over else None,
+                  buf=np.empty(int(max(n_window[freqs].max(), n_pilot[k]))))
+
+
+def _left_in(b: _Block, cost: np.ndarray, rule: "_SettleRule") -> int:
+    """Samples block ``b`` still needs at its current frequency, at least (no further adaptive settling)."""
+    k = b.freqs[b.pos]
+    if b.phase == "window":
+        return b.left
+    if b.phase == "pilot":
+        return b.left + int(cost[k])
+    return b.left + max(0, rule.min_periods * int(rule.n_period[k]) - b.settled - int(rule.n_period[k])) \
+        + int(rule.n_window[k] - rule.n_period[k])
+
+
+def _take_over(blocks: list[_Block], j: int, cost: np.ndarray, rule: "_SettleRule", n_pilot: np.ndarray,
+               pilot_a: float) -> bool:
+    """Copy ``j`` finished its block: give it the upper part of the block with the most work left, split
+    where the two copies' remaining work is most even, if that ends both sooner by more than the pilot
+    it costs. Returns whether it took over."""
+    best, best_left = None, 0
+    for i, b in enumerate(blocks):
+        if b.phase == "done" or b.pos + 1 >= len(b.freqs):
+            continue
+        left = _left_in(b, cost, rule) + int(cost[b.freqs[b.pos + 1:]].sum())
+        if left > best_left:
+            best, best_left = i, left
+    if best is None:
+        return False
+    b = blocks[best]
+    tail = b.freqs[b.pos + 1:]
+    # thief's work if it takes tail[s:]: its pilot plus the frequencies; the owner keeps the rest
+    suffix = np.cumsum(cost[tail][::-1])[::-1]
+    thief = n_pilot[tail] + suffix
+    span = np.maximum(thief, best_left - suffix)
+    s = int(np.argmin(span))
+    if span[s] >= best_left - n_pilot[tail[s]]:
+        return False
+    blocks[j] = _new_block(tail[s:], n_pilot, rule.n_window, pilot_a, blocks[j].taken_over + 1)
+    b.freqs = b.freqs[:b.pos + 1 + s]
+    return True
 
 
 def _blocks(cost: np.ndarray, n: int) -> list[np.ndarray]:
@@ -125,7 +185,8 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     settle_tol : float
         Settled when the lock-in of one period changes by less than this fraction from the previous one.
     min_settle_periods : int
-        Periods always allowed to settle after a frequency step.
+        Periods always allowed to settle after a frequency step; the last of them, once settled, is the
+        window's first period.
     max_settle_s : float
         Longest wait for settling at one frequency [s] (the window then starts regardless).
     pilot_periods : float
@@ -151,15 +212,12 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     n_period = np.maximum(1, np.round(1.0 / (f * dt))).astype(np.int64)
     n_pilot = np.maximum(1, np.round(pilot_periods / (f * dt))).astype(np.int64)
     nb = parallel or min(plant.max_parallel, os.cpu_count() or 1)
-    # block balance on the unavoidable time: window + minimum settling
-    blocks = [_Block(freqs=idx) for idx in _blocks(n_window + min_settle_periods * n_period,
-                                                   min(nb, plant.max_parallel))]
-    for b in blocks:
-        k = b.freqs[0]
-        b.phase, b.left, b.amp = "pilot", int(n_pilot[k]), float(min(pilot_current_a, i_max))
-        b.buf = np.empty(int(max(n_window[b.freqs].max(), n_pilot[k])))
-    # progress in simulated seconds: the minimum; adaptive settling adds to it as it happens
-    total = int(sum(n_pilot[b.freqs[0]] for b in blocks) + n_window.sum() + min_settle_periods * n_period.sum())
+    # the unavoidable time per frequency: the window and the minimum settling less the period both share
+    cost = n_window + (min_settle_periods - 1) * n_period
+    pilot_a = float(min(pilot_current_a, i_max))
+    blocks = [_new_block(idx, n_pilot, n_window, pilot_a) for idx in _blocks(cost, min(nb, plant.max_parallel))]
+    # progress in simulated seconds: the minimum; adaptive settling and split blocks add to it as they happen
+    total = int(sum(n_pilot[b.freqs[0]] for b in blocks) + cost.sum())
     rule = _SettleRule(n_window, n_period, min_settle_periods, int(round(max_settle_s / dt)), settle_tol)
 
     response = np.full(len(f), np.nan + 0j)
@@ -194,6 +252,9 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
                 b.left -= n
                 if b.left == 0:
                     extra = _advance_block(b, f, rule, dt, target_amplitude, i_max, response, amp_in)
+                    if b.phase == "done":
+                        taken = _take_over(blocks, j, cost, rule, n_pilot, pilot_a)
+                        extra += int(n_pilot[blocks[j].freqs[0]]) if taken else 0
                     if extra:
                         bar.total = round(bar.total + extra * dt, 3)
             simulated += n * len(active)
@@ -205,7 +266,8 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     return SweepResult(f, response, amp_in, np.abs(response) * amp_in, input, output, dt, simulated * dt, wall,
                        {"periods": periods, "settle_tol": settle_tol, "min_settle_periods": min_settle_periods,
                         "max_settle_s": max_settle_s, "target_amplitude": target_amplitude,
-                        "pilot_current_a": pilot_current_a, "blocks": len(blocks)})
+                        "pilot_current_a": pilot_current_a, "blocks": len(blocks),
+                        "blocks_taken_over": sum(b.taken_over for b in blocks)})
 
 
 @dataclass(frozen=True)
@@ -229,11 +291,21 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
         done = b.settled >= rule.min_periods * rule.n_period[k] and b.last is not None \
             and abs(y - b.last) <= rule.tol * abs(y)
         b.last = y
+        if done and rule.n_window[k] > rule.n_period[k]:
+            # the period just compared is settled: it opens the window
+            b.phase, b.left, b.filled = "window", int(rule.n_window[k] - rule.n_period[k]), int(rule.n_period[k])
+            return 0
         if done or b.settled >= rule.max_samples:
             b.phase, b.left = "window", int(rule.n_window[k])
             return 0
         b.left = int(rule.n_period[k])
         return int(rule.n_period[k]) if b.settled >= rule.min_periods * rule.n_period[k] else 0
+    if b.phase == "pilot" and b.pilot_tol is not None:
+        b.settled += len(theta)
+        agreed = b.last is not None and abs(y - b.last) <= b.pilot_tol * abs(y)
+        if not agreed and b.settled < rule.max_samples:
+            b.last, b.left = y, int(rule.n_period[k])
+            return int(rule.n_period[k])
     h = y / b.amp
     if b.phase == "window":
         response[k], amp_in[k] = h, b.amp

@@ -1,4 +1,5 @@
 """Lock-in sweep and TF fit: exact on analytic signals, recover the thesis TFs and the twin's linearization."""
+import control
 import numpy as np
 import pytest
 
@@ -125,3 +126,40 @@ def test_bad_amplitude_and_unsorted_grid_are_refused():
         prepare_sweep("hand_unit_x", target_amplitude_m=-1e-6)
     with pytest.raises(InputError, match="friction"):
         prepare_sweep("hand_unit_x", friction=True, timestep=2e-4)
+
+
+def test_a_grid_split_across_copies_measures_what_one_copy_measures():
+    """Copies that finish early take over part of another block: the FRF does not depend on the split.
+
+    Eq 3.12 (a sharp 5.7 Hz dip) on 0.5-15 Hz: two and three copies measure what one does within 1.4e-3
+    (measured 4.9e-4 / 6.6e-4, inside the 3e-3 settle rule), and all within 0.7 % of the exact response
+    (measured 0.69 % for each, ZOH sampling); every copy's current keeps the output near the target.
+    """
+    tf = THESIS_TFS["3.12"]
+    f = frequency_grid(0.5, 15.0, 0.25)
+    runs = {}
+    for par in (1, 2, 3):
+        plant = LinearPlant(tf.tf, 1e-4, ["disturbance_x"], ["hand_unit_pos_x"])
+        runs[par] = sweep(plant, f, target_amplitude=1.0, pilot_current_a=1.0, parallel=par, progress=False)
+    assert runs[1].meta["blocks_taken_over"] == 0
+    for par in (2, 3):
+        r = runs[par]
+        assert r.meta["blocks"] == par and r.meta["blocks_taken_over"] >= 1
+        assert np.max(np.abs(r.response / runs[1].response - 1)) < 1.4e-3
+        # one copy's own range (measured 0.26-1.96 next to the dip): a taken-over pilot does not skew it
+        assert np.all((r.output_amplitude > 0.25) & (r.output_amplitude < 2.0))
+    for r in runs.values():
+        assert np.max(np.abs(r.response / tf.response(f) - 1)) < 0.007
+
+
+def test_the_period_that_shows_settling_opens_the_window():
+    """A plant that settles within a period: each frequency costs its 10-period window and one settle period
+    more (the second settle period, compared with the first, is the window's first), plus one pilot."""
+    dt = 1e-4
+    plant = LinearPlant(control.tf([1.0], [1 / (2 * np.pi * 1000.0), 1.0]), dt, ["disturbance_x"],
+                        ["hand_unit_pos_x"])
+    f = frequency_grid(1.0, 20.0, 1.0)
+    res = sweep(plant, f, target_amplitude=1.0, pilot_current_a=1.0, parallel=1, progress=False)
+    n_window, n_period, n_pilot = np.round(10 / (f * dt)), np.round(1 / (f * dt)), np.round(2 / (f * dt))
+    assert res.simulated_s == pytest.approx((n_pilot[0] + np.sum(n_window + n_period)) * dt, rel=1e-12)
+    np.testing.assert_allclose(np.abs(res.response), 1 / np.abs(1 + 1j * f / 1000.0), rtol=1e-4)
