@@ -63,3 +63,27 @@ def test_the_sensitivity_scan_shows_the_loops_reduction_in_band_and_its_amplific
         assert band == pytest.approx(in_band, abs=0.03)
         assert 1.0 < low < 1.1 and e["max_harmonic_ratio"] == low and e["harmonic_at_hz"] == 1.0
         np.testing.assert_allclose(e["ratio"], e["harmonic_ratio"], rtol=0.08)
+
+
+def test_the_linear_loop_reports_bodes_balance_and_the_yaw(tmp_path):
+    """The study's linear part on foup_xy (PID, DOBC): per controller the closed/open ratios on the fine grid
+    (their maxima are the ratios' own), the Bode integral equal to the open loop's unstable-pole sum (0 for
+    these stable loops, measured |error| <= 9.3e-7), and the yaw left nearly undamped; written with its units."""
+    from twin.io import write_results
+    from twin.result_units import unnamed
+
+    model = load_model("foup_xy", friction=True)
+    lin = rf.linear_sensitivity(model, "xy", rf.Controllers(model, "xy", ["pid", "dobc"]),
+                                f_hz=np.geomspace(0.5, 50.0, 120))
+    assert len(lin["f_hz"]) == 120 and lin["plant_least_damped_mode"]["zeta"] > 0.01
+    for name, e in lin["controllers"].items():
+        for sig in ("hand_unit", "foup_acc"):
+            assert e[sig]["max_ratio"] == pytest.approx(max(e[sig]["ratio"]))
+            assert e[sig]["min_ratio"] == pytest.approx(min(e[sig]["ratio"]))
+        assert e["unstable_log_sum"] == 0.0 and abs(e["bode_integral"]) < 2e-6
+        assert e["least_damped_mode"]["zeta"] < 0.2 * lin["plant_least_damped_mode"]["zeta"]
+    # the FOUP's largest ratio sits next to the stinger path's notch (29.4 Hz), the DOBC's deepest cut in band
+    assert 25.0 < lin["controllers"]["dobc"]["foup_acc"]["at_hz"] < 35.0
+    assert 9.0 < lin["controllers"]["dobc"]["foup_acc"]["min_at_hz"] < 14.0
+    write_results(tmp_path / "results.json", {"sensitivity": {"linear": lin}})
+    assert not unnamed(read_result(tmp_path / "results.json"))

@@ -36,6 +36,8 @@ EXACT: dict[str, str] = {
     "share_of_possible_reduction": "1 ((open - run) / (open - bound) of the peak)",
     "gain": "the fitted TF's gain (tf_units)",
     "max_abs_pole": "1 (|z| of the largest closed-loop pole)", "min_zeta": "1 (a damping ratio)",
+    "bode_integral": "1 ((1/pi) of the integral of ln|det S| over 0-pi rad per sample)",
+    "unstable_log_sum": "1 (sum of ln|z| over the open loop's poles outside the unit circle)",
     "sos_vs_exact": "1 (largest relative error of the frequency response)",
     "direct_form_vs_exact": "1 (largest relative error of the frequency response)",
     "vs_continuous": "1 (largest relative error of the frequency response)",

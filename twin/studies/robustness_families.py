@@ -32,6 +32,7 @@ from twin.closed_loop import run
 from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
 from twin.errors import DivergenceError, InputError
 from twin.io import pyplot, save_figure, write_results
+from twin.loop_response import LoopModel
 from twin.metrics import change_pct, change_text, peaks, reductions
 from twin.scenes import driven_axes
 
@@ -47,6 +48,8 @@ CHIRP_HZ = (0.5, 50.0)
 SENSITIVITY_HZ = tuple(np.round(np.geomspace(0.5, 50.0, 16), 3))
 SENSITIVITY_A = 0.3
 SENSITIVITY_PERIODS, SENSITIVITY_MEASURED = 8, 3
+#: the linear loop's grid [Hz]: fine enough for the FOUP's notches, which fall between the scan's frequencies
+LINEAR_HZ = tuple(np.geomspace(0.5, 50.0, 400))
 #: the goal on the broadband kind: median FOUP reduction in every axis, worst FOUP reduction, end-stop hits
 GOAL = {"family": "broadband", "median_foup_reduction": 0.35, "worst_foup_reduction": 0.0, "end_stop_hits": 0}
 
@@ -209,6 +212,24 @@ def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ,
     return out
 
 
+def linear_sensitivity(model, axes: str, controllers: Controllers, f_hz=LINEAR_HZ) -> dict:
+    """The loops on the scene's linearization, friction off (:class:`twin.loop_response.LoopModel`): per
+    controller and signal the closed/open ratio to an actuation-VCA sine on ``f_hz`` (worst axis), its largest
+    and smallest value and where; Bode's integral of the loop's ``ln|det S|`` beside what the open loop's
+    unstable poles make it; the least damped mode of the closed loop (the plant's is ``plant_least_damped_mode``)."""
+    lm = LoopModel(model, axes)
+    out = {"f_hz": [float(f) for f in f_hz], "plant_least_damped_mode": lm.least_damped_mode(), "controllers": {}}
+    for name in controllers.names():
+        ctl = controllers.fresh(name)
+        r = lm.response(ctl, f_hz)
+        entry = {sig: {**r.peak(sig), "ratio": r.worst_axis(sig).tolist()} for sig in ("hand_unit", "foup_acc")
+                 if sig in r.open}
+        entry.update({"bode_integral": lm.bode_integral(ctl), "unstable_log_sum": lm.open_loop_unstable_log_sum(ctl),
+                      "least_damped_mode": lm.least_damped_mode(ctl)})
+        out["controllers"][name] = entry
+    return out
+
+
 def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndarray]], controllers: Controllers, *,
           out: Path | None = None, scan: bool = True, progress: bool = True) -> Result:
     """Every controller on every input of ``inputs`` (family -> input name -> current (n, axes) [A]); the
@@ -231,6 +252,7 @@ def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndar
     res["goal"] = goal(res["summary"], axes)
     if scan:
         res["sensitivity"] = sensitivity(model, axes, controllers, progress=progress)
+        res["sensitivity"]["linear"] = linear_sensitivity(model, axes, controllers)
     res["partial"] = False
     return Result(res)
 
@@ -265,6 +287,17 @@ def print_summary(s: Result) -> None:
         parts = [f"{sig} peak max {v['max_ratio']:.2f}x at {v['at_hz']:g} Hz, first harmonic max "
                  f"{v['max_harmonic_ratio']:.2f}x at {v['harmonic_at_hz']:g} Hz" for sig, v in e.items()]
         print(f"sensitivity {name}: " + ", ".join(parts))
+    lin = res.get("sensitivity", {}).get("linear")
+    if lin:
+        p = lin["plant_least_damped_mode"]
+        print(f"linear loop (friction off, {len(lin['f_hz'])} frequencies; least damped plant mode "
+              f"{p['f_hz']:.2f} Hz, zeta {100 * p['zeta']:.3f} %):")
+        for name, e in lin["controllers"].items():
+            parts = [f"{sig} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz (min {v['min_ratio']:.2f}x at "
+                     f"{v['min_at_hz']:.1f} Hz)" for sig, v in e.items() if isinstance(v, dict) and "max_ratio" in v]
+            m = e["least_damped_mode"]
+            print(f"  {name}: " + ", ".join(parts) + f"; Bode integral {e['bode_integral']:.4f} (open loop's unstable "
+                  f"poles {e['unstable_log_sum']:.4f}); least damped {m['f_hz']:.2f} Hz, zeta {100 * m['zeta']:.3f} %")
 
 
 def figure(s: Result):
@@ -301,17 +334,28 @@ def figure(s: Result):
     family_axes[0].legend(fontsize=7)
     if scan:
         sens = res["sensitivity"]
+        lin = sens.get("linear")
+        colors = {c: f"C{j}" for j, c in enumerate(sens["controllers"])}
         for ax, key, title in ((scan_axes[0], "ratio", "closed / open steady peak"),
-                               (scan_axes[1], "harmonic_ratio", "closed / open at the drive frequency |S|")):
+                               (scan_axes[1], "harmonic_ratio", "closed / open at the drive frequency")):
             for c, e in sens["controllers"].items():
-                for sig, style in (("hand_unit", "-"), ("foup_acc", "--")):
-                    if sig in e:
-                        ax.loglog(sens["f_hz"], e[sig][key], style, label=f"{c} {sig.replace('_acc', '')}")
+                for sig, style in (("hand_unit", "o-"), ("foup_acc", "s--")):
+                    if sig not in e:
+                        continue
+                    if key == "harmonic_ratio" and lin:  # the scan as markers over the linear loop's fine grid
+                        ax.loglog(sens["f_hz"], e[sig][key], style[0], color=colors[c], ms=3.5, mfc="none")
+                        ax.loglog(lin["f_hz"], lin["controllers"][c][sig]["ratio"], style[1:], color=colors[c],
+                                  lw=1.0, label=f"{c} {sig.replace('_acc', '')}")
+                    else:
+                        ax.loglog(sens["f_hz"], e[sig][key], style[1:], color=colors[c], marker=style[0], ms=3,
+                                  label=f"{c} {sig.replace('_acc', '')}")
             ax.axhline(1.0, color="k", lw=0.8)
             ax.axhline(1.3, color="tab:red", lw=0.8, ls=":")
             ax.set_xlabel("frequency [Hz]")
             ax.set_ylabel(title, fontsize=9)
-            ax.set_title(f"sensitivity, {sens['amplitude_a']:g} A sines", fontsize=9)
+            ax.set_title(f"sensitivity, {sens['amplitude_a']:g} A sines" + (
+                "; markers: the scan (friction on), lines: the linear loop (friction off)"
+                if key == "harmonic_ratio" and lin else ""), fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
         scan_axes[1].legend(fontsize=7, ncol=2)
     fig.suptitle(f"{res['scene']}: every controller on every family", fontsize=10)

@@ -1,0 +1,99 @@
+"""The closed loop's linear frequency response on the twin: the time-domain loop, Bode's integral, stability."""
+
+import numpy as np
+import pytest
+
+from twin.closed_loop import run
+from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
+from twin.loop_response import LoopModel, controller_state_space
+from twin.scenes import load_model
+from twin.sensors import MeasurementModel
+
+BUILDERS = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}
+
+
+@pytest.fixture(scope="module")
+def foup_xy():
+    model = load_model("foup_xy", friction=False)
+    return model, LoopModel(model, "xy")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["dobc", "lqg"])
+@pytest.mark.parametrize("f_hz", [8.0, 27.2])
+def test_the_linear_loop_is_the_twins_loop_on_a_small_sine(foup_xy, name, f_hz):
+    """Frictionless foup_xy, 0.05 A on the X actuation VCA for 1.5 s, no encoder counts or accelerometer noise:
+    the first-harmonic closed/open ratio of the hand unit and the FOUP over the last 4 periods is the linear
+    loop's within 0.8 % (measured: at most 0.35 %, the transient's remainder; after 0.44 s it was still 2.2 % off at 27.2 Hz,
+    next to the FOUP's notch; the governor and the authority gain stay idle at this amplitude)."""
+    model, lm = foup_xy
+    dt = float(model.opt.timestep)
+    n = int(round(1.5 / dt))
+    t = np.arange(n) * dt
+    cur = np.column_stack([0.05 * np.sin(2 * np.pi * f_hz * t), np.zeros(n)])
+    tail = slice(n - int(round(4 / f_hz / dt)), n)
+    lock = np.exp(-2j * np.pi * f_hz * t[tail])
+    quiet = MeasurementModel(model, encoder_resolution_m=0.0, accel_noise_mps2=0.0)
+    ol = run(model, cur, None, axes="xy", friction=False, measurement=quiet)
+    cl = run(model, cur, BUILDERS[name](model, "xy"), axes="xy", friction=False, measurement=quiet)
+    lin = lm.response(BUILDERS[name](model, "xy"), [f_hz])
+    for sig, a, b in (("hand_unit", ol.hand_unit, cl.hand_unit), ("foup_acc", ol.foup_acc, cl.foup_acc)):
+        measured = abs(lock @ b[tail, 0]) / abs(lock @ a[tail, 0])
+        assert measured == pytest.approx(lin.ratio(sig)[0, 0], rel=0.008), sig
+
+
+@pytest.mark.parametrize("name", list(BUILDERS))
+def test_bodes_integral_is_the_open_loops_unstable_poles(foup_xy, name):
+    """(1/pi) int_0^pi ln|det S| = sum of ln|p| over the open loop's poles outside the unit circle, for the
+    strictly proper loop (the one-sample read delay) closed stably. Measured on 8000 frequencies: |error| <=
+    9.3e-7 for the stable PID, DOBC and shaped DOBC (sum 0), and 2.2e-7 against the LQG's 0.0895 (its
+    controller has an unstable pole): the reduction in one band is paid for in another, exactly."""
+    model, lm = foup_xy
+    ctl = BUILDERS[name](model, "xy")
+    poles = lm.closed_loop_poles(ctl)
+    assert np.max(np.abs(poles)) < 1.0 + 1e-9  # closed loop stable (integrators with zero gain sit at 1)
+    want = lm.open_loop_unstable_log_sum(ctl)
+    assert lm.bode_integral(ctl) == pytest.approx(want, abs=2e-6)
+    if name == "lqg":
+        assert want > 0.05  # measured 0.0895: the identity is checked off zero too
+
+
+def test_the_foups_bulge_sits_on_the_actuation_paths_transmission_zero(foup_xy):
+    """The stinger -> FOUP path has a zero near 29.4 Hz (X) that the control VCA's path lacks: there every
+    controller that acts fills the notch, and the closed/open ratio is largest (measured: PID 2.8x, DOBC 14x
+    at 29.4 Hz), while the hand unit, which the loops measure, stays within 1.8x (measured 1.15-1.73x)."""
+    model, lm = foup_xy
+    f = np.linspace(20.0, 45.0, 251)
+    depth = [abs(lm.plant(x)[lm.signals["foup_acc"][0], lm.disturbances[0]]) for x in f]
+    f_zero = f[int(np.argmin(depth))]
+    assert 28.5 < f_zero < 30.5
+    assert min(depth) < 0.05 * abs(lm.plant(5.0)[lm.signals["foup_acc"][0], lm.disturbances[0]])
+    for name in ("pid", "dobc"):
+        r = lm.response(BUILDERS[name](model, "xy"), f)
+        foup, hu = r.ratio("foup_acc")[:, 0], r.ratio("hand_unit")
+        assert abs(f[int(np.argmax(foup))] - f_zero) < 0.3
+        assert foup.max() > 2.0 and hu.max() < 1.8
+
+
+def test_a_controller_without_a_linear_law_is_refused():
+    with pytest.raises(TypeError, match="no linear law"):
+        controller_state_space(object(), 2)
+
+
+def test_the_centred_magnets_leave_the_hand_units_yaw_undamped(foup_xy):
+    """The least damped mode of foup_xy is the hand unit's yaw on its cables (0.75 Hz, zeta 1.5 %): in the open
+    loop the magnets rest on their soft suspension (0.36 Hz), the yaw moves the hand unit under them, and their
+    slide dampers take its energy. Centred by a loop at 2-4 Hz the magnets move with the hand unit, and the
+    yaw keeps almost none (measured: zeta 0.026 % with the PID, 0.003 % with the DOBC, 0.17 % with the shaped
+    DOBC's 2 Hz centring): no shipped loop damps the yaw as the resting magnets do."""
+    model, lm = foup_xy
+    plant = lm.least_damped_mode()
+    assert plant["f_hz"] == pytest.approx(0.753, abs=0.01) and plant["zeta"] == pytest.approx(0.0148, rel=0.05)
+    for name in ("pid", "dobc", "shaped_dobc"):
+        mode = lm.least_damped_mode(BUILDERS[name](model, "xy"))
+        assert abs(mode["f_hz"] - plant["f_hz"]) < 0.05 and mode["zeta"] < 0.2 * plant["zeta"], name
+    # the yaw's damping is the magnets' dampers': without them it has none (measured zeta 4.7e-7)
+    undamped = load_model("foup_xy", friction=False)
+    for joint in ("moving_mass_x", "moving_mass_y"):
+        undamped.dof_damping[undamped.jnt_dofadr[undamped.joint(joint).id]] = 0.0
+    assert LoopModel(undamped, "xy").least_damped_mode()["zeta"] < 1e-5

@@ -1,0 +1,201 @@
+"""The closed loop's small-signal frequency response on the twin: plant, controller and the loop's delay.
+
+The plant is the scene's own linearization at home with the bearing friction off
+(:func:`twin.linearize.linearize_frictionless`, MuJoCo's ``mjd_transitionFD``), the controller its linear law
+(:func:`controllers.dobc.state_space` for the double PI, the DOBC and the shaped DOBC;
+:meth:`controllers.lqg.LQGDesign.controller_ss` for the LQG), joined as :func:`twin.closed_loop.run` joins them:
+the controller acts on readings one sample old. At each frequency, with readings ``r``, control currents ``u``
+and actuation-VCA currents ``d``:
+
+    r = P_ru u + P_rd d,    u = K(z) z^-1 r    =>    u = (I - L)^-1 K z^-1 P_rd d,    L = K z^-1 P_ru
+
+and any output ``o = P_ou u + P_od d``. Its closed / open ratio is what a small sine on the actuation VCA shows
+at the sine's frequency (the time-domain scan's first-harmonic ratio without encoder counts, friction and the
+stroke governor), on a grid as fine as wanted. ``S = (I - L)^-1`` is the loop's own sensitivity, the function
+Bode's integral constrains: for a strictly proper ``L`` (the delay makes it so) and a stable closed loop,
+``(1/pi) int_0^pi ln|det S(e^{j theta})| d theta`` is the sum of ``ln|p|`` over the open loop's poles outside
+the unit circle (zero for a stable plant and controller): what the loop takes away in one band it gives back in
+another.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.linalg import block_diag
+
+from controllers.dobc import DoublePI, state_space
+from twin.linearize import linearize_frictionless
+from twin.names import Indices
+from twin.scenes import has_foup
+
+#: outputs reported: name -> the :class:`twin.names.Indices` field of its sensordata rows
+SIGNALS = {"hand_unit": "hu", "stroke": "mm", "foup_acc": "foup"}
+
+
+def controller_state_space(controller, n_axes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``controller``'s linear law, all axes, as ``(A, B, C, D)`` from the readings ``[x_hu, x_mm, a_hu]`` per
+    axis (grouped by kind: every axis' ``x_hu`` first) [m, m, m/s^2] to the coil currents [A].
+
+    Raises ``TypeError`` for a controller without a linear law of that kind."""
+    if isinstance(controller, DoublePI):
+        A1, B1, C1, D1 = state_space(controller)
+        A, C = block_diag(*[A1] * n_axes), block_diag(*[C1] * n_axes)
+        B, D = np.zeros((len(A), 3 * n_axes)), np.zeros((n_axes, 3 * n_axes))
+        n1 = len(A1)
+        for a in range(n_axes):
+            for j in range(2):  # x_hu, x_mm; a double PI reads no accelerometer
+                B[a * n1:(a + 1) * n1, j * n_axes + a] = B1[:, j]
+                D[a, j * n_axes + a] = D1[0, j]
+        return A, B, C, D
+    design = getattr(controller, "design", None)
+    if design is not None and hasattr(design, "controller_ss"):
+        ss = design.controller_ss()
+        if ss.ninputs != 3 * n_axes:
+            raise TypeError(f"LQG designed for {ss.ninputs // 3} axes, the loop has {n_axes}")
+        return (np.asarray(ss.A), np.asarray(ss.B), np.asarray(ss.C), np.asarray(ss.D))
+    raise TypeError(f"{type(controller).__name__} has no linear law to analyse (a DoublePI family controller or "
+                    "an LQG)")
+
+
+@dataclass(frozen=True)
+class LoopResponse:
+    """Open- and closed-loop responses to each axis' actuation-VCA current, on ``f_hz``.
+
+    ``open`` / ``closed``: signal -> (n_f, n_axes) complex response of the signal's axis ``a`` to the current of
+    axis ``a`` [signal unit per A]; ``sensitivity_det``: ``det S`` of the loop (n_f,)."""
+
+    f_hz: np.ndarray
+    axes: str
+    open: dict[str, np.ndarray]
+    closed: dict[str, np.ndarray]
+    sensitivity_det: np.ndarray
+
+    def ratio(self, signal: str) -> np.ndarray:
+        """|closed / open| of ``signal`` per frequency and axis (n_f, n_axes)."""
+        return np.abs(self.closed[signal] / self.open[signal])
+
+    def worst_axis(self, signal: str) -> np.ndarray:
+        """|closed / open| of ``signal`` per frequency, the larger over the axes (n_f,)."""
+        return self.ratio(signal).max(axis=1)
+
+    def peak(self, signal: str) -> dict:
+        """Of :meth:`worst_axis`: the largest ratio, its frequency [Hz] and axis, and the smallest (the deepest
+        reduction every axis gets) with its frequency."""
+        r = self.ratio(signal)
+        worst = r.max(axis=1)
+        k, m = int(np.argmax(worst)), int(np.argmin(worst))
+        return {"max_ratio": float(worst[k]), "at_hz": float(self.f_hz[k]), "axis": self.axes[int(np.argmax(r[k]))],
+                "min_ratio": float(worst[m]), "min_at_hz": float(self.f_hz[m])}
+
+
+class LoopModel:
+    """A scene's linearized plant with the rows and columns a closed loop uses, built once for many controllers
+    and frequencies.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The scene (friction, if on, is switched off for the linearization).
+    axes : str
+        The controlled axes, e.g. ``"xy"``.
+    """
+
+    def __init__(self, model: mujoco.MjModel, axes: str):
+        lin = linearize_frictionless(model)
+        idx = Indices(model, axes)
+        self.axes, self.dt = axes, lin.dt
+        self.signals = {s: getattr(idx, f) for s, f in SIGNALS.items() if s != "foup_acc" or has_foup(model)}
+        #: sensordata rows the controllers read, [x_hu, x_mm, a_hu] each for every axis; the actuators of the
+        #: control currents and of the actuation-VCA currents, one per axis
+        self.readings = np.concatenate([idx.hu, idx.mm, idx.hu_acc])
+        self.controls, self.disturbances = idx.ctrl, idx.dist
+        self.A = lin.A
+        lam, V = np.linalg.eig(lin.A)
+        self._lam, Vi = lam, np.linalg.inv(V)
+        self._CV, self._VB, self._D = lin.C @ V, Vi @ lin.B, lin.D
+        self._B, self._C = lin.B, lin.C
+
+    def plant(self, f_hz: float) -> np.ndarray:
+        """Every sensordata row's response to every actuator at ``f_hz`` (nsensordata, nu), complex."""
+        z = np.exp(2j * np.pi * f_hz * self.dt)
+        return (self._CV / (z - self._lam)) @ self._VB + self._D
+
+    def response(self, controller, f_hz) -> LoopResponse:
+        """The loop with ``controller`` on ``f_hz`` [Hz] (:class:`LoopResponse`)."""
+        f = np.asarray(f_hz, dtype=float).ravel()
+        if f.size == 0 or np.any(f <= 0) or np.any(f >= 0.5 / self.dt):
+            raise ValueError(f"frequencies must be in (0, {0.5 / self.dt:g}) Hz")
+        Ak, Bk, Ck, Dk = controller_state_space(controller, len(self.axes))
+        n = len(self.axes)
+        opened = {s: np.zeros((len(f), n), complex) for s in self.signals}
+        closed = {s: np.zeros((len(f), n), complex) for s in self.signals}
+        det_s = np.zeros(len(f), complex)
+        eye_k, eye_u = np.eye(len(Ak)), np.eye(n)
+        for i, fi in enumerate(f):
+            z = np.exp(2j * np.pi * fi * self.dt)
+            p = self.plant(fi)
+            K = (Ck @ np.linalg.solve(z * eye_k - Ak, Bk) + Dk) / z  # the readings are one sample old
+            L = K @ p[np.ix_(self.readings, self.controls)]
+            T = np.linalg.solve(eye_u - L, K @ p[np.ix_(self.readings, self.disturbances)])  # u per d
+            det_s[i] = 1.0 / np.linalg.det(eye_u - L)
+            for s, rows in self.signals.items():
+                o_d, o_u = p[np.ix_(rows, self.disturbances)], p[np.ix_(rows, self.controls)]
+                opened[s][i] = np.diag(o_d)
+                closed[s][i] = np.diag(o_d + o_u @ T)
+        return LoopResponse(f, self.axes, opened, closed, det_s)
+
+    def closed_loop_poles(self, controller) -> np.ndarray:
+        """Eigenvalues of the closed loop's state matrix (plant, controller, the one-sample-old readings)."""
+        Ak, Bk, Ck, Dk = controller_state_space(controller, len(self.axes))
+        A, Bu = self.A, self._B[:, self.controls]
+        Cr, Dr = self._C[self.readings], self._D[np.ix_(self.readings, self.controls)]
+        nx, nk, nr = len(A), len(Ak), len(self.readings)
+        # state [x, xk, r_old]: u = Ck xk + Dk r_old; x+ = A x + Bu u; xk+ = Ak xk + Bk r_old; r_old+ = Cr x + Dr u
+        M = np.zeros((nx + nk + nr, nx + nk + nr))
+        M[:nx, :nx] = A
+        M[:nx, nx:nx + nk] = Bu @ Ck
+        M[:nx, nx + nk:] = Bu @ Dk
+        M[nx:nx + nk, nx:nx + nk] = Ak
+        M[nx:nx + nk, nx + nk:] = Bk
+        M[nx + nk:, :nx] = Cr
+        M[nx + nk:, nx:nx + nk] = Dr @ Ck
+        M[nx + nk:, nx + nk:] = Dr @ Dk
+        return np.linalg.eigvals(M)
+
+    def least_damped_mode(self, controller=None) -> dict:
+        """The least damped oscillating mode of the plant (``controller`` None) or of the closed loop: its
+        frequency [Hz] and damping ratio (poles at z = 1, such as an integrator with no gain, are left out)."""
+        poles = self._lam if controller is None else self.closed_loop_poles(controller)
+        return least_damped(poles, self.dt)
+
+    def open_loop_unstable_log_sum(self, controller, tol: float = 1e-9) -> float:
+        """Sum of ``ln|p|`` over the plant's and the controller's poles outside the unit circle: what Bode's
+        integral of ``ln|det S|`` must equal for a stable closed loop."""
+        Ak = controller_state_space(controller, len(self.axes))[0]
+        poles = np.concatenate([self._lam, np.linalg.eigvals(Ak) if len(Ak) else np.zeros(0)])
+        mag = np.abs(poles)
+        return float(np.sum(np.log(mag[mag > 1.0 + tol])))
+
+    def bode_integral(self, controller, n: int = 8000, theta_min: float = 1e-7) -> float:
+        """``(1/pi) int_0^pi ln|det S(e^{j theta})| d theta`` by the trapezoid rule on a grid geometric from
+        ``theta_min`` [rad per sample] (the integrand's log singularity at 0, where an integrator or a free mass
+        makes ``S`` vanish, is integrable: the left-out piece is O(theta_min ln theta_min))."""
+        theta = np.geomspace(theta_min, np.pi * (1 - 1e-12), n)
+        f = theta / (2 * np.pi * self.dt)
+        r = self.response(controller, f)
+        return float(np.trapezoid(np.log(np.abs(r.sensitivity_det)), theta) / np.pi)
+
+
+def least_damped(poles: np.ndarray, dt: float) -> dict:
+    """Of discrete ``poles`` (sample period ``dt`` [s]), the oscillating one with the smallest damping ratio:
+    ``{"f_hz", "zeta"}`` of ``s = ln(z) / dt``; poles on the real axis do not oscillate and are left out."""
+    z = np.asarray(poles, dtype=complex)
+    z = z[(z.imag > 1e-12) & (np.abs(z - 1.0) > 1e-9)]
+    if z.size == 0:
+        return {"f_hz": float("nan"), "zeta": float("nan")}
+    s = np.log(z) / dt
+    zeta = -s.real / np.abs(s)
+    k = int(np.argmin(zeta))
+    return {"f_hz": float(np.abs(s[k]) / (2 * np.pi)), "zeta": float(zeta[k])}
