@@ -14,8 +14,8 @@ The grid is split into contiguous blocks of equal simulated time, one per plant 
 (``mujoco.batch`` threads on the twin): each block is a sweep of its own, started by a short pilot at
 its first frequency that sets ``I`` there (the thesis sets ``I[0]`` by hand). Settling is not known in
 advance, so a copy whose block ends first takes over the upper part of the longest remaining block
-(with a pilot of its own) instead of idling: the split depends on simulated samples only, so the same
-grid gives the same result on any machine.
+(with a pilot of its own) instead of idling. The split depends on simulated samples only: the same grid on
+the same number of copies (``parallel``; default the machine's cores) gives the same result.
 """
 from __future__ import annotations
 
@@ -130,7 +130,10 @@ def _take_over(blocks: list[_Block], j: int, cost: np.ndarray, rule: "_SettleRul
                pilot_a: float) -> bool:
     """Copy ``j`` finished its block: give it the upper part of the block with the most work left, split
     where the two copies' remaining work is most even, if that ends both sooner by more than the pilot
-    it costs. Returns whether it took over."""
+    it costs. Returns whether it took over. Not when ``max_settle_s`` is 0: the taken-over pilot could not
+    wait for the copy's ringing to die down."""
+    if rule.max_samples <= 0:
+        return False
     best, best_left = None, 0
     for i, b in enumerate(blocks):
         if b.phase == "done" or b.pos + 1 >= len(b.freqs):
@@ -185,8 +188,8 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     settle_tol : float
         Settled when the lock-in of one period changes by less than this fraction from the previous one.
     min_settle_periods : int
-        Periods always allowed to settle after a frequency step; the last of them, once settled, is the
-        window's first period.
+        Periods always allowed to settle after a frequency step, at least 2 (the first has no period before it
+        to be compared with); the last of them, once settled, is the window's first period.
     max_settle_s : float
         Longest wait for settling at one frequency [s] (the window then starts regardless).
     pilot_periods : float
@@ -212,13 +215,16 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     n_period = np.maximum(1, np.round(1.0 / (f * dt))).astype(np.int64)
     n_pilot = np.maximum(1, np.round(pilot_periods / (f * dt))).astype(np.int64)
     nb = parallel or min(plant.max_parallel, os.cpu_count() or 1)
-    # the unavoidable time per frequency: the window and the minimum settling less the period both share
-    cost = n_window + (min_settle_periods - 1) * n_period
+    # settling is watched by comparing a period with the one before: two periods at least
+    min_periods = max(int(min_settle_periods), 2)
+    # the unavoidable time per frequency: the minimum settling and the window, less the period both share
+    # where the window is longer than a period
+    cost = n_window + min_periods * n_period - np.where(n_window > n_period, n_period, 0)
     pilot_a = float(min(pilot_current_a, i_max))
     blocks = [_new_block(idx, n_pilot, n_window, pilot_a) for idx in _blocks(cost, min(nb, plant.max_parallel))]
     # progress in simulated seconds: the minimum; adaptive settling and split blocks add to it as they happen
     total = int(sum(n_pilot[b.freqs[0]] for b in blocks) + cost.sum())
-    rule = _SettleRule(n_window, n_period, min_settle_periods, int(round(max_settle_s / dt)), settle_tol)
+    rule = _SettleRule(n_window, n_period, min_periods, int(round(max_settle_s / dt)), settle_tol)
 
     response = np.full(len(f), np.nan + 0j)
     amp_in = np.zeros(len(f))
@@ -296,8 +302,12 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
             b.phase, b.left, b.filled = "window", int(rule.n_window[k] - rule.n_period[k]), int(rule.n_period[k])
             return 0
         if done or b.settled >= rule.max_samples:
+            # a fresh window: the schedule counted the minimum settling with one period shared (where the
+            # window is longer), and periods beyond the minimum were added as they came
             b.phase, b.left = "window", int(rule.n_window[k])
-            return 0
+            minimum = rule.min_periods * int(rule.n_period[k])
+            shared = int(rule.n_period[k]) if rule.n_window[k] > rule.n_period[k] else 0
+            return min(b.settled, minimum) - minimum + shared
         b.left = int(rule.n_period[k])
         return int(rule.n_period[k]) if b.settled >= rule.min_periods * rule.n_period[k] else 0
     if b.phase == "pilot" and b.pilot_tol is not None:

@@ -18,28 +18,41 @@ def foup_xy():
     return model, LoopModel(model, "xy")
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["dobc", "lqg"])
-@pytest.mark.parametrize("f_hz", [8.0, 27.2])
-def test_the_linear_loop_is_the_twins_loop_on_a_small_sine(foup_xy, name, f_hz):
-    """Frictionless foup_xy, 0.05 A on the X actuation VCA for 1.5 s, no encoder counts or accelerometer noise:
-    the first-harmonic closed/open ratio of the hand unit and the FOUP over the last 4 periods is the linear
-    loop's within 0.8 % (measured: at most 0.35 %, the transient's remainder; after 0.44 s it was still 2.2 % off at 27.2 Hz,
-    next to the FOUP's notch; the governor and the authority gain stay idle at this amplitude)."""
-    model, lm = foup_xy
+def _lock_in_ratios(model, name, f_hz, drive, delay=1):
+    """Closed/open first-harmonic ratio per axis of the hand unit and the FOUP on the twin, frictionless, 0.05 A
+    sines with the phasors ``drive`` on the actuation VCAs for 1.5 s, locked in over the last 4 periods, no
+    encoder counts or accelerometer noise."""
     dt = float(model.opt.timestep)
     n = int(round(1.5 / dt))
     t = np.arange(n) * dt
-    cur = np.column_stack([0.05 * np.sin(2 * np.pi * f_hz * t), np.zeros(n)])
+    cur = np.column_stack([0.05 * np.abs(p) * np.sin(2 * np.pi * f_hz * t + np.angle(p)) for p in drive])
     tail = slice(n - int(round(4 / f_hz / dt)), n)
     lock = np.exp(-2j * np.pi * f_hz * t[tail])
-    quiet = MeasurementModel(model, encoder_resolution_m=0.0, accel_noise_mps2=0.0)
+    quiet = MeasurementModel(model, encoder_resolution_m=0.0, accel_noise_mps2=0.0, delay_samples=delay)
     ol = run(model, cur, None, axes="xy", friction=False, measurement=quiet)
     cl = run(model, cur, BUILDERS[name](model, "xy"), axes="xy", friction=False, measurement=quiet)
-    lin = lm.response(BUILDERS[name](model, "xy"), [f_hz])
-    for sig, a, b in (("hand_unit", ol.hand_unit, cl.hand_unit), ("foup_acc", ol.foup_acc, cl.foup_acc)):
-        measured = abs(lock @ b[tail, 0]) / abs(lock @ a[tail, 0])
-        assert measured == pytest.approx(lin.ratio(sig)[0, 0], rel=0.008), sig
+    return {sig: np.abs(lock @ getattr(cl, sig)[tail]) / np.abs(lock @ getattr(ol, sig)[tail])
+            for sig in ("hand_unit", "foup_acc")}
+
+
+@pytest.mark.parametrize("name,f_hz,drive,delay", [
+    ("dobc", 8.0, (1, 0), 1), ("dobc", 27.2, (1, 0), 1), ("dobc", 8.0, (1, 0), 2), ("dobc", 27.2, (1, -1j), 1),
+    ("pid", 31.0, (1, -1j), 1),
+    pytest.param("lqg", 8.0, (1, 0), 1, marks=pytest.mark.slow),
+    pytest.param("lqg", 27.2, (1, 0), 1, marks=pytest.mark.slow)])
+def test_the_linear_loop_is_the_twins_loop_on_a_small_sine(foup_xy, name, f_hz, drive, delay):
+    """The twin's own closed loop (compiled DOBC / PID, the LQG from Python), X alone or both axes as the scan
+    drives them, with the testbed's one-sample delay or two: the first-harmonic closed/open ratios of the hand
+    unit and the FOUP are the linear loop's within 0.8 % (measured: at most 0.35 %, the transient's remainder;
+    after 0.44 s it was still 2.2 % off at 27.2 Hz, next to the FOUP's notch; the governor and the authority
+    gain stay idle at 0.05 A)."""
+    model, _ = foup_xy
+    lm = LoopModel(model, "xy", delay_samples=delay)
+    measured = _lock_in_ratios(model, name, f_hz, drive, delay)
+    lin = lm.response(BUILDERS[name](model, "xy"), [f_hz], drive=None if drive[1] == 0 else drive)
+    axes = [0] if drive[1] == 0 else [0, 1]
+    for sig, got in measured.items():
+        np.testing.assert_allclose(got[axes], lin.ratio(sig)[0, axes], rtol=0.008, err_msg=sig)
 
 
 @pytest.mark.parametrize("name", list(BUILDERS))
@@ -75,9 +88,16 @@ def test_the_foups_bulge_sits_on_the_actuation_paths_transmission_zero(foup_xy):
         assert foup.max() > 2.0 and hu.max() < 1.8
 
 
-def test_a_controller_without_a_linear_law_is_refused():
+def test_a_controller_without_a_linear_law_and_bad_requests_are_refused(foup_xy):
+    model, lm = foup_xy
     with pytest.raises(TypeError, match="no linear law"):
         controller_state_space(object(), 2)
+    with pytest.raises(ValueError, match="drive"):
+        lm.response(BUILDERS["pid"](model, "xy"), [5.0], drive=[0, 0])
+    with pytest.raises(ValueError, match="frequencies"):
+        lm.response(BUILDERS["pid"](model, "xy"), [6000.0])
+    with pytest.raises(ValueError, match="delay"):
+        LoopModel(model, "xy", delay_samples=0)
 
 
 def test_the_centred_magnets_leave_the_hand_units_yaw_undamped(foup_xy):

@@ -66,9 +66,10 @@ def test_the_sensitivity_scan_shows_the_loops_reduction_in_band_and_its_amplific
 
 
 def test_the_linear_loop_reports_bodes_balance_and_the_yaw(tmp_path):
-    """The study's linear part on foup_xy (PID, DOBC): per controller the closed/open ratios on the fine grid
-    (their maxima are the ratios' own), the Bode integral equal to the open loop's unstable-pole sum (0 for
-    these stable loops, measured |error| <= 9.3e-7), and the yaw left nearly undamped; written with its units."""
+    """The study's linear part on foup_xy (PID, DOBC), driven as the scan drives: the Bode integral equal to the
+    open loop's unstable-pole sum (0 for these stable loops, measured |error| <= 9.3e-7), the yaw left nearly
+    undamped, the FOUP's largest ratio next to the stinger path's notch, the DOBC's loop sensitivity below the
+    hand unit's ratio where it cuts deepest; written with its units."""
     from twin.io import write_results
     from twin.result_units import unnamed
 
@@ -77,9 +78,7 @@ def test_the_linear_loop_reports_bodes_balance_and_the_yaw(tmp_path):
                                 f_hz=np.geomspace(0.5, 50.0, 120))
     assert len(lin["f_hz"]) == 120 and lin["plant_least_damped_mode"]["zeta"] > 0.01
     for name, e in lin["controllers"].items():
-        for sig in ("hand_unit", "foup_acc"):
-            assert e[sig]["max_ratio"] == pytest.approx(max(e[sig]["ratio"]))
-            assert e[sig]["min_ratio"] == pytest.approx(min(e[sig]["ratio"]))
+        assert len(e["foup_acc"]["ratio"]) == len(e["loop_sensitivity"]["ratio"]) == 120
         assert e["unstable_log_sum"] == 0.0 and abs(e["bode_integral"]) < 2e-6
         assert e["least_damped_mode"]["zeta"] < 0.2 * lin["plant_least_damped_mode"]["zeta"]
     # the FOUP's largest ratio sits next to the stinger path's notch (29.4 Hz), the DOBC's deepest cut in band

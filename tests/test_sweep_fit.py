@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from controllers.thesis_models import THESIS_TFS
+from sysid import sweep as sweep_module
 from sysid.fit import fit_transfer_function, phase_lag_deg
 from sysid.linear_plant import LinearPlant
 from sysid.lockin import lockin
@@ -128,6 +129,7 @@ def test_bad_amplitude_and_unsorted_grid_are_refused():
         prepare_sweep("hand_unit_x", friction=True, timestep=2e-4)
 
 
+@pytest.mark.slow
 def test_a_grid_split_across_copies_measures_what_one_copy_measures():
     """Copies that finish early take over part of another block: the FRF does not depend on the split.
 
@@ -162,4 +164,31 @@ def test_the_period_that_shows_settling_opens_the_window():
     res = sweep(plant, f, target_amplitude=1.0, pilot_current_a=1.0, parallel=1, progress=False)
     n_window, n_period, n_pilot = np.round(10 / (f * dt)), np.round(1 / (f * dt)), np.round(2 / (f * dt))
     assert res.simulated_s == pytest.approx((n_pilot[0] + np.sum(n_window + n_period)) * dt, rel=1e-12)
-    np.testing.assert_allclose(np.abs(res.response), 1 / np.abs(1 + 1j * f / 1000.0), rtol=1e-4)
+    # the window kept the settled period's samples with their phase: the sampled plant's response, exactly
+    exact = control.sample_system(control.tf([1.0], [1 / (2 * np.pi * 1000.0), 1.0]), dt, "zoh")
+    np.testing.assert_allclose(res.response, exact(np.exp(2j * np.pi * f * dt)), rtol=1e-9)
+
+
+def test_the_progress_total_ends_at_the_simulated_time(monkeypatch):
+    """The bar's total (the schedule plus what adaptive settling, fresh windows and taken-over pilots add as
+    they happen) ends where the simulation does, whatever the settle options."""
+    totals = []
+
+    class Bar:
+        def __init__(self, total):
+            self.total, self.n = total, 0.0
+
+        def update(self, d):
+            self.n += d
+
+        def close(self):
+            totals.append((self.total, self.n))
+
+    monkeypatch.setattr(sweep_module, "_progress", lambda total, dt, enabled, desc: Bar(round(total * dt, 3)))
+    tf = THESIS_TFS["3.8"]
+    for kw in ({}, {"periods": 1}, {"max_settle_s": 0.0}, {"max_settle_s": 0.5}, {"min_settle_periods": 3}):
+        plant = LinearPlant(tf.tf, 1e-3, ["disturbance_x"], ["hand_unit_pos_x"])
+        res = sweep(plant, frequency_grid(0.5, 20.0, 0.5), target_amplitude=1.0, pilot_current_a=1.0, parallel=2,
+                    **kw)
+        total, done = totals[-1]
+        assert total == pytest.approx(res.simulated_s, abs=1e-6) and done == pytest.approx(total, abs=1e-6), kw

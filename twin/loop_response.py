@@ -4,18 +4,19 @@ The plant is the scene's own linearization at home with the bearing friction off
 (:func:`twin.linearize.linearize_frictionless`, MuJoCo's ``mjd_transitionFD``), the controller its linear law
 (:func:`controllers.dobc.state_space` for the double PI, the DOBC and the shaped DOBC;
 :meth:`controllers.lqg.LQGDesign.controller_ss` for the LQG), joined as :func:`twin.closed_loop.run` joins them:
-the controller acts on readings one sample old. At each frequency, with readings ``r``, control currents ``u``
-and actuation-VCA currents ``d``:
+the controller acts on readings ``delay`` samples old (the testbed's one by default). At each frequency, with
+readings ``r``, control currents ``u`` and actuation-VCA currents ``d``:
 
-    r = P_ru u + P_rd d,    u = K(z) z^-1 r    =>    u = (I - L)^-1 K z^-1 P_rd d,    L = K z^-1 P_ru
+    r = P_ru u + P_rd d,    u = K(z) z^-delay r    =>    u = (I - L)^-1 K z^-delay P_rd d,    L = K z^-delay P_ru
 
-and any output ``o = P_ou u + P_od d``. Its closed / open ratio is what a small sine on the actuation VCA shows
+and any output ``o = P_ou u + P_od d``. Its closed / open ratio is what a small sine on the actuation VCAs shows
 at the sine's frequency (the time-domain scan's first-harmonic ratio without encoder counts, friction and the
-stroke governor), on a grid as fine as wanted. ``S = (I - L)^-1`` is the loop's own sensitivity, the function
-Bode's integral constrains: for a strictly proper ``L`` (the delay makes it so) and a stable closed loop,
-``(1/pi) int_0^pi ln|det S(e^{j theta})| d theta`` is the sum of ``ln|p|`` over the open loop's poles outside
-the unit circle (zero for a stable plant and controller): what the loop takes away in one band it gives back in
-another.
+stroke governor), on a grid as fine as wanted: a transmissibility ratio, which may exceed 1 where the open loop's
+path has a zero that the control path lacks. ``S = (I - L)^-1`` is the loop's own sensitivity (at the control
+input), the function Bode's integral constrains: for a strictly proper ``L`` (the delay makes it so) and a
+stable closed loop, ``(1/pi) int_0^pi ln|det S(e^{j theta})| d theta`` is the sum of ``ln|p|`` over the open
+loop's poles outside the unit circle (zero for a stable plant and controller): what the loop takes away in one
+band it gives back in another.
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ import mujoco
 import numpy as np
 from scipy.linalg import block_diag
 
+from controllers.constants import LOOP_DELAY_SAMPLES
 from controllers.dobc import DoublePI, state_space
 from twin.linearize import linearize_frictionless
 from twin.names import Indices
@@ -61,10 +63,11 @@ def controller_state_space(controller, n_axes: int) -> tuple[np.ndarray, np.ndar
 
 @dataclass(frozen=True)
 class LoopResponse:
-    """Open- and closed-loop responses to each axis' actuation-VCA current, on ``f_hz``.
+    """Open- and closed-loop responses to the actuation-VCA currents, on ``f_hz``.
 
-    ``open`` / ``closed``: signal -> (n_f, n_axes) complex response of the signal's axis ``a`` to the current of
-    axis ``a`` [signal unit per A]; ``sensitivity_det``: ``det S`` of the loop (n_f,)."""
+    ``open`` / ``closed``: signal -> (n_f, n_axes) complex response of the signal's axis ``a`` [signal unit per
+    A]: to the current of axis ``a`` alone, or to the ``drive`` of all axes together; ``sensitivity_det``:
+    ``det S`` of the loop (n_f,)."""
 
     f_hz: np.ndarray
     axes: str
@@ -79,6 +82,11 @@ class LoopResponse:
     def worst_axis(self, signal: str) -> np.ndarray:
         """|closed / open| of ``signal`` per frequency, the larger over the axes (n_f,)."""
         return self.ratio(signal).max(axis=1)
+
+    def loop_sensitivity(self) -> np.ndarray:
+        """``|det S| ** (1 / n_axes)`` per frequency (n_f,): the loop's sensitivity magnitude per axis (for one
+        axis ``|S|`` itself), the quantity Bode's integral balances."""
+        return np.abs(self.sensitivity_det) ** (1.0 / len(self.axes))
 
     def peak(self, signal: str) -> dict:
         """Of :meth:`worst_axis`: the largest ratio, its frequency [Hz] and axis, and the smallest (the deepest
@@ -100,12 +108,16 @@ class LoopModel:
         The scene (friction, if on, is switched off for the linearization).
     axes : str
         The controlled axes, e.g. ``"xy"``.
+    delay_samples : int
+        Age of the readings the controller acts on [samples] (:class:`twin.sensors.MeasurementModel`'s).
     """
 
-    def __init__(self, model: mujoco.MjModel, axes: str):
+    def __init__(self, model: mujoco.MjModel, axes: str, delay_samples: int = LOOP_DELAY_SAMPLES):
+        if int(delay_samples) != delay_samples or delay_samples < 1:
+            raise ValueError(f"loop delay {delay_samples!r} must be a whole number of samples >= 1")
         lin = linearize_frictionless(model)
         idx = Indices(model, axes)
-        self.axes, self.dt = axes, lin.dt
+        self.axes, self.dt, self.delay = axes, lin.dt, int(delay_samples)
         self.signals = {s: getattr(idx, f) for s, f in SIGNALS.items() if s != "foup_acc" or has_foup(model)}
         #: sensordata rows the controllers read, [x_hu, x_mm, a_hu] each for every axis; the actuators of the
         #: control currents and of the actuation-VCA currents, one per axis
@@ -122,13 +134,19 @@ class LoopModel:
         z = np.exp(2j * np.pi * f_hz * self.dt)
         return (self._CV / (z - self._lam)) @ self._VB + self._D
 
-    def response(self, controller, f_hz) -> LoopResponse:
-        """The loop with ``controller`` on ``f_hz`` [Hz] (:class:`LoopResponse`)."""
+    def response(self, controller, f_hz, drive=None) -> LoopResponse:
+        """The loop with ``controller`` on ``f_hz`` [Hz] (:class:`LoopResponse`): each axis driven alone, or, with
+        ``drive`` (n_axes,) complex phasors, all axes together (the scan's: Y a quarter period behind X,
+        ``[1, -1j]``)."""
         f = np.asarray(f_hz, dtype=float).ravel()
         if f.size == 0 or np.any(f <= 0) or np.any(f >= 0.5 / self.dt):
             raise ValueError(f"frequencies must be in (0, {0.5 / self.dt:g}) Hz")
-        Ak, Bk, Ck, Dk = controller_state_space(controller, len(self.axes))
         n = len(self.axes)
+        if drive is not None:
+            drive = np.asarray(drive, dtype=complex).ravel()
+            if drive.shape != (n,) or not np.all(np.isfinite(drive)) or not np.any(drive):
+                raise ValueError(f"drive must be {n} finite phasors, not all zero, got {drive!r}")
+        Ak, Bk, Ck, Dk = controller_state_space(controller, n)
         opened = {s: np.zeros((len(f), n), complex) for s in self.signals}
         closed = {s: np.zeros((len(f), n), complex) for s in self.signals}
         det_s = np.zeros(len(f), complex)
@@ -136,32 +154,38 @@ class LoopModel:
         for i, fi in enumerate(f):
             z = np.exp(2j * np.pi * fi * self.dt)
             p = self.plant(fi)
-            K = (Ck @ np.linalg.solve(z * eye_k - Ak, Bk) + Dk) / z  # the readings are one sample old
+            K = (Ck @ np.linalg.solve(z * eye_k - Ak, Bk) + Dk) / z ** self.delay  # readings ``delay`` old
             L = K @ p[np.ix_(self.readings, self.controls)]
             T = np.linalg.solve(eye_u - L, K @ p[np.ix_(self.readings, self.disturbances)])  # u per d
             det_s[i] = 1.0 / np.linalg.det(eye_u - L)
             for s, rows in self.signals.items():
                 o_d, o_u = p[np.ix_(rows, self.disturbances)], p[np.ix_(rows, self.controls)]
-                opened[s][i] = np.diag(o_d)
-                closed[s][i] = np.diag(o_d + o_u @ T)
+                o_c = o_d + o_u @ T
+                opened[s][i], closed[s][i] = ((np.diag(o_d), np.diag(o_c)) if drive is None
+                                              else (o_d @ drive, o_c @ drive))
         return LoopResponse(f, self.axes, opened, closed, det_s)
 
     def closed_loop_poles(self, controller) -> np.ndarray:
-        """Eigenvalues of the closed loop's state matrix (plant, controller, the one-sample-old readings)."""
+        """Eigenvalues of the closed loop's state matrix (plant, controller, the ``delay`` registers of readings)."""
         Ak, Bk, Ck, Dk = controller_state_space(controller, len(self.axes))
         A, Bu = self.A, self._B[:, self.controls]
         Cr, Dr = self._C[self.readings], self._D[np.ix_(self.readings, self.controls)]
-        nx, nk, nr = len(A), len(Ak), len(self.readings)
-        # state [x, xk, r_old]: u = Ck xk + Dk r_old; x+ = A x + Bu u; xk+ = Ak xk + Bk r_old; r_old+ = Cr x + Dr u
-        M = np.zeros((nx + nk + nr, nx + nk + nr))
+        nx, nk, nr, d = len(A), len(Ak), len(self.readings), self.delay
+        # state [x, xk, r_1 .. r_d]: u = Ck xk + Dk r_d; x+ = A x + Bu u; xk+ = Ak xk + Bk r_d;
+        # r_1+ = Cr x + Dr u (this sample's reading), r_(j+1)+ = r_j
+        last = slice(nx + nk + (d - 1) * nr, nx + nk + d * nr)
+        M = np.zeros((nx + nk + d * nr,) * 2)
         M[:nx, :nx] = A
         M[:nx, nx:nx + nk] = Bu @ Ck
-        M[:nx, nx + nk:] = Bu @ Dk
+        M[:nx, last] = Bu @ Dk
         M[nx:nx + nk, nx:nx + nk] = Ak
-        M[nx:nx + nk, nx + nk:] = Bk
-        M[nx + nk:, :nx] = Cr
-        M[nx + nk:, nx:nx + nk] = Dr @ Ck
-        M[nx + nk:, nx + nk:] = Dr @ Dk
+        M[nx:nx + nk, last] = Bk
+        first = slice(nx + nk, nx + nk + nr)
+        M[first, :nx] = Cr
+        M[first, nx:nx + nk] = Dr @ Ck
+        M[first, last] += Dr @ Dk
+        for j in range(1, d):
+            M[nx + nk + j * nr:nx + nk + (j + 1) * nr, nx + nk + (j - 1) * nr:nx + nk + j * nr] = np.eye(nr)
         return np.linalg.eigvals(M)
 
     def least_damped_mode(self, controller=None) -> dict:

@@ -176,8 +176,9 @@ def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ,
     :data:`SENSITIVITY_MEASURED` of :data:`SENSITIVITY_PERIODS` periods):
 
     - ``ratio``: closed / open peak -- what a user sees, harmonics, quantization and governor events included;
-    - ``harmonic_ratio``: closed / open amplitude at the driving frequency (a lock-in on the tail) -- the loop's
-      sensitivity function ``|S(j w)|``, the quantity Bode's integral speaks of;
+    - ``harmonic_ratio``: closed / open amplitude at the driving frequency (a lock-in on the tail) -- the
+      loop's linear transmissibility ratio (not its sensitivity ``S``, which :func:`linear_sensitivity` gives
+      and Bode's integral constrains);
 
     and per measure the largest value and where it sits (``max_ratio``/``at_hz``, ``max_harmonic_ratio``/
     ``harmonic_at_hz``)."""
@@ -213,17 +214,24 @@ def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ,
 
 
 def linear_sensitivity(model, axes: str, controllers: Controllers, f_hz=LINEAR_HZ) -> dict:
-    """The loops on the scene's linearization, friction off (:class:`twin.loop_response.LoopModel`): per
-    controller and signal the closed/open ratio to an actuation-VCA sine on ``f_hz`` (worst axis), its largest
-    and smallest value and where; Bode's integral of the loop's ``ln|det S|`` beside what the open loop's
-    unstable poles make it; the least damped mode of the closed loop (the plant's is ``plant_least_damped_mode``)."""
+    """The loops on the scene's linearization, friction off (:class:`twin.loop_response.LoopModel`), driven as
+    the scan drives them (every axis, Y a quarter period behind): per controller and signal the closed/open
+    ratio on ``f_hz`` (worst axis), its largest and smallest value and where; the loop's own sensitivity
+    ``|det S| ** (1/axes)`` likewise (``loop_sensitivity``); Bode's integral of ``ln|det S|`` beside what the
+    open loop's unstable poles make it; the least damped mode of the closed loop (the plant's is
+    ``plant_least_damped_mode``)."""
     lm = LoopModel(model, axes)
+    drive = np.exp(-0.5j * np.pi * np.arange(len(axes)))
     out = {"f_hz": [float(f) for f in f_hz], "plant_least_damped_mode": lm.least_damped_mode(), "controllers": {}}
     for name in controllers.names():
         ctl = controllers.fresh(name)
-        r = lm.response(ctl, f_hz)
+        r = lm.response(ctl, f_hz, drive=drive)
         entry = {sig: {**r.peak(sig), "ratio": r.worst_axis(sig).tolist()} for sig in ("hand_unit", "foup_acc")
                  if sig in r.open}
+        sens = r.loop_sensitivity()
+        k, m = int(np.argmax(sens)), int(np.argmin(sens))
+        entry["loop_sensitivity"] = {"ratio": sens.tolist(), "max_ratio": float(sens[k]), "at_hz": float(r.f_hz[k]),
+                                     "min_ratio": float(sens[m]), "min_at_hz": float(r.f_hz[m])}
         entry.update({"bode_integral": lm.bode_integral(ctl), "unstable_log_sum": lm.open_loop_unstable_log_sum(ctl),
                       "least_damped_mode": lm.least_damped_mode(ctl)})
         out["controllers"][name] = entry
@@ -293,8 +301,9 @@ def print_summary(s: Result) -> None:
         print(f"linear loop (friction off, {len(lin['f_hz'])} frequencies; least damped plant mode "
               f"{p['f_hz']:.2f} Hz, zeta {100 * p['zeta']:.3f} %):")
         for name, e in lin["controllers"].items():
-            parts = [f"{sig} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz (min {v['min_ratio']:.2f}x at "
-                     f"{v['min_at_hz']:.1f} Hz)" for sig, v in e.items() if isinstance(v, dict) and "max_ratio" in v]
+            parts = [f"{sig.replace('_', ' ')} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz (min "
+                     f"{v['min_ratio']:.2f}x at {v['min_at_hz']:.1f} Hz)"
+                     for sig, v in e.items() if isinstance(v, dict) and "max_ratio" in v]
             m = e["least_damped_mode"]
             print(f"  {name}: " + ", ".join(parts) + f"; Bode integral {e['bode_integral']:.4f} (open loop's unstable "
                   f"poles {e['unstable_log_sum']:.4f}); least damped {m['f_hz']:.2f} Hz, zeta {100 * m['zeta']:.3f} %")
