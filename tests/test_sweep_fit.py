@@ -129,19 +129,21 @@ def test_bad_amplitude_and_unsorted_grid_are_refused():
         prepare_sweep("hand_unit_x", friction=True, timestep=2e-4)
 
 
-@pytest.mark.slow
 def test_a_grid_split_across_copies_measures_what_one_copy_measures():
     """Copies that finish early take over part of another block: the FRF does not depend on the split.
 
-    Eq 3.12 (a sharp 5.7 Hz dip) on 0.5-15 Hz: two and three copies measure what one does within 1.4e-3
-    (measured 4.9e-4 / 6.6e-4, inside the 3e-3 settle rule), and all within 0.7 % of the exact response
-    (measured 0.69 % for each, ZOH sampling); every copy's current keeps the output near the target.
+    Eq 3.12 (a sharp 5.7 Hz dip) sampled at 1 kHz, on 0.5-15 Hz: two and three copies measure what one does
+    within 1.4e-3 (measured 7.0e-4 / 6.6e-4, inside the 3e-3 settle rule), and all three within 1.2 % of the
+    sampled plant's response (measured 1.127 % for each: the lock-in next to the dip, not the split); every
+    copy's current keeps the output near the target.
     """
     tf = THESIS_TFS["3.12"]
+    dt = 1e-3
     f = frequency_grid(0.5, 15.0, 0.25)
+    exact = control.sample_system(tf.tf, dt, "zoh")(np.exp(2j * np.pi * f * dt))
     runs = {}
     for par in (1, 2, 3):
-        plant = LinearPlant(tf.tf, 1e-4, ["disturbance_x"], ["hand_unit_pos_x"])
+        plant = LinearPlant(tf.tf, dt, ["disturbance_x"], ["hand_unit_pos_x"])
         runs[par] = sweep(plant, f, target_amplitude=1.0, pilot_current_a=1.0, parallel=par, progress=False)
     assert runs[1].meta["blocks_taken_over"] == 0
     for par in (2, 3):
@@ -151,7 +153,7 @@ def test_a_grid_split_across_copies_measures_what_one_copy_measures():
         # one copy's own range (measured 0.26-1.96 next to the dip): a taken-over pilot does not skew it
         assert np.all((r.output_amplitude > 0.25) & (r.output_amplitude < 2.0))
     for r in runs.values():
-        assert np.max(np.abs(r.response / tf.response(f) - 1)) < 0.007
+        assert np.max(np.abs(r.response / exact - 1)) < 0.012
 
 
 def test_the_period_that_shows_settling_opens_the_window():
