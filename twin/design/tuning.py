@@ -192,3 +192,7 @@ def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tun
     shaping = read_filter(SHIPPED_FILTER) if shaping is None else shaping
     dt, tuning, do_sos, kw = _observer_and_actuator(model, axes, method, tuning)
     return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0), authority=authority, **kw)
+
+
+#: the shipped controllers by the names the scenarios take: name -> builder ``(model, axes) -> controller``
+SHIPPED = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}

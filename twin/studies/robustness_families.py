@@ -29,7 +29,7 @@ from scipy import signal
 from sysid.progress import progress_bar
 from twin import names
 from twin.closed_loop import run
-from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
+from twin.design.tuning import SHIPPED
 from twin.errors import DivergenceError, InputError
 from twin.io import pyplot, save_figure, write_results
 from twin.loop_response import LoopModel
@@ -38,7 +38,7 @@ from twin.scenes import driven_axes
 
 NAME = "robustness_families"
 #: the shipped controllers: name -> builder ``(model, axes) -> controller``
-CONTROLLERS = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}
+CONTROLLERS = SHIPPED
 FAMILIES = ("joint-rings", "broadband", "impacts", "slow")
 #: the slow sines [Hz] and the chirp's band [Hz]
 SLOW_SINES_HZ = (0.5, 1.0, 2.0, 3.0)

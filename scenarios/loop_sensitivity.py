@@ -1,0 +1,52 @@
+"""The shipped controllers' linear loops on a scene (friction off): closed/open ratios, sensitivity, Bode's integral.
+
+In seconds: every controller's linear law closed around the scene's linearization with the testbed's one-sample
+read delay, each axis driven alone on its actuation VCA. Per controller and axis the closed/open ratio of the
+hand unit, the magnet stroke and the FOUP across the band, the loop's own sensitivity, Bode's integral against
+the open loop's unstable poles, the largest closed-loop pole and the least damped mode beside the plant's.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from twin.cli import guarded
+from twin.design.tuning import SHIPPED
+from twin.errors import InputError
+from twin.io import run_dir
+from twin.scenes import driven_axes, load_model, scene_name
+from twin.studies import loop_sensitivity as ls
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--scene", default="foup_xy", help="the scene (default foup_xy)")
+    p.add_argument("--controllers", default="pid,dobc,shaped_dobc,lqg",
+                   help="comma-separated, of " + ", ".join(SHIPPED) + " (default %(default)s; shaped_dobc needs "
+                        "the scene its filter was trained for, foup_xy)")
+    p.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (default 0.5)")
+    p.add_argument("--fmax", type=float, default=100.0, help="highest frequency [Hz] (default 100)")
+    p.add_argument("--points", type=int, default=600, help="frequencies, geometric (default 600)")
+    p.add_argument("--out", help="output folder (default runs/loop_sensitivity-<scene>-<timestamp>/)")
+    args = p.parse_args(argv)
+    chosen = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    unknown = [c for c in chosen if c not in SHIPPED]
+    if unknown or not chosen:
+        raise InputError(f"--controllers {args.controllers!r}: each must be one of {', '.join(SHIPPED)}")
+    model = load_model(args.scene)
+    if "shaped_dobc" in chosen and scene_name(args.scene) != "foup_xy":
+        raise InputError("--controllers shaped_dobc: its shipped filter is for foup_xy; leave it out on "
+                         f"{args.scene}")
+    f = ls.frequency_grid(args.fmin, args.fmax, args.points, float(model.opt.timestep))
+    axes = driven_axes(model)
+    controllers = {c: SHIPPED[c](model, axes) for c in chosen}
+    out = run_dir(args.out, f"{ls.NAME}-{scene_name(args.scene)}")
+    result = ls.study(model, scene_name(args.scene), controllers, f)
+    ls.save(result, out)
+    ls.print_summary(result)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(guarded(main))
