@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from twin.closed_loop import run
-from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
+from twin.design.tuning import SHIPPED, twin_dobc
 from twin.loop_response import LoopModel, controller_state_space
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel
 
-BUILDERS = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}
+BUILDERS = SHIPPED
 
 
 @pytest.fixture(scope="module")

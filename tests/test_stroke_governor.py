@@ -8,7 +8,7 @@ from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_PEAK_F
 from controllers.stroke import MOST_OF_THE_COIL, GovernorSettings, StrokeGovernor, housing_sos
 from foreign_references import ring_reference_csv
 from twin.closed_loop import run
-from twin.design.tuning import twin_dobc, twin_lqg, twin_pid, twin_shaped_dobc
+from twin.design.tuning import SHIPPED
 from twin.disturbance import plan_disturbance
 from twin.scenes import load_model
 from twin.studies.robustness_families import slow_forcing
@@ -107,9 +107,6 @@ def test_bad_settings_are_refused():
 
 
 #: every shipped controller, as the scenarios build it
-SHIPPED = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}
-
-
 @pytest.fixture(scope="module")
 def hard_inputs(tmp_path_factory):
     """foup_xy's slow forcing at the actuation VCAs' full 10 A (a step, 0.5-3 Hz sines, a 0.5-50 Hz chirp), and a
