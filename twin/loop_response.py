@@ -90,12 +90,10 @@ class LoopResponse:
 
     def peak(self, signal: str) -> dict:
         """Of :meth:`worst_axis`: the largest ratio, its frequency [Hz] and axis, and the smallest (the deepest
-        reduction every axis gets) with its frequency."""
+        reduction every axis gets) with its frequency (:func:`extremes`)."""
         r = self.ratio(signal)
         worst = r.max(axis=1)
-        k, m = int(np.argmax(worst)), int(np.argmin(worst))
-        return {"max_ratio": float(worst[k]), "at_hz": float(self.f_hz[k]), "axis": self.axes[int(np.argmax(r[k]))],
-                "min_ratio": float(worst[m]), "min_at_hz": float(self.f_hz[m])}
+        return {**extremes(self.f_hz, worst), "axis": self.axes[int(np.argmax(r[int(np.argmax(worst))]))]}
 
 
 class LoopModel:
@@ -146,7 +144,12 @@ class LoopModel:
             drive = np.asarray(drive, dtype=complex).ravel()
             if drive.shape != (n,) or not np.all(np.isfinite(drive)) or not np.any(drive):
                 raise ValueError(f"drive must be {n} finite phasors, not all zero, got {drive!r}")
-        Ak, Bk, Ck, Dk = controller_state_space(controller, n)
+        return self._response(controller_state_space(controller, n), f, drive)
+
+    def _response(self, ss, f: np.ndarray, drive) -> LoopResponse:
+        """:meth:`response` of a controller's state space ``ss`` (checked frequencies and drive)."""
+        Ak, Bk, Ck, Dk = ss
+        n = len(self.axes)
         opened = {s: np.zeros((len(f), n), complex) for s in self.signals}
         closed = {s: np.zeros((len(f), n), complex) for s in self.signals}
         det_s = np.zeros(len(f), complex)
@@ -167,7 +170,10 @@ class LoopModel:
 
     def closed_loop_poles(self, controller) -> np.ndarray:
         """Eigenvalues of the closed loop's state matrix (plant, controller, the ``delay`` registers of readings)."""
-        Ak, Bk, Ck, Dk = controller_state_space(controller, len(self.axes))
+        return self._closed_loop_poles(controller_state_space(controller, len(self.axes)))
+
+    def _closed_loop_poles(self, ss) -> np.ndarray:
+        Ak, Bk, Ck, Dk = ss
         A, Bu = self.A, self._B[:, self.controls]
         Cr, Dr = self._C[self.readings], self._D[np.ix_(self.readings, self.controls)]
         nx, nk, nr, d = len(A), len(Ak), len(self.readings), self.delay
@@ -197,7 +203,9 @@ class LoopModel:
     def open_loop_unstable_log_sum(self, controller, tol: float = 1e-9) -> float:
         """Sum of ``ln|p|`` over the plant's and the controller's poles outside the unit circle: what Bode's
         integral of ``ln|det S|`` must equal for a stable closed loop."""
-        Ak = controller_state_space(controller, len(self.axes))[0]
+        return self._unstable_log_sum(controller_state_space(controller, len(self.axes))[0], tol)
+
+    def _unstable_log_sum(self, Ak: np.ndarray, tol: float = 1e-9) -> float:
         poles = np.concatenate([self._lam, np.linalg.eigvals(Ak) if len(Ak) else np.zeros(0)])
         mag = np.abs(poles)
         return float(np.sum(np.log(mag[mag > 1.0 + tol])))
@@ -206,10 +214,29 @@ class LoopModel:
         """``(1/pi) int_0^pi ln|det S(e^{j theta})| d theta`` by the trapezoid rule on a grid geometric from
         ``theta_min`` [rad per sample] (the integrand's log singularity at 0, where an integrator or a free mass
         makes ``S`` vanish, is integrable: the left-out piece is O(theta_min ln theta_min))."""
+        return self._bode_integral(controller_state_space(controller, len(self.axes)), n, theta_min)
+
+    def _bode_integral(self, ss, n: int = 8000, theta_min: float = 1e-7) -> float:
         theta = np.geomspace(theta_min, np.pi * (1 - 1e-12), n)
-        f = theta / (2 * np.pi * self.dt)
-        r = self.response(controller, f)
+        r = self._response(ss, theta / (2 * np.pi * self.dt), None)
         return float(np.trapezoid(np.log(np.abs(r.sensitivity_det)), theta) / np.pi)
+
+    def stability(self, controller) -> dict:
+        """What the loop with ``controller`` is, beyond its responses, from one state space of its law: Bode's
+        integral (:meth:`bode_integral`) beside the open loop's unstable-pole sum it must equal, the largest
+        closed-loop pole ``max_abs_pole`` (|z|) and the closed loop's least damped mode."""
+        ss = controller_state_space(controller, len(self.axes))
+        poles = self._closed_loop_poles(ss)
+        return {"bode_integral": self._bode_integral(ss), "unstable_log_sum": self._unstable_log_sum(ss[0]),
+                "max_abs_pole": float(np.max(np.abs(poles))), "least_damped_mode": least_damped(poles, self.dt)}
+
+
+def extremes(f_hz: np.ndarray, values: np.ndarray) -> dict:
+    """The largest of ``values`` (one per frequency of ``f_hz`` [Hz]) and where, and the smallest and where:
+    ``max_ratio``, ``at_hz``, ``min_ratio``, ``min_at_hz``."""
+    k, m = int(np.argmax(values)), int(np.argmin(values))
+    return {"max_ratio": float(values[k]), "at_hz": float(f_hz[k]), "min_ratio": float(values[m]),
+            "min_at_hz": float(f_hz[m])}
 
 
 def least_damped(poles: np.ndarray, dt: float) -> dict:

@@ -66,8 +66,8 @@ UNIT_WORDS: dict[str, str] = {
 #: last words that end in a compound unit
 COMPOUND: dict[tuple[str, ...], str] = {
     ("rad", "s"): "rad/s", ("n", "per", "a"): "N/A", ("a", "per", "m"): "A/m", ("ns", "per", "m"): "N s/m",
-    ("n", "per", "m"): "N/m", ("1", "per", "s2"): "1/s^2", ("m", "per", "a"): "m/A", ("mps2", "per", "a"): "m/s^2 per A", ("n", "kg"): "N kg",
-    ("per", "min"): "1/min", ("per", "s2"): "1/s^2", ("m", "rthz"): "m/sqrt(Hz)",
+    ("n", "per", "m"): "N/m", ("1", "per", "s2"): "1/s^2", ("m", "per", "a"): "m/A", ("n", "kg"): "N kg",
+    ("mps2", "per", "a"): "m/s^2 per A", ("per", "min"): "1/min", ("per", "s2"): "1/s^2", ("m", "rthz"): "m/sqrt(Hz)",
 }
 
 #: words that make a key a statistic of what precedes them

@@ -18,7 +18,7 @@ import numpy as np
 
 from twin.errors import InputError
 from twin.io import pyplot, save_figure, write_results
-from twin.loop_response import LoopModel
+from twin.loop_response import LoopModel, extremes
 from twin.scenes import driven_axes, has_foup
 
 NAME = "loop_sensitivity"
@@ -55,18 +55,10 @@ def study(model: mujoco.MjModel, scene: str, controllers: dict, f_hz: np.ndarray
                                        "at_hz": float(f[int(np.argmax(stroke[:, j]))])} for j, a in enumerate(axes)}
         for sig in signals:
             ratio = r.ratio(sig)
-            per_axis = {}
-            for j, a in enumerate(axes):
-                k, m = int(np.argmax(ratio[:, j])), int(np.argmin(ratio[:, j]))
-                per_axis[a] = {"ratio": ratio[:, j].tolist(), "max_ratio": float(ratio[k, j]),
-                               "at_hz": float(f[k]), "min_ratio": float(ratio[m, j]), "min_at_hz": float(f[m])}
-            entry[sig] = per_axis
+            entry[sig] = {a: {"ratio": ratio[:, j].tolist(), **extremes(f, ratio[:, j])} for j, a in enumerate(axes)}
         sens = r.loop_sensitivity()
-        k = int(np.argmax(sens))
-        entry["loop_sensitivity"] = {"ratio": sens.tolist(), "max_ratio": float(sens[k]), "at_hz": float(f[k])}
-        poles = lm.closed_loop_poles(ctl)
-        entry.update({"bode_integral": lm.bode_integral(ctl), "unstable_log_sum": lm.open_loop_unstable_log_sum(ctl),
-                      "max_abs_pole": float(np.max(np.abs(poles))), "least_damped_mode": lm.least_damped_mode(ctl)})
+        entry["loop_sensitivity"] = {"ratio": sens.tolist(), **extremes(f, sens)}
+        entry.update(lm.stability(ctl))
         out["controllers"][name] = entry
     return Result(out)
 

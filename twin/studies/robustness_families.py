@@ -32,7 +32,7 @@ from twin.closed_loop import run
 from twin.design.tuning import SHIPPED
 from twin.errors import DivergenceError, InputError
 from twin.io import pyplot, save_figure, write_results
-from twin.loop_response import LoopModel
+from twin.loop_response import LoopModel, extremes
 from twin.metrics import change_pct, change_text, peaks, reductions
 from twin.scenes import driven_axes
 
@@ -229,11 +229,8 @@ def linear_sensitivity(model, axes: str, controllers: Controllers, f_hz=LINEAR_H
         entry = {sig: {**r.peak(sig), "ratio": r.worst_axis(sig).tolist()} for sig in ("hand_unit", "foup_acc")
                  if sig in r.open}
         sens = r.loop_sensitivity()
-        k, m = int(np.argmax(sens)), int(np.argmin(sens))
-        entry["loop_sensitivity"] = {"ratio": sens.tolist(), "max_ratio": float(sens[k]), "at_hz": float(r.f_hz[k]),
-                                     "min_ratio": float(sens[m]), "min_at_hz": float(r.f_hz[m])}
-        entry.update({"bode_integral": lm.bode_integral(ctl), "unstable_log_sum": lm.open_loop_unstable_log_sum(ctl),
-                      "least_damped_mode": lm.least_damped_mode(ctl)})
+        entry["loop_sensitivity"] = {"ratio": sens.tolist(), **extremes(r.f_hz, sens)}
+        entry.update(lm.stability(ctl))
         out["controllers"][name] = entry
     return out
 
