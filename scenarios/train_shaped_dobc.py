@@ -46,8 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
     p.add_argument("--train-seeds", default=",".join(map(str, shaping.SHAPING_SEEDS)),
                    help="synthetic OHT references to train on (default %(default)s)")
-    p.add_argument("--train-current", action="append", help="a disturbance current CSV to train on (repeat; "
-                                                            "replaces --train-seeds)")
+    p.add_argument("--train-current", action="extend", nargs="+", metavar="CSV",
+                   help="disturbance current CSVs to train on (several after one flag, or the flag repeated; "
+                        "replaces --train-seeds)")
     p.add_argument("--test-seeds", default="7", help="more synthetic references to judge on (default %(default)s; "
                                                      "'' for none)")
     p.add_argument("--iterations", type=int, default=2, help="LP reruns around the last filter (default 2)")

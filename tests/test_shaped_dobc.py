@@ -294,6 +294,18 @@ def test_scenario_refuses_bad_input_before_work(tmp_path, args, match, capfd):
     assert not out.exists()
 
 
+def test_scenario_reads_every_training_current_after_one_flag_before_work(tmp_path, capfd):
+    """``--train-current A B``: both files are read before any run, so the missing second one is named."""
+    t = np.arange(int(1.2 / DT)) * DT
+    first = tmp_path / "first.csv"
+    first.write_text(current_csv_text(t, 0.1 * np.sin(2 * np.pi * 8.0 * t)))
+    out = tmp_path / "out"
+    proc = run_cli(capfd, "run", "train_shaped_dobc", "--scene", "foup_x", "--train-current", str(first),
+                   str(tmp_path / "second.csv"), "--out", str(out))
+    assert proc.returncode == 2 and "second.csv: cannot read current CSV" in proc.stderr
+    assert not out.exists()
+
+
 def test_training_refuses_a_scene_without_foup_before_any_run():
     with pytest.raises(InputError, match="FOUP"):
         shaping.train(load_model("hand_unit_x"), {"a": np.zeros((100, 1))}, axes="x", progress=False)
