@@ -1,5 +1,5 @@
 """Benchmark: a closed-loop two-axis DOBC run on foup_xy against a bare mj_step loop, in one run (and the
-shaped DOBC, compiled and from Python).
+shaped DOBC and the LQG, compiled and from Python).
 
 Prints us/step of both and their ratio (the target: closed loop >= 0.9x the bare loop's speed), and the
 wall time of the first and the second ``run()`` call in the process (the first one compiles the kernels of
@@ -19,7 +19,7 @@ import numpy as np
 
 from twin import kernels
 from twin.closed_loop import run
-from twin.design.tuning import twin_dobc, twin_shaped_dobc
+from twin.design.tuning import twin_dobc, twin_lqg, twin_shaped_dobc
 from twin.scenes import home_qpos, load_model
 
 
@@ -49,17 +49,24 @@ def main() -> None:
     run(model, dist[:10], shaped, axes="xy")  # its kernel path compiled (or loaded) outside the timing
     shaped_c = run(model, dist, shaped, axes="xy").extra["loop_wall_s"] / args.steps
     shaped_py = run(model, dist, shaped, axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
+    lqg = twin_lqg(model, "xy")
+    run(model, dist[:10], lqg, axes="xy")
+    lqg_c = run(model, dist, lqg, axes="xy").extra["loop_wall_s"] / args.steps
+    lqg_py = run(model, dist, lqg, axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
     out = {"scene": "foup_xy", "steps": args.steps, "bare_mj_step_us": bare * 1e6, "closed_loop_dobc_us": closed * 1e6,
            "speed_ratio": bare / closed, "numpy_dobc_us": python * 1e6, "numpy_speed_ratio": bare / python,
            "first_run_s": first_run, "second_run_s": second_run, "kernels_from_disk_cache": from_disk,
            "shaped_dobc_us": shaped_c * 1e6, "shaped_speed_ratio": bare / shaped_c,
-           "numpy_shaped_dobc_us": shaped_py * 1e6}
+           "numpy_shaped_dobc_us": shaped_py * 1e6, "lqg_us": lqg_c * 1e6, "lqg_speed_ratio": bare / lqg_c,
+           "numpy_lqg_us": lqg_py * 1e6}
     print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop two-axis DOBC (compiled) {closed * 1e6:.2f} us/step: "
           f"ratio {bare / closed:.2f} (target >= 0.9); numpy controller from Python {python * 1e6:.2f} us/step")
     print(f"run() of {args.steps} steps: first call {first_run:.2f} s (kernels "
           f"{'loaded from the disk cache' if from_disk else 'compiled'}), second call {second_run:.2f} s")
     print(f"shaped DOBC: compiled {shaped_c * 1e6:.2f} us/step (ratio {bare / shaped_c:.2f}), numpy from Python "
           f"{shaped_py * 1e6:.2f} us/step")
+    print(f"LQG: compiled {lqg_c * 1e6:.2f} us/step (ratio {bare / lqg_c:.2f}), numpy from Python {lqg_py * 1e6:.2f} "
+          "us/step")
     print(json.dumps(out))
 
 

@@ -9,10 +9,12 @@ from conftest import read_result, run_cli
 from controllers.constants import ACCELEROMETER_NOISE_MPS2
 from controllers.lqg import LQGController, LQGWeights, accel_filter, design, disturbance_model, lumped_plant
 from sysid.csvio import current_csv_text
+from twin import closed_loop
 from twin.closed_loop import run
 from twin.design.tuning import twin_lqg
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
+from twin.sensors import MeasurementModel
 from twin.studies.foup_xy_advanced import estimate_accuracy
 
 DT = 1e-4
@@ -201,3 +203,89 @@ def test_controller_state_space_reproduces_the_controllers_steps(lumped):
         got = (sys_c.C @ x + sys_c.D @ y[k])[0]
         x = sys_c.A @ x + sys_c.B @ y[k]
         assert got == pytest.approx(want, rel=1e-9, abs=1e-15)
+
+
+def _slow_and_rings(n: int) -> np.ndarray:
+    """Both axes: a 2 Hz sine at the actuation VCAs' full 10 A (the stroke governor and the authority gain act)
+    over 9 / 12 Hz decaying rings."""
+    t = np.arange(n) * DT
+    return np.column_stack([10.0 * np.sin(2 * np.pi * 2.0 * t) + 0.8 * np.sin(2 * np.pi * 9.0 * t) * np.exp(-t / 0.2),
+                            10.0 * np.cos(2 * np.pi * 2.0 * t) + 0.6 * np.sin(2 * np.pi * 12.0 * t) * np.exp(-t / 0.2)])
+
+
+def test_the_compiled_lqg_runs_the_controllers_law():
+    """The LQG through the compiled kernels is :class:`LQGController` stepped from Python, with the stroke
+    governor and the authority gain acting (2 Hz at 10 A), and the same FOUP estimate.
+    Unquantized readings, so that a rounding difference is not amplified (see the next test): the two sum the
+    matrix products in different orders (numpy's BLAS groups them its own way). Measured at most 1.6e-10 A apart,
+    the FOUP 2.8e-10 m/s^2 (of 25 m/s^2: it strikes its clamp ends), the estimates 3.6e-12 m/s^2; held at about
+    twice that."""
+    model = load_model("foup_xy")
+    cur = _slow_and_rings(5000)
+    runs, logs = [], []
+    for compiled in (True, False):
+        ctl = twin_lqg(model, "xy")
+        ctl.record(len(cur))
+        runs.append(run(model, cur, ctl, axes="xy", quantize=False, compiled=compiled))
+        logs.append(ctl.estimate_log)
+    fast, slow = runs
+    # the magnets ride to their governed stroke (measured 0.996 / 0.952 of it), past the authority gain's 0.6
+    assert np.all(np.abs(slow.moving_mass).max(axis=0) > 0.9 * ctl.governor.governed_stroke_m)
+    assert np.abs(fast.control_current - slow.control_current).max() < 4e-10
+    assert np.abs(fast.foup_acc - slow.foup_acc).max() < 6e-10
+    assert np.abs(logs[0] - logs[1]).max() < 1e-11 and np.abs(logs[1]).max() > 0.1
+    assert fast.extra["loop_wall_s"] < slow.extra["loop_wall_s"]
+
+
+def test_the_compiled_lqg_reads_two_samples_late_as_the_controller_does():
+    """The same agreement with a two-sample loop delay (the encoders' and the accelerometer's rings), another
+    accelerometer noise seed: measured 5e-11 A apart, held at 1e-10 A."""
+    model = load_model("foup_xy")
+    cur = _slow_and_rings(2000)
+    meas = MeasurementModel(model, seed=5, delay_samples=2)
+    fast, slow = (run(model, cur, twin_lqg(model, "xy"), axes="xy", quantize=False, compiled=c, measurement=meas)
+                  for c in (True, False))
+    assert np.abs(fast.control_current - slow.control_current).max() < 1e-10
+    assert np.abs(slow.control_current).max() > 1.0
+
+
+def test_between_encoder_counts_a_perturbation_grows_at_the_lqgs_unstable_pole():
+    """The LQG's own law has an unstable pair (largest |pole| 1.0457 per sample: e-fold in 2.2 ms). In the loop
+    it is held through the readings; with the encoders' 1.25 um counts, a perturbation too small to change a
+    count is not seen and grows as that pair does. 1e-9 A added to one sample of the disturbance: measured,
+    the current differs by 1e-10 A after 1.4 ms and 1e-6 A after 29 ms, growing at 0.87 of ln|pole| per sample,
+    and by 0.37 A within 0.3 s. With unquantized readings the same perturbation stays below 1.8e-10 A (measured).
+    So an LQG run is reproducible sample for sample, but its peaks move by a few per cent with rounding."""
+    model = load_model("foup_xy")
+    d = twin_lqg(model, "xy").design
+    ln_pole = np.log(np.abs(np.linalg.eigvals(d.F - d.G @ d.K)).max())
+    assert ln_pole == pytest.approx(0.0447, abs=0.001)
+    t = np.arange(3000) * DT
+    cur = np.column_stack([0.8 * np.sin(2 * np.pi * 9.0 * t) * np.exp(-t / 0.2),
+                           0.6 * np.sin(2 * np.pi * 12.0 * t) * np.exp(-t / 0.2)])
+    nudged = cur.copy()
+    nudged[10, 0] += 1e-9
+    gap = {}
+    for quantize in (True, False):
+        a, b = (run(model, c, twin_lqg(model, "xy"), axes="xy", quantize=quantize) for c in (cur, nudged))
+        gap[quantize] = np.abs(a.control_current - b.control_current).max(axis=1)
+    assert gap[False].max() < 1e-9
+    g = gap[True]
+    assert g.max() > 0.1
+    k0, k1 = int(np.argmax(g > 1e-10)), int(np.argmax(g > 1e-6))
+    slope = np.polyfit(np.arange(k0, k1), np.log(g[k0:k1]), 1)[0]
+    assert 0.7 < slope / ln_pole < 1.05
+
+
+def test_the_lqg_kernels_called_from_python_step_as_the_compiled_loop(monkeypatch):
+    """Where MuJoCo's ``mj_step`` cannot be called from compiled code, the same kernels run from Python: the same
+    run bit for bit, poses included."""
+    model = load_model("foup_xy")
+    cur = _slow_and_rings(2000)
+    native = run(model, cur, twin_lqg(model, "xy"), axes="xy", pose_every=250)
+    monkeypatch.setattr(closed_loop, "MJ_STEP", None)
+    stepped = run(model, cur, twin_lqg(model, "xy"), axes="xy", pose_every=250)
+    for name in ("hand_unit", "moving_mass", "foup_acc", "control_current"):
+        assert np.array_equal(getattr(native, name), getattr(stepped, name)), name
+    assert np.array_equal(native.extra["poses"]["xpos"], stepped.extra["poses"]["xpos"])
+    assert len(native.extra["poses"]["t"]) == 8

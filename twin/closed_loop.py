@@ -16,10 +16,11 @@ import mujoco
 import numpy as np
 
 from controllers.dobc import DOBC, DoublePI
+from controllers.lqg import LQGController
 from controllers.shaped_dobc import ShapedDOBC
 from twin.errors import DivergenceError
 from twin.jit import compile_status
-from twin.kernels import after, before, prepare_loop, steps
+from twin.kernels import after, before, lqg_law, lqg_read, lqg_steps, prepare_loop, prepare_lqg, steps
 from twin.names import Indices, hand_unit_pos
 from twin.native_step import MJ_STEP
 from twin.physics import Physics
@@ -74,10 +75,11 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         Also keep body poses and tendon paths every this many samples (for a 3D view), in
         ``run.extra["poses"]`` (``t``, ``xpos``, ``xquat``, ``tendons``).
     compiled : bool
-        Run :class:`controllers.dobc.DOBC` / ``DoublePI`` / :class:`controllers.shaped_dobc.ShapedDOBC` (or
-        open loop) through the compiled kernels of
-        :mod:`twin.kernels` (same law, ~10x cheaper per sample); any other controller, or False, runs
-        its own ``step`` from Python.
+        Run :class:`controllers.dobc.DOBC` / ``DoublePI`` / :class:`controllers.shaped_dobc.ShapedDOBC` /
+        :class:`controllers.lqg.LQGController` (or open loop) through the compiled kernels of
+        :mod:`twin.kernels` (same law, ~10x cheaper per sample; the LQG's sums in order, where numpy's
+        matrix products may group them otherwise); any other controller, or False, runs its own ``step``
+        from Python.
     """
     model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
     dist = np.ascontiguousarray(np.asarray(disturbance_a, dtype=float).reshape(len(disturbance_a), -1))
@@ -107,7 +109,16 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                                              if sensor.noise_density_m_rthz > 0 else None)
     if controller is not None:
         controller.reset(1)
-    if compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
+    accel = None
+    if getattr(controller, "reads_acceleration", False):
+        rng = np.random.default_rng(meas.seed if accel_seed is None else accel_seed)
+        noise = meas.accel_noise(rng, (n, k_ax))
+        accel = (idx.hu_acc, np.array([physics.hand_unit_acceleration(a) for a in axes]), noise)
+    if compiled and type(controller) is LQGController:
+        logs = _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantum, runaway_m, meas.delay,
+                         hu_sensor, poses, pose_every, dt, axes)
+        t_loop = logs.pop("t_loop")
+    elif compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
         loop = prepare_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist,
                             foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0, quantum_m=quantum,
                             runaway_m=runaway_m, delay_samples=meas.delay, rest_mm=mm0,
@@ -142,11 +153,6 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     else:
         logs["measured"] = np.zeros((n, k_ax))
         t_loop = time.perf_counter()
-        accel = None
-        if getattr(controller, "reads_acceleration", False):
-            rng = np.random.default_rng(meas.seed if accel_seed is None else accel_seed)
-            noise = meas.accel_noise(rng, (n, k_ax))
-            accel = (idx.hu_acc, np.array([physics.hand_unit_acceleration(a) for a in axes]), noise)
         _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
                      hu_sensor, accel, meas.delay, mm0)
     loop_s = time.perf_counter() - t_loop
@@ -163,6 +169,59 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         extra["poses"] = poses.as_dict(dt)
     return Run(np.arange(n) * dt, logs["hand_unit"], mm, logs.get("foup_acc"), logs["current"], dist, hits, sat,
                axes, extra)
+
+
+def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantum, runaway_m, delay, hu_sensor,
+              poses, pose_every, dt, axes) -> dict:
+    """The LQG's run through :func:`twin.kernels.lqg_steps` (or its kernels called from Python where MuJoCo's
+    ``mj_step`` cannot be called from compiled code); the logs as the Python loop keeps them, and ``t_loop``
+    (the loop's start, after compiling)."""
+    n = len(dist)
+    est = getattr(controller, "estimate_log", None)
+    L = prepare_lqg(controller, acc_idx=accel[0], acc_rest=accel[1], acc_noise=accel[2],
+                    n_record=0 if est is None else len(est), hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl,
+                    dist_idx=idx.dist, foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0,
+                    quantum_m=quantum, runaway_m=runaway_m, delay_samples=delay, rest_mm=mm0,
+                    **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
+                                                         hu_noise=hu_sensor[2])))
+    sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
+    args = (L.lq, L.xs, L.noise, L.est)
+    with compile_status("LQG kernels", before, lqg_law, after, lqg_read, *(() if MJ_STEP is None else (lqg_steps,))):
+        before(0, sd, ctrl.copy(), L.state.copy(), L.log.copy(), L.par)
+        lqg_law(0, ctrl.copy(), L.state.copy(), L.log.copy(), L.par, L.lq, L.xs.copy(), L.est.copy())
+        after(0, sd, L.state.copy(), L.log.copy(), L.par)
+        lqg_read(0, sd, L.par, L.lq, L.xs.copy(), L.noise)
+        if MJ_STEP is not None:
+            lqg_steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, L.state, L.log, L.par, warn, *args)
+    t_loop = time.perf_counter()
+    k = 0
+    while k < n:  # back in Python only to keep a pose or to report a divergence
+        end = n if poses is None else min(n, -(-k // pose_every) * pose_every + 1)
+        if MJ_STEP is not None:
+            got = lqg_steps(k, end, MJ_STEP, model._address, data._address, sd, ctrl, L.state, L.log, L.par, warn,
+                            *args)
+        else:
+            got = end
+            for j in range(k, end):
+                before(j, sd, ctrl, L.state, L.log, L.par)
+                lqg_law(j, ctrl, L.state, L.log, L.par, L.lq, L.xs, L.est)
+                mujoco.mj_step(model, data)
+                if after(j, sd, L.state, L.log, L.par) or (j % 256 == 0 and warn.any()):
+                    got = j
+                    break
+                lqg_read(j, sd, L.par, L.lq, L.xs, L.noise)
+        if got < end:
+            _diverged(got, dt, axes, L.log[0, got], runaway_m)
+        if poses is not None and (end - 1) % pose_every == 0:
+            poses.take((end - 1) // pose_every, data)
+        k = end
+    if est is not None:
+        est[:] = L.est
+    logs = {"hand_unit": L.log[0], "moving_mass": L.log[1], "current": L.log[2], "measured": L.log[4],
+            "t_loop": t_loop}
+    if idx.foup is not None:
+        logs["foup_acc"] = L.log[3]
+    return logs
 
 
 def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m) -> None:

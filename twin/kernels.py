@@ -1,4 +1,4 @@
-"""Compiled (numba) sample-by-sample kernels of the closed loop: DOBC / double PI, and the measurement.
+"""Compiled (numba) sample-by-sample kernels of the closed loop: DOBC / double PI / LQG, and the measurement.
 
 The numpy controllers in :mod:`controllers.dobc` are the reference: vectorized over a batch, readable,
 85 us per two-axis step. A closed loop on one simulation needs the control law in well under the ~10 us of
@@ -9,7 +9,11 @@ arrays the simulator exposes:
     before(k, sd, ctrl, state, log, par)   # control law on the delayed readings -> ctrl; disturbance
     after(k, sd, state, log, par) -> code  # read, quantize, log; non-zero code = diverged
 
-and :func:`steps`, which runs both around the physics step for a whole stretch of samples.
+and :func:`steps`, which runs both around the physics step for a whole stretch of samples. The LQG
+(:class:`controllers.lqg.LQGController`) has its own law, :func:`lqg_law`, and accelerometer reading,
+:func:`lqg_read`, around an open loop's :func:`before` / :func:`after` (:func:`lqg_steps`, packed by
+:func:`prepare_lqg`); its matrix products are summed in order, so it matches the numpy controller to rounding,
+not bit for bit.
 
 The kernels are module-level functions compiled once per process and cached on disk (:mod:`twin.jit`).
 Everything that differs between runs is an
@@ -35,6 +39,7 @@ from typing import NamedTuple
 import numpy as np
 
 from controllers.dobc import DOBC, DoublePI
+from controllers.lqg import LQGController
 from controllers.shaped_dobc import ShapedDOBC
 from twin.jit import kernel
 from twin.sensors import quantize, quantize_array
@@ -102,6 +107,54 @@ def _governed_side(par, x, v, a):  # pragma: no cover - compiled
 
 
 @kernel
+def _velocity(st, t, xm, alpha, dt):  # pragma: no cover - compiled
+    """The magnet's encoder velocity ``st[t + 5]`` [m/s] (a difference through a one-pole low-pass ``alpha``)
+    advanced by the reading ``xm`` [m], which becomes the last reading ``st[t + 4]``."""
+    st[t + 5] = alpha * st[t + 5] + (1.0 - alpha) * (xm - st[t + 4]) / dt
+    st[t + 4] = xm
+
+
+@kernel
+def _authority(par, st, t, xm):  # pragma: no cover - compiled
+    """The authority gain ``st[t + 9]`` advanced by one sample (:class:`controllers.stroke.AuthorityGain`, on
+    the housing bound the governor read last sample) for a magnet at ``xm`` [m] moving at ``st[t + 5]``."""
+    bound = min(par[_G_FLOOR] + par[_G_GAIN] * st[t + 8], par[_G_CAP])
+    a_b = par[_G_SHARE] * (par[_G_COIL] - bound)
+    v = st[t + 5]
+    stop = v * v / (2.0 * a_b) if v * xm > 0.0 else 0.0
+    over = (abs(xm) + stop) / par[_G_STROKE] - par[_A_USAGE]
+    if over > 0.0:
+        st[t + 9] = max(0.0, st[t + 9] - over * par[_A_ATTACK])
+    else:
+        st[t + 9] = min(1.0, st[t + 9] + par[_A_RELEASE])
+    return st[t + 9]
+
+
+@kernel
+def _govern(par, st, t, x, xm, c):  # pragma: no cover - compiled
+    """The stroke governor (:class:`controllers.stroke.StrokeGovernor`): read the housing off the hand-unit
+    reading ``x`` [m], then clip the command ``c`` [A] into the band that can still brake a magnet at ``xm``."""
+    acc = _sections(par, _G_SOS, 1, st, t + 6, x)
+    env = max(abs(acc), st[t + 8] * par[_G_DECAY])
+    st[t + 8] = env
+    bound = min(par[_G_FLOOR] + par[_G_GAIN] * env, par[_G_CAP])
+    v = st[t + 5]
+    low = max(-_governed_side(par, -xm, -v, bound), -par[_G_LIMIT])
+    high = min(_governed_side(par, xm, v, bound), par[_G_LIMIT])
+    return min(max(c, low), high)
+
+
+@kernel
+def _saturate(c, limit):  # pragma: no cover - compiled
+    """``c`` clipped to +-``limit``."""
+    if c > limit:
+        return limit
+    if c < -limit:
+        return -limit
+    return c
+
+
+@kernel
 def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
     """Sample ``k``: disturbance and control current into ``ctrl`` from the readings of sample ``k - delay``."""
     n_ax, kind, ns, nq = int(par[_NAX]), int(par[_KIND]), int(par[_NS]), int(par[_NQ])
@@ -151,38 +204,17 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
         if st[t + 3] == 0.0:
             st[t + 1] += -x * dt
             st[t + 2] += -xm * dt
-        st[t + 5] = alpha * st[t + 5] + (1.0 - alpha) * (xm - st[t + 4]) / dt
-        st[t + 4] = xm
+        _velocity(st, t, xm, alpha, dt)
         c += hu_sign * (par[g] * -x + par[g + 1] * st[t + 1])  # the suppression
         centre = par[g + 2] * -xm + par[g + 3] * st[t + 2] - par[g + 4] * st[t + 5]
         if par[_A_ON] != 0.0:  # the authority gain, on the housing bound the governor read last sample
-            bound = min(par[_G_FLOOR] + par[_G_GAIN] * st[t + 8], par[_G_CAP])
-            a_b = par[_G_SHARE] * (par[_G_COIL] - bound)
-            v = st[t + 5]
-            stop = v * v / (2.0 * a_b) if v * xm > 0.0 else 0.0
-            over = (abs(xm) + stop) / par[_G_STROKE] - par[_A_USAGE]
-            if over > 0.0:
-                st[t + 9] = max(0.0, st[t + 9] - over * par[_A_ATTACK])
-            else:
-                st[t + 9] = min(1.0, st[t + 9] + par[_A_RELEASE])
-            c = st[t + 9] * c + centre
+            c = _authority(par, st, t, xm) * c + centre
         else:
             c = c + centre
         law = c
-        if governed:  # the stroke governor: read the housing, clip into the band that can still brake
-            acc = _sections(par, _G_SOS, 1, st, t + 6, x)
-            env = max(abs(acc), st[t + 8] * par[_G_DECAY])
-            st[t + 8] = env
-            bound = min(par[_G_FLOOR] + par[_G_GAIN] * env, par[_G_CAP])
-            v = st[t + 5]
-            low = max(-_governed_side(par, -xm, -v, bound), -par[_G_LIMIT])
-            high = min(_governed_side(par, xm, v, bound), par[_G_LIMIT])
-            c = min(max(c, low), high)
-        sat = c
-        if sat > limit:
-            sat = limit
-        elif sat < -limit:
-            sat = -limit
+        if governed:
+            c = _govern(par, st, t, x, xm, c)
+        sat = _saturate(c, limit)
         st[t + 3] = 1.0 if sat != law else 0.0
         st[t] = sat * hu_fpa
         ctrl[int(par[_AXES + _CTRL * n_ax + a])] = sat
@@ -234,6 +266,117 @@ def steps(k0, k1, step, mp, dp, sd, ctrl, st, log, par, warn):  # pragma: no cov
         step(mp, dp)
         if after(k, sd, st, log, par) != 0:
             return k
+        if k % 256 == 0:
+            for w in range(warn.shape[0]):
+                if warn[w] != 0:
+                    return k
+    return k1
+
+
+# the LQG's own vector ``lq``: [n_x, nf, kp, kd, magnet rest (n_ax), accelerometer sensor-data indices (n_ax) and
+# readings at rest (n_ax), F (n_x x n_x), G (n_x x n_ax), L (n_x x 3 n_ax), K (n_ax x n_x), Af (nf x nf), bf, cf
+# (nf each), df, FOUP rows (n_ax x n_x), FOUP feed-through (n_ax x n_ax)]; its state ``xs``: [xh, the next xh
+# (n_x each), the accelerometer filters (n_ax x nf), a filter's scratch (nf), y (3 n_ax), the last currents
+# (n_ax), the ring of accelerometer readings (delay x n_ax)]
+_LQ_NX, _LQ_NF, _LQ_KP, _LQ_KD, _LQ_AXES = range(5)
+
+
+@kernel
+def _dot(v, v0, m, m0, n):  # pragma: no cover - compiled
+    """``sum_j v[v0 + j] * m[m0 + j]`` over ``j < n``, summed in order."""
+    acc = 0.0
+    for j in range(n):
+        acc += v[v0 + j] * m[m0 + j]
+    return acc
+
+
+@kernel
+def lqg_law(k, ctrl, st, log, par, lq, xs, est):  # pragma: no cover - compiled
+    """Sample ``k`` of :class:`controllers.lqg.LQGController` (operation for operation, sums in order) on the
+    readings of sample ``k - delay``: the coil currents into ``ctrl`` and ``log[2]``; the FOUP estimate into
+    ``est[k]`` while ``k < len(est)``. ``par`` is an open loop's (:func:`prepare_loop`) with the LQG's limits,
+    stroke governor and authority gain: its ring holds the encoders' readings, ``xs`` the accelerometer's."""
+    n_ax, delay = int(par[_NAX]), int(par[_DELAY])
+    nx, nf = int(lq[_LQ_NX]), int(lq[_LQ_NF])
+    rest, f0 = _LQ_AXES, _LQ_AXES + 3 * n_ax
+    g0 = f0 + nx * nx
+    l0 = g0 + nx * n_ax
+    k0 = l0 + nx * 3 * n_ax
+    af0 = k0 + n_ax * nx
+    bf0 = af0 + nf * nf
+    cf0 = bf0 + nf
+    df = lq[cf0 + nf]
+    fr0 = cf0 + nf + 1
+    fd0 = fr0 + n_ax * nx
+    xh, nxt, xf = 0, nx, 2 * nx
+    scratch = xf + n_ax * nf
+    y = scratch + nf
+    up = y + 3 * n_ax
+    ring = up + n_ax + (k % delay) * n_ax
+    for a in range(n_ax):
+        r = _ring(par, k, a)
+        acc = xs[ring + a]
+        xs[y + a] = st[r]
+        xs[y + n_ax + a] = st[r + 1] - lq[rest + a]
+        xs[y + 2 * n_ax + a] = _dot(xs, xf + a * nf, lq, cf0, nf) + df * acc
+        for i in range(nf):
+            xs[scratch + i] = _dot(xs, xf + a * nf, lq, af0 + i * nf, nf) + acc * lq[bf0 + i]
+        for i in range(nf):
+            xs[xf + a * nf + i] = xs[scratch + i]
+    for i in range(nx):  # predict this sample's state from last sample's readings and applied currents
+        v = _dot(xs, xh, lq, f0 + i * nx, nx)
+        v += _dot(xs, up, lq, g0 + i * n_ax, n_ax)
+        v += _dot(xs, y, lq, l0 + i * 3 * n_ax, 3 * n_ax)
+        xs[nxt + i] = v
+    for i in range(nx):
+        xs[xh + i] = xs[nxt + i]
+    for a in range(n_ax):
+        ctrl_a = -_dot(xs, xh, lq, k0 + a * nx, nx)
+        log[2, k, a] = ctrl_a  # the law's command until the current replaces it below
+    if k < est.shape[0]:
+        for a in range(n_ax):
+            v = _dot(xs, xh, lq, fr0 + a * nx, nx)
+            for b in range(n_ax):
+                v += log[2, k, b] * lq[fd0 + a * n_ax + b]
+            est[k, a] = v
+    kp, kd = lq[_LQ_KP], lq[_LQ_KD]
+    for a in range(n_ax):
+        r = _ring(par, k, a)
+        x, xm = st[r], st[r + 1]
+        t = a * _TAIL
+        _velocity(st, t, xm, par[_ALPHA], par[_DT])
+        c = log[2, k, a]
+        if par[_A_ON] != 0.0:  # backed off about the magnet's centring while it runs out of stroke
+            centre = -(kp * xm + kd * st[t + 5])
+            c = _authority(par, st, t, xm) * (c - centre) + centre
+        cur = _saturate(_govern(par, st, t, x, xm, c), par[_LIMIT])
+        xs[up + a] = cur
+        ctrl[int(par[_AXES + _CTRL * n_ax + a])] = cur
+        log[2, k, a] = cur
+
+
+@kernel
+def lqg_read(k, sd, par, lq, xs, noise):  # pragma: no cover - compiled
+    """After ``mj_step`` of sample ``k``: the hand-unit accelerometers (minus their rest reading, plus the
+    sample's noise) into their ring slot, read at sample ``k + delay``."""
+    n_ax, delay = int(par[_NAX]), int(par[_DELAY])
+    nx, nf = int(lq[_LQ_NX]), int(lq[_LQ_NF])
+    ring = 2 * nx + n_ax * nf + nf + 4 * n_ax + (k % delay) * n_ax
+    for a in range(n_ax):
+        xs[ring + a] = sd[int(lq[_LQ_AXES + n_ax + a])] - lq[_LQ_AXES + 2 * n_ax + a] + noise[k, a]
+
+
+@kernel
+def lqg_steps(k0, k1, step, mp, dp, sd, ctrl, st, log, par, warn, lq, xs, noise, est):  # pragma: no cover
+    """:func:`steps` for the LQG: samples ``k0 .. k1 - 1`` of :func:`before` (the disturbance), :func:`lqg_law`,
+    the physics step, :func:`after` and :func:`lqg_read`. Returns the first sample that diverged, else ``k1``."""
+    for k in range(k0, k1):
+        before(k, sd, ctrl, st, log, par)
+        lqg_law(k, ctrl, st, log, par, lq, xs, est)
+        step(mp, dp)
+        if after(k, sd, st, log, par) != 0:
+            return k
+        lqg_read(k, sd, par, lq, xs, noise)
         if k % 256 == 0:
             for w in range(warn.shape[0]):
                 if warn[w] != 0:
@@ -329,3 +472,41 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
             state[ring + 2 * (slot * n_ax + np.arange(n_ax)) + 1] = mm0
         state[tails + 4] = mm0
     return Loop(state, log, par)
+
+
+class LQGLoop(NamedTuple):
+    """One LQG run's arrays for :func:`lqg_steps` (made by :func:`prepare_lqg`)."""
+
+    state: np.ndarray  # the encoders' ring, velocity filters, governor and authority gain (as :class:`Loop`)
+    log: np.ndarray  # (6, n, n_axes), as :class:`Loop`
+    par: np.ndarray  # an open loop's with the LQG's limits, governor and authority gain
+    lq: np.ndarray  # the LQG's matrices, rest readings and accelerometer indices
+    xs: np.ndarray  # the LQG's state and the accelerometer's ring
+    noise: np.ndarray  # (n, n_axes) accelerometer noise per sample [m/s^2]
+    est: np.ndarray  # (n_record, n_axes) the FOUP estimate per sample [m/s^2] (n_record 0: none kept)
+
+
+def prepare_lqg(ctl: LQGController, *, acc_idx, acc_rest: np.ndarray, acc_noise: np.ndarray, n_record: int = 0,
+                **loop) -> LQGLoop:
+    """Pack one run of ``ctl`` for :func:`lqg_steps`: ``loop`` as :func:`prepare_loop` takes it (indices,
+    disturbance, rest readings, quanta, delay); ``acc_idx`` the hand-unit accelerometers' sensor-data rows,
+    ``acc_rest`` their readings at rest [m/s^2], ``acc_noise`` ``(n, n_axes)`` their noise [m/s^2];
+    ``n_record`` samples of the FOUP estimate kept (as :meth:`controllers.lqg.LQGController.record`)."""
+    st, log, par = prepare_loop(None, **loop)
+    n_ax = int(par[_NAX])
+    d = ctl.design
+    if d.n_axes != n_ax:
+        raise ValueError(f"LQG has {d.n_axes} axes, the loop {n_ax}")
+    par[_DT], par[_LIMIT], par[_ALPHA], par[_GOVERNED] = ctl.dt, ctl.limit, ctl.alpha, 1.0
+    par[_GOV:_AUTH] = ctl.governor.parameters()
+    if ctl.authority is not None:
+        par[_AUTH:_AXES] = np.concatenate([[1.0], ctl.authority.parameters()])
+    Af, bf, cf, df = d.accel_filter
+    nx, nf = d.F.shape[0], len(bf)
+    kp, kd = ctl.centring if ctl.centring is not None else (0.0, 0.0)
+    lq = np.concatenate([[nx, nf, kp, kd], ctl.magnet_rest_m, np.asarray(acc_idx, float).ravel(),
+                         np.asarray(acc_rest, float).ravel(), d.F.ravel(), d.G.ravel(), d.L.ravel(), d.K.ravel(),
+                         np.asarray(Af, float).ravel(), bf, cf, [df], d.foup_acc_rows.ravel(), d.foup_acc_d.ravel()])
+    xs = np.zeros(2 * nx + n_ax * nf + nf + 4 * n_ax + n_ax * int(par[_DELAY]))
+    noise = np.ascontiguousarray(np.asarray(acc_noise, dtype=float).reshape(log.shape[1], n_ax))
+    return LQGLoop(st, log, par, lq, xs, noise, np.zeros((int(n_record), n_ax)))
