@@ -214,27 +214,34 @@ def _slow_and_rings(n: int) -> np.ndarray:
 
 
 def test_the_compiled_lqg_runs_the_controllers_law():
-    """The LQG through the compiled kernels is :class:`LQGController` stepped from Python, with the stroke
-    governor and the authority gain acting (2 Hz at 10 A), and the same FOUP estimate.
-    Unquantized readings, so that a rounding difference is not amplified (see the next test): the two sum the
+    """The LQG through the compiled kernels is :class:`LQGController` stepped from Python, on an input (2 Hz at
+    10 A) that takes the magnets to their governed stroke, past where the authority gain backs off; the same FOUP
+    estimate, and the controller left in the same state.
+    Unquantized readings, so that a rounding difference is not amplified (see the test after next): the two sum the
     matrix products in different orders (numpy's BLAS groups them its own way). Measured at most 1.6e-10 A apart,
     the FOUP 2.8e-10 m/s^2 (of 25 m/s^2: it strikes its clamp ends), the estimates 3.6e-12 m/s^2; held at about
     twice that."""
     model = load_model("foup_xy")
     cur = _slow_and_rings(5000)
-    runs, logs = [], []
+    runs, logs, ctls = [], [], []
     for compiled in (True, False):
         ctl = twin_lqg(model, "xy")
         ctl.record(len(cur))
+        if compiled:  # the compiled run must not step the numpy law
+            ctl.step = lambda *a: pytest.fail("the compiled loop called LQGController.step")
         runs.append(run(model, cur, ctl, axes="xy", quantize=False, compiled=compiled))
         logs.append(ctl.estimate_log)
+        ctls.append(ctl)
     fast, slow = runs
     # the magnets ride to their governed stroke (measured 0.996 / 0.952 of it), past the authority gain's 0.6
     assert np.all(np.abs(slow.moving_mass).max(axis=0) > 0.9 * ctl.governor.governed_stroke_m)
     assert np.abs(fast.control_current - slow.control_current).max() < 4e-10
     assert np.abs(fast.foup_acc - slow.foup_acc).max() < 6e-10
     assert np.abs(logs[0] - logs[1]).max() < 1e-11 and np.abs(logs[1]).max() > 0.1
-    assert fast.extra["loop_wall_s"] < slow.extra["loop_wall_s"]
+    # and leaves the controller as its own steps do: predictor state, last currents, last estimate
+    for name in ("xh", "u_prev", "vel_mm", "foup_acc_estimate"):
+        a, b = getattr(ctls[0], name), getattr(ctls[1], name)
+        assert np.abs(a - b).max() < 1e-9 * max(np.abs(b).max(), 1.0), name
 
 
 def test_the_compiled_lqg_reads_two_samples_late_as_the_controller_does():
@@ -253,9 +260,9 @@ def test_between_encoder_counts_a_perturbation_grows_at_the_lqgs_unstable_pole()
     """The LQG's own law has an unstable pair (largest |pole| 1.0457 per sample: e-fold in 2.2 ms). In the loop
     it is held through the readings; with the encoders' 1.25 um counts, a perturbation too small to change a
     count is not seen and grows as that pair does. 1e-9 A added to one sample of the disturbance: measured,
-    the current differs by 1e-10 A after 1.4 ms and 1e-6 A after 29 ms, growing at 0.87 of ln|pole| per sample,
-    and by 0.37 A within 0.3 s. With unquantized readings the same perturbation stays below 1.8e-10 A (measured).
-    So an LQG run is reproducible sample for sample, but its peaks move by a few per cent with rounding."""
+    the current differs by 1e-9 A after 12 ms and 1e-6 A after 29 ms, growing at 0.90 of ln|pole| per sample in
+    between, and by 0.37 A within 0.3 s. With unquantized readings the same perturbation stays below 1.8e-10 A
+    (measured). The same input twice gives the same run, bit for bit."""
     model = load_model("foup_xy")
     d = twin_lqg(model, "xy").design
     ln_pole = np.log(np.abs(np.linalg.eigvals(d.F - d.G @ d.K)).max())
@@ -269,12 +276,14 @@ def test_between_encoder_counts_a_perturbation_grows_at_the_lqgs_unstable_pole()
     for quantize in (True, False):
         a, b = (run(model, c, twin_lqg(model, "xy"), axes="xy", quantize=quantize) for c in (cur, nudged))
         gap[quantize] = np.abs(a.control_current - b.control_current).max(axis=1)
-    assert gap[False].max() < 1e-9
+    assert np.array_equal(run(model, cur, twin_lqg(model, "xy"), axes="xy", quantize=False).control_current,
+                          a.control_current)
+    assert gap[False].max() < 4e-10
     g = gap[True]
     assert g.max() > 0.1
-    k0, k1 = int(np.argmax(g > 1e-10)), int(np.argmax(g > 1e-6))
+    k0, k1 = int(np.argmax(g > 1e-9)), int(np.argmax(g > 1e-6))  # above the perturbation's direct response
     slope = np.polyfit(np.arange(k0, k1), np.log(g[k0:k1]), 1)[0]
-    assert 0.7 < slope / ln_pole < 1.05
+    assert 0.8 < slope / ln_pole < 1.0
 
 
 def test_the_lqg_kernels_called_from_python_step_as_the_compiled_loop(monkeypatch):

@@ -128,7 +128,7 @@ def _hits(r) -> list[tuple[int, int]]:
 #: hits measured where the housing outran the coil's authority (FOUP impacts on the clamp ends); none elsewhere.
 #: The LQG's count moves with rounding (its law's unstable pair grows what the encoder's counts do not show,
 #: tests/test_lqg.py): stepped from numpy 1 (X at 2.048 s), compiled 2 (X at 2.047 s, Y at 2.147 s after the
-#: housing shook at 101 m/s^2)
+#: housing shook at 101 m/s^2). The compiled law sums in order, so its count does not depend on the BLAS
 MEASURED_HITS = {("lqg", "chirp"): 2}
 #: the inputs of :func:`hard_inputs`, by name
 HARD = ("step", "sine_0.5hz", "sine_1hz", "sine_2hz", "sine_3hz", "chirp", "foreign ring 1")

@@ -20,7 +20,7 @@ from controllers.lqg import LQGController
 from controllers.shaped_dobc import ShapedDOBC
 from twin.errors import DivergenceError
 from twin.jit import compile_status
-from twin.kernels import after, before, lqg_law, lqg_read, lqg_steps, prepare_loop, prepare_lqg, steps
+from twin.kernels import after, before, lqg_law, lqg_read, lqg_steps, prepare_loop, prepare_lqg, steps, write_back_lqg
 from twin.names import Indices, hand_unit_pos
 from twin.native_step import MJ_STEP
 from twin.physics import Physics
@@ -194,8 +194,27 @@ def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantu
         if MJ_STEP is not None:
             lqg_steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, L.state, L.log, L.par, warn, *args)
     t_loop = time.perf_counter()
+    try:
+        _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m)
+    finally:  # the controller as numpy would leave it (also at a divergence): its state and estimates so far
+        write_back_lqg(L, controller)
+        if est is not None:
+            done = min(n, len(est))
+            est[:done] = L.est[:done]
+    logs = {"hand_unit": L.log[0], "moving_mass": L.log[1], "current": L.log[2], "measured": L.log[4],
+            "t_loop": t_loop}
+    if idx.foup is not None:
+        logs["foup_acc"] = L.log[3]
+    return logs
+
+
+def _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m) -> None:
+    """:func:`twin.kernels.lqg_steps` over all ``n`` samples (or its kernels from Python without ``MJ_STEP``),
+    back in Python only to keep a pose or to report a divergence."""
+    sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
+    args = (L.lq, L.xs, L.noise, L.est)
     k = 0
-    while k < n:  # back in Python only to keep a pose or to report a divergence
+    while k < n:
         end = n if poses is None else min(n, -(-k // pose_every) * pose_every + 1)
         if MJ_STEP is not None:
             got = lqg_steps(k, end, MJ_STEP, model._address, data._address, sd, ctrl, L.state, L.log, L.par, warn,
@@ -215,13 +234,6 @@ def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantu
         if poses is not None and (end - 1) % pose_every == 0:
             poses.take((end - 1) // pose_every, data)
         k = end
-    if est is not None:
-        est[:] = L.est
-    logs = {"hand_unit": L.log[0], "moving_mass": L.log[1], "current": L.log[2], "measured": L.log[4],
-            "t_loop": t_loop}
-    if idx.foup is not None:
-        logs["foup_acc"] = L.log[3]
-    return logs
 
 
 def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m) -> None:

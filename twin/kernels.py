@@ -292,7 +292,7 @@ def _dot(v, v0, m, m0, n):  # pragma: no cover - compiled
 
 @kernel
 def lqg_law(k, ctrl, st, log, par, lq, xs, est):  # pragma: no cover - compiled
-    """Sample ``k`` of :class:`controllers.lqg.LQGController` (operation for operation, sums in order) on the
+    """Sample ``k`` of :class:`controllers.lqg.LQGController` (its operations, each matrix product summed in order) on the
     readings of sample ``k - delay``: the coil currents into ``ctrl`` and ``log[2]``; the FOUP estimate into
     ``est[k]`` while ``k < len(est)``. ``par`` is an open loop's (:func:`prepare_loop`) with the LQG's limits,
     stroke governor and authority gain: its ring holds the encoders' readings, ``xs`` the accelerometer's."""
@@ -335,10 +335,10 @@ def lqg_law(k, ctrl, st, log, par, lq, xs, est):  # pragma: no cover - compiled
         log[2, k, a] = ctrl_a  # the law's command until the current replaces it below
     if k < est.shape[0]:
         for a in range(n_ax):
-            v = _dot(xs, xh, lq, fr0 + a * nx, nx)
+            w = 0.0
             for b in range(n_ax):
-                v += log[2, k, b] * lq[fd0 + a * n_ax + b]
-            est[k, a] = v
+                w += log[2, k, b] * lq[fd0 + a * n_ax + b]
+            est[k, a] = _dot(xs, xh, lq, fr0 + a * nx, nx) + w
     kp, kd = lq[_LQ_KP], lq[_LQ_KD]
     for a in range(n_ax):
         r = _ring(par, k, a)
@@ -510,3 +510,19 @@ def prepare_lqg(ctl: LQGController, *, acc_idx, acc_rest: np.ndarray, acc_noise:
     xs = np.zeros(2 * nx + n_ax * nf + nf + 4 * n_ax + n_ax * int(par[_DELAY]))
     noise = np.ascontiguousarray(np.asarray(acc_noise, dtype=float).reshape(log.shape[1], n_ax))
     return LQGLoop(st, log, par, lq, xs, noise, np.zeros((int(n_record), n_ax)))
+
+
+def write_back_lqg(L: LQGLoop, ctl: LQGController) -> None:
+    """Leave ``ctl`` (batch 1) as its own steps would have after the samples :func:`lqg_steps` ran: the
+    predictor's state, the accelerometer filters, the last currents, the encoder velocity filter and the FOUP
+    estimate of the last step (the stroke governor's and the authority gain's state stay in ``L.state``)."""
+    m, nx, nf = ctl.n_axes, ctl.xh.shape[1], ctl.xf.shape[2]
+    ctl.xh[0] = L.xs[:nx]
+    ctl.xf[0] = L.xs[2 * nx:2 * nx + m * nf].reshape(m, nf)
+    up = 2 * nx + m * nf + nf + 3 * m
+    ctl.u_prev[0] = L.xs[up:up + m]
+    tails = np.arange(m) * _TAIL
+    ctl.vel_mm[0] = L.state[tails + 5]
+    ctl.last_mm[0] = L.state[tails + 4]
+    d = ctl.design
+    ctl.foup_acc_estimate[0] = d.foup_acc_rows @ ctl.xh[0] + d.foup_acc_d @ -(d.K @ ctl.xh[0])
