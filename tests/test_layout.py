@@ -7,6 +7,7 @@ module may import its own floor or a lower one; imports of project modules sit a
 optional libraries are imported lazily.
 """
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -74,6 +75,7 @@ def _project(name: str) -> bool:
     return name.split(".")[0] in PROJECT
 
 
+@functools.cache  # one parse of every module serves every test of the walk
 def _edges() -> dict[str, set[str]]:
     return {m: {name for _, name in _imports(m)[0] if _project(name) and name in MODULES and name != m}
             for m in MODULES}
