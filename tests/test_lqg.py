@@ -14,7 +14,7 @@ from twin.closed_loop import run
 from twin.design.tuning import twin_lqg
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
-from twin.sensors import MeasurementModel
+from twin.sensors import MeasurementModel, PositionSensor
 from twin.studies.foup_xy_advanced import estimate_accuracy
 
 DT = 1e-4
@@ -244,16 +244,22 @@ def test_the_compiled_lqg_runs_the_controllers_law():
         assert np.abs(a - b).max() < 1e-9 * max(np.abs(b).max(), 1.0), name
 
 
-def test_the_compiled_lqg_reads_two_samples_late_as_the_controller_does():
+def test_the_compiled_lqg_reads_a_filtered_sensor_two_samples_late_as_the_controller_does():
     """The same agreement with a two-sample loop delay (the encoders' and the accelerometer's rings), another
-    accelerometer noise seed: measured 5e-11 A apart, held at 1e-10 A."""
+    accelerometer noise seed, and a hand-unit position sensor with a 2 kHz front end and noise (unquantized):
+    measured 5.7e-11 A apart, held at 1.2e-10 A; the readings the law got are the same to 3e-16 m, and differ
+    from the true hand unit by up to 22 um (the sensor acts)."""
     model = load_model("foup_xy")
     cur = _slow_and_rings(2000)
     meas = MeasurementModel(model, seed=5, delay_samples=2)
-    fast, slow = (run(model, cur, twin_lqg(model, "xy"), axes="xy", quantize=False, compiled=c, measurement=meas)
-                  for c in (True, False))
-    assert np.abs(fast.control_current - slow.control_current).max() < 1e-10
+    sensor = PositionSensor(quantum_m=0.0, noise_density_m_rthz=2e-9, bandwidth_hz=2000.0, order=2, seed=3)
+    fast, slow = (run(model, cur, twin_lqg(model, "xy"), axes="xy", quantize=False, compiled=c, measurement=meas,
+                      sensor=sensor) for c in (True, False))
+    assert np.abs(fast.control_current - slow.control_current).max() < 1.2e-10
     assert np.abs(slow.control_current).max() > 1.0
+    seen = fast.extra["measured_hand_unit"]
+    assert np.abs(seen - slow.extra["measured_hand_unit"]).max() < 1e-14
+    assert np.abs(seen - fast.hand_unit).max() > 5e-6
 
 
 def test_between_encoder_counts_a_perturbation_grows_at_the_lqgs_unstable_pole():
