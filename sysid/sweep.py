@@ -122,8 +122,10 @@ def _left_in(b: _Block, cost: np.ndarray, rule: "_SettleRule") -> int:
         return b.left
     if b.phase == "pilot":
         return b.left + int(cost[k])
+    # the period that shows settling opens the window where the window is longer; else a fresh window follows
+    shared = int(rule.n_period[k]) if rule.n_window[k] > rule.n_period[k] else 0
     return b.left + max(0, rule.min_periods * int(rule.n_period[k]) - b.settled - int(rule.n_period[k])) \
-        + int(rule.n_window[k] - rule.n_period[k])
+        + int(rule.n_window[k]) - shared
 
 
 def _take_over(blocks: list[_Block], j: int, cost: np.ndarray, rule: "_SettleRule", n_pilot: np.ndarray,

@@ -171,6 +171,19 @@ def test_the_period_that_shows_settling_opens_the_window():
     np.testing.assert_allclose(res.response, exact(np.exp(2j * np.pi * f * dt)), rtol=1e-9)
 
 
+@pytest.mark.parametrize("periods", [1, 10])
+def test_a_settling_blocks_work_left_counts_the_window_still_to_come(periods):
+    """The estimate a take-over splits on: a block in its last minimum settle period has that period left and
+    then its window. With a longer window the settled period opens it (``periods - 1`` more); with a one-period
+    window a fresh window follows (one more period, not none)."""
+    n_period = 100
+    rule = sweep_module._SettleRule(n_window=np.array([periods * n_period]), n_period=np.array([n_period]),
+                                    min_periods=2, max_samples=10_000, tol=1e-3)
+    b = sweep_module._Block(freqs=np.array([0]), phase="settle", left=n_period, settled=n_period)
+    window_left = (periods - 1) * n_period if periods > 1 else n_period
+    assert sweep_module._left_in(b, np.zeros(1), rule) == n_period + window_left
+
+
 def test_the_progress_total_ends_at_the_simulated_time(monkeypatch):
     """The bar's total (the schedule plus what adaptive settling, fresh windows and taken-over pilots add as
     they happen) ends where the simulation does, whatever the settle options."""
