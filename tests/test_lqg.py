@@ -239,9 +239,12 @@ def test_the_compiled_lqg_runs_the_controllers_law():
     assert np.abs(fast.foup_acc - slow.foup_acc).max() < 6e-10
     assert np.abs(logs[0] - logs[1]).max() < 1e-11 and np.abs(logs[1]).max() > 0.1
     # and leaves the controller as its own steps do: predictor state, last currents, last estimate
-    for name in ("xh", "u_prev", "vel_mm", "foup_acc_estimate"):
-        a, b = getattr(ctls[0], name), getattr(ctls[1], name)
-        assert np.abs(a - b).max() < 1e-9 * max(np.abs(b).max(), 1.0), name
+    for get in (lambda c: c.xh, lambda c: c.u_prev, lambda c: c.vel_mm, lambda c: c.foup_acc_estimate,
+                lambda c: c.governor.envelope, lambda c: c.governor.reader.z, lambda c: c.authority.kappa):
+        a, b = get(ctls[0]), get(ctls[1])
+        assert np.abs(a - b).max() < 1e-9 * max(np.abs(b).max(), 1.0)
+    # not the reset state: at the end the gain is backed off (measured kappa 0 / 0.016), the envelope 1.5 / 6.3 m/s^2
+    assert ctls[0].authority.kappa.max() < 0.1 and ctls[0].governor.envelope.min() > 0.5
 
 
 def test_the_compiled_lqg_reads_a_filtered_sensor_two_samples_late_as_the_controller_does():

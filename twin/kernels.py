@@ -514,8 +514,8 @@ def prepare_lqg(ctl: LQGController, *, acc_idx, acc_rest: np.ndarray, acc_noise:
 
 def write_back_lqg(L: LQGLoop, ctl: LQGController) -> None:
     """Leave ``ctl`` (batch 1) as its own steps would have after the samples :func:`lqg_steps` ran: the
-    predictor's state, the accelerometer filters, the last currents, the encoder velocity filter and the FOUP
-    estimate of the last step (the stroke governor's and the authority gain's state stay in ``L.state``)."""
+    predictor's state, the accelerometer filters, the last currents, the encoder velocity filter, the FOUP
+    estimate of the last step, the stroke governor's housing reader and envelope, and the authority gain."""
     m, nx, nf = ctl.n_axes, ctl.xh.shape[1], ctl.xf.shape[2]
     ctl.xh[0] = L.xs[:nx]
     ctl.xf[0] = L.xs[2 * nx:2 * nx + m * nf].reshape(m, nf)
@@ -524,5 +524,12 @@ def write_back_lqg(L: LQGLoop, ctl: LQGController) -> None:
     tails = np.arange(m) * _TAIL
     ctl.vel_mm[0] = L.state[tails + 5]
     ctl.last_mm[0] = L.state[tails + 4]
+    g = ctl.governor
+    g.reader.z[0, 0] = L.state[tails[:, None] + [6, 7]]
+    g.envelope[0] = L.state[tails + 8]
+    s = g.settings
+    g.housing_acc[0] = np.minimum(s.housing_floor_mps2 + s.housing_gain * g.envelope[0], g.housing_cap_mps2)
+    if ctl.authority is not None:
+        ctl.authority.kappa[0] = L.state[tails + 9]
     d = ctl.design
     ctl.foup_acc_estimate[0] = d.foup_acc_rows @ ctl.xh[0] + d.foup_acc_d @ -(d.K @ ctl.xh[0])
