@@ -209,41 +209,34 @@ def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantu
 
 
 def _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m) -> None:
-    """:func:`twin.kernels.lqg_steps` over all ``n`` samples (or its kernels from Python without ``MJ_STEP``),
-    back in Python only to keep a pose or to report a divergence."""
+    """:func:`twin.kernels.lqg_steps` over all ``n`` samples (:func:`_native_loop`), or its kernels called from
+    Python sample by sample without ``MJ_STEP``."""
+    if MJ_STEP is not None:
+        _native_loop(model, data, n, L.state, L.log, L.par, poses, pose_every, dt, axes, runaway_m,
+                     stepper=lqg_steps, extra=(L.lq, L.xs, L.noise, L.est))
+        return
     sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
-    args = (L.lq, L.xs, L.noise, L.est)
-    k = 0
-    while k < n:
-        end = n if poses is None else min(n, -(-k // pose_every) * pose_every + 1)
-        if MJ_STEP is not None:
-            got = lqg_steps(k, end, MJ_STEP, model._address, data._address, sd, ctrl, L.state, L.log, L.par, warn,
-                            *args)
-        else:
-            got = end
-            for j in range(k, end):
-                before(j, sd, ctrl, L.state, L.log, L.par)
-                lqg_law(j, ctrl, L.state, L.log, L.par, L.lq, L.xs, L.est)
-                mujoco.mj_step(model, data)
-                if after(j, sd, L.state, L.log, L.par) or (j % 256 == 0 and warn.any()):
-                    got = j
-                    break
-                lqg_read(j, sd, L.par, L.lq, L.xs, L.noise)
-        if got < end:
-            _diverged(got, dt, axes, L.log[0, got], runaway_m)
-        if poses is not None and (end - 1) % pose_every == 0:
-            poses.take((end - 1) // pose_every, data)
-        k = end
+    for k in range(n):
+        before(k, sd, ctrl, L.state, L.log, L.par)
+        lqg_law(k, ctrl, L.state, L.log, L.par, L.lq, L.xs, L.est)
+        mujoco.mj_step(model, data)
+        if after(k, sd, L.state, L.log, L.par) or (k % 256 == 0 and warn.any()):
+            _diverged(k, dt, axes, L.log[0, k], runaway_m)
+        lqg_read(k, sd, L.par, L.lq, L.xs, L.noise)
+        if poses is not None and k % pose_every == 0:
+            poses.take(k // pose_every, data)
 
 
-def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m) -> None:
-    """The compiled loop (:func:`twin.kernels.steps`) over all ``n`` samples, back in Python only to keep a
-    pose (after sample ``k`` with ``k % pose_every == 0``, as the Python loop) or to report a divergence."""
+def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m, *, stepper=steps,
+                 extra=()) -> None:
+    """The compiled loop (``stepper``: :func:`twin.kernels.steps`, or :func:`twin.kernels.lqg_steps` with its
+    ``extra`` arrays) over all ``n`` samples, back in Python only to keep a pose (after sample ``k`` with
+    ``k % pose_every == 0``, as the Python loop) or to report a divergence."""
     sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
     k = 0
     while k < n:
         end = n if poses is None else min(n, -(-k // pose_every) * pose_every + 1)
-        got = steps(k, end, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
+        got = stepper(k, end, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn, *extra)
         if got < end:
             _diverged(got, dt, axes, log[0, got], runaway_m)
         if poses is not None and (end - 1) % pose_every == 0:

@@ -282,6 +282,17 @@ _LQ_NX, _LQ_NF, _LQ_KP, _LQ_KD, _LQ_AXES = range(5)
 
 
 @kernel
+def lqg_layout(nx, nf, n_ax):  # pragma: no cover - compiled
+    """Offsets in the LQG's state ``xs`` of xh, the next xh, the accelerometer filters, the filter's scratch, y,
+    the last currents and the accelerometer ring (its slots follow, ``n_ax`` each)."""
+    xf = 2 * nx
+    scratch = xf + n_ax * nf
+    y = scratch + nf
+    up = y + 3 * n_ax
+    return 0, nx, xf, scratch, y, up, up + n_ax
+
+
+@kernel
 def _dot(v, v0, m, m0, n):  # pragma: no cover - compiled
     """``sum_j v[v0 + j] * m[m0 + j]`` over ``j < n``, summed in order."""
     acc = 0.0
@@ -308,11 +319,8 @@ def lqg_law(k, ctrl, st, log, par, lq, xs, est):  # pragma: no cover - compiled
     df = lq[cf0 + nf]
     fr0 = cf0 + nf + 1
     fd0 = fr0 + n_ax * nx
-    xh, nxt, xf = 0, nx, 2 * nx
-    scratch = xf + n_ax * nf
-    y = scratch + nf
-    up = y + 3 * n_ax
-    ring = up + n_ax + (k % delay) * n_ax
+    xh, nxt, xf, scratch, y, up, ring0 = lqg_layout(nx, nf, n_ax)
+    ring = ring0 + (k % delay) * n_ax
     for a in range(n_ax):
         r = _ring(par, k, a)
         acc = xs[ring + a]
@@ -361,7 +369,7 @@ def lqg_read(k, sd, par, lq, xs, noise):  # pragma: no cover - compiled
     sample's noise) into their ring slot, read at sample ``k + delay``."""
     n_ax, delay = int(par[_NAX]), int(par[_DELAY])
     nx, nf = int(lq[_LQ_NX]), int(lq[_LQ_NF])
-    ring = 2 * nx + n_ax * nf + nf + 4 * n_ax + (k % delay) * n_ax
+    ring = lqg_layout(nx, nf, n_ax)[6] + (k % delay) * n_ax
     for a in range(n_ax):
         xs[ring + a] = sd[int(lq[_LQ_AXES + n_ax + a])] - lq[_LQ_AXES + 2 * n_ax + a] + noise[k, a]
 
@@ -507,7 +515,7 @@ def prepare_lqg(ctl: LQGController, *, acc_idx, acc_rest: np.ndarray, acc_noise:
     lq = np.concatenate([[nx, nf, kp, kd], ctl.magnet_rest_m, np.asarray(acc_idx, float).ravel(),
                          np.asarray(acc_rest, float).ravel(), d.F.ravel(), d.G.ravel(), d.L.ravel(), d.K.ravel(),
                          np.asarray(Af, float).ravel(), bf, cf, [df], d.foup_acc_rows.ravel(), d.foup_acc_d.ravel()])
-    xs = np.zeros(2 * nx + n_ax * nf + nf + 4 * n_ax + n_ax * int(par[_DELAY]))
+    xs = np.zeros(lqg_layout(nx, nf, n_ax)[6] + n_ax * int(par[_DELAY]))
     noise = np.ascontiguousarray(np.asarray(acc_noise, dtype=float).reshape(log.shape[1], n_ax))
     return LQGLoop(st, log, par, lq, xs, noise, np.zeros((int(n_record), n_ax)))
 
@@ -517,9 +525,9 @@ def write_back_lqg(L: LQGLoop, ctl: LQGController) -> None:
     predictor's state, the accelerometer filters, the last currents, the encoder velocity filter, the FOUP
     estimate of the last step, the stroke governor's housing reader and envelope, and the authority gain."""
     m, nx, nf = ctl.n_axes, ctl.xh.shape[1], ctl.xf.shape[2]
-    ctl.xh[0] = L.xs[:nx]
-    ctl.xf[0] = L.xs[2 * nx:2 * nx + m * nf].reshape(m, nf)
-    up = 2 * nx + m * nf + nf + 3 * m
+    xh, _, xf, _, _, up, _ = lqg_layout(nx, nf, m)
+    ctl.xh[0] = L.xs[xh:xh + nx]
+    ctl.xf[0] = L.xs[xf:xf + m * nf].reshape(m, nf)
     ctl.u_prev[0] = L.xs[up:up + m]
     tails = np.arange(m) * _TAIL
     ctl.vel_mm[0] = L.state[tails + 5]
