@@ -157,9 +157,15 @@ class StrokeGovernor:
         counted on [m/s^2] (a view, valid until the next call)."""
         acc = self.reader.step(x_hu)
         np.maximum(np.abs(acc), self.envelope * self.decay, out=self.envelope)
-        s = self.settings
-        np.minimum(s.housing_floor_mps2 + s.housing_gain * self.envelope, self.housing_cap_mps2, out=self.housing_acc)
+        self.housing_bound(self.envelope, out=self.housing_acc)
         return self.housing_acc
+
+    def housing_bound(self, envelope_mps2, out: np.ndarray | None = None) -> np.ndarray:
+        """The housing acceleration bound ``A`` [m/s^2] counted on for the reader's envelope ``envelope_mps2``
+        [m/s^2]: the floor plus the gain times the envelope, at most the cap (into ``out`` if given)."""
+        s = self.settings
+        return np.minimum(s.housing_floor_mps2 + s.housing_gain * np.asarray(envelope_mps2), self.housing_cap_mps2,
+                          out=out)
 
     def band(self, x_m: np.ndarray, v_mps: np.ndarray, housing_acc_mps2) -> tuple[np.ndarray, np.ndarray]:
         """The admissible current ``(low, high)`` [A] for magnets at ``x_m`` [m] moving at ``v_mps`` [m/s] in

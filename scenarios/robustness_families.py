@@ -3,7 +3,7 @@
 Families: the synthetic references of each kind (``--seeds``, learnt by ILC), played impact currents
 (``--impact-seeds``), and slow forcing at the actuation VCAs' full current (a step, 0.5-3 Hz sines, a 0.5-50 Hz
 chirp); per family and controller the median and worst reduction per signal, the worst harm, end-stop hits and the
-stroke peak, and a sensitivity scan of small sines over 0.5-50 Hz (``--no-scan`` skips it).
+stroke peak, the open loop's floor (how far its peaks move under 1 mA nudges, ``--nudges``), and a sensitivity scan of small sines over 0.5-50 Hz (``--no-scan`` skips it).
 """
 from __future__ import annotations
 
@@ -32,6 +32,8 @@ def main(argv: list[str] | None = None) -> int:
                         "the scene its filter was trained for, foup_xy)")
     p.add_argument("--duration", type=float, default=3.0, help="[s] of each impact and slow-forcing input (default 3)")
     p.add_argument("--no-scan", action="store_true", help="skip the sensitivity scan")
+    p.add_argument("--nudges", type=int, default=rf.NUDGES,
+                   help="nudged open loops per input for the open loop's floor (default %(default)s; 0 skips it)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", help="output folder (default runs/robustness_families-<scene>-<timestamp>/)")
     args = p.parse_args(argv)
@@ -41,6 +43,8 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [c for c in chosen if c not in rf.CONTROLLERS]
     if unknown or not chosen:
         raise InputError(f"--controllers {args.controllers!r}: each must be one of {', '.join(rf.CONTROLLERS)}")
+    if args.nudges < 0:
+        raise InputError(f"--nudges {args.nudges} must be >= 0")
     if not (np.isfinite(args.duration) and args.duration >= 1.0):
         raise InputError(f"--duration {args.duration} s must be >= 1")
     model = load_model(args.scene, friction=True)
@@ -60,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     controllers = rf.Controllers(model, axes, chosen)
     with partial_on_stop(out / "results.json", rf.NAME):
         result = rf.study(model, scene_name(args.scene), inputs, controllers, out=out, scan=not args.no_scan,
-                          progress=not args.quiet)
+                          nudges=args.nudges, progress=not args.quiet)
     rf.save(result, out)
     rf.print_summary(result)
     print(f"wrote {out}")

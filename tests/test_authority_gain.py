@@ -65,6 +65,12 @@ def test_bad_settings_are_refused():
             AuthoritySettings(**kw)
 
 
+def _controller_state(ctl) -> list[np.ndarray]:
+    """Everything a DOBC-family controller carries from one sample to the next."""
+    g = ctl.governor
+    return [*ctl._state(), g.reader.z, g.envelope, g.housing_acc, ctl.authority.kappa]
+
+
 @pytest.fixture(scope="module")
 def sine_2hz():
     """foup_xy under a 2 Hz sine at the actuation VCAs' full current: the magnets run out of stroke."""
@@ -77,15 +83,24 @@ def sine_2hz():
 def test_the_compiled_loop_runs_the_authority_gain_sample_for_sample(make, sine_2hz):
     """The gain acts here (the run differs from one without it) and the compiled loop gives the Python loop's
     currents to the last digit (the shaped DOBC's filter sums its Laguerre states in another order there: to
-    1e-9 of the peak, as its own equivalence test)."""
+    1e-9 of the peak, as its own equivalence test). After the run the compiled loop leaves the controller as
+    the Python loop does: filters, integrators, flags, governor and gain (to 1e-9 of each state's scale for the
+    shaped DOBC)."""
     model, cur = sine_2hz
-    python = run(model, cur, make(model, "xy"), axes="xy", compiled=False)
-    compiled = run(model, cur, make(model, "xy"), axes="xy", compiled=True)
+    stepped, native = make(model, "xy"), make(model, "xy")
+    python = run(model, cur, stepped, axes="xy", compiled=False)
+    compiled = run(model, cur, native, axes="xy", compiled=True)
     if make is twin_shaped_dobc:
         peak = np.abs(python.control_current).max()
         np.testing.assert_allclose(compiled.control_current, python.control_current, rtol=0, atol=1e-9 * peak)
     else:
         np.testing.assert_array_equal(compiled.control_current, python.control_current)
+    for want, got in zip(_controller_state(stepped), _controller_state(native), strict=True):
+        if make is twin_shaped_dobc:
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * max(np.abs(want).max(), 1e-30))
+        else:
+            np.testing.assert_array_equal(got, want)
+    assert native.saturated.tolist() == stepped.saturated.tolist() and not native._fresh
     ungained = make(model, "xy")
     ungained.authority = None
     assert np.abs(run(model, cur, ungained, axes="xy").control_current - compiled.control_current).max() > 0.1

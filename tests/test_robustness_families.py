@@ -35,6 +35,16 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
             for r, row in zip(runs, rows.values()):
                 opened = row["open_loop"]["foup_acc_x"]
                 assert r["reductions"]["foup_acc_x"] <= 1.0 and opened > 0
+                # the change beyond the floor: against the largest of the open loop and its nudged copies
+                for s, beyond in r["beyond_floor"].items():
+                    closed = (1.0 - r["reductions"][s]) * row["open_loop"][s]
+                    top = max(row["open_loop"][s], row["open_loop_floor"]["nudged_max"][s])
+                    assert beyond == pytest.approx(closed / top - 1.0, rel=1e-9, abs=1e-12)
+                assert r["harm_beyond_floor"] == max(r["beyond_floor"].values()) <= r["harm"] + 1e-12
+            assert sm["worst_harm_beyond_floor"] == max(r["harm_beyond_floor"] for r in runs)
+        floors = res["open_loop_floor"]["families"][family]
+        for s, f in floors.items():
+            assert f["floor"] == max(row["open_loop_floor"]["floor"][s] for row in rows.values())
     for c, g in res["goal"].items():
         sm = res["summary"]["broadband"][c]
         assert g["met"] == (sm["median_reduction"]["foup_acc_x"] >= 0.35 and sm["worst_reduction"]["foup_acc_x"] >= 0.0
@@ -45,7 +55,7 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
 def test_bad_options_are_refused_before_work(tmp_path, capfd):
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
                          (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
-                         (["--seeds", "x"], "--seeds")):
+                         (["--seeds", "x"], "--seeds"), (["--nudges", "-1"], "--nudges")):
         out = tmp_path / "o"
         proc = run_cli(capfd, "run", "robustness_families", *args, "--out", out)
         assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr

@@ -20,7 +20,18 @@ from controllers.lqg import LQGController
 from controllers.shaped_dobc import ShapedDOBC
 from twin.errors import DivergenceError
 from twin.jit import compile_status
-from twin.kernels import after, before, lqg_law, lqg_read, lqg_steps, prepare_loop, prepare_lqg, steps, write_back_lqg
+from twin.kernels import (
+    after,
+    before,
+    lqg_law,
+    lqg_read,
+    lqg_steps,
+    prepare_loop,
+    prepare_lqg,
+    steps,
+    write_back_loop,
+    write_back_lqg,
+)
 from twin.names import Indices, hand_unit_pos
 from twin.native_step import MJ_STEP
 from twin.physics import Physics
@@ -79,7 +90,8 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         :class:`controllers.lqg.LQGController` (or open loop) through the compiled kernels of
         :mod:`twin.kernels` (same law, ~10x cheaper per sample; the LQG's sums in order, where numpy's
         matrix products may group them otherwise); any other controller, or False, runs its own ``step``
-        from Python.
+        from Python. Either way the controller is left as its own steps leave it (after a DOBC-family run
+        that completes; the LQG's also at a divergence).
     """
     model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
     dist = np.ascontiguousarray(np.asarray(disturbance_a, dtype=float).reshape(len(disturbance_a), -1))
@@ -147,6 +159,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                     _diverged(k, dt, axes, log[0, k], runaway_m)
                 if poses is not None and k % pose_every == 0:
                     poses.take(k // pose_every, data)
+        write_back_loop(loop, controller, n)
         if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
             m = min(n, len(controller.disturbance_log))
             controller.disturbance_log[:m] = log[6, :m]

@@ -482,6 +482,43 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     return Loop(state, log, par)
 
 
+def write_back_loop(L: Loop, ctl: DoublePI | None, samples: int) -> None:
+    """Leave ``ctl`` (batch 1; None: nothing to do) as its own steps would have after the ``samples`` samples
+    :func:`before` / :func:`after` ran: the integrators, the saturation flags, the encoder velocity filter, the
+    stroke governor's housing reader and envelope, the authority gain; a DOBC's observer, Q filter and last
+    control force; a shaped DOBC's Laguerre states and sample count."""
+    if ctl is None:
+        return
+    n_ax, ns, nq = int(L.par[_NAX]), int(L.par[_NS]), int(L.par[_NQ])
+    per_axis = 2 * ns + 2 * nq + _TAIL
+    st = L.state
+    for a in range(n_ax):
+        b = a * per_axis
+        t = b + 2 * ns + 2 * nq
+        ctl.int_hu[0, a], ctl.int_mm[0, a] = st[t + 1], st[t + 2]
+        ctl.saturated[0, a] = st[t + 3] != 0.0
+        ctl.last_mm[0, a], ctl.vel_mm[0, a] = st[t + 4], st[t + 5]
+        if isinstance(ctl, DOBC):
+            ctl.observer.z[:, 0, a] = st[b:b + 2 * ns].reshape(ns, 2)
+            if ctl.q is not None:
+                ctl.q.z[:, 0, a] = st[b + 2 * ns:t].reshape(nq, 2)
+            ctl.prev_force[0, a] = st[t]
+        g = ctl.governor
+        if g is not None:
+            g.reader.z[0, 0, a] = st[t + 6:t + 8]
+            g.envelope[0, a] = st[t + 8]
+        if ctl.authority is not None:
+            ctl.authority.kappa[0, a] = st[t + 9]
+    if ctl.governor is not None:
+        ctl.governor.housing_bound(ctl.governor.envelope[0], out=ctl.governor.housing_acc[0])
+    if isinstance(ctl, ShapedDOBC):
+        n_l = ctl.lag.shape[2]
+        lag0 = n_ax * per_axis + n_ax * 2 * int(L.par[_NF])
+        ctl.lag[0] = st[lag0:lag0 + n_ax * n_l].reshape(n_ax, n_l)
+        ctl._k = int(samples)
+    ctl._fresh = False
+
+
 class LQGLoop(NamedTuple):
     """One LQG run's arrays for :func:`lqg_steps` (made by :func:`prepare_lqg`)."""
 
@@ -535,8 +572,7 @@ def write_back_lqg(L: LQGLoop, ctl: LQGController) -> None:
     g = ctl.governor
     g.reader.z[0, 0] = L.state[tails[:, None] + [6, 7]]
     g.envelope[0] = L.state[tails + 8]
-    s = g.settings
-    g.housing_acc[0] = np.minimum(s.housing_floor_mps2 + s.housing_gain * g.envelope[0], g.housing_cap_mps2)
+    g.housing_bound(g.envelope[0], out=g.housing_acc[0])
     if ctl.authority is not None:
         ctl.authority.kappa[0] = L.state[tails + 9]
     d = ctl.design

@@ -44,6 +44,12 @@ EXACT: dict[str, str] = {
     "q_vs_continuous": "1 (largest relative error of the frequency response)",
     "harm": "closed/open - 1 of the worst signal's peak (> 0: larger than open loop)",
     "worst_harm": "closed/open - 1 of the worst signal's peak (> 0: larger than open loop)",
+    "floor": "1 (largest |nudged/open - 1| of the open loop's peak under the nudges)",
+    "nudged_max": "the signal's own unit (m or m/s^2)",
+    "beyond_floor": "closed/max(open, nudged open) - 1 of the signal's peak (> 0: larger)",
+    "worst_beyond_floor": "closed/max(open, nudged open) - 1 of the signal's peak, the largest (> 0: larger)",
+    "harm_beyond_floor": "closed/max(open, nudged open) - 1 of the worst signal's peak (> 0: larger)",
+    "worst_harm_beyond_floor": "closed/max(open, nudged open) - 1 of the worst signal's peak (> 0: larger)",
     "goal": REDUCTION_GOAL, "theta": "the cancellation filter's coefficients (controllers.shaped_dobc)",
     "worst_untrained": REDUCTION, "judged": REDUCTION + ", where the key below names no other unit",
     "thesis_table_4_1": "rows of (frequency [rad/s], theoretical lag [deg], measured lag [deg])",
@@ -83,7 +89,7 @@ RATIO_WORDS = {"ratio", "over", "share", "fraction", "nrmse", "correlation", "ef
 COUNT_WORDS = {"hits", "count", "samples", "draws", "iteration", "iterations", "seed", "seeds", "index", "order",
                "rank", "points", "sections", "steps", "size", "threads", "workers", "missed", "kept", "blocks",
                "periods", "states", "draw", "frequencies", "diverged", "n", "inputs", "variables", "shape", "references",
-               "meeting", "sizes"}
+               "meeting", "sizes", "nudges"}
 
 GAIN_WORDS = {"kp": "A/m", "ki": "A/(m s)", "kd": "A s/m"}
 

@@ -12,7 +12,10 @@ Families (each judged apart, median and worst over its inputs):
 Per run: each contract signal's peak against the open loop on the same input (reduction ``1 - closed /
 open``), end-stop hits, the stroke peak; per family and controller: the median and worst reduction per
 signal, the worst harm (the largest ``closed / open - 1`` over signals and inputs), hits in all and the stroke
-peak. A sensitivity scan (:func:`sensitivity`) plays small sines across 0.5-50 Hz and reports the steady
+peak. Beside each open loop its floor (:class:`twin.open_loop_floor.OpenLoopFloor`): how far its peaks move
+under white control-VCA currents of 1 mA, which no loop avoids; under slow forcing the FOUP knocks on its clamp's
+ends and its peak is chaotic, so a controller's change of peak is judged against that floor too
+(``harm_beyond_floor``). A sensitivity scan (:func:`sensitivity`) plays small sines across 0.5-50 Hz and reports the steady
 closed/open peak ratio of the hand unit and the FOUP per frequency: feedback that reduces somewhere amplifies
 elsewhere (Bode's sensitivity integral), and the scan shows where.
 """
@@ -34,6 +37,7 @@ from twin.errors import DivergenceError, InputError
 from twin.io import pyplot, save_figure, write_results
 from twin.loop_response import LoopModel, extremes
 from twin.metrics import change_pct, change_text, peaks, reductions
+from twin.open_loop_floor import NUDGES, OpenLoopFloor
 from twin.scenes import driven_axes
 
 NAME = "robustness_families"
@@ -118,10 +122,15 @@ class Controllers:
         return copy.deepcopy(self._made[name])
 
 
-def _judge(model, current: np.ndarray, axes: str, controllers: Controllers) -> dict:
-    """One input: open loop and every controller; per controller reductions, hits, stroke peak, harm."""
+def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floor: OpenLoopFloor | None = None) -> dict:
+    """One input: open loop and every controller; per controller reductions, hits, stroke peak, harm. With a
+    ``floor``: the open loop's floor (``open_loop_floor``: per signal ``floor`` and ``nudged_max``) and per
+    controller each signal's change beyond it (``beyond_floor``: ``closed / max(open, nudged) - 1``) and the
+    largest of them (``harm_beyond_floor``)."""
     open_peaks = peaks(run(model, current, None, axes=axes))
     row = {"open_loop": open_peaks, "controllers": {}}
+    if floor is not None:
+        row["open_loop_floor"] = floor.floor(open_peaks, current)
     for name in controllers.names():
         try:
             r = run(model, current, controllers.fresh(name), axes=axes)
@@ -129,10 +138,14 @@ def _judge(model, current: np.ndarray, axes: str, controllers: Controllers) -> d
             row["controllers"][name] = {"diverged": str(exc)}
             continue
         red = reductions(open_peaks, peaks(r))
-        row["controllers"][name] = {"reductions": red, "end_stop_hits": int(r.end_stop_hits),
-                                    "stroke_peak_m": float(np.max(np.abs(r.moving_mass))),
-                                    "harm": float(max(-v for v in red.values())),
-                                    "saturation_fraction": float(r.saturation_fraction)}
+        row["controllers"][name] = entry = {"reductions": red, "end_stop_hits": int(r.end_stop_hits),
+                                            "stroke_peak_m": float(np.max(np.abs(r.moving_mass))),
+                                            "harm": float(max(-v for v in red.values())),
+                                            "saturation_fraction": float(r.saturation_fraction)}
+        if floor is not None:
+            closed, top = peaks(r), row["open_loop_floor"]["nudged_max"]
+            entry["beyond_floor"] = {s: float(closed[s] / max(open_peaks[s], top[s]) - 1.0) for s in top}
+            entry["harm_beyond_floor"] = max(entry["beyond_floor"].values())
     return row
 
 
@@ -150,6 +163,22 @@ def summarize(rows: dict, controller: str) -> dict:
                 "end_stop_hits": int(sum(e["end_stop_hits"] for e in ok)),
                 "inputs_with_hits": int(sum(e["end_stop_hits"] > 0 for e in ok)),
                 "stroke_peak_m": float(max(e["stroke_peak_m"] for e in ok))})
+    if all("harm_beyond_floor" in e for e in ok):
+        out["worst_beyond_floor"] = {s: float(max(e["beyond_floor"][s] for e in ok)) for s in ok[0]["beyond_floor"]}
+        out["worst_harm_beyond_floor"] = float(max(e["harm_beyond_floor"] for e in ok))
+    return out
+
+
+def summarize_floor(rows: dict) -> dict:
+    """The open loop's floor over the inputs of one family (``rows`` as :func:`summarize`'s): per signal the
+    largest ``floor`` and the input it came from; empty without floors."""
+    got = {name: r["open_loop_floor"]["floor"] for name, r in rows.items() if "open_loop_floor" in r}
+    if not got:
+        return {}
+    out = {}
+    for sig in next(iter(got.values())):
+        worst = max(got, key=lambda name: got[name][sig])
+        out[sig] = {"floor": float(got[worst][sig]), "input": worst}
     return out
 
 
@@ -236,22 +265,29 @@ def linear_sensitivity(model, axes: str, controllers: Controllers, f_hz=LINEAR_H
 
 
 def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndarray]], controllers: Controllers, *,
-          out: Path | None = None, scan: bool = True, progress: bool = True) -> Result:
+          out: Path | None = None, scan: bool = True, nudges: int = NUDGES, progress: bool = True) -> Result:
     """Every controller on every input of ``inputs`` (family -> input name -> current (n, axes) [A]); the
-    sensitivity scan if ``scan``. Partial results go to ``out / "results.json"`` after each input."""
+    open loop's floor from ``nudges`` nudged copies per input (:class:`twin.open_loop_floor.OpenLoopFloor`; 0
+    skips it); the sensitivity scan if ``scan``. Partial results go to ``out / "results.json"`` after each
+    input."""
     axes = driven_axes(model)
+    floor = OpenLoopFloor(model, axes, nudges) if nudges else None
     res = {"scene": scene, "axes": axes, "controllers": controllers.names(), "families": {}, "summary": {},
            "goal_definition": GOAL, "partial": True}
+    if floor is not None:
+        res["open_loop_floor"] = {"nudges": floor.nudges, "nudge_rms_a": floor.rms_a, "families": {}}
     bar = progress_bar(total=sum(len(v) for v in inputs.values()), desc=NAME, unit="input", enabled=progress)
     try:
         for family, currents in inputs.items():
             rows = res["families"].setdefault(family, {})
             for name, cur in currents.items():
-                rows[name] = _judge(model, cur, axes, controllers)
+                rows[name] = _judge(model, cur, axes, controllers, floor)
                 bar.update()
                 if out is not None:
                     write_results(out / "results.json", res)
             res["summary"][family] = {c: summarize(rows, c) for c in controllers.names()}
+            if floor is not None:
+                res["open_loop_floor"]["families"][family] = summarize_floor(rows)
     finally:
         bar.close()
     res["goal"] = goal(res["summary"], axes)
@@ -273,8 +309,10 @@ def print_summary(s: Result) -> None:
     the signals), hits, stroke peak; changes vs open loop, negative: smaller."""
     res = s.results
     axes = res["axes"]
+    floors = res.get("open_loop_floor")
     print(f"{'family':<12} {'controller':<12} " + " ".join(f"{'FOUP ' + a + ' med/worst':>17}" for a in axes)
-          + f" {'worst harm':>10} {'hits':>5} {'stroke':>8}  (peak changes vs open loop, negative: smaller)")
+          + f" {'worst harm':>10}" + (f" {'beyond floor':>12}" if floors else "")
+          + f" {'hits':>5} {'stroke':>8}  (peak changes vs open loop, negative: smaller)")
     for family, per in res["summary"].items():
         for name, sm in per.items():
             if "median_reduction" not in sm:
@@ -283,8 +321,15 @@ def print_summary(s: Result) -> None:
             foup = " ".join(f"{change_text(sm['median_reduction'].get(f'foup_acc_{a}')):>7} / "
                             f"{change_text(sm['worst_reduction'].get(f'foup_acc_{a}')):<7}" for a in axes)
             # the harm is already a change (closed / open - 1), i.e. minus a reduction
-            print(f"{family:<12} {name:<12} {foup} {change_text(-sm['worst_harm']):>10} {sm['end_stop_hits']:>5} "
-                  f"{1e3 * sm['stroke_peak_m']:>6.2f}mm")
+            beyond = f" {change_text(-sm['worst_harm_beyond_floor']):>12}" if "worst_harm_beyond_floor" in sm else ""
+            print(f"{family:<12} {name:<12} {foup} {change_text(-sm['worst_harm']):>10}{beyond} "
+                  f"{sm['end_stop_hits']:>5} {1e3 * sm['stroke_peak_m']:>6.2f}mm")
+    if floors:
+        print(f"open loop's floor ({floors['nudges']} nudges of {1e3 * floors['nudge_rms_a']:g} mA RMS on the control "
+              "VCAs; the largest change of an open-loop peak they cause):")
+        for family, per in floors["families"].items():
+            print(f"  {family:<12} " + ", ".join(f"{sig} {100 * v['floor']:.2g} % ({v['input']})"
+                                                for sig, v in per.items()))
     for name, g in res.get("goal", {}).items():
         print(f"goal on {GOAL['family']} (median FOUP change <= {change_text(GOAL['median_foup_reduction'])}, worst "
               f"<= {change_text(GOAL['worst_foup_reduction'])}, no hit), {name}: {'met' if g['met'] else 'not met'}")
@@ -307,7 +352,8 @@ def print_summary(s: Result) -> None:
 
 
 def figure(s: Result):
-    """Per family: each controller's median (bar) and worst (dot) FOUP peak change per axis, hits written under;
+    """Per family: each controller's median (bar) and worst (dot) FOUP peak change per axis, the worst beyond the
+    open loop's floor (hollow) where it was measured, hits written under;
     and the sensitivity scan (closed/open peak, and closed/open at the drive frequency, vs frequency)."""
     plt = pyplot()
     res = s.results
@@ -328,6 +374,11 @@ def figure(s: Result):
             worst = change_pct([res["summary"][family][c].get("worst_reduction", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
             ax.bar(x, med, width, label=f"FOUP {a} median")
             ax.plot(x, worst, "kv", ms=5, label="worst" if j == 0 else None)
+            beyond = [100 * res["summary"][family][c].get("worst_beyond_floor", {}).get(f"foup_acc_{a}", np.nan)
+                      for c in ctls]
+            if np.isfinite(beyond).any():  # against the largest nudged open loop of each input
+                ax.plot(x, beyond, "v", color="tab:red", mfc="none", ms=6,
+                        label="worst beyond the open loop's floor" if j == 0 else None)
         hits = [res["summary"][family][c].get("end_stop_hits", 0) for c in ctls]
         ax.axhline(0, color="k", lw=0.8)
         ax.set_xticks(np.arange(len(ctls)), [f"{c.replace('_', ' ')}\n{h} hits" for c, h in zip(ctls, hits)],
