@@ -54,7 +54,10 @@ def load_model(scene: str | Path, *, friction: bool = False) -> mujoco.MjModel:
     scene : str or Path
         Short name (``hand_unit_x``, ``foup_x``, ``foup_xy``) or path to an MJCF file.
     friction : bool
-        Enable the linear-bearing Coulomb friction (``frictionloss``) that the scene files ship disabled.
+        Enable the linear-bearing Coulomb friction (``frictionloss``) that the scene files ship disabled. Off by
+        default, as the files and ``oht-twin sweep`` have it; the scenarios and
+        :func:`twin.closed_loop.run` given a scene name run with it on (the testbed as it is), so pass
+        ``friction=True`` to compare with them.
 
     Raises
     ------
