@@ -161,8 +161,21 @@ class StrokeGovernor:
         return self.housing_acc
 
     def housing_bound(self, envelope_mps2, out: np.ndarray | None = None) -> np.ndarray:
-        """The housing acceleration bound ``A`` [m/s^2] counted on for the reader's envelope ``envelope_mps2``
-        [m/s^2]: the floor plus the gain times the envelope, at most the cap (into ``out`` if given)."""
+        """The housing acceleration bound ``A`` counted on: the floor plus the gain times the envelope, at most
+        the cap.
+
+        Parameters
+        ----------
+        envelope_mps2 : array_like
+            The housing reader's envelope [m/s^2].
+        out : ndarray, optional
+            Where to write the bound (same shape).
+
+        Returns
+        -------
+        ndarray
+            ``A`` [m/s^2], ``out`` if given.
+        """
         s = self.settings
         return np.minimum(s.housing_floor_mps2 + s.housing_gain * np.asarray(envelope_mps2), self.housing_cap_mps2,
                           out=out)

@@ -101,6 +101,7 @@ def test_the_compiled_loop_runs_the_authority_gain_sample_for_sample(make, sine_
         else:
             np.testing.assert_array_equal(got, want)
     assert native.saturated.tolist() == stepped.saturated.tolist() and not native._fresh
+    assert getattr(native, "_k", None) == getattr(stepped, "_k", None)  # the shaped DOBC's sample count
     ungained = make(model, "xy")
     ungained.authority = None
     assert np.abs(run(model, cur, ungained, axes="xy").control_current - compiled.control_current).max() > 0.1

@@ -23,9 +23,22 @@ def test_an_unnudged_copy_is_the_open_loop_bit_for_bit():
     assert set(floor.floor(want, cur)["floor"].values()) == {0.0}
 
 
+def test_one_copy_on_a_scene_without_a_foup_is_the_open_loop_bit_for_bit():
+    """hand_unit_x has no FOUP: only the hand unit is nudged, read off its joint with MuJoCo's sensors off, on
+    one MjData instead of a batch; still the open loop's peak exactly, and a nudge raises or lowers it."""
+    model = load_model("hand_unit_x", friction=True)
+    cur = rf.impact_currents(1, float(model.opt.timestep), "x", 1.0)
+    want = peaks(run(model, cur, None, axes="x"))
+    still = OpenLoopFloor(model, "x", nudges=1, rms_a=0.0)
+    assert still.signals == ["hand_unit_x"]
+    assert still.nudged_peaks(cur).tolist() == [[want["hand_unit_x"]]]
+    got = OpenLoopFloor(model, "x", nudges=1).floor(want, cur)
+    assert 0 < got["floor"]["hand_unit_x"] < 1e-3 and got["floor_up"]["hand_unit_x"] in (0.0, got["floor"]["hand_unit_x"])
+
+
 def test_a_quiet_input_has_a_floor_far_below_a_percent():
-    """Played impacts move the FOUP without knocking it on its clamp's ends: 1 mA nudges move no peak by more
-    than 5e-4 (measured <= 1.64e-4, FOUP Y, over 1.5 s on foup_xy with two nudges)."""
+    """On played impacts (seed 0, its first 1.5 s on foup_xy) two 1 mA nudges move no peak by more than 5e-4
+    (measured <= 1.64e-4, FOUP Y)."""
     model = load_model("foup_xy", friction=True)
     cur = rf.impact_currents(0, float(model.opt.timestep), "xy", 1.5)
     floor = OpenLoopFloor(model, "xy", nudges=2)

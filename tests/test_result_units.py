@@ -2,7 +2,17 @@
 import json
 
 from twin.io import write_results
-from twin.result_units import REDUCTION, unit_of, units_block, unnamed, with_units
+from twin.result_units import (
+    BEYOND_FLOOR,
+    FLOOR,
+    FLOOR_UP,
+    REDUCTION,
+    WORST_BEYOND_FLOOR,
+    unit_of,
+    units_block,
+    unnamed,
+    with_units,
+)
 
 
 def test_contract_signals_and_named_units_are_read_off_the_keys():
@@ -48,3 +58,15 @@ def test_a_signal_under_a_reduction_is_that_reduction_and_a_count_gives_a_list_n
     # a factor above a signal (a Monte Carlo draw) does not make its peak a factor
     assert units_block({"body_mass:foup": {"foup_acc_x": 0.3}}) == {"foup_acc_x": "m/s^2"}
     assert unit_of("per_axis") is None and unit_of("needed_ns_per_axis") == "N s"
+
+
+def test_a_signal_under_the_open_loops_floor_is_a_ratio_of_its_peak_and_its_nudged_peak_keeps_its_unit():
+    """The robustness study's rows: ``floor.foup_acc_x`` and ``beyond_floor.foup_acc_x`` are ratios of the peak,
+    ``nudged_max.foup_acc_x`` a peak in m/s^2; an input named like a frequency does not give its numbers Hz."""
+    row = {"open_loop_floor": {"floor": {"foup_acc_x": 0.1}, "floor_up": {"hand_unit_x": 0.05},
+                               "nudged_max": {"foup_acc_x": 2.0}},
+           "controllers": {"dobc": {"beyond_floor": {"foup_acc_x": 0.3}}},
+           "summary": {"dobc": {"worst_beyond_floor": {"hand_unit_x": 0.2}}}}
+    block = units_block({"families": {"slow": {"sine_2hz": row}}})
+    assert block == {"floor": FLOOR, "floor_up": FLOOR_UP, "foup_acc_x": "m/s^2", "beyond_floor": BEYOND_FLOOR,
+                     "worst_beyond_floor": WORST_BEYOND_FLOOR}

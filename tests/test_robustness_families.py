@@ -45,11 +45,29 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
         floors = res["open_loop_floor"]["families"][family]
         for s, f in floors.items():
             assert f["floor"] == max(row["open_loop_floor"]["floor"][s] for row in rows.values())
+            for row in rows.values():  # upwards: how far the largest nudged peak lies above the open loop's
+                fl = row["open_loop_floor"]
+                up = max(fl["nudged_max"][s] / row["open_loop"][s] - 1.0, 0.0)
+                assert fl["floor_up"][s] == pytest.approx(up, rel=1e-9, abs=1e-15) and up <= fl["floor"][s] + 1e-15
     for c, g in res["goal"].items():
         sm = res["summary"]["broadband"][c]
         assert g["met"] == (sm["median_reduction"]["foup_acc_x"] >= 0.35 and sm["worst_reduction"]["foup_acc_x"] >= 0.0
                             and sm["end_stop_hits"] == 0)
     assert (tmp_path / "robustness_families.png").stat().st_size > 0
+
+
+def test_without_nudges_the_study_reports_no_floor_and_still_prints_and_draws(capsys):
+    """``nudges=0``: no floor anywhere in the results; the summary and the figure do without it."""
+    model = load_model("foup_x", friction=True)
+    cur = rf.impact_currents(2, float(model.opt.timestep), "x", 0.5)
+    s = rf.study(model, "foup_x", {"impacts": {"seed 2": cur}}, rf.Controllers(model, "x", ["pid"]), scan=False,
+                 nudges=0, progress=False)
+    res = s.results
+    assert "open_loop_floor" not in res and "open_loop_floor" not in res["families"]["impacts"]["seed 2"]
+    assert "worst_harm_beyond_floor" not in res["summary"]["impacts"]["pid"]
+    rf.print_summary(s)
+    assert "floor" not in capsys.readouterr().out
+    assert rf.figure(s) is not None
 
 
 def test_bad_options_are_refused_before_work(tmp_path, capfd):

@@ -483,11 +483,22 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
 
 
 def write_back_loop(L: Loop, ctl: DoublePI | None, samples: int) -> None:
-    """Leave ``ctl`` (batch 1; None: nothing to do) as its own steps would have after the ``samples`` samples
-    :func:`before` / :func:`after` ran: the integrators, the saturation flags, the encoder velocity filter, the
-    stroke governor's housing reader and envelope, the authority gain; a DOBC's observer, Q filter and last
-    control force; a shaped DOBC's Laguerre states and sample count."""
-    if ctl is None:
+    """Leave ``ctl`` as its own steps would have after a run of the compiled loop.
+
+    Parameters
+    ----------
+    L : Loop
+        The run's arrays (:func:`prepare_loop`), after :func:`before` / :func:`after` ran ``samples`` samples.
+    ctl : DoublePI, DOBC or ShapedDOBC, or None
+        The controller the loop was prepared from (batch 1); None (open loop): nothing to do.
+    samples : int
+        Samples run.
+
+    What is written: the integrators, the saturation flags, the encoder velocity filter, the stroke governor's
+    housing reader and envelope, the authority gain; a DOBC's observer, Q filter and last control force; a shaped
+    DOBC's Laguerre states and sample count.
+    """
+    if ctl is None or samples < 1:
         return
     n_ax, ns, nq = int(L.par[_NAX]), int(L.par[_NS]), int(L.par[_NQ])
     per_axis = 2 * ns + 2 * nq + _TAIL

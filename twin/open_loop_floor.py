@@ -4,9 +4,9 @@ A controller's harm is judged as its peak against the open loop's on the same in
 resolution: any loop puts some small current on its control VCAs, and where the plant is chaotic (the FOUP
 knocking on its clamp's ends under slow forcing) a current far too small to do anything else moves the peaks on
 its own. :class:`OpenLoopFloor` plays the open loop with a few seeded white currents of :data:`NUDGE_RMS_A` on
-the control VCAs (the magnets otherwise at rest on their bearings), all copies stepped together on a
-``mujoco.batch`` (:class:`twin.plant.TwinPlant`), and reports how far each peak moved: the floor under which a
-change of peak says nothing about the controller.
+the control VCAs (the magnets otherwise at rest on their bearings), the copies stepped together
+(:class:`twin.plant.TwinPlant`: a ``mujoco.batch`` for two or more), and reports how far each peak moved, either
+way and upwards: a change of peak within that says nothing about the controller.
 """
 from __future__ import annotations
 
@@ -53,7 +53,9 @@ class OpenLoopFloor:
         self._signals = [f"hand_unit_{a}" for a in axes] + ([f"foup_acc_{a}" for a in axes] if has_foup else [])
         self._rest = np.array([physics.hand_unit_position(a) for a in axes]
                               + ([physics.foup_acceleration(a) for a in axes] if has_foup else []))
-        outputs = [names.hand_unit_pos(a) for a in axes] + ([names.reading(names.FOUP_ACC, a) for a in axes] if has_foup else [])
+        outputs = [names.hand_unit_pos(a) for a in axes]
+        if has_foup:
+            outputs += [names.reading(names.FOUP_ACC, a) for a in axes]
         inputs = [names.disturbance(a) for a in axes] + [names.control(a) for a in axes]
         self._plant = TwinPlant(model, inputs=inputs, outputs=outputs)
 
@@ -78,10 +80,18 @@ class OpenLoopFloor:
         return np.max(np.abs(y - self._rest), axis=1)
 
     def floor(self, open_peaks: dict, disturbance_a: np.ndarray) -> dict:
-        """The floor of one input beside its open loop's :func:`twin.metrics.peaks` ``open_peaks``: per signal
-        ``floor`` (the largest ``|nudged / open - 1|``) and ``nudged_max`` (the largest nudged peak, in the
-        signal's unit)."""
+        """The floor of one input beside its open loop's :func:`twin.metrics.peaks` ``open_peaks``.
+
+        Returns
+        -------
+        dict
+            Per signal of :attr:`signals`: ``floor``, the largest ``|nudged / open - 1|`` (how far a nudge moves
+            the peak either way); ``floor_up``, the largest ``nudged / open - 1``, at least 0 (how far it raises
+            it); ``nudged_max``, the largest nudged peak (the signal's unit: m or m/s^2).
+        """
         got = self.nudged_peaks(disturbance_a)
         base = np.array([open_peaks[s] for s in self._signals])
-        return {"floor": dict(zip(self._signals, np.max(np.abs(got / base - 1.0), axis=0).tolist())),
-                "nudged_max": dict(zip(self._signals, np.max(got, axis=0).tolist()))}
+        change = got / base - 1.0
+        per = lambda v: dict(zip(self._signals, v.tolist()))  # noqa: E731
+        return {"floor": per(np.max(np.abs(change), axis=0)), "floor_up": per(np.maximum(change.max(axis=0), 0.0)),
+                "nudged_max": per(np.max(got, axis=0))}

@@ -16,6 +16,13 @@ import re
 
 REDUCTION = "1 - closed/open of a peak (0.25: 25 % smaller, -0.6: 60 % larger)"
 REDUCTION_GOAL = "1 - closed/open of a peak, the goal"
+FLOOR = "1 (largest |nudged/open - 1| of the open loop's peak under the nudges)"
+FLOOR_UP = "1 (largest nudged/open - 1 of the open loop's peak under the nudges, >= 0)"
+BEYOND_FLOOR = "closed/max(open, nudged open) - 1 of the signal's peak (> 0: larger)"
+WORST_BEYOND_FLOOR = "closed/max(open, nudged open) - 1 of the signal's peak, the largest (> 0: larger)"
+#: units of keys that say what of a contract signal the numbers under them are (``reductions.foup_acc_x`` is a
+#: reduction, not an acceleration)
+OF_A_SIGNAL = {REDUCTION, FLOOR, FLOOR_UP, BEYOND_FLOOR, WORST_BEYOND_FLOOR}
 
 #: whole keys with a unit of their own
 EXACT: dict[str, str] = {
@@ -44,10 +51,8 @@ EXACT: dict[str, str] = {
     "q_vs_continuous": "1 (largest relative error of the frequency response)",
     "harm": "closed/open - 1 of the worst signal's peak (> 0: larger than open loop)",
     "worst_harm": "closed/open - 1 of the worst signal's peak (> 0: larger than open loop)",
-    "floor": "1 (largest |nudged/open - 1| of the open loop's peak under the nudges)",
-    "nudged_max": "the signal's own unit (m or m/s^2)",
-    "beyond_floor": "closed/max(open, nudged open) - 1 of the signal's peak (> 0: larger)",
-    "worst_beyond_floor": "closed/max(open, nudged open) - 1 of the signal's peak, the largest (> 0: larger)",
+    "floor": FLOOR, "floor_up": FLOOR_UP, "nudged_max": "the signal's own unit (m or m/s^2)",
+    "beyond_floor": BEYOND_FLOOR, "worst_beyond_floor": WORST_BEYOND_FLOOR,
     "harm_beyond_floor": "closed/max(open, nudged open) - 1 of the worst signal's peak (> 0: larger)",
     "worst_harm_beyond_floor": "closed/max(open, nudged open) - 1 of the worst signal's peak (> 0: larger)",
     "goal": REDUCTION_GOAL, "theta": "the cancellation filter's coefficients (controllers.shaped_dobc)",
@@ -161,7 +166,7 @@ def _resolve(key: str, ancestors: tuple[str, ...]) -> tuple[str, str] | None:
     """(key, unit) of the nearest of ``key`` and its ancestors that names a unit; a count above a list (the
     ``iterations`` a list of records sits under) gives the records' numbers no unit. A contract signal's name
     ("foup_acc_x") says which signal, not what of it: under a key that names a reduction
-    (``reductions.foup_acc_x``) the number is that reduction."""
+    (``reductions.foup_acc_x``) or another ratio of the signal's peak (:data:`OF_A_SIGNAL`) the number is that."""
     through_list, found = False, None
     for k in (key, *reversed(ancestors)):
         if k == _LIST:
@@ -174,7 +179,7 @@ def _resolve(key: str, ancestors: tuple[str, ...]) -> tuple[str, str] | None:
             found = (k, unit)
             if not _is_signal(k):
                 return found
-        elif unit == REDUCTION:
+        elif unit in OF_A_SIGNAL:
             return k, unit
     return found
 

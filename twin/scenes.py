@@ -55,7 +55,7 @@ def load_model(scene: str | Path, *, friction: bool = False) -> mujoco.MjModel:
         Short name (``hand_unit_x``, ``foup_x``, ``foup_xy``) or path to an MJCF file.
     friction : bool
         Enable the linear-bearing Coulomb friction (``frictionloss``) that the scene files ship disabled. Off by
-        default, as the files and ``oht-twin sweep`` have it; the scenarios and
+        default, as the files and ``oht-twin sweep`` have it; most scenarios and
         :func:`twin.closed_loop.run` given a scene name run with it on (the testbed as it is), so pass
         ``friction=True`` to compare with them.
 

@@ -13,11 +13,11 @@ Per run: each contract signal's peak against the open loop on the same input (re
 open``), end-stop hits, the stroke peak; per family and controller: the median and worst reduction per
 signal, the worst harm (the largest ``closed / open - 1`` over signals and inputs), hits in all and the stroke
 peak. Beside each open loop its floor (:class:`twin.open_loop_floor.OpenLoopFloor`): how far its peaks move
-under white control-VCA currents of 1 mA, which no loop avoids; under slow forcing the FOUP knocks on its clamp's
-ends and its peak is chaotic, so a controller's change of peak is judged against that floor too
-(``harm_beyond_floor``). A sensitivity scan (:func:`sensitivity`) plays small sines across 0.5-50 Hz and reports the steady
-closed/open peak ratio of the hand unit and the FOUP per frequency: feedback that reduces somewhere amplifies
-elsewhere (Bode's sensitivity integral), and the scan shows where.
+under white control-VCA currents of 1 mA, which no loop avoids; under slow forcing the FOUP knocks on its
+clamp's ends and its peak is chaotic, so each controller's peaks are also judged against the largest nudged
+open loop (``beyond_floor``, ``harm_beyond_floor``). A sensitivity scan (:func:`sensitivity`) plays small sines
+across 0.5-50 Hz and reports the steady closed/open peak ratio of the hand unit and the FOUP per frequency:
+feedback that reduces somewhere amplifies elsewhere (Bode's sensitivity integral), and the scan shows where.
 """
 from __future__ import annotations
 
@@ -137,13 +137,14 @@ def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floo
         except DivergenceError as exc:
             row["controllers"][name] = {"diverged": str(exc)}
             continue
-        red = reductions(open_peaks, peaks(r))
+        closed = peaks(r)
+        red = reductions(open_peaks, closed)
         row["controllers"][name] = entry = {"reductions": red, "end_stop_hits": int(r.end_stop_hits),
                                             "stroke_peak_m": float(np.max(np.abs(r.moving_mass))),
                                             "harm": float(max(-v for v in red.values())),
                                             "saturation_fraction": float(r.saturation_fraction)}
         if floor is not None:
-            closed, top = peaks(r), row["open_loop_floor"]["nudged_max"]
+            top = row["open_loop_floor"]["nudged_max"]
             entry["beyond_floor"] = {s: float(closed[s] / max(open_peaks[s], top[s]) - 1.0) for s in top}
             entry["harm_beyond_floor"] = max(entry["beyond_floor"].values())
     return row
@@ -151,7 +152,9 @@ def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floo
 
 def summarize(rows: dict, controller: str) -> dict:
     """Over the inputs of one family (``rows``: input name -> :func:`_judge` row): per signal the median and
-    worst reduction, the worst harm, hits in all, inputs with hits, the stroke peak [m], runs that diverged."""
+    worst reduction, the worst harm, hits in all, inputs with hits, the stroke peak [m], runs that diverged; with
+    the open loop's floor, per signal the largest change beyond it (``worst_beyond_floor``) and the largest of
+    those (``worst_harm_beyond_floor``)."""
     ok = [r["controllers"][controller] for r in rows.values() if "reductions" in r["controllers"][controller]]
     out = {"inputs": len(rows), "diverged": len(rows) - len(ok)}
     if not ok:
@@ -171,14 +174,15 @@ def summarize(rows: dict, controller: str) -> dict:
 
 def summarize_floor(rows: dict) -> dict:
     """The open loop's floor over the inputs of one family (``rows`` as :func:`summarize`'s): per signal the
-    largest ``floor`` and the input it came from; empty without floors."""
-    got = {name: r["open_loop_floor"]["floor"] for name, r in rows.items() if "open_loop_floor" in r}
+    largest ``floor`` and the input it came from, and the largest ``floor_up``; empty without floors."""
+    got = {name: r["open_loop_floor"] for name, r in rows.items() if "open_loop_floor" in r}
     if not got:
         return {}
     out = {}
-    for sig in next(iter(got.values())):
-        worst = max(got, key=lambda name: got[name][sig])
-        out[sig] = {"floor": float(got[worst][sig]), "input": worst}
+    for sig in next(iter(got.values()))["floor"]:
+        worst = max(got, key=lambda name: got[name]["floor"][sig])
+        out[sig] = {"floor": float(got[worst]["floor"][sig]), "input": worst,
+                    "floor_up": float(max(f["floor_up"][sig] for f in got.values()))}
     return out
 
 
@@ -306,7 +310,9 @@ def save(s: Result, out: Path) -> None:
 
 def print_summary(s: Result) -> None:
     """Per family and controller: median / worst FOUP peak change per axis, worst harm (the largest change over
-    the signals), hits, stroke peak; changes vs open loop, negative: smaller."""
+    the signals), with the floor the worst harm beyond it, hits, stroke peak; changes vs open loop, negative:
+    smaller. Then the open loop's floor per family and signal, the goal, the sensitivity scan and the linear
+    loop."""
     res = s.results
     axes = res["axes"]
     floors = res.get("open_loop_floor")
@@ -326,10 +332,10 @@ def print_summary(s: Result) -> None:
                   f"{sm['end_stop_hits']:>5} {1e3 * sm['stroke_peak_m']:>6.2f}mm")
     if floors:
         print(f"open loop's floor ({floors['nudges']} nudges of {1e3 * floors['nudge_rms_a']:g} mA RMS on the control "
-              "VCAs; the largest change of an open-loop peak they cause):")
+              "VCAs; the largest change of an open-loop peak they cause, either way, and upwards):")
         for family, per in floors["families"].items():
-            print(f"  {family:<12} " + ", ".join(f"{sig} {100 * v['floor']:.2g} % ({v['input']})"
-                                                for sig, v in per.items()))
+            print(f"  {family:<12} " + ", ".join(f"{sig} {100 * v['floor']:.2g} % ({v['input']}), up "
+                                                f"{100 * v['floor_up']:.2g} %" for sig, v in per.items()))
     for name, g in res.get("goal", {}).items():
         print(f"goal on {GOAL['family']} (median FOUP change <= {change_text(GOAL['median_foup_reduction'])}, worst "
               f"<= {change_text(GOAL['worst_foup_reduction'])}, no hit), {name}: {'met' if g['met'] else 'not met'}")
