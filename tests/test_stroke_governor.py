@@ -113,6 +113,10 @@ def hard_inputs(tmp_path_factory):
     ring reference written apart from the project (tests/foreign_references.py), learnt by the ILC."""
     model = load_model("foup_xy")
     inputs = slow_forcing(model, "xy", 3.0)
+    # smaller pushes than the full current's: a 3 A step, and 6 A reached in a 50 ms ramp (Y opposite, 0.3 s later)
+    t = np.arange(len(inputs["step"])) * DT
+    inputs["step_3a"] = np.column_stack([np.where(t >= 0.2, 3.0, 0.0), np.where(t >= 0.5, -3.0, 0.0)])
+    inputs["ramp_6a"] = np.column_stack([6.0 * np.clip((t - 0.2) / 0.05, 0, 1), -6.0 * np.clip((t - 0.5) / 0.05, 0, 1)])
     ref = ring_reference_csv(1, tmp_path_factory.mktemp("foreign") / "ref.csv")
     inputs["foreign ring 1"] = plan_disturbance("foup_xy", reference_csv=ref).realize(progress=False).current_a
     return model, inputs
@@ -131,7 +135,7 @@ def _hits(r) -> list[tuple[int, int]]:
 #: housing shook at 101 m/s^2). The compiled law sums in order, so its count does not depend on the BLAS
 MEASURED_HITS = {("lqg", "chirp"): 2}
 #: the inputs of :func:`hard_inputs`, by name
-HARD = ("step", "sine_0.5hz", "sine_1hz", "sine_2hz", "sine_3hz", "chirp", "foreign ring 1")
+HARD = ("step", "step_3a", "ramp_6a", "sine_0.5hz", "sine_1hz", "sine_2hz", "sine_3hz", "chirp", "foreign ring 1")
 
 
 @pytest.mark.parametrize("label", HARD)
@@ -143,8 +147,9 @@ def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_withi
     the twin DOBC 9-15 per foreign reference. Now a hit can only come where the hand unit, in the 50 ms before
     it, accelerated harder than the coil can push its magnet (33 m/s^2): the chirp shakes it at up to 51 m/s^2
     near 10 Hz, where no coil force keeps a magnet with the housing. Measured with the shipped brake share
-    (0.25): none for any controller on any of these inputs but the LQG on the chirp (2); with the full-coil
-    curve (1.0) 3 for the shaped DOBC and 4 for the LQG on the chirp. The chirp at 10 A swings the hand unit
+    (0.25): none for any controller on any of these inputs but the LQG on the chirp (2), and none, with friction
+    on, on steps of 1-8 A or 50 ms ramps to 1-10 A of either sign, though every magnet reaches 10.2-10.7 mm; with
+    the full-coil curve (1.0) 3 for the shaped DOBC and 4 for the LQG on the chirp. The chirp at 10 A swings the hand unit
     13 mm and throws the FOUP onto its clamp ends (open-loop FOUP peaks 85-113 m/s^2): the LQG's hits come
     after the housing was knocked at 340 and 101 m/s^2, three to ten times what any coil force can follow."""
     model, inputs = hard_inputs
