@@ -149,9 +149,10 @@ def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_withi
     near 10 Hz, where no coil force keeps a magnet with the housing. Measured with the shipped brake share
     (0.25): none for any controller on any of these inputs but the LQG on the chirp (2), and none, with friction
     on, on steps of 1-8 A or 50 ms ramps to 1-10 A of either sign, though every magnet reaches 10.2-10.7 mm;
-    with the full-coil curve (1.0) 3 for the shaped DOBC and 4 for the LQG on the chirp. The chirp at 10 A swings the hand unit
-    13 mm and throws the FOUP onto its clamp ends (open-loop FOUP peaks 85-113 m/s^2): the LQG's hits come
-    after the housing was knocked at 340 and 101 m/s^2, three to ten times what any coil force can follow."""
+    with the full-coil curve (1.0) 3 for the shaped DOBC and 4 for the LQG on the chirp. The chirp at 10 A swings
+    the hand unit 13 mm and throws the FOUP onto its clamp ends (open-loop FOUP peaks 85-113 m/s^2): the LQG's
+    hits come after the housing was knocked at 340 and 101 m/s^2, three to ten times what any coil force can
+    follow."""
     model, inputs = hard_inputs
     assert set(inputs) == set(HARD)
     r = run(model, inputs[label], SHIPPED[name](model, "xy"), axes="xy")
