@@ -49,6 +49,11 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
                 fl = row["open_loop_floor"]
                 up = max(fl["nudged_max"][s] / row["open_loop"][s] - 1.0, 0.0)
                 assert fl["floor_up"][s] == pytest.approx(up, rel=1e-9, abs=1e-15) and up <= fl["floor"][s] + 1e-15
+    for c, per in res["no_harm"].items():  # the worst harm over every input but the chirp, against 3 %
+        for family, e in per.items():
+            judged = {n: r["controllers"][c] for n, r in res["families"][family].items() if n != "chirp"}
+            assert e["worst_harm"] == max(r["harm"] for r in judged.values()) and e["met"] == (e["worst_harm"] <= 0.03)
+            assert e["worst_harm_beyond_floor"] == max(r["harm_beyond_floor"] for r in judged.values())
     for c, g in res["goal"].items():
         sm = res["summary"]["broadband"][c]
         assert g["met"] == (sm["median_reduction"]["foup_acc_x"] >= 0.35 and sm["worst_reduction"]["foup_acc_x"] >= 0.0

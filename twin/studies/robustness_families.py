@@ -56,6 +56,9 @@ SENSITIVITY_PERIODS, SENSITIVITY_MEASURED = 8, 3
 LINEAR_HZ = tuple(np.geomspace(0.5, 50.0, 400))
 #: the goal on the broadband kind: median FOUP reduction in every axis, worst FOUP reduction, end-stop hits
 GOAL = {"family": "broadband", "median_foup_reduction": 0.35, "worst_foup_reduction": 0.0, "end_stop_hits": 0}
+#: do no harm: no signal's peak more than ``harm_bound`` above the open loop's on any input of a family, the slow
+#: family's chirp left out (it shakes the hand unit harder than any coil can follow its magnet)
+NO_HARM = {"harm_bound": 0.03, "left_out": ("chirp",)}
 
 
 def full_current(model: mujoco.MjModel, axes: str) -> np.ndarray:
@@ -202,6 +205,29 @@ def goal(summary: dict, axes: str) -> dict:
     return out
 
 
+def no_harm(families: dict) -> dict:
+    """The no-harm bound (:data:`NO_HARM`) per controller and family (``families``: family -> input name ->
+    :func:`_judge` row): the worst harm over the inputs judged, the input it came from, whether it is within the
+    bound, and the same beyond the open loop's floor where that was measured."""
+    out: dict = {}
+    for family, rows in families.items():
+        judged = {n: r for n, r in rows.items() if n not in NO_HARM["left_out"]}
+        for name in next(iter(judged.values()))["controllers"] if judged else ():
+            ok = {n: r["controllers"][name] for n, r in judged.items() if "harm" in r["controllers"][name]}
+            if not ok:
+                out.setdefault(name, {})[family] = {"met": False, "why": "every run diverged"}
+                continue
+            worst = max(ok, key=lambda n: ok[n]["harm"])
+            entry = {"worst_harm": ok[worst]["harm"], "input": worst,
+                     "met": bool(ok[worst]["harm"] <= NO_HARM["harm_bound"])}
+            if all("harm_beyond_floor" in e for e in ok.values()):
+                beyond = max(ok, key=lambda n: ok[n]["harm_beyond_floor"])
+                entry.update(worst_harm_beyond_floor=ok[beyond]["harm_beyond_floor"], input_beyond_floor=beyond,
+                             met_beyond_floor=bool(ok[beyond]["harm_beyond_floor"] <= NO_HARM["harm_bound"]))
+            out.setdefault(name, {})[family] = entry
+    return out
+
+
 def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ, amplitude_a: float = SENSITIVITY_A,
                 progress: bool = True) -> dict:
     """Small sines of ``amplitude_a`` [A] on every actuation VCA (Y a quarter period behind) at each of ``f_hz``:
@@ -277,7 +303,9 @@ def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndar
     axes = driven_axes(model)
     floor = OpenLoopFloor(model, axes, nudges) if nudges else None
     res = {"scene": scene, "axes": axes, "controllers": controllers.names(), "families": {}, "summary": {},
-           "goal_definition": GOAL, "partial": True}
+           "goal_definition": GOAL, "no_harm_definition": {"harm_bound": NO_HARM["harm_bound"],
+                                                           "left_out": list(NO_HARM["left_out"])},
+           "partial": True}
     if floor is not None:
         res["open_loop_floor"] = {"nudges": floor.nudges, "nudge_rms_a": floor.rms_a, "families": {}}
     bar = progress_bar(total=sum(len(v) for v in inputs.values()), desc=NAME, unit="input", enabled=progress)
@@ -295,6 +323,7 @@ def study(model: mujoco.MjModel, scene: str, inputs: dict[str, dict[str, np.ndar
     finally:
         bar.close()
     res["goal"] = goal(res["summary"], axes)
+    res["no_harm"] = no_harm(res["families"])
     if scan:
         res["sensitivity"] = sensitivity(model, axes, controllers, progress=progress)
         res["sensitivity"]["linear"] = linear_sensitivity(model, axes, controllers)
@@ -339,6 +368,19 @@ def print_summary(s: Result) -> None:
     for name, g in res.get("goal", {}).items():
         print(f"goal on {GOAL['family']} (median FOUP change <= {change_text(GOAL['median_foup_reduction'])}, worst "
               f"<= {change_text(GOAL['worst_foup_reduction'])}, no hit), {name}: {'met' if g['met'] else 'not met'}")
+    bound = res.get("no_harm_definition", NO_HARM)["harm_bound"]
+    for name, per in res.get("no_harm", {}).items():
+        parts = []
+        for family, e in per.items():
+            if "worst_harm" not in e:
+                parts.append(f"{family} every run diverged")
+                continue
+            text = "met" if e["met"] else f"{change_text(-e['worst_harm'])} ({e['input']})"
+            if "worst_harm_beyond_floor" in e and not e["met"]:
+                text += ", beyond the floor " + ("met" if e["met_beyond_floor"] else
+                                                 change_text(-e["worst_harm_beyond_floor"]))
+            parts.append(f"{family} {text}")
+        print(f"no harm (no peak > {100 * bound:g} % above open loop; the chirp left out), {name}: " + "; ".join(parts))
     for name, e in res.get("sensitivity", {}).get("controllers", {}).items():
         parts = [f"{sig} peak max {v['max_ratio']:.2f}x at {v['at_hz']:g} Hz, first harmonic max "
                  f"{v['max_harmonic_ratio']:.2f}x at {v['harmonic_at_hz']:g} Hz" for sig, v in e.items()]
