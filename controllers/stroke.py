@@ -206,10 +206,27 @@ class StrokeGovernor:
         return np.maximum(self.moving_mass_kg * (dw_max - a) / self.force_per_amp, -self.limit_a)
 
     def __call__(self, current_a: np.ndarray, x_hu: np.ndarray, x_mm: np.ndarray, v_mm: np.ndarray) -> np.ndarray:
-        """Read the housing off ``x_hu`` [m], then clip ``current_a`` [A] into :meth:`band` for magnets at
-        ``x_mm`` [m] moving at ``v_mm`` [m/s] (should both sides bind at once, the upper bound wins)."""
-        low, high = self.band(x_mm, v_mm, self.read_housing(x_hu))
-        return np.minimum(np.maximum(current_a, low), high)
+        """Read the housing off ``x_hu`` [m], then :meth:`clip` ``current_a`` [A] for magnets at ``x_mm`` [m]
+        moving at ``v_mm`` [m/s]."""
+        return self.clip(current_a, x_mm, v_mm, self.read_housing(x_hu))
+
+    def clip(self, current_a, x_m, v_mps, housing_acc_mps2) -> np.ndarray:
+        """``current_a`` [A] clipped into :meth:`band` for magnets at ``x_m`` [m] moving at ``v_mps`` [m/s] in
+        housings accelerating at most ``housing_acc_mps2`` [m/s^2] (matching shapes).
+
+        Where the band is empty -- with the housing's worst case counted against both sides, no current can
+        still brake the magnet towards either stop -- the stop it would reach first if braked along the curve
+        now wins: that side's bound is kept and the other's given up (the stopping point
+        ``x + v |v| / (2 a_b)`` on the plus side: the upper bound, else the lower)."""
+        low, high = self.band(x_m, v_mps, housing_acc_mps2)
+        out = np.minimum(np.maximum(current_a, low), high)
+        empty = low > high
+        if np.any(empty):
+            x, v = np.asarray(x_m, dtype=float), np.asarray(v_mps, dtype=float)
+            a_b = self.curve_deceleration(np.asarray(housing_acc_mps2, dtype=float))
+            plus = x + v * np.abs(v) / (2.0 * a_b) >= 0.0
+            out = np.where(empty, np.where(plus, high, low), out)
+        return out
 
     def parameters(self) -> np.ndarray:
         """The governor as numbers for a compiled loop: ``[floor, gain, decay, cap, coil_acc, S_g, lam, m, gear,

@@ -49,24 +49,28 @@ def test_on_the_braking_curve_the_band_is_the_curves_brake_and_at_rest_the_full_
         assert low[0] == -LIMIT_A and high[0] == LIMIT_A
 
 
+@pytest.mark.parametrize("side", [1.0, -1.0], ids=["towards +S", "towards -S"])
 @pytest.mark.parametrize("brake_share", [1.0, GovernorSettings().brake_share])
-def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governed_stroke(brake_share):
+def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governed_stroke(brake_share, side):
     """The worst case the curve is built for: from the centre at rest or at 95 % of the full coil's braking
-    speed there (sqrt(2 (33 - A) S_g): beyond the curve when beta < 1), with housing bounds of 0, 10 and
-    30 m/s^2, the controller asks for the full current outward every sample and the housing accelerates at its
-    bound the same way. The magnet (exact state, 10 kHz, all six cases as one batch) never passes S_g by more
-    than 1 um, and the governor still lets it use the stroke (it comes within 0.2 mm)."""
+    speed there (sqrt(2 (33 - A) S_g): beyond the curve when beta < 1), with housing bounds of 0, 10, 30 and
+    31.35 m/s^2 (the cap), the controller asks for the full current outward every sample and the housing
+    accelerates at its bound the same way, towards either stop. The magnet (exact state, 10 kHz, all eight cases
+    as one batch) never passes S_g by more than 1 um, and the governor still lets it use the stroke (it comes
+    within 0.2 mm). At beta 0.25 and 30 m/s^2 or more the band is empty around the centre (each side's worst
+    case asks for more than the coil has); when the upper bound won there, the magnet driven towards -S struck
+    its stop (measured: 11.2 mm, in all four of those cases; towards +S it held), so the stop the magnet would
+    reach first wins."""
     gov = _governor(brake_share=brake_share)
-    a, share = np.meshgrid([0.0, 10.0, 30.0], [0.0, 0.95])
+    a, share = np.meshgrid([0.0, 10.0, 30.0, gov.housing_cap_mps2], [0.0, 0.95])
     a, share = a.ravel(), share.ravel()
-    x, v = np.zeros_like(a), share * np.sqrt(2 * (COIL_MPS2 - a) * gov.governed_stroke_m)
+    x, v = np.zeros_like(a), side * share * np.sqrt(2 * (COIL_MPS2 - a) * gov.governed_stroke_m)
     x_max = np.zeros_like(a)
     for _ in range(20000):
-        low, high = gov.band(x, v, a)
-        i = np.minimum(np.maximum(LIMIT_A, low), high)
-        v = v + (CONTROL_FORCE_CONSTANT_N_PER_A * i + a) * DT  # relative: coil force plus the housing
+        i = gov.clip(np.full_like(a, side * LIMIT_A), x, v, a)
+        v = v + (CONTROL_FORCE_CONSTANT_N_PER_A * i + side * a) * DT  # relative: coil force plus the housing
         x = x + v * DT
-        np.maximum(x_max, x, out=x_max)
+        np.maximum(x_max, side * x, out=x_max)
     assert np.all(x_max <= gov.governed_stroke_m + 1e-6), x_max
     assert np.all(x_max >= gov.governed_stroke_m - 0.2e-3), x_max
 
@@ -161,3 +165,25 @@ def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_withi
         shake = housing[max(k - 500, 0):k, a].max()
         assert shake > COIL_MPS2, f"{name} on {label}: hit at {k * DT:.4f} s with the hand unit at {shake:.1f} m/s^2"
     assert r.end_stop_hits <= MEASURED_HITS.get((name, label), 0), f"{name} on {label}: {r.end_stop_hits} hits"
+
+
+@pytest.mark.parametrize("name", ["pid", "dobc"])
+def test_the_compiled_governor_picks_the_same_side_of_an_empty_band_as_numpy(name):
+    """The 10 A step shakes the housing so that the band is empty around the centre for ~1950 of 15000 samples
+    (measured, foup_xy, friction off): the compiled loop gives the numpy loop's currents bit for bit there too."""
+    model = load_model("foup_xy")
+    cur = slow_forcing(model, "xy", 1.5)["step"]
+    empty = []
+    ctl = SHIPPED[name](model, "xy")
+    clip = ctl.governor.clip
+
+    def counting(c, x, v, a):
+        low, high = ctl.governor.band(x, v, a)
+        empty.append(bool(np.any(low > high)))
+        return clip(c, x, v, a)
+
+    ctl.governor.clip = counting
+    python = run(model, cur, ctl, axes="xy", compiled=False)
+    compiled = run(model, cur, SHIPPED[name](model, "xy"), axes="xy")
+    assert sum(empty) > 1000
+    np.testing.assert_array_equal(compiled.control_current, python.control_current)

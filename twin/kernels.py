@@ -141,6 +141,9 @@ def _govern(par, st, t, x, xm, c):  # pragma: no cover - compiled
     v = st[t + 5]
     low = max(-_governed_side(par, -xm, -v, bound), -par[_G_LIMIT])
     high = min(_governed_side(par, xm, v, bound), par[_G_LIMIT])
+    if low > high:  # an empty band: the stop the magnet would reach first, braked along the curve, wins
+        a_b = par[_G_SHARE] * (par[_G_COIL] - bound)
+        return high if xm + v * abs(v) / (2.0 * a_b) >= 0.0 else low
     return min(max(c, low), high)
 
 
