@@ -19,7 +19,9 @@ is). With the housing's worst ``A`` counted against it, the command is limited t
 ``sigma * i <= m (dw/dt_max - A) / gear``. On the curve that bound is ``-m (a_b + A) / gear`` (the full current
 backwards at ``beta = 1``), beyond it the full current backwards: the brake is always within the current
 limit, whatever the controller asked for. A command inside the admissible band passes unchanged, so away from
-the stops and at moderate speeds the governor is invisible.
+the stops and at moderate speeds the governor is invisible. When ``A`` nears the coil's own acceleration the two
+sides' bands can exclude each other; then the stop the magnet would reach first keeps its bound
+(:meth:`StrokeGovernor.clip`).
 
 ``A`` is not a constant the governor must guess: a housing shaken at full actuation current can accelerate
 harder than the coil can push its magnet (measured on the twin's ``foup_xy`` under a 10 A chirp: 35 m/s^2

@@ -135,9 +135,10 @@ def _hits(r) -> list[tuple[int, int]]:
 
 #: hits measured where the housing outran the coil's authority (FOUP impacts on the clamp ends); none elsewhere.
 #: The LQG's count moves with rounding (its law's unstable pair grows what the encoder's counts do not show,
-#: tests/test_lqg.py): stepped from numpy 1 (X at 2.048 s), compiled 2 (X at 2.047 s, Y at 2.147 s after the
-#: housing shook at 101 m/s^2). The compiled law sums in order, so its count does not depend on the BLAS
-MEASURED_HITS = {("lqg", "chirp"): 2}
+#: tests/test_lqg.py) and with which side of an empty band the governor keeps: compiled, 1 (X at 2.051 s, after
+#: the housing shook at 345 m/s^2; 2 while the upper bound won). The compiled law sums in order, so its count
+#: does not depend on the BLAS
+MEASURED_HITS = {("lqg", "chirp"): 1}
 #: the inputs of :func:`hard_inputs`, by name
 HARD = ("step", "step_3a", "ramp_6a", "sine_0.5hz", "sine_1hz", "sine_2hz", "sine_3hz", "chirp", "foreign ring 1")
 
@@ -151,12 +152,11 @@ def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_withi
     the twin DOBC 9-15 per foreign reference. Now a hit can only come where the hand unit, in the 50 ms before
     it, accelerated harder than the coil can push its magnet (33 m/s^2): the chirp shakes it at up to 51 m/s^2
     near 10 Hz, where no coil force keeps a magnet with the housing. Measured with the shipped brake share
-    (0.25): none for any controller on any of these inputs but the LQG on the chirp (2), and none, with friction
+    (0.25): none for any controller on any of these inputs but the LQG on the chirp (1), and none, with friction
     on, on steps of 1-8 A or 50 ms ramps to 1-10 A of either sign, though every magnet reaches 10.2-10.7 mm;
     with the full-coil curve (1.0) 3 for the shaped DOBC and 4 for the LQG on the chirp. The chirp at 10 A swings
     the hand unit 13 mm and throws the FOUP onto its clamp ends (open-loop FOUP peaks 85-113 m/s^2): the LQG's
-    hits come after the housing was knocked at 340 and 101 m/s^2, three to ten times what any coil force can
-    follow."""
+    hit comes after the housing was knocked at 345 m/s^2, ten times what any coil force can follow."""
     model, inputs = hard_inputs
     assert set(inputs) == set(HARD)
     r = run(model, inputs[label], SHIPPED[name](model, "xy"), axes="xy")
