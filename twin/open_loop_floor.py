@@ -18,8 +18,9 @@ from twin.errors import InputError
 from twin.physics import Physics
 from twin.plant import TwinPlant
 
-#: RMS of each nudge's white current on every control VCA [A]: what a loop adds by merely being there (a count of
-#: encoder jitter through the DOBC's gains is more), far below what a controller does (hundreds of mA)
+#: RMS of each nudge's white current on every control VCA [A]: what a loop adds by merely being there (one
+#: 1.25 um encoder count through the twin PID's hand-unit gain, 2400 A/m, is 3 mA), far below what a controller
+#: does (hundreds of mA)
 NUDGE_RMS_A = 1e-3
 #: nudges per input (seeds 0 .. N-1)
 NUDGES = 4
