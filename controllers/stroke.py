@@ -216,10 +216,10 @@ class StrokeGovernor:
         """``current_a`` [A] clipped into :meth:`band` for magnets at ``x_m`` [m] moving at ``v_mps`` [m/s] in
         housings accelerating at most ``housing_acc_mps2`` [m/s^2] (matching shapes).
 
-        Where the band is empty -- with the housing's worst case counted against both sides, no current can
-        still brake the magnet towards either stop -- the stop it would reach first if braked along the curve
-        now wins: that side's bound is kept and the other's given up (the stopping point
-        ``x + v |v| / (2 a_b)`` on the plus side: the upper bound, else the lower)."""
+        Where the band is empty -- with the housing's worst case counted against both sides, no single current
+        meets both sides' bounds -- the stop the magnet would reach first if braked along the curve now wins:
+        that side's bound is kept and the other's given up (the stopping point ``x + v |v| / (2 a_b)`` on the
+        plus side: the upper bound, else the lower)."""
         low, high = self.band(x_m, v_mps, housing_acc_mps2)
         out = np.minimum(np.maximum(current_a, low), high)
         empty = low > high

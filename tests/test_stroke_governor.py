@@ -57,10 +57,10 @@ def test_a_magnet_pushed_outward_by_command_and_housing_stops_before_the_governe
     31.35 m/s^2 (the cap), the controller asks for the full current outward every sample and the housing
     accelerates at its bound the same way, towards either stop. The magnet (exact state, 10 kHz, all eight cases
     as one batch) never passes S_g by more than 1 um, and the governor still lets it use the stroke (it comes
-    within 0.2 mm). At beta 0.25 and 30 m/s^2 or more the band is empty around the centre (each side's worst
-    case asks for more than the coil has); when the upper bound won there, the magnet driven towards -S struck
-    its stop (measured: 11.2 mm, in all four of those cases; towards +S it held), so the stop the magnet would
-    reach first wins."""
+    within 0.2 mm). At beta 0.25 the band is empty near the stop at 30 m/s^2 and from the centre out at the cap
+    (no single current meets both sides' worst cases); when the upper bound won there, the magnet driven towards
+    -S passed its stop in all four of those cases (13.6 mm at 30 m/s^2, 37 mm at the cap, in this simulation
+    without a stop; towards +S it held), so the stop the magnet would reach first wins."""
     gov = _governor(brake_share=brake_share)
     a, share = np.meshgrid([0.0, 10.0, 30.0, gov.housing_cap_mps2], [0.0, 0.95])
     a, share = a.ravel(), share.ravel()
@@ -152,8 +152,9 @@ def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_withi
     the twin DOBC 9-15 per foreign reference. Now a hit can only come where the hand unit, in the 50 ms before
     it, accelerated harder than the coil can push its magnet (33 m/s^2): the chirp shakes it at up to 51 m/s^2
     near 10 Hz, where no coil force keeps a magnet with the housing. Measured with the shipped brake share
-    (0.25): none for any controller on any of these inputs but the LQG on the chirp (1), and none, with friction
-    on, on steps of 1-8 A or 50 ms ramps to 1-10 A of either sign, though every magnet reaches 10.2-10.7 mm;
+    (0.25): none for any controller on any of these inputs but the LQG on the chirp (1) (friction off, as here);
+    and none with friction on for steps and 50 ms ramps of 1, 2, 3, 4, 6, 8, -5 and -10 A, though every magnet
+    reaches 10.2-10.7 mm;
     with the full-coil curve (1.0) 3 for the shaped DOBC and 4 for the LQG on the chirp. The chirp at 10 A swings
     the hand unit 13 mm and throws the FOUP onto its clamp ends (open-loop FOUP peaks 85-113 m/s^2): the LQG's
     hit comes after the housing was knocked at 345 m/s^2, ten times what any coil force can follow."""
@@ -170,20 +171,23 @@ def test_no_shipped_controller_strikes_an_end_stop_while_the_housing_stays_withi
 @pytest.mark.parametrize("name", ["pid", "dobc"])
 def test_the_compiled_governor_picks_the_same_side_of_an_empty_band_as_numpy(name):
     """The 10 A step shakes the housing so that the band is empty around the centre for ~1950 of 15000 samples
-    (measured, foup_xy, friction off): the compiled loop gives the numpy loop's currents bit for bit there too."""
+    (measured, foup_xy, friction off; the DOBC keeps the lower bound in 563 of them, the upper in 1416): the
+    compiled loop gives the numpy loop's currents bit for bit there too, so it picks the same side."""
     model = load_model("foup_xy")
     cur = slow_forcing(model, "xy", 1.5)["step"]
-    empty = []
+    empty, kept_low = [], []
     ctl = SHIPPED[name](model, "xy")
     clip = ctl.governor.clip
 
     def counting(c, x, v, a):
         low, high = ctl.governor.band(x, v, a)
+        out = clip(c, x, v, a)
         empty.append(bool(np.any(low > high)))
-        return clip(c, x, v, a)
+        kept_low.append(bool(np.any((low > high) & (out == low))))
+        return out
 
     ctl.governor.clip = counting
     python = run(model, cur, ctl, axes="xy", compiled=False)
     compiled = run(model, cur, SHIPPED[name](model, "xy"), axes="xy")
-    assert sum(empty) > 1000
+    assert sum(empty) > 1000 and 100 < sum(kept_low) < sum(empty)  # both sides win somewhere
     np.testing.assert_array_equal(compiled.control_current, python.control_current)

@@ -133,7 +133,8 @@ def _authority(par, st, t, xm):  # pragma: no cover - compiled
 @kernel
 def _govern(par, st, t, x, xm, c):  # pragma: no cover - compiled
     """The stroke governor (:class:`controllers.stroke.StrokeGovernor`): read the housing off the hand-unit
-    reading ``x`` [m], then clip the command ``c`` [A] into the band that can still brake a magnet at ``xm``."""
+    reading ``x`` [m], then clip the command ``c`` [A] into the band that can still brake a magnet at ``xm``
+    (an empty band: the bound of the stop the magnet would reach first, as ``StrokeGovernor.clip``)."""
     acc = _sections(par, _G_SOS, 1, st, t + 6, x)
     env = max(abs(acc), st[t + 8] * par[_G_DECAY])
     st[t + 8] = env
