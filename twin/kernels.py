@@ -486,6 +486,20 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     return Loop(state, log, par)
 
 
+def _write_back_tails(st: np.ndarray, tails: np.ndarray, ctl) -> None:
+    """What every controller's per-axis tail of the state holds, from ``st`` at the offsets ``tails`` (one per
+    axis) into ``ctl`` (batch 1): the encoder velocity filter (last reading, velocity), the stroke governor's
+    housing reader, envelope and bound, the authority gain."""
+    ctl.last_mm[0], ctl.vel_mm[0] = st[tails + 4], st[tails + 5]
+    g = ctl.governor
+    if g is not None:
+        g.reader.z[0, 0] = st[tails[:, None] + [6, 7]]
+        g.envelope[0] = st[tails + 8]
+        g.housing_bound(g.envelope[0], out=g.housing_acc[0])
+    if ctl.authority is not None:
+        ctl.authority.kappa[0] = st[tails + 9]
+
+
 def write_back_loop(L: Loop, ctl: DoublePI | None, samples: int) -> None:
     """Leave ``ctl`` as its own steps would have after a run of the compiled loop.
 
@@ -507,25 +521,17 @@ def write_back_loop(L: Loop, ctl: DoublePI | None, samples: int) -> None:
     n_ax, ns, nq = int(L.par[_NAX]), int(L.par[_NS]), int(L.par[_NQ])
     per_axis = 2 * ns + 2 * nq + _TAIL
     st = L.state
-    for a in range(n_ax):
-        b = a * per_axis
-        t = b + 2 * ns + 2 * nq
-        ctl.int_hu[0, a], ctl.int_mm[0, a] = st[t + 1], st[t + 2]
-        ctl.saturated[0, a] = st[t + 3] != 0.0
-        ctl.last_mm[0, a], ctl.vel_mm[0, a] = st[t + 4], st[t + 5]
-        if isinstance(ctl, DOBC):
+    tails = np.arange(n_ax) * per_axis + 2 * ns + 2 * nq
+    ctl.int_hu[0], ctl.int_mm[0] = st[tails + 1], st[tails + 2]
+    ctl.saturated[0] = st[tails + 3] != 0.0
+    _write_back_tails(st, tails, ctl)
+    if isinstance(ctl, DOBC):
+        for a, t in enumerate(tails):
+            b = a * per_axis
             ctl.observer.z[:, 0, a] = st[b:b + 2 * ns].reshape(ns, 2)
             if ctl.q is not None:
                 ctl.q.z[:, 0, a] = st[b + 2 * ns:t].reshape(nq, 2)
-            ctl.prev_force[0, a] = st[t]
-        g = ctl.governor
-        if g is not None:
-            g.reader.z[0, 0, a] = st[t + 6:t + 8]
-            g.envelope[0, a] = st[t + 8]
-        if ctl.authority is not None:
-            ctl.authority.kappa[0, a] = st[t + 9]
-    if ctl.governor is not None:
-        ctl.governor.housing_bound(ctl.governor.envelope[0], out=ctl.governor.housing_acc[0])
+        ctl.prev_force[0] = st[tails]
     if isinstance(ctl, ShapedDOBC):
         n_l = ctl.lag.shape[2]
         lag0 = n_ax * per_axis + n_ax * 2 * int(L.par[_NF])
@@ -581,14 +587,6 @@ def write_back_lqg(L: LQGLoop, ctl: LQGController) -> None:
     ctl.xh[0] = L.xs[xh:xh + nx]
     ctl.xf[0] = L.xs[xf:xf + m * nf].reshape(m, nf)
     ctl.u_prev[0] = L.xs[up:up + m]
-    tails = np.arange(m) * _TAIL
-    ctl.vel_mm[0] = L.state[tails + 5]
-    ctl.last_mm[0] = L.state[tails + 4]
-    g = ctl.governor
-    g.reader.z[0, 0] = L.state[tails[:, None] + [6, 7]]
-    g.envelope[0] = L.state[tails + 8]
-    g.housing_bound(g.envelope[0], out=g.housing_acc[0])
-    if ctl.authority is not None:
-        ctl.authority.kappa[0] = L.state[tails + 9]
+    _write_back_tails(L.state, np.arange(m) * _TAIL, ctl)
     d = ctl.design
     ctl.foup_acc_estimate[0] = d.foup_acc_rows @ ctl.xh[0] + d.foup_acc_d @ -(d.K @ ctl.xh[0])
