@@ -49,16 +49,16 @@ class OpenLoopFloor:
         self.axes, self.nudges, self.rms_a = axes, int(nudges), float(rms_a)
         physics = Physics.from_model(model)
         physics.reset_to_home()
-        has_foup = physics.has_foup
-        # the readings at rest, which the open loop's logs (twin.closed_loop.run) are relative to
-        self._signals = [f"hand_unit_{a}" for a in axes] + ([f"foup_acc_{a}" for a in axes] if has_foup else [])
-        self._rest = np.array([physics.hand_unit_position(a) for a in axes]
-                              + ([physics.foup_acceleration(a) for a in axes] if has_foup else []))
-        outputs = [names.hand_unit_pos(a) for a in axes]
-        if has_foup:
-            outputs += [names.reading(names.FOUP_ACC, a) for a in axes]
+        # per signal: the plant's reading and its value at rest, which the open loop's logs
+        # (twin.closed_loop.run) are relative to
+        read = {f"hand_unit_{a}": (names.hand_unit_pos(a), physics.hand_unit_position(a)) for a in axes}
+        if physics.has_foup:
+            read.update({f"foup_acc_{a}": (names.reading(names.FOUP_ACC, a), physics.foup_acceleration(a))
+                         for a in axes})
+        self._signals = list(read)
+        self._rest = np.array([rest for _, rest in read.values()])
         inputs = [names.disturbance(a) for a in axes] + [names.control(a) for a in axes]
-        self._plant = TwinPlant(model, inputs=inputs, outputs=outputs)
+        self._plant = TwinPlant(model, inputs=inputs, outputs=[reading for reading, _ in read.values()])
 
     @property
     def signals(self) -> list[str]:
