@@ -9,7 +9,11 @@ import tempfile
 import warnings
 from pathlib import Path
 
-import pytest
+# before numpy loads: the pytest-xdist workers share the machine's cores, so BLAS threads of their own only
+# contend for them (beside a MuJoCo batch on the other worker, a lstsq-bound sweep test ran 5x slower)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))

@@ -17,6 +17,7 @@ import glob
 import os
 
 import mujoco
+import numba.experimental.function_type  # noqa: F401  (registers how numba types a WrapperAddressProtocol)
 from numba import types
 
 __all__ = ["MJ_STEP", "library_path"]

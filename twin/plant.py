@@ -16,7 +16,10 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from twin.errors import DivergenceError, InputError
+from twin.jit import compile_status
+from twin.kernels import play
 from twin.names import HOME, is_coil, readings
+from twin.native_step import MJ_STEP
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel
 
@@ -116,13 +119,20 @@ class TwinPlant:
         return self._n
 
     def _advance_one(self, u: np.ndarray) -> np.ndarray:
-        """One copy on its MjData: readings at each sample time (before the step integrates)."""
+        """One copy on its MjData: readings at each sample time (before the step integrates). Stepped by the
+        compiled :func:`twin.kernels.play` (MuJoCo's own ``mj_step``, bit-identical to a Python loop around
+        ``mujoco.mj_step``, which is the fallback where the library is not found)."""
         m, d = self.model, self._data
         src = d.qpos if self._record == "qpos" else d.sensordata
         steps = u.shape[0]
         y = np.empty((1, steps, len(self._out_idx)))
         ctrl_idx, out_idx, row = self._ctrl_idx, self._out_idx, y[0]
         qpos_mode = self._record == "qpos"
+        if MJ_STEP is not None:
+            with compile_status("open-loop kernel", play):
+                play(MJ_STEP, m._address, d._address, np.ascontiguousarray(u, dtype=float), ctrl_idx, d.ctrl, src,
+                     out_idx, row, qpos_mode)
+            return y
         for k in range(steps):
             d.ctrl[ctrl_idx] = u[k]
             if qpos_mode:
