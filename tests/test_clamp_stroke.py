@@ -114,3 +114,28 @@ def test_amplitude_sweep_departs_from_linear_only_once_the_foup_reaches_its_clam
     assert np.all(ratio[~inside] > 2.0 * ratio[0])
     assert amp["onset_hand_unit_m"] == pytest.approx(amp["twin"]["hand_unit_peak_m"][int(np.argmin(inside))])
     assert amp["lumped_ratio_per_s2"] == pytest.approx(ratio[0], rel=0.3)
+
+
+def test_amplitude_sweep_peaks_are_a_python_driven_copys_bit_for_bit():
+    """The sweep drives its copies side by side on a batch, in stretches shorter than the run (2000 samples):
+    each copy's peaks equal those of one copy stepped from Python on its own MjData, at amplitudes inside the
+    clamp's gap and past it (the FOUP's impacts)."""
+    model = load_model("foup_x")
+    force = np.outer([0.2, 2.0], 40.0 * np.sin(2 * np.pi * 6.0 * np.arange(4500) * model.opt.timestep))
+    got = np.array(compare.twin_foup_peaks(model, force))
+    physics = Physics.from_model(model)
+    act = model.actuator(names.disturbance("x")).id
+    rows = [names.sensor_row(model, names.hand_unit_pos("x")), names.sensor_row(model, names.FOUP_ACC)]
+    clamp = int(model.jnt_qposadr[model.joint(names.clamp("x")).id])
+    for run, f in enumerate(force):
+        physics.reset_to_home()
+        data = physics.data.ptr
+        rest = np.array([data.sensordata[rows[0]], data.sensordata[rows[1]], data.qpos[clamp]])
+        peak = np.zeros(3)
+        for c in f / physics.force_constants("x").disturbance:
+            data.ctrl[act] = c
+            mujoco.mj_step(model, data)
+            now = np.array([data.sensordata[rows[0]], data.sensordata[rows[1]], data.qpos[clamp]])
+            peak = np.maximum(peak, np.abs(now - rest))
+        np.testing.assert_array_equal(got[:, run], peak)
+    assert got[2, 0] < read_stop(model, "x").gap_m < got[2, 1]

@@ -16,12 +16,14 @@ bump into the clamp ends (:mod:`twin.clamp_stroke`), and that amplitude is where
 """
 from __future__ import annotations
 
+import os
 import textwrap
 from dataclasses import dataclass
 
 import control
 import mujoco
 import numpy as np
+from mujoco import batch as mjbatch
 
 from controllers.constants import SCENE_TF
 from controllers.lumped_model import lumped_ss
@@ -45,6 +47,8 @@ AMPLITUDES_M = tuple(np.geomspace(50e-6, 1.5e-3, 20))
 #: the linear model holds while the twin's FOUP peak per hand-unit peak stays within this share of its value at
 #: the smallest amplitude
 LINEAR_TOLERANCE = 0.10
+#: samples recorded per batch call of the amplitude sweep (a few MB per copy, whatever the duration)
+_STRETCH = 2000
 
 
 @dataclass
@@ -93,39 +97,74 @@ def frequency_report(fc: FrequencyComparison) -> dict:
 
 def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     """Hand-unit X position [m] (ideal encoder) of the twin driven by ``force_n`` on disturbance_x from home."""
-    return _drive(model, force_n, foup=False)[:, 0]
+    return _drive(model, force_n)[:, 0]
 
 
 def simulate_twin_yaw(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Hand-unit X position [m] (ideal encoder) and the hand unit's yaw about the vertical [rad], both from
     their rest values, of the twin driven by ``force_n`` on disturbance_x from home."""
-    out = _drive(model, force_n, foup=False, yaw=True)
+    out = _drive(model, force_n, yaw=True)
     return out[:, 0], out[:, 1]
 
 
-def simulate_twin_foup(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Hand-unit X displacement [m], FOUP X acceleration [m/s^2] and clamp-X travel [m] of the twin driven by
-    ``force_n`` on disturbance_x from home (each from its rest value)."""
-    out = _drive(model, force_n, foup=True)
-    return out[:, 0], out[:, 1], out[:, 2]
+def twin_foup_peaks(model: mujoco.MjModel, force_n: np.ndarray, *, progress: bool = False,
+                    desc: str = "amplitude sweep") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Peaks, each from its rest value, of the hand-unit X displacement [m], the FOUP X acceleration [m/s^2] and
+    the clamp-X travel [m] of the twin from home under each row of ``force_n`` ``(runs, samples)`` [N] on
+    disturbance_x: one copy per row on a ``mujoco.batch`` (one thread per core), read in stretches so that no
+    whole time series is kept. The same steps, sample for sample, as one copy driven from Python."""
+    force_n = np.atleast_2d(np.asarray(force_n, dtype=float))
+    runs, n = force_n.shape
+    physics = Physics.from_model(model)
+    physics.reset_to_home()
+    hu_row = names.sensor_row(model, names.hand_unit_pos("x"))
+    foup_row = names.sensor_row(model, names.FOUP_ACC)
+    clamp = int(model.jnt_qposadr[model.joint(names.clamp("x")).id])
+    rest = (physics.hand_unit_position("x"), physics.foup_acceleration("x"), physics.data.qpos[clamp])
+    batch = mjbatch.Batch(model, nsim=runs, nthread=max(1, min(runs, os.cpu_count() or 1)))
+    batch.reset(keyframe=model.key(names.HOME).id)
+    act = model.actuator(names.disturbance("x")).id
+    chunk = min(n, _STRETCH)
+    ctrl = np.zeros((runs, chunk, model.nu))
+
+    def records(m):  # the arrays a stretch of m samples is recorded into (rollout wants them whole, contiguous)
+        return {"sensordata": np.empty((runs, m, model.nsensordata)), "qpos": np.empty((runs, m, model.nq))}
+
+    out = records(chunk)
+    peaks = np.zeros((3, runs))
+    current = force_n / physics.force_constants("x").disturbance
+    bar = progress_bar(total=n * runs, desc=desc, unit="sample", enabled=progress)
+    for k0 in range(0, n, chunk):
+        m = min(chunk, n - k0)
+        if m < chunk:  # the last stretch, shorter
+            ctrl, out = ctrl[:, :m].copy(), records(m)
+        ctrl[:, :, act] = current[:, k0:k0 + m]
+        rec = batch.rollout(m, control=ctrl, record=("sensordata", "qpos"), out=out)
+        got = (rec["sensordata"][:, :, hu_row], rec["sensordata"][:, :, foup_row], rec["qpos"][:, :, clamp])
+        for i, (series, r) in enumerate(zip(got, rest)):
+            if not np.all(np.isfinite(series)):
+                bad = int(np.argmax(~np.all(np.isfinite(series), axis=0)))
+                raise DivergenceError(f"twin simulation diverged at t = {(k0 + bad) * model.opt.timestep:.4f} s: "
+                                      f"{names.hand_unit_pos('x')}")
+            np.maximum(peaks[i], np.abs(series - r).max(axis=1), out=peaks[i])
+        if np.asarray(batch.warning)[:, :, 1].any():
+            raise DivergenceError(f"twin simulation diverged before t = {(k0 + m) * model.opt.timestep:.4f} s: "
+                                  "MuJoCo warning")
+        bar.update(m * runs)
+    bar.close()
+    return peaks[0], peaks[1], peaks[2]
 
 
-def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, foup: bool, yaw: bool = False) -> np.ndarray:
+def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, yaw: bool = False) -> np.ndarray:
     """The twin from home under ``force_n`` [N] on disturbance_x: per sample the hand-unit X position and, with
-    ``foup``, the FOUP's X acceleration and the clamp-X slide, with ``yaw`` the hand unit's rotation about the
-    vertical [rad], each from its rest value."""
+    ``yaw``, the hand unit's rotation about the vertical [rad], each from its rest value."""
     physics = Physics.from_model(model)
     physics.reset_to_home()
     # the loop itself on the raw arrays, its indices resolved once
     data = physics.data.ptr
     act = model.actuator(names.disturbance("x")).id
     hu_row = names.sensor_row(model, names.hand_unit_pos("x"))
-    if foup:
-        foup_row = names.sensor_row(model, names.FOUP_ACC)
-        clamp = int(model.jnt_qposadr[model.joint(names.clamp("x")).id])
-        rest = np.array([physics.hand_unit_position("x"), physics.foup_acceleration("x"), data.qpos[clamp]])
-    else:
-        rest = np.array([physics.hand_unit_position("x")])
+    rest = np.array([physics.hand_unit_position("x")])
     if yaw:
         rest = np.append(rest, 0.0)
         hand_unit = model.body(names.HAND_UNIT).id
@@ -137,8 +176,6 @@ def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, foup: bool, yaw: bool 
         data.ctrl[act] = current[k]
         mujoco.mj_step(model, data)
         out[k, 0] = data.sensordata[hu_row]
-        if foup:
-            out[k, 1], out[k, 2] = data.sensordata[foup_row], data.qpos[clamp]
         if yaw:
             mujoco.mju_mulQuat(rel, home_inv, data.xquat[hand_unit])
             out[k, -1] = np.arctan2(2.0 * (rel[0] * rel[3] + rel[1] * rel[2]), 1.0 - 2.0 * (rel[2] ** 2 + rel[3] ** 2))
@@ -171,14 +208,9 @@ def amplitude_sweep(scene, *, amplitudes_m=AMPLITUDES_M, duration_s: float = 4.0
     rows = list(sysd.output_labels)
     per_newton = float(np.max(np.abs(y[rows.index("x_hu")])))
     lumped_ratio = float(np.max(np.abs(y[rows.index("acc_foup")])) / per_newton)
-    twin = {"hand_unit_peak_m": [], "foup_peak_mps2": [], "ratio_per_s2": [], "clamp_travel_peak_m": []}
-    for a in progress_bar(amps, desc="amplitude sweep", unit="amplitude", enabled=progress):
-        x, acc, travel = simulate_twin_foup(model, unit * a / per_newton)
-        hu, fa = float(np.max(np.abs(x))), float(np.max(np.abs(acc)))
-        twin["hand_unit_peak_m"].append(hu)
-        twin["foup_peak_mps2"].append(fa)
-        twin["ratio_per_s2"].append(fa / hu)
-        twin["clamp_travel_peak_m"].append(float(np.max(np.abs(travel))))
+    hu, fa, travel = twin_foup_peaks(model, np.outer(amps / per_newton, unit), progress=progress)
+    twin = {"hand_unit_peak_m": hu.tolist(), "foup_peak_mps2": fa.tolist(), "ratio_per_s2": (fa / hu).tolist(),
+            "clamp_travel_peak_m": travel.tolist()}
     ratio = np.array(twin["ratio_per_s2"])
     off = np.abs(ratio / ratio[0] - 1.0) > LINEAR_TOLERANCE
     first = int(np.argmax(off)) if off.any() else len(ratio)
