@@ -60,7 +60,9 @@ def test_sweep_and_fit_recover_the_thesis_tf_coefficients_within_1_percent(eq, f
 
 
 # every 0.2 Hz: on hand_unit_x the features are as close as on the thesis' 0.1 Hz grid (worst 0.31 % against
-# 0.29 %, measured) for half the simulated time
+# 0.29 %, measured) for half the simulated time. From 1 Hz, not the thesis' 0.2 Hz: no scene's linearization has
+# a feature below 3 Hz on these axes, and the same features came back from either start (errors within 1e-4 of
+# each other, measured) while 0.2-1 Hz took about 30 % of the sweep's time
 @pytest.mark.parametrize("scene,axis,df", [("hand_unit_x", "x", 0.2), ("foup_x", "x", 0.2), ("foup_xy", "y", 0.2)])
 @pytest.mark.slow
 def test_sweep_on_the_twin_recovers_its_linearization_features_within_2_percent(scene, axis, df):
@@ -69,7 +71,7 @@ def test_sweep_on_the_twin_recovers_its_linearization_features_within_2_percent(
     Run at a 2e-4 s physics step to keep the suite short; the linearization is taken at the same step.
     """
     setup = prepare_sweep(scene, axis=axis, timestep=2e-4,
-                          grid=(0.2, 25.0 if scene == "hand_unit_x" else 15.0, df))
+                          grid=(1.0, 25.0 if scene == "hand_unit_x" else 15.0, df))
     ident = identify(setup, progress=False)
     feats = ident["features"]
     assert len(feats["linearization"]["resonances_hz"]) >= 2

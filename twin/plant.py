@@ -29,6 +29,11 @@ def output_names(model: mujoco.MjModel) -> list[str]:
     return list(readings(model))
 
 
+#: samples from which one copy's stretch is stepped by the compiled loop: calling it costs ~0.1 ms (its
+#: arguments typed, the step function among them), a Python loop ~3 us per sample more than the compiled one
+_COMPILED_FROM = 256
+
+
 class TwinPlant:
     """A scene as a plant: coil currents in, sensor readings out.
 
@@ -119,16 +124,16 @@ class TwinPlant:
         return self._n
 
     def _advance_one(self, u: np.ndarray) -> np.ndarray:
-        """One copy on its MjData: readings at each sample time (before the step integrates). Stepped by the
-        compiled :func:`twin.kernels.play` (MuJoCo's own ``mj_step``, bit-identical to a Python loop around
-        ``mujoco.mj_step``, which is the fallback where the library is not found)."""
+        """One copy on its MjData: readings at each sample time (before the step integrates). A long stretch is
+        stepped by the compiled :func:`twin.kernels.play` (MuJoCo's own ``mj_step``, bit-identical to a Python
+        loop around ``mujoco.mj_step``); a short one, or any where the library is not found, from Python."""
         m, d = self.model, self._data
         src = d.qpos if self._record == "qpos" else d.sensordata
         steps = u.shape[0]
         y = np.empty((1, steps, len(self._out_idx)))
         ctrl_idx, out_idx, row = self._ctrl_idx, self._out_idx, y[0]
         qpos_mode = self._record == "qpos"
-        if MJ_STEP is not None:
+        if MJ_STEP is not None and steps >= _COMPILED_FROM:
             with compile_status("open-loop kernel", play):
                 play(MJ_STEP, m._address, d._address, np.ascontiguousarray(u, dtype=float), ctrl_idx, d.ctrl, src,
                      out_idx, row, qpos_mode)
