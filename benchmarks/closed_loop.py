@@ -1,5 +1,6 @@
 """Benchmark: a closed-loop two-axis DOBC run on foup_xy against a bare mj_step loop, in one run (and the
-shaped DOBC and the LQG, compiled and from Python).
+shaped DOBC and the LQG, compiled and from Python; and the open loop the ILC plays, one ``TwinPlant`` copy,
+compiled and from Python).
 
 Prints us/step of both and their ratio (the target: closed loop >= 0.9x the bare loop's speed), and the
 wall time of the first and the second ``run()`` call in the process (the first one compiles the kernels of
@@ -18,6 +19,7 @@ import mujoco
 import numpy as np
 
 from twin import kernels
+from twin import plant as twin_plant
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc, twin_lqg, twin_shaped_dobc
 from twin.scenes import home_qpos, load_model
@@ -53,12 +55,25 @@ def main() -> None:
     run(model, dist[:10], lqg, axes="xy")
     lqg_c = run(model, dist, lqg, axes="xy").extra["loop_wall_s"] / args.steps
     lqg_py = run(model, dist, lqg, axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
+    plant = twin_plant.TwinPlant(model, inputs=["disturbance_x", "disturbance_y"],
+                                 outputs=["hand_unit_acc_x", "hand_unit_acc_y"])
+    played, native = {}, twin_plant.MJ_STEP
+    for label, step in (("compiled", native), ("python", None)):
+        twin_plant.MJ_STEP = step
+        plant.reset(1)
+        plant.advance(dist[None, :300])  # compiled (or loaded) outside the timing
+        plant.reset(1)
+        t = time.perf_counter()
+        plant.advance(dist[None])
+        played[label] = (time.perf_counter() - t) / args.steps
+    twin_plant.MJ_STEP = native
     out = {"scene": "foup_xy", "steps": args.steps, "bare_mj_step_us": bare * 1e6, "closed_loop_dobc_us": closed * 1e6,
            "speed_ratio": bare / closed, "numpy_dobc_us": python * 1e6, "numpy_speed_ratio": bare / python,
            "first_run_s": first_run, "second_run_s": second_run, "kernels_from_disk_cache": from_disk,
            "shaped_dobc_us": shaped_c * 1e6, "shaped_speed_ratio": bare / shaped_c,
            "numpy_shaped_dobc_us": shaped_py * 1e6, "lqg_us": lqg_c * 1e6, "lqg_speed_ratio": bare / lqg_c,
-           "numpy_lqg_us": lqg_py * 1e6}
+           "numpy_lqg_us": lqg_py * 1e6, "open_loop_plant_us": played["compiled"] * 1e6,
+           "open_loop_plant_python_us": played["python"] * 1e6}
     print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop two-axis DOBC (compiled) {closed * 1e6:.2f} us/step: "
           f"ratio {bare / closed:.2f} (target >= 0.9); numpy controller from Python {python * 1e6:.2f} us/step")
     print(f"run() of {args.steps} steps: first call {first_run:.2f} s (kernels "
@@ -67,6 +82,8 @@ def main() -> None:
           f"{shaped_py * 1e6:.2f} us/step")
     print(f"LQG: compiled {lqg_c * 1e6:.2f} us/step (ratio {bare / lqg_c:.2f}), numpy from Python {lqg_py * 1e6:.2f} "
           "us/step")
+    print(f"open loop on one TwinPlant copy (the ILC's runs): compiled {played['compiled'] * 1e6:.2f} us/step, "
+          f"from Python {played['python'] * 1e6:.2f} us/step")
     print(json.dumps(out))
 
 
