@@ -1,4 +1,6 @@
 """The FOUP clamp's ends: the stop's impact, the linear regime it leaves alone, and where bumping starts."""
+import os
+
 import mujoco
 import numpy as np
 import pytest
@@ -117,11 +119,13 @@ def test_amplitude_sweep_departs_from_linear_only_once_the_foup_reaches_its_clam
 
 
 def test_amplitude_sweep_peaks_are_a_python_driven_copys_bit_for_bit():
-    """The sweep drives its copies side by side on a batch, in stretches shorter than the run (2000 samples):
-    each copy's peaks equal those of one copy stepped from Python on its own MjData, at amplitudes inside the
-    clamp's gap and past it (the FOUP's impacts)."""
+    """The sweep drives its copies side by side on a batch, in stretches shorter than the run, the last one
+    shorter still, with more copies than threads: each copy's peaks equal those of one copy stepped from Python
+    on its own MjData, at amplitudes inside the clamp's gap and past it (the FOUP's impacts)."""
     model = load_model("foup_x")
-    force = np.outer([0.2, 2.0], 40.0 * np.sin(2 * np.pi * 6.0 * np.arange(4500) * model.opt.timestep))
+    scales = np.linspace(0.2, 2.0, (os.cpu_count() or 1) + 1)
+    n = 2 * compare._STRETCH + 500
+    force = np.outer(scales, 40.0 * np.sin(2 * np.pi * 6.0 * np.arange(n) * model.opt.timestep))
     got = np.array(compare.twin_foup_peaks(model, force))
     physics = Physics.from_model(model)
     act = model.actuator(names.disturbance("x")).id
@@ -138,4 +142,4 @@ def test_amplitude_sweep_peaks_are_a_python_driven_copys_bit_for_bit():
             now = np.array([data.sensordata[rows[0]], data.sensordata[rows[1]], data.qpos[clamp]])
             peak = np.maximum(peak, np.abs(now - rest))
         np.testing.assert_array_equal(got[:, run], peak)
-    assert got[2, 0] < read_stop(model, "x").gap_m < got[2, 1]
+    assert got[2, 0] < read_stop(model, "x").gap_m < got[2, -1]

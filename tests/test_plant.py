@@ -9,6 +9,7 @@ from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import THESIS_TFS
 from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError, Plant, run_open_loop
+from twin import kernels
 from twin import plant as twin_plant
 from twin.errors import DivergenceError
 from twin.parameters import lumped_parameters
@@ -58,15 +59,23 @@ def test_batch_copies_equal_a_single_copy_and_qpos_mode_equals_sensor_mode():
 @pytest.mark.parametrize("outputs", [["hand_unit_pos_x"], ["hand_unit_pos_x", "foup_acc_x"]])
 def test_one_copy_stepped_from_python_reads_what_the_compiled_step_reads(monkeypatch, outputs):
     """Where MuJoCo's library is not found the one-copy plant steps ``mujoco.mj_step`` from Python: the same
-    readings, bit for bit, in qpos mode and in sensor mode, over two calls that carry the state between them."""
-    u = np.column_stack([_sine(1200, 7.0, 1e-4, 2.0), _sine(1200, 3.0, 1e-4, 1.0)])[None]
+    readings, bit for bit, in qpos mode and in sensor mode, over calls that carry the state between them (a short
+    stretch, stepped from Python either way, between two long ones)."""
+    if twin_plant.MJ_STEP is None:
+        pytest.skip("MuJoCo's C library not found: the plant only steps from Python here")
+    long, short = 2 * twin_plant._COMPILED_FROM, twin_plant._COMPILED_FROM // 2
+    n = 2 * long + short
+    u = np.column_stack([_sine(n, 7.0, 1e-4, 2.0), _sine(n, 3.0, 1e-4, 1.0)])[None]
     plant = TwinPlant("foup_xy", inputs=["disturbance_x", "disturbance_y"], outputs=outputs, friction=True)
     ys = []
     for stepping in ("compiled", "python"):
         if stepping == "python":
             monkeypatch.setattr(twin_plant, "MJ_STEP", None)
         plant.reset(1)
-        ys.append(np.concatenate([plant.advance(u[:, :500]), plant.advance(u[:, 500:])], axis=1))
+        ys.append(np.concatenate([plant.advance(u[:, :long]), plant.advance(u[:, long:long + short]),
+                                  plant.advance(u[:, long + short:])], axis=1))
+        if stepping == "compiled":
+            assert kernels.play.signatures  # the long stretches did go through the compiled loop
     np.testing.assert_array_equal(ys[0], ys[1])
     assert np.abs(ys[0]).max() > 0
 

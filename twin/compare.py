@@ -47,7 +47,7 @@ AMPLITUDES_M = tuple(np.geomspace(50e-6, 1.5e-3, 20))
 #: the linear model holds while the twin's FOUP peak per hand-unit peak stays within this share of its value at
 #: the smallest amplitude
 LINEAR_TOLERANCE = 0.10
-#: samples recorded per batch call of the amplitude sweep (a few MB per copy, whatever the duration)
+#: samples recorded per batch call of the amplitude sweep (~0.4 MB per copy, whatever the duration)
 _STRETCH = 2000
 
 
@@ -112,18 +112,31 @@ def twin_foup_peaks(model: mujoco.MjModel, force_n: np.ndarray, *, progress: boo
     """Peaks, each from its rest value, of the hand-unit X displacement [m], the FOUP X acceleration [m/s^2] and
     the clamp-X travel [m] of the twin from home under each row of ``force_n`` ``(runs, samples)`` [N] on
     disturbance_x: one copy per row on a ``mujoco.batch`` (one thread per core), read in stretches so that no
-    whole time series is kept. The same steps, sample for sample, as one copy driven from Python."""
+    whole time series is kept. The same steps, sample for sample, as one copy driven from Python.
+
+    Raises
+    ------
+    ValueError
+        ``force_n`` has no sample or is not finite.
+    DivergenceError
+        A copy raised a MuJoCo warning (the batch stops that copy there, and MuJoCo resets a state whose
+        acceleration is bad) or a reading is not finite: the copy, its row and the time are named.
+    """
     force_n = np.atleast_2d(np.asarray(force_n, dtype=float))
+    if force_n.ndim != 2 or force_n.shape[1] < 1 or not np.all(np.isfinite(force_n)):
+        raise ValueError("force_n must be (runs, samples) of finite forces [N], with at least one sample")
     runs, n = force_n.shape
     physics = Physics.from_model(model)
     physics.reset_to_home()
-    hu_row = names.sensor_row(model, names.hand_unit_pos("x"))
-    foup_row = names.sensor_row(model, names.FOUP_ACC)
-    clamp = int(model.jnt_qposadr[model.joint(names.clamp("x")).id])
+    labels = (names.hand_unit_pos("x"), names.FOUP_ACC, names.clamp("x"))
+    hu_row = names.sensor_row(model, labels[0])
+    foup_row = names.sensor_row(model, labels[1])
+    clamp = int(model.jnt_qposadr[model.joint(labels[2]).id])
     rest = (physics.hand_unit_position("x"), physics.foup_acceleration("x"), physics.data.qpos[clamp])
     batch = mjbatch.Batch(model, nsim=runs, nthread=max(1, min(runs, os.cpu_count() or 1)))
     batch.reset(keyframe=model.key(names.HOME).id)
     act = model.actuator(names.disturbance("x")).id
+    dt = float(model.opt.timestep)
     chunk = min(n, _STRETCH)
     ctrl = np.zeros((runs, chunk, model.nu))
 
@@ -133,25 +146,27 @@ def twin_foup_peaks(model: mujoco.MjModel, force_n: np.ndarray, *, progress: boo
     out = records(chunk)
     peaks = np.zeros((3, runs))
     current = force_n / physics.force_constants("x").disturbance
-    bar = progress_bar(total=n * runs, desc=desc, unit="sample", enabled=progress)
-    for k0 in range(0, n, chunk):
-        m = min(chunk, n - k0)
-        if m < chunk:  # the last stretch, shorter
-            ctrl, out = ctrl[:, :m].copy(), records(m)
-        ctrl[:, :, act] = current[:, k0:k0 + m]
-        rec = batch.rollout(m, control=ctrl, record=("sensordata", "qpos"), out=out)
-        got = (rec["sensordata"][:, :, hu_row], rec["sensordata"][:, :, foup_row], rec["qpos"][:, :, clamp])
-        for i, (series, r) in enumerate(zip(got, rest)):
-            if not np.all(np.isfinite(series)):
-                bad = int(np.argmax(~np.all(np.isfinite(series), axis=0)))
-                raise DivergenceError(f"twin simulation diverged at t = {(k0 + bad) * model.opt.timestep:.4f} s: "
-                                      f"{names.hand_unit_pos('x')}")
-            np.maximum(peaks[i], np.abs(series - r).max(axis=1), out=peaks[i])
-        if np.asarray(batch.warning)[:, :, 1].any():
-            raise DivergenceError(f"twin simulation diverged before t = {(k0 + m) * model.opt.timestep:.4f} s: "
-                                  "MuJoCo warning")
-        bar.update(m * runs)
-    bar.close()
+    with progress_bar(total=n * runs, desc=desc, unit="sample", enabled=progress) as bar:
+        for k0 in range(0, n, chunk):
+            m = min(chunk, n - k0)
+            if m < chunk:  # the last stretch, shorter
+                ctrl, out = ctrl[:, :m].copy(), records(m)
+            ctrl[:, :, act] = current[:, k0:k0 + m]
+            rec = batch.rollout(m, control=ctrl, record=("sensordata", "qpos"), out=out)
+            warned = np.asarray(batch.warning)[:, :, 1].any(axis=1)
+            if warned.any():
+                c = int(np.argmax(warned))
+                # the stretch's end: MuJoCo's reset of a bad state has already put the copy's own clock back
+                raise DivergenceError(f"twin simulation diverged before t = {(k0 + m) * dt:.4f} s (copy {c}, peak "
+                                      f"force {np.abs(force_n[c]).max():.3g} N): MuJoCo warning")
+            got = (rec["sensordata"][:, :, hu_row], rec["sensordata"][:, :, foup_row], rec["qpos"][:, :, clamp])
+            for i, (series, r) in enumerate(zip(got, rest)):
+                if not np.all(np.isfinite(series)):
+                    c, k = np.unravel_index(int(np.argmax(~np.isfinite(series))), series.shape)
+                    raise DivergenceError(f"twin simulation diverged at t = {(k0 + k) * dt:.4f} s (copy {c}): "
+                                          f"{labels[i]}")
+                np.maximum(peaks[i], np.abs(series - r).max(axis=1), out=peaks[i])
+            bar.update(m * runs)
     return peaks[0], peaks[1], peaks[2]
 
 

@@ -8,6 +8,10 @@ addresses: ``MjModel._address``, ``MjData._address``) with no Python per sample.
 function on the same structs as ``mujoco.mj_step``: results are bit-identical. The function is an argument of
 the compiled loop, not a constant in it, so the loop's machine code is cached on disk like the other kernels.
 
+One difference from ``mujoco.mj_step``: an engine error (``mju_error``, e.g. an arena too small for a scene's
+contacts) raises ``mujoco.FatalError`` through the bindings, but from a compiled loop MuJoCo's default handler
+prints it and ends the process. The shipped scenes have their contacts off.
+
 :data:`MJ_STEP` is None where the library is not found; callers then step from Python.
 """
 from __future__ import annotations

@@ -126,7 +126,8 @@ class TwinPlant:
     def _advance_one(self, u: np.ndarray) -> np.ndarray:
         """One copy on its MjData: readings at each sample time (before the step integrates). A long stretch is
         stepped by the compiled :func:`twin.kernels.play` (MuJoCo's own ``mj_step``, bit-identical to a Python
-        loop around ``mujoco.mj_step``); a short one, or any where the library is not found, from Python."""
+        loop around ``mujoco.mj_step``, but an engine error ends the process instead of raising, see
+        :mod:`twin.native_step`); a short one, or any where the library is not found, from Python."""
         m, d = self.model, self._data
         src = d.qpos if self._record == "qpos" else d.sensordata
         steps = u.shape[0]
