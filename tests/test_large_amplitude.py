@@ -1,10 +1,12 @@
 """The twin at large amplitude, where the lumped model stops describing it: what the twin does that a linear
 model cannot, each effect measured and isolated (twin/compare.py)."""
+import mujoco
 import numpy as np
 import pytest
 
 from sysid.validation import excitation_profile
 from twin import compare, names
+from twin.physics import Physics
 from twin.scenes import load_model
 
 
@@ -56,3 +58,35 @@ def test_yaw_is_measured_from_home_and_caption_names_it():
                                           "twin_offset_m": 2.8e-3}}}
     assert "yaws up to 180 mrad" in compare.time_caption(loud) and "+2.8 mm" in compare.time_caption(loud)
     assert compare.time_caption({"cases": {}}).startswith("x_HU is")
+
+
+def test_profiles_stepped_side_by_side_read_what_each_alone_and_a_python_loop_read():
+    """Rows of forces run as copies on one batch, in stretches (the last shorter): each row's hand unit and yaw are
+    those of the row run alone, bit for bit, and the hand unit that of one copy stepped from Python with
+    ``mujoco.mj_step``; the yaw is that copy's rotation about the vertical from home, within 1e-15 rad (numpy's
+    quaternion product against MuJoCo's)."""
+    model = load_model("foup_x")
+    n = compare._STRETCH + 700
+    force = np.outer([20.0, 200.0], excitation_profile(n * model.opt.timestep, float(model.opt.timestep), 1.0, 3))
+    x, yaw = compare.simulate_twin_yaw(model, force)
+    assert np.max(np.abs(yaw[1])) > 1e-4  # the larger force does yaw the hand unit (measured 0.5 mrad)
+    physics = Physics.from_model(model)
+    hand_unit, act = model.body(names.HAND_UNIT).id, model.actuator(names.disturbance("x")).id
+    row = names.sensor_row(model, names.hand_unit_pos("x"))
+    for r, f in enumerate(force):
+        alone = compare.simulate_twin_yaw(model, f)
+        np.testing.assert_array_equal(alone[0], x[r])
+        np.testing.assert_array_equal(alone[1], yaw[r])
+        physics.reset_to_home()
+        data = physics.data.ptr
+        rest, home_inv, rel = data.sensordata[row], np.empty(4), np.empty(4)
+        mujoco.mju_negQuat(home_inv, data.xquat[hand_unit])
+        ref_x, ref_yaw = np.empty(n), np.empty(n)
+        for k, c in enumerate(f / physics.force_constants("x").disturbance):
+            data.ctrl[act] = c
+            mujoco.mj_step(model, data)
+            ref_x[k] = data.sensordata[row] - rest
+            mujoco.mju_mulQuat(rel, home_inv, data.xquat[hand_unit])
+            ref_yaw[k] = np.arctan2(2 * (rel[0] * rel[3] + rel[1] * rel[2]), 1 - 2 * (rel[2] ** 2 + rel[3] ** 2))
+        np.testing.assert_array_equal(x[r], ref_x)
+        np.testing.assert_allclose(yaw[r], ref_yaw, rtol=0, atol=1e-15)

@@ -97,14 +97,77 @@ def frequency_report(fc: FrequencyComparison) -> dict:
 
 def simulate_twin(model: mujoco.MjModel, force_n: np.ndarray) -> np.ndarray:
     """Hand-unit X position [m] (ideal encoder) of the twin driven by ``force_n`` on disturbance_x from home."""
-    return _drive(model, force_n)[:, 0]
+    return simulate_twin_yaw(model, force_n)[0]
 
 
 def simulate_twin_yaw(model: mujoco.MjModel, force_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Hand-unit X position [m] (ideal encoder) and the hand unit's yaw about the vertical [rad], both from
-    their rest values, of the twin driven by ``force_n`` on disturbance_x from home."""
-    out = _drive(model, force_n, yaw=True)
-    return out[:, 0], out[:, 1]
+    their rest values, of the twin driven by ``force_n`` [N] on disturbance_x from home: ``(samples,)`` each for
+    one force profile, ``(runs, samples)`` for one per row (the copies stepped side by side)."""
+    force = np.asarray(force_n, dtype=float)
+    physics = Physics.from_model(model)
+    physics.reset_to_home()
+    hu_row = names.sensor_row(model, names.hand_unit_pos("x"))
+    hand_unit = model.body(names.HAND_UNIT).id
+    rest = physics.hand_unit_position("x")
+    home_inv = np.empty(4)  # the home orientation's inverse
+    mujoco.mju_negQuat(home_inv, physics.data.ptr.xquat[hand_unit])
+    rows = np.atleast_2d(force)
+    x, yaw = np.empty(rows.shape), np.empty(rows.shape)
+    for k0, rec in _stretches(model, rows, ("sensordata", "xquat")):
+        m = rec["sensordata"].shape[1]
+        x[:, k0:k0 + m] = rec["sensordata"][:, :, hu_row] - rest
+        q = rec["xquat"][:, :, hand_unit]
+        # the rotation since home, home_inv * q (Hamilton product), and its angle about the vertical
+        w0, v0 = home_inv[0], home_inv[1:]
+        w1, v1 = q[..., 0], q[..., 1:]
+        rel_w = w0 * w1 - v1 @ v0
+        rel_v = w0 * v1 + w1[..., None] * v0 + np.cross(v0, v1)
+        yaw[:, k0:k0 + m] = np.arctan2(2.0 * (rel_w * rel_v[..., 2] + rel_v[..., 0] * rel_v[..., 1]),
+                                       1.0 - 2.0 * (rel_v[..., 1] ** 2 + rel_v[..., 2] ** 2))
+    for series in (x, yaw):
+        if not np.all(np.isfinite(series)):
+            c, k = np.unravel_index(int(np.argmax(~np.isfinite(series))), series.shape)
+            raise DivergenceError(f"twin simulation diverged at t = {k * model.opt.timestep:.4f} s (copy {c}): "
+                                  f"{names.hand_unit_pos('x')}")
+    return (x[0], yaw[0]) if force.ndim == 1 else (x, yaw)
+
+
+def _stretches(model: mujoco.MjModel, force_n: np.ndarray, record: tuple[str, ...], *, progress: bool = False,
+               desc: str = "twin"):
+    """``(first sample, records)`` per stretch of :data:`_STRETCH` samples (the last one shorter): copies of the
+    twin from home, one per row of ``force_n`` ``(runs, samples)`` [N] on disturbance_x, stepped side by side on a
+    ``mujoco.batch`` (one thread per core), ``record`` as ``Batch.rollout`` takes it. The records are overwritten
+    by the next stretch. Raises :class:`DivergenceError` once a copy raised a MuJoCo warning (the batch stops
+    that copy there, and MuJoCo resets a state whose acceleration is bad), and ValueError on an empty or
+    non-finite ``force_n``."""
+    if force_n.ndim != 2 or force_n.shape[1] < 1 or not np.all(np.isfinite(force_n)):
+        raise ValueError("force_n must be (runs, samples) of finite forces [N], with at least one sample")
+    runs, n = force_n.shape
+    batch = mjbatch.Batch(model, nsim=runs, nthread=max(1, min(runs, os.cpu_count() or 1)))
+    batch.reset(keyframe=model.key(names.HOME).id)
+    act = model.actuator(names.disturbance("x")).id
+    current = force_n / Physics.from_model(model).force_constants("x").disturbance
+    dt = float(model.opt.timestep)
+    chunk = min(n, _STRETCH)
+    ctrl = np.zeros((runs, chunk, model.nu))
+
+    out = None  # the first stretch's records, recorded into again by every further stretch of the same length
+    with progress_bar(total=n * runs, desc=desc, unit="sample", enabled=progress) as bar:
+        for k0 in range(0, n, chunk):
+            m = min(chunk, n - k0)
+            if m < chunk:  # the last stretch, shorter
+                ctrl, out = ctrl[:, :m].copy(), None
+            ctrl[:, :, act] = current[:, k0:k0 + m]
+            out = rec = batch.rollout(m, control=ctrl, record=record, out=out)
+            warned = np.asarray(batch.warning)[:, :, 1].any(axis=1)
+            if warned.any():
+                c = int(np.argmax(warned))
+                # the stretch's end: MuJoCo's reset of a bad state has already put the copy's own clock back
+                raise DivergenceError(f"twin simulation diverged before t = {(k0 + m) * dt:.4f} s (copy {c}, peak "
+                                      f"force {np.abs(force_n[c]).max():.3g} N): MuJoCo warning")
+            yield k0, rec
+            bar.update(m * runs)
 
 
 def twin_foup_peaks(model: mujoco.MjModel, force_n: np.ndarray, *, progress: bool = False,
@@ -123,9 +186,6 @@ def twin_foup_peaks(model: mujoco.MjModel, force_n: np.ndarray, *, progress: boo
         acceleration is bad) or a reading is not finite: the copy, its row and the time are named.
     """
     force_n = np.atleast_2d(np.asarray(force_n, dtype=float))
-    if force_n.ndim != 2 or force_n.shape[1] < 1 or not np.all(np.isfinite(force_n)):
-        raise ValueError("force_n must be (runs, samples) of finite forces [N], with at least one sample")
-    runs, n = force_n.shape
     physics = Physics.from_model(model)
     physics.reset_to_home()
     labels = (names.hand_unit_pos("x"), names.FOUP_ACC, names.clamp("x"))
@@ -133,72 +193,16 @@ def twin_foup_peaks(model: mujoco.MjModel, force_n: np.ndarray, *, progress: boo
     foup_row = names.sensor_row(model, labels[1])
     clamp = int(model.jnt_qposadr[model.joint(labels[2]).id])
     rest = (physics.hand_unit_position("x"), physics.foup_acceleration("x"), physics.data.qpos[clamp])
-    batch = mjbatch.Batch(model, nsim=runs, nthread=max(1, min(runs, os.cpu_count() or 1)))
-    batch.reset(keyframe=model.key(names.HOME).id)
-    act = model.actuator(names.disturbance("x")).id
     dt = float(model.opt.timestep)
-    chunk = min(n, _STRETCH)
-    ctrl = np.zeros((runs, chunk, model.nu))
-
-    def records(m):  # the arrays a stretch of m samples is recorded into (rollout wants them whole, contiguous)
-        return {"sensordata": np.empty((runs, m, model.nsensordata)), "qpos": np.empty((runs, m, model.nq))}
-
-    out = records(chunk)
-    peaks = np.zeros((3, runs))
-    current = force_n / physics.force_constants("x").disturbance
-    with progress_bar(total=n * runs, desc=desc, unit="sample", enabled=progress) as bar:
-        for k0 in range(0, n, chunk):
-            m = min(chunk, n - k0)
-            if m < chunk:  # the last stretch, shorter
-                ctrl, out = ctrl[:, :m].copy(), records(m)
-            ctrl[:, :, act] = current[:, k0:k0 + m]
-            rec = batch.rollout(m, control=ctrl, record=("sensordata", "qpos"), out=out)
-            warned = np.asarray(batch.warning)[:, :, 1].any(axis=1)
-            if warned.any():
-                c = int(np.argmax(warned))
-                # the stretch's end: MuJoCo's reset of a bad state has already put the copy's own clock back
-                raise DivergenceError(f"twin simulation diverged before t = {(k0 + m) * dt:.4f} s (copy {c}, peak "
-                                      f"force {np.abs(force_n[c]).max():.3g} N): MuJoCo warning")
-            got = (rec["sensordata"][:, :, hu_row], rec["sensordata"][:, :, foup_row], rec["qpos"][:, :, clamp])
-            for i, (series, r) in enumerate(zip(got, rest)):
-                if not np.all(np.isfinite(series)):
-                    c, k = np.unravel_index(int(np.argmax(~np.isfinite(series))), series.shape)
-                    raise DivergenceError(f"twin simulation diverged at t = {(k0 + k) * dt:.4f} s (copy {c}): "
-                                          f"{labels[i]}")
-                np.maximum(peaks[i], np.abs(series - r).max(axis=1), out=peaks[i])
-            bar.update(m * runs)
+    peaks = np.zeros((3, len(force_n)))
+    for k0, rec in _stretches(model, force_n, ("sensordata", "qpos"), progress=progress, desc=desc):
+        got = (rec["sensordata"][:, :, hu_row], rec["sensordata"][:, :, foup_row], rec["qpos"][:, :, clamp])
+        for i, (series, r) in enumerate(zip(got, rest)):
+            if not np.all(np.isfinite(series)):
+                c, k = np.unravel_index(int(np.argmax(~np.isfinite(series))), series.shape)
+                raise DivergenceError(f"twin simulation diverged at t = {(k0 + k) * dt:.4f} s (copy {c}): {labels[i]}")
+            np.maximum(peaks[i], np.abs(series - r).max(axis=1), out=peaks[i])
     return peaks[0], peaks[1], peaks[2]
-
-
-def _drive(model: mujoco.MjModel, force_n: np.ndarray, *, yaw: bool = False) -> np.ndarray:
-    """The twin from home under ``force_n`` [N] on disturbance_x: per sample the hand-unit X position and, with
-    ``yaw``, the hand unit's rotation about the vertical [rad], each from its rest value."""
-    physics = Physics.from_model(model)
-    physics.reset_to_home()
-    # the loop itself on the raw arrays, its indices resolved once
-    data = physics.data.ptr
-    act = model.actuator(names.disturbance("x")).id
-    hu_row = names.sensor_row(model, names.hand_unit_pos("x"))
-    rest = np.array([physics.hand_unit_position("x")])
-    if yaw:
-        rest = np.append(rest, 0.0)
-        hand_unit = model.body(names.HAND_UNIT).id
-        home_inv, rel = np.empty(4), np.empty(4)  # the home orientation's inverse, the rotation since home
-        mujoco.mju_negQuat(home_inv, data.xquat[hand_unit])
-    out = np.empty((len(force_n), len(rest)))
-    current = force_n / physics.force_constants("x").disturbance
-    for k in range(len(force_n)):
-        data.ctrl[act] = current[k]
-        mujoco.mj_step(model, data)
-        out[k, 0] = data.sensordata[hu_row]
-        if yaw:
-            mujoco.mju_mulQuat(rel, home_inv, data.xquat[hand_unit])
-            out[k, -1] = np.arctan2(2.0 * (rel[0] * rel[3] + rel[1] * rel[2]), 1.0 - 2.0 * (rel[2] ** 2 + rel[3] ** 2))
-    if not np.all(np.isfinite(out)):
-        bad = int(np.argmax(~np.all(np.isfinite(out), axis=1)))
-        raise DivergenceError(f"twin simulation diverged at t = {bad * model.opt.timestep:.4f} s: "
-                              f"{names.hand_unit_pos('x')}")
-    return out - rest
 
 
 def amplitude_sweep(scene, *, amplitudes_m=AMPLITUDES_M, duration_s: float = 4.0, seed: int = 0,
@@ -282,21 +286,22 @@ def time_domain_comparison(scene: str, *, duration_s: float = 6.0, seed: int = 0
     cases = {"small_amplitude": (100e-6, False), "large_amplitude": (6e-3, False),
              "large_amplitude_friction": (6e-3, True)}
     out = {"dt_s": dt, "t": None, "cases": {}}
-    for name in progress_bar(list(cases), desc="time-domain comparison", unit="case", enabled=progress):
-        x_peak, friction = cases[name]
-        peak = x_peak / per_newton
-        force = unit * peak
-        m = load_model(scene, friction=friction)
-        twin, yaw = simulate_twin_yaw(m, force)
-        lumped = unit_lumped * peak
-        tail = slice(-max(1, len(twin) // 3), None)
-        out["cases"][name] = {"force_peak_n": peak, "friction": friction, "nrmse": nrmse(twin, lumped),
-                              "twin_peak_m": float(np.max(np.abs(twin))),
-                              "lumped_peak_m": float(np.max(np.abs(lumped))),
-                              "twin_offset_m": float(np.mean(twin[tail]) - np.mean(lumped[tail])),
-                              "yaw_peak_rad": float(np.max(np.abs(yaw))), "yaw_hz": dominant_hz(yaw, dt),
-                              "twin": twin, "lumped": lumped, "yaw": yaw}
-    out["t"] = np.arange(len(force)) * dt
+    with progress_bar(total=len(cases), desc="time-domain comparison", unit="case", enabled=progress) as bar:
+        for friction in (False, True):  # the cases of one model stepped side by side
+            group = [name for name, (_, fr) in cases.items() if fr == friction]
+            peaks = [cases[name][0] / per_newton for name in group]
+            twins, yaws = simulate_twin_yaw(load_model(scene, friction=friction), np.outer(peaks, unit))
+            for name, peak, twin, yaw in zip(group, peaks, twins, yaws):
+                lumped = unit_lumped * peak
+                tail = slice(-max(1, len(twin) // 3), None)
+                out["cases"][name] = {"force_peak_n": peak, "friction": friction, "nrmse": nrmse(twin, lumped),
+                                      "twin_peak_m": float(np.max(np.abs(twin))),
+                                      "lumped_peak_m": float(np.max(np.abs(lumped))),
+                                      "twin_offset_m": float(np.mean(twin[tail]) - np.mean(lumped[tail])),
+                                      "yaw_peak_rad": float(np.max(np.abs(yaw))), "yaw_hz": dominant_hz(yaw, dt),
+                                      "twin": twin, "lumped": lumped, "yaw": yaw}
+            bar.update(len(group))
+    out["t"] = np.arange(len(unit)) * dt
     return out
 
 
