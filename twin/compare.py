@@ -47,7 +47,8 @@ AMPLITUDES_M = tuple(np.geomspace(50e-6, 1.5e-3, 20))
 #: the linear model holds while the twin's FOUP peak per hand-unit peak stays within this share of its value at
 #: the smallest amplitude
 LINEAR_TOLERANCE = 0.10
-#: samples recorded per batch call of the amplitude sweep (~0.4 MB per copy, whatever the duration)
+#: samples recorded per batch call of the twin's copies (~0.4 MB per copy on the shipped scenes, whatever the
+#: duration)
 _STRETCH = 2000
 
 
