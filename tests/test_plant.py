@@ -9,7 +9,7 @@ from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import THESIS_TFS
 from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError, Plant, run_open_loop
-from twin import kernels
+from twin import native_step
 from twin import plant as twin_plant
 from twin.errors import DivergenceError
 from twin.parameters import lumped_parameters
@@ -75,7 +75,7 @@ def test_one_copy_stepped_from_python_reads_what_the_compiled_step_reads(monkeyp
         ys.append(np.concatenate([plant.advance(u[:, :long]), plant.advance(u[:, long:long + short]),
                                   plant.advance(u[:, long + short:])], axis=1))
         if stepping == "compiled":
-            assert kernels.play.signatures  # the long stretches did go through the compiled loop
+            assert native_step.play.signatures  # the long stretches did go through the compiled loop
     np.testing.assert_array_equal(ys[0], ys[1])
     assert np.abs(ys[0]).max() > 0
 

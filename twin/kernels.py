@@ -9,8 +9,7 @@ arrays the simulator exposes:
     before(k, sd, ctrl, state, log, par)   # control law on the delayed readings -> ctrl; disturbance
     after(k, sd, state, log, par) -> code  # read, quantize, log; non-zero code = diverged
 
-and :func:`steps`, which runs both around the physics step for a whole stretch of samples (:func:`play`: the
-same stretch with no controller, for a plant played a current). The LQG
+and :func:`steps`, which runs both around the physics step for a whole stretch of samples. The LQG
 (:class:`controllers.lqg.LQGController`) has its own law, :func:`lqg_law`, and accelerometer reading,
 :func:`lqg_read`, around an open loop's :func:`before` / :func:`after` (:func:`lqg_steps`, packed by
 :func:`prepare_lqg`); its matrix products are summed in order, so it matches the numpy controller to rounding,
@@ -276,24 +275,6 @@ def steps(k0, k1, step, mp, dp, sd, ctrl, st, log, par, warn):  # pragma: no cov
                 if warn[w] != 0:
                     return k
     return k1
-
-
-@kernel
-def play(step, mp, dp, u, ctrl_idx, ctrl, src, out_idx, y, read_first):  # pragma: no cover - compiled
-    """An open loop on one simulation: for each sample ``k``, ``u[k]`` into ``ctrl[ctrl_idx]`` and the physics
-    step ``step(mp, dp)`` (:data:`twin.native_step.MJ_STEP`), ``src[out_idx]`` read into ``y[k]`` before the step
-    (``read_first``: a state such as ``qpos``) or after it (sensor data, computed at the sample time before the
-    state is integrated). What a Python loop around ``mujoco.mj_step`` does, without the interpreter per sample."""
-    for k in range(u.shape[0]):
-        for j in range(ctrl_idx.shape[0]):
-            ctrl[ctrl_idx[j]] = u[k, j]
-        if read_first:
-            for i in range(out_idx.shape[0]):
-                y[k, i] = src[out_idx[i]]
-        step(mp, dp)
-        if not read_first:
-            for i in range(out_idx.shape[0]):
-                y[k, i] = src[out_idx[i]]
 
 
 # the LQG's own vector ``lq``: [n_x, nf, kp, kd, magnet rest (n_ax), accelerometer sensor-data indices (n_ax) and

@@ -12,6 +12,9 @@ One difference from ``mujoco.mj_step``: an engine error (``mju_error``, e.g. an 
 contacts) raises ``mujoco.FatalError`` through the bindings, but from a compiled loop MuJoCo's default handler
 prints it and ends the process. The shipped scenes have their contacts off.
 
+:func:`play` is the open loop on it: a current played into one simulation, its readings kept, for a plant
+(:class:`twin.plant.TwinPlant`) that is played whole references.
+
 :data:`MJ_STEP` is None where the library is not found; callers then step from Python.
 """
 from __future__ import annotations
@@ -24,7 +27,9 @@ import mujoco
 import numba.experimental.function_type  # noqa: F401  (registers how numba types a WrapperAddressProtocol)
 from numba import types
 
-__all__ = ["MJ_STEP", "library_path"]
+from twin.jit import kernel
+
+__all__ = ["MJ_STEP", "library_path", "play"]
 
 
 def library_path() -> str | None:
@@ -66,3 +71,21 @@ def _load() -> _Step | None:
 
 #: ``mj_step`` for compiled loops (None: not available here)
 MJ_STEP = _load()
+
+
+@kernel
+def play(step, mp, dp, u, ctrl_idx, ctrl, src, out_idx, y, read_first):  # pragma: no cover - compiled
+    """An open loop on one simulation: for each sample ``k``, ``u[k]`` into ``ctrl[ctrl_idx]`` and the physics
+    step ``step(mp, dp)`` (:data:`MJ_STEP`), ``src[out_idx]`` read into ``y[k]`` before the step
+    (``read_first``: a state such as ``qpos``) or after it (sensor data, computed at the sample time before the
+    state is integrated). What a Python loop around ``mujoco.mj_step`` does, without the interpreter per sample."""
+    for k in range(u.shape[0]):
+        for j in range(ctrl_idx.shape[0]):
+            ctrl[ctrl_idx[j]] = u[k, j]
+        if read_first:
+            for i in range(out_idx.shape[0]):
+                y[k, i] = src[out_idx[i]]
+        step(mp, dp)
+        if not read_first:
+            for i in range(out_idx.shape[0]):
+                y[k, i] = src[out_idx[i]]

@@ -17,9 +17,8 @@ from mujoco import batch as mjbatch
 
 from twin.errors import DivergenceError, InputError
 from twin.jit import compile_status
-from twin.kernels import play
 from twin.names import HOME, is_coil, readings
-from twin.native_step import MJ_STEP
+from twin.native_step import MJ_STEP, play
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel
 
@@ -125,7 +124,7 @@ class TwinPlant:
 
     def _advance_one(self, u: np.ndarray) -> np.ndarray:
         """One copy on its MjData: readings at each sample time (before the step integrates). A long stretch is
-        stepped by the compiled :func:`twin.kernels.play` (MuJoCo's own ``mj_step``, bit-identical to a Python
+        stepped by the compiled :func:`twin.native_step.play` (MuJoCo's own ``mj_step``, bit-identical to a Python
         loop around ``mujoco.mj_step``, but an engine error ends the process instead of raising, see
         :mod:`twin.native_step`); a short one, or any where the library is not found, from Python."""
         m, d = self.model, self._data
