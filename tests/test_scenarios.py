@@ -19,7 +19,7 @@ from twin.io import run_each
 from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios
 from twin.scenes import load_model
 from twin.sensors import quantize_array
-from twin.studies import testbed_pid_vs_dobc
+from twin.studies import foup_dobc, testbed_pid_vs_dobc
 from twin.studies.do_phase_lag import lags, observer, q_filtered
 
 
@@ -234,6 +234,24 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
     if scenario == "foup_xy_x_only":  # Y is not disturbed: its open-loop motion is X's cross-talk only
         assert res["x_only"] is True
         assert res["runs"]["open_loop"]["hand_unit_y"] < 0.2 * res["runs"]["open_loop"]["hand_unit_x"]
+
+
+def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
+    """A peak the loop made larger is named under the table with its change; one that rounds to no change, or
+    got smaller, is not; with none worse the line is left out."""
+    def metric(open_peak, closed_peak):
+        return {"open_loop_peak": open_peak, "closed_loop_peak": closed_peak, "reduction": 1 - closed_peak / open_peak}
+
+    metrics = {"hand_unit_x": metric(4.5e-4, 4.9e-4), "foup_acc_x": metric(0.21, 0.2101),
+               "foup_acc_y": metric(0.23, 0.30), "end_stop_hits": 0, "saturation_fraction": 0.0}
+    result = foup_dobc.Result("foup_xy_dobc", None, {}, {"metrics": metrics, "thesis_recipe_metrics": metrics}, {})
+    foup_dobc.print_summary(result)
+    line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
+    assert line == [line[0]] and "hand_unit_x +9 %, foup_acc_y +30 %." in line[0] and "foup_acc_x" not in line[0]
+    for sig in ("hand_unit_x", "foup_acc_y"):
+        metrics[sig] = metric(1.0, 0.8)
+    foup_dobc.print_summary(result)
+    assert "worse than open loop" not in capsys.readouterr().out
 
 
 def test_gains_that_make_the_loop_unstable_are_refused_before_any_run_exit_2(tmp_path, short_current, capfd):

@@ -90,6 +90,12 @@ def print_summary(s: Result) -> None:
     m = res["metrics"]
     print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
           f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")
+    # a peak made worse is said in words too: on a user's own record it is the first thing to know
+    worse = [f"{sig} {change_text(v['reduction'])}" for sig, v in m.items()
+             if isinstance(v, dict) and change_text(v["reduction"]).startswith("+")]
+    if worse:
+        print(f"worse than open loop: {', '.join(worse)}. Where its magnets run out of stroke a loop can make peaks "
+              "worse (docs/robustness_families.md measures where)")
 
 
 def figure(runs: dict, axes: str, stroke_m: float):
