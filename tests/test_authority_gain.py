@@ -7,6 +7,7 @@ from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A, CONTROL_PEAK_F
 from controllers.stroke import AuthorityGain, AuthoritySettings, GovernorSettings, StrokeGovernor
 from twin.closed_loop import run
 from twin.design.tuning import twin_dobc, twin_pid, twin_shaped_dobc
+from twin.errors import DivergenceError
 from twin.scenes import load_model
 from twin.studies.robustness_families import slow_forcing
 
@@ -105,6 +106,34 @@ def test_the_compiled_loop_runs_the_authority_gain_sample_for_sample(make, sine_
     ungained = make(model, "xy")
     ungained.authority = None
     assert np.abs(run(model, cur, ungained, axes="xy").control_current - compiled.control_current).max() > 0.1
+
+
+@pytest.mark.parametrize("make", [twin_pid, twin_dobc, twin_shaped_dobc], ids=["pid", "dobc", "shaped_dobc"])
+def test_a_diverged_compiled_loop_leaves_the_controller_as_the_python_loop_does(make):
+    """0.3 s of a 6 Hz sine, then a disturbance far past the actuation VCA's 10 A (its clamp lifted): the run
+    stops with a DivergenceError at the same sample either way, and the controller holds the state its own steps
+    reached there, not its reset state (the shaped DOBC's Laguerre sums: to 1e-9 of each state's scale)."""
+    model = load_model("foup_xy")
+    model.actuator_ctrllimited[:] = 0
+    model.actuator_forcelimited[:] = 0
+    t = np.arange(6000) * DT
+    dist = np.where(t < 0.3, 2.0 * np.sin(2 * np.pi * 6 * t), 1e5)[:, None] * np.array([1.0, 0.5])
+    ctls, errors = [], []
+    for compiled in (False, True):
+        ctl = make(model, "xy")
+        with pytest.raises(DivergenceError) as err:
+            run(model, dist, ctl, axes="xy", compiled=compiled)
+        ctls.append(ctl)
+        errors.append(err.value)
+    assert str(errors[1]) == str(errors[0]) and errors[1].sample == errors[0].sample > 3000
+    stepped, native = ctls
+    assert np.abs(stepped.int_hu).max() > 0 and not native._fresh
+    for want, got in zip(_controller_state(stepped), _controller_state(native), strict=True):
+        if make is twin_shaped_dobc:
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * max(np.abs(want).max(), 1e-30))
+        else:
+            np.testing.assert_array_equal(got, want)
+    assert getattr(native, "_k", None) == getattr(stepped, "_k", None)  # the shaped DOBC's sample count
 
 
 @pytest.mark.parametrize("make", [twin_pid, twin_dobc, twin_shaped_dobc], ids=["pid", "dobc", "shaped_dobc"])

@@ -149,20 +149,26 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                 warn = data.warning.number
                 steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
         t_loop = time.perf_counter()
-        if MJ_STEP is not None:
-            _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m)
-        else:
-            for k in range(n):
-                before(k, sd, ctrl, st, log, par)
-                mujoco.mj_step(model, data)
-                if after(k, sd, st, log, par) or (k % 256 == 0 and data.warning.number.any()):
-                    _diverged(k, dt, axes, log[0, k], runaway_m)
-                if poses is not None and k % pose_every == 0:
-                    poses.take(k // pose_every, data)
-        write_back_loop(loop, controller, n)
-        if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
-            m = min(n, len(controller.disturbance_log))
-            controller.disturbance_log[:m] = log[6, :m]
+        done = n
+        try:
+            if MJ_STEP is not None:
+                _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m)
+            else:
+                for k in range(n):
+                    before(k, sd, ctrl, st, log, par)
+                    mujoco.mj_step(model, data)
+                    if after(k, sd, st, log, par) or (k % 256 == 0 and data.warning.number.any()):
+                        _diverged(k, dt, axes, log[0, k], runaway_m)
+                    if poses is not None and k % pose_every == 0:
+                        poses.take(k // pose_every, data)
+        except DivergenceError as exc:
+            done = n if exc.sample is None else exc.sample + 1  # the law ran for the sample that diverged
+            raise
+        finally:  # the controller as its own steps would leave it, also at a divergence (as the LQG's)
+            write_back_loop(loop, controller, done)
+            if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
+                m = min(done, len(controller.disturbance_log))
+                controller.disturbance_log[:m] = log[6, :m]
     else:
         logs["measured"] = np.zeros((n, k_ax))
         t_loop = time.perf_counter()
@@ -260,7 +266,8 @@ def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runa
 def _diverged(k: int, dt: float, axes: str, x: np.ndarray, runaway_m: float):
     bad = ~np.isfinite(x) | (np.abs(x) >= runaway_m)
     name = hand_unit_pos(axes[int(np.argmax(bad))]) if bad.any() else "MuJoCo warning"
-    raise DivergenceError(f"closed loop diverged at t = {k * dt:.4f} s: {name} = {np.round(x, 6).tolist()} m")
+    raise DivergenceError(f"closed loop diverged at t = {k * dt:.4f} s: {name} = {np.round(x, 6).tolist()} m",
+                          sample=k)
 
 
 class _Poses:

@@ -21,4 +21,11 @@ class OutputError(ValueError):
 
 class DivergenceError(FloatingPointError):
     """A simulation that blew up: a MuJoCo warning, a non-finite reading or a runaway amplitude (says when
-    and which signal)."""
+    and which signal).
+
+    ``sample`` is the index of the sample at which it was found, where the raiser knows it (else None).
+    """
+
+    def __init__(self, message: str, *, sample: int | None = None):
+        super().__init__(message)
+        self.sample = sample
