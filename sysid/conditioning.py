@@ -117,8 +117,11 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
         raise InputError("reference has non-finite samples")
     dt = float(t[1] - t[0])
     duration = float(t[-1] - t[0])
-    if not (np.isfinite(highpass_hz) and highpass_hz > 0 and 1.0 / highpass_hz <= duration):
-        raise InputError(f"high-pass corner {highpass_hz} Hz must be > 0 with one period ({1 / highpass_hz:g} s) "
+    if not (np.isfinite(highpass_hz) and highpass_hz > 0):
+        raise InputError(f"high-pass corner {highpass_hz} Hz must be > 0 (the thesis' is 1 Hz; --no-condition "
+                         f"learns the record as it is)")
+    if not 1.0 / highpass_hz <= duration:
+        raise InputError(f"high-pass corner {highpass_hz} Hz must leave one period ({1 / highpass_hz:g} s) "
                          f"within the {duration:g} s record")
     if not (np.isfinite(taper_s) and 0 < taper_s <= duration / 4):
         raise InputError(f"taper {taper_s} s must be in (0, {duration / 4:g}] (a quarter of the record)")

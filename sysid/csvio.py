@@ -3,9 +3,11 @@
 - reference: ``time_s,acc_x_mps2[,acc_y_mps2]`` [s, m/s^2], any uniform sample rate;
 - current: ``time_s,current_x_A[,current_y_A]`` [s, A].
 
-Readers refuse, with one line naming the file and what is wrong: a missing or unexpected header column,
-non-numeric or non-finite values, time that is not strictly increasing or not uniform, or a profile too
-short to use. Writers return text; the caller writes it atomically.
+Readers refuse, with one line naming the file (and the line) and what is wrong: a missing or unexpected
+header column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a
+timestamp more than :data:`GRID_TOL_PERIODS` of a sample period off the record's uniform time base), or a
+profile too short to use. Timestamp jitter within that tolerance is taken for the logger's: the times returned
+are the uniform base. Writers return text; the caller writes it atomically.
 """
 from __future__ import annotations
 
@@ -20,25 +22,28 @@ CURRENT_COLUMNS = ("time_s", "current_x_A", "current_y_A")
 #: a profile shorter than this cannot hold one period of the 1 Hz high-pass [s]
 MIN_DURATION_S = 1.0
 MIN_SAMPLES = 16
-#: allowed jitter of the sample period, relative
-UNIFORM_RTOL = 1e-3
+#: how far a timestamp may lie off the record's uniform time base, in sample periods: a DAQ's timestamp jitter
+#: and rounding (a 2048 Hz record logged to the microsecond is off by up to 0.001 periods) pass, a dropped or
+#: doubled sample (0.5 periods off the fitted grid, or more) does not
+GRID_TOL_PERIODS = 0.05
 
 
 def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's "CSV UTF-8" starts with a byte-order mark
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read {what} CSV ({getattr(exc, 'strerror', None) or exc})") from None
-    lines = [ln for ln in text.splitlines() if ln.strip()]
+    # (line number in the file, text) of every line that is not blank
+    lines = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
     if not lines:
         raise InputError(f"{path}: {what} CSV is empty")
-    header = tuple(h.strip() for h in lines[0].split(","))
+    header = tuple(h.strip() for h in lines[0][1].split(","))
     if header not in (columns[:2], columns):
-        raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}], "
-                         f"got {','.join(header)}")
-    rows = []
-    for n, line in enumerate(lines[1:], start=2):
+        raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}] (names as "
+                         f"written, no quotes), got {lines[0][1].strip()[:80]!r}")
+    rows, line_of = [], np.array([n for n, _ in lines[1:]], dtype=int)
+    for n, line in lines[1:]:
         cells = line.split(",")
         if len(cells) != len(header):
             raise InputError(f"{path}: line {n} has {len(cells)} values, header has {len(header)} columns")
@@ -49,21 +54,38 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     data = np.array(rows, dtype=float).reshape(-1, len(header))
     if not np.all(np.isfinite(data)):
         r, c = np.argwhere(~np.isfinite(data))[0]
-        raise InputError(f"{path}: line {r + 2} column {header[c]} is not finite ({data[r, c]})")
+        raise InputError(f"{path}: line {line_of[r]} column {header[c]} is not finite ({data[r, c]})")
     t = data[:, 0]
     if len(t) < MIN_SAMPLES:
         raise InputError(f"{path}: {what} CSV has {len(t)} samples, need at least {MIN_SAMPLES}")
     dts = np.diff(t)
     if np.any(dts <= 0):
         k = int(np.argmax(dts <= 0))
-        raise InputError(f"{path}: time_s is not strictly increasing at line {k + 3} ({t[k]} -> {t[k + 1]})")
-    dt = float(np.median(dts))
-    if np.any(np.abs(dts - dt) > UNIFORM_RTOL * dt):
-        k = int(np.argmax(np.abs(dts - dt) > UNIFORM_RTOL * dt))
-        raise InputError(f"{path}: time_s is not uniform: step {dts[k]:g} s at line {k + 3} vs {dt:g} s")
-    if t[-1] - t[0] < MIN_DURATION_S:
-        raise InputError(f"{path}: {what} lasts {t[-1] - t[0]:g} s, need at least {MIN_DURATION_S:g} s")
-    return t, data[:, 1:], header[1:]
+        raise InputError(f"{path}: time_s is not strictly increasing at line {line_of[k + 1]} "
+                         f"({t[k]!r} -> {t[k + 1]!r})")
+    step = float(np.median(dts))
+    jump = np.abs(dts - step) > GRID_TOL_PERIODS * step
+    if jump.any():  # a dropped or doubled sample, or a change of rate, at one place
+        i = int(np.argmax(jump))
+        raise InputError(f"{path}: time_s is not uniform: step {float(dts[i]):.6g} s to line {line_of[i + 1]} "
+                         f"(t = {float(t[i + 1])!r} s) against the record's {step:.6g} s (allowed "
+                         f"{GRID_TOL_PERIODS:g} of a period: timestamp jitter); a dropped sample or a change of rate "
+                         f"cannot be played; resample the record onto one rate first")
+    # the record's uniform time base: its first time and mean period; a timestamp may sit a little off it
+    k = np.arange(len(t))
+    dt = float((t[-1] - t[0]) / (len(t) - 1))
+    off = np.abs(t - (t[0] + k * dt)) / dt
+    if np.any(off > GRID_TOL_PERIODS):  # a rate that drifts
+        i = int(np.argmax(off > GRID_TOL_PERIODS))
+        raise InputError(f"{path}: time_s is not uniform: line {line_of[i]} (t = {float(t[i])!r} s) lies "
+                         f"{off[i]:.2f} sample periods off the record's uniform time base of {dt:.6g} s (allowed "
+                         f"{GRID_TOL_PERIODS:g}: timestamp jitter); resample the record onto one rate first")
+    duration = len(t) * dt  # samples / rate, as a record of n samples at fs lasts n / fs
+    if duration < MIN_DURATION_S - 1e-9:
+        raise InputError(f"{path}: {what} lasts {duration:g} s ({len(t)} samples at {1.0 / dt:.6g} Hz), need at "
+                         f"least {MIN_DURATION_S:g} s")
+    # jitter is the logger's, not the samples': they were taken on the uniform base
+    return t[0] + k * dt, data[:, 1:], header[1:]
 
 
 def read_reference_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:

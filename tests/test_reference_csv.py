@@ -123,3 +123,44 @@ def test_non_finite_non_uniform_and_decreasing_time_are_refused(tmp_path):
         p = _write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(body))
         with pytest.raises(InputError, match=needle):
             read_reference_csv(p)
+
+
+def test_daq_timestamps_with_jitter_and_rounding_are_read_on_their_uniform_base(tmp_path):
+    """A 2048 Hz record logged to the microsecond (steps of 488 and 489 us) and a 1 kHz record with +-1 us of
+    timestamp jitter are uniform records: read, with the times put back on the base (first time + k * mean step)."""
+    rng = np.random.default_rng(0)
+    n = 4096
+    for times, step in ((np.round(np.arange(n) / 2048.0, 6), 1 / 2048.0),
+                        (12.3 + np.arange(n) * 1e-3 + rng.uniform(-1e-6, 1e-6, n), 1e-3)):
+        body = "\n".join(f"{float(t)!r},{np.sin(20 * t):.6f}" for t in times)
+        t, a, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))
+        np.testing.assert_allclose(np.diff(t), step, rtol=1e-5)
+        assert np.ptp(np.diff(t)) < 1e-12 and t[0] == times[0] and a.shape == (n, 1)
+
+
+def test_a_dropped_sample_is_refused_naming_its_line(tmp_path):
+    rows = _good_rows().splitlines()
+    del rows[1000]  # the sample at 1.000 s: every later time is one period late
+    with pytest.raises(InputError, match=r"not uniform: step 0\.002 s to line 1002 \(t = 1\.001 s\)"):
+        read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(rows)))
+
+
+def test_a_record_lasts_its_samples_over_its_rate(tmp_path):
+    """1000 samples at 1 kHz (last time 0.999 s) last 1 s, as `oht-twin reference --duration 1` writes them;
+    999 do not."""
+    t, _, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + _good_rows(1000)))
+    assert len(t) == 1000
+    with pytest.raises(InputError, match=r"lasts 0\.999 s \(999 samples at 1000 Hz\)"):
+        read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + _good_rows(999)))
+
+
+def test_a_byte_order_mark_and_blank_lines_are_a_spreadsheets_and_lines_keep_their_numbers(tmp_path):
+    rows = _good_rows().splitlines()
+    p = tmp_path / "excel.csv"
+    p.write_bytes(("\ufefftime_s,acc_x_mps2\n\n" + "\n".join(rows)).encode("utf-8"))
+    t, _, axes = read_reference_csv(p)
+    assert axes == "x" and len(t) == len(rows)
+    rows[500] = rows[500].split(",")[0] + ",nan"  # file line 503: the header, a blank line, then rows
+    p.write_text("time_s,acc_x_mps2\n\n" + "\n".join(rows))
+    with pytest.raises(InputError, match="line 503 column acc_x_mps2 is not finite"):
+        read_reference_csv(p)

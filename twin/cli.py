@@ -135,16 +135,16 @@ def cmd_ilc(args) -> int:
     save_figure(ld.ilc_figure(run, f"{name}: {args.method} ILC"), out / "ilc.png")
     write_results(out / "ilc.json", report)
     err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
-    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} over {report['iterations']} "
+    unit = "m/s^2" if args.method == "acceleration" else "m"
+    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
           f"iterations (last: open-loop check)")
     for a, m in report["open_loop_replay"].items():
         foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
         print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
               f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{foup}, current peak {m['current_peak_a']:.2f} A")
-    targets = report["replay_targets"]
-    if not targets["met"]:
-        print(f"  warning: the replay misses its targets (NRMSE 1-30 Hz <= {targets['nrmse_1_30hz_max']:g}, peak "
-              f"within {100 * targets['peak_error_max']:g} %): {targets['missed']}")
+    warning = ld.replay_warning(report["replay_targets"], report["open_loop_replay"], report["saturation_fraction"])
+    if warning is not None:
+        print(f"  {warning}")
     print(f"  wrote {out}")
     return 0
 

@@ -29,6 +29,8 @@ class Disturbance:
     axes: str
     source: str
     reference_text: str | None = None  # the synthetic reference, for the scenario to keep with its results
+    #: a user's record: how well the learnt current reproduces it open loop (:func:`record_check`), else None
+    replay: dict | None = None
 
 
 @dataclass
@@ -49,12 +51,26 @@ class DisturbancePlan:
         :mod:`twin.disturbance_cache` when this scene and reference were learnt before)."""
         dist = self.played
         if dist is None:
-            cur = learnt_current(self.ilc_setup, progress=progress)
-            dist = Disturbance(self.ilc_setup.t, cur, self.axes, self.source, self.reference_text)
+            learnt = learnt_current(self.ilc_setup, progress=progress)
+            # the project's own references are checked by its tests; a user's record is checked every time
+            check = record_check(self.ilc_setup, learnt) if self.reference_text is None else None
+            dist = Disturbance(self.ilc_setup.t, _idle_beyond(learnt, self.axes), self.axes, self.source,
+                               self.reference_text, check)
         if self.duration_s is not None:
             n = int(round(self.duration_s / self.dt))
-            dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source, dist.reference_text)
+            dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source, dist.reference_text,
+                               dist.replay)
         return dist
+
+
+def record_check(setup, current_a: np.ndarray) -> dict:
+    """What ``oht-twin ilc`` reports of a learnt current, for a current read from the cache as well: its open-loop
+    replay on the scene against the reference (:func:`twin.learn_disturbance.replay`), the replay targets, the
+    share of samples at the current limit and the record's conditioning."""
+    metrics = learn_disturbance.replay(setup.model, setup.reference, current_a, setup.axes, setup.record)["metrics"]
+    return {"open_loop_replay": metrics, "replay_targets": learn_disturbance.replay_targets(metrics),
+            "saturation_fraction": learn_disturbance.saturation_fraction(setup.model, current_a, setup.axes),
+            "conditioning": setup.conditioning}
 
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,
@@ -82,11 +98,11 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
     dt = float(model.opt.timestep)
     if current_csv is not None:
         t, cur, cur_axes = read_current_csv(current_csv)
-        if cur_axes != axes:
-            raise InputError(f"{current_csv}: has columns for axes {cur_axes!r}, the scene drives {axes!r}")
+        _check_axes(current_csv, cur_axes, axes)
         grid, cur = resample(t, cur, dt)
-        plan = DisturbancePlan(scene, axes, dt, duration_s, str(current_csv),
-                               played=Disturbance(grid, cur, axes, str(current_csv)))
+        source = str(current_csv) + _idle_note(cur_axes, axes)
+        plan = DisturbancePlan(scene, axes, dt, duration_s, source,
+                               played=Disturbance(grid, _idle_beyond(cur, axes), axes, source))
         length = grid[-1] + dt
     else:
         text = None
@@ -97,12 +113,31 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
                 reference_csv = write_atomic(Path(tmp) / "reference_acc.csv", text)
                 source = (f"ILC of the synthetic OHT reference, seed {seed}" if kind == "joint-rings" else
                           f"ILC of the synthetic OHT reference of kind {kind}, seed {seed}")
-            else:
-                source = f"ILC of {reference_csv}"
             # the synthetic reference is conditioned by construction; a user's record is conditioned here
             setup = learn_disturbance.prepare_ilc(scene, reference_csv, condition=text is None)
+            _check_axes(reference_csv, setup.axes, axes)
+            if text is None:
+                source = f"ILC of {reference_csv}" + _idle_note(setup.axes, axes)
         plan = DisturbancePlan(scene, axes, dt, duration_s, source, ilc_setup=setup, reference_text=text)
         length = setup.t[-1] + dt
     if duration_s is not None and length < duration_s - 1e-9:
         raise InputError(f"{plan.source}: lasts {length:g} s, the scenario needs {duration_s:g} s")
     return plan
+
+
+def _check_axes(path, given: str, driven: str) -> None:
+    """A profile may leave the scene's later axes out (an X-only record on a two-axis scene), not carry more."""
+    if not driven.startswith(given):
+        raise InputError(f"{path}: has columns for axes {given!r}, the scene drives {driven!r}")
+
+
+def _idle_note(given: str, driven: str) -> str:
+    idle = driven[len(given):]
+    return "" if not idle else f" ({given.upper()} only; the {'/'.join(idle.upper())} actuation VCA idle)"
+
+
+def _idle_beyond(current_a: np.ndarray, driven: str) -> np.ndarray:
+    """``current_a`` with a zero column for each driven axis it leaves out: that actuation VCA carries no current."""
+    cur = np.asarray(current_a, dtype=float)
+    missing = len(driven) - cur.shape[1]
+    return cur if missing == 0 else np.hstack([cur, np.zeros((len(cur), missing))])

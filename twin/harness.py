@@ -20,7 +20,8 @@ from sysid.reference import KINDS
 from twin.actuator import Actuator
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
-from twin.io import partial_on_stop, run_dir, write_atomic
+from twin.io import partial_on_stop, run_dir, write_atomic, write_results
+from twin.learn_disturbance import replay_warning
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
 
@@ -200,6 +201,12 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     if setup is not None:  # a user's record: kept as given and as learnt
         for fname, text in setup.reference_files().items():
             write_atomic(out / fname, text)
+    if dist.replay is not None:  # and whether the twin reproduces it, as `oht-twin ilc` says
+        write_results(out / "disturbance.json", {"source": dist.source, **dist.replay})
+        warning = replay_warning(dist.replay["replay_targets"], dist.replay["open_loop_replay"],
+                                 dist.replay["saturation_fraction"])
+        if warning is not None:
+            print(warning)
     if dist.reference_text is not None:
         write_atomic(out / "reference_acc.csv", dist.reference_text)
     return model, dist, out

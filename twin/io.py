@@ -17,6 +17,8 @@ from twin.result_units import with_units
 def run_dir(out: str | Path | None, name: str) -> Path:
     """Create (or accept) the output folder; default ``runs/<name>-<timestamp>/``. Checked before any work."""
     path = Path(out) if out else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: is a file, not an output folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
         probe = tempfile.NamedTemporaryFile(dir=path, prefix=".probe", delete=True)

@@ -215,6 +215,46 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     return out
 
 
+def replay_targets(metrics: dict) -> dict:
+    """Whether the open-loop replay (:func:`replay`'s ``metrics``) is within NRMSE (1-30 Hz)
+    :data:`REPLAY_NRMSE_MAX` and a peak within :data:`REPLAY_PEAK_ERROR_MAX` on every axis; ``missed`` holds, per
+    axis that is not, the quantities it misses."""
+    missed = {}
+    for a, m in metrics.items():
+        out = {k: m[k] for k, bad in (("nrmse_1_30hz", m["nrmse_1_30hz"] > REPLAY_NRMSE_MAX),
+                                      ("peak_error", abs(m["peak_error"]) > REPLAY_PEAK_ERROR_MAX)) if bad}
+        if out:
+            missed[a] = out
+    return {"nrmse_1_30hz_max": REPLAY_NRMSE_MAX, "peak_error_max": REPLAY_PEAK_ERROR_MAX, "met": not missed,
+            "missed": missed}
+
+
+def replay_warning(targets: dict, metrics: dict, saturation_fraction: float) -> str | None:
+    """One line for a replay that misses its targets (None if it meets them): what it misses on which axis, the
+    hand unit's peak, and the current's time at its limit when the record asks more than the coil gives."""
+    if targets["met"]:
+        return None
+    parts = []
+    for a, miss in targets["missed"].items():
+        what = [f"NRMSE 1-30 Hz {miss['nrmse_1_30hz']:.3f}" if "nrmse_1_30hz" in miss else "",
+                f"peak {100 * miss['peak_error']:+.1f} %" if "peak_error" in miss else ""]
+        parts.append(f"{a}: {', '.join(w for w in what if w)} (hand unit peak {1e6 * metrics[a]['hand_unit_peak_m']:.0f} um)")
+    why = ""
+    if saturation_fraction > 0.01:
+        why = (f"; the current sits at its limit on {100 * saturation_fraction:.0f} % of samples: the record asks "
+               f"more than the actuation VCA gives")
+    return (f"warning: the twin does not reproduce the record (open-loop replay: NRMSE 1-30 Hz <= "
+            f"{targets['nrmse_1_30hz_max']:g} and peak within {100 * targets['peak_error_max']:g} % wanted): "
+            f"{'; '.join(parts)}{why}")
+
+
+def saturation_fraction(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> float:
+    """Share of samples with some axis's disturbance current at its actuator's limit (as the ILC counts it)."""
+    rng = np.array([model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id] for a in axes])
+    cur = np.asarray(current_a, dtype=float)
+    return float(np.mean(np.any((cur <= rng[:, 0]) | (cur >= rng[:, 1]), axis=1)))
+
+
 def ilc_report(run: dict, scene: str) -> dict:
     res: ILCResult = run["result"]
     rep = {"scene": scene, "method": run["method"], "axes": run["axes"],
@@ -224,11 +264,7 @@ def ilc_report(run: dict, scene: str) -> dict:
            "open_loop_replay": run["metrics"], "conditioning": run.get("conditioning"),
            "lead_s": run["lead_s"], "tail_s": run["tail_s"],
            **{k: v for k, v in res.extra.items() if k != "reference_m"}}
-    missed = {a: {"nrmse_1_30hz": m["nrmse_1_30hz"], "peak_error": m["peak_error"]}
-              for a, m in run["metrics"].items()
-              if m["nrmse_1_30hz"] > REPLAY_NRMSE_MAX or abs(m["peak_error"]) > REPLAY_PEAK_ERROR_MAX}
-    rep["replay_targets"] = {"nrmse_1_30hz_max": REPLAY_NRMSE_MAX, "peak_error_max": REPLAY_PEAK_ERROR_MAX,
-                             "met": not missed, "missed": missed}
+    rep["replay_targets"] = replay_targets(run["metrics"])
     if run["method"] == "displacement":
         # the contract's acceleration error, for the final open-loop profile
         rep["rms_error_mps2"] = [float(np.sqrt(np.mean((run["open_loop"]["acc"] - run["reference"]) ** 2)))]

@@ -1,0 +1,85 @@
+"""twin.disturbance.plan_disturbance: a profile that leaves a scene's later axes out drives them with no
+current; one with more axes than the scene drives is refused before any work."""
+import json
+
+import numpy as np
+import pytest
+
+from conftest import run_cli
+from sysid.csvio import current_csv_text, reference_csv_text
+from twin import disturbance
+from twin.errors import InputError
+
+
+def _current(tmp_path, columns: int):
+    t = np.arange(15000) * 1e-4
+    cur = 0.5 * np.sin(2 * np.pi * 6 * t)
+    path = tmp_path / f"current_{columns}.csv"
+    path.write_text(current_csv_text(t, np.column_stack([cur] * columns)))
+    return path, cur
+
+
+def test_an_x_only_current_on_a_two_axis_scene_leaves_the_y_coil_idle(tmp_path):
+    path, cur = _current(tmp_path, 1)
+    d = disturbance.plan_disturbance("foup_xy", current_csv=path).realize()
+    assert d.axes == "xy" and d.current_a.shape == (len(cur), 2)
+    np.testing.assert_allclose(d.current_a[:, 0], cur, rtol=1e-8, atol=1e-12)  # the CSV keeps 9 digits
+    assert not d.current_a[:, 1].any() and d.source.endswith("(X only; the Y actuation VCA idle)")
+
+
+def test_an_x_only_record_on_a_two_axis_scene_is_learnt_on_x_and_leaves_the_y_coil_idle(tmp_path, monkeypatch):
+    t = np.arange(0, 1.5, 1e-3)
+    path = tmp_path / "x_only.csv"
+    path.write_text(reference_csv_text(t, (0.3 * np.sin(2 * np.pi * 8 * t) * np.hanning(len(t)))[:, None]))
+    plan = disturbance.plan_disturbance("foup_xy", reference_csv=path)
+    assert plan.ilc_setup.axes == "x" and "Y actuation VCA idle" in plan.source
+    learnt = np.random.default_rng(0).normal(size=(len(plan.ilc_setup.t), 1))  # what the ILC learns on X
+    monkeypatch.setattr(disturbance, "learnt_current", lambda setup, progress=False: learnt)
+    d = plan.realize()
+    assert d.current_a.shape == (len(learnt), 2) and not d.current_a[:, 1].any()
+    np.testing.assert_array_equal(d.current_a[:, :1], learnt)
+
+
+def test_a_two_axis_current_on_a_one_axis_scene_is_refused(tmp_path):
+    path, _ = _current(tmp_path, 2)
+    with pytest.raises(InputError, match=r"has columns for axes 'xy', the scene drives 'x'"):
+        disturbance.plan_disturbance("foup_x", current_csv=path)
+
+
+def _record(tmp_path, name: str, peak_mps2: float):
+    """1.5 s of an 8 Hz burst at the hand unit, ``peak_mps2`` at its peak."""
+    t = np.arange(0, 1.5, 1e-3)
+    path = tmp_path / name
+    path.write_text(reference_csv_text(t, (peak_mps2 * np.sin(2 * np.pi * 8 * t) * np.hanning(len(t)))[:, None]))
+    return path
+
+
+@pytest.fixture
+def no_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("OHT_TWIN_CACHE", "off")
+
+
+@pytest.mark.slow
+def test_a_users_record_is_checked_open_loop_and_a_record_the_coil_cannot_give_is_named(tmp_path, no_cache, capfd):
+    """A 0.5 m/s^2 burst is reproduced (the replay's targets met, the current never at its limit); a 400 m/s^2
+    one asks more than the 10 A actuation VCA gives: `run` says so in one line and keeps the check beside its
+    results, as `oht-twin ilc` does."""
+    ok = disturbance.plan_disturbance("hand_unit_x", reference_csv=_record(tmp_path, "ok.csv", 0.5)).realize()
+    assert ok.replay["replay_targets"]["met"] and ok.replay["saturation_fraction"] == 0.0
+    assert ok.replay["conditioning"]["highpass_hz"] == 1.0
+    huge = _record(tmp_path, "huge.csv", 400.0)
+    r = run_cli(capfd, "run", "pid_simulation", "--reference-acc", huge, "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr
+    warning = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: the twin does not reproduce")]
+    assert len(warning) == 1 and "x: NRMSE 1-30 Hz" in warning[0] and "the record asks more" in warning[0]
+    check = json.loads((tmp_path / "o" / "disturbance.json").read_text())
+    assert not check["replay_targets"]["met"] and check["saturation_fraction"] > 0.3 and str(huge) in check["source"]
+
+
+def test_an_output_path_that_is_a_file_is_refused_as_one(tmp_path, capfd):
+    path, _ = _current(tmp_path, 1)
+    taken = tmp_path / "taken"
+    taken.write_text("a user's file\n")
+    r = run_cli(capfd, "run", "pid_simulation", "--current", path, "--out", taken)
+    assert r.returncode == 2 and r.stderr.strip().endswith("taken: is a file, not an output folder")
+    assert taken.read_text() == "a user's file\n"
