@@ -28,6 +28,13 @@ MIN_SAMPLES = 16
 GRID_TOL_PERIODS = 0.05
 
 
+def _cells(line: str) -> list[str]:
+    """The comma-separated fields of ``line``, stripped of blanks and of the double quotes some exporters put around
+    every field; a trailing comma's empty field is dropped."""
+    cells = [c.strip().strip('"').strip() for c in line.split(",")]
+    return cells[:-1] if len(cells) > 1 and cells[-1] == "" else cells
+
+
 def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
     path = Path(path)
     try:
@@ -38,13 +45,15 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     lines = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
     if not lines:
         raise InputError(f"{path}: {what} CSV is empty")
-    header = tuple(h.strip() for h in lines[0][1].split(","))
-    if header not in (columns[:2], columns):
-        raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}] (names as "
-                         f"written, no quotes), got {lines[0][1].strip()[:80]!r}")
+    header = tuple(h.lower() for h in _cells(lines[0][1]))
+    if header not in (tuple(c.lower() for c in columns[:2]), tuple(c.lower() for c in columns)):
+        hint = "; fields must be separated by commas" if ";" in lines[0][1] and "," not in lines[0][1] else ""
+        raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}], got "
+                         f"{lines[0][1].strip()[:80]!r}{hint}")
+    header = columns[:len(header)]
     rows, line_of = [], np.array([n for n, _ in lines[1:]], dtype=int)
     for n, line in lines[1:]:
-        cells = line.split(",")
+        cells = _cells(line)
         if len(cells) != len(header):
             raise InputError(f"{path}: line {n} has {len(cells)} values, header has {len(header)} columns")
         try:

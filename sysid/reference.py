@@ -68,8 +68,10 @@ def _check(duration_s: float, fs_hz: float, axes: str, hand_unit_peak_m: float, 
         raise InputError(f"axes {axes!r} must be x or xy")
     if not (np.isfinite(hand_unit_peak_m) and hand_unit_peak_m > 0 and np.isfinite(y_to_x) and y_to_x > 0):
         raise InputError(f"reference hand-unit peak {hand_unit_peak_m} m and Y/X ratio {y_to_x} must be > 0")
-    if not duration_s >= 1.5 or not fs_hz >= 200:
-        raise InputError(f"reference duration {duration_s} s must be >= 1.5 and fs {fs_hz} Hz >= 200")
+    if not duration_s >= 1.5:
+        raise InputError(f"reference duration {duration_s} s must be >= 1.5 s")
+    if not fs_hz >= 200:
+        raise InputError(f"reference sample rate {fs_hz} Hz must be >= 200 Hz (its content reaches ~100 Hz)")
 
 
 def joint_rings_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float = 1000.0, axes: str = "xy",

@@ -83,3 +83,19 @@ def test_an_output_path_that_is_a_file_is_refused_as_one(tmp_path, capfd):
     r = run_cli(capfd, "run", "pid_simulation", "--current", path, "--out", taken)
     assert r.returncode == 2 and r.stderr.strip().endswith("taken: is a file, not an output folder")
     assert taken.read_text() == "a user's file\n"
+
+
+def test_a_scenario_conditions_a_record_as_asked_and_refuses_conditioning_without_one(tmp_path, capfd):
+    record = _record(tmp_path, "r.csv", 0.5)
+    plan = disturbance.plan_disturbance("hand_unit_x", reference_csv=record,
+                                        conditioning={"highpass_hz": 2.0, "taper_s": 0.1})
+    assert plan.ilc_setup.conditioning["highpass_hz"] == 2.0 and plan.ilc_setup.conditioning["taper_s"] == 0.1
+    raw = disturbance.plan_disturbance("hand_unit_x", reference_csv=record, conditioning={"condition": False})
+    assert raw.ilc_setup.conditioning is None
+    path, _ = _current(tmp_path, 1)
+    for argv, why in ((["--current", path, "--highpass-hz", "2"], "condition a --reference-acc record only"),
+                      (["--reference-acc", record, "--no-condition", "--taper-s", "0.1"], "do not apply"),
+                      (["--reference-acc", record, "--highpass-hz", "0"], "must be > 0")):
+        r = run_cli(capfd, "run", "pid_simulation", *argv, "--out", tmp_path / "refused")
+        assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert not (tmp_path / "refused").exists()

@@ -164,3 +164,11 @@ def test_a_byte_order_mark_and_blank_lines_are_a_spreadsheets_and_lines_keep_the
     p.write_text("time_s,acc_x_mps2\n\n" + "\n".join(rows))
     with pytest.raises(InputError, match="line 503 column acc_x_mps2 is not finite"):
         read_reference_csv(p)
+
+
+def test_quoted_fields_a_trailing_comma_and_the_headers_case_are_an_exporters(tmp_path):
+    rows = [f'"{k * 1e-3:.6f}","{np.sin(k * 0.02):.6f}",' for k in range(2000)]
+    t, a, axes = read_reference_csv(_write(tmp_path, '"Time_s","ACC_X_mps2",\n' + "\n".join(rows)))
+    assert axes == "x" and a.shape == (2000, 1) and t[1] == pytest.approx(1e-3)
+    with pytest.raises(InputError, match="fields must be separated by commas"):
+        read_reference_csv(_write(tmp_path, "time_s;acc_x_mps2\n" + "\n".join(r.replace(",", ";") for r in rows)))

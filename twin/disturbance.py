@@ -74,7 +74,8 @@ def record_check(setup, current_a: np.ndarray) -> dict:
 
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,
-                     seed: int = 0, duration_s: float | None = None, kind: str = "joint-rings") -> DisturbancePlan:
+                     seed: int = 0, duration_s: float | None = None, kind: str = "joint-rings",
+                     conditioning: dict | None = None) -> DisturbancePlan:
     """Check a disturbance request before any work (bad input raises ``InputError``).
 
     Parameters
@@ -88,9 +89,18 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
         Kind of the synthetic reference (:data:`sysid.reference.KINDS`).
     duration_s : float, optional
         Length the scenario needs [s]; a profile shorter than that is refused.
+    conditioning : dict, optional
+        How a user's record is conditioned before the ILC: any of ``condition`` (bool), ``highpass_hz``,
+        ``taper_s`` (:func:`twin.learn_disturbance.prepare_ilc`'s defaults otherwise); only with ``reference_csv``.
     """
     if current_csv is not None and reference_csv is not None:
         raise InputError("a disturbance is a current profile or an acceleration reference, not both")
+    conditioning = dict(conditioning or {})
+    if conditioning and reference_csv is None:
+        raise InputError("conditioning options apply to an acceleration record (--reference-acc) only")
+    unknown = set(conditioning) - {"condition", "highpass_hz", "taper_s"}
+    if unknown:
+        raise ValueError(f"unknown conditioning options {sorted(unknown)}")
     if duration_s is not None and not (np.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"disturbance duration {duration_s} s must be > 0")
     model = load_model(scene)
@@ -114,7 +124,8 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
                 source = (f"ILC of the synthetic OHT reference, seed {seed}" if kind == "joint-rings" else
                           f"ILC of the synthetic OHT reference of kind {kind}, seed {seed}")
             # the synthetic reference is conditioned by construction; a user's record is conditioned here
-            setup = learn_disturbance.prepare_ilc(scene, reference_csv, condition=text is None)
+            setup = learn_disturbance.prepare_ilc(scene, reference_csv, **({"condition": False} if text is not None
+                                                                           else conditioning))
             _check_axes(reference_csv, setup.axes, axes)
             if text is None:
                 source = f"ILC of {reference_csv}" + _idle_note(setup.axes, axes)

@@ -36,6 +36,13 @@ def scenario_parser(description: str, gains: bool = True, recording: bool = Fals
     p.add_argument("--kind", default="joint-rings", choices=list(KINDS),
                    help="kind of the synthetic OHT reference (default joint-rings)")
     p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
+    p.add_argument("--no-condition", action="store_true",
+                   help="learn a --reference-acc record as it is (default: offset and drift removed, high-passed, "
+                        "tapered, as `oht-twin ilc`)")
+    p.add_argument("--highpass-hz", type=float, help="conditioning high-pass of a --reference-acc record [Hz] "
+                                                     "(default 1, Appendix D)")
+    p.add_argument("--taper-s", type=float, help="conditioning taper of a --reference-acc record at each end [s] "
+                                                 "(default 0.2)")
     if gains:
         p.add_argument("--gains", help="PI gains of the scenario's controllers as the thesis prints them (error in "
                                        "um -> current in A): KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM] (KD_MM in A per um/s)")
@@ -172,6 +179,20 @@ def check_disturbance_options(args: argparse.Namespace) -> None:
         raise InputError(f"--duration {duration} s must be > 0")
 
 
+def conditioning_options(args: argparse.Namespace) -> dict:
+    """The conditioning options given on the command line (:func:`scenario_parser`), for
+    :func:`twin.disturbance.plan_disturbance`; refused (``InputError``) without a ``--reference-acc``."""
+    given = {k: v for k, v in (("highpass_hz", getattr(args, "highpass_hz", None)),
+                               ("taper_s", getattr(args, "taper_s", None))) if v is not None}
+    if getattr(args, "no_condition", False):
+        if given:
+            raise InputError("--no-condition learns the record as it is: --highpass-hz / --taper-s do not apply")
+        given["condition"] = False
+    if given and getattr(args, "reference_acc", None) is None:
+        raise InputError("--no-condition / --highpass-hz / --taper-s condition a --reference-acc record only")
+    return given
+
+
 def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     """Check the request, then make the output folder and the disturbance (in that order).
 
@@ -191,7 +212,8 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
         check_stable(model, controllers(model, args.pi_gains))
     check_disturbance_options(args)
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
-                            duration_s=args.duration, kind=getattr(args, "kind", "joint-rings"))
+                            duration_s=args.duration, kind=getattr(args, "kind", "joint-rings"),
+                            conditioning=conditioning_options(args))
     out = run_dir(args.out, name)
     setup = plan.ilc_setup
     if setup is not None and setup.conditioning is not None:
