@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from sysid.csvio import current_csv_text, reference_csv_text
-from twin import disturbance
+from sysid.csvio import current_csv_text, read_reference_csv, reference_csv_text
+from twin import disturbance, learn_disturbance
 from twin.errors import InputError
 
 
@@ -99,3 +99,19 @@ def test_a_scenario_conditions_a_record_as_asked_and_refuses_conditioning_withou
         r = run_cli(capfd, "run", "pid_simulation", *argv, "--out", tmp_path / "refused")
         assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not (tmp_path / "refused").exists()
+
+
+def test_the_raw_record_is_kept_at_its_own_times(tmp_path):
+    """A record logged from t = 12.3 s: reference_raw.csv keeps its times, the conditioned one starts at 0."""
+    t = 12.3 + np.arange(0, 1.5, 1e-3)
+    acc = 0.3 * np.sin(2 * np.pi * 8 * t)[:, None]
+    path = tmp_path / "late.csv"
+    path.write_text(reference_csv_text(t, acc))
+    files = learn_disturbance.prepare_ilc("hand_unit_x", path).reference_files()
+    for name, first in (("reference_raw.csv", 12.3), ("reference_conditioned.csv", 0.0)):
+        (tmp_path / name).write_text(files[name])
+        back_t, back, _ = read_reference_csv(tmp_path / name)
+        assert back_t[0] == pytest.approx(first, abs=1e-9) and len(back_t) == len(t)
+    raw_t, raw, _ = read_reference_csv(tmp_path / "reference_raw.csv")
+    np.testing.assert_allclose(raw_t, t, atol=1e-8)
+    np.testing.assert_allclose(raw, acc, rtol=1e-8, atol=1e-12)

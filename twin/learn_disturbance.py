@@ -61,6 +61,8 @@ class ILCSetup:
     raw: tuple | None = None
     conditioned: tuple | None = None
     conditioning: dict | None = None  # :meth:`sysid.conditioning.Conditioned.report`, None if not conditioned
+    #: the record's first time as given [s] (``raw`` and ``conditioned`` start at 0; the raw file keeps it)
+    record_start_s: float = 0.0
 
     @property
     def record(self) -> slice:
@@ -74,10 +76,11 @@ class ILCSetup:
         return self.t - self.lead_s
 
     def reference_files(self) -> dict[str, str]:
-        """CSV texts to keep beside the results: the raw and the conditioned record (none if not conditioned)."""
+        """CSV texts to keep beside the results: the raw record at its own times, and the conditioned one from 0
+        (none if not conditioned)."""
         if self.conditioning is None:
             return {}
-        return {"reference_raw.csv": reference_csv_text(*self.raw),
+        return {"reference_raw.csv": reference_csv_text(self.raw[0] + self.record_start_s, self.raw[1]),
                 "reference_conditioned.csv": reference_csv_text(*self.conditioned)}
 
 
@@ -118,7 +121,8 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
         iterations = 6 if method == "acceleration" else 3
     if iterations < 1:
         raise InputError(f"iterations = {iterations} must be >= 1")
-    return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report)
+    return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report,
+                    float(t_ref[0]))
 
 
 def acceleration_model(model: mujoco.MjModel, axes: str):
