@@ -115,3 +115,13 @@ def test_the_raw_record_is_kept_at_its_own_times(tmp_path):
     raw_t, raw, _ = read_reference_csv(tmp_path / "reference_raw.csv")
     np.testing.assert_allclose(raw_t, t, atol=1e-8)
     np.testing.assert_allclose(raw, acc, rtol=1e-8, atol=1e-12)
+
+
+def test_an_output_folder_that_holds_an_earlier_runs_files_is_named_before_they_mix(tmp_path, capfd):
+    path, _ = _current(tmp_path, 1)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.json").write_text("{}\n")
+    r = run_cli(capfd, "run", "pid_simulation", "--current", path, "--duration", "0.5", "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert f"note: {out} already holds 1 file (results.json); this run replaces those of the same name" in r.stdout

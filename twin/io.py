@@ -19,12 +19,17 @@ def run_dir(out: str | Path | None, name: str) -> Path:
     path = Path(out) if out else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
     if path.exists() and not path.is_dir():
         raise OutputError(f"{path}: is a file, not an output folder")
+    earlier = sorted(p.name for p in path.iterdir() if not p.name.startswith(".")) if path.is_dir() else []
     try:
         path.mkdir(parents=True, exist_ok=True)
         probe = tempfile.NamedTemporaryFile(dir=path, prefix=".probe", delete=True)
         probe.close()
     except OSError as exc:
         raise OutputError(f"{path}: output folder is not writable ({exc.strerror or exc})") from None
+    if earlier:  # files of another run stay beside this one's: say so, rather than mix them silently
+        shown = ", ".join(earlier[:4]) + (", ..." if len(earlier) > 4 else "")
+        print(f"note: {path} already holds {len(earlier)} file{'s' * (len(earlier) != 1)} ({shown}); this run "
+              f"replaces those of the same name")
     return path
 
 

@@ -94,8 +94,9 @@ def print_summary(s: Result) -> None:
     worse = [f"{sig} {change_text(v['reduction'])}" for sig, v in m.items()
              if isinstance(v, dict) and change_text(v["reduction"]).startswith("+")]
     if worse:
-        print(f"worse than open loop: {', '.join(worse)}. Where its magnets run out of stroke a loop can make peaks "
-              "worse (docs/robustness_families.md measures where)")
+        print(f"worse than open loop: {', '.join(worse)}. On slow or broadband motion a loop can make peaks worse: "
+              "it answers motion its magnets cannot cancel, and the stroke governor brakes them "
+              "(docs/robustness_families.md measures where)")
 
 
 def figure(runs: dict, axes: str, stroke_m: float):
