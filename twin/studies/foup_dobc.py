@@ -71,7 +71,8 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
     write_recording(out / "recording.rrd", s.runs, title=s.name, model=s.model, poses=s.runs["dobc"].extra["poses"],
                     full_rate=full_rate)
     shown = {k: s.runs[k] for k in ("open_loop", "dobc")}
-    save_figure(figure(shown, s.runs["open_loop"].axes, scene_actuator(s.model, "x")["stroke_m"]),
+    save_figure(figure(shown, s.runs["open_loop"].axes, scene_actuator(s.model, "x")["stroke_m"],
+                       title=f"{s.name}: {s.results['disturbance']}"),
                 out / f"{s.name}.png")
     write_results(out / "results.json", s.results)
 
@@ -99,9 +100,9 @@ def print_summary(s: Result) -> None:
               "(docs/robustness_families.md measures where)")
 
 
-def figure(runs: dict, axes: str, stroke_m: float):
+def figure(runs: dict, axes: str, stroke_m: float, title: str | None = None):
     """Hand-unit displacement, FOUP acceleration and magnet stroke (against its end stops at +-``stroke_m``
-    [m]) per axis, open loop and DOBC."""
+    [m]) per axis, open loop and DOBC, under ``title`` (the scenario and its disturbance)."""
     plt = pyplot()
     fig, grid = plt.subplots(len(axes), 3, figsize=(15, 3.0 * len(axes)), squeeze=False)
     for i, a in enumerate(axes):
@@ -116,5 +117,7 @@ def figure(runs: dict, axes: str, stroke_m: float):
     grid[0, 0].legend(fontsize=8)
     for ax in grid[-1]:
         ax.set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
