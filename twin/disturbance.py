@@ -18,7 +18,7 @@ from sysid.reference import oht_reference
 from twin import learn_disturbance
 from twin.disturbance_cache import learnt_current
 from twin.errors import InputError
-from twin.io import write_atomic
+from twin.io import write_atomic, write_results
 from twin.scenes import driven_axes, load_model
 
 
@@ -152,3 +152,13 @@ def _idle_beyond(current_a: np.ndarray, driven: str) -> np.ndarray:
     cur = np.asarray(current_a, dtype=float)
     missing = len(driven) - cur.shape[1]
     return cur if missing == 0 else np.hstack([cur, np.zeros((len(cur), missing))])
+
+
+def keep_record_check(dist: Disturbance, out: Path) -> str | None:
+    """For a user's record (``dist.replay`` set): write the check to ``out / "disturbance.json"`` and return the
+    one-line warning when the twin does not reproduce the record (None if it does, or for any other disturbance)."""
+    if dist.replay is None:
+        return None
+    write_results(out / "disturbance.json", {"source": dist.source, **dist.replay})
+    return learn_disturbance.replay_warning(dist.replay["replay_targets"], dist.replay["open_loop_replay"],
+                                            dist.replay["saturation_fraction"])

@@ -18,10 +18,9 @@ from controllers.stability import closed_loop
 from sysid.conditioning import describe as describe_conditioning
 from sysid.reference import KINDS
 from twin.actuator import Actuator
-from twin.disturbance import plan_disturbance
+from twin.disturbance import keep_record_check, plan_disturbance
 from twin.errors import InputError
-from twin.io import partial_on_stop, run_dir, write_atomic, write_results
-from twin.learn_disturbance import replay_warning
+from twin.io import partial_on_stop, run_dir, write_atomic
 from twin.parameters import lumped_parameters
 from twin.scenes import home_qpos, load_model
 
@@ -223,12 +222,9 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     if setup is not None:  # a user's record: kept as given and as learnt
         for fname, text in setup.reference_files().items():
             write_atomic(out / fname, text)
-    if dist.replay is not None:  # and whether the twin reproduces it, as `oht-twin ilc` says
-        write_results(out / "disturbance.json", {"source": dist.source, **dist.replay})
-        warning = replay_warning(dist.replay["replay_targets"], dist.replay["open_loop_replay"],
-                                 dist.replay["saturation_fraction"])
-        if warning is not None:
-            print(warning)
+    warning = keep_record_check(dist, out)  # and whether the twin reproduces it, as `oht-twin ilc` says
+    if warning is not None:
+        print(warning)
     if dist.reference_text is not None:
         write_atomic(out / "reference_acc.csv", dist.reference_text)
     return model, dist, out

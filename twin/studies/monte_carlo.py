@@ -36,7 +36,7 @@ import numpy as np
 from sysid.progress import progress_bar
 from twin.closed_loop import RUNAWAY_M, run
 from twin.design.tuning import SHAPED_TUNING, TWIN_TUNING, twin_dobc, twin_shaped_dobc
-from twin.disturbance import DisturbancePlan
+from twin.disturbance import DisturbancePlan, keep_record_check
 from twin.equilibrium import resettle_home
 from twin.errors import DivergenceError, InputError
 from twin.io import partial_on_stop, pyplot, save_figure, write_atomic, write_results
@@ -382,6 +382,9 @@ def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], out: Path, *
     for s, d in dists.items():
         if d.reference_text is not None:
             write_atomic(out / f"reference_acc_seed{s}.csv", d.reference_text)
+    warning = keep_record_check(next(iter(dists.values())), out)  # a user's record is one for every seed
+    if warning is not None:
+        print(warning)
     axes = next(iter(dists.values())).axes
     threads = threads or ((os.cpu_count() or 1) if client is None else 1)
     setup = Study(str(scene), axes, {s: d.current_a for s, d in dists.items()}, runner=runner, nthread=threads,
