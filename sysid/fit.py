@@ -20,6 +20,8 @@ from scipy.signal import find_peaks
 
 from sysid.plant import InputError
 
+#: the fewest frequencies a fit takes (more than any structure's free parameters)
+FIT_MIN_POINTS = 8
 #: (zero pairs, pole pairs) of the lumped model's X1/F
 STRUCTURES = {"3.2": (1, 2), "3.11": (2, 3)}
 #: the thesis' box around a detected peak [Hz]
@@ -115,8 +117,12 @@ def fit_transfer_function(f_hz: np.ndarray, response: np.ndarray, structure: str
         raise InputError(f"unknown fit structure {structure!r}; use one of {', '.join(STRUCTURES)}")
     f = np.asarray(f_hz, dtype=float)
     mag = np.abs(np.asarray(response))
-    if f.size < 8 or not np.all(np.isfinite(mag)) or np.any(mag <= 0):
-        raise InputError("fit needs >= 8 finite, non-zero response points")
+    if f.size < FIT_MIN_POINTS:
+        raise InputError(f"fit needs >= {FIT_MIN_POINTS} response points, got {f.size}")
+    bad = ~np.isfinite(mag) | (mag <= 0)
+    if bad.any():
+        raise InputError(f"fit needs finite, non-zero response points: {int(bad.sum())} of {f.size} are not "
+                         f"(first at {f[bad][0]:g} Hz)")
     nz, npole = STRUCTURES[structure]
     s = 2j * np.pi * f
     y = np.log10(mag)

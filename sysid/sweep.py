@@ -211,8 +211,7 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     i_in = index_of(plant.inputs, input, "input")
     i_out = index_of(plant.outputs, output, "output")
     dt = plant.dt
-    lo, hi = plant.input_limits[i_in]
-    i_max = min(abs(lo), abs(hi))
+    i_max = sine_limit(plant, i_in)
     n_window = np.maximum(1, np.round(periods / (f * dt))).astype(np.int64)
     n_period = np.maximum(1, np.round(1.0 / (f * dt))).astype(np.int64)
     n_pilot = np.maximum(1, np.round(pilot_periods / (f * dt))).astype(np.int64)
@@ -230,6 +229,7 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
 
     response = np.full(len(f), np.nan + 0j)
     amp_in = np.zeros(len(f))
+    unsettled = np.zeros(len(f), dtype=bool)  # the window started after max_settle_s, not settled
     plant.reset(len(blocks))
     bar = _progress(total, dt, progress, f"sweep {output}/{input}")
     t0 = time.perf_counter()
@@ -250,7 +250,10 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
                 u[row, :, i_in] = b.amp * np.sin(th)
                 thetas.append(th)
                 b.theta = float((b.theta + w * n) % (2 * np.pi))
-            y = plant.advance(u, copies=active if len(active) < len(blocks) else None)[:, :, i_out]
+            # every copy active: the plain call, which a one-copy plant (hardware) need not know more of
+            y = plant.advance(u) if len(active) == len(blocks) else plant.advance(u, copies=active)
+            y = _readings(y, (len(active), n, len(plant.outputs)), i_out, output, [f[blocks[j].freqs[blocks[j].pos]]
+                                                                                  for j in active])
             for row, j in enumerate(active):
                 b = blocks[j]
                 if b.filled == 0:  # every phase (pilot, settle period, window) is locked in at its end
@@ -259,7 +262,7 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
                 b.filled += n
                 b.left -= n
                 if b.left == 0:
-                    extra = _advance_block(b, f, rule, dt, target_amplitude, i_max, response, amp_in)
+                    extra = _advance_block(b, f, rule, dt, target_amplitude, i_max, response, amp_in, unsettled)
                     if b.phase == "done":
                         taken = _take_over(blocks, j, cost, rule, n_pilot, pilot_a)
                         extra += int(n_pilot[blocks[j].freqs[0]]) if taken else 0
@@ -275,7 +278,41 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
                        {"periods": periods, "settle_tol": settle_tol, "min_settle_periods": min_settle_periods,
                         "max_settle_s": max_settle_s, "target_amplitude": target_amplitude,
                         "pilot_current_a": pilot_current_a, "blocks": len(blocks),
-                        "blocks_taken_over": sum(b.taken_over for b in blocks)})
+                        "blocks_taken_over": sum(b.taken_over for b in blocks),
+                        # where the measurement is weaker than asked: no settling seen, or the current capped
+                        # (the output then below the target amplitude)
+                        "unsettled_hz": f[unsettled].tolist(),
+                        "at_current_limit_hz": f[amp_in >= i_max * (1.0 - 1e-12)].tolist()})
+
+
+def sine_limit(plant: Plant, i_in: int) -> float:
+    """The largest sine amplitude [A] input ``i_in`` of ``plant`` takes: the smaller side of its limits, which must
+    straddle zero (:class:`InputError` otherwise, naming them)."""
+    lim = np.asarray(plant.input_limits, dtype=float)
+    if lim.shape != (len(plant.inputs), 2):
+        raise InputError(f"plant input_limits must be (inputs={len(plant.inputs)}, 2) [A] as (low, high) rows, "
+                         f"got shape {lim.shape}")
+    lo, hi = lim[i_in]
+    if np.isnan(lo) or np.isnan(hi) or not lo < 0.0 < hi:  # +-inf: no limit
+        raise InputError(f"plant input {plant.inputs[i_in]!r} limits [{lo:g}, {hi:g}] A must straddle zero: a sine "
+                         f"needs both signs")
+    return float(min(-lo, hi))
+
+
+def _readings(y, shape: tuple, i_out: int, output: str, f_now: list) -> np.ndarray:
+    """``output``'s column of a plant's readings, refused (:class:`InputError`, one line) if they are not
+    ``shape`` or not finite: a reading gone bad would be fed back into the next current."""
+    y = np.asarray(y)
+    if y.shape != shape:
+        raise InputError(f"plant.advance returned readings of shape {y.shape}; the sweep needs (copies, steps, "
+                         f"outputs) = {shape}")
+    col = np.asarray(y[:, :, i_out], dtype=float)
+    bad = ~np.isfinite(col)
+    if bad.any():
+        row, k = np.argwhere(bad)[0]
+        raise InputError(f"plant returned a non-finite {output} ({col[row, k]}) at {f_now[row]:g} Hz, sample {k} "
+                         f"of that stretch (copy {row}): the sweep stops before it sets a current from it")
+    return col
 
 
 @dataclass(frozen=True)
@@ -287,9 +324,10 @@ class _SettleRule:
     tol: float
 
 
-def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in) -> int:
-    """A phase of block ``b`` ended: lock in what it measured and move on. Returns samples added beyond
-    the minimum schedule (adaptive settling)."""
+def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in, unsettled) -> int:
+    """A phase of block ``b`` ended: lock in what it measured and move on (``unsettled[k]`` set where the window
+    starts after the longest wait without settling). Returns samples added beyond the minimum schedule (adaptive
+    settling)."""
     k = b.freqs[b.pos]
     theta = b.theta0 + 2 * np.pi * f[k] * dt * np.arange(b.filled)
     y = lockin(b.buf[:b.filled], theta)
@@ -304,6 +342,7 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
             b.phase, b.left, b.filled = "window", int(rule.n_window[k] - rule.n_period[k]), int(rule.n_period[k])
             return 0
         if done or b.settled >= rule.max_samples:
+            unsettled[k] = not done
             # a fresh window: the schedule counted the minimum settling with one period shared (where the
             # window is longer), and periods beyond the minimum were added as they came
             b.phase, b.left = "window", int(rule.n_window[k])

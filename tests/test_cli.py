@@ -1,11 +1,13 @@
 """oht-twin list and compare end to end."""
 import argparse
+import json
+import shutil
 import subprocess
 import sys
 
 import pytest
 
-from conftest import ROOT, read_result, run_cli, scenario_parser
+from conftest import MODELS, ROOT, read_result, run_cli, scenario_parser
 from twin import cli
 
 
@@ -64,7 +66,8 @@ def test_bad_sweep_input_exits_2_before_writing(tmp_path, capfd):
     out = tmp_path / "never"
     for args, needle in ((["foup_x", "--fmax", "6000"], "Nyquist"), (["foup_x", "--fmin", "5", "--fmax", "1"], "empty"),
                          (["foup_x", "--amplitude-um", "0"], "amplitude"), (["hand_unit_x", "--axis", "y"], "axis y"),
-                         (["foup_x", "--df", "0"], "df")):
+                         (["foup_x", "--df", "0"], "df"),
+                         (["hand_unit_x", "--fmin", "1", "--fmax", "1.5", "--df", "0.1"], "the fit needs >= 8")):
         r = run_cli(capfd, "sweep", *args, "--out", out)
         assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not out.exists()
@@ -181,3 +184,30 @@ def test_every_option_has_help_naming_its_default_and_a_float_its_unit():
             if a.type is float and "[" not in h:
                 missing.append(f"{name} {flag}: a float without its [unit]")
     assert not missing, "\n".join(missing)
+
+
+def test_commands_refuse_what_they_cannot_do_in_one_line_before_any_work(tmp_path, capfd):
+    """A scene under another name has no thesis TF to compare or calibrate against; an observer's --q must be a
+    corner and belongs to a --scene observer; a reference seed is >= 0 and its length bounded."""
+    models = tmp_path / "models"
+    shutil.copytree(MODELS, models)
+    own = models / "my_rig.xml"
+    own.write_text((models / "scene_hand_unit_x.xml").read_text())
+    out = tmp_path / "never"
+    for argv, needle in ((["compare", own], "has no thesis transfer function"),
+                         (["calibrate", own, "--dry-run"], "has no thesis transfer function"),
+                         (["observer", "--scene", "foup_x", "--method", "tustin", "--q", "-5"], "--q -5.0 rad/s"),
+                         (["observer", "--eq", "4.1", "--method", "tustin", "--q", "80"], "--q sets the low-pass"),
+                         (["reference", "--seed", "-1"], "--seed -1 must be >= 0"),
+                         (["reference", "--duration", "1e6"], "split the record")):
+        r = run_cli(capfd, *argv, *([] if argv[0] == "calibrate" else ["--out", out]))
+        assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, (argv, r.stderr)
+        assert not out.exists()
+    assert own.read_text() == (models / "scene_hand_unit_x.xml").read_text()  # calibrate wrote nothing
+
+
+def test_observer_out_writes_the_json_and_a_bode_figure(tmp_path, capfd):
+    r = run_cli(capfd, "observer", "--scene", "foup_x", "--method", "zoh", "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "observer.json").read_text())["method"] == "zoh"
+    assert (tmp_path / "bode.png").stat().st_size > 10_000

@@ -36,6 +36,10 @@ def test_recording_of_open_and_closed_loop_verifies(tmp_path):
 def test_view_refuses_what_is_not_a_recording(tmp_path):
     r = subprocess.run([sys.executable, "-m", "twin.cli", "view", str(tmp_path / "missing.rrd")], cwd=ROOT,
                        capture_output=True, text=True)
+    assert r.returncode == 2 and "missing.rrd: no such recording file" in r.stderr
+    (tmp_path / "notes.txt").write_text("not a recording\n")
+    r = subprocess.run([sys.executable, "-m", "twin.cli", "view", str(tmp_path / "notes.txt")], cwd=ROOT,
+                       capture_output=True, text=True)
     assert r.returncode == 2 and "not an .rrd" in r.stderr
 
 

@@ -6,6 +6,7 @@ import ast
 import importlib.metadata
 import importlib.util
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -27,7 +28,7 @@ from sysid.conditioning import HIGHPASS_HZ, TAPER_S
 from sysid.conditioning import describe as describe_conditioning
 from sysid.csvio import current_csv_text, reference_csv_text
 from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
-from twin import calibrate, compare, identify
+from twin import calibrate, compare, identify, observer_bode
 from twin import learn_disturbance as ld
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
 from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json, write_results
@@ -58,6 +59,8 @@ def cmd_list(args) -> int:
 
 def cmd_compare(args) -> int:
     model = load_model(args.scene)  # bad scene: refused before any folder is made
+    compare.thesis_eq(args.scene)
+    home_qpos(model)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"compare-{name}")
     fc = compare.frequency_comparison(args.scene)
@@ -114,6 +117,11 @@ def cmd_sweep(args) -> int:
     print(f"  fitted factors (undamped natural frequencies, not the curve's extrema): poles "
           f"{', '.join(f'{v:.3f}' for v in report['poles_hz'])} Hz, zeros "
           f"{', '.join(f'{v:.3f}' for v in report['zeros_hz'])} Hz")
+    for key, what in (("unsettled_hz", "did not settle within the longest wait (10 s)"), ("at_current_limit_hz",
+                                                                               "ran at the current limit, below the target amplitude")):
+        if sw[key]:
+            print(f"  warning: {len(sw[key])} frequencies {what}: {', '.join(f'{v:g}' for v in sw[key][:8])}"
+                  f"{' ...' if len(sw[key]) > 8 else ''} Hz")
     print(f"  wrote {out}")
     return 0
 
@@ -149,7 +157,16 @@ def cmd_ilc(args) -> int:
     return 0
 
 
+#: the longest reference `oht-twin reference` writes [samples]: 1000 s at 10 kHz, far past what an ILC learns
+MAX_REFERENCE_SAMPLES = 1e7
+
+
 def cmd_reference(args) -> int:
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed} must be >= 0")
+    if not (args.duration * args.fs <= MAX_REFERENCE_SAMPLES):
+        raise InputError(f"--duration {args.duration:g} s at --fs {args.fs:g} Hz is more than "
+                         f"{MAX_REFERENCE_SAMPLES:.0e} samples: split the record")
     t, acc = oht_reference(args.seed, kind=args.kind, duration_s=args.duration, fs_hz=args.fs, axes=args.axes,
                            hand_unit_peak_m=args.hand_unit_peak_um * 1e-6)
     out = run_dir(args.out, f"reference-{args.kind}-{args.seed}")
@@ -164,14 +181,23 @@ def cmd_observer(args) -> int:
         raise InputError(f"--method {args.method!r} must be one of {', '.join(METHODS)}")
     if args.dt is not None and not (args.dt > 0 and args.dt < 1e-2):
         raise InputError(f"--dt {args.dt} s must be in (0, 0.01)")
+    if args.q is not None and not (math.isfinite(args.q) and 0 < args.q < math.pi / (args.dt or LOOP_DT_S)):
+        raise InputError(f"--q {args.q} rad/s must be > 0 and below the Nyquist frequency")
     if args.eq is not None:
         if args.eq not in ("4.1", "4.7"):
             raise InputError(f"--eq {args.eq!r}: the thesis' observers are eq 4.1 and eq 4.7")
+        if args.q is not None:
+            raise InputError("--q sets the low-pass of a --scene observer; eq 4.1 / 4.7 carry the thesis' own")
         tf, dt, source = THESIS_TFS[args.eq].tf, args.dt or LOOP_DT_S, f"eq {args.eq} (free gain = 1)"
     else:
         model = load_model(args.scene)
         q = args.q or (OBSERVER_Q_FOUP_RAD_S if has_foup(model) else OBSERVER_Q_HAND_UNIT_RAD_S)
-        nominal = transfer_function_311(lumped_parameters(model, "x", home_qpos(model)))
+        try:
+            params = lumped_parameters(model, "x", home_qpos(model))
+        except KeyError as exc:  # a scene of another layout: the lumped model's parts are named
+            raise SceneError(f"{args.scene}: the observer inverts the testbed's lumped model, and this scene has "
+                             f"{exc.args[0]}") from None
+        nominal = transfer_function_311(params)
         tf, dt = observer_tf(nominal, q), args.dt or float(model.opt.timestep)
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
     folder = None if args.out is None else run_dir(args.out, "observer")
@@ -179,13 +205,17 @@ def cmd_observer(args) -> int:
     print(json.dumps(out))
     if folder is not None:
         write_json(folder / "observer.json", out)
-        print(f"  wrote {folder / 'observer.json'}", file=sys.stderr)
+        disc = discretize(tf, dt, args.method)
+        save_figure(observer_bode.observer_bode_figure(tf, disc, f"{source}; {args.method}"), folder / "bode.png")
+        print(f"  wrote {folder / 'observer.json'} and {folder / 'bode.png'}", file=sys.stderr)
     return 0
 
 
 def cmd_view(args) -> int:
     path = Path(args.path)
-    if path.suffix != ".rrd" or not path.is_file():
+    if not path.is_file():
+        raise InputError(f"{path}: no such recording file")
+    if path.suffix != ".rrd":
         raise InputError(f"{path}: not an .rrd recording file")
     exe = rerun_executable()
     if exe is None:
@@ -221,7 +251,8 @@ def has_display(env=None, platform: str | None = None) -> bool:
 def cmd_calibrate(args) -> int:
     scenes = args.scenes or list(SCENES)
     for scene in scenes:
-        load_model(scene)  # an unknown scene is refused before any fit
+        load_model(scene)  # an unknown scene, or one with no thesis TF to fit to, is refused before any fit
+        compare.thesis_eq(scene)
     for scene in scenes:
         vals, home = calibrate.calibrate(scene)
         if not args.dry_run:

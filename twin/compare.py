@@ -33,7 +33,7 @@ from sysid.progress import progress_bar
 from sysid.validation import excitation_profile, nrmse
 from twin import names
 from twin.clamp_stroke import read_stop
-from twin.errors import DivergenceError
+from twin.errors import DivergenceError, SceneError
 from twin.io import pyplot
 from twin.linearize import linearize
 from twin.parameters import lumped_parameters
@@ -62,12 +62,20 @@ class FrequencyComparison:
     gain_db: float  # thesis units -> m/A
 
 
-def frequency_comparison(scene: str) -> FrequencyComparison:
-    model = load_model(scene)
+def thesis_eq(scene) -> str:
+    """The thesis equation a scene is compared with (:data:`controllers.constants.SCENE_TF`, by the scene's name);
+    :class:`SceneError` for a scene of another name."""
     name = scene_name(scene)
     if name not in SCENE_TF:
-        raise ValueError(f"scene {name!r} has no thesis transfer function to compare against")
-    eq = SCENE_TF[name]
+        raise SceneError(f"{scene}: scene {name!r} has no thesis transfer function to fit or compare against (the shipped "
+                         f"scenes are {', '.join(f'{k} (eq {v})' for k, v in SCENE_TF.items())}; a copy of one "
+                         f"keeps its name: scene_<name>.xml)")
+    return SCENE_TF[name]
+
+
+def frequency_comparison(scene: str) -> FrequencyComparison:
+    model = load_model(scene)
+    eq = thesis_eq(scene)
     lo, hi = THESIS_TFS[eq].band_hz
     f = np.arange(lo, hi + 1e-9, DF_HZ)
     home = home_qpos(model)

@@ -12,7 +12,7 @@ import numpy as np
 
 from controllers.constants import SWEEP_AMPLITUDE_M, SWEEP_GRID_FOUP_HZ, SWEEP_GRID_HAND_UNIT_HZ
 from sysid.features import extrema, match_extrema
-from sysid.fit import FitResult, fit_transfer_function, phase_lag_deg
+from sysid.fit import FIT_MIN_POINTS, FitResult, fit_transfer_function, phase_lag_deg
 from sysid.linear_plant import LinearPlant
 from sysid.plant import run_open_loop
 from sysid.sweep import SweepResult, check_grid, frequency_grid, sweep
@@ -90,10 +90,14 @@ def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | 
         model.opt.timestep = timestep
     act, sen = axis_names(model, axis)
     if not (np.isfinite(target_amplitude_m) and target_amplitude_m > 0):
-        raise InputError(f"sweep amplitude = {target_amplitude_m} m must be > 0")
+        raise InputError(f"sweep amplitude = {1e6 * target_amplitude_m:g} um must be > 0")
     given = grid or (None, None, None)
     grid = tuple(d if g is None else g for g, d in zip(given, default_grid(model)))
     f = check_grid(frequency_grid(*grid), float(model.opt.timestep))
+    if f.size < FIT_MIN_POINTS:
+        raise InputError(f"sweep grid {grid[0]:g}-{grid[1]:g} Hz every {grid[2]:g} Hz has {f.size} frequencies; the "
+                         f"fit needs >= {FIT_MIN_POINTS}")
+    home_qpos(model)  # the features are judged at the scene's rest: refused now, not after the sweep
     plant = TwinPlant(model, inputs=[act], outputs=[sen])
     return SweepSetup(scene, model, plant, f, act, sen, "3.11" if has_foup(model) else "3.2", friction, timestep,
                       target_amplitude_m)

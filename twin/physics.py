@@ -126,7 +126,7 @@ class Physics(engine.Physics):
             The scene has no ``home`` keyframe.
         """
         if not names.has(self.model.ptr, mujoco.mjtObj.mjOBJ_KEY, names.HOME):
-            raise SceneError(f"scene has no keyframe '{names.HOME}' (run python -m twin.calibrate)")
+            raise SceneError(f"scene has no keyframe '{names.HOME}' (oht-twin calibrate SCENE fits a shipped scene and writes it)")
         self.reset(self.model.ptr.key(names.HOME).id)
 
     # --- what the scene has ----------------------------------------------------------------------------

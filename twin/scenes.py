@@ -145,5 +145,5 @@ def home_qpos(model: mujoco.MjModel) -> np.ndarray:
     """``qpos`` of the ``home`` keyframe (the settled rest state)."""
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, names.HOME)
     if key < 0:
-        raise SceneError(f"scene has no keyframe '{names.HOME}' (run python -m twin.calibrate)")
+        raise SceneError(f"scene has no keyframe '{names.HOME}' (oht-twin calibrate SCENE fits a shipped scene and writes it)")
     return model.key_qpos[key].copy()

@@ -1,0 +1,69 @@
+"""The sweep on a plant a user writes from the README's interface list: the plain ``advance(current)`` suffices
+where every copy is active, and a plant that misbehaves (bad limits, wrong shapes, a reading gone bad) is refused
+in one line before a current is set from it. Where the measurement is weaker than asked, the result says where."""
+import control
+import numpy as np
+import pytest
+
+from sysid.linear_plant import LinearPlant
+from sysid.plant import InputError
+from sysid.sweep import frequency_grid, sweep
+
+DT = 1e-3
+#: a 6 Hz mode, 3 % damping, 1 mm/A at DC: the user's own plant
+MODE = control.tf([1e-3 * (2 * np.pi * 6) ** 2], [1.0, 2 * 0.03 * 2 * np.pi * 6, (2 * np.pi * 6) ** 2])
+
+
+class Minimal:
+    """A plant written from the README's list alone: one copy, ``advance(current)`` with no ``copies``."""
+
+    dt, inputs, outputs, max_parallel = DT, ("coil",), ("y",), 1
+
+    def __init__(self, limits=((-2.0, 2.0),), bad_at: int | None = None, shape=None):
+        self.inner = LinearPlant(MODE, DT, ["coil"], ["y"])
+        self.input_limits = np.asarray(limits, dtype=float)
+        self.bad_at, self.shape, self.k = bad_at, shape, 0
+
+    def reset(self, n: int = 1) -> None:
+        self.inner.reset(n)
+        self.k = 0
+
+    def advance(self, current_a):
+        y = self.inner.advance(current_a).copy()
+        if self.bad_at is not None and self.k <= self.bad_at < self.k + y.shape[1]:
+            y[0, self.bad_at - self.k, 0] = np.nan  # one reading gone bad, once
+        self.k += y.shape[1]
+        return y.reshape(self.shape(y)) if self.shape else y
+
+
+def test_a_one_copy_plant_without_copies_is_swept_and_its_mode_found():
+    f = frequency_grid(2.0, 12.0, 0.5)
+    res = sweep(Minimal(), f, input="coil", output="y", target_amplitude=1e-4, progress=False)
+    want = control.frequency_response(MODE, 2 * np.pi * f).complex.ravel()
+    # the ZOH's half-sample delay is a phase, not a magnitude: within 1 % at 1 kHz below 12 Hz (measured 0.4 %)
+    np.testing.assert_allclose(np.abs(res.response), np.abs(want), rtol=0.01)
+    assert res.meta["unsettled_hz"] == [] and res.meta["at_current_limit_hz"] == []
+
+
+@pytest.mark.parametrize("plant, why", [
+    (Minimal(bad_at=3000), r"non-finite y \(nan\) at [0-9.]+ Hz"),
+    (Minimal(limits=((0.0, 2.0),)), r"limits \[0, 2\] A must straddle zero"),
+    (Minimal(limits=(-2.0, 2.0)), r"input_limits must be \(inputs=1, 2\)"),
+    (Minimal(shape=lambda y: y.shape[:2]), r"readings of shape \(1, [0-9]+\)"),
+], ids=["nan", "unipolar", "flat_limits", "shape"])
+def test_a_misbehaving_plant_is_refused_in_one_line(plant, why):
+    with pytest.raises(InputError, match=why) as err:
+        sweep(plant, frequency_grid(2.0, 12.0, 0.5), input="coil", output="y", target_amplitude=1e-4, progress=False)
+    assert "\n" not in str(err.value)
+
+
+def test_frequencies_at_the_current_limit_and_unsettled_ones_are_named():
+    """A 1 mA limit cannot give 1 mm below the mode (at most 1 um there); an undamped mode never settles."""
+    f = frequency_grid(2.0, 5.0, 1.0)
+    capped = sweep(LinearPlant(MODE, DT, ["coil"], ["y"], input_limits=[[-1e-3, 1e-3]]), f, input="coil",
+                   output="y", target_amplitude=1e-3, progress=False)
+    assert capped.meta["at_current_limit_hz"] == f.tolist()
+    undamped = control.tf([1.0], [1.0, 0.0, (2 * np.pi * 6) ** 2]) * control.tf([1.0], [0.01, 1.0])
+    res = sweep(LinearPlant(undamped, DT, ["coil"], ["y"]), f, input="coil", output="y", target_amplitude=1e-4,
+                max_settle_s=1.0, progress=False)
+    assert res.meta["unsettled_hz"] and set(res.meta["unsettled_hz"]) <= set(f.tolist())
