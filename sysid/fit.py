@@ -45,7 +45,7 @@ class FitResult:
 
     @property
     def zero_factors(self) -> list[np.ndarray]:
-        """``[1, c1, c0]`` of each zero pair ``s^2 + c1 s + c0``, by frequency."""
+        """``[1, c1, c0]`` of each zero pair ``s^2 + c1 s + c0``, by natural frequency."""
         return [self._quad(a, w) for a, w in self.zero_pairs]
 
     @property
@@ -101,29 +101,53 @@ def _log_model(p: np.ndarray, s: np.ndarray, nz: int, npole: int) -> np.ndarray:
     return out
 
 
-def fit_transfer_function(f_hz: np.ndarray, response: np.ndarray, structure: str = "3.2") -> FitResult:
-    """Fit the lumped-structure TF to a measured response (log-magnitude least squares, TRF).
+def fit_structure(structure) -> tuple[int, int, str]:
+    """``(zero pairs, pole pairs, name)`` of a fit structure: a thesis equation's (:data:`STRUCTURES`: ``"3.2"``,
+    ``"3.11"``) or any ``(zero_pairs, pole_pairs)`` with ``0 <= zero_pairs <= pole_pairs`` (named ``"1/2"``);
+    :class:`InputError` otherwise."""
+    if isinstance(structure, str):
+        if structure not in STRUCTURES:
+            raise InputError(f"unknown fit structure {structure!r}; use one of {', '.join(STRUCTURES)} (the thesis' "
+                             f"equations) or a (zero_pairs, pole_pairs) pair")
+        return (*STRUCTURES[structure], structure)
+    try:
+        nz, npole = (int(v) for v in structure)
+    except (TypeError, ValueError):
+        raise InputError(f"fit structure {structure!r} must be a thesis equation or (zero_pairs, pole_pairs)") from None
+    if not 0 <= nz <= npole or npole < 1:
+        raise InputError(f"fit structure ({nz}, {npole}) needs 0 <= zero pairs <= pole pairs and >= 1 pole pair")
+    return nz, npole, f"{nz}/{npole}"
+
+
+def fit_transfer_function(f_hz: np.ndarray, response: np.ndarray, structure="3.2") -> FitResult:
+    """Fit a TF of complex pole and zero pairs to a measured response (log-magnitude least squares, TRF).
 
     Parameters
     ----------
     f_hz : ndarray
-        Frequencies [Hz].
+        Frequencies [Hz], distinct (taken in increasing order).
     response : ndarray
         Complex (or magnitude) response; only ``|response|`` is fitted.
-    structure : {"3.2", "3.11"}
-        Lumped model whose order is used.
+    structure : {"3.2", "3.11"} or (int, int)
+        The lumped model whose order is used (eq 3.2: 1 zero pair over 2 pole pairs, the hand unit; eq 3.11: 2
+        over 3, with the FOUP), or any ``(zero_pairs, pole_pairs)`` of a plant of your own. Only complex pairs:
+        no real poles, integrators or zeros at the origin (a velocity or acceleration output fits badly:
+        ``rms_db`` says how badly).
     """
-    if structure not in STRUCTURES:
-        raise InputError(f"unknown fit structure {structure!r}; use one of {', '.join(STRUCTURES)}")
-    f = np.asarray(f_hz, dtype=float)
-    mag = np.abs(np.asarray(response))
-    if f.size < FIT_MIN_POINTS:
-        raise InputError(f"fit needs >= {FIT_MIN_POINTS} response points, got {f.size}")
-    bad = ~np.isfinite(mag) | (mag <= 0)
+    nz, npole, name = fit_structure(structure)
+    f = np.asarray(f_hz, dtype=float).ravel()
+    mag = np.abs(np.asarray(response)).ravel()
+    need = max(FIT_MIN_POINTS, 2 * (nz + npole) + 2)
+    if f.size < need or mag.size != f.size:
+        raise InputError(f"fit needs >= {need} response points at as many frequencies, got {mag.size} at {f.size}")
+    bad = ~np.isfinite(mag) | (mag <= 0) | ~np.isfinite(f) | (f <= 0)
     if bad.any():
-        raise InputError(f"fit needs finite, non-zero response points: {int(bad.sum())} of {f.size} are not "
-                         f"(first at {f[bad][0]:g} Hz)")
-    nz, npole = STRUCTURES[structure]
+        raise InputError(f"fit needs finite, non-zero response points at frequencies > 0: {int(bad.sum())} of "
+                         f"{f.size} are not (first at {f[bad][0]:g} Hz)")
+    order = np.argsort(f)
+    f, mag = f[order], mag[order]
+    if np.any(np.diff(f) <= 0):
+        raise InputError(f"fit frequencies must be distinct: {f[1:][np.diff(f) <= 0][0]:g} Hz appears twice")
     s = 2j * np.pi * f
     y = np.log10(mag)
     w_lo, w_hi = 2 * np.pi * f[0], 2 * np.pi * f[-1]
@@ -160,10 +184,11 @@ def fit_transfer_function(f_hz: np.ndarray, response: np.ndarray, structure: str
             best = res
     p = best.x
     pairs = p[1:].reshape(-1, 2)
-    zeros = pairs[:nz][np.argsort(pairs[:nz, 1])]
-    poles = pairs[nz:][np.argsort(pairs[nz:, 1])]
+    natural = np.hypot(pairs[:, 1], np.sqrt(2.0) * pairs[:, 0])  # |s| of each pair: the order poles_hz reports
+    zeros = pairs[:nz][np.argsort(natural[:nz])]
+    poles = pairs[nz:][np.argsort(natural[nz:])]
     rms = float(np.sqrt(np.mean((20 * (_log_model(p, s, nz, npole) - y)) ** 2)))
-    return FitResult(float(10 ** p[0]), zeros, poles, structure, rms)
+    return FitResult(float(10 ** p[0]), zeros, poles, name, rms)
 
 
 def phase_lag_deg(f_hz: np.ndarray, measured: np.ndarray, fit: FitResult) -> dict:

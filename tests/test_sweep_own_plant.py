@@ -1,10 +1,12 @@
 """The sweep on a plant a user writes from the README's interface list: the plain ``advance(current)`` suffices
 where every copy is active, and a plant that misbehaves (bad limits, wrong shapes, a reading gone bad) is refused
-in one line before a current is set from it. Where the measurement is weaker than asked, the result says where."""
+in one line before a current is set from it. Where the measurement is weaker than asked, the result says where.
+The fit takes a structure of the user's own, (zero pairs, pole pairs), besides the thesis' equations."""
 import control
 import numpy as np
 import pytest
 
+from sysid.fit import fit_transfer_function
 from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError
 from sysid.sweep import frequency_grid, sweep
@@ -67,3 +69,40 @@ def test_frequencies_at_the_current_limit_and_unsettled_ones_are_named():
     res = sweep(LinearPlant(undamped, DT, ["coil"], ["y"]), f, input="coil", output="y", target_amplitude=1e-4,
                 max_settle_s=1.0, progress=False)
     assert res.meta["unsettled_hz"] and set(res.meta["unsettled_hz"]) <= set(f.tolist())
+
+
+def _pair(f_hz: float, zeta: float) -> control.TransferFunction:
+    w = 2 * np.pi * f_hz
+    return control.tf([1.0, 2 * zeta * w, w * w], [1.0])
+
+
+@pytest.mark.parametrize("structure, zeros, poles", [((0, 1), [], [(6.0, 0.03)]),
+                                                     ((1, 3), [(9.0, 0.02)], [(5.0, 0.03), (12.0, 0.02), (30.0, 0.05)])],
+                         ids=["one_mode", "three_modes"])
+def test_a_structure_of_your_own_recovers_the_modes_you_built(structure, zeros, poles):
+    """Any (zero pairs, pole pairs): the natural frequencies back to 0.1 % and the damping to 2 % on an exact
+    response (measured: 1e-5 and 1e-4), whichever order the frequencies come in."""
+    num, den = control.tf([1.0], [1.0]), control.tf([1.0], [1.0])
+    for f, z in zeros:
+        num = num * _pair(f, z)
+    for f, z in poles:
+        den = den * _pair(f, z)
+    plant = control.tf(num.num[0][0], den.num[0][0])
+    f_hz = np.arange(1.0, 45.0, 0.25)
+    h = control.frequency_response(plant, 2 * np.pi * f_hz).complex.ravel()
+    fit = fit_transfer_function(f_hz[::-1], h[::-1], structure)
+    assert fit.structure == f"{structure[0]}/{structure[1]}" and fit.rms_db < 0.01
+    np.testing.assert_allclose(fit.poles_hz, [f for f, _ in poles], rtol=1e-3)
+    np.testing.assert_allclose(fit.zeros_hz, [f for f, _ in zeros], rtol=1e-3)
+    zeta = [a / np.hypot(w, np.sqrt(2) * a) for a, w in fit.pole_pairs]
+    np.testing.assert_allclose(zeta, [z for _, z in poles], rtol=0.02)
+
+
+@pytest.mark.parametrize("structure, why", [((3, 2), "zero pairs <= pole pairs"), ("3.3", "unknown fit structure"),
+                                            ("12", "unknown fit structure"), ((1,), "must be a thesis equation")])
+def test_a_structure_that_cannot_be_fitted_is_refused(structure, why):
+    f = np.arange(1.0, 20.0, 0.5)
+    with pytest.raises(InputError, match=why):
+        fit_transfer_function(f, np.ones_like(f), structure)
+    with pytest.raises(InputError, match="appears twice"):
+        fit_transfer_function(np.r_[f, 3.0], np.ones(f.size + 1), "3.2")
