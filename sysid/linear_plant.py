@@ -57,7 +57,9 @@ class LinearPlant:
             lam, V = np.linalg.eig(A)
             lam, V = lam.astype(complex), V.astype(complex)  # real modes too: the modal state is complex
             if np.linalg.cond(V) > 1e10:
-                raise InputError("linear plant is not diagonalizable (repeated modes): cannot run it modally")
+                raise InputError("linear plant is not diagonalizable (repeated modes, e.g. a free mass's 1/s^2 or two "
+                                 "identical modes): it runs modally only; give the free mass a weak spring or the "
+                                 "twin modes slightly different frequencies")
             self.lam = lam
             self.Bm = np.linalg.solve(V, np.asarray(sysd.B, dtype=float))  # (modes, inputs)
             self.Cm = np.asarray(sysd.C, dtype=float) @ V  # (outputs, modes)

@@ -101,13 +101,27 @@ def _write(path: Path, digest: str, current_a: np.ndarray) -> None:
         pass  # a read-only or full disk only costs the next run the ILC
 
 
+def _path(folder: Path, digest: str) -> Path:
+    return folder / f"ilc-{digest[:32]}.npz"
+
+
+def cached(setup) -> Path | None:
+    """The cache file that holds ``setup``'s current, or None (no cache, or not learnt yet)."""
+    folder = cache_dir()
+    if folder is None:
+        return None
+    digest = key(setup)
+    path = _path(folder, digest)
+    return path if _read(path, digest, (len(setup.t), len(setup.axes))) is not None else None
+
+
 def learnt_current(setup, *, progress: bool = False) -> np.ndarray:
     """The ILC's current (n, axes) [A] for ``setup``: read from the cache, or learnt and then stored."""
     folder = cache_dir()
     shape = (len(setup.t), len(setup.axes))
     if folder is not None:
         digest = key(setup)
-        path = folder / f"ilc-{digest[:32]}.npz"
+        path = _path(folder, digest)
         cur = _read(path, digest, shape)
         if cur is not None:
             return cur

@@ -17,6 +17,7 @@ from controllers.lumped_model import lumped_ss
 from controllers.stability import closed_loop
 from sysid.conditioning import describe as describe_conditioning
 from sysid.reference import KINDS
+from twin import disturbance_cache
 from twin.actuator import Actuator
 from twin.disturbance import keep_record_check, plan_disturbance
 from twin.errors import InputError
@@ -217,6 +218,8 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     setup = plan.ilc_setup
     if setup is not None and setup.conditioning is not None:
         print(describe_conditioning(setup.conditioning))
+    if setup is not None and plan.reference_text is None and (hit := disturbance_cache.cached(setup)) is not None:
+        print(f"the record's ILC current, learnt before, is read from the cache ({hit})")
     with partial_on_stop(out / "results.json", "learning the disturbance"):
         dist = plan.realize(progress=not getattr(args, "quiet", False))
     if setup is not None:  # a user's record: kept as given and as learnt

@@ -193,9 +193,10 @@ def validation_figure(val: Validation, title: str):
 
     fig, ax = plt.subplots(figsize=(9, 3.6))
     ax.plot(val.t, val.plant * 1e6, "k-", lw=1.0, label="twin")
-    ax.plot(val.t, val.model * 1e6, "r-", lw=1.0, label="fitted TF")
-    for key, style in (("t1_s", "r:"), ("t2_s", "r:"), ("t3_s", "k:")):
-        ax.axvline(val.lead[key], color=style[0], ls=":", lw=0.8)
+    ax.plot(val.t, val.model * 1e6, "r--", lw=1.0, label="fitted TF (on the twin where they agree)")
+    for key, color, label in (("t1_s", "r", "fitted TF's extrema t1, t2 (eq 3.9)"), ("t2_s", "r", None),
+                              ("t3_s", "k", "the twin's matching extremum t3 (eq 3.10)")):
+        ax.axvline(val.lead[key], color=color, ls=":", lw=0.8, label=label)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("x_HU [um]")
     ax.set_title(f"{title}: NRMSE {val.nrmse:.3f}, model lead {val.lead['lead_deg']:.1f} deg "
