@@ -19,7 +19,7 @@ from twin.cli import guarded
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
 from twin.io import partial_on_stop, run_dir
-from twin.scenes import load_model, require_foup, scene_name
+from twin.scenes import driven_axes, load_model, require_foup, scene_name
 from twin.studies import robustness_families as rf
 
 
@@ -31,6 +31,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controllers", default=",".join(rf.CONTROLLERS),
                    help="comma-separated, of " + ", ".join(rf.CONTROLLERS) + " (default all; shaped_dobc needs "
                         "the scene its filter was trained for, foup_xy)")
+    p.add_argument("--controller-file", action="append", default=[],
+                   help="a Python file of your own controller, judged beside the shipped ones: it defines "
+                        "make(model, axes) -> controller with reset(batch) and step(x_hu, x_mm) -> current (repeat "
+                        "for several; default: none)")
     p.add_argument("--duration", type=float, default=3.0, help="[s] of each impact and slow-forcing input (default 3)")
     p.add_argument("--no-scan", action="store_true", help="skip the sensitivity scan")
     p.add_argument("--nudges", type=int, default=rf.NUDGES,
@@ -42,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     impact_seeds = harness.parse_seeds(args.impact_seeds, "--impact-seeds")
     chosen = [c.strip() for c in args.controllers.split(",") if c.strip()]
     unknown = [c for c in chosen if c not in rf.CONTROLLERS]
-    if unknown or not chosen:
+    if unknown or not (chosen or args.controller_file):
         raise InputError(f"--controllers {args.controllers!r}: each must be one of {', '.join(rf.CONTROLLERS)}")
     if args.nudges < 0:
         raise InputError(f"--nudges {args.nudges} must be >= 0")
@@ -53,16 +57,19 @@ def main(argv: list[str] | None = None) -> int:
     if "shaped_dobc" in chosen and scene_name(args.scene) != "foup_xy":
         raise InputError("--controllers shaped_dobc: its shipped filter is for foup_xy; leave it out on "
                          f"{args.scene}")
+    own = dict(harness.controller_file(f) for f in args.controller_file)
+    if len(own) < len(args.controller_file):
+        raise InputError("--controller-file: two files give the same controller NAME")
+    axes = driven_axes(model)
+    controllers = rf.Controllers(model, axes, chosen, own)  # designed now: one that is not a controller is refused
     plans = {kind: {f"seed {s}": plan_disturbance(args.scene, seed=s, kind=kind) for s in seeds} for kind in KINDS}
     out = run_dir(args.out, f"{rf.NAME}-{scene_name(args.scene)}")
     with partial_on_stop(out / "results.json", "learning the references"):
         inputs = {kind: {name: plan.realize(progress=not args.quiet).current_a for name, plan in per.items()}
                   for kind, per in plans.items()}
-    axes = next(iter(plans["joint-rings"].values())).axes
     dt = float(model.opt.timestep)
     inputs["impacts"] = {f"seed {s}": rf.impact_currents(s, dt, axes, args.duration) for s in impact_seeds}
     inputs["slow"] = rf.slow_forcing(model, axes, args.duration)
-    controllers = rf.Controllers(model, axes, chosen)
     with partial_on_stop(out / "results.json", rf.NAME):
         result = rf.study(model, scene_name(args.scene), inputs, controllers, out=out, scan=not args.no_scan,
                           nudges=args.nudges, progress=not args.quiet)

@@ -20,10 +20,18 @@ def test_slow_forcing_is_at_the_actuation_vcas_full_current():
 @pytest.mark.slow
 def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
     """The summary is the per-input rows' own median / worst / hits; the goal follows from the summary."""
-    proc = run_cli(capfd, "run", "robustness_families", "--scene", "foup_x", "--controllers", "pid,dobc", "--seeds", "0", "--impact-seeds", "0,1", "--duration", "1.5", "--no-scan", "--quiet", "--out", str(tmp_path))
+    own = _controller_file(tmp_path)
+    proc = run_cli(capfd, "run", "robustness_families", "--scene", "foup_x", "--controllers", "pid,dobc", "--seeds", "0",
+                   "--impact-seeds", "0,1", "--duration", "1.5", "--no-scan", "--quiet", "--controller-file", own,
+                   "--out", str(tmp_path / "o"))
     assert proc.returncode == 0, proc.stderr
+    tmp_path = tmp_path / "o"
     res = read_result(tmp_path / "results.json")
     assert res["partial"] is False and set(res["families"]) == set(rf.FAMILIES)
+    assert res["controllers"] == ["pid", "dobc", "idle"]
+    for rows in res["families"].values():  # a controller that gives no current changes no peak
+        for row in rows.values():
+            assert all(abs(v) < 1e-12 for v in row["controllers"]["idle"]["reductions"].values())
     for family, rows in res["families"].items():
         for c in ("pid", "dobc"):
             sm = res["summary"][family][c]
@@ -61,6 +69,51 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
     assert (tmp_path / "robustness_families.png").stat().st_size > 0
 
 
+#: a controller of a user's own, as a file: no current at all (so it must change nothing)
+OWN_CONTROLLER = """
+import numpy as np
+
+NAME = "idle"
+
+
+class Idle:
+    def __init__(self, n_axes):
+        self.n_axes = n_axes
+
+    def reset(self, batch):
+        self.batch = batch
+
+    def step(self, x_hu, x_mm):
+        return np.zeros((self.batch, self.n_axes))
+
+
+def make(model, axes):
+    return Idle(len(axes))
+"""
+
+
+def _controller_file(tmp_path, text=OWN_CONTROLLER, name="idle_controller.py"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_a_controller_of_your_own_is_judged_beside_the_shipped_ones(tmp_path, capsys):
+    """Loaded from its file, run through the same loop and judged the same way; it has no linear law, and the
+    linear loop says so instead of failing."""
+    from twin.harness import controller_file
+
+    model = load_model("foup_x", friction=True)
+    name, make = controller_file(_controller_file(tmp_path))
+    controllers = rf.Controllers(model, "x", ["pid"], {name: make})
+    cur = rf.impact_currents(2, float(model.opt.timestep), "x", 0.5)
+    s = rf.study(model, "foup_x", {"impacts": {"seed 2": cur}}, controllers, scan=False, nudges=0, progress=False)
+    row = s.results["families"]["impacts"]["seed 2"]["controllers"]
+    assert set(row) == {"pid", "idle"} and row["idle"]["harm"] == 0.0 and row["pid"]["harm"] < 0
+    lin = rf.linear_sensitivity(model, "x", controllers, f_hz=np.array([5.0, 10.0]))
+    assert "no linear law" in lin["controllers"]["idle"]["no_linear_law"] and "loop_sensitivity" in lin["controllers"]["pid"]
+
+
 def test_without_nudges_the_study_reports_no_floor_and_still_prints_and_draws(capsys):
     """``nudges=0``: no floor anywhere in the results; the summary and the figure do without it."""
     model = load_model("foup_x", friction=True)
@@ -76,9 +129,19 @@ def test_without_nudges_the_study_reports_no_floor_and_still_prints_and_draws(ca
 
 
 def test_bad_options_are_refused_before_work(tmp_path, capfd):
+    broken = _controller_file(tmp_path, "import numpy as np\n1 / 0\n", "broken.py")
+    no_make = _controller_file(tmp_path, "NAME = 'x'\n", "no_make.py")
+    not_one = _controller_file(tmp_path, "def make(model, axes):\n    return 42\n", "not_one.py")
+    shadow = _controller_file(tmp_path, OWN_CONTROLLER.replace('NAME = "idle"', 'NAME = "pid"'), "shadow.py")
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
                          (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
-                         (["--seeds", "x"], "--seeds"), (["--nudges", "-1"], "--nudges")):
+                         (["--seeds", "x"], "--seeds"), (["--nudges", "-1"], "--nudges"),
+                         (["--controller-file", tmp_path / "none.py"], "no such Python file"),
+                         (["--controller-file", broken], "ZeroDivisionError"),
+                         (["--controller-file", no_make], "defines no make"),
+                         (["--scene", "foup_x", "--controllers", "pid", "--controller-file", not_one], "has no reset or step"),
+                         (["--scene", "foup_x", "--controllers", "pid", "--controller-file", shadow],
+                          "would hide the shipped one")):
         out = tmp_path / "o"
         proc = run_cli(capfd, "run", "robustness_families", *args, "--out", out)
         assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr

@@ -8,6 +8,9 @@ script; the studies (:mod:`twin.studies`) take quantities, never command-line te
 from __future__ import annotations
 
 import argparse
+import importlib.util
+from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -177,6 +180,29 @@ def check_disturbance_options(args: argparse.Namespace) -> None:
     duration = getattr(args, "duration", None)
     if duration is not None and not (np.isfinite(duration) and duration > 0):
         raise InputError(f"--duration {duration} s must be > 0")
+
+
+def controller_file(path: str | Path) -> tuple[str, Callable]:
+    """A controller of the user's own: a Python file that defines ``make(model, axes) -> controller`` (and
+    optionally ``NAME``, default the file's stem). Refused (``InputError``, one line) if the file cannot be read or
+    run, or defines no ``make``. The controller needs ``reset(batch)`` and ``step(x_hu, x_mm) -> current``
+    (:func:`twin.closed_loop.run`)."""
+    path = Path(path)
+    if not path.is_file() or path.suffix != ".py":
+        raise InputError(f"{path}: no such Python file (a controller file defines make(model, axes))")
+    spec = importlib.util.spec_from_file_location(f"oht_twin_own_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:  # the user's code: say where it failed, in one line
+        raise InputError(f"{path}: running the file failed: {type(exc).__name__}: {exc}") from None
+    make = getattr(module, "make", None)
+    if not callable(make):
+        raise InputError(f"{path}: defines no make(model, axes) -> controller")
+    name = getattr(module, "NAME", path.stem)
+    if not (isinstance(name, str) and name.isidentifier()):
+        raise InputError(f"{path}: NAME {name!r} must be a plain name (letters, digits, _)")
+    return name, make
 
 
 def conditioning_options(args: argparse.Namespace) -> dict:

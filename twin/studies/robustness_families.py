@@ -109,14 +109,24 @@ class Result:
 
 
 class Controllers:
-    """Each shipped controller designed once on the scene (``names`` of :data:`CONTROLLERS`), a fresh copy per
-    run."""
+    """Each shipped controller designed once on the scene (``names`` of :data:`CONTROLLERS`), and any of the user's
+    own (``own``: name -> builder ``(model, axes) -> controller`` with ``reset(batch)`` and ``step(x_hu, x_mm) ->
+    current``, as :func:`twin.closed_loop.run` drives it); a fresh copy per run."""
 
-    def __init__(self, model: mujoco.MjModel, axes: str, chosen):
+    def __init__(self, model: mujoco.MjModel, axes: str, chosen, own: dict | None = None):
         unknown = [c for c in chosen if c not in CONTROLLERS]
         if unknown:
             raise InputError(f"controller {unknown[0]!r} must be one of {', '.join(CONTROLLERS)}")
         self._made = {name: CONTROLLERS[name](model, axes) for name in chosen}
+        for name, make in (own or {}).items():
+            if name in self._made or name in CONTROLLERS:
+                raise InputError(f"a controller of your own named {name!r} would hide the shipped one: rename it")
+            ctl = make(model, axes)
+            missing = [m for m in ("reset", "step") if not callable(getattr(ctl, m, None))]
+            if missing:
+                raise InputError(f"controller {name!r} ({type(ctl).__name__}) has no {' or '.join(missing)}(): it "
+                                 f"needs reset(batch) and step(x_hu, x_mm) -> current (twin.closed_loop.run)")
+            self._made[name] = ctl
 
     def names(self) -> list[str]:
         return list(self._made)
@@ -284,7 +294,11 @@ def linear_sensitivity(model, axes: str, controllers: Controllers, f_hz=LINEAR_H
     out = {"f_hz": [float(f) for f in f_hz], "plant_least_damped_mode": lm.least_damped_mode(), "controllers": {}}
     for name in controllers.names():
         ctl = controllers.fresh(name)
-        r = lm.response(ctl, f_hz, drive=drive)
+        try:
+            r = lm.response(ctl, f_hz, drive=drive)
+        except TypeError as exc:  # a controller of the user's own, with no linear law this module can read
+            out["controllers"][name] = {"no_linear_law": str(exc)}
+            continue
         entry = {sig: {**r.peak(sig), "ratio": r.worst_axis(sig).tolist()} for sig in ("hand_unit", "foup_acc")
                  if sig in r.open}
         sens = r.loop_sensitivity()
@@ -391,6 +405,9 @@ def print_summary(s: Result) -> None:
         print(f"linear loop (friction off, {len(lin['f_hz'])} frequencies; least damped plant mode "
               f"{p['f_hz']:.2f} Hz, zeta {100 * p['zeta']:.3f} %):")
         for name, e in lin["controllers"].items():
+            if "no_linear_law" in e:
+                print(f"  {name}: no linear law to analyse")
+                continue
             parts = [f"{sig.replace('_', ' ')} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz (min "
                      f"{v['min_ratio']:.2f}x at {v['min_at_hz']:.1f} Hz)"
                      for sig, v in e.items() if isinstance(v, dict) and "max_ratio" in v]
@@ -447,7 +464,8 @@ def figure(s: Result):
                 for sig, style in (("hand_unit", "o-"), ("foup_acc", "s--")):
                     if sig not in e:
                         continue
-                    if key == "harmonic_ratio" and lin:  # the scan as markers over the linear loop's fine grid
+                    if key == "harmonic_ratio" and lin and sig in lin["controllers"][c]:  # markers over the
+                        # linear loop's fine grid (a controller of the user's own may have no linear law)
                         ax.loglog(sens["f_hz"], e[sig][key], style[0], color=colors[c], ms=3.5, mfc="none")
                         ax.loglog(lin["f_hz"], lin["controllers"][c][sig]["ratio"], style[1:], color=colors[c],
                                   lw=1.0, label=f"{c} {sig.replace('_acc', '')}")
