@@ -81,13 +81,14 @@ def print_summary(s: Result) -> None:
     """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
     res, thesis = s.results, s.thesis
     th = res["thesis_recipe_metrics"]
-    print(f"{'signal':<14} {'open loop':>11} {'DOBC':>11} {'change':>10} {'thesis recipe':>14}   thesis")
+    print(f"{'signal':<14} {'open loop':>15} {'DOBC':>15} {'change':>8} {'thesis recipe':>14}   thesis")
     for sig, m in res["metrics"].items():
         if isinstance(m, dict):
             scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
-            print(f"{sig:<14} {m['open_loop_peak'] * scale:>8.2f} {unit:<2} {m['closed_loop_peak'] * scale:>8.2f} "
-                  f"{unit:<2} {change_text(m['reduction']):>10} {change_text(th[sig]['reduction']):>14}   "
-                  f"{thesis.get(sig, '')}")
+            opened = f"{m['open_loop_peak'] * scale:.2f} {unit}"
+            closed = f"{m['closed_loop_peak'] * scale:.2f} {unit}"
+            print(f"{sig:<14} {opened:>15} {closed:>15} {change_text(m['reduction']):>8} "
+                  f"{change_text(th[sig]['reduction']):>14}   {thesis.get(sig, '')}")
     m = res["metrics"]
     print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
           f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")
