@@ -70,9 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.scheduler is not None or args.workers is not None:
         mc.require_cluster()
     model = load_model(args.scene, friction=True)
-    conditioning = harness.conditioning_options(args)
     plans = {s: plan_disturbance(args.scene, current_csv=args.current, reference_csv=args.reference_acc, seed=s,
-                                 duration_s=args.duration, conditioning=conditioning) for s in seeds}
+                                 duration_s=args.duration) for s in seeds}
     try:
         client, cluster = mc.connect(scheduler=args.scheduler, workers=args.workers, timeout_s=args.connect_timeout)
     except mc.SchedulerUnreachable as exc:

@@ -116,7 +116,7 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
         raise InputError("reference has non-finite samples")
     dt = float(t[1] - t[0])
-    duration = float(t[-1] - t[0])
+    duration = len(t) * dt  # samples / rate, as the CSV reader counts a record's length
     if not (np.isfinite(highpass_hz) and highpass_hz > 0):
         raise InputError(f"high-pass corner {highpass_hz} Hz must be > 0 (the thesis' is 1 Hz; --no-condition "
                          f"learns the record as it is)")

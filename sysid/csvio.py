@@ -7,7 +7,7 @@ Readers refuse, with one line naming the file (and the line) and what is wrong: 
 header column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a
 timestamp more than :data:`GRID_TOL_PERIODS` of a sample period off the record's uniform time base), or a
 profile too short to use. Timestamp jitter within that tolerance is taken for the logger's: the times returned
-are the uniform base. Writers return text; the caller writes it atomically.
+are the uniform base fitted to them (least squares), or the times as read where they lie on it already. Writers return text; the caller writes it atomically.
 """
 from __future__ import annotations
 
@@ -26,6 +26,11 @@ MIN_SAMPLES = 16
 #: and rounding (a 2048 Hz record logged to the microsecond is off by up to 0.001 periods) pass, a dropped or
 #: doubled sample (0.5 periods off the fitted grid, or more) does not
 GRID_TOL_PERIODS = 0.05
+#: how far one step may differ from the record's median step, in sample periods: a dropped sample (one period
+#: more) is found where it happens; jitter within :data:`GRID_TOL_PERIODS` moves a step by twice that at most
+STEP_TOL_PERIODS = 0.5
+#: a timestamp this close to the uniform base (in periods) is the base already: kept as read, to the bit
+_ON_BASE_PERIODS = 1e-9
 
 
 def _cells(line: str) -> list[str]:
@@ -73,17 +78,18 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
         raise InputError(f"{path}: time_s is not strictly increasing at line {line_of[k + 1]} "
                          f"({t[k]!r} -> {t[k + 1]!r})")
     step = float(np.median(dts))
-    jump = np.abs(dts - step) > GRID_TOL_PERIODS * step
+    jump = np.abs(dts - step) > STEP_TOL_PERIODS * step
     if jump.any():  # a dropped or doubled sample, or a change of rate, at one place
         i = int(np.argmax(jump))
         raise InputError(f"{path}: time_s is not uniform: step {float(dts[i]):.6g} s to line {line_of[i + 1]} "
-                         f"(t = {float(t[i + 1])!r} s) against the record's {step:.6g} s (allowed "
-                         f"{GRID_TOL_PERIODS:g} of a period: timestamp jitter); a dropped sample or a change of rate "
-                         f"cannot be played; resample the record onto one rate first")
-    # the record's uniform time base: its first time and mean period; a timestamp may sit a little off it
+                         f"(t = {float(t[i + 1])!r} s) against the record's {step:.6g} s: a dropped sample or a "
+                         f"change of rate cannot be played; resample the record onto one rate first")
+    # the record's uniform time base, fitted to every timestamp (its ends jitter too); a timestamp may sit a
+    # little off it
     k = np.arange(len(t))
-    dt = float((t[-1] - t[0]) / (len(t) - 1))
-    off = np.abs(t - (t[0] + k * dt)) / dt
+    dt, t0 = (float(v) for v in np.polyfit(k, t, 1))
+    base = t0 + k * dt
+    off = np.abs(t - base) / dt
     if np.any(off > GRID_TOL_PERIODS):  # a rate that drifts
         i = int(np.argmax(off > GRID_TOL_PERIODS))
         raise InputError(f"{path}: time_s is not uniform: line {line_of[i]} (t = {float(t[i])!r} s) lies "
@@ -94,7 +100,7 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
         raise InputError(f"{path}: {what} lasts {duration:g} s ({len(t)} samples at {1.0 / dt:.6g} Hz), need at "
                          f"least {MIN_DURATION_S:g} s")
     # jitter is the logger's, not the samples': they were taken on the uniform base
-    return t[0] + k * dt, data[:, 1:], header[1:]
+    return (t if np.all(off <= _ON_BASE_PERIODS) else base), data[:, 1:], header[1:]
 
 
 def read_reference_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
@@ -123,7 +129,8 @@ def _text(columns: tuple[str, ...], t: np.ndarray, values: np.ndarray) -> str:
     values = np.asarray(values, dtype=float).reshape(len(t), -1)
     header = ",".join(columns[:1 + values.shape[1]])
     body = np.column_stack([t, values])
-    lines = [header] + [",".join(f"{v:.9g}" for v in row) for row in body]
+    # time with 15 digits (a record logged at a large absolute time keeps its sample period), values with 9
+    lines = [header] + [f"{row[0]:.15g}," + ",".join(f"{v:.9g}" for v in row[1:]) for row in body]
     return "\n".join(lines) + "\n"
 
 

@@ -111,9 +111,12 @@ def fit_structure(structure) -> tuple[int, int, str]:
                              f"equations) or a (zero_pairs, pole_pairs) pair")
         return (*STRUCTURES[structure], structure)
     try:
-        nz, npole = (int(v) for v in structure)
+        nz, npole = structure
     except (TypeError, ValueError):
         raise InputError(f"fit structure {structure!r} must be a thesis equation or (zero_pairs, pole_pairs)") from None
+    if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (nz, npole)):
+        raise InputError(f"fit structure {structure!r}: zero and pole pair counts must be whole numbers")
+    nz, npole = int(nz), int(npole)
     if not 0 <= nz <= npole or npole < 1:
         raise InputError(f"fit structure ({nz}, {npole}) needs 0 <= zero pairs <= pole pairs and >= 1 pole pair")
     return nz, npole, f"{nz}/{npole}"

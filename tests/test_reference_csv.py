@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sysid.conditioning import displacement_from_acceleration
+from sysid.conditioning import condition_reference, displacement_from_acceleration
 from sysid.csvio import current_csv_text, read_current_csv, read_reference_csv, reference_csv_text, resample
 from sysid.plant import InputError
 from sysid.reference import oht_reference
@@ -127,7 +127,7 @@ def test_non_finite_non_uniform_and_decreasing_time_are_refused(tmp_path):
 
 def test_daq_timestamps_with_jitter_and_rounding_are_read_on_their_uniform_base(tmp_path):
     """A 2048 Hz record logged to the microsecond (steps of 488 and 489 us) and a 1 kHz record with +-1 us of
-    timestamp jitter are uniform records: read, with the times put back on the base (first time + k * mean step)."""
+    timestamp jitter are uniform records: read, with the times put back on the base fitted to them."""
     rng = np.random.default_rng(0)
     n = 4096
     for times, step in ((np.round(np.arange(n) / 2048.0, 6), 1 / 2048.0),
@@ -135,7 +135,21 @@ def test_daq_timestamps_with_jitter_and_rounding_are_read_on_their_uniform_base(
         body = "\n".join(f"{float(t)!r},{np.sin(20 * t):.6f}" for t in times)
         t, a, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))
         np.testing.assert_allclose(np.diff(t), step, rtol=1e-5)
-        assert np.ptp(np.diff(t)) < 1e-12 and t[0] == times[0] and a.shape == (n, 1)
+        assert np.ptp(np.diff(t)) < 1e-12 and abs(t[0] - times[0]) < 0.05 * step and a.shape == (n, 1)
+
+
+def test_jitter_up_to_the_stated_share_of_a_period_passes_and_exact_times_are_kept_to_the_bit(tmp_path):
+    """Every timestamp within 0.04 of a period of the base (steps then differ by up to 0.08): read. Times that
+    lie on the base already come back as read."""
+    rng = np.random.default_rng(1)
+    k = np.arange(3000)
+    for times, kept in ((k * 1e-3 + rng.uniform(-4e-5, 4e-5, k.size), False), (k / 1000.0, True)):
+        body = "\n".join(f"{float(t)!r},0.5" for t in times)
+        t, _, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))
+        if kept:
+            assert t.tobytes() == times.tobytes()
+        else:
+            assert np.ptp(np.diff(t)) < 1e-12
 
 
 def test_a_dropped_sample_is_refused_naming_its_line(tmp_path):
@@ -146,10 +160,11 @@ def test_a_dropped_sample_is_refused_naming_its_line(tmp_path):
 
 
 def test_a_record_lasts_its_samples_over_its_rate(tmp_path):
-    """1000 samples at 1 kHz (last time 0.999 s) last 1 s, as `oht-twin reference --duration 1` writes them;
-    999 do not."""
-    t, _, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + _good_rows(1000)))
+    """1000 samples at 1 kHz (last time 0.999 s) last 1 s, as the reference generator counts its duration (4000
+    samples for 4 s); 999 do not. Such a record is also long enough for the default 1 Hz conditioning."""
+    t, a, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + _good_rows(1000)))
     assert len(t) == 1000
+    assert condition_reference(t, a).acc.shape == (1000, 1)
     with pytest.raises(InputError, match=r"lasts 0\.999 s \(999 samples at 1000 Hz\)"):
         read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + _good_rows(999)))
 

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import read_result, run_cli
+from twin.harness import controller_file
 from twin.scenes import load_model
 from twin.studies import robustness_families as rf
 
@@ -101,8 +102,6 @@ def _controller_file(tmp_path, text=OWN_CONTROLLER, name="idle_controller.py"):
 def test_a_controller_of_your_own_is_judged_beside_the_shipped_ones(tmp_path, capsys):
     """Loaded from its file, run through the same loop and judged the same way; it has no linear law, and the
     linear loop says so instead of failing."""
-    from twin.harness import controller_file
-
     model = load_model("foup_x", friction=True)
     name, make = controller_file(_controller_file(tmp_path))
     controllers = rf.Controllers(model, "x", ["pid"], {name: make})

@@ -222,14 +222,17 @@ def test_table_4_2_on_the_console_leaves_out_ratios_to_near_zero_peaks(monkeypat
 @pytest.mark.parametrize("scenario,axes", [("foup_x_dobc", "x"), ("foup_xy_x_only", "xy")])
 @pytest.mark.slow
 def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes, capfd):
-    # an X-only current on the two-axis scene: the Y actuation VCA idles (the natural input of foup_xy_x_only)
-    r = _run(capfd, scenario, "--current", str(short_current), "--out", str(tmp_path / "o"))
+    cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
+    values = cur[:, 1:] if axes == "x" else np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])
+    path = tmp_path / "cur.csv"
+    path.write_text(current_csv_text(cur[:, 0], values))
+    r = _run(capfd, scenario, "--current", str(path), "--out", str(tmp_path / "o"))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "o" / "results.json")
     for a in axes:
         assert {f"hand_unit_{a}", f"foup_acc_{a}"} <= set(res["metrics"])
     if scenario == "foup_xy_x_only":  # Y is not disturbed: its open-loop motion is X's cross-talk only
-        assert res["x_only"] is True and "Y actuation VCA idle" in res["disturbance"]
+        assert res["x_only"] is True and "the disturbance's Y current (peak 0.40 A) is not played" in r.stdout
         assert res["runs"]["open_loop"]["hand_unit_y"] < 0.2 * res["runs"]["open_loop"]["hand_unit_x"]
 
 

@@ -99,7 +99,8 @@ def test_a_structure_of_your_own_recovers_the_modes_you_built(structure, zeros, 
 
 
 @pytest.mark.parametrize("structure, why", [((3, 2), "zero pairs <= pole pairs"), ("3.3", "unknown fit structure"),
-                                            ("12", "unknown fit structure"), ((1,), "must be a thesis equation")])
+                                            ("12", "unknown fit structure"), ((1,), "must be a thesis equation"),
+                                            ((1.5, 2), "whole numbers"), ((True, 2), "whole numbers")])
 def test_a_structure_that_cannot_be_fitted_is_refused(structure, why):
     f = np.arange(1.0, 20.0, 0.5)
     with pytest.raises(InputError, match=why):

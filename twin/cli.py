@@ -117,11 +117,12 @@ def cmd_sweep(args) -> int:
     print(f"  fitted factors (undamped natural frequencies, not the curve's extrema): poles "
           f"{', '.join(f'{v:.3f}' for v in report['poles_hz'])} Hz, zeros "
           f"{', '.join(f'{v:.3f}' for v in report['zeros_hz'])} Hz")
-    for key, what in (("unsettled_hz", "did not settle within the longest wait (10 s)"), ("at_current_limit_hz",
-                                                                               "ran at the current limit, below the target amplitude")):
+    for key, what in (("unsettled_hz", f"did not settle within the longest wait ({sw['max_settle_s']:g} s)"),
+                      ("at_current_limit_hz", "ran at the current limit, below the target amplitude")):
         if sw[key]:
-            print(f"  warning: {len(sw[key])} frequencies {what}: {', '.join(f'{v:g}' for v in sw[key][:8])}"
-                  f"{' ...' if len(sw[key]) > 8 else ''} Hz")
+            n_f = len(sw[key])
+            print(f"  warning: {n_f} frequenc{'ies' if n_f != 1 else 'y'} {what}: "
+                  f"{', '.join(f'{v:g}' for v in sw[key][:8])}{' ...' if n_f > 8 else ''} Hz")
     print(f"  wrote {out}")
     return 0
 
@@ -181,8 +182,8 @@ def cmd_observer(args) -> int:
         raise InputError(f"--method {args.method!r} must be one of {', '.join(METHODS)}")
     if args.dt is not None and not (args.dt > 0 and args.dt < 1e-2):
         raise InputError(f"--dt {args.dt} s must be in (0, 0.01)")
-    if args.q is not None and not (math.isfinite(args.q) and 0 < args.q < math.pi / (args.dt or LOOP_DT_S)):
-        raise InputError(f"--q {args.q} rad/s must be > 0 and below the Nyquist frequency")
+    if args.q is not None and not (math.isfinite(args.q) and args.q > 0):
+        raise InputError(f"--q {args.q} rad/s must be > 0")
     if args.eq is not None:
         if args.eq not in ("4.1", "4.7"):
             raise InputError(f"--eq {args.eq!r}: the thesis' observers are eq 4.1 and eq 4.7")
@@ -198,7 +199,10 @@ def cmd_observer(args) -> int:
             raise SceneError(f"{args.scene}: the observer inverts the testbed's lumped model, and this scene has "
                              f"{exc.args[0]}") from None
         nominal = transfer_function_311(params)
-        tf, dt = observer_tf(nominal, q), args.dt or float(model.opt.timestep)
+        dt = args.dt or float(model.opt.timestep)
+        if not q < math.pi / dt:
+            raise InputError(f"--q {q:g} rad/s must be below the observer's Nyquist frequency ({math.pi / dt:.0f} rad/s)")
+        tf = observer_tf(nominal, q)
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
     folder = None if args.out is None else run_dir(args.out, "observer")
     out = {**discretize(tf, dt, args.method).to_json(), "source": source}

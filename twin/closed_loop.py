@@ -90,8 +90,8 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         :class:`controllers.lqg.LQGController` (or open loop) through the compiled kernels of
         :mod:`twin.kernels` (same law, ~10x cheaper per sample; the LQG's sums in order, where numpy's
         matrix products may group them otherwise); any other controller, or False, runs its own ``step``
-        from Python. Either way the controller is left as its own steps leave it (after a DOBC-family run
-        that completes; the LQG's also at a divergence).
+        from Python. Either way the controller is left as its own steps leave it: after a run that completes,
+        and at a divergence up to the sample that diverged.
     """
     model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
     dist = np.ascontiguousarray(np.asarray(disturbance_a, dtype=float).reshape(len(disturbance_a), -1))
@@ -149,7 +149,13 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                 warn = data.warning.number
                 steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
         t_loop = time.perf_counter()
-        done = n
+
+        def keep(done: int) -> None:  # the controller as its own steps would leave it after ``done`` samples
+            write_back_loop(loop, controller, done)
+            if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
+                m = min(done, len(controller.disturbance_log))
+                controller.disturbance_log[:m] = log[6, :m]
+
         try:
             if MJ_STEP is not None:
                 _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m)
@@ -161,14 +167,10 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                         _diverged(k, dt, axes, log[0, k], runaway_m)
                     if poses is not None and k % pose_every == 0:
                         poses.take(k // pose_every, data)
-        except DivergenceError as exc:
-            done = n if exc.sample is None else exc.sample + 1  # the law ran for the sample that diverged
+        except DivergenceError as exc:  # also at a divergence, as the LQG's: up to the sample that diverged
+            keep(n if exc.sample is None else exc.sample + 1)  # the law ran for that sample too
             raise
-        finally:  # the controller as its own steps would leave it, also at a divergence (as the LQG's)
-            write_back_loop(loop, controller, done)
-            if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
-                m = min(done, len(controller.disturbance_log))
-                controller.disturbance_log[:m] = log[6, :m]
+        keep(n)
     else:
         logs["measured"] = np.zeros((n, k_ax))
         t_loop = time.perf_counter()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 from pathlib import Path
 from typing import Callable
 
@@ -173,10 +174,11 @@ def check_stable(model, controllers: dict) -> None:
 
 
 def check_disturbance_options(args: argparse.Namespace) -> None:
-    """Refuse (``InputError`` naming the options) ``--current`` with ``--reference-acc`` and a ``--duration``
-    that is not > 0, before the disturbance is planned."""
+    """Refuse (``InputError`` naming the options) ``--current`` with ``--reference-acc``, conditioning options
+    without a record and a ``--duration`` that is not > 0, before the disturbance is planned."""
     if getattr(args, "current", None) is not None and getattr(args, "reference_acc", None) is not None:
         raise InputError("give --current or --reference-acc, not both")
+    conditioning_options(args)
     duration = getattr(args, "duration", None)
     if duration is not None and not (np.isfinite(duration) and duration > 0):
         raise InputError(f"--duration {duration} s must be > 0")
@@ -192,9 +194,11 @@ def controller_file(path: str | Path) -> tuple[str, Callable]:
         raise InputError(f"{path}: no such Python file (a controller file defines make(model, axes))")
     spec = importlib.util.spec_from_file_location(f"oht_twin_own_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # a module of its own (dataclasses and postponed annotations look it up)
     try:
         spec.loader.exec_module(module)
     except Exception as exc:  # the user's code: say where it failed, in one line
+        del sys.modules[spec.name]
         raise InputError(f"{path}: running the file failed: {type(exc).__name__}: {exc}") from None
     make = getattr(module, "make", None)
     if not callable(make):
@@ -233,10 +237,10 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     out : Path
     """
     model = load_model(scene, friction=True)
+    check_disturbance_options(args)
     args.pi_gains = parse_gains(getattr(args, "gains", None))
     if args.pi_gains is not None and controllers is not None:
         check_stable(model, controllers(model, args.pi_gains))
-    check_disturbance_options(args)
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
                             duration_s=args.duration, kind=getattr(args, "kind", "joint-rings"),
                             conditioning=conditioning_options(args))

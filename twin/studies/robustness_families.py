@@ -121,12 +121,16 @@ class Controllers:
         for name, make in (own or {}).items():
             if name in self._made or name in CONTROLLERS:
                 raise InputError(f"a controller of your own named {name!r} would hide the shipped one: rename it")
-            ctl = make(model, axes)
+            try:
+                ctl = make(model, axes)
+            except Exception as exc:  # the user's code: one line, before any work
+                raise InputError(f"controller {name!r}: make(model, axes) failed: {type(exc).__name__}: {exc}") from None
             missing = [m for m in ("reset", "step") if not callable(getattr(ctl, m, None))]
             if missing:
                 raise InputError(f"controller {name!r} ({type(ctl).__name__}) has no {' or '.join(missing)}(): it "
                                  f"needs reset(batch) and step(x_hu, x_mm) -> current (twin.closed_loop.run)")
             self._made[name] = ctl
+        self.own = set(own or {})
 
     def names(self) -> list[str]:
         return list(self._made)
@@ -296,8 +300,10 @@ def linear_sensitivity(model, axes: str, controllers: Controllers, f_hz=LINEAR_H
         ctl = controllers.fresh(name)
         try:
             r = lm.response(ctl, f_hz, drive=drive)
-        except TypeError as exc:  # a controller of the user's own, with no linear law this module can read
-            out["controllers"][name] = {"no_linear_law": str(exc)}
+        except TypeError as exc:
+            if name not in controllers.own:  # a shipped controller's law must be read: that is a bug
+                raise
+            out["controllers"][name] = {"no_linear_law": str(exc)}  # one of the user's, of another class
             continue
         entry = {sig: {**r.peak(sig), "ratio": r.worst_axis(sig).tolist()} for sig in ("hand_unit", "foup_acc")
                  if sig in r.open}
