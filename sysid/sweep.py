@@ -12,7 +12,9 @@ continuously from one frequency to the next, as on the testbed, so each step sta
 
 The grid is split into contiguous blocks of equal simulated time, one per plant copy, run side by side
 (``mujoco.batch`` threads on the twin): each block is a sweep of its own, started by a short pilot at
-its first frequency that sets ``I`` there (the thesis sets ``I[0]`` by hand). Settling is not known in
+its first frequency that sets ``I`` there (the thesis sets ``I[0]`` by hand); where the pilot's response is
+still building up (a block that starts on a lightly damped resonance), the pilot runs on a period at a time
+until two agree, so that the current it sets does not overshoot the target. Settling is not known in
 advance, so a copy whose block ends first takes over the upper part of the longest remaining block
 (with a pilot of its own) instead of idling. The split depends on simulated samples only: the same grid on
 the same number of copies (``parallel``; default the machine's cores) gives the same result.
@@ -351,6 +353,16 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
             return min(b.settled, minimum) - minimum + shared
         b.left = int(rule.n_period[k])
         return int(rule.n_period[k]) if b.settled >= rule.min_periods * rule.n_period[k] else 0
+    if b.phase == "pilot" and b.pilot_tol is None and len(theta) >= 1.5 * rule.n_period[k]:
+        # a pilot from rest: its first and last periods agree unless the response is still building up (a
+        # lightly damped resonance), whose under-grown gain would set too large a current (measured: 8.4x the
+        # target at a 2 %-damped mode, 1.03x with this); then it repeats a period at a time until two agree to
+        # the settle rule's tolerance
+        p_k = int(rule.n_period[k])
+        first, last = lockin(b.buf[:p_k], theta[:p_k]), lockin(b.buf[len(theta) - p_k:len(theta)], theta[-p_k:])
+        if abs(last - first) > rule.tol * abs(last) and len(theta) < rule.max_samples:
+            b.pilot_tol, b.last, b.settled, b.left = rule.tol, last, len(theta), p_k
+            return p_k
     if b.phase == "pilot" and b.pilot_tol is not None:
         b.settled += len(theta)
         agreed = b.last is not None and abs(y - b.last) <= b.pilot_tol * abs(y)

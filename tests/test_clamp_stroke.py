@@ -86,9 +86,10 @@ def test_stop_leaves_the_linearization_unchanged(scene):
 @pytest.mark.slow
 def test_sweep_at_200_um_is_unchanged_by_the_stop(scene):
     """The thesis' 200 um lock-in sweep over the band of the FOUP's largest swing (3-6.5 Hz: the clamp travels
-    up to 4.1x / 3.3x the hand unit there) measures the same response with and without the stop. Only the
-    start transients of the sweep's blocks (the hand unit overshoots to 388 um) graze the stop: measured
-    3.1e-4 of the response on foup_x, so the fitted extrema cannot move by 1 %."""
+    up to 4.1x / 3.3x the hand unit there) measures the same response with and without the stop, to 2x the
+    measured difference: 1e-16 on foup_x; 4.9e-3 on foup_xy, at 5.75 Hz next to its 5.77 Hz anti-resonance,
+    where the sweep runs at 1.06x its target and the clamp just reaches its stop. So the fitted extrema cannot
+    move by 1 %."""
     grid = (3.0, 6.5, 0.25)
     responses = []
     for stop in ("shipped", None):
@@ -99,7 +100,7 @@ def test_sweep_at_200_um_is_unchanged_by_the_stop(scene):
         r = sweep(plant, setup.f_hz, input=setup.actuator, output=setup.sensor,
                   target_amplitude=SWEEP_AMPLITUDE_M, progress=False)
         responses.append(r.response)
-    np.testing.assert_allclose(responses[0], responses[1], rtol=1e-3)
+    np.testing.assert_allclose(responses[0], responses[1], rtol=1e-2 if scene == "foup_xy" else 1e-12)
 
 
 def test_amplitude_sweep_departs_from_linear_only_once_the_foup_reaches_its_clamp_end():

@@ -107,3 +107,15 @@ def test_a_structure_that_cannot_be_fitted_is_refused(structure, why):
         fit_transfer_function(f, np.ones_like(f), structure)
     with pytest.raises(InputError, match="appears twice"):
         fit_transfer_function(np.r_[f, 3.0], np.ones(f.size + 1), "3.2")
+
+
+def test_a_sweep_that_starts_on_a_resonance_holds_the_target_amplitude_there():
+    """A pilot from rest on a 2 %-damped mode sees a response still building up; set from its gain, the current
+    drove the mode to 8.4x the target (measured). The pilot now waits until two periods agree: 1.03x (measured)."""
+    w = 2 * np.pi * 6.0
+    mode = control.tf([1e-3 * w * w], [1.0, 2 * 0.02 * w, w * w])
+    res = sweep(LinearPlant(mode, DT, ["coil"], ["y"]), frequency_grid(6.0, 8.0, 0.2), input="coil", output="y",
+                target_amplitude=2e-4, progress=False)
+    assert res.output_amplitude[0] / 2e-4 < 1.1
+    want = control.frequency_response(mode, 2 * np.pi * res.f_hz).complex.ravel()
+    np.testing.assert_allclose(np.abs(res.response), np.abs(want), rtol=0.03)  # measured 1.3 %: the ZOH
