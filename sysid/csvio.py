@@ -7,7 +7,8 @@ Readers refuse, with one line naming the file (and the line) and what is wrong: 
 header column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a
 timestamp more than :data:`GRID_TOL_PERIODS` of a sample period off the record's uniform time base), or a
 profile too short to use. Timestamp jitter within that tolerance is taken for the logger's: the times returned
-are the uniform base fitted to them (least squares), or the times as read where they lie on it already. Writers return text; the caller writes it atomically.
+are the uniform base fitted to them (least squares), or the times as read where they lie on it already.
+Writers return text; the caller writes it atomically.
 """
 from __future__ import annotations
 

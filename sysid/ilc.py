@@ -50,6 +50,13 @@ class ILCResult:
     extra: dict = field(default_factory=dict)
 
 
+def saturation_share(current_a: np.ndarray, low_a, high_a) -> float:
+    """Share of the samples of ``current_a`` ``(n, axes)`` [A] with some axis at its limit (``low_a`` /
+    ``high_a`` per axis [A])."""
+    cur = np.asarray(current_a, dtype=float)
+    return float(np.mean(np.any((cur <= low_a) | (cur >= high_a), axis=1)))
+
+
 def _band_weights(f_hz: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
     """Zero-phase band-pass magnitude: squared 2nd-order Butterworth high-pass (gentle: the current
     that holds a displacement has content down to DC) times squared 4th-order low-pass."""
@@ -195,8 +202,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     finally:
         bar.close()
     ff = np.clip(rest_window * best[1], lo, hi)
-    sat = float(np.mean(np.any((ff <= lo) | (ff >= hi), axis=1)))
-    return ILCResult(ff, y, ref, errors, errors_axes, sat,
+    return ILCResult(ff, y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
                       "band_hz": list(band_hz), "best_iteration": best[2], "rest_s": rest_s})
 
@@ -270,6 +276,5 @@ def displacement_ilc(plant: Plant, reference_m: np.ndarray, *, inputs: Sequence[
     finally:
         bar.close()
     lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
-    sat = float(np.mean(np.any((ff <= lo) | (ff >= hi), axis=1)))
-    return ILCResult(np.clip(ff, lo, hi), y, ref, errors, errors_axes, sat,
+    return ILCResult(np.clip(ff, lo, hi), y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "displacement", "lowpass_hz": lowpass_hz})

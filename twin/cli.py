@@ -205,11 +205,11 @@ def cmd_observer(args) -> int:
         tf = observer_tf(nominal, q)
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
     folder = None if args.out is None else run_dir(args.out, "observer")
-    out = {**discretize(tf, dt, args.method).to_json(), "source": source}
+    disc = discretize(tf, dt, args.method)
+    out = {**disc.to_json(), "source": source}
     print(json.dumps(out))
     if folder is not None:
         write_json(folder / "observer.json", out)
-        disc = discretize(tf, dt, args.method)
         save_figure(observer_bode.observer_bode_figure(tf, disc, f"{source}; {args.method}"), folder / "bode.png")
         print(f"  wrote {folder / 'observer.json'} and {folder / 'bode.png'}", file=sys.stderr)
     return 0

@@ -18,7 +18,7 @@ from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.conditioning import HIGHPASS_HZ, TAPER_S, condition_reference, displacement_from_acceleration
 from sysid.csvio import read_reference_csv, reference_csv_text, resample
-from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc
+from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc, saturation_share
 from sysid.plant import run_open_loop
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
@@ -253,10 +253,10 @@ def replay_warning(targets: dict, metrics: dict, saturation_fraction: float) -> 
 
 
 def saturation_fraction(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> float:
-    """Share of samples with some axis's disturbance current at its actuator's limit (as the ILC counts it)."""
+    """Share of samples with some axis's disturbance current at its actuator's limit
+    (:func:`sysid.ilc.saturation_share`, as the ILC counts it)."""
     rng = np.array([model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id] for a in axes])
-    cur = np.asarray(current_a, dtype=float)
-    return float(np.mean(np.any((cur <= rng[:, 0]) | (cur >= rng[:, 1]), axis=1)))
+    return saturation_share(current_a, rng[:, 0], rng[:, 1])
 
 
 def ilc_report(run: dict, scene: str) -> dict:
