@@ -2,9 +2,10 @@
 
 At each frequency the plant is excited with ``I[k] sin(2 pi f t)``, the transient settles, and 10 periods
 are correlated with sin and cos (:func:`sysid.lockin.lockin`). Settling is watched, not guessed: the
-response of each further period is locked in and compared with the previous one, and the 10-period window
-starts once they agree to ``settle_tol`` (lightly damped resonances wait longer, the rest of the grid
-does not wait at all); the period that showed the agreement is settled and opens the window. The current
+response of each period is locked in and compared with the next one, and a period is settled once the next
+agrees with it to ``settle_tol`` (lightly damped resonances wait longer, the rest of the grid does not wait at
+all): the first settled period opens the 10-period window, and the period that showed the agreement is its
+second. The current
 follows eqs 3.5-3.7:
 ``I[k] = I[0] / ratio[k]`` with ``ratio[k] = |H[k-1]| / |H[0]|``, i.e. ``I[k] = x_target / |H[k-1]|``,
 which keeps the output near ``x_target`` (200 um in the thesis) as the gain changes. The sine phase runs on
@@ -108,13 +109,14 @@ class _Block:
 _TAKE_OVER_PILOT_TOL = 0.05
 
 
-def _new_block(freqs: np.ndarray, n_pilot: np.ndarray, n_window: np.ndarray, pilot_a: float,
+def _new_block(freqs: np.ndarray, n_pilot: np.ndarray, rule: "_SettleRule", pilot_a: float,
                taken_over: int = 0) -> _Block:
     """A block of ``freqs`` (grid indices) that starts with a pilot at its first frequency."""
     k = freqs[0]
+    n_window, n_period = rule.n_window, rule.n_period
     return _Block(freqs=freqs, phase="pilot", left=int(n_pilot[k]), amp=pilot_a, taken_over=taken_over,
                   pilot_tol=_TAKE_OVER_PILOT_TOL if taken_over else None,
-                  buf=np.empty(int(max(n_window[freqs].max(), n_pilot[k]))))
+                  buf=np.empty(int(max(n_window[freqs].max(), 2 * n_period[freqs].max(), n_pilot[k]))))
 
 
 def _left_in(b: _Block, cost: np.ndarray, rule: "_SettleRule") -> int:
@@ -124,10 +126,10 @@ def _left_in(b: _Block, cost: np.ndarray, rule: "_SettleRule") -> int:
         return b.left
     if b.phase == "pilot":
         return b.left + int(cost[k])
-    # the period that shows settling opens the window where the window is longer; else a fresh window follows
-    shared = int(rule.n_period[k]) if rule.n_window[k] > rule.n_period[k] else 0
-    return b.left + max(0, rule.min_periods * int(rule.n_period[k]) - b.settled - int(rule.n_period[k])) \
-        + int(rule.n_window[k]) - shared
+    # the minimum settling still to come, then the window from the period before the one that agrees (a
+    # one-period window ends with that comparison)
+    p = int(rule.n_period[k])
+    return b.left + max(0, rule.min_periods * p - b.settled - p) + max(int(rule.n_window[k]), 2 * p) - 2 * p
 
 
 def _take_over(blocks: list[_Block], j: int, cost: np.ndarray, rule: "_SettleRule", n_pilot: np.ndarray,
@@ -156,7 +158,7 @@ def _take_over(blocks: list[_Block], j: int, cost: np.ndarray, rule: "_SettleRul
     s = int(np.argmin(span))
     if span[s] >= best_left - n_pilot[tail[s]]:
         return False
-    blocks[j] = _new_block(tail[s:], n_pilot, rule.n_window, pilot_a, blocks[j].taken_over + 1)
+    blocks[j] = _new_block(tail[s:], n_pilot, rule, pilot_a, blocks[j].taken_over + 1)
     b.freqs = b.freqs[:b.pos + 1 + s]
     return True
 
@@ -192,8 +194,8 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     settle_tol : float
         Settled when the lock-in of one period changes by less than this fraction from the previous one.
     min_settle_periods : int
-        Periods always allowed to settle after a frequency step, at least 2 (the first has no period before it
-        to be compared with); the last of them, once settled, is the window's first period.
+        Periods always watched after a frequency step, at least 2 (a period is settled when the next agrees with
+        it); the first of the last two, once settled, is the window's first period, the second its second.
     max_settle_s : float
         Longest wait for settling at one frequency [s] (the window then starts regardless).
     pilot_periods : float
@@ -218,16 +220,16 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     n_period = np.maximum(1, np.round(1.0 / (f * dt))).astype(np.int64)
     n_pilot = np.maximum(1, np.round(pilot_periods / (f * dt))).astype(np.int64)
     nb = parallel or min(plant.max_parallel, os.cpu_count() or 1)
-    # settling is watched by comparing a period with the one before: two periods at least
+    # settling is watched by comparing a period with the next: two periods at least
     min_periods = max(int(min_settle_periods), 2)
-    # the unavoidable time per frequency: the minimum settling and the window, less the period both share
-    # where the window is longer than a period
-    cost = n_window + min_periods * n_period - np.where(n_window > n_period, n_period, 0)
+    # the unavoidable time per frequency: the periods watched before the last two, then the window, which
+    # holds those two (or ends with the second, a one-period window)
+    cost = (min_periods - 2) * n_period + np.maximum(n_window, 2 * n_period)
     pilot_a = float(min(pilot_current_a, i_max))
-    blocks = [_new_block(idx, n_pilot, n_window, pilot_a) for idx in _blocks(cost, min(nb, plant.max_parallel))]
+    rule = _SettleRule(n_window, n_period, min_periods, int(round(max_settle_s / dt)), settle_tol)
+    blocks = [_new_block(idx, n_pilot, rule, pilot_a) for idx in _blocks(cost, min(nb, plant.max_parallel))]
     # progress in simulated seconds: the minimum; adaptive settling and split blocks add to it as they happen
     total = int(sum(n_pilot[b.freqs[0]] for b in blocks) + cost.sum())
-    rule = _SettleRule(n_window, n_period, min_periods, int(round(max_settle_s / dt)), settle_tol)
 
     response = np.full(len(f), np.nan + 0j)
     amp_in = np.zeros(len(f))
@@ -331,28 +333,11 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
     starts after the longest wait without settling). Returns samples added beyond the minimum schedule (adaptive
     settling)."""
     k = b.freqs[b.pos]
+    if b.phase == "settle":
+        return _settle_period(b, f, rule, dt, target, i_max, response, amp_in, unsettled)
     theta = b.theta0 + 2 * np.pi * f[k] * dt * np.arange(b.filled)
     y = lockin(b.buf[:b.filled], theta)
     b.filled = 0
-    if b.phase == "settle":
-        b.settled += rule.n_period[k]
-        done = b.settled >= rule.min_periods * rule.n_period[k] and b.last is not None \
-            and abs(y - b.last) <= rule.tol * abs(y)
-        b.last = y
-        if done and rule.n_window[k] > rule.n_period[k]:
-            # the period just compared is settled: it opens the window
-            b.phase, b.left, b.filled = "window", int(rule.n_window[k] - rule.n_period[k]), int(rule.n_period[k])
-            return 0
-        if done or b.settled >= rule.max_samples:
-            unsettled[k] = not done
-            # a fresh window: the schedule counted the minimum settling with one period shared (where the
-            # window is longer), and periods beyond the minimum were added as they came
-            b.phase, b.left = "window", int(rule.n_window[k])
-            minimum = rule.min_periods * int(rule.n_period[k])
-            shared = int(rule.n_period[k]) if rule.n_window[k] > rule.n_period[k] else 0
-            return min(b.settled, minimum) - minimum + shared
-        b.left = int(rule.n_period[k])
-        return int(rule.n_period[k]) if b.settled >= rule.min_periods * rule.n_period[k] else 0
     if b.phase == "pilot" and b.pilot_tol is None and len(theta) >= 1.5 * rule.n_period[k]:
         # a pilot from rest: its first and last periods agree unless the response is still building up (a
         # lightly damped resonance), whose under-grown gain would set too large a current (measured: 8.4x the
@@ -369,18 +354,64 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
         if not agreed and b.settled < rule.max_samples:
             b.last, b.left = y, int(rule.n_period[k])
             return int(rule.n_period[k])
-    h = y / b.amp
     if b.phase == "window":
-        response[k], amp_in[k] = h, b.amp
-        b.pos += 1
-        if b.pos == len(b.freqs):
-            b.phase = "done"
-            return 0
-        k = b.freqs[b.pos]
-    # eqs 3.5-3.7: the next current from the last measured gain
-    b.amp = float(min(target / max(abs(h), 1e-300), i_max))
-    b.phase, b.left, b.settled, b.last = "settle", int(rule.n_period[k]), 0, None
+        return _window_done(b, y, rule, target, i_max, response, amp_in)
+    _next_current(b, y / b.amp, rule, target, i_max)
     return 0
+
+
+def _next_current(b: _Block, h: complex, rule: _SettleRule, target, i_max) -> None:
+    """Eqs 3.5-3.7: the current at block ``b``'s (next) frequency from the last measured gain ``h``; it settles."""
+    b.amp = float(min(target / max(abs(h), 1e-300), i_max))
+    b.phase, b.left, b.settled, b.last, b.filled = "settle", int(rule.n_period[b.freqs[b.pos]]), 0, None, 0
+
+
+def _window_done(b: _Block, y: complex, rule: _SettleRule, target, i_max, response, amp_in) -> int:
+    """The window's lock-in ``y`` is block ``b``'s measurement at its frequency; on to the next."""
+    k = b.freqs[b.pos]
+    response[k], amp_in[k] = y / b.amp, b.amp
+    b.pos += 1
+    if b.pos == len(b.freqs):
+        b.phase, b.filled = "done", 0
+        return 0
+    _next_current(b, response[k], rule, target, i_max)
+    return 0
+
+
+def _settle_period(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in, unsettled) -> int:
+    """A settling period of block ``b`` ended. The buffer holds it, after the period before it where that one is
+    the candidate for the window's first. Returns samples added beyond the minimum schedule."""
+    k = b.freqs[b.pos]
+    p, n_window = int(rule.n_period[k]), int(rule.n_window[k])
+    w = 2 * np.pi * f[k] * dt
+    y = lockin(b.buf[b.filled - p:b.filled], b.theta0 + w * np.arange(b.filled - p, b.filled))
+    b.settled += p
+    agreed = b.last is not None and b.settled >= rule.min_periods * p and abs(y - b.last) <= rule.tol * abs(y)
+    timed_out = not agreed and b.settled >= rule.max_samples
+    # the schedule counted the minimum; periods beyond it were added as they came
+    counted = max(0, b.settled - rule.min_periods * p)
+    if timed_out or (not agreed and b.last is not None):
+        # the last period is the candidate now: it alone stays in the buffer, with its phase
+        b.buf[:p] = b.buf[b.filled - p:b.filled]
+        b.theta0 += w * (b.filled - p)
+        b.filled = p
+    if timed_out:
+        # no settling seen: the window opens at the last period
+        unsettled[k] = True
+        extra = b.settled + max(n_window - p, 0) - (rule.min_periods - 2) * p - max(n_window, 2 * p) - counted
+    elif agreed:
+        extra = 0  # the minimum watched, no period beyond it: as scheduled
+    else:
+        b.last, b.left = y, p
+        return p if b.settled >= rule.min_periods * p else 0
+    if n_window <= b.filled:
+        # a window no longer than what is in hand: its first n_window samples (a one-period window, the
+        # candidate), the lock-in of the whole window otherwise
+        y_win = lockin(b.buf[:n_window], b.theta0 + w * np.arange(n_window))
+        b.filled = 0
+        return extra + _window_done(b, y_win, rule, target, i_max, response, amp_in)
+    b.phase, b.left = "window", n_window - b.filled
+    return extra
 
 
 def _progress(total: int, dt: float, enabled: bool, desc: str):

@@ -158,31 +158,33 @@ def test_a_grid_split_across_copies_measures_what_one_copy_measures():
         assert np.max(np.abs(r.response / exact - 1)) < 0.012
 
 
-def test_the_period_that_shows_settling_opens_the_window():
-    """A plant that settles within a period: each frequency costs its 10-period window and one settle period
-    more (the second settle period, compared with the first, is the window's first), plus one pilot."""
+def test_a_settled_period_opens_the_window_and_the_next_confirms_it_from_inside():
+    """A plant that settles within a period: each frequency costs its 10-period window and nothing more (the
+    first period after the step, confirmed by the second, is the window's first), plus one pilot."""
     dt = 1e-4
     plant = LinearPlant(control.tf([1.0], [1 / (2 * np.pi * 1000.0), 1.0]), dt, ["disturbance_x"],
                         ["hand_unit_pos_x"])
     f = frequency_grid(1.0, 20.0, 1.0)
     res = sweep(plant, f, target_amplitude=1.0, pilot_current_a=1.0, parallel=1, progress=False)
-    n_window, n_period, n_pilot = np.round(10 / (f * dt)), np.round(1 / (f * dt)), np.round(2 / (f * dt))
-    assert res.simulated_s == pytest.approx((n_pilot[0] + np.sum(n_window + n_period)) * dt, rel=1e-12)
-    # the window kept the settled period's samples with their phase: the sampled plant's response, exactly
+    n_window, n_pilot = np.round(10 / (f * dt)), np.round(2 / (f * dt))
+    assert res.simulated_s == pytest.approx((n_pilot[0] + np.sum(n_window)) * dt, rel=1e-12)
+    # the window kept the settled period's samples with their phase: the sampled plant's response to what the
+    # frequency step leaves in the first period (measured 1.15e-6; a window one sample off in phase would be
+    # 2 pi f dt = 6e-4 off at 1 Hz)
     exact = control.sample_system(control.tf([1.0], [1 / (2 * np.pi * 1000.0), 1.0]), dt, "zoh")
-    np.testing.assert_allclose(res.response, exact(np.exp(2j * np.pi * f * dt)), rtol=1e-9)
+    np.testing.assert_allclose(res.response, exact(np.exp(2j * np.pi * f * dt)), rtol=2.5e-6)
 
 
 @pytest.mark.parametrize("periods", [1, 10])
 def test_a_settling_blocks_work_left_counts_the_window_still_to_come(periods):
-    """The estimate a take-over splits on: a block in its last minimum settle period has that period left and
-    then its window. With a longer window the settled period opens it (``periods - 1`` more); with a one-period
-    window a fresh window follows (one more period, not none)."""
+    """The estimate a take-over splits on: a block in its second settle period has that period left and then
+    the rest of its window. With a longer window the first period opens it and the second is in it (``periods -
+    2`` more); a one-period window ends with the second period (none more)."""
     n_period = 100
     rule = sweep_module._SettleRule(n_window=np.array([periods * n_period]), n_period=np.array([n_period]),
                                     min_periods=2, max_samples=10_000, tol=1e-3)
     b = sweep_module._Block(freqs=np.array([0]), phase="settle", left=n_period, settled=n_period)
-    window_left = (periods - 1) * n_period if periods > 1 else n_period
+    window_left = (periods - 2) * n_period if periods > 1 else 0
     assert sweep_module._left_in(b, np.zeros(1), rule) == n_period + window_left
 
 
