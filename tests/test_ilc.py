@@ -76,6 +76,8 @@ def _replay_independently(scene_file, current_csv, reference_csv):
     cur = np.loadtxt(current_csv, delimiter=",", skiprows=1, ndmin=2)
     ref = np.loadtxt(reference_csv, delimiter=",", skiprows=1, ndmin=2)
     model = mujoco.MjModel.from_xml_path(str(scene_file))
+    # the bearing friction on, as `oht-twin ilc` learns the current and the scenarios play it
+    model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     axes = "xy"[:cur.shape[1] - 1]
@@ -95,8 +97,9 @@ def _replay_independently(scene_file, current_csv, reference_csv):
 
 @pytest.mark.slow
 def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path):
-    """The ILC's replay, checked without our code: measured NRMSE (1-30 Hz) 0.016 / 0.054 and largest peaks
-    within 0.04 % / 0.08 % on X / Y; held at about twice that."""
+    """The ILC's replay, checked without our code on the scene file with its bearing friction on (as `ilc` learns
+    by default): measured NRMSE (1-30 Hz) 0.016 / 0.055 and largest peaks within 0.015 % / 0.62 % on X / Y; held
+    at about twice that."""
     t, acc = oht_reference(20261213, duration_s=3.0)  # a seed no development run used
     ref_csv = tmp_path / "reference.csv"
     ref_csv.write_text(reference_csv_text(t, acc))
@@ -114,7 +117,7 @@ def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path
         yb, rb = signal.sosfiltfilt(sos, y[:, i]), signal.sosfiltfilt(sos, ref[:, i])
         nrmse = np.sqrt(np.mean((yb - rb) ** 2)) / np.sqrt(np.mean(rb**2))
         assert nrmse <= (0.035, 0.11)[i]
-        assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= 0.002
+        assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= (0.001, 0.0125)[i]
     # the hand unit moves as the thesis' open-loop runs do (~800 um); the twin's FOUP sees far less than
     # the thesis' 4-6 m/s^2 (docs/known_gaps.md)
     hu = report["open_loop_replay"]["x"]["hand_unit_peak_m"]

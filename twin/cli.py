@@ -129,7 +129,8 @@ def cmd_sweep(args) -> int:
 
 def cmd_ilc(args) -> int:
     setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations,
-                           condition=not args.no_condition, highpass_hz=args.highpass_hz, taper_s=args.taper_s)
+                           condition=not args.no_condition, highpass_hz=args.highpass_hz, taper_s=args.taper_s,
+                           friction=not args.no_friction)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"ilc-{name}")
     if setup.conditioning is not None:
@@ -330,13 +331,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scene", help="scene file or short name")
     s.add_argument("--reference-acc", required=True, help="CSV time_s,acc_x_mps2[,acc_y_mps2]")
     s.add_argument("--method", default="acceleration", help="acceleration (section 3.3, the default) or displacement (App. D)")
-    s.add_argument("--iterations", type=int, help="learning iterations (default 6 acceleration, 3 displacement)")
+    s.add_argument("--iterations", type=int, help="learning iterations (default acceleration 10 with friction, 6 without; displacement 3)")
     s.add_argument("--no-condition", action="store_true",
                    help="learn the record as it is (default: offset and drift removed, high-passed, tapered)")
     s.add_argument("--highpass-hz", type=float, default=HIGHPASS_HZ,
                    help=f"conditioning high-pass corner [Hz] (default {HIGHPASS_HZ:g}, Appendix D)")
     s.add_argument("--taper-s", type=float, default=TAPER_S,
                    help=f"conditioning taper at each end [s] (default {TAPER_S:g})")
+    s.add_argument("--no-friction", action="store_true",
+                   help="learn and check on the frictionless twin (default: bearing friction on, as the scenarios "
+                        "play the current)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/ilc-<scene>-<timestamp>/)")
     s.set_defaults(func=cmd_ilc)

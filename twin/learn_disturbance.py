@@ -24,9 +24,9 @@ from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
 from twin.errors import InputError
 from twin.io import pyplot
-from twin.linearize import linearize
+from twin.linearize import linearize_frictionless
 from twin.plant import TwinPlant
-from twin.scenes import has_foup, home_qpos, load_model
+from twin.scenes import has_foup, load_model
 
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
 D1_SI = THESIS_TFS["D.1"].tf * 1e6
@@ -39,6 +39,12 @@ TAIL_S = 0.25
 #: pass band of the ILC's smoothing Q [Hz]: the twin's own linearization is its model, good to well above the
 #: 3-15 ms impacts of a recording
 BAND_HZ = (0.1, 300.0)
+#: with the bearing friction on, learning above 150 Hz chases the stick-slip's edges (each bearing reversal a
+#: step of the friction force): the error grows again after 2-3 iterations (foup_xy, a broadband reference:
+#: NRMSE 1-30 Hz 0.17 with 300 Hz, 0.05 with 150 Hz), and it converges more slowly, so it learns longer
+BAND_FRICTION_HZ = (0.1, 250.0)
+ITERATIONS = {"acceleration": 6, "displacement": 3}
+ITERATIONS_FRICTION = {"acceleration": 10, "displacement": 3}
 #: what an open-loop replay must reach to count as the reference reproduced: NRMSE in 1-30 Hz and the
 #: largest peak's error (relative)
 REPLAY_NRMSE_MAX = 0.1
@@ -65,6 +71,11 @@ class ILCSetup:
     record_start_s: float = 0.0
 
     @property
+    def friction(self) -> bool:
+        """Whether the bearing friction is on in the plant the current is learnt and replayed on."""
+        return not self.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
+
+    @property
     def record(self) -> slice:
         """Rows of the plant grid that hold the record (between the lead-in and the run-out)."""
         dt = float(self.t[1] - self.t[0])
@@ -86,8 +97,14 @@ class ILCSetup:
 
 def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration",
                 iterations: int | None = None, condition: bool = True, highpass_hz: float = HIGHPASS_HZ,
-                taper_s: float = TAPER_S, lead_s: float = LEAD_S, tail_s: float = TAIL_S) -> ILCSetup:
+                taper_s: float = TAPER_S, lead_s: float = LEAD_S, tail_s: float = TAIL_S,
+                friction: bool = True) -> ILCSetup:
     """Check the scene, the reference CSV and the method before any simulation.
+
+    ``friction``: the bearing friction on while the current is learnt and replayed, as the scenarios play it
+    (the testbed as it is); off, the current reproduces the record only on the frictionless twin. The ILC's
+    model is the frictionless linearization either way; with friction its band ends at 150 Hz and it runs 10
+    iterations by default (:data:`BAND_FRICTION_HZ`).
 
     ``condition``: condition the record first (:func:`sysid.conditioning.condition_reference`: offset and
     drift removed, high-passed at ``highpass_hz`` [Hz], tapered over ``taper_s`` [s] at both ends), as a
@@ -97,7 +114,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     """
     if method not in METHODS:
         raise InputError(f"ILC method {method!r} must be one of {', '.join(METHODS)}")
-    model = load_model(scene)
+    model = load_model(scene, friction=friction)
     t_ref, acc, axes = read_reference_csv(reference_csv)
     for ax in axes:
         if not names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance(ax)):
@@ -118,7 +135,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     ref = np.vstack([np.zeros((lead, ref.shape[1])), ref, np.zeros((tail, ref.shape[1]))])
     t = np.arange(len(ref)) * dt
     if iterations is None:
-        iterations = 6 if method == "acceleration" else 3
+        iterations = (ITERATIONS_FRICTION if friction else ITERATIONS)[method]
     if iterations < 1:
         raise InputError(f"iterations = {iterations} must be >= 1")
     return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report,
@@ -126,8 +143,10 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
 
 
 def acceleration_model(model: mujoco.MjModel, axes: str):
-    """``f_hz -> (n, n_axes, n_axes)`` hand-unit acceleration per disturbance current, from the linearization."""
-    lin = linearize(model, home_qpos(model))
+    """``f_hz -> (n, n_axes, n_axes)`` hand-unit acceleration per disturbance current, from the linearization
+    with the bearing friction off: at rest a Coulomb bearing is stuck, and its linearization would be the stuck
+    plant, not the one the record moves."""
+    lin = linearize_frictionless(model)
 
     def frf(f_hz: np.ndarray) -> np.ndarray:
         out = np.zeros((len(f_hz), len(axes), len(axes)), dtype=complex)
@@ -151,7 +170,8 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
     info: dict = {}
     if setup.method == "acceleration":
         res = acceleration_ilc(plant, setup.reference, inputs=inputs, outputs=acc_out, model_frf=frf,
-                               iterations=setup.iterations, band_hz=BAND_HZ, progress=progress)
+                               iterations=setup.iterations,
+                               band_hz=BAND_FRICTION_HZ if setup.friction else BAND_HZ, progress=progress)
     else:
         x_ref = displacement_from_acceleration(setup.reference, plant.dt)
         conv = displacement_convergence(lin, axes)
@@ -168,6 +188,7 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
         res.extra["reference_m"] = x_ref
     info.update(replay(model, setup.reference, res.current_a, axes, setup.record))
     return {"result": res, "t": setup.t, "axes": axes, "method": setup.method, "reference": setup.reference,
+            "friction": setup.friction,
             "conditioning": setup.conditioning, "raw_reference": setup.raw if setup.conditioning else None,
             "lead_s": setup.lead_s, "tail_s": setup.tail_s, **info}
 
@@ -266,7 +287,7 @@ def ilc_report(run: dict, scene: str) -> dict:
            "rms_error_axes": res.rms_error_axes, "iterations": len(res.rms_error) - 1,
            "last_iteration_open_loop": True, "saturation_fraction": res.saturation_fraction,
            "open_loop_replay": run["metrics"], "conditioning": run.get("conditioning"),
-           "lead_s": run["lead_s"], "tail_s": run["tail_s"],
+           "lead_s": run["lead_s"], "tail_s": run["tail_s"], "friction": run["friction"],
            **{k: v for k, v in res.extra.items() if k != "reference_m"}}
     rep["replay_targets"] = replay_targets(run["metrics"])
     if run["method"] == "displacement":

@@ -61,7 +61,9 @@ def prepare(scene, *, reference_csv: str | Path | None = None, seed: int = 0,
     t, acc = oht_reference(seed, axes=driven_axes(load_model(scene)))
     text = reference_csv_text(t, acc)
     with tempfile.TemporaryDirectory() as tmp:
-        setup = ld.prepare_ilc(scene, write_atomic(Path(tmp) / "reference_acc.csv", text), method=method)
+        # learnt on the frictionless twin, as the chapter-4 scenarios learn their synthetic references
+        setup = ld.prepare_ilc(scene, write_atomic(Path(tmp) / "reference_acc.csv", text), method=method,
+                               friction=False)
     return Request(setup, None, text)
 
 
