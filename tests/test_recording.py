@@ -1,4 +1,5 @@
 """Rerun recordings: the contract's entity tree, open and closed loop overlaid, a file `rerun rrd verify` accepts."""
+import re
 import subprocess
 import sys
 
@@ -31,6 +32,10 @@ def test_recording_of_open_and_closed_loop_verifies(tmp_path):
                    "/control_vca/x/stroke/limit_hi", "/control_vca/x/current/pid", "/disturbance/y/open_loop",
                    "/world/hand_unit", "/world/tendons"):
         assert entity + ":" in listing.stdout, entity
+    # every signal's line (all but the two end-stop lines per axis) is drawn min/max when zoomed out, so the
+    # viewer shows its peaks rather than their average
+    counts = dict(re.findall(r"SeriesLines:(\w+): (\d+)", listing.stdout))
+    assert int(counts["aggregation_policy"]) == int(counts["names"]) - 2 * 2
 
 
 def test_view_refuses_what_is_not_a_recording(tmp_path):

@@ -127,7 +127,10 @@ def _runs(rec, prefix: str, runs: dict[str, Run], axes: str, has_foup: bool, buc
             if has_foup:
                 signals[f"{prefix}foup/acc/{a}/{name}"] = r.foup_acc[:, i]
             for entity, values in signals.items():
-                rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5]), static=True, recording=rec)
+                # zoomed out, the viewer aggregates points per pixel: min/max keeps every peak on screen (its
+                # default averages them, and a 30 s run then showed a third of its largest current)
+                rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5], aggregation_policy="minmax"),
+                       static=True, recording=rec)
                 _series(rec, entity, r.t, values, bucket)
     for a in axes:
         for label, v in (("limit_hi", stroke_m), ("limit_lo", -stroke_m)):
