@@ -54,6 +54,8 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     header = tuple(h.lower() for h in _cells(lines[0][1]))
     if header not in (tuple(c.lower() for c in columns[:2]), tuple(c.lower() for c in columns)):
         hint = "; fields must be separated by commas" if ";" in lines[0][1] and "," not in lines[0][1] else ""
+        if any(h.endswith("_g") for h in header) and "acc_x_mps2" in columns:
+            hint += "; a record in g: multiply by 9.81 and name the columns acc_x_mps2, acc_y_mps2"
         raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}], got "
                          f"{lines[0][1].strip()[:80]!r}{hint}")
     header = columns[:len(header)]

@@ -192,7 +192,7 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     periods : int
         Periods correlated by the lock-in (10 in the thesis).
     settle_tol : float
-        Settled when the lock-in of one period changes by less than this fraction from the previous one.
+        A period is settled when the next period's lock-in differs from its own by less than this fraction.
     min_settle_periods : int
         Periods always watched after a frequency step, at least 2 (a period is settled when the next agrees with
         it); the first of the last two, once settled, is the window's first period, the second its second.

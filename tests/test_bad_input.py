@@ -4,11 +4,13 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import MODELS, ROOT
 from sysid.plant import InputError
-from twin.errors import SceneError
+from twin.closed_loop import run
+from twin.errors import DivergenceError, SceneError
 from twin.harness import parse_seeds
 from twin.scenes import load_model
 
@@ -76,3 +78,44 @@ def test_seed_lists_take_ranges_and_refuse_bad_text_with_the_option_named():
     for bad in ("", "a", "5-2", "-3", "1-", "1,,2", "1-2-3", "1.5"):
         with pytest.raises(InputError, match="--test-seeds"):
             parse_seeds(bad, "--test-seeds")
+
+
+class _Returns:
+    """A controller of one's own whose every step returns ``value`` (a mistake a user can make)."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def reset(self, batch):
+        pass
+
+    def step(self, x_hu, x_mm):
+        return self.value
+
+
+@pytest.mark.parametrize("value, needle", [
+    (0.1, r"returned float of shape \(\); the loop needs the current \[A\] as an array of shape \(batch=1, axes=2\)"),
+    (np.zeros(3), r"returned ndarray of shape \(3,\)"),
+    (np.zeros((1, 3)), r"shape \(1, 3\)"),
+])
+def test_a_controller_output_of_the_wrong_shape_is_refused_at_its_first_step(value, needle):
+    dist = np.zeros((20, 2))
+    with pytest.raises(ValueError, match=needle):
+        run("foup_xy", dist, _Returns(value), axes="xy")
+
+
+def test_a_controller_that_returns_nan_is_named_at_the_sample_it_did():
+    """Not the MuJoCo warning the NaN would raise one step later: the controller's output, and when."""
+    dist = np.zeros((20, 1))
+    with pytest.raises(DivergenceError, match=r"controller.step returned a non-finite current \[nan\] A at t = "
+                                              r"0.0000 s") as exc:
+        run("foup_x", dist, _Returns(np.full((1, 1), np.nan)), axes="x")
+    assert exc.value.sample == 0
+
+
+@pytest.mark.parametrize("scene, axes", [("foup_xy", "z"), ("foup_xy", "yx"), ("foup_x", "xy"), ("foup_x", "y"),
+                                         ("foup_xy", ["x"])])
+def test_axes_the_scene_does_not_drive_or_in_another_order_are_refused(scene, axes):
+    with pytest.raises(ValueError, match=r"axes .* must be 'x', 'y' or 'xy' \(in that order\), of the axes this "
+                                         r"scene drives"):
+        run(scene, np.zeros((10, len(axes))), None, axes=axes)

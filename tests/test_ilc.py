@@ -15,7 +15,7 @@ from sysid.csvio import reference_csv_text
 from sysid.ilc import acceleration_ilc, convergence
 from sysid.linear_plant import LinearPlant
 from sysid.reference import oht_reference
-from twin.learn_disturbance import D1_SI, prepare_ilc, run_ilc
+from twin.learn_disturbance import D1_SI, no_progress_warning, prepare_ilc, run_ilc
 
 
 def test_convergence_boundary_of_a_double_integrator_loop():
@@ -149,3 +149,19 @@ def test_ilc_cli_refuses_bad_input(tmp_path, capfd):
         proc = run_cli(capfd, "ilc", *args, "--out", str(tmp_path / "o"))
         assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
         assert not (tmp_path / "o").exists()
+
+
+def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_record_asks_for():
+    """Measured on a user's 2 mm record (foup_xy): 0.35 -> 0.44 -> ... -> 0.87 m/s^2, iteration 0 kept, and the
+    summary read "0.35 -> 0.35" with no word of why; the line names the growth and the record's hand unit."""
+    report = {"method": "acceleration", "iterations": 4, "best_iteration": 0,
+              "rms_error_mps2": [0.35, 0.44, 0.69, 0.87, 0.35],
+              "conditioning": {"axes": {"x": {"displacement_peak_m": 1.795e-3}, "y": {"displacement_peak_m": 1.2e-3}}},
+              "open_loop_replay": {"x": {"hand_unit_peak_m": 1.3e-3}, "y": {"hand_unit_peak_m": 0.9e-3}}}
+    line = no_progress_warning(report)
+    assert line.startswith("warning: no iteration improved on the first (the error grew to 0.87 m/s^2)")
+    assert "hand unit to 1795 um" in line
+    assert no_progress_warning({**report, "best_iteration": 2}) is None
+    assert no_progress_warning({**report, "iterations": 1, "rms_error_mps2": [0.35, 0.35]}) is None
+    # a record learnt as it is (no conditioning): what the replay reached
+    assert "hand unit to 1300 um" in no_progress_warning({**report, "conditioning": None})

@@ -187,3 +187,10 @@ def test_quoted_fields_a_trailing_comma_and_the_headers_case_are_an_exporters(tm
     assert axes == "x" and a.shape == (2000, 1) and t[1] == pytest.approx(1e-3)
     with pytest.raises(InputError, match="fields must be separated by commas"):
         read_reference_csv(_write(tmp_path, "time_s;acc_x_mps2\n" + "\n".join(r.replace(",", ";") for r in rows)))
+
+
+def test_a_record_in_g_is_refused_with_the_conversion_named(tmp_path):
+    rows = [f"{k * 1e-3:.6f},{0.01 * np.sin(k * 0.02):.6f}" for k in range(2000)]
+    with pytest.raises(InputError, match=r"got 'time_s,acc_x_g'; a record in g: multiply by 9.81 and name the "
+                                         r"columns acc_x_mps2"):
+        read_reference_csv(_write(tmp_path, "time_s,acc_x_g\n" + "\n".join(rows)))

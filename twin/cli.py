@@ -146,8 +146,12 @@ def cmd_ilc(args) -> int:
     write_results(out / "ilc.json", report)
     err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
     unit = "m/s^2" if args.method == "acceleration" else "m"
+    best = report.get("best_iteration")
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
-          f"iterations (last: open-loop check)")
+          f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'})")
+    stalled = ld.no_progress_warning(report)
+    if stalled is not None:
+        print(f"  {stalled}")
     for a, m in report["open_loop_replay"].items():
         foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
         print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "

@@ -265,6 +265,14 @@ def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runa
         k = end
 
 
+def _check_output(c, n_axes: int) -> None:
+    """A controller's first output must be the current of every copy and axis, (batch=1, axes) [A]."""
+    shape = np.shape(c)
+    if shape != (1, n_axes):
+        raise ValueError(f"controller.step returned {type(c).__name__} of shape {shape}; the loop needs the current "
+                         f"[A] as an array of shape (batch=1, axes={n_axes})")
+
+
 def _diverged(k: int, dt: float, axes: str, x: np.ndarray, runaway_m: float):
     bad = ~np.isfinite(x) | (np.abs(x) >= runaway_m)
     name = hand_unit_pos(axes[int(np.argmax(bad))]) if bad.any() else "MuJoCo warning"
@@ -320,7 +328,13 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
         slot = k % delay
         meas_hu, meas_mm, meas_acc = ring_hu[slot], ring_mm[slot], ring_acc[slot]
         if controller is not None:
-            c = (controller.step(meas_hu, meas_mm) if accel is None else controller.step(meas_hu, meas_mm, meas_acc))[0]
+            c = controller.step(meas_hu, meas_mm) if accel is None else controller.step(meas_hu, meas_mm, meas_acc)
+            if k == 0:
+                _check_output(c, k_ax)
+            c = c[0]
+            if not np.all(np.isfinite(c)):
+                raise DivergenceError(f"controller.step returned a non-finite current {np.asarray(c).tolist()} A at "
+                                      f"t = {k * dt:.4f} s", sample=k)
             cur[k] = c
             data.ctrl[idx.ctrl] = c
         data.ctrl[idx.dist] = dist[k]

@@ -39,9 +39,10 @@ TAIL_S = 0.25
 #: pass band of the ILC's smoothing Q [Hz]: the twin's own linearization is its model, good to well above the
 #: 3-15 ms impacts of a recording
 BAND_HZ = (0.1, 300.0)
-#: with the bearing friction on, learning above 150 Hz chases the stick-slip's edges (each bearing reversal a
-#: step of the friction force): the error grows again after 2-3 iterations (foup_xy, a broadband reference:
-#: NRMSE 1-30 Hz 0.17 with 300 Hz, 0.05 with 150 Hz), and it converges more slowly, so it learns longer
+#: with the bearing friction on, learning up to 300 Hz chases the stick-slip's edges (each bearing reversal a
+#: step of the friction force): the error grows again after 2-3 iterations (foup_xy, broadband seed 3: NRMSE
+#: 1-30 Hz 0.17). 150 Hz converges but cuts the impacts' peaks by up to 24 %; 250 Hz, with the best iteration
+#: kept, met the replay targets on every tuning reference. It converges more slowly, so it learns longer
 BAND_FRICTION_HZ = (0.1, 250.0)
 ITERATIONS = {"acceleration": 6, "displacement": 3}
 ITERATIONS_FRICTION = {"acceleration": 10, "displacement": 3}
@@ -103,7 +104,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
 
     ``friction``: the bearing friction on while the current is learnt and replayed, as the scenarios play it
     (the testbed as it is); off, the current reproduces the record only on the frictionless twin. The ILC's
-    model is the frictionless linearization either way; with friction its band ends at 150 Hz and it runs 10
+    model is the frictionless linearization either way; with friction its band ends at 250 Hz and it runs 10
     iterations by default (:data:`BAND_FRICTION_HZ`).
 
     ``condition``: condition the record first (:func:`sysid.conditioning.condition_reference`: offset and
@@ -271,6 +272,23 @@ def replay_warning(targets: dict, metrics: dict, saturation_fraction: float) -> 
     return (f"warning: the twin does not reproduce the record (open-loop replay: NRMSE 1-30 Hz <= "
             f"{targets['nrmse_1_30hz_max']:g} and peak within {100 * targets['peak_error_max']:g} % wanted): "
             f"{'; '.join(parts)}{why}")
+
+
+def no_progress_warning(report: dict) -> str | None:
+    """One line when no learning iteration improved on the first (:func:`ilc_report`'s ``best_iteration`` 0):
+    the error grew from there, which the ILC's linear model does not expect (a record beyond the twin's linear
+    range, typically); None otherwise."""
+    err = report.get("rms_error_mps2") if report["method"] == "acceleration" else report.get("rms_error_m")
+    if report.get("best_iteration") != 0 or report["iterations"] < 2:
+        return None
+    unit = "m/s^2" if report["method"] == "acceleration" else "m"
+    # what the record asks of the hand unit (its conditioned displacement), else what the replay reached
+    cond = report.get("conditioning")
+    hu = max(m["displacement_peak_m"] for m in cond["axes"].values()) if cond else \
+        max(m["hand_unit_peak_m"] for m in report["open_loop_replay"].values())
+    return (f"warning: no iteration improved on the first (the error grew to {max(err[1:-1]):.4g} {unit}): the ILC's "
+            f"linear model does not describe what this record asks of the twin (hand unit to {1e6 * hu:.0f} um; with "
+            f"a FOUP the linear range ends near 0.9 mm, docs/calibration.md)")
 
 
 def saturation_fraction(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> float:

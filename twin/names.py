@@ -134,6 +134,10 @@ class Indices:
     accelerometers' components, the actuators and the magnets' end stops, one entry per axis of ``axes``."""
 
     def __init__(self, model: mujoco.MjModel, axes: str):
+        driven = [a for a in AXES if has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, disturbance(a))]
+        if not isinstance(axes, str) or axes not in ("x", "y", "xy") or not set(axes) <= set(driven):
+            raise ValueError(f"axes {axes!r} must be 'x', 'y' or 'xy' (in that order), of the axes this scene "
+                             f"drives: {''.join(driven)!r}")
         self.axes = axes
         self.hu = np.array([sensor_row(model, hand_unit_pos(a)) for a in axes])
         self.mm = np.array([sensor_row(model, moving_mass_pos(a)) for a in axes])
