@@ -76,6 +76,8 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     assert ("warning" in proc.stdout) == (not report["replay_targets"]["met"])
     assert report["replay_targets"]["met"] or kind == "broadband"
     assert report["friction"] is True
+    # the replay's hand unit beside what the record asks of it
+    assert f"(record {1e6 * report['conditioning']['axes']['x']['displacement_peak_m']:.0f} um)" in proc.stdout
     if kw.get("offset_mps2"):
         assert report["conditioning"]["axes"]["x"]["offset_mps2"] == pytest.approx(kw["offset_mps2"], abs=0.01)
     t, acc, current = _replay(SCENE_FILES[scene], out / "current.csv")

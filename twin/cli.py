@@ -152,10 +152,13 @@ def cmd_ilc(args) -> int:
     stalled = ld.no_progress_warning(report)
     if stalled is not None:
         print(f"  {stalled}")
+    cond = (report["conditioning"] or {}).get("axes", {})
     for a, m in report["open_loop_replay"].items():
         foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
+        # the targets are on the acceleration; the displacement beside the record's, as a fab engineer reads it
+        asked = f" (record {1e6 * cond[a]['displacement_peak_m']:.0f} um)" if a in cond else ""
         print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
-              f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{foup}, current peak {m['current_peak_a']:.2f} A")
+              f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{asked}{foup}, current peak {m['current_peak_a']:.2f} A")
     warning = ld.replay_warning(report["replay_targets"], report["open_loop_replay"], report["saturation_fraction"])
     if warning is not None:
         print(f"  {warning}")
