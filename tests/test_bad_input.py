@@ -81,16 +81,18 @@ def test_seed_lists_take_ranges_and_refuse_bad_text_with_the_option_named():
 
 
 class _Returns:
-    """A controller of one's own whose every step returns ``value`` (a mistake a user can make)."""
+    """A controller of one's own whose steps return zero current until sample ``at``, then ``value`` (a mistake a
+    user can make)."""
 
-    def __init__(self, value):
-        self.value = value
+    def __init__(self, value, at=0):
+        self.value, self.at, self.k = value, at, 0
 
     def reset(self, batch):
-        pass
+        self.k = 0
 
     def step(self, x_hu, x_mm):
-        return self.value
+        self.k += 1
+        return self.value if self.k > self.at else np.zeros_like(x_hu)
 
 
 @pytest.mark.parametrize("value, needle", [
@@ -105,12 +107,13 @@ def test_a_controller_output_of_the_wrong_shape_is_refused_at_its_first_step(val
 
 
 def test_a_controller_that_returns_nan_is_named_at_the_sample_it_did():
-    """Not the MuJoCo warning the NaN would raise one step later: the controller's output, and when."""
+    """Not the MuJoCo warning the NaN would raise one step later: the controller's output, and when (sample 7,
+    after seven good ones)."""
     dist = np.zeros((20, 1))
     with pytest.raises(DivergenceError, match=r"controller.step returned a non-finite current \[nan\] A at t = "
-                                              r"0.0000 s") as exc:
-        run("foup_x", dist, _Returns(np.full((1, 1), np.nan)), axes="x")
-    assert exc.value.sample == 0
+                                              r"0.0007 s") as exc:
+        run("foup_x", dist, _Returns(np.full((1, 1), np.nan), at=7), axes="x")
+    assert exc.value.sample == 7
 
 
 @pytest.mark.parametrize("scene, axes", [("foup_xy", "z"), ("foup_xy", "yx"), ("foup_x", "xy"), ("foup_x", "y"),

@@ -117,7 +117,7 @@ def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path
         yb, rb = signal.sosfiltfilt(sos, y[:, i]), signal.sosfiltfilt(sos, ref[:, i])
         nrmse = np.sqrt(np.mean((yb - rb) ** 2)) / np.sqrt(np.mean(rb**2))
         assert nrmse <= (0.035, 0.11)[i]
-        assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= (0.001, 0.0125)[i]
+        assert abs(np.max(np.abs(y[:, i])) / np.max(np.abs(ref[:, i])) - 1) <= (0.0003, 0.0125)[i]
     # the hand unit moves as the thesis' open-loop runs do (~800 um); the twin's FOUP sees far less than
     # the thesis' 4-6 m/s^2 (docs/known_gaps.md)
     hu = report["open_loop_replay"]["x"]["hand_unit_peak_m"]

@@ -73,7 +73,7 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     assert proc.returncode == 0, proc.stderr
     report = read_result(out / "ilc.json")
     assert "conditioned: 1 Hz high-pass" in proc.stdout and report["conditioning"]["highpass_hz"] == 1.0
-    assert ("warning" in proc.stdout) == (not report["replay_targets"]["met"])
+    assert ("does not reproduce the record" in proc.stdout) == (not report["replay_targets"]["met"])
     assert report["replay_targets"]["met"] or kind == "broadband"
     assert report["friction"] is True
     # the replay's hand unit beside what the record asks of it

@@ -1,19 +1,24 @@
 """Rerun recordings: the contract's entity tree, open and closed loop overlaid, a file `rerun rrd verify` accepts."""
-import re
 import subprocess
 import sys
 
 import numpy as np
+import rerun as rr
 
 from conftest import ROOT, run_cli
 from controllers.dobc import DoublePI
+from twin import recording
 from twin.cli import has_display, rerun_executable
 from twin.closed_loop import Run, run
 from twin.recording import minmax_decimate, write_recording
 from twin.scenes import load_model
 
 
-def test_recording_of_open_and_closed_loop_verifies(tmp_path):
+def test_recording_of_open_and_closed_loop_verifies(tmp_path, monkeypatch):
+    logged = []  # (entity, archetype) of every rr.log call, to read back what the viewer is told
+    real_log = recording.rr.log
+    monkeypatch.setattr(recording.rr, "log", lambda entity, arch, **kw: (logged.append((entity, arch)),
+                                                                         real_log(entity, arch, **kw))[1])
     t = np.arange(3000) * 1e-4
     dist = np.column_stack([0.5 * np.sin(2 * np.pi * 6 * t), 0.3 * np.sin(2 * np.pi * 8 * t)])
     model = load_model("foup_xy", friction=True)
@@ -32,10 +37,15 @@ def test_recording_of_open_and_closed_loop_verifies(tmp_path):
                    "/control_vca/x/stroke/limit_hi", "/control_vca/x/current/pid", "/disturbance/y/open_loop",
                    "/world/hand_unit", "/world/tendons"):
         assert entity + ":" in listing.stdout, entity
-    # every signal's line (all but the two end-stop lines per axis) is drawn min/max when zoomed out, so the
-    # viewer shows its peaks rather than their average
-    counts = dict(re.findall(r"SeriesLines:(\w+): (\d+)", listing.stdout))
-    assert int(counts["aggregation_policy"]) == int(counts["names"]) - 2 * 2
+    # every signal's line (all but the end stops) is drawn min/max when the viewer zooms out, so that it shows
+    # the peaks rather than their average
+    lines = {e: a for e, a in logged if isinstance(a, rr.SeriesLines)}
+    signals = [e for e in lines if not e.split("/")[-1].startswith("limit_")]
+    assert len(signals) == 2 * 2 * 5  # runs x axes x (hand unit, stroke, current, disturbance, FOUP)
+    for entity in signals:
+        policy = lines[entity].aggregation_policy
+        assert policy is not None and policy.pa_array.to_pylist() == [rr.components.AggregationPolicy.MinMax.value], \
+            entity
 
 
 def test_view_refuses_what_is_not_a_recording(tmp_path):

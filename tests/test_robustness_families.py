@@ -132,6 +132,7 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
     no_make = _controller_file(tmp_path, "NAME = 'x'\n", "no_make.py")
     not_one = _controller_file(tmp_path, "def make(model, axes):\n    return 42\n", "not_one.py")
     shadow = _controller_file(tmp_path, OWN_CONTROLLER.replace('NAME = "idle"', 'NAME = "pid"'), "shadow.py")
+    flat = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))", "0.0"), "flat.py")
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
                          (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
                          (["--seeds", "x"], "--seeds"), (["--nudges", "-1"], "--nudges"),
@@ -140,7 +141,9 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
                          (["--controller-file", no_make], "defines no make"),
                          (["--scene", "foup_x", "--controllers", "pid", "--controller-file", not_one], "has no reset or step"),
                          (["--scene", "foup_x", "--controllers", "pid", "--controller-file", shadow],
-                          "would hide the shipped one")):
+                          "would hide the shipped one"),
+                         (["--scene", "foup_x", "--controllers", "pid", "--controller-file", flat],
+                          "controller 'idle': controller.step returned float of shape ()")):
         out = tmp_path / "o"
         proc = run_cli(capfd, "run", "robustness_families", *args, "--out", out)
         assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr

@@ -18,7 +18,7 @@ import numpy as np
 from controllers.dobc import DOBC, DoublePI
 from controllers.lqg import LQGController
 from controllers.shaped_dobc import ShapedDOBC
-from twin.errors import DivergenceError
+from twin.errors import DivergenceError, InputError
 from twin.jit import compile_status
 from twin.kernels import (
     after,
@@ -265,11 +265,12 @@ def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runa
         k = end
 
 
-def _check_output(c, n_axes: int) -> None:
-    """A controller's first output must be the current of every copy and axis, (batch=1, axes) [A]."""
+def check_output(c, n_axes: int) -> None:
+    """A controller's output must be the current of every copy and axis, (batch=1, axes) [A]
+    (:class:`~twin.errors.InputError` otherwise, naming the shape it got)."""
     shape = np.shape(c)
     if shape != (1, n_axes):
-        raise ValueError(f"controller.step returned {type(c).__name__} of shape {shape}; the loop needs the current "
+        raise InputError(f"controller.step returned {type(c).__name__} of shape {shape}; the loop needs the current "
                          f"[A] as an array of shape (batch=1, axes={n_axes})")
 
 
@@ -330,7 +331,7 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
         if controller is not None:
             c = controller.step(meas_hu, meas_mm) if accel is None else controller.step(meas_hu, meas_mm, meas_acc)
             if k == 0:
-                _check_output(c, k_ax)
+                check_output(c, k_ax)
             c = c[0]
             if not np.all(np.isfinite(c)):
                 raise DivergenceError(f"controller.step returned a non-finite current {np.asarray(c).tolist()} A at "

@@ -1,7 +1,8 @@
 """A disk cache of ILC-learnt disturbance currents: a reference is learnt once, then read back bit for bit.
 
 Every scenario run on a synthetic reference (or a ``--reference-acc`` CSV) first learns the actuation-VCA
-current that reproduces it (:func:`twin.learn_disturbance.run_ilc`, 2-5 s per reference on ``foup_xy``).
+current that reproduces it (:func:`twin.learn_disturbance.run_ilc`, 2-5 s per synthetic reference on ``foup_xy``, about 10 s for a
+5 s record learnt with the friction on).
 The ILC is deterministic, so its current is kept on disk under a key that covers everything it depends
 on: the compiled scene (every parameter, as MuJoCo serializes it), the reference on the scene's grid, the
 method and iteration count, the MuJoCo / NumPy / SciPy versions and the source of ``controllers``, ``sysid``

@@ -104,8 +104,8 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
 
     ``friction``: the bearing friction on while the current is learnt and replayed, as the scenarios play it
     (the testbed as it is); off, the current reproduces the record only on the frictionless twin. The ILC's
-    model is the frictionless linearization either way; with friction its band ends at 250 Hz and it runs 10
-    iterations by default (:data:`BAND_FRICTION_HZ`).
+    model is the frictionless linearization either way; with friction the acceleration ILC's band ends at 250
+    Hz and it runs 10 iterations by default (:data:`BAND_FRICTION_HZ`, :data:`ITERATIONS_FRICTION`).
 
     ``condition``: condition the record first (:func:`sysid.conditioning.condition_reference`: offset and
     drift removed, high-passed at ``highpass_hz`` [Hz], tapered over ``taper_s`` [s] at both ends), as a

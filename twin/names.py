@@ -11,6 +11,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from twin.errors import InputError
+
 #: the axes a scene may drive, in the order of every per-axis array
 AXES = ("x", "y")
 #: the component order of a triaxial sensor
@@ -136,7 +138,7 @@ class Indices:
     def __init__(self, model: mujoco.MjModel, axes: str):
         driven = [a for a in AXES if has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, disturbance(a))]
         if not isinstance(axes, str) or axes not in ("x", "y", "xy") or not set(axes) <= set(driven):
-            raise ValueError(f"axes {axes!r} must be 'x', 'y' or 'xy' (in that order), of the axes this scene "
+            raise InputError(f"axes {axes!r} must be 'x', 'y' or 'xy' (in that order), of the axes this scene "
                              f"drives: {''.join(driven)!r}")
         self.axes = axes
         self.hu = np.array([sensor_row(model, hand_unit_pos(a)) for a in axes])

@@ -3,7 +3,8 @@ iterative learning control that finds the actuation-VCA current reproducing it, 
 (:mod:`twin.learn_disturbance`).
 
 Without a measured reference, a seeded synthetic one is generated for the scene's driven axes and written
-beside the results (``reference_acc.csv``) so the run can be repeated from it.
+beside the results (``reference_acc.csv``), learnt on the frictionless twin as the chapter-4 scenarios learn it; the
+same ``seed`` repeats the run (given back as ``reference_csv``, the file is a record: learnt with the friction on).
 """
 from __future__ import annotations
 
@@ -69,7 +70,7 @@ def prepare(scene, *, reference_csv: str | Path | None = None, seed: int = 0,
 
 def study(request: Request, out: Path) -> Result:
     """Learn the disturbance current of the request; a synthetic reference is written to
-    ``out / "reference_acc.csv"`` first, so the run can be repeated from it."""
+    ``out / "reference_acc.csv"`` first, so that the reference is at hand."""
     setup = request.setup
     ref = request.reference_csv
     if ref is None:

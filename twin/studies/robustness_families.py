@@ -31,7 +31,7 @@ from scipy import signal
 
 from sysid.progress import progress_bar
 from twin import names
-from twin.closed_loop import run
+from twin.closed_loop import check_output, run
 from twin.design.tuning import SHIPPED
 from twin.errors import DivergenceError, InputError
 from twin.io import pyplot, save_figure, write_results
@@ -129,6 +129,7 @@ class Controllers:
             if missing:
                 raise InputError(f"controller {name!r} ({type(ctl).__name__}) has no {' or '.join(missing)}(): it "
                                  f"needs reset(batch) and step(x_hu, x_mm) -> current (twin.closed_loop.run)")
+            _trial_step(name, ctl, len(axes))
             self._made[name] = ctl
         self.own = set(own or {})
 
@@ -137,6 +138,21 @@ class Controllers:
 
     def fresh(self, name: str):
         return copy.deepcopy(self._made[name])
+
+
+def _trial_step(name: str, ctl, n_axes: int) -> None:
+    """One step of a copy of the user's controller from rest, so that a wrong output is refused before any work."""
+    trial = copy.deepcopy(ctl)
+    rest = np.zeros((1, n_axes))
+    try:
+        trial.reset(1)
+        out = trial.step(rest, rest.copy())
+    except Exception as exc:  # the user's code: one line
+        raise InputError(f"controller {name!r}: a first step from rest failed: {type(exc).__name__}: {exc}") from None
+    try:
+        check_output(out, n_axes)
+    except InputError as exc:
+        raise InputError(f"controller {name!r}: {exc}") from None
 
 
 def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floor: OpenLoopFloor | None = None) -> dict:
