@@ -172,11 +172,19 @@ def _peak(x: np.ndarray) -> float:
     return float(np.max(np.abs(x)))
 
 
+def _length(x_m: float) -> str:
+    """``x_m`` [m] in the unit that reads best: m, mm or um."""
+    for scale, unit in ((1.0, "m"), (1e-3, "mm")):
+        if abs(x_m) >= scale:
+            return f"{x_m / scale:+.3g} {unit}"
+    return f"{x_m * 1e6:+.3g} um"
+
+
 def describe(report: dict) -> str:
     """One line of a :meth:`Conditioned.report`: the band, and per axis what was removed and the conditioned
     record's hand-unit displacement peak (the thesis' open-loop hand unit peaks at about 800 um: a record in
     the wrong unit shows here)."""
-    parts = [f"{a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {1e3 * r['raw_drift_m']:+.3g} mm removed "
+    parts = [f"{a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {_length(r['raw_drift_m'])} removed "
              f"(removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} m/s^2 of raw RMS "
              f"{r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}), hand unit peak "
              f"{1e6 * r['displacement_peak_m']:.0f} um" for a, r in report["axes"].items()]

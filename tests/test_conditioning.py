@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import integrate, signal
 
-from sysid.conditioning import condition_reference
+from sysid.conditioning import condition_reference, describe
 from sysid.plant import InputError
 
 
@@ -45,6 +45,12 @@ def test_an_offset_is_removed_and_reported():
     removed = (a + 0.05) - c.acc
     assert rep["y"]["removed_rms_mps2"] == pytest.approx(np.sqrt(np.mean(removed[:, 1] ** 2)))
     assert rep["y"]["removed_peak_mps2"] == pytest.approx(np.max(np.abs(removed[:, 1])))
+    # the line a user reads gives each drift in the unit that reads best: 0.225 m of the offset in 3 s, and
+    # 30 s of it as 22.5 m, not "+2.25e+04 mm"
+    line = describe(c.report())
+    assert "x: offset +0.05 m/s^2, drift +225 mm removed" in line
+    t30 = np.arange(30000) / 1000.0
+    assert "drift +22.5 m removed" in describe(condition_reference(t30, np.full((30000, 1), 0.05)).report())
 
 
 def test_a_displacement_drift_is_removed():
