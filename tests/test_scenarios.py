@@ -181,6 +181,8 @@ def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current, capfd):
     res = read_result(tmp_path / "results.json")
     assert set(res["runs"]) == {"open_loop", "pid", "dobc", "pid_thesis", "dobc_thesis"}
     assert res["main_controller"] == "dobc"
+    # the runs' progress, as a log shows it (stderr is not a terminal here): a start and an end line
+    assert "closed-loop runs: started (5 run)" in r.stderr and "closed-loop runs: 5/5 run in" in r.stderr
     assert res["table_4_2"] and {"pid_ratio", "dobc_ratio"} <= set(res["table_4_2"][0])
     for row in res["table_4_2"]:  # Table 4.2's ratio: each controlled peak over its open-loop peak
         assert row["pid_ratio"] == pytest.approx(row["pid_m"] / row["open_loop_m"])

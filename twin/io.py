@@ -9,6 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from sysid.progress import progress_bar
 from twin.errors import DivergenceError, OutputError
 from twin.metrics import peaks
 from twin.result_units import with_units
@@ -102,17 +103,21 @@ def partial_on_stop(path: Path, what: str, kept=None):
         raise
 
 
-def run_each(makers: dict, out: Path, extra: dict) -> dict:
-    """Run ``makers`` (name -> callable returning a :class:`twin.closed_loop.Run`) in order.
+def run_each(makers: dict, out: Path, extra: dict, *, progress: bool = False) -> dict:
+    """Run ``makers`` (name -> callable returning a :class:`twin.closed_loop.Run`) in order; ``progress``: a bar
+    over the runs, naming the one under way (a long record's runs take tens of seconds each).
 
     If one diverges or the user interrupts, ``out / "results.json"`` gets the peaks of the runs finished so
     far, ``"partial": true`` and what stopped it, and the exception goes on (the CLI reports it).
     """
     runs: dict = {}
-    for name, make in makers.items():
-        with partial_on_stop(out / "results.json", name, lambda: {"runs": {k: peaks(r) for k, r in runs.items()},
-                                                                  **extra}):
-            runs[name] = make()
+    with progress_bar(total=len(makers), desc="closed-loop runs", unit="run", enabled=progress, leave=False) as bar:
+        for name, make in makers.items():
+            bar.set_postfix_str(name)
+            with partial_on_stop(out / "results.json", name, lambda: {"runs": {k: peaks(r) for k, r in runs.items()},
+                                                                      **extra}):
+                runs[name] = make()
+            bar.update(1)
     return runs
 
 

@@ -54,7 +54,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
         "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=gains), axes=dist.axes,
                             pose_every=100),
         "dobc_thesis": lambda: run(model, current, thesis_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes)},
-        out, info)
+        out, info, progress=True)
     res = results(runs, "dobc", extra={
         **info,
         "observer": {"method": "tustin", "q_rad_s": TWIN_TUNING.q_rad_s, "thesis_method": method,

@@ -67,7 +67,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains
     runs = run_each(
         {"open_loop": lambda: run(model, dist.current_a, None, pose_every=100),
          **{name: (lambda c=c, name=name: run(model, dist.current_a, c, pose_every=100 if name == "dobc" else None))
-            for name, c in controllers(model, gains).items()}}, out, info)
+            for name, c in controllers(model, gains).items()}}, out, info, progress=True)
     ol = runs["open_loop"].hand_unit[:, 0]
     threshold = THRESHOLD_SHARE * float(np.max(np.abs(ol)))
     table = peak_ratios(runs["open_loop"].t, ol, {k: runs[k].hand_unit[:, 0] for k in ("pid", "dobc")})
