@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import read_result, run_cli
+from twin.errors import InputError
 from twin.harness import controller_file
 from twin.scenes import load_model
 from twin.studies import robustness_families as rf
@@ -184,3 +185,23 @@ def test_the_linear_loop_reports_bodes_balance_and_the_yaw(tmp_path):
     assert 9.0 < lin["controllers"]["dobc"]["foup_acc"]["min_at_hz"] < 14.0
     write_results(tmp_path / "results.json", {"sensitivity": {"linear": lin}})
     assert not unnamed(read_result(tmp_path / "results.json"))
+
+
+def test_a_controller_of_your_own_that_reads_the_accelerometer_passes_the_first_step_from_rest():
+    """The trial step before any work steps it as the loop does, with the accelerometer reading as a third
+    argument; one whose step needs it and is given two readings would fail there for no fault of its own."""
+    class Reads:
+        reads_acceleration = True
+
+        def reset(self, batch):
+            self.batch = batch
+
+        def step(self, x_hu, x_mm, a_hu):
+            return np.zeros((self.batch, 2)) + 0.0 * a_hu
+
+    model = load_model("foup_xy")
+    c = rf.Controllers(model, "xy", [], {"reads": lambda m, axes: Reads()})
+    assert c.names() == ["reads"]
+    with pytest.raises(InputError, match=r"controller 'flat': controller.step returned float of shape \(\)"):
+        rf.Controllers(model, "xy", [], {"flat": lambda m, axes: type("F", (), {"reset": lambda s, b: None,
+                                                                                 "step": lambda s, h, m: 0.0})()})

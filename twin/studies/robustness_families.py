@@ -144,9 +144,11 @@ def _trial_step(name: str, ctl, n_axes: int) -> None:
     """One step of a copy of the user's controller from rest, so that a wrong output is refused before any work."""
     trial = copy.deepcopy(ctl)
     rest = np.zeros((1, n_axes))
+    # a controller that reads the accelerometer is stepped with it, as twin.closed_loop.run steps it
+    readings = (rest, rest.copy(), rest.copy()) if getattr(ctl, "reads_acceleration", False) else (rest, rest.copy())
     try:
         trial.reset(1)
-        out = trial.step(rest, rest.copy())
+        out = trial.step(*readings)
     except Exception as exc:  # the user's code: one line
         raise InputError(f"controller {name!r}: a first step from rest failed: {type(exc).__name__}: {exc}") from None
     try:
