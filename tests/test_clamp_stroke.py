@@ -8,8 +8,9 @@ import pytest
 from controllers.constants import FOUP_PULSE_WIDTH_S, SWEEP_AMPLITUDE_M
 from sysid.sweep import sweep
 from twin import calibrate, compare, names
-from twin.clamp_stroke import ClampStop, apply_stop, read_stop
+from twin.clamp_stroke import ClampStop, apply_stop, played_travel_m, read_stop
 from twin.identify import prepare_sweep
+from twin.learn_disturbance import clamp_warning
 from twin.linearize import linearize
 from twin.physics import Physics
 from twin.plant import TwinPlant
@@ -144,3 +145,28 @@ def test_amplitude_sweep_peaks_are_a_python_driven_copys_bit_for_bit():
             peak = np.maximum(peak, np.abs(now - rest))
         np.testing.assert_array_equal(got[:, run], peak)
     assert got[2, 0] < read_stop(model, "x").gap_m < got[2, -1]
+
+
+def test_the_travel_a_played_current_gives_the_clamp_is_zero_at_rest_and_reaches_the_ends_when_driven_hard():
+    """``played_travel_m`` from home: no current, next to no travel (home is the settled rest; with the friction
+    on it moves by nanometres, measured 6e-9 m on X and 2e-8 m on the undriven Y slide); a 3 A sine at the FOUP's
+    3.7 Hz anti-resonance (where the FOUP swings several times the hand unit) drives the clamp through its gap into
+    the soft stop (measured 1.56 gaps), a 0.05 A one stays well inside (measured 0.19 of the gap). A scene without
+    a FOUP has no clamp to report."""
+    model = load_model("foup_x", friction=True)
+    gap = read_stop(model, "x").gap_m
+    t = np.arange(20000) * model.opt.timestep
+    assert max(played_travel_m(model, np.zeros((2000, 1)), "x").values()) < 5e-8
+    hard = played_travel_m(model, 3.0 * np.sin(2 * np.pi * 3.7 * t)[:, None], "x")["x"]
+    gentle = played_travel_m(model, 0.05 * np.sin(2 * np.pi * 3.7 * t)[:, None], "x")["x"]
+    assert gap <= hard < 2.0 * gap and gentle < 0.4 * gap
+    assert played_travel_m(load_model("hand_unit_x", friction=True), np.zeros((100, 1)), "x") == {}
+
+
+def test_a_record_that_drives_the_foup_onto_its_clamp_ends_is_named_in_one_line():
+    metrics = {"x": {"clamp_travel_peak_m": 963e-6, "clamp_gap_m": 748e-6},
+               "y": {"clamp_travel_peak_m": 450e-6, "clamp_gap_m": 748e-6}}
+    line = clamp_warning(metrics)
+    assert line.startswith("warning: the record drives the FOUP onto its clamp ends open loop (x: travel 963 um of a "
+                           "748 um gap)")
+    assert clamp_warning({"x": {**metrics["y"]}}) is None and clamp_warning({"x": {}}) is None

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from mujoco import batch as mjbatch
 
 from twin import names
 from twin.linearize import linearize
@@ -122,3 +123,22 @@ def sweep_travel_m(model: mujoco.MjModel, qpos: np.ndarray, amplitude_m: float, 
     [m] (thesis eqs 3.5-3.7), on any driven clamp axis, from the linearization at ``qpos``."""
     travel = clamp_travel_per_hand_unit(model, qpos, f_hz)
     return float(amplitude_m * max(np.max(v) for v in travel.values()))
+
+
+def played_travel_m(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> dict[str, float]:
+    """Largest clamp travel from rest [m] per clamp axis while the actuation VCAs of ``axes`` play ``current_a``
+    ``(n, len(axes))`` [A] from ``home``, the control VCAs at zero: one ``mujoco.batch`` rollout recording
+    ``qpos``. Empty for a scene without a clamp."""
+    clamps = clamp_axes(model)
+    if not clamps:
+        return {}
+    cur = np.asarray(current_a, dtype=float).reshape(len(current_a), -1)
+    home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, names.HOME)
+    adr = np.array([model.jnt_qposadr[model.joint(names.clamp(a)).id] for a in clamps])
+    rest = (model.key_qpos[home] if home >= 0 else model.qpos0)[adr]
+    batch = mjbatch.Batch(model, nsim=1, nthread=1)
+    batch.reset(keyframe=home)
+    ctrl = np.zeros((1, len(cur), model.nu))
+    ctrl[0][:, [model.actuator(names.disturbance(a)).id for a in axes]] = cur
+    q = batch.rollout(len(cur), control=ctrl, record=("qpos",))["qpos"][0][:, adr]
+    return {a: float(np.max(np.abs(q[:, i] - rest[i]))) for i, a in enumerate(clamps)}

@@ -160,9 +160,12 @@ def _idle_beyond(current_a: np.ndarray, driven: str) -> np.ndarray:
 
 def keep_record_check(dist: Disturbance, out: Path) -> str | None:
     """For a user's record (``dist.replay`` set): write the check to ``out / "disturbance.json"`` and return the
-    one-line warning when the twin does not reproduce the record (None if it does, or for any other disturbance)."""
+    warning lines: the twin does not reproduce the record, the record drives the FOUP onto its clamp ends (None
+    if neither, or for any other disturbance)."""
     if dist.replay is None:
         return None
     write_results(out / "disturbance.json", {"source": dist.source, **dist.replay})
-    return learn_disturbance.replay_warning(dist.replay["replay_targets"], dist.replay["open_loop_replay"],
-                                            dist.replay["saturation_fraction"])
+    lines = [learn_disturbance.replay_warning(dist.replay["replay_targets"], dist.replay["open_loop_replay"],
+                                              dist.replay["saturation_fraction"]),
+             learn_disturbance.clamp_warning(dist.replay["open_loop_replay"])]
+    return "\n".join(w for w in lines if w is not None) or None

@@ -22,6 +22,7 @@ from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc
 from sysid.plant import run_open_loop
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
+from twin.clamp_stroke import played_travel_m, read_stop
 from twin.errors import InputError
 from twin.io import pyplot
 from twin.linearize import linearize_frictionless
@@ -225,6 +226,7 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if foup else None}, "metrics": {}}
     outside = np.ones(len(acc), dtype=bool)
     outside[record] = False
+    travel = played_travel_m(model, current_a, axes)
     for i, a in enumerate(axes):
         played, wanted = acc[record, i], reference[record, i]
         m = {"nrmse_1_30hz": band_nrmse(played, wanted, dt),
@@ -237,6 +239,9 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
              "current_peak_a": float(np.max(np.abs(current_a[:, i])))}
         if foup:
             m["foup_acc_peak_mps2"] = float(np.max(np.abs(y[:, 2 * n + i])))
+        stop = read_stop(model, a)
+        if a in travel and stop is not None:  # how far the FOUP slid on its clamp, against the gap to its ends
+            m["clamp_travel_peak_m"], m["clamp_gap_m"] = travel[a], stop.gap_m
         out["metrics"][a] = m
     return out
 
@@ -272,6 +277,19 @@ def replay_warning(targets: dict, metrics: dict, saturation_fraction: float) -> 
     return (f"warning: the twin does not reproduce the record (open-loop replay: NRMSE 1-30 Hz <= "
             f"{targets['nrmse_1_30hz_max']:g} and peak within {100 * targets['peak_error_max']:g} % wanted): "
             f"{'; '.join(parts)}{why}")
+
+
+def clamp_warning(metrics: dict) -> str | None:
+    """One line when the open-loop replay (:func:`replay`'s ``metrics``) drives the FOUP onto its clamp ends on
+    some axis: the record is beyond the twin's linear range, and its FOUP peaks there are impacts; None
+    otherwise (or for a scene without a clamp)."""
+    hit = {a: m for a, m in metrics.items() if m.get("clamp_travel_peak_m", 0.0) >= m.get("clamp_gap_m", np.inf)}
+    if not hit:
+        return None
+    where = "; ".join(f"{a}: travel {1e6 * m['clamp_travel_peak_m']:.0f} um of a {1e6 * m['clamp_gap_m']:.0f} um gap"
+                      for a, m in hit.items())
+    return (f"warning: the record drives the FOUP onto its clamp ends open loop ({where}): beyond the twin's linear "
+            f"range, where its FOUP peaks are impacts (docs/calibration.md)")
 
 
 def no_progress_warning(report: dict) -> str | None:
