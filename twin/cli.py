@@ -159,10 +159,8 @@ def cmd_ilc(args) -> int:
         asked = f" (record {1e6 * cond[a]['displacement_peak_m']:.0f} um)" if a in cond else ""
         print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
               f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{asked}{foup}, current peak {m['current_peak_a']:.2f} A")
-    for warning in (ld.replay_warning(report["replay_targets"], report["open_loop_replay"],
-                                      report["saturation_fraction"]), ld.clamp_warning(report["open_loop_replay"])):
-        if warning is not None:
-            print(f"  {warning}")
+    for warning in ld.replay_warnings(report):
+        print(f"  {warning}")
     print(f"  wrote {out}")
     return 0
 

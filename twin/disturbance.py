@@ -165,7 +165,4 @@ def keep_record_check(dist: Disturbance, out: Path) -> str | None:
     if dist.replay is None:
         return None
     write_results(out / "disturbance.json", {"source": dist.source, **dist.replay})
-    lines = [learn_disturbance.replay_warning(dist.replay["replay_targets"], dist.replay["open_loop_replay"],
-                                              dist.replay["saturation_fraction"]),
-             learn_disturbance.clamp_warning(dist.replay["open_loop_replay"])]
-    return "\n".join(w for w in lines if w is not None) or None
+    return "\n".join(learn_disturbance.replay_warnings(dist.replay)) or None

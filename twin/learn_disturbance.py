@@ -292,6 +292,15 @@ def clamp_warning(metrics: dict) -> str | None:
             f"range, where its FOUP peaks are impacts (docs/calibration.md)")
 
 
+def replay_warnings(check: dict) -> list[str]:
+    """The warning lines of an open-loop replay check (``open_loop_replay``, ``replay_targets`` and
+    ``saturation_fraction``, as :func:`ilc_report` and :func:`twin.disturbance.record_check` hold them): the
+    record not reproduced (:func:`replay_warning`), the FOUP on its clamp ends (:func:`clamp_warning`)."""
+    lines = (replay_warning(check["replay_targets"], check["open_loop_replay"], check["saturation_fraction"]),
+             clamp_warning(check["open_loop_replay"]))
+    return [w for w in lines if w is not None]
+
+
 def no_progress_warning(report: dict) -> str | None:
     """One line when no learning iteration improved on the first (:func:`ilc_report`'s ``best_iteration`` 0):
     the error grew from there, which the ILC's linear model does not expect (a record beyond the twin's linear
