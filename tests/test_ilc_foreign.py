@@ -13,6 +13,8 @@ from scipy import signal
 
 from conftest import SCENE_FILES, read_result, run_cli
 from foreign_references import ring_reference_csv
+from sysid.csvio import current_csv_text
+from twin import disturbance
 
 
 def _x_only(path, out):
@@ -82,14 +84,39 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
         assert report["conditioning"]["axes"]["x"]["offset_mps2"] == pytest.approx(kw["offset_mps2"], abs=0.01)
     t, acc, current = _replay(SCENE_FILES[scene], out / "current.csv")
     cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
-    record = (t >= 0.0) & (t <= cond[-1, 0])
-    dt = t[1] - t[0]
-    sos = signal.butter(4, [1.0, 30.0], btype="bandpass", fs=1.0 / dt, output="sos")
-    for i in range(acc.shape[1]):
-        wanted = np.interp(t, cond[:, 0], cond[:, 1 + i])
-        played, wanted = signal.sosfiltfilt(sos, acc[:, i])[record], signal.sosfiltfilt(sos, wanted)[record]
-        nrmse = np.sqrt(np.mean((played - wanted) ** 2)) / np.sqrt(np.mean(wanted ** 2))
+    for i, (nrmse, peak) in enumerate(_against(t, acc, cond)):
         assert nrmse <= (0.2 if kind == "broadband" else 0.1), (i, nrmse)
-        peak = np.max(np.abs(acc[record, i])) / np.max(np.abs(np.interp(t[record], cond[:, 0], cond[:, 1 + i])))
         assert abs(peak - 1.0) <= 0.1, (i, peak)
         assert max(abs(current[0, i]), abs(current[-1, i])) <= 0.01 * np.max(np.abs(current[:, i]))
+
+
+def _against(t, acc, reference):
+    """Per axis, the replay ``acc`` at times ``t`` [s] against ``reference`` (rows ``time_s, acc...``, the record
+    from 0) over the record: NRMSE in the 1-30 Hz band, and the ratio of the largest peaks."""
+    record = (t >= 0.0) & (t <= reference[-1, 0])
+    sos = signal.butter(4, [1.0, 30.0], btype="bandpass", fs=1.0 / (t[1] - t[0]), output="sos")
+    out = []
+    for i in range(acc.shape[1]):
+        wanted = np.interp(t, reference[:, 0], reference[:, 1 + i])
+        played, band = signal.sosfiltfilt(sos, acc[:, i])[record], signal.sosfiltfilt(sos, wanted)[record]
+        out.append((np.sqrt(np.mean((played - band) ** 2)) / np.sqrt(np.mean(band ** 2)),
+                    np.max(np.abs(acc[record, i])) / np.max(np.abs(wanted[record]))))
+    return out
+
+
+@pytest.mark.parametrize("scene", ["hand_unit_x", "foup_xy"])
+@pytest.mark.slow
+def test_the_current_a_scenario_plays_reproduces_its_synthetic_reference_with_the_friction_on(tmp_path, scene):
+    """The seed-0 joint-rings reference every chapter-4 scenario plays by default, as the scenario learns it
+    (:func:`twin.disturbance.plan_disturbance`), replayed on the scene file with its bearing friction on.
+    Measured: NRMSE (1-30 Hz) 0.005 (hand_unit_x), 0.004 / 0.002 (foup_xy) and peaks within 0.05 %; learnt on the frictionless twin, as before,
+    the same replay missed by NRMSE 0.31 (hand_unit_x) and 0.22 / 0.24 (foup_xy) with peaks 6-16 % low."""
+    plan = disturbance.plan_disturbance(scene, seed=0)
+    d = plan.realize()
+    (tmp_path / "current.csv").write_text(current_csv_text(plan.ilc_setup.record_time(), d.current_a))
+    (tmp_path / "reference.csv").write_text(plan.reference_text)
+    t, acc, _ = _replay(SCENE_FILES[scene], tmp_path / "current.csv")
+    ref = np.loadtxt(tmp_path / "reference.csv", delimiter=",", skiprows=1, ndmin=2)
+    for i, (nrmse, peak) in enumerate(_against(t, acc, ref)):
+        assert nrmse <= 0.01, (i, nrmse)
+        assert abs(peak - 1.0) <= 0.01, (i, peak)

@@ -123,13 +123,10 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
                 reference_csv = write_atomic(Path(tmp) / "reference_acc.csv", text)
                 source = (f"ILC of the synthetic OHT reference, seed {seed}" if kind == "joint-rings" else
                           f"ILC of the synthetic OHT reference of kind {kind}, seed {seed}")
-            # the synthetic reference is conditioned by construction, and learnt on the frictionless twin (the
-            # disturbance every page of docs/ was measured with: its open loop under friction is that reference
-            # plus the bearing's stick-slip); a user's record is conditioned here and learnt with the friction on,
-            # so that the open loop the scenario plays reproduces it
+            # learnt with the bearing friction on, as every scenario plays it, so that the open loop reproduces
+            # the reference; the synthetic reference is conditioned by construction, a user's record here
             setup = learn_disturbance.prepare_ilc(scene, reference_csv,
-                                                  **({"condition": False, "friction": False} if text is not None
-                                                     else conditioning))
+                                                  **({"condition": False} if text is not None else conditioning))
             _check_axes(reference_csv, setup.axes, axes)
             if text is None:
                 source = f"ILC of {reference_csv}" + _idle_note(setup.axes, axes)

@@ -3,8 +3,9 @@ iterative learning control that finds the actuation-VCA current reproducing it, 
 (:mod:`twin.learn_disturbance`).
 
 Without a measured reference, a seeded synthetic one is generated for the scene's driven axes and written
-beside the results (``reference_acc.csv``), learnt on the frictionless twin as the chapter-4 scenarios learn it; the
-same ``seed`` repeats the run (given back as ``reference_csv``, the file is a record: learnt with the friction on).
+beside the results (``reference_acc.csv``) and learnt as the chapter-4 scenarios learn it: with the bearing friction
+on, unconditioned (the generator's reference is conditioned by construction), so the same ``seed`` gives their
+current. Given back as ``reference_csv``, the file is a record and is conditioned first.
 """
 from __future__ import annotations
 
@@ -62,9 +63,8 @@ def prepare(scene, *, reference_csv: str | Path | None = None, seed: int = 0,
     t, acc = oht_reference(seed, axes=driven_axes(load_model(scene)))
     text = reference_csv_text(t, acc)
     with tempfile.TemporaryDirectory() as tmp:
-        # learnt on the frictionless twin, as the chapter-4 scenarios learn their synthetic references
         setup = ld.prepare_ilc(scene, write_atomic(Path(tmp) / "reference_acc.csv", text), method=method,
-                               friction=False)
+                               condition=False)
     return Request(setup, None, text)
 
 
