@@ -23,11 +23,11 @@ def _results(tmp_path, capfd, scenario, seed):
 
 
 #: measured reductions (1 - closed/open of the peak), one run per seed; each test holds them less 5 points
-MEASURED_TESTBED = {0: {"dobc": 0.553, "pid": 0.317}, 7: {"dobc": 0.482, "pid": 0.209},
-                    20261213: {"dobc": 0.591, "pid": 0.192}}
-MEASURED_FOUP_XY = {0: {"hand_unit_x": 0.565, "hand_unit_y": 0.438, "foup_acc_x": 0.400, "foup_acc_y": 0.497},
-                    7: {"hand_unit_x": 0.423, "hand_unit_y": 0.583, "foup_acc_x": 0.444, "foup_acc_y": 0.522},
-                    20261213: {"hand_unit_x": 0.591, "hand_unit_y": 0.185, "foup_acc_x": 0.348, "foup_acc_y": 0.292}}
+MEASURED_TESTBED = {0: {"dobc": 0.611, "pid": 0.353}, 7: {"dobc": 0.496, "pid": 0.201},
+                    20261213: {"dobc": 0.612, "pid": 0.199}}
+MEASURED_FOUP_XY = {0: {"hand_unit_x": 0.587, "hand_unit_y": 0.480, "foup_acc_x": 0.414, "foup_acc_y": 0.530},
+                    7: {"hand_unit_x": 0.452, "hand_unit_y": 0.609, "foup_acc_x": 0.451, "foup_acc_y": 0.575},
+                    20261213: {"hand_unit_x": 0.615, "hand_unit_y": 0.171, "foup_acc_x": 0.401, "foup_acc_y": 0.268}}
 MARGIN = 0.05
 
 
@@ -46,7 +46,7 @@ def test_dobc_cuts_the_largest_hand_unit_peak_more_than_pid(tmp_path, capfd, see
     dobc, pid = res["metrics"]["hand_unit_x"]["reduction"], res["pid_metrics"]["hand_unit_x"]["reduction"]
     want = MEASURED_TESTBED[seed]
     assert dobc > want["dobc"] - MARGIN and pid > want["pid"] - MARGIN
-    assert dobc - pid > 0.18  # measured 0.24 / 0.27 / 0.40
+    assert dobc - pid > 0.21  # measured 0.26 / 0.29 / 0.41
     assert res["metrics"]["end_stop_hits"] == 0 and res["pid_metrics"]["end_stop_hits"] == 0
 
 

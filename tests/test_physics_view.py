@@ -12,7 +12,7 @@ from twin.scenes import home_qpos, load_model
 
 # MuJoCo's accelerometer reading of a hand unit at rest: gravity's share along the sensor's axes (the hand
 # unit hangs tilted by a few 1e-5 rad) plus the rest left by the keyframe's 9-digit qpos. Measured at home:
-# at most 9.1e-4 m/s^2 (hand_unit_x, X), against 0.01 m/s^2 of accelerometer noise and 2-5 m/s^2 of FOUP peaks.
+# at most 9.1e-4 m/s^2 (hand_unit_x, X), against 0.01 m/s^2 of accelerometer noise and the scenarios' 0.35-0.63 m/s^2 open-loop FOUP peaks.
 REST_ACC_MPS2 = 1.5e-3
 # hand-unit drift over 50 ms at rest, measured <= 7e-9 m: far below one encoder count (1.25 um)
 REST_DRIFT_M = 1e-7

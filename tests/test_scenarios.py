@@ -96,8 +96,8 @@ def test_the_observer_lags_as_q_does_and_bearing_friction_adds_to_it(short_curre
 def test_on_a_ringing_transient_the_peak_method_strays_from_eq_4_6_with_q_alone():
     """No twin, no observer: the synthetic references' X acceleration (seeds 0-5, joint-rings) through Q alone,
     read by eqs 4.4-4.6 at the two largest peaks. The method, exact on a sine (the test above), strays from eq 4.6
-    on these transients both ways: measured -10.3 to +23.7 deg. So a gap like do_phase_lag's on seed 0 (50.4 vs
-    70.5 deg, Q alone 52.2) is the method's reading of a transient, not the observer's lag."""
+    on these transients both ways: measured -10.3 to +23.7 deg. So a gap like do_phase_lag's on seed 0 (57.1 vs
+    70.5 deg, Q alone 51.6) is the method's reading of a transient, not the observer's lag."""
     deviation = []
     for seed in range(6):
         t, acc = oht_reference(seed)
