@@ -5,9 +5,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from conftest import read_result
 from controllers.constants import FOUP_PULSE_WIDTH_S, SWEEP_AMPLITUDE_M
 from sysid.sweep import sweep
-from twin import calibrate, compare, names
+from twin import calibrate, compare, disturbance, names
 from twin.clamp_stroke import ClampStop, apply_stop, played_travel_m, read_stop
 from twin.identify import prepare_sweep
 from twin.learn_disturbance import clamp_warning
@@ -170,3 +171,33 @@ def test_a_record_that_drives_the_foup_onto_its_clamp_ends_is_named_in_one_line(
     assert line.startswith("warning: the record drives the FOUP onto its clamp ends open loop (x: travel 963 um of a "
                            "748 um gap)")
     assert clamp_warning({"x": {**metrics["y"]}}) is None and clamp_warning({"x": {}}) is None
+
+
+def test_a_disturbance_whose_open_loop_reaches_the_clamp_ends_is_named_and_its_travel_kept(tmp_path):
+    """:func:`twin.disturbance.keep_clamp_check` on what a scenario plays: the 3 A sine at the 3.7 Hz
+    anti-resonance (measured 1.56 gaps, above) is named in one line and its travel written to
+    ``disturbance.json``; a 0.05 A one (0.19 of the gap) is kept there without a warning; a scene without clamp
+    ends and a user's record (whose replay check holds the travel) add nothing."""
+    model = load_model("foup_x", friction=True)
+    t = np.arange(20000) * model.opt.timestep
+
+    def dist(amp, replay=None):
+        return disturbance.Disturbance(t, amp * np.sin(2 * np.pi * 3.7 * t)[:, None], "x", "a sine", None, replay)
+
+    for name in ("hard", "gentle", "hu", "record"):
+        (tmp_path / name).mkdir()
+
+    line = disturbance.keep_clamp_check(model, dist(3.0), tmp_path / "hard")
+    check = read_result(tmp_path / "hard" / "disturbance.json")
+    gap = read_stop(model, "x").gap_m
+    assert check["source"] == "a sine" and check["open_loop_clamp"]["x"]["clamp_gap_m"] == pytest.approx(gap)
+    travel = check["open_loop_clamp"]["x"]["clamp_travel_peak_m"]
+    assert gap <= travel < 2.0 * gap
+    assert line == (f"warning: the disturbance drives the FOUP onto its clamp ends open loop (x: travel "
+                    f"{1e6 * travel:.0f} um of a {1e6 * gap:.0f} um gap): beyond the twin's linear range, where its "
+                    f"FOUP peaks are impacts (docs/calibration.md)")
+    assert disturbance.keep_clamp_check(model, dist(0.05), tmp_path / "gentle") is None
+    assert read_result(tmp_path / "gentle" / "disturbance.json")["open_loop_clamp"]["x"]["clamp_travel_peak_m"] < 0.4 * gap
+    assert disturbance.keep_clamp_check(load_model("hand_unit_x", friction=True), dist(3.0), tmp_path / "hu") is None
+    assert disturbance.keep_clamp_check(model, dist(3.0, replay={}), tmp_path / "record") is None
+    assert not (tmp_path / "hu" / "disturbance.json").exists() and not (tmp_path / "record" / "disturbance.json").exists()

@@ -125,3 +125,19 @@ def test_an_output_folder_that_holds_an_earlier_runs_files_is_named_before_they_
     r = run_cli(capfd, "run", "pid_simulation", "--current", path, "--duration", "0.5", "--out", out)
     assert r.returncode == 0, r.stderr
     assert f"note: {out} already holds 1 file (results.json); this run replaces those of the same name" in r.stdout
+
+
+@pytest.mark.slow
+def test_a_scenario_says_when_its_disturbance_drives_the_foup_onto_its_clamp_ends(tmp_path, capfd):
+    """A played current whose open loop swings the FOUP through its clamp gap (3 A at the 3.7 Hz anti-resonance:
+    1448 um of travel against the 930 um gap of foup_x, measured) gets one warning line and its travel kept in
+    ``disturbance.json``."""
+    t = np.arange(20000) * 1e-4
+    path = tmp_path / "hard.csv"
+    path.write_text(current_csv_text(t, (3.0 * np.sin(2 * np.pi * 3.7 * t))[:, None]))
+    r = run_cli(capfd, "run", "foup_x_dobc", "--current", path, "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in r.stdout.splitlines() if "drives the FOUP onto its clamp ends" in ln]
+    assert len(lines) == 1 and lines[0].startswith("warning: the disturbance drives") and "(x: travel " in lines[0]
+    clamp = json.loads((tmp_path / "o" / "disturbance.json").read_text())["open_loop_clamp"]["x"]
+    assert clamp["clamp_travel_peak_m"] > clamp["clamp_gap_m"]

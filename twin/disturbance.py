@@ -16,6 +16,7 @@ import numpy as np
 from sysid.csvio import read_current_csv, reference_csv_text, resample
 from sysid.reference import oht_reference
 from twin import learn_disturbance
+from twin.clamp_stroke import played_travel_m, read_stop
 from twin.disturbance_cache import learnt_current
 from twin.errors import InputError
 from twin.io import write_atomic, write_results
@@ -163,3 +164,29 @@ def keep_record_check(dist: Disturbance, out: Path) -> str | None:
         return None
     write_results(out / "disturbance.json", {"source": dist.source, **dist.replay})
     return "\n".join(learn_disturbance.replay_warnings(dist.replay)) or None
+
+
+def open_loop_clamp(model, dist: Disturbance) -> dict:
+    """How far ``dist`` drives each FOUP clamp open loop on ``model`` (control VCAs at zero, from ``home``): per
+    clamp axis ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest travel from rest against the gap to
+    the clamp's ends; empty for a scene without clamp ends."""
+    out = {}
+    for a, travel in played_travel_m(model, dist.current_a, dist.axes).items():
+        stop = read_stop(model, a)
+        if stop is not None:
+            out[a] = {"clamp_travel_peak_m": travel, "clamp_gap_m": stop.gap_m}
+    return out
+
+
+def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:
+    """For a disturbance that is not a user's record (the synthetic reference, a played current) on a scene with
+    clamp ends: write its open-loop clamp travel (:func:`open_loop_clamp`) to ``out / "disturbance.json"`` and
+    return the warning line when it reaches the ends, whose FOUP peaks are then impacts (None if it does not,
+    for a user's record, whose check :func:`keep_record_check` keeps, or without clamp ends)."""
+    if dist.replay is not None:
+        return None
+    clamp = open_loop_clamp(model, dist)
+    if not clamp:
+        return None
+    write_results(out / "disturbance.json", {"source": dist.source, "open_loop_clamp": clamp})
+    return learn_disturbance.clamp_warning(clamp, "the disturbance")

@@ -23,7 +23,7 @@ from sysid.conditioning import describe as describe_conditioning
 from sysid.reference import KINDS
 from twin import disturbance_cache
 from twin.actuator import Actuator
-from twin.disturbance import keep_record_check, plan_disturbance
+from twin.disturbance import keep_clamp_check, keep_record_check, plan_disturbance
 from twin.errors import InputError
 from twin.io import partial_on_stop, run_dir, write_atomic
 from twin.parameters import lumped_parameters
@@ -255,9 +255,11 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     if setup is not None:  # a user's record: kept as given and as learnt
         for fname, text in setup.reference_files().items():
             write_atomic(out / fname, text)
-    warning = keep_record_check(dist, out)  # and whether the twin reproduces it, as `oht-twin ilc` says
-    if warning is not None:
-        print(warning)
+    # a user's record: whether the twin reproduces it, as `oht-twin ilc` says; any other disturbance: whether its
+    # open loop reaches the FOUP's clamp ends
+    for warning in (keep_record_check(dist, out), keep_clamp_check(model, dist, out)):
+        if warning is not None:
+            print(warning)
     if dist.reference_text is not None:
         write_atomic(out / "reference_acc.csv", dist.reference_text)
     return model, dist, out

@@ -279,16 +279,17 @@ def replay_warning(targets: dict, metrics: dict, saturation_fraction: float) -> 
             f"{'; '.join(parts)}{why}")
 
 
-def clamp_warning(metrics: dict) -> str | None:
-    """One line when the open-loop replay (:func:`replay`'s ``metrics``) drives the FOUP onto its clamp ends on
-    some axis: the record is beyond the twin's linear range, and its FOUP peaks there are impacts; None
-    otherwise (or for a scene without a clamp)."""
+def clamp_warning(metrics: dict, what: str = "the record") -> str | None:
+    """One line when the open-loop replay (:func:`replay`'s ``metrics``, or any ``{axis: {"clamp_travel_peak_m",
+    "clamp_gap_m"}}``) drives the FOUP onto its clamp ends on some axis: ``what`` (the record, the disturbance)
+    is beyond the twin's linear range, and its FOUP peaks there are impacts; None otherwise (or for a scene
+    without a clamp)."""
     hit = {a: m for a, m in metrics.items() if m.get("clamp_travel_peak_m", 0.0) >= m.get("clamp_gap_m", np.inf)}
     if not hit:
         return None
     where = "; ".join(f"{a}: travel {1e6 * m['clamp_travel_peak_m']:.0f} um of a {1e6 * m['clamp_gap_m']:.0f} um gap"
                       for a, m in hit.items())
-    return (f"warning: the record drives the FOUP onto its clamp ends open loop ({where}): beyond the twin's linear "
+    return (f"warning: {what} drives the FOUP onto its clamp ends open loop ({where}): beyond the twin's linear "
             f"range, where its FOUP peaks are impacts (docs/calibration.md)")
 
 
