@@ -177,7 +177,7 @@ def test_a_disturbance_whose_open_loop_reaches_the_clamp_ends_is_named_and_its_t
     """:func:`twin.disturbance.keep_clamp_check` on what a scenario plays: the 3 A sine at the 3.7 Hz
     anti-resonance (measured 1.56 gaps, above) is named in one line and its travel written to
     ``disturbance.json``; a 0.05 A one (0.19 of the gap) is kept there without a warning; a scene without clamp
-    ends and a user's record (whose replay check holds the travel) add nothing."""
+    ends and a user's record (whose replay check holds the travel) add nothing. Only the driven axes are reported."""
     model = load_model("foup_x", friction=True)
     t = np.arange(20000) * model.opt.timestep
 
@@ -190,14 +190,16 @@ def test_a_disturbance_whose_open_loop_reaches_the_clamp_ends_is_named_and_its_t
     line = disturbance.keep_clamp_check(model, dist(3.0), tmp_path / "hard")
     check = read_result(tmp_path / "hard" / "disturbance.json")
     gap = read_stop(model, "x").gap_m
-    assert check["source"] == "a sine" and check["open_loop_clamp"]["x"]["clamp_gap_m"] == pytest.approx(gap)
+    # the scene's undriven Y slide is not reported
+    assert check["source"] == "a sine" and set(check["open_loop_clamp"]) == {"x"}
+    assert check["open_loop_clamp"]["x"]["clamp_gap_m"] == pytest.approx(gap)
     travel = check["open_loop_clamp"]["x"]["clamp_travel_peak_m"]
-    assert gap <= travel < 2.0 * gap
+    assert 1.4 * gap < travel < 1.7 * gap
     assert line == (f"warning: the disturbance drives the FOUP onto its clamp ends open loop (x: travel "
                     f"{1e6 * travel:.0f} um of a {1e6 * gap:.0f} um gap): beyond the twin's linear range, where its "
                     f"FOUP peaks are impacts (docs/calibration.md)")
     assert disturbance.keep_clamp_check(model, dist(0.05), tmp_path / "gentle") is None
-    assert read_result(tmp_path / "gentle" / "disturbance.json")["open_loop_clamp"]["x"]["clamp_travel_peak_m"] < 0.4 * gap
+    assert read_result(tmp_path / "gentle" / "disturbance.json")["open_loop_clamp"]["x"]["clamp_travel_peak_m"] < 0.25 * gap
     assert disturbance.keep_clamp_check(load_model("hand_unit_x", friction=True), dist(3.0), tmp_path / "hu") is None
     assert disturbance.keep_clamp_check(model, dist(3.0, replay={}), tmp_path / "record") is None
     assert not (tmp_path / "hu" / "disturbance.json").exists() and not (tmp_path / "record" / "disturbance.json").exists()

@@ -140,4 +140,4 @@ def test_a_scenario_says_when_its_disturbance_drives_the_foup_onto_its_clamp_end
     lines = [ln for ln in r.stdout.splitlines() if "drives the FOUP onto its clamp ends" in ln]
     assert len(lines) == 1 and lines[0].startswith("warning: the disturbance drives") and "(x: travel " in lines[0]
     clamp = json.loads((tmp_path / "o" / "disturbance.json").read_text())["open_loop_clamp"]["x"]
-    assert clamp["clamp_travel_peak_m"] > clamp["clamp_gap_m"]
+    assert 1.4 * clamp["clamp_gap_m"] < clamp["clamp_travel_peak_m"] < 1.7 * clamp["clamp_gap_m"]

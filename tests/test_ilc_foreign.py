@@ -109,8 +109,9 @@ def _against(t, acc, reference):
 def test_the_current_a_scenario_plays_reproduces_its_synthetic_reference_with_the_friction_on(tmp_path, scene):
     """The seed-0 joint-rings reference every chapter-4 scenario plays by default, as the scenario learns it
     (:func:`twin.disturbance.plan_disturbance`), replayed on the scene file with its bearing friction on.
-    Measured: NRMSE (1-30 Hz) 0.005 (hand_unit_x), 0.004 / 0.002 (foup_xy) and peaks within 0.05 %; learnt on the frictionless twin, as before,
-    the same replay missed by NRMSE 0.31 (hand_unit_x) and 0.22 / 0.24 (foup_xy) with peaks 6-16 % low."""
+    Measured: NRMSE (1-30 Hz) 0.005 (hand_unit_x), 0.004 / 0.002 (foup_xy) and peaks within 0.05 %; a current
+    learnt on the frictionless twin misses in the same replay by NRMSE 0.31 (hand_unit_x) and 0.22 / 0.24 (foup_xy),
+    with peaks 6-16 % low."""
     plan = disturbance.plan_disturbance(scene, seed=0)
     d = plan.realize()
     (tmp_path / "current.csv").write_text(current_csv_text(plan.ilc_setup.record_time(), d.current_a))

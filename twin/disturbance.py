@@ -168,14 +168,13 @@ def keep_record_check(dist: Disturbance, out: Path) -> str | None:
 
 def open_loop_clamp(model, dist: Disturbance) -> dict:
     """How far ``dist`` drives each FOUP clamp open loop on ``model`` (control VCAs at zero, from ``home``): per
-    clamp axis ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest travel from rest against the gap to
-    the clamp's ends; empty for a scene without clamp ends."""
-    out = {}
-    for a, travel in played_travel_m(model, dist.current_a, dist.axes).items():
-        stop = read_stop(model, a)
-        if stop is not None:
-            out[a] = {"clamp_travel_peak_m": travel, "clamp_gap_m": stop.gap_m}
-    return out
+    axis ``dist`` drives that has a clamp with ends, ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest
+    travel from rest against the gap to the clamp's ends; empty (and nothing simulated) without such a clamp."""
+    stops = {a: stop for a in dist.axes if (stop := read_stop(model, a)) is not None}
+    if not stops:
+        return {}
+    travel = played_travel_m(model, dist.current_a, dist.axes)
+    return {a: {"clamp_travel_peak_m": travel[a], "clamp_gap_m": stop.gap_m} for a, stop in stops.items()}
 
 
 def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:

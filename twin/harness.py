@@ -256,7 +256,8 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
         for fname, text in setup.reference_files().items():
             write_atomic(out / fname, text)
     # a user's record: whether the twin reproduces it, as `oht-twin ilc` says; any other disturbance: whether its
-    # open loop reaches the FOUP's clamp ends
+    # open loop reaches the FOUP's clamp ends. An earlier run's check in a reused folder would read as this run's
+    (out / "disturbance.json").unlink(missing_ok=True)
     for warning in (keep_record_check(dist, out), keep_clamp_check(model, dist, out)):
         if warning is not None:
             print(warning)
