@@ -351,6 +351,10 @@ def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path
         assert sm["end_stop_hits"] == sum(e[label]["end_stop_hits"] for e in unseen)
         assert sm["stroke_peak_m"] <= 11.2e-3 + 1e-9  # the end stop
     assert res["judged"]["worst_untrained"]["shaped_dobc"] == pytest.approx(res["judged"]["summary"]["shaped_dobc"]["worst"])
+    # each reference's open-loop clamp travel on both axes, and the count of unseen ones past the gap
+    assert all(set(e["open_loop_clamp"]) == {"x", "y"} for e in refs.values())
+    past = sum(any(m["clamp_travel_peak_m"] >= m["clamp_gap_m"] for m in e["open_loop_clamp"].values()) for e in unseen)
+    assert res["judged"]["open_loop_on_clamp_ends_untrained"] == past
     assert (out / "judge_shaped_dobc.png").stat().st_size > 0
 
 

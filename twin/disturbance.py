@@ -166,15 +166,21 @@ def keep_record_check(dist: Disturbance, out: Path) -> str | None:
     return "\n".join(learn_disturbance.replay_warnings(dist.replay)) or None
 
 
-def open_loop_clamp(model, dist: Disturbance) -> dict:
-    """How far ``dist`` drives each FOUP clamp open loop on ``model`` (control VCAs at zero, from ``home``): per
-    axis ``dist`` drives that has a clamp with ends, ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest
-    travel from rest against the gap to the clamp's ends; empty (and nothing simulated) without such a clamp."""
-    stops = {a: stop for a in dist.axes if (stop := read_stop(model, a)) is not None}
+def open_loop_clamp(model, current_a: np.ndarray, axes: str) -> dict:
+    """How far ``current_a`` ``(n, len(axes))`` [A] on the actuation VCAs of ``axes`` drives each FOUP clamp
+    open loop on ``model`` (control VCAs at zero, from ``home``): per axis of ``axes`` that has a clamp with ends,
+    ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest travel from rest against the gap to the clamp's
+    ends; empty (and nothing simulated) without such a clamp."""
+    stops = {a: stop for a in axes if (stop := read_stop(model, a)) is not None}
     if not stops:
         return {}
-    travel = played_travel_m(model, dist.current_a, dist.axes)
+    travel = played_travel_m(model, current_a, axes)
     return {a: {"clamp_travel_peak_m": travel[a], "clamp_gap_m": stop.gap_m} for a, stop in stops.items()}
+
+
+def on_clamp_ends(clamp: dict) -> bool:
+    """Whether an :func:`open_loop_clamp` result reaches the clamp's ends on some axis."""
+    return any(m["clamp_travel_peak_m"] >= m["clamp_gap_m"] for m in clamp.values())
 
 
 def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:
@@ -184,7 +190,7 @@ def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:
     for a user's record, whose check :func:`keep_record_check` keeps, or without clamp ends)."""
     if dist.replay is not None:
         return None
-    clamp = open_loop_clamp(model, dist)
+    clamp = open_loop_clamp(model, dist.current_a, dist.axes)
     if not clamp:
         return None
     write_results(out / "disturbance.json", {"source": dist.source, "open_loop_clamp": clamp})

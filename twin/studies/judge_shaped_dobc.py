@@ -20,7 +20,7 @@ from twin.actuator import Actuator, describe, resized, scene_actuator
 from twin.closed_loop import Run, run
 from twin.design.shaping import open_loop_peaks
 from twin.design.tuning import twin_dobc, twin_shaped_dobc
-from twin.disturbance import Disturbance, DisturbancePlan
+from twin.disturbance import Disturbance, DisturbancePlan, on_clamp_ends, open_loop_clamp
 from twin.io import partial_on_stop, pyplot, run_each, save_figure, write_results
 from twin.metrics import change_pct, change_text, reduction, results
 
@@ -79,15 +79,19 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, shaping: Cance
 def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, axes: str, *,
           trained_on: list[str] = (), progress: bool = False, open_peaks: dict | None = None) -> dict:
     """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
-    FOUP peak reduction per axis, end-stop hits and stroke peak [m] per reference, and over the references
+    FOUP peak reduction per axis, end-stop hits and stroke peak [m] per reference, and the open loop's clamp
+    travel against the gap (``open_loop_clamp``, :func:`twin.disturbance.open_loop_clamp`); over the references
     not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None if all
-    were trained on), ``end_stop_hits_untrained`` and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
+    were trained on), ``end_stop_hits_untrained``, ``open_loop_on_clamp_ends_untrained`` (how many drive the
+    FOUP onto its clamp's ends open loop) and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
     open-loop FOUP peaks, e.g. :attr:`twin.design.shaping.Training.open_peaks`) spares those open loops."""
     per = {}
     for name, cur in progress_bar(disturbances.items(), desc="judging", unit="reference", enabled=progress):
         open_peak = (open_peaks or {}).get(name)
         open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak
-        entry = {"trained_on": name in trained_on}
+        # whether the open loop bumps the FOUP's clamp ends: its FOUP peaks are then impacts, which a loop that
+        # keeps the FOUP off its ends removes too
+        entry = {"trained_on": name in trained_on, "open_loop_clamp": open_loop_clamp(model, cur, axes)}
         ctls = {"dobc": lambda: twin_dobc(model, axes), "shaped_dobc": lambda: twin_shaped_dobc(model, axes, shaping)}
         for label in (["shaped_dobc"] if entry["trained_on"] else ["dobc", "shaped_dobc"]):
             ctl = ctls[label]()
@@ -103,6 +107,7 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
 
     labels = ("dobc", "shaped_dobc")
     return {"references": per, "worst_untrained": {k: worst(k) for k in labels},
+            "open_loop_on_clamp_ends_untrained": sum(on_clamp_ends(e["open_loop_clamp"]) for e in untrained),
             "end_stop_hits_untrained": {k: sum(e[k]["end_stop_hits"] for e in untrained) for k in labels},
             "summary": {k: summarize(untrained, k) for k in labels} if untrained else None}
 
@@ -139,6 +144,11 @@ def print_summary(judgement: dict) -> None:
               f"{change_text(sm['goal'])} or less in every axis; end-stop hits "
               f"{sm['end_stop_hits']} on {sm['references_with_hits']} references; stroke peak "
               f"{1e3 * sm['stroke_peak_m']:.2f} mm")
+    bumped, summary = judgement.get("open_loop_on_clamp_ends_untrained"), judgement.get("summary")
+    if bumped and summary:
+        print(f"open loop, {bumped} of {next(iter(summary.values()))['references']} unseen references drive the FOUP "
+              f"onto its clamp ends: their open-loop FOUP peaks there are impacts, which a loop that keeps the FOUP "
+              f"off its ends removes too")
 
 
 def judgement_figure(judgement: dict, actuator: dict | None = None):
