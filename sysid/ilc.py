@@ -130,7 +130,7 @@ def _check(plant: Plant, reference: np.ndarray, inputs: Sequence[str], outputs: 
 def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[str], outputs: Sequence[str],
                      model_frf: FrfFunction, iterations: int = 8, learning_gain: float = 0.8,
                      feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 150.0),
-                     rest_s: float = REST_S, progress: bool = True) -> ILCResult:
+                     rest_s: float = REST_S, patience: int | None = None, progress: bool = True) -> ILCResult:
     """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
 
     Parameters
@@ -153,10 +153,15 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     rest_s : float
         The feedforward is windowed to rest over this long at both ends [s] (0: no window), so the learnt
         current starts and ends at zero.
+    patience : int, optional
+        Stop learning once this many iterations in a row have not improved on the best one (the open-loop check
+        then runs at once); None: run all ``iterations``.
     """
     ref, in_idx, out_idx = _check(plant, reference, inputs, outputs)
     if iterations < 1 or not 0 < learning_gain < 2 or feedback_gain < 0:
         raise InputError("ILC needs iterations >= 1, 0 < learning gain < 2 and feedback gain >= 0")
+    if patience is not None and patience < 1:
+        raise InputError(f"ILC patience {patience} must be >= 1 iteration")
     n, n_ax = ref.shape
     dt = plant.dt
     if not (np.isfinite(rest_s) and 0 <= rest_s <= n * dt / 4):
@@ -184,10 +189,12 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
     errors, errors_axes = [], []
     best = (np.inf, ff, 0)
+    stalled = 0  # iterations in a row that did not improve on the best
     bar = _progress(iterations + 1, "acceleration ILC", progress)
     try:
         for k in range(iterations + 1):
-            last = k == iterations
+            stop = patience is not None and stalled >= patience
+            last = k == iterations or stop
             # the check runs the best feedforward seen (Q keeps the fixed point a hair off the optimum), brought
             # to rest at both ends
             applied, y = _run(plant, rest_window * best[1] if last else ff, in_idx, out_idx, rest, ref,
@@ -197,14 +204,18 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             if last:
                 break
             if errors[-1] < best[0]:
-                best = (errors[-1], ff, k)
-            ff = learn(applied, e)
+                best, stalled = (errors[-1], ff, k), 0
+            else:
+                stalled += 1
+            if patience is None or stalled < patience:
+                ff = learn(applied, e)
     finally:
         bar.close()
     ff = np.clip(rest_window * best[1], lo, hi)
     return ILCResult(ff, y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
-                      "band_hz": list(band_hz), "best_iteration": best[2], "rest_s": rest_s})
+                      "band_hz": list(band_hz), "best_iteration": best[2], "rest_s": rest_s,
+                      "stopped_early": bool(stop)})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

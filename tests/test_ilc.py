@@ -165,3 +165,25 @@ def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_r
     assert no_progress_warning({**report, "iterations": 1, "rms_error_mps2": [0.35, 0.35]}) is None
     # a record learnt as it is (no conditioning): what the replay reached
     assert "hand unit to 1300 um" in no_progress_warning({**report, "conditioning": None})
+
+
+@pytest.mark.slow
+def test_with_the_friction_on_the_ilc_stops_two_iterations_past_its_best_and_keeps_the_same_current(tmp_path,
+                                                                                                    monkeypatch):
+    """Broadband seed 1 on hand_unit_x, the stick-slip's worst case: the error is lowest at iteration 3 and grows
+    after (measured 0.0118, then 0.0135, 0.0170 m/s^2). Stopping two iterations past it runs 6 learning iterations
+    instead of 10 and keeps the current all ten keep, to the bit; on 60 references (three scenes, both kinds,
+    seeds 0-9) the kept iteration was the same."""
+    t, acc = oht_reference(1, kind="broadband", axes="x")
+    path = tmp_path / "ref.csv"
+    path.write_text(reference_csv_text(t, acc))
+    setup = prepare_ilc("hand_unit_x", path, condition=False)
+    early = run_ilc(setup, progress=False)["result"]
+    monkeypatch.setattr("twin.learn_disturbance.PATIENCE_FRICTION", None)
+    full = run_ilc(setup, progress=False)["result"]
+    assert early.extra["stopped_early"] and not full.extra["stopped_early"]
+    best = early.extra["best_iteration"]
+    assert best == full.extra["best_iteration"] == 3
+    assert len(early.rms_error) == best + 2 + 2 and len(full.rms_error) == setup.iterations + 1
+    np.testing.assert_array_equal(early.current_a, full.current_a)
+    assert early.rms_error[:-1] == full.rms_error[:best + 3] and early.rms_error[-1] == full.rms_error[-1]

@@ -148,7 +148,8 @@ def cmd_ilc(args) -> int:
     unit = "m/s^2" if args.method == "acceleration" else "m"
     best = report.get("best_iteration")
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
-          f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'})")
+          f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'}"
+          f"{'; stopped: no gain in the iterations after it' if report.get('stopped_early') else ''})")
     stalled = ld.no_progress_warning(report)
     if stalled is not None:
         print(f"  {stalled}")
