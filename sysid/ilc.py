@@ -215,7 +215,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     return ILCResult(ff, y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
                       "band_hz": list(band_hz), "best_iteration": best[2], "rest_s": rest_s,
-                      "stopped_early": bool(stop)})
+                      "stopped_early": bool(stop and k < iterations)})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:
