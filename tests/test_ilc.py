@@ -170,11 +170,11 @@ def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_r
 @pytest.mark.slow
 def test_with_the_friction_on_the_ilc_stops_two_iterations_past_its_best_and_keeps_the_same_current(tmp_path,
                                                                                                     monkeypatch):
-    """Broadband seed 1 on hand_unit_x, the stick-slip's worst case: the error is lowest at iteration 3 and grows
-    after (measured 0.0118, then 0.0135, 0.0170 m/s^2). Stopping two iterations past it runs 6 learning iterations
-    instead of 10 and keeps the current all ten keep, to the bit; on 60 references (three scenes, both kinds,
-    seeds 0-9) the kept iteration was the same."""
-    t, acc = oht_reference(1, kind="broadband", axes="x")
+    """Broadband seed 1 (2 s of it) on hand_unit_x, where the stick-slip weighs most: the error is lowest at
+    iteration 3 and grows after (measured 0.0113, then 0.0119, 0.0139 ... 0.0389 m/s^2 at the tenth). Stopping two
+    iterations past it runs 6 learning iterations instead of 10 and keeps the current all ten keep, to the bit; on
+    60 references (three scenes, both kinds, seeds 0-9, 4 s each) the kept iteration was the same."""
+    t, acc = oht_reference(1, kind="broadband", axes="x", duration_s=2.0)
     path = tmp_path / "ref.csv"
     path.write_text(reference_csv_text(t, acc))
     setup = prepare_ilc("hand_unit_x", path, condition=False)
