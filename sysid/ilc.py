@@ -202,6 +202,9 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             e = ref - y
             _record(e, errors, errors_axes, bar, "m/s^2")
             if last:
+                if stop and k < iterations:  # said on the bar's last line, which would read as cut short
+                    bar.set_postfix_str(f"rms={errors[-1]:.3g} m/s^2; stopped {patience} iterations past the best, "
+                                        f"iteration {best[2]}")
                 break
             if errors[-1] < best[0]:
                 best, stalled = (errors[-1], ff, k), 0

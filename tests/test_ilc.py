@@ -169,7 +169,7 @@ def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_r
 
 @pytest.mark.slow
 def test_with_the_friction_on_the_ilc_stops_two_iterations_past_its_best_and_keeps_the_same_current(tmp_path,
-                                                                                                    monkeypatch):
+                                                                                                    monkeypatch, capfd):
     """Broadband seed 1 (2 s of it) on hand_unit_x, where the stick-slip weighs most: the error is lowest at
     iteration 3 and grows after (measured 0.0113, then 0.0119, 0.0139 ... 0.0389 m/s^2 at the tenth). Stopping two
     iterations past it runs 6 learning iterations instead of 10 and keeps the current all ten keep, to the bit; on
@@ -178,7 +178,10 @@ def test_with_the_friction_on_the_ilc_stops_two_iterations_past_its_best_and_kee
     path = tmp_path / "ref.csv"
     path.write_text(reference_csv_text(t, acc))
     setup = prepare_ilc("hand_unit_x", path, condition=False)
-    early = run_ilc(setup, progress=False)["result"]
+    early = run_ilc(setup, progress=True)["result"]
+    # its progress line says why it ended before 11 / 11 (stderr is no terminal here: the log form)
+    err = capfd.readouterr().err
+    assert "acceleration ILC: 7/11 it" in err and "stopped 2 iterations past the best, iteration 3" in err
     monkeypatch.setattr("twin.learn_disturbance.PATIENCE_FRICTION", None)
     full = run_ilc(setup, progress=False)["result"]
     assert early.extra["stopped_early"] and not full.extra["stopped_early"]
