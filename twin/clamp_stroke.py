@@ -142,3 +142,20 @@ def played_travel_m(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> 
     ctrl[0][:, [model.actuator(names.disturbance(a)).id for a in axes]] = cur
     q = batch.rollout(len(cur), control=ctrl, record=("qpos",))["qpos"][0][:, adr]
     return {a: float(np.max(np.abs(q[:, i] - rest[i]))) for i, a in enumerate(clamps)}
+
+
+def open_loop_clamp(model, current_a: np.ndarray, axes: str) -> dict:
+    """How far ``current_a`` ``(n, len(axes))`` [A] on the actuation VCAs of ``axes`` drives each FOUP clamp
+    open loop on ``model`` (control VCAs at zero, from ``home``): per axis of ``axes`` that has a clamp with ends,
+    ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest travel from rest against the gap to the clamp's
+    ends; empty (and nothing simulated) without such a clamp."""
+    stops = {a: stop for a in axes if (stop := read_stop(model, a)) is not None}
+    if not stops:
+        return {}
+    travel = played_travel_m(model, current_a, axes)
+    return {a: {"clamp_travel_peak_m": travel[a], "clamp_gap_m": stop.gap_m} for a, stop in stops.items()}
+
+
+def on_clamp_ends(clamp: dict) -> bool:
+    """Whether an :func:`open_loop_clamp` result reaches the clamp's ends on some axis."""
+    return any(m["clamp_travel_peak_m"] >= m["clamp_gap_m"] for m in clamp.values())

@@ -16,7 +16,7 @@ import numpy as np
 from sysid.csvio import read_current_csv, reference_csv_text, resample
 from sysid.reference import oht_reference
 from twin import learn_disturbance
-from twin.clamp_stroke import played_travel_m, read_stop
+from twin.clamp_stroke import open_loop_clamp
 from twin.disturbance_cache import learnt_current
 from twin.errors import InputError
 from twin.io import write_atomic, write_results
@@ -166,26 +166,9 @@ def keep_record_check(dist: Disturbance, out: Path) -> str | None:
     return "\n".join(learn_disturbance.replay_warnings(dist.replay)) or None
 
 
-def open_loop_clamp(model, current_a: np.ndarray, axes: str) -> dict:
-    """How far ``current_a`` ``(n, len(axes))`` [A] on the actuation VCAs of ``axes`` drives each FOUP clamp
-    open loop on ``model`` (control VCAs at zero, from ``home``): per axis of ``axes`` that has a clamp with ends,
-    ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest travel from rest against the gap to the clamp's
-    ends; empty (and nothing simulated) without such a clamp."""
-    stops = {a: stop for a in axes if (stop := read_stop(model, a)) is not None}
-    if not stops:
-        return {}
-    travel = played_travel_m(model, current_a, axes)
-    return {a: {"clamp_travel_peak_m": travel[a], "clamp_gap_m": stop.gap_m} for a, stop in stops.items()}
-
-
-def on_clamp_ends(clamp: dict) -> bool:
-    """Whether an :func:`open_loop_clamp` result reaches the clamp's ends on some axis."""
-    return any(m["clamp_travel_peak_m"] >= m["clamp_gap_m"] for m in clamp.values())
-
-
 def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:
     """For a disturbance that is not a user's record (the synthetic reference, a played current) on a scene with
-    clamp ends: write its open-loop clamp travel (:func:`open_loop_clamp`) to ``out / "disturbance.json"`` and
+    clamp ends: write its open-loop clamp travel (:func:`twin.clamp_stroke.open_loop_clamp`) to ``out / "disturbance.json"`` and
     return the warning line when it reaches the ends, whose FOUP peaks are then impacts (None if it does not,
     for a user's record, whose check :func:`keep_record_check` keeps, or without clamp ends)."""
     if dist.replay is not None:

@@ -22,7 +22,7 @@ from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc
 from sysid.plant import run_open_loop
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
-from twin.clamp_stroke import played_travel_m, read_stop
+from twin.clamp_stroke import open_loop_clamp
 from twin.errors import InputError
 from twin.io import pyplot
 from twin.linearize import linearize_frictionless
@@ -232,7 +232,7 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if foup else None}, "metrics": {}}
     outside = np.ones(len(acc), dtype=bool)
     outside[record] = False
-    travel = played_travel_m(model, current_a, axes)
+    clamp = open_loop_clamp(model, current_a, axes)  # how far the FOUP slid on its clamp, against its gap
     for i, a in enumerate(axes):
         played, wanted = acc[record, i], reference[record, i]
         m = {"nrmse_1_30hz": band_nrmse(played, wanted, dt),
@@ -245,9 +245,7 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
              "current_peak_a": float(np.max(np.abs(current_a[:, i])))}
         if foup:
             m["foup_acc_peak_mps2"] = float(np.max(np.abs(y[:, 2 * n + i])))
-        stop = read_stop(model, a)
-        if a in travel and stop is not None:  # how far the FOUP slid on its clamp, against the gap to its ends
-            m["clamp_travel_peak_m"], m["clamp_gap_m"] = travel[a], stop.gap_m
+        m.update(clamp.get(a, {}))
         out["metrics"][a] = m
     return out
 

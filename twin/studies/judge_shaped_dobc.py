@@ -17,10 +17,11 @@ import numpy as np
 from controllers.shaped_dobc import CancellationFilter
 from sysid.progress import progress_bar
 from twin.actuator import Actuator, describe, resized, scene_actuator
+from twin.clamp_stroke import on_clamp_ends, open_loop_clamp
 from twin.closed_loop import Run, run
 from twin.design.shaping import open_loop_peaks
 from twin.design.tuning import twin_dobc, twin_shaped_dobc
-from twin.disturbance import Disturbance, DisturbancePlan, on_clamp_ends, open_loop_clamp
+from twin.disturbance import Disturbance, DisturbancePlan
 from twin.io import partial_on_stop, pyplot, run_each, save_figure, write_results
 from twin.metrics import change_pct, change_text, reduction, results
 
@@ -80,7 +81,7 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
           trained_on: list[str] = (), progress: bool = False, open_peaks: dict | None = None) -> dict:
     """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
     FOUP peak reduction per axis, end-stop hits and stroke peak [m] per reference, and the open loop's clamp
-    travel against the gap (``open_loop_clamp``, :func:`twin.disturbance.open_loop_clamp`); over the references
+    travel against the gap (``open_loop_clamp``, :func:`twin.clamp_stroke.open_loop_clamp`); over the references
     not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None if all
     were trained on), ``end_stop_hits_untrained``, ``open_loop_on_clamp_ends_untrained`` (how many drive the
     FOUP onto its clamp's ends open loop) and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
