@@ -33,6 +33,9 @@ from sysid.progress import progress_bar
 #: the learnt current is brought to rest over this long at both ends [s] (a smoothstep, so it starts and ends
 #: at zero without a step)
 REST_S = 0.02
+#: the acceleration ILC stops once backtracking has cut its learning gain below this share of the given one (four
+#: halvings: steps that small no longer move a twin's replay)
+MIN_GAIN_SHARE = 1.0 / 16.0
 
 FrfFunction = Callable[[np.ndarray], np.ndarray]  # f_hz (n,) -> (n, n_out, n_in) complex
 
@@ -130,7 +133,7 @@ def _check(plant: Plant, reference: np.ndarray, inputs: Sequence[str], outputs: 
 def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[str], outputs: Sequence[str],
                      model_frf: FrfFunction, iterations: int = 8, learning_gain: float = 0.8,
                      feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 150.0),
-                     rest_s: float = REST_S, patience: int | None = None, progress: bool = True) -> ILCResult:
+                     rest_s: float = REST_S, patience: int = 2, progress: bool = True) -> ILCResult:
     """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
 
     Parameters
@@ -153,14 +156,24 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     rest_s : float
         The feedforward is windowed to rest over this long at both ends [s] (0: no window), so the learnt
         current starts and ends at zero.
-    patience : int, optional
-        Stop learning once this many iterations in a row have not improved on the best one (the open-loop check
-        then runs at once); None: run all ``iterations``.
+    patience : int
+        Iterations in a row that may fail to improve on the best before learning goes back to it with half the
+        step (Notes).
+
+    Notes
+    -----
+    Where the plant is the model the error falls every iteration. Where it is not (a Coulomb bearing's
+    stick-slip, a record beyond the linear range, the model's phase error near the top of the band) it can rise:
+    for one iteration on the way down (the full step from there still converges), or for good. So after
+    ``patience`` iterations in a row that do not improve on the best, learning goes back to the best iterate and
+    takes its step again with half the learning gain (a backtracking line search); smaller steps from the best
+    go on lowering the error where full ones no longer do. Learning ends after ``iterations``, or once the gain
+    is below :data:`MIN_GAIN_SHARE` of ``learning_gain``.
     """
     ref, in_idx, out_idx = _check(plant, reference, inputs, outputs)
     if iterations < 1 or not 0 < learning_gain < 2 or feedback_gain < 0:
         raise InputError("ILC needs iterations >= 1, 0 < learning gain < 2 and feedback gain >= 0")
-    if patience is not None and patience < 1:
+    if patience < 1:
         raise InputError(f"ILC patience {patience} must be >= 1 iteration")
     n, n_ax = ref.shape
     dt = plant.dt
@@ -177,23 +190,24 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     on = q > 1e-9
     L[on] = np.linalg.pinv(G[on])
 
-    def learn(sig: np.ndarray, err: np.ndarray) -> np.ndarray:
+    def learn(sig: np.ndarray, err: np.ndarray, gain: float) -> np.ndarray:
         S = np.fft.rfft(sig, pad, axis=0)
         E = np.fft.rfft(err, pad, axis=0)
-        S = q[:, None] * (S + learning_gain * np.einsum("fij,fj->fi", L, E))
+        S = q[:, None] * (S + gain * np.einsum("fij,fj->fi", L, E))
         return np.fft.irfft(S, pad, axis=0)[:n]
 
     rest = _rest(plant, out_idx)
     fb = (lambda e: feedback_gain * e) if feedback_gain > 0 else None
-    ff = learn(np.zeros_like(ref), ref)  # iteration 0 starts from the model's inverse
+    gain = learning_gain
+    ff = learn(np.zeros_like(ref), ref, gain)  # iteration 0 starts from the model's inverse
     lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
     errors, errors_axes = [], []
-    best = (np.inf, ff, 0)
+    best = None  # (rms error, feedforward, applied current, error, iteration) of the best iteration so far
     stalled = 0  # iterations in a row that did not improve on the best
     bar = _progress(iterations + 1, "acceleration ILC", progress)
     try:
         for k in range(iterations + 1):
-            stop = patience is not None and stalled >= patience
+            stop = gain < MIN_GAIN_SHARE * learning_gain
             last = k == iterations or stop
             # the check runs the best feedforward seen (Q keeps the fixed point a hair off the optimum), brought
             # to rest at both ends
@@ -202,23 +216,26 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             e = ref - y
             _record(e, errors, errors_axes, bar, "m/s^2")
             if last:
-                if stop and k < iterations:  # said on the bar's last line, which would read as cut short
-                    bar.set_postfix_str(f"rms={errors[-1]:.3g} m/s^2; stopped {patience} iterations past the best, "
-                                        f"iteration {best[2]}")
+                if stop:  # said on the bar's last line, which would read as cut short
+                    bar.set_postfix_str(f"rms={errors[-1]:.3g} m/s^2; no smaller step improved on iteration "
+                                        f"{best[4]}")
                 break
-            if errors[-1] < best[0]:
-                best, stalled = (errors[-1], ff, k), 0
-            else:
+            if best is None or errors[-1] < best[0]:
+                best, stalled = (errors[-1], ff, applied, e, k), 0
+                ff = learn(applied, e, gain)
+            elif stalled + 1 < patience:  # the rise may be transient: go on with the full step from here
                 stalled += 1
-            if patience is None or stalled < patience:
-                ff = learn(applied, e)
+                ff = learn(applied, e, gain)
+            else:  # back to the best, with half the step
+                gain, stalled = gain / 2, 0
+                ff = learn(best[2], best[3], gain)
     finally:
         bar.close()
     ff = np.clip(rest_window * best[1], lo, hi)
     return ILCResult(ff, y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
-                      "band_hz": list(band_hz), "best_iteration": best[2], "rest_s": rest_s,
-                      "stopped_early": bool(stop and k < iterations)})
+                      "band_hz": list(band_hz), "best_iteration": best[4], "rest_s": rest_s,
+                      "final_learning_gain": gain, "stopped_early": bool(stop)})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

@@ -15,6 +15,7 @@ from sysid.csvio import reference_csv_text
 from sysid.ilc import acceleration_ilc, convergence
 from sysid.linear_plant import LinearPlant
 from sysid.reference import oht_reference
+from twin.cli import _backtracked
 from twin.learn_disturbance import D1_SI, no_progress_warning, prepare_ilc, run_ilc
 
 
@@ -98,7 +99,7 @@ def _replay_independently(scene_file, current_csv, reference_csv):
 @pytest.mark.slow
 def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path):
     """The ILC's replay, checked without our code on the scene file with its bearing friction on (as `ilc` learns
-    by default): measured NRMSE (1-30 Hz) 0.016 / 0.055 and largest peaks within 0.015 % / 0.62 % on X / Y; held
+    by default): measured NRMSE (1-30 Hz) 0.016 / 0.055 and largest peaks within 0.006 % / 0.70 % on X / Y; held
     at about twice that."""
     t, acc = oht_reference(20261213, duration_s=3.0)  # a seed no development run used
     ref_csv = tmp_path / "reference.csv"
@@ -168,25 +169,36 @@ def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_r
 
 
 @pytest.mark.slow
-def test_with_the_friction_on_the_ilc_stops_two_iterations_past_its_best_and_keeps_the_same_current(tmp_path,
-                                                                                                    monkeypatch, capfd):
-    """Broadband seed 1 (2 s of it) on hand_unit_x, where the stick-slip weighs most: the error is lowest at
-    iteration 3 and grows after (measured 0.0113, then 0.0119, 0.0139 ... 0.0389 m/s^2 at the tenth). Stopping two
-    iterations past it runs 6 learning iterations instead of 10 and keeps the current all ten keep, to the bit; on
-    60 references (three scenes, both kinds, seeds 0-9, 4 s each) the kept iteration was the same."""
+def test_with_the_friction_on_the_ilc_goes_back_to_its_best_with_half_the_step_and_goes_on_lowering_the_error(
+        tmp_path):
+    """Broadband seed 1 (2 s of it) on hand_unit_x, where the stick-slip weighs most. The full step's error rises
+    after iteration 3 (measured 0.01135 -> 0.01185 -> 0.01386 m/s^2; full steps from there went on rising to 0.039
+    at the tenth). Back at iteration 3 with half the step, the error goes on falling to 0.00841 at iteration 9
+    (0.74x), and the open-loop replay's NRMSE (1-30 Hz) is 0.022 (0.052 with iteration 3 kept)."""
     t, acc = oht_reference(1, kind="broadband", axes="x", duration_s=2.0)
     path = tmp_path / "ref.csv"
     path.write_text(reference_csv_text(t, acc))
     setup = prepare_ilc("hand_unit_x", path, condition=False)
-    early = run_ilc(setup, progress=True)["result"]
-    # its progress line says why it ended before 11 / 11 (stderr is no terminal here: the log form)
-    err = capfd.readouterr().err
-    assert "acceleration ILC: 7/11 it" in err and "stopped 2 iterations past the best, iteration 3" in err
-    monkeypatch.setattr("twin.learn_disturbance.PATIENCE_FRICTION", None)
-    full = run_ilc(setup, progress=False)["result"]
-    assert early.extra["stopped_early"] and not full.extra["stopped_early"]
-    best = early.extra["best_iteration"]
-    assert best == full.extra["best_iteration"] == 3
-    assert len(early.rms_error) == best + 2 + 2 and len(full.rms_error) == setup.iterations + 1
-    np.testing.assert_array_equal(early.current_a, full.current_a)
-    assert early.rms_error[:-1] == full.rms_error[:best + 3] and early.rms_error[-1] == full.rms_error[-1]
+    run = run_ilc(setup, progress=False)
+    res = run["result"]
+    err = res.rms_error[:-1]  # the learning iterations (the last entry is the open-loop check)
+    rise = next(k for k in range(1, len(err)) if err[k] >= min(err[:k]))
+    assert err[rise + 1] >= min(err[:rise])  # two in a row: then the step is halved
+    assert res.extra["final_learning_gain"] == pytest.approx(res.extra["learning_gain"] / 2)
+    assert not res.extra["stopped_early"] and len(res.rms_error) == setup.iterations + 1
+    best = res.extra["best_iteration"]
+    assert best > rise + 1 and err[best] == min(err)
+    assert err[best] <= 0.85 * min(err[:rise])
+    assert run["metrics"]["x"]["nrmse_1_30hz"] <= 0.04
+    assert abs(run["metrics"]["x"]["peak_error"]) <= 0.01
+
+
+def test_the_ilc_summary_says_how_far_its_step_was_halved():
+    """The summary line of ``oht-twin ilc`` names the smaller step it went on with, or the smallest it tried."""
+    report = {"learning_gain": 0.8, "final_learning_gain": 0.8, "stopped_early": False}
+    assert _backtracked(report) == ""
+    assert _backtracked({**report, "final_learning_gain": 0.2}) == \
+        "; step halved to gain 0.2 where an iteration did not improve"
+    assert _backtracked({**report, "final_learning_gain": 0.025, "stopped_early": True}) == \
+        "; stopped: no step down to gain 0.05 improved on it"
+    assert _backtracked({"method": "displacement"}) == ""

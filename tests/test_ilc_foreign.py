@@ -58,10 +58,10 @@ def _cases():
 def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene, kind, seed, kw):
     """Replayed on the scene file with its bearing friction on, as `ilc` learns it, within the record: NRMSE (1-30
     Hz) <= 0.1 and the largest peak within 10 % (the targets; measured on the ring and joint-rings cases: NRMSE
-    <= 0.03). The broadband cases, whose small motion the stick-slip shapes most, sit at the target (measured
-    NRMSE 0.071 / 0.095-0.097 / 0.108 on foup_x / foup_xy / hand_unit_x): held at 0.2, and a miss is named in a
-    warning line. The current starts and ends at rest (|i| <= 1 % of its peak at both ends: measured exactly 0,
-    the rest window's)."""
+    <= 0.03). The broadband cases, whose small motion the stick-slip shapes most, meet the NRMSE target (measured
+    0.043 / 0.058-0.060 / 0.069 on foup_x / foup_xy / hand_unit_x) but foup_x's peak sits at its edge (-9.99 %),
+    so their report may name a miss in a warning line. The current starts and ends at rest (|i| <= 1 % of its peak
+    at both ends: measured exactly 0, the rest window's)."""
     if kind == "ring":
         ref = ring_reference_csv(seed, tmp_path / "record.csv", **kw)
     else:
@@ -85,7 +85,7 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     t, acc, current = _replay(SCENE_FILES[scene], out / "current.csv")
     cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
     for i, (nrmse, peak) in enumerate(_against(t, acc, cond)):
-        assert nrmse <= (0.2 if kind == "broadband" else 0.1), (i, nrmse)
+        assert nrmse <= 0.1, (i, nrmse)
         assert abs(peak - 1.0) <= 0.1, (i, peak)
         assert max(abs(current[0, i]), abs(current[-1, i])) <= 0.01 * np.max(np.abs(current[:, i]))
 
@@ -109,7 +109,7 @@ def _against(t, acc, reference):
 def test_the_current_a_scenario_plays_reproduces_its_synthetic_reference_with_the_friction_on(tmp_path, scene):
     """The seed-0 joint-rings reference every chapter-4 scenario plays by default, as the scenario learns it
     (:func:`twin.disturbance.plan_disturbance`), replayed on the scene file with its bearing friction on.
-    Measured: NRMSE (1-30 Hz) 0.005 (hand_unit_x), 0.004 / 0.002 (foup_xy) and peaks within 0.05 %; a current
+    Measured: NRMSE (1-30 Hz) 0.005 (hand_unit_x), 0.003 / 0.002 (foup_xy) and peaks within 0.06 %; a current
     learnt on the frictionless twin misses in the same replay by NRMSE 0.31 (hand_unit_x) and 0.22 / 0.24 (foup_xy),
     with peaks 6-16 % low."""
     plan = disturbance.plan_disturbance(scene, seed=0)

@@ -127,6 +127,16 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def _backtracked(report: dict) -> str:
+    """How the acceleration ILC's step shrank, for its summary line ('' if it never did)."""
+    gain, final = report.get("learning_gain"), report.get("final_learning_gain")
+    if gain is None or final is None or final >= gain:
+        return ""
+    if report.get("stopped_early"):
+        return f"; stopped: no step down to gain {2 * final:.3g} improved on it"
+    return f"; step halved to gain {final:.3g} where an iteration did not improve"
+
+
 def cmd_ilc(args) -> int:
     setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations,
                            condition=not args.no_condition, highpass_hz=args.highpass_hz, taper_s=args.taper_s,
@@ -149,7 +159,7 @@ def cmd_ilc(args) -> int:
     best = report.get("best_iteration")
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
           f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'}"
-          f"{'; stopped: no gain in the iterations after it' if report.get('stopped_early') else ''})")
+          f"{_backtracked(report)})")
     stalled = ld.no_progress_warning(report)
     if stalled is not None:
         print(f"  {stalled}")

@@ -47,10 +47,6 @@ BAND_HZ = (0.1, 300.0)
 BAND_FRICTION_HZ = (0.1, 250.0)
 ITERATIONS = {"acceleration": 6, "displacement": 3}
 ITERATIONS_FRICTION = {"acceleration": 10, "displacement": 3}
-#: with the friction on, the acceleration ILC stops this many iterations past its best: its error is lowest at an
-#: iteration 3-8 and grows after without coming back (measured on 60 references, the three scenes x both kinds x
-#: seeds 0-9: stopping two past the best keeps the same current on all 60 and runs 479 of their 600 iterations)
-PATIENCE_FRICTION = 2
 #: what an open-loop replay must reach to count as the reference reproduced: NRMSE in 1-30 Hz and the
 #: largest peak's error (relative)
 REPLAY_NRMSE_MAX = 0.1
@@ -110,8 +106,9 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     ``friction``: the bearing friction on while the current is learnt and replayed, as the scenarios play it
     (the testbed as it is); off, the current reproduces the record only on the frictionless twin. The ILC's
     model is the frictionless linearization either way; with friction the acceleration ILC's band ends at 250
-    Hz and it runs 10 iterations by default, stopping two past the best (:data:`BAND_FRICTION_HZ`,
-    :data:`ITERATIONS_FRICTION`, :data:`PATIENCE_FRICTION`).
+    Hz and it runs 10 iterations by default (:data:`BAND_FRICTION_HZ`, :data:`ITERATIONS_FRICTION`); an
+    iteration that does not improve on the best is retried from the best with half the step
+    (:func:`sysid.ilc.acceleration_ilc`).
 
     ``condition``: condition the record first (:func:`sysid.conditioning.condition_reference`: offset and
     drift removed, high-passed at ``highpass_hz`` [Hz], tapered over ``taper_s`` [s] at both ends), as a
@@ -178,8 +175,7 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
     if setup.method == "acceleration":
         res = acceleration_ilc(plant, setup.reference, inputs=inputs, outputs=acc_out, model_frf=frf,
                                iterations=setup.iterations,
-                               band_hz=BAND_FRICTION_HZ if setup.friction else BAND_HZ,
-                               patience=PATIENCE_FRICTION if setup.friction else None, progress=progress)
+                               band_hz=BAND_FRICTION_HZ if setup.friction else BAND_HZ, progress=progress)
     else:
         x_ref = displacement_from_acceleration(setup.reference, plant.dt)
         conv = displacement_convergence(lin, axes)
