@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import run_cli
+from conftest import read_result, run_cli
 from sysid.csvio import current_csv_text, read_reference_csv, reference_csv_text
 from twin import disturbance, learn_disturbance
 from twin.errors import InputError
@@ -141,3 +141,12 @@ def test_a_scenario_says_when_its_disturbance_drives_the_foup_onto_its_clamp_end
     assert len(lines) == 1 and lines[0].startswith("warning: the disturbance drives") and "(x: travel " in lines[0]
     clamp = json.loads((tmp_path / "o" / "disturbance.json").read_text())["open_loop_clamp"]["x"]
     assert 1.4 * clamp["clamp_gap_m"] < clamp["clamp_travel_peak_m"] < 1.7 * clamp["clamp_gap_m"]
+    # the runs log the clamp too: the open loop's travel is the check's (a separate rollout), to the bit, and each
+    # run says how often the FOUP reached the ends (measured 55 open loop, 55 DOBC: bounces count; the loop has no
+    # authority at 6 mm of hand unit)
+    runs = read_result(tmp_path / "o" / "results.json")["foup_clamp"]
+    assert runs["travel_peak_m"]["open_loop"]["x"] == clamp["clamp_travel_peak_m"]
+    assert runs["gap_m"]["x"] == clamp["clamp_gap_m"] and runs["impacts"]["open_loop"] >= 15  # 7.4 cycles, 2 ends
+    line = next(ln for ln in r.stdout.splitlines() if ln.startswith("FOUP clamp travel"))
+    assert line.startswith(f"FOUP clamp travel (gap {1e6 * clamp['clamp_gap_m']:.0f} um): open loop "
+                           f"{1e6 * clamp['clamp_travel_peak_m']:.0f} um, {runs['impacts']['open_loop']} impacts; DOBC")

@@ -23,7 +23,7 @@ from twin.sensors import PositionSensor
 
 DT = 1e-4
 N = 1500  # samples per run (0.15 s)
-FIELDS = ("hand_unit", "moving_mass", "control_current", "foup_acc")
+FIELDS = ("hand_unit", "moving_mass", "control_current", "foup_acc", "clamp_travel")
 
 
 def _runs():

@@ -3,7 +3,8 @@ reader sees ``-100 reduction`` with its sign."""
 import numpy as np
 import pytest
 
-from twin.metrics import change_pct, change_text, reduction
+from twin.closed_loop import Run
+from twin.metrics import change_pct, change_text, clamp_text, foup_clamp, reduction
 
 
 @pytest.mark.parametrize("red, digits, text", [
@@ -31,3 +32,27 @@ def test_change_is_closed_over_open_minus_one():
     assert change_text(reduction(816.25, 506.25)) == "-38 %"
     np.testing.assert_allclose(change_pct(np.array([0.25, -0.6])), [-25.0, 60.0])
     assert isinstance(change_pct(0.25), float)
+
+
+def _clamped_run(travel_over_gap, gap_m=700e-6):
+    travel = np.asarray(travel_over_gap, float)[:, None] * gap_m
+    n = len(travel)
+    z = np.zeros((n, 1))
+    return Run(np.arange(n) * 1e-4, z, z, z, z, z, 0, 0.0, "x", {}, travel, np.array([gap_m]))
+
+
+def test_clamp_impacts_count_every_entry_onto_either_end_and_the_summary_names_them():
+    """An impact is an entry into |travel| >= gap (a bounce off the end and back onto it is another): here one at
+    the start, two on the + end, one on the - end."""
+    run = _clamped_run([1.0, 0.5, 1.1, 1.2, 0.9, 1.05, 0.2, -1.3, -0.99])
+    assert run.clamp_impacts == 4
+    calm = _clamped_run([0.0, 0.3, -0.6, 0.99])
+    assert calm.clamp_impacts == 0
+    assert Run(calm.t, *[np.zeros((4, 1))] * 5, 0, 0.0, "x").clamp_impacts == 0  # no clamp
+    clamp = foup_clamp({"open_loop": run, "dobc": calm})
+    assert clamp == {"gap_m": {"x": 700e-6}, "travel_peak_m": {"open_loop": {"x": pytest.approx(910e-6)},
+                                                                "dobc": {"x": pytest.approx(693e-6)}},
+                     "impacts": {"open_loop": 4, "dobc": 0}}
+    assert clamp_text(clamp, {"open_loop": "open loop", "dobc": "DOBC"}) == \
+        "FOUP clamp travel (gap 700 um): open loop 910 um, 4 impacts; DOBC 693 um, 0 impacts"
+    assert foup_clamp({"open_loop": Run(calm.t, *[np.zeros((4, 1))] * 5, 0, 0.0, "x")}) == {}

@@ -59,3 +59,7 @@ def test_foup_xy_dobc_reduces_hand_unit_and_foup_peaks_in_both_axes_without_end_
         assert m[signal]["reduction"] > measured - MARGIN, (signal, m[signal])
     assert m["end_stop_hits"] == 0
     assert max(m["moving_mass_stroke_peak_x"], m["moving_mass_stroke_peak_y"]) < 0.0112
+    # nor a clamp impact: measured open loop 0 / 2 / 1 impacts (seeds 0 / 7 / 20261213, X up to 814 um of the 748 um
+    # gap), the DOBC none (X at most 505 um)
+    clamp = res["foup_clamp"]
+    assert clamp["impacts"]["dobc"] == 0 and max(clamp["travel_peak_m"]["dobc"].values()) < 0.8 * clamp["gap_m"]["x"]

@@ -18,9 +18,12 @@ import numpy as np
 from controllers.dobc import DOBC, DoublePI
 from controllers.lqg import LQGController
 from controllers.shaped_dobc import ShapedDOBC
+from twin.clamp_stroke import read_stop
 from twin.errors import DivergenceError, InputError
 from twin.jit import compile_status
 from twin.kernels import (
+    LOG_CLAMP,
+    LOG_ESTIMATE,
     after,
     before,
     lqg_law,
@@ -56,6 +59,20 @@ class Run:
     saturation_fraction: float
     axes: str
     extra: dict = field(default_factory=dict)
+    #: the FOUP clamp slide's travel from rest [m] (NaN along an axis without a clamp; None: no clamp at all) and
+    #: the gap to its ends [m] (inf: unlimited stroke)
+    clamp_travel: np.ndarray | None = None
+    clamp_gap_m: np.ndarray | None = None
+
+    @property
+    def clamp_impacts(self) -> int:
+        """How many times the FOUP reached its clamp's ends (entries into ``|travel| >= gap``, all axes; 0 without a
+        clamp)."""
+        if self.clamp_travel is None:
+            return 0
+        with np.errstate(invalid="ignore"):
+            on = np.abs(self.clamp_travel) >= self.clamp_gap_m
+        return int(np.sum(on[1:] & ~on[:-1]) + np.sum(on[0]))
 
 
 def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", friction: bool = True,
@@ -109,7 +126,9 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     hu0 = np.array([physics.hand_unit_position(a) for a in axes])
     mm0 = np.array([physics.stroke(a) for a in axes])  # the magnets' encoders at rest: the first readings
     foup0 = np.array([physics.foup_acceleration(a) for a in axes]) if idx.foup is not None else None
-    logs = {"hand_unit": np.zeros((n, k_ax)), "moving_mass": np.zeros((n, k_ax)), "current": np.zeros((n, k_ax))}
+    clamp0 = np.where(idx.clamp >= 0, data.qpos[np.maximum(idx.clamp, 0)], 0.0)
+    logs = {"hand_unit": np.zeros((n, k_ax)), "moving_mass": np.zeros((n, k_ax)), "current": np.zeros((n, k_ax)),
+            "clamp": np.zeros((n, k_ax))}
     if idx.foup is not None:
         logs["foup_acc"] = np.zeros((n, k_ax))
     dt = float(model.opt.timestep)
@@ -127,34 +146,35 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         noise = meas.accel_noise(rng, (n, k_ax))
         accel = (idx.hu_acc, np.array([physics.hand_unit_acceleration(a) for a in axes]), noise)
     if compiled and type(controller) is LQGController:
-        logs = _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantum, runaway_m, meas.delay,
-                         hu_sensor, poses, pose_every, dt, axes)
+        logs = _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, clamp0, quantum, runaway_m,
+                         meas.delay, hu_sensor, poses, pose_every, dt, axes)
         t_loop = logs.pop("t_loop")
     elif compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
         loop = prepare_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist,
                             foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0, quantum_m=quantum,
-                            runaway_m=runaway_m, delay_samples=meas.delay, rest_mm=mm0,
-                            **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
+                            runaway_m=runaway_m, delay_samples=meas.delay, rest_mm=mm0, clamp_adr=idx.clamp,
+                            rest_clamp=clamp0, **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
                                                                  hu_noise=hu_sensor[2])))
         st, log, par = loop
-        logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4]}
+        logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4],
+                "clamp": log[LOG_CLAMP]}
         if idx.foup is not None:
             logs["foup_acc"] = log[3]
-        sd, ctrl = data.sensordata, data.ctrl
+        sd, qp, ctrl = data.sensordata, data.qpos, data.ctrl
         # compiled once per process (or loaded from numba's disk cache), outside the timed loop
         with compile_status("closed-loop kernels", before, after, *(() if MJ_STEP is None else (steps,))):
             before(0, sd, ctrl.copy(), st.copy(), log.copy(), par)
-            after(0, sd, st.copy(), log.copy(), par)
+            after(0, sd, qp, st.copy(), log.copy(), par)
             if MJ_STEP is not None:
                 warn = data.warning.number
-                steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn)
+                steps(0, 0, MJ_STEP, model._address, data._address, sd, qp, ctrl, st, log, par, warn)
         t_loop = time.perf_counter()
 
         def keep(done: int) -> None:  # the controller as its own steps would leave it after ``done`` samples
             write_back_loop(loop, controller, done)
             if isinstance(controller, ShapedDOBC) and controller.disturbance_log is not None:
                 m = min(done, len(controller.disturbance_log))
-                controller.disturbance_log[:m] = log[6, :m]
+                controller.disturbance_log[:m] = log[LOG_ESTIMATE, :m]
 
         try:
             if MJ_STEP is not None:
@@ -163,7 +183,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                 for k in range(n):
                     before(k, sd, ctrl, st, log, par)
                     mujoco.mj_step(model, data)
-                    if after(k, sd, st, log, par) or (k % 256 == 0 and data.warning.number.any()):
+                    if after(k, sd, qp, st, log, par) or (k % 256 == 0 and data.warning.number.any()):
                         _diverged(k, dt, axes, log[0, k], runaway_m)
                     if poses is not None and k % pose_every == 0:
                         poses.take(k // pose_every, data)
@@ -175,7 +195,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         logs["measured"] = np.zeros((n, k_ax))
         t_loop = time.perf_counter()
         _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
-                     hu_sensor, accel, meas.delay, mm0)
+                     hu_sensor, accel, meas.delay, mm0, clamp0)
     loop_s = time.perf_counter() - t_loop
     if data.warning.number.any():
         _diverged(n - 1, dt, axes, logs["hand_unit"][-1], runaway_m)
@@ -188,12 +208,16 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     extra = {"loop_wall_s": loop_s, "measured_hand_unit": logs["measured"]}
     if poses is not None:
         extra["poses"] = poses.as_dict(dt)
+    clamp, gap = None, None
+    if np.any(idx.clamp >= 0):  # NaN along an axis without a clamp slide
+        clamp = np.where(idx.clamp >= 0, logs["clamp"], np.nan)
+        gap = np.array([np.inf if (stop := read_stop(model, a)) is None else stop.gap_m for a in axes])
     return Run(np.arange(n) * dt, logs["hand_unit"], mm, logs.get("foup_acc"), logs["current"], dist, hits, sat,
-               axes, extra)
+               axes, extra, clamp, gap)
 
 
-def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantum, runaway_m, delay, hu_sensor,
-              poses, pose_every, dt, axes) -> dict:
+def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, clamp0, quantum, runaway_m, delay,
+              hu_sensor, poses, pose_every, dt, axes) -> dict:
     """The LQG's run through :func:`twin.kernels.lqg_steps` (or its kernels called from Python where MuJoCo's
     ``mj_step`` cannot be called from compiled code); the logs as the Python loop keeps them, and ``t_loop``
     (the loop's start, after compiling)."""
@@ -202,18 +226,19 @@ def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantu
     L = prepare_lqg(controller, acc_idx=accel[0], acc_rest=accel[1], acc_noise=accel[2],
                     n_record=0 if est is None else len(est), hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl,
                     dist_idx=idx.dist, foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0,
-                    quantum_m=quantum, runaway_m=runaway_m, delay_samples=delay, rest_mm=mm0,
-                    **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
+                    quantum_m=quantum, runaway_m=runaway_m, delay_samples=delay, rest_mm=mm0, clamp_adr=idx.clamp,
+                    rest_clamp=clamp0, **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
                                                          hu_noise=hu_sensor[2])))
-    sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
+    sd, qp, ctrl, warn = data.sensordata, data.qpos, data.ctrl, data.warning.number
     args = (L.lq, L.xs, L.noise, L.est)
     with compile_status("LQG kernels", before, lqg_law, after, lqg_read, *(() if MJ_STEP is None else (lqg_steps,))):
         before(0, sd, ctrl.copy(), L.state.copy(), L.log.copy(), L.par)
         lqg_law(0, ctrl.copy(), L.state.copy(), L.log.copy(), L.par, L.lq, L.xs.copy(), L.est.copy())
-        after(0, sd, L.state.copy(), L.log.copy(), L.par)
+        after(0, sd, qp, L.state.copy(), L.log.copy(), L.par)
         lqg_read(0, sd, L.par, L.lq, L.xs.copy(), L.noise)
         if MJ_STEP is not None:
-            lqg_steps(0, 0, MJ_STEP, model._address, data._address, sd, ctrl, L.state, L.log, L.par, warn, *args)
+            lqg_steps(0, 0, MJ_STEP, model._address, data._address, sd, qp, ctrl, L.state, L.log, L.par, warn,
+                      *args)
     t_loop = time.perf_counter()
     try:
         _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m)
@@ -223,7 +248,7 @@ def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, quantu
             done = min(n, len(est))
             est[:done] = L.est[:done]
     logs = {"hand_unit": L.log[0], "moving_mass": L.log[1], "current": L.log[2], "measured": L.log[4],
-            "t_loop": t_loop}
+            "clamp": L.log[LOG_CLAMP], "t_loop": t_loop}
     if idx.foup is not None:
         logs["foup_acc"] = L.log[3]
     return logs
@@ -236,12 +261,12 @@ def _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m) ->
         _native_loop(model, data, n, L.state, L.log, L.par, poses, pose_every, dt, axes, runaway_m,
                      stepper=lqg_steps, extra=(L.lq, L.xs, L.noise, L.est))
         return
-    sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
+    sd, qp, ctrl, warn = data.sensordata, data.qpos, data.ctrl, data.warning.number
     for k in range(n):
         before(k, sd, ctrl, L.state, L.log, L.par)
         lqg_law(k, ctrl, L.state, L.log, L.par, L.lq, L.xs, L.est)
         mujoco.mj_step(model, data)
-        if after(k, sd, L.state, L.log, L.par) or (k % 256 == 0 and warn.any()):
+        if after(k, sd, qp, L.state, L.log, L.par) or (k % 256 == 0 and warn.any()):
             _diverged(k, dt, axes, L.log[0, k], runaway_m)
         lqg_read(k, sd, L.par, L.lq, L.xs, L.noise)
         if poses is not None and k % pose_every == 0:
@@ -253,11 +278,11 @@ def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runa
     """The compiled loop (``stepper``: :func:`twin.kernels.steps`, or :func:`twin.kernels.lqg_steps` with its
     ``extra`` arrays) over all ``n`` samples, back in Python only to keep a pose (after sample ``k`` with
     ``k % pose_every == 0``, as the Python loop) or to report a divergence."""
-    sd, ctrl, warn = data.sensordata, data.ctrl, data.warning.number
+    sd, qp, ctrl, warn = data.sensordata, data.qpos, data.ctrl, data.warning.number
     k = 0
     while k < n:
         end = n if poses is None else min(n, -(-k // pose_every) * pose_every + 1)
-        got = stepper(k, end, MJ_STEP, model._address, data._address, sd, ctrl, st, log, par, warn, *extra)
+        got = stepper(k, end, MJ_STEP, model._address, data._address, sd, qp, ctrl, st, log, par, warn, *extra)
         if got < end:
             _diverged(got, dt, axes, log[0, got], runaway_m)
         if poses is not None and (end - 1) % pose_every == 0:
@@ -303,7 +328,7 @@ class _Poses:
 
 
 def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, runaway_m, poses, pose_every,
-                 hu_sensor=None, accel=None, delay=1, mm0=None):
+                 hu_sensor=None, accel=None, delay=1, mm0=None, clamp0=None):
     """The same loop with ``controller.step`` called from Python (any controller with the interface);
     ``hu_sensor`` = (quantum, sos, noise) of a hand-unit sensor, as in :func:`twin.kernels.prepare_loop`;
     ``accel`` = (sensor rows, reading at rest, noise (n, axes)) of the hand-unit accelerometer for a
@@ -325,6 +350,8 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
     sd = data.sensordata
     dt = float(model.opt.timestep)
     hu, mm, cur, foup = logs["hand_unit"], logs["moving_mass"], logs["current"], logs.get("foup_acc")
+    clamp_on = np.flatnonzero(idx.clamp >= 0)
+    clamp_adr, clamp_rest, clamp = idx.clamp[clamp_on], (0.0 if clamp0 is None else clamp0[clamp_on]), logs["clamp"]
     for k in range(n):
         slot = k % delay
         meas_hu, meas_mm, meas_acc = ring_hu[slot], ring_mm[slot], ring_acc[slot]
@@ -347,6 +374,7 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
         mm[k] = sd[idx.mm]
         if foup is not None:
             foup[k] = sd[idx.foup] - foup0
+        clamp[k, clamp_on] = data.qpos[clamp_adr] - clamp_rest
         if poses is not None and k % pose_every == 0:
             poses.take(k // pose_every, data)
         # what the controller reads ``delay`` samples later: quantized

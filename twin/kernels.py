@@ -19,10 +19,11 @@ The kernels are module-level functions compiled once per process and cached on d
 Everything that differs between runs is an
 argument: :func:`prepare_loop` packs the controller, sensor and indices into one float64 vector ``par``
 once per run (few arguments: numba's dispatch costs ~0.2 us per argument and sample), so no per-run
-constant is frozen into compiled code and nothing is allocated per step. ``log`` is ``(6, n, n_axes)``:
+constant is frozen into compiled code and nothing is allocated per step. ``log`` is ``(7, n, n_axes)``:
 hand unit [m], stroke [m], control current [A], FOUP acceleration [m/s^2], the hand-unit reading the
-controller gets (before the loop delay) [m], and the disturbance current [A] (input); for a
-:class:`controllers.shaped_dobc.ShapedDOBC` a seventh row, the observer's disturbance estimate [N] before the
+controller gets (before the loop delay) [m], the disturbance current [A] (input) and the FOUP clamp slide's
+travel from rest [m] (read from ``qpos``; 0 on an axis without a clamp); for a
+:class:`controllers.shaped_dobc.ShapedDOBC` an eighth row, the observer's disturbance estimate [N] before the
 cancellation filter. No MuJoCo here: indices, arrays and the physics step come from the caller.
 
 The readings are measured as :class:`twin.sensors.MeasurementModel` measures them: the encoder's rounding
@@ -54,7 +55,8 @@ _TAIL = 10
 # hu_force_per_amp [N/A], alpha, quantum [m], hu_quantum [m], runaway [m], delay [samples], governed], the
 # governor (:meth:`controllers.stroke.StrokeGovernor.parameters`, 17), the authority gain (1 if on, then
 # :meth:`controllers.stroke.AuthorityGain.parameters`, 3), then per axis (n_axes each): the
-# sensor-data / actuator indices hu, mm, ctrl, dist, foup, the rest readings hu [m] and foup [m/s^2]; last the
+# sensor-data / actuator indices hu, mm, ctrl, dist, foup, the rest readings hu [m] and foup [m/s^2], the clamp
+# slide's qpos address (-1: none) and its rest [m]; last the
 # (ns + nq + nf) x 6 second-order sections of the observer, the Q filter and the hand-unit sensor, row after row
 _NAX, _KIND, _NS, _NQ, _NF, _FOUP, _SENSOR, _NOISE = range(8)
 _GAINS = 8
@@ -65,14 +67,17 @@ _G_FLOOR, _G_GAIN, _G_DECAY, _G_CAP, _G_COIL, _G_STROKE, _G_RATE, _G_MASS, _G_GE
 _AUTH = _GOV + 17
 _A_ON, _A_USAGE, _A_ATTACK, _A_RELEASE = range(_AUTH, _AUTH + 4)
 _AXES = _AUTH + 4
-_HU, _MM, _CTRL, _DIST, _FOUP_IDX, _REST_HU, _REST_FOUP = range(7)  # blocks of n_axes after _AXES
+_HU, _MM, _CTRL, _DIST, _FOUP_IDX, _REST_HU, _REST_FOUP, _CLAMP, _REST_CLAMP = range(9)  # blocks of n_axes
+_BLOCKS = 9  # after _AXES
+#: rows of ``log``: the clamp travel, and a shaped DOBC's disturbance estimate after it
+LOG_CLAMP, LOG_ESTIMATE = 6, 7
 
 
 @kernel
 def _ring(par, k, a):  # pragma: no cover - compiled
     """Offset in the state of the (hu, mm) readings axis ``a`` acts on at sample ``k`` (written at ``k - delay``)."""
     n_ax, ns, nq, nf = int(par[_NAX]), int(par[_NS]), int(par[_NQ]), int(par[_NF])
-    n_l = int(par[_AXES + 7 * n_ax + 6 * (ns + nq + nf)]) if int(par[_KIND]) == 3 else 0
+    n_l = int(par[_AXES + _BLOCKS * n_ax + 6 * (ns + nq + nf)]) if int(par[_KIND]) == 3 else 0
     base = n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
     return base + 2 * ((k % int(par[_DELAY])) * n_ax + a)
 
@@ -163,7 +168,7 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
     """Sample ``k``: disturbance and control current into ``ctrl`` from the readings of sample ``k - delay``."""
     n_ax, kind, ns, nq = int(par[_NAX]), int(par[_KIND]), int(par[_NS]), int(par[_NQ])
     per_axis = 2 * ns + 2 * nq + _TAIL
-    sec = _AXES + 7 * n_ax  # the observer's sections, then Q's
+    sec = _AXES + _BLOCKS * n_ax  # the observer's sections, then Q's
     dt, hu_sign, limit, hu_fpa = par[_DT], par[_SIGN], par[_LIMIT], par[_FPA]
     # shaped DOBC: after all sections, n_l, theta (n_ax x (1 + n_l)), A (n_l x n_l), b (n_l); its states after
     # the sensor filters' (n_ax x n_l, then n_l of scratch)
@@ -201,7 +206,7 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
                     st[scratch + i] = acc
                 for i in range(n_l):
                     st[lag + i] = st[scratch + i]
-                log[6, k, a] = d
+                log[LOG_ESTIMATE, k, a] = d
                 d = ff
             c = -d / hu_fpa
         # double PI, integrators frozen while the last output was governed or saturated
@@ -226,14 +231,14 @@ def before(k, sd, ctrl, st, log, par):  # pragma: no cover - compiled
 
 
 @kernel
-def after(k, sd, st, log, par):  # pragma: no cover - compiled
-    """Sample ``k`` after ``mj_step``: log, the readings into their ring slot (read at sample ``k + delay``);
-    returns 1 + axis of a runaway, else 0."""
+def after(k, sd, qp, st, log, par):  # pragma: no cover - compiled
+    """Sample ``k`` after ``mj_step`` (``sd`` the sensor data, ``qp`` the joint positions): log, the readings into
+    their ring slot (read at sample ``k + delay``); returns 1 + axis of a runaway, else 0."""
     n_ax, ns, nq, nf = int(par[_NAX]), int(par[_NS]), int(par[_NQ]), int(par[_NF])
     has_foup, has_sensor, has_noise = par[_FOUP] != 0.0, par[_SENSOR] != 0.0, par[_NOISE] != 0.0
     per_axis = 2 * ns + 2 * nq + _TAIL
     fbase = n_ax * per_axis
-    hsec = _AXES + 7 * n_ax + 6 * (ns + nq)  # the sensor filter's sections
+    hsec = _AXES + _BLOCKS * n_ax + 6 * (ns + nq)  # the sensor filter's sections
     quantum, hu_quantum, runaway_m = par[_Q], par[_HUQ], par[_RUN]
     ax = _AXES
     code = 0
@@ -245,6 +250,9 @@ def after(k, sd, st, log, par):  # pragma: no cover - compiled
         log[1, k, a] = xm
         if has_foup:
             log[3, k, a] = sd[int(par[ax + _FOUP_IDX * n_ax + a])] - par[ax + _REST_FOUP * n_ax + a]
+        clamp = int(par[ax + _CLAMP * n_ax + a])
+        if clamp >= 0:
+            log[LOG_CLAMP, k, a] = qp[clamp] - par[ax + _REST_CLAMP * n_ax + a]
         if has_sensor:
             y = _sections(par, hsec, nf, st, fbase + a * 2 * nf, x)
             if has_noise:
@@ -260,7 +268,7 @@ def after(k, sd, st, log, par):  # pragma: no cover - compiled
 
 
 @kernel
-def steps(k0, k1, step, mp, dp, sd, ctrl, st, log, par, warn):  # pragma: no cover - compiled
+def steps(k0, k1, step, mp, dp, sd, qp, ctrl, st, log, par, warn):  # pragma: no cover - compiled
     """Samples ``k0 .. k1 - 1`` of the loop with no Python between them: :func:`before`, the physics step
     ``step(mp, dp)`` (MuJoCo's ``mj_step`` on the raw model and data, :data:`twin.native_step.MJ_STEP`), then
     :func:`after`. ``warn`` is the data's warning counters (``MjData.warning.number``), looked at every 256th
@@ -268,7 +276,7 @@ def steps(k0, k1, step, mp, dp, sd, ctrl, st, log, par, warn):  # pragma: no cov
     for k in range(k0, k1):
         before(k, sd, ctrl, st, log, par)
         step(mp, dp)
-        if after(k, sd, st, log, par) != 0:
+        if after(k, sd, qp, st, log, par) != 0:
             return k
         if k % 256 == 0:
             for w in range(warn.shape[0]):
@@ -379,14 +387,14 @@ def lqg_read(k, sd, par, lq, xs, noise):  # pragma: no cover - compiled
 
 
 @kernel
-def lqg_steps(k0, k1, step, mp, dp, sd, ctrl, st, log, par, warn, lq, xs, noise, est):  # pragma: no cover
+def lqg_steps(k0, k1, step, mp, dp, sd, qp, ctrl, st, log, par, warn, lq, xs, noise, est):  # pragma: no cover
     """:func:`steps` for the LQG: samples ``k0 .. k1 - 1`` of :func:`before` (the disturbance), :func:`lqg_law`,
     the physics step, :func:`after` and :func:`lqg_read`. Returns the first sample that diverged, else ``k1``."""
     for k in range(k0, k1):
         before(k, sd, ctrl, st, log, par)
         lqg_law(k, ctrl, st, log, par, lq, xs, est)
         step(mp, dp)
-        if after(k, sd, st, log, par) != 0:
+        if after(k, sd, qp, st, log, par) != 0:
             return k
         lqg_read(k, sd, par, lq, xs, noise)
         if k % 256 == 0:
@@ -400,14 +408,15 @@ class Loop(NamedTuple):
     """One run's arrays for :func:`before` / :func:`after` (made by :func:`prepare_loop`)."""
 
     state: np.ndarray  # controller and sensor-filter state, updated in place
-    log: np.ndarray  # (6 or 7, n, n_axes): filled in place; log[5] the disturbance current [A]
+    log: np.ndarray  # (7 or 8, n, n_axes): filled in place; log[5] the disturbance current [A]
     par: np.ndarray  # float64: sizes, flags, gains, limits, quanta, indices, rest readings, sections
 
 
 def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, foup_idx, disturbance: np.ndarray,
                  rest_hu: np.ndarray, rest_foup: np.ndarray | None, quantum_m: float, runaway_m: float,
                  delay_samples: int = 1, hu_quantum_m: float | None = None, hu_sos: np.ndarray | None = None,
-                 hu_noise: np.ndarray | None = None, rest_mm: np.ndarray | None = None) -> Loop:
+                 hu_noise: np.ndarray | None = None, rest_mm: np.ndarray | None = None,
+                 clamp_adr=None, rest_clamp: np.ndarray | None = None) -> Loop:
     """Pack one run of ``ctl`` (a :class:`ShapedDOBC`, a :class:`DOBC`, a :class:`DoublePI` or None = open loop)
     for the kernels.
 
@@ -416,9 +425,10 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     ``(n, n_axes)`` [m] (its noise per sample); then ``quantum_m`` rounds the stroke only. The controller acts
     on readings ``delay_samples`` (>= 1) samples old; until the first arrives it reads the plant at rest: the
     hand unit at 0 and the magnets at their encoders' readings ``rest_mm`` [m] (default 0), which is also where
-    its velocity estimate starts. A run is then
-    ``before(k, sd, ctrl, L.state, L.log, L.par)``, ``mj_step``, ``after(k, sd, L.state, L.log, L.par)``
-    for each sample ``k``.
+    its velocity estimate starts. ``clamp_adr`` (per axis, -1: none) are the FOUP clamp slides' ``qpos``
+    addresses and ``rest_clamp`` [m] their rest, which ``log[6]`` is relative to (default: no clamp). A run is
+    then ``before(k, sd, ctrl, L.state, L.log, L.par)``, ``mj_step``, ``after(k, sd, qpos, L.state, L.log,
+    L.par)`` for each sample ``k``.
     """
     idx = [np.asarray(i, np.int64).ravel() for i in (hu_idx, mm_idx, ctrl_idx, dist_idx)]
     n_ax = len(idx[0])
@@ -426,9 +436,11 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     idx.append(np.asarray(foup_idx if has_foup else np.zeros(n_ax), np.int64).ravel())
     rest_hu = np.asarray(rest_hu, float).ravel()
     rest_foup = np.asarray(rest_foup if has_foup else np.zeros(n_ax), float).ravel()
+    idx.append(np.asarray(-np.ones(n_ax) if clamp_adr is None else clamp_adr, np.int64).ravel())
+    rest_clamp = np.asarray(np.zeros(n_ax) if rest_clamp is None else rest_clamp, float).ravel()
     dist = np.asarray(disturbance, dtype=float).reshape(len(disturbance), n_ax)
     shaped = isinstance(ctl, ShapedDOBC)
-    log = np.zeros((7 if shaped else 6, len(dist), n_ax))
+    log = np.zeros((8 if shaped else 7, len(dist), n_ax))
     log[5] = dist
     has_sensor = hu_quantum_m is not None or hu_sos is not None or hu_noise is not None
     hsos = np.zeros((0, 6)) if hu_sos is None else np.asarray(hu_sos, dtype=float).reshape(-1, 6)
@@ -469,8 +481,9 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
         n_l = len(b)
         shaping = [np.array([n_l], dtype=float), ctl.shaping.theta[:n_ax].ravel(), A.ravel(), b]
     par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), governor, authority,
-                          *idx, rest_hu, rest_foup, sos.ravel(), qsos.ravel(), hsos.ravel(), *shaping])
-    assert len(par) == _AXES + 7 * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
+                          *idx[:5], rest_hu, rest_foup, idx[5], rest_clamp, sos.ravel(), qsos.ravel(),
+                          hsos.ravel(), *shaping])
+    assert len(par) == _AXES + _BLOCKS * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
     # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch, then the
     # ring of delayed readings (the plant at rest: the hand unit at 0, the magnets at ``rest_mm``, set below)
     state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l
@@ -544,7 +557,7 @@ class LQGLoop(NamedTuple):
     """One LQG run's arrays for :func:`lqg_steps` (made by :func:`prepare_lqg`)."""
 
     state: np.ndarray  # the encoders' ring, velocity filters, governor and authority gain (as :class:`Loop`)
-    log: np.ndarray  # (6, n, n_axes), as :class:`Loop`
+    log: np.ndarray  # (7, n, n_axes), as :class:`Loop`
     par: np.ndarray  # an open loop's with the LQG's limits, governor and authority gain
     lq: np.ndarray  # the LQG's matrices, rest readings and accelerometer indices
     xs: np.ndarray  # the LQG's state and the accelerometer's ring

@@ -80,7 +80,38 @@ def results(runs: dict, main: str, *, extra: dict | None = None, partial: bool =
         metrics[f"moving_mass_stroke_peak_{a}"] = float(np.max(np.abs(m.moving_mass[:, i])))
     metrics["end_stop_hits"] = m.end_stop_hits
     metrics["saturation_fraction"] = m.saturation_fraction
-    return {"runs": per_run, "metrics": metrics, "main_controller": main, **(extra or {}), "partial": partial}
+    clamp = foup_clamp(runs)
+    return {"runs": per_run, "metrics": metrics, "main_controller": main, **({"foup_clamp": clamp} if clamp else {}),
+            **(extra or {}), "partial": partial}
+
+
+def foup_clamp(runs: dict) -> dict:
+    """The FOUP clamp in every run (:class:`twin.closed_loop.Run`'s ``clamp_travel``): ``gap_m`` per axis with a
+    clamp (the free travel to its ends [m]), ``travel_peak_m`` per run and axis (the largest travel from rest
+    [m]) and ``impacts`` per run (how many times the FOUP reached the ends). Empty for a scene without a clamp."""
+    runs = {name: r for name, r in runs.items() if r.clamp_travel is not None}
+    if not runs:
+        return {}
+    first = next(iter(runs.values()))
+    axes = [(i, a) for i, a in enumerate(first.axes) if not np.isnan(first.clamp_travel[0, i])]
+    return {"gap_m": {a: float(first.clamp_gap_m[i]) for i, a in axes},
+            "travel_peak_m": {name: {a: float(np.max(np.abs(r.clamp_travel[:, i]))) for i, a in axes}
+                              for name, r in runs.items()},
+            "impacts": {name: r.clamp_impacts for name, r in runs.items()}}
+
+
+def clamp_text(clamp: dict, labels: dict[str, str]) -> str | None:
+    """One console line of :func:`foup_clamp` for the runs named in ``labels`` (run -> what to call it), e.g.
+    ``FOUP clamp travel (gap 748 um): open loop 826 / 446 um, 2 impacts; DOBC 602 / 310 um, 0 impacts``; None
+    without a clamp."""
+    if not clamp or not clamp["gap_m"]:
+        return None
+    gaps = {round(1e6 * g) for g in clamp["gap_m"].values()}
+    gap = " / ".join(f"{g:.0f}" for g in sorted(gaps))
+    parts = [f"{label} {' / '.join(f'{1e6 * v:.0f}' for v in clamp['travel_peak_m'][run].values())} um, "
+             f"{clamp['impacts'][run]} impact{'' if clamp['impacts'][run] == 1 else 's'}"
+             for run, label in labels.items() if run in clamp["impacts"]]
+    return f"FOUP clamp travel (gap {gap} um): {'; '.join(parts)}"
 
 
 def momentum_capacity_ns(stroke_m: float, moving_mass_kg: float, force_n: float) -> float:

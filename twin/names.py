@@ -149,3 +149,6 @@ class Indices:
         self.ctrl = np.array([model.actuator(control(a)).id for a in axes])
         self.dist = np.array([model.actuator(disturbance(a)).id for a in axes])
         self.mm_range = np.array([model.jnt_range[model.joint(moving_mass(a)).id] for a in axes])
+        #: the FOUP clamp slides' qpos addresses (-1: no clamp along that axis)
+        self.clamp = np.array([model.jnt_qposadr[model.joint(clamp(a)).id]
+                               if has(model, mujoco.mjtObj.mjOBJ_JOINT, clamp(a)) else -1 for a in axes])

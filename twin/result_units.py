@@ -95,7 +95,7 @@ RATIO_WORDS = {"ratio", "over", "share", "fraction", "nrmse", "correlation", "ef
 COUNT_WORDS = {"hits", "count", "samples", "draws", "iteration", "iterations", "seed", "seeds", "index", "order",
                "rank", "points", "sections", "steps", "size", "threads", "workers", "missed", "kept", "blocks",
                "periods", "states", "draw", "frequencies", "diverged", "n", "inputs", "variables", "shape", "references",
-               "meeting", "sizes", "nudges"}
+               "meeting", "sizes", "nudges", "impacts"}
 
 GAIN_WORDS = {"kp": "A/m", "ki": "A/(m s)", "kd": "A s/m"}
 

@@ -19,7 +19,7 @@ from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 from twin.disturbance import Disturbance
 from twin.io import plot_stroke, pyplot, run_each, save_figure, write_results
-from twin.metrics import change_text, results
+from twin.metrics import change_text, clamp_text, results
 from twin.recording import write_recording
 
 
@@ -92,6 +92,10 @@ def print_summary(s: Result) -> None:
     m = res["metrics"]
     print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
           f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")
+    # where the open loop bumps the clamp's ends, part of a FOUP reduction is keeping the FOUP off them
+    clamp = clamp_text(res.get("foup_clamp"), {"open_loop": "open loop", "dobc": "DOBC", "dobc_thesis": "thesis recipe"})
+    if clamp is not None:
+        print(clamp)
     # a peak made worse is said in words too: on a user's own record it is the first thing to know
     worse = [f"{sig} {change_text(v['reduction'])}" for sig, v in m.items()
              if isinstance(v, dict) and change_text(v["reduction"]).startswith("+")]

@@ -98,7 +98,7 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
             ctl = ctls[label]()
             r = run(model, cur, ctl, axes=axes)
             entry[label] = {"reduction": dict(zip(axes, reduction(open_peak, np.abs(r.foup_acc).max(axis=0)).tolist())),
-                            "end_stop_hits": r.end_stop_hits,
+                            "end_stop_hits": r.end_stop_hits, "clamp_impacts": r.clamp_impacts,
                             "stroke_peak_m": dict(zip(axes, np.abs(r.moving_mass).max(axis=0).tolist()))}
         per[name] = entry
     untrained = [e for e in per.values() if not e["trained_on"]]
@@ -116,7 +116,8 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
 def summarize(entries: list[dict], label: str, goal: float = GOAL_REDUCTION) -> dict:
     """Over ``entries`` of :func:`judge` (one per reference), controller ``label``: the worst-axis reduction's
     worst / median / mean, each axis' median, how many references reach ``goal`` in every axis, end-stop
-    hits (total, and on how many references) and the largest stroke peak [m]."""
+    hits (total, and on how many references), the largest stroke peak [m] and on how many references the FOUP
+    still reaches its clamp's ends."""
     worst_axis = np.array([min(e[label]["reduction"].values()) for e in entries])
     axes = list(entries[0][label]["reduction"])
     hits = [e[label]["end_stop_hits"] for e in entries]
@@ -125,7 +126,8 @@ def summarize(entries: list[dict], label: str, goal: float = GOAL_REDUCTION) -> 
             "median_by_axis": {a: float(np.median([e[label]["reduction"][a] for e in entries])) for a in axes},
             "goal": goal, "meeting_goal": int(np.sum(worst_axis >= goal)),
             "end_stop_hits": int(sum(hits)), "references_with_hits": int(sum(h > 0 for h in hits)),
-            "stroke_peak_m": float(max(max(e[label]["stroke_peak_m"].values()) for e in entries))}
+            "stroke_peak_m": float(max(max(e[label]["stroke_peak_m"].values()) for e in entries)),
+            "references_on_clamp_ends": int(sum(e[label].get("clamp_impacts", 0) > 0 for e in entries))}
 
 
 def save(s: Result, out: Path) -> None:
@@ -144,7 +146,8 @@ def print_summary(judgement: dict) -> None:
               f"{change_text(sm['mean'], 1)} (median per axis {med}); {sm['meeting_goal']} reach "
               f"{change_text(sm['goal'])} or less in every axis; end-stop hits "
               f"{sm['end_stop_hits']} on {sm['references_with_hits']} references; stroke peak "
-              f"{1e3 * sm['stroke_peak_m']:.2f} mm")
+              f"{1e3 * sm['stroke_peak_m']:.2f} mm; the FOUP on its clamp's ends on "
+              f"{sm.get('references_on_clamp_ends', 0)} references")
     bumped, summary = judgement.get("open_loop_on_clamp_ends_untrained"), judgement.get("summary")
     if bumped and summary:
         print(f"open loop, {bumped} of {next(iter(summary.values()))['references']} unseen references drive the FOUP "

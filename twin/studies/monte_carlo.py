@@ -206,7 +206,7 @@ class Study:
 
 
 def _result(draw: Draw, open_peaks: dict | None, closed_peaks: dict | None, hits: int, sat: float,
-            diverged: str | None, els: list[Element]) -> dict:
+            diverged: str | None, els: list[Element], clamp_impacts: tuple[int, int] = (0, 0)) -> dict:
     red = None
     if open_peaks is not None and closed_peaks is not None:
         red = reductions(open_peaks, closed_peaks)
@@ -215,7 +215,9 @@ def _result(draw: Draw, open_peaks: dict | None, closed_peaks: dict | None, hits
             "parameters": {"factor_min": float(np.min(draw.factors)), "factor_max": float(np.max(draw.factors)),
                            "total_mass_kg": float(sum(e.nominal * f for e, f in masses))},
             "open_loop": open_peaks, "closed_loop": closed_peaks, "reductions": red,
-            "end_stop_hits": int(hits), "saturation_fraction": float(sat), "diverged": diverged}
+            "end_stop_hits": int(hits), "saturation_fraction": float(sat), "diverged": diverged,
+            # how many times the FOUP reached its clamp's ends, open and closed loop
+            "clamp_impacts": {"open_loop": int(clamp_impacts[0]), "closed_loop": int(clamp_impacts[1])}}
 
 
 def _draw_runs(study: Study, draw: Draw, runaway_m: float) -> tuple:
@@ -267,7 +269,8 @@ def _rows(study: Study, draws: list[Draw], threads: int, runaway_m: float | None
         if why is not None:
             out.append(_result(d, None, None, 0, 0.0, why, els))
         else:
-            out.append(_result(d, peaks(ol), peaks(cl), cl.end_stop_hits, cl.saturation_fraction, None, els))
+            out.append(_result(d, peaks(ol), peaks(cl), cl.end_stop_hits, cl.saturation_fraction, None, els,
+                               (ol.clamp_impacts, cl.clamp_impacts)))
         out[-1]["chunk_wall_s"] = wall
     return out
 
@@ -427,8 +430,8 @@ def score(row: dict) -> float:
 
 def summary(rows: list[dict], nominal: list[dict], els: list[Element], draws: dict[int, Draw]) -> dict:
     """Distribution of reductions per signal (percentiles over draws that did not diverge), the worst
-    draw with its full parameters, per-signal worst draws, end-stop and divergence counts, and the
-    nominal plant's reductions per disturbance seed."""
+    draw with its full parameters, per-signal worst draws, end-stop and divergence counts, the draws whose FOUP
+    reaches its clamp's ends open and closed loop, and the nominal plant's reductions per disturbance seed."""
     ok = [r for r in rows if r["reductions"] is not None]
     sigs = list(ok[0]["reductions"]) if ok else []
     dist = {}
@@ -440,6 +443,8 @@ def summary(rows: list[dict], nominal: list[dict], els: list[Element], draws: di
                    "worst_draw": worst["index"]}
     out = {"n_draws": len(rows), "n_diverged": len(rows) - len(ok),
            "n_with_end_stop_hits": sum(1 for r in rows if r["end_stop_hits"] > 0),
+           "n_on_clamp_ends": {k: sum(1 for r in rows if r.get("clamp_impacts", {}).get(k, 0) > 0)
+                               for k in ("open_loop", "closed_loop")},
            "reductions": dist, "nominal_reductions": {str(r["disturbance_seed"]): r["reductions"] for r in nominal}}
     if rows:
         w = min(rows, key=score)
@@ -548,6 +553,10 @@ def print_table(summ: dict) -> None:
         print(f"worst draw {w['index']} (disturbance seed {w['disturbance_seed']}): {what}, end-stop hits "
               f"{w['end_stop_hits']}; {summ['n_with_end_stop_hits']} of {summ['n_draws']} draws hit an end stop, "
               f"{summ['n_diverged']} diverged")
+    clamp = summ.get("n_on_clamp_ends", {})
+    if clamp.get("open_loop") or clamp.get("closed_loop"):
+        print(f"the FOUP reaches its clamp's ends in {clamp['open_loop']} of {summ['n_draws']} draws open loop, "
+              f"{clamp['closed_loop']} with the controller")
 
 
 def histogram_figure(rows: list[dict], nominal: list[dict], title: str):

@@ -158,12 +158,14 @@ def _trial_step(name: str, ctl, n_axes: int) -> None:
 
 
 def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floor: OpenLoopFloor | None = None) -> dict:
-    """One input: open loop and every controller; per controller reductions, hits, stroke peak, harm. With a
+    """One input: open loop and every controller; per controller reductions, hits, stroke peak, harm, and the FOUP
+    clamp's impacts (``clamp_impacts``: how many times it reached its ends, open loop and per controller). With a
     ``floor``: the open loop's floor (``open_loop_floor``: per signal ``floor`` and ``nudged_max``) and per
     controller each signal's change beyond it (``beyond_floor``: ``closed / max(open, nudged) - 1``) and the
     largest of them (``harm_beyond_floor``)."""
-    open_peaks = peaks(run(model, current, None, axes=axes))
-    row = {"open_loop": open_peaks, "controllers": {}}
+    opened = run(model, current, None, axes=axes)
+    open_peaks = peaks(opened)
+    row = {"open_loop": open_peaks, "open_loop_clamp_impacts": opened.clamp_impacts, "controllers": {}}
     if floor is not None:
         row["open_loop_floor"] = floor.floor(open_peaks, current)
     for name in controllers.names():
@@ -177,6 +179,7 @@ def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floo
         row["controllers"][name] = entry = {"reductions": red, "end_stop_hits": int(r.end_stop_hits),
                                             "stroke_peak_m": float(np.max(np.abs(r.moving_mass))),
                                             "harm": float(max(-v for v in red.values())),
+                                            "clamp_impacts": r.clamp_impacts,
                                             "saturation_fraction": float(r.saturation_fraction)}
         if floor is not None:
             top = row["open_loop_floor"]["nudged_max"]
@@ -187,7 +190,9 @@ def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floo
 
 def summarize(rows: dict, controller: str) -> dict:
     """Over the inputs of one family (``rows``: input name -> :func:`_judge` row): per signal the median and
-    worst reduction, the worst harm, hits in all, inputs with hits, the stroke peak [m], runs that diverged; with
+    worst reduction, the worst harm, hits in all, inputs with hits, the stroke peak [m], runs that diverged, the FOUP
+    clamp's impacts in all and the inputs with any, for the controller and open loop
+    (``open_loop_inputs_with_clamp_impacts``); with
     the open loop's floor, per signal the largest change beyond it (``worst_beyond_floor``) and the largest of
     those (``worst_harm_beyond_floor``)."""
     ok = [r["controllers"][controller] for r in rows.values() if "reductions" in r["controllers"][controller]]
@@ -200,7 +205,11 @@ def summarize(rows: dict, controller: str) -> dict:
                 "worst_harm": float(max(e["harm"] for e in ok)),
                 "end_stop_hits": int(sum(e["end_stop_hits"] for e in ok)),
                 "inputs_with_hits": int(sum(e["end_stop_hits"] > 0 for e in ok)),
-                "stroke_peak_m": float(max(e["stroke_peak_m"] for e in ok))})
+                "stroke_peak_m": float(max(e["stroke_peak_m"] for e in ok)),
+                "clamp_impacts": int(sum(e["clamp_impacts"] for e in ok)),
+                "inputs_with_clamp_impacts": int(sum(e["clamp_impacts"] > 0 for e in ok)),
+                "open_loop_inputs_with_clamp_impacts": int(sum(r.get("open_loop_clamp_impacts", 0) > 0
+                                                               for r in rows.values()))})
     if all("harm_beyond_floor" in e for e in ok):
         out["worst_beyond_floor"] = {s: float(max(e["beyond_floor"][s] for e in ok)) for s in ok[0]["beyond_floor"]}
         out["worst_harm_beyond_floor"] = float(max(e["harm_beyond_floor"] for e in ok))
@@ -377,7 +386,8 @@ def save(s: Result, out: Path) -> None:
 
 def print_summary(s: Result) -> None:
     """Per family and controller: median / worst FOUP peak change per axis, worst harm (the largest change over
-    the signals), with the floor the worst harm beyond it, hits, stroke peak; changes vs open loop, negative:
+    the signals), with the floor the worst harm beyond it, hits, stroke peak, inputs on the FOUP clamp's ends
+    (closed loop, open loop in brackets); changes vs open loop, negative:
     smaller. Then the open loop's floor per family and signal, the goal, the sensitivity scan and the linear
     loop."""
     res = s.results
@@ -385,7 +395,8 @@ def print_summary(s: Result) -> None:
     floors = res.get("open_loop_floor")
     print(f"{'family':<12} {'controller':<12} " + " ".join(f"{'FOUP ' + a + ' med/worst':>17}" for a in axes)
           + f" {'worst harm':>10}" + (f" {'beyond floor':>12}" if floors else "")
-          + f" {'hits':>5} {'stroke':>8}  (peak changes vs open loop, negative: smaller)")
+          + f" {'hits':>5} {'stroke':>8} {'clamp':>7}  (peak changes vs open loop, negative: smaller; clamp: inputs "
+            "on the FOUP clamp's ends, open loop's in brackets)")
     for family, per in res["summary"].items():
         for name, sm in per.items():
             if "median_reduction" not in sm:
@@ -395,8 +406,10 @@ def print_summary(s: Result) -> None:
                             f"{change_text(sm['worst_reduction'].get(f'foup_acc_{a}')):<7}" for a in axes)
             # the harm is already a change (closed / open - 1), i.e. minus a reduction
             beyond = f" {change_text(-sm['worst_harm_beyond_floor']):>12}" if "worst_harm_beyond_floor" in sm else ""
+            clamp = (f"{sm['inputs_with_clamp_impacts']} ({sm['open_loop_inputs_with_clamp_impacts']})"
+                     if "inputs_with_clamp_impacts" in sm else "-")
             print(f"{family:<12} {name:<12} {foup} {change_text(-sm['worst_harm']):>10}{beyond} "
-                  f"{sm['end_stop_hits']:>5} {1e3 * sm['stroke_peak_m']:>6.2f}mm")
+                  f"{sm['end_stop_hits']:>5} {1e3 * sm['stroke_peak_m']:>6.2f}mm {clamp:>7}")
     if floors:
         print(f"open loop's floor ({floors['nudges']} nudges of {1e3 * floors['nudge_rms_a']:g} mA RMS on the control "
               "VCAs; the largest change of an open-loop peak they cause, either way, and upwards):")
