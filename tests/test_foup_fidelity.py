@@ -42,7 +42,7 @@ def test_scenario_reports_each_figure_beside_the_thesis(tmp_path, capfd):
             row = res["figures"][fig]["kinds"]["joint-rings"]["seed 0"][a]
             assert row["ratio_per_s2"] == pytest.approx(row["foup_peak_mps2"] / row["hand_unit_peak_m"])
             # seed 0 keeps the FOUP inside its clamp gap: the clamp isolates, so the FOUP shows less than a
-            # FOUP bolted to the hand unit would (measured: 490-1340 against 4960-6110 1/s^2, at most 0.22 of it)
+            # FOUP bolted to the hand unit would (measured: 490-1350 against 4940-6190 1/s^2, at most 0.22 of it)
             assert row["ratio_per_s2"] < 0.5 * row["rigid_ratio_per_s2"]
             s = res["summary"][fig][a]["joint-rings"]["ratio_per_s2"]
             assert s["median"] == row["ratio_per_s2"]

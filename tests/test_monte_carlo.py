@@ -111,6 +111,7 @@ def test_the_batch_runner_reproduces_closed_loop_run_exactly(model):
         assert row["open_loop"] == peaks(ol) and row["closed_loop"] == peaks(cl)
         assert row["end_stop_hits"] == cl.end_stop_hits
         assert row["saturation_fraction"] == cl.saturation_fraction
+        assert row["clamp_impacts"] == {"open_loop": ol.clamp_impacts, "closed_loop": cl.clamp_impacts}
     assert rows[0]["reductions"] != rows[1]["reductions"]  # the perturbation changes the outcome
 
 
@@ -162,6 +163,8 @@ def test_scenario_writes_distribution_worst_case_and_nominal(tmp_path, capsys):
     worst = s["worst"]
     assert worst["score"] == min(min(r["reductions"].values()) for r in res["per_draw"])
     assert len(worst["factors"]) == len(res["parameters"])
+    for k in ("open_loop", "closed_loop"):  # draws whose FOUP reached its clamp's ends
+        assert s["n_on_clamp_ends"][k] == sum(r["clamp_impacts"][k] > 0 for r in res["per_draw"])
     nom = res["nominal_runs"][0]
     assert res["metrics"]["hand_unit_x"]["reduction"] == nom["reductions"]["hand_unit_x"]
     assert nom["parameters"]["factor_min"] == nom["parameters"]["factor_max"] == 1.0

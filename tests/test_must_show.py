@@ -25,8 +25,8 @@ def _results(tmp_path, capfd, scenario, seed):
 #: measured reductions (1 - closed/open of the peak), one run per seed; each test holds them less 5 points
 MEASURED_TESTBED = {0: {"dobc": 0.611, "pid": 0.353}, 7: {"dobc": 0.496, "pid": 0.201},
                     20261213: {"dobc": 0.612, "pid": 0.199}}
-MEASURED_FOUP_XY = {0: {"hand_unit_x": 0.587, "hand_unit_y": 0.480, "foup_acc_x": 0.414, "foup_acc_y": 0.530},
-                    7: {"hand_unit_x": 0.452, "hand_unit_y": 0.609, "foup_acc_x": 0.451, "foup_acc_y": 0.575},
+MEASURED_FOUP_XY = {0: {"hand_unit_x": 0.594, "hand_unit_y": 0.483, "foup_acc_x": 0.414, "foup_acc_y": 0.530},
+                    7: {"hand_unit_x": 0.462, "hand_unit_y": 0.600, "foup_acc_x": 0.451, "foup_acc_y": 0.575},
                     20261213: {"hand_unit_x": 0.615, "hand_unit_y": 0.171, "foup_acc_x": 0.401, "foup_acc_y": 0.268}}
 MARGIN = 0.05
 

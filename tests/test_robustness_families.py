@@ -42,6 +42,10 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
             assert sm["median_reduction"]["foup_acc_x"] == pytest.approx(np.median(red))
             assert sm["worst_reduction"]["foup_acc_x"] == pytest.approx(min(red))
             assert sm["end_stop_hits"] == sum(r["end_stop_hits"] for r in runs)
+            assert sm["clamp_impacts"] == sum(r["clamp_impacts"] for r in runs)
+            assert sm["inputs_with_clamp_impacts"] == sum(r["clamp_impacts"] > 0 for r in runs)
+            assert sm["open_loop_inputs_with_clamp_impacts"] == sum(row["open_loop_clamp_impacts"] > 0
+                                                                    for row in rows.values())
             for r, row in zip(runs, rows.values()):
                 opened = row["open_loop"]["foup_acc_x"]
                 assert r["reductions"]["foup_acc_x"] <= 1.0 and opened > 0
