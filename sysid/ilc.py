@@ -216,7 +216,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             e = ref - y
             _record(e, errors, errors_axes, bar, "m/s^2")
             if last:
-                if stop:  # said on the bar's last line, which would read as cut short
+                if stop and k < iterations:  # said on the bar's last line, which would read as cut short
                     bar.set_postfix_str(f"rms={errors[-1]:.3g} m/s^2; no smaller step improved on iteration "
                                         f"{best[4]}")
                 break
@@ -235,7 +235,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     return ILCResult(ff, y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
                       "band_hz": list(band_hz), "best_iteration": best[4], "rest_s": rest_s,
-                      "final_learning_gain": gain, "stopped_early": bool(stop)})
+                      "final_learning_gain": gain, "stopped_early": bool(stop and k < iterations)})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

@@ -12,7 +12,7 @@ from conftest import ROOT, SCENE_FILES, read_result, run_cli
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import reference_csv_text
-from sysid.ilc import acceleration_ilc, convergence
+from sysid.ilc import MIN_GAIN_SHARE, acceleration_ilc, convergence
 from sysid.linear_plant import LinearPlant
 from sysid.reference import oht_reference
 from twin.cli import _backtracked
@@ -70,6 +70,32 @@ def test_acceleration_ilc_error_falls_on_a_linear_plant(gain_error, feedback):
     assert np.all(np.diff(err[:3]) < 0)  # error recorded and decreasing while it learns
     if feedback == 0:  # every iteration is open loop: the written profile is the best one seen
         assert err[-1] <= err[:-1].min() * 1.0001
+
+
+def test_a_diverging_full_step_is_halved_from_the_best_until_it_converges_and_learning_stops_when_none_helps():
+    """A model 0.3x the plant's gain: the full step (0.8 / 0.3 = 2.7x the plant's inverse) diverges (measured 2.10 ->
+    3.57 -> 6.09 m/s^2). After two such iterations the ILC goes back to the best with half the step, then a quarter,
+    and converges (0.748, ..., 0.0163, 0.8 % of the first); once no step down to 1/16 of the gain improves it stops
+    (18 of 30 iterations) and the check replays the best. With patience 1 it goes back after the first rise."""
+    t, acc = oht_reference(5, duration_s=3.0, axes="x")
+    tf = THESIS_TFS["3.14"]
+
+    def model(f):
+        return (0.3 * tf.response(f) * np.exp(-1j * np.radians(5.0)))[:, None, None]
+
+    def learn(patience):
+        return acceleration_ilc(_acc_plant(), acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"],
+                                model_frf=model, iterations=30, progress=False, rest_s=0.0, patience=patience)
+
+    res = learn(2)
+    err = res.rms_error
+    assert err[0] < err[1] < err[2] and err[3] < err[0]
+    assert min(err[:-1]) < 0.016 * err[0]
+    assert res.extra["stopped_early"] and len(err) < 31
+    assert res.extra["final_learning_gain"] < MIN_GAIN_SHARE * res.extra["learning_gain"]
+    assert err[-1] == pytest.approx(min(err[:-1]), rel=1e-12)  # the check is the best iteration's run
+    once = learn(1).rms_error
+    assert once[1] > once[0] > once[2]
 
 
 def _replay_independently(scene_file, current_csv, reference_csv):
@@ -184,6 +210,7 @@ def test_with_the_friction_on_the_ilc_goes_back_to_its_best_with_half_the_step_a
     err = res.rms_error[:-1]  # the learning iterations (the last entry is the open-loop check)
     rise = next(k for k in range(1, len(err)) if err[k] >= min(err[:k]))
     assert err[rise + 1] >= min(err[:rise])  # two in a row: then the step is halved
+    assert err[rise + 2] < min(err[:rise])  # the half step from the best improves on it (measured 0.00964)
     assert res.extra["final_learning_gain"] == pytest.approx(res.extra["learning_gain"] / 2)
     assert not res.extra["stopped_early"] and len(res.rms_error) == setup.iterations + 1
     best = res.extra["best_iteration"]
@@ -198,7 +225,7 @@ def test_the_ilc_summary_says_how_far_its_step_was_halved():
     report = {"learning_gain": 0.8, "final_learning_gain": 0.8, "stopped_early": False}
     assert _backtracked(report) == ""
     assert _backtracked({**report, "final_learning_gain": 0.2}) == \
-        "; step halved to gain 0.2 where an iteration did not improve"
+        "; step halved to gain 0.2 after iterations that did not improve"
     assert _backtracked({**report, "final_learning_gain": 0.025, "stopped_early": True}) == \
         "; stopped: no step down to gain 0.05 improved on it"
     assert _backtracked({"method": "displacement"}) == ""

@@ -56,3 +56,7 @@ def test_clamp_impacts_count_every_entry_onto_either_end_and_the_summary_names_t
     assert clamp_text(clamp, {"open_loop": "open loop", "dobc": "DOBC"}) == \
         "FOUP clamp travel (gap 700 um): open loop 910 um, 4 impacts; DOBC 693 um, 0 impacts"
     assert foup_clamp({"open_loop": Run(calm.t, *[np.zeros((4, 1))] * 5, 0, 0.0, "x")}) == {}
+    # a slide without ends: travel, but nothing to hit
+    unlimited = Run(calm.t[:3], *[np.zeros((3, 1))] * 5, 0, 0.0, "x", {}, np.array([[0.0], [2e-3], [3e-3]]),
+                    np.array([np.inf]))
+    assert unlimited.clamp_impacts == 0 and foup_clamp({"open_loop": unlimited}) == {}

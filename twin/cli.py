@@ -134,7 +134,7 @@ def _backtracked(report: dict) -> str:
         return ""
     if report.get("stopped_early"):
         return f"; stopped: no step down to gain {2 * final:.3g} improved on it"
-    return f"; step halved to gain {final:.3g} where an iteration did not improve"
+    return f"; step halved to gain {final:.3g} after iterations that did not improve"
 
 
 def cmd_ilc(args) -> int:

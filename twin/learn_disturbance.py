@@ -106,8 +106,8 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     ``friction``: the bearing friction on while the current is learnt and replayed, as the scenarios play it
     (the testbed as it is); off, the current reproduces the record only on the frictionless twin. The ILC's
     model is the frictionless linearization either way; with friction the acceleration ILC's band ends at 250
-    Hz and it runs 10 iterations by default (:data:`BAND_FRICTION_HZ`, :data:`ITERATIONS_FRICTION`); an
-    iteration that does not improve on the best is retried from the best with half the step
+    Hz and it runs 10 iterations by default (:data:`BAND_FRICTION_HZ`, :data:`ITERATIONS_FRICTION`); after two
+    iterations in a row that do not improve on the best, it goes back to the best with half the step
     (:func:`sysid.ilc.acceleration_ilc`).
 
     ``condition``: condition the record first (:func:`sysid.conditioning.condition_reference`: offset and

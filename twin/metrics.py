@@ -93,7 +93,10 @@ def foup_clamp(runs: dict) -> dict:
     if not runs:
         return {}
     first = next(iter(runs.values()))
-    axes = [(i, a) for i, a in enumerate(first.axes) if not np.isnan(first.clamp_travel[0, i])]
+    # the axes whose clamp has ends (an unlimited slide has no gap to report impacts against)
+    axes = [(i, a) for i, a in enumerate(first.axes) if np.isfinite(first.clamp_gap_m[i])]
+    if not axes:
+        return {}
     return {"gap_m": {a: float(first.clamp_gap_m[i]) for i, a in axes},
             "travel_peak_m": {name: {a: float(np.max(np.abs(r.clamp_travel[:, i]))) for i, a in axes}
                               for name, r in runs.items()},
@@ -106,8 +109,8 @@ def clamp_text(clamp: dict, labels: dict[str, str]) -> str | None:
     without a clamp."""
     if not clamp or not clamp["gap_m"]:
         return None
-    gaps = {round(1e6 * g) for g in clamp["gap_m"].values()}
-    gap = " / ".join(f"{g:.0f}" for g in sorted(gaps))
+    gaps = [f"{1e6 * g:.0f}" for g in clamp["gap_m"].values()]  # in axis order, as the travels
+    gap = gaps[0] if len(set(gaps)) == 1 else " / ".join(gaps)
     parts = [f"{label} {' / '.join(f'{1e6 * v:.0f}' for v in clamp['travel_peak_m'][run].values())} um, "
              f"{clamp['impacts'][run]} impact{'' if clamp['impacts'][run] == 1 else 's'}"
              for run, label in labels.items() if run in clamp["impacts"]]

@@ -80,10 +80,10 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, shaping: Cance
 def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilter, axes: str, *,
           trained_on: list[str] = (), progress: bool = False, open_peaks: dict | None = None) -> dict:
     """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
-    FOUP peak reduction per axis, end-stop hits and stroke peak [m] per reference, and the open loop's clamp
-    travel against the gap (``open_loop_clamp``, :func:`twin.clamp_stroke.open_loop_clamp`); over the references
-    not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None if all
-    were trained on), ``end_stop_hits_untrained``, ``open_loop_on_clamp_ends_untrained`` (how many drive the
+    FOUP peak reduction per axis, end-stop hits, the FOUP's clamp impacts and stroke peak [m] per reference, and the
+    open loop's clamp travel against the gap (``open_loop_clamp``, :func:`twin.clamp_stroke.open_loop_clamp`); over
+    the references not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None
+    if all were trained on), ``end_stop_hits_untrained``, ``open_loop_on_clamp_ends_untrained`` (how many drive the
     FOUP onto its clamp's ends open loop) and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
     open-loop FOUP peaks, e.g. :attr:`twin.design.shaping.Training.open_peaks`) spares those open loops."""
     per = {}

@@ -206,7 +206,7 @@ class Study:
 
 
 def _result(draw: Draw, open_peaks: dict | None, closed_peaks: dict | None, hits: int, sat: float,
-            diverged: str | None, els: list[Element], clamp_impacts: tuple[int, int] = (0, 0)) -> dict:
+            diverged: str | None, els: list[Element], clamp_impacts: tuple[int, int] | None = None) -> dict:
     red = None
     if open_peaks is not None and closed_peaks is not None:
         red = reductions(open_peaks, closed_peaks)
@@ -216,8 +216,9 @@ def _result(draw: Draw, open_peaks: dict | None, closed_peaks: dict | None, hits
                            "total_mass_kg": float(sum(e.nominal * f for e, f in masses))},
             "open_loop": open_peaks, "closed_loop": closed_peaks, "reductions": red,
             "end_stop_hits": int(hits), "saturation_fraction": float(sat), "diverged": diverged,
-            # how many times the FOUP reached its clamp's ends, open and closed loop
-            "clamp_impacts": {"open_loop": int(clamp_impacts[0]), "closed_loop": int(clamp_impacts[1])}}
+            # how many times the FOUP reached its clamp's ends, open and closed loop (None: the draw diverged)
+            "clamp_impacts": None if clamp_impacts is None else {"open_loop": int(clamp_impacts[0]),
+                                                                 "closed_loop": int(clamp_impacts[1])}}
 
 
 def _draw_runs(study: Study, draw: Draw, runaway_m: float) -> tuple:
@@ -443,7 +444,7 @@ def summary(rows: list[dict], nominal: list[dict], els: list[Element], draws: di
                    "worst_draw": worst["index"]}
     out = {"n_draws": len(rows), "n_diverged": len(rows) - len(ok),
            "n_with_end_stop_hits": sum(1 for r in rows if r["end_stop_hits"] > 0),
-           "n_on_clamp_ends": {k: sum(1 for r in rows if r.get("clamp_impacts", {}).get(k, 0) > 0)
+           "n_on_clamp_ends": {k: sum(1 for r in rows if (r.get("clamp_impacts") or {}).get(k, 0) > 0)
                                for k in ("open_loop", "closed_loop")},
            "reductions": dist, "nominal_reductions": {str(r["disturbance_seed"]): r["reductions"] for r in nominal}}
     if rows:
