@@ -153,7 +153,8 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         loop = prepare_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist,
                             foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0, quantum_m=quantum,
                             runaway_m=runaway_m, delay_samples=meas.delay, rest_mm=mm0, clamp_adr=idx.clamp,
-                            rest_clamp=clamp0, **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
+                            rest_clamp=clamp0,
+                            **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
                                                                  hu_noise=hu_sensor[2])))
         st, log, par = loop
         logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4],
@@ -227,7 +228,8 @@ def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, clamp0
                     n_record=0 if est is None else len(est), hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl,
                     dist_idx=idx.dist, foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0,
                     quantum_m=quantum, runaway_m=runaway_m, delay_samples=delay, rest_mm=mm0, clamp_adr=idx.clamp,
-                    rest_clamp=clamp0, **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
+                    rest_clamp=clamp0,
+                    **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
                                                          hu_noise=hu_sensor[2])))
     sd, qp, ctrl, warn = data.sensordata, data.qpos, data.ctrl, data.warning.number
     args = (L.lq, L.xs, L.noise, L.est)

@@ -483,7 +483,8 @@ def prepare_loop(ctl: DoublePI | None, *, hu_idx, mm_idx, ctrl_idx, dist_idx, fo
     par = np.concatenate([np.array(head, dtype=float), gains, np.array(scalars, dtype=float), governor, authority,
                           *idx[:5], rest_hu, rest_foup, idx[5], rest_clamp, sos.ravel(), qsos.ravel(),
                           hsos.ravel(), *shaping])
-    assert len(par) == _AXES + _BLOCKS * n_ax + 6 * (ns + nq + nf) + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0)
+    assert len(par) == (_AXES + _BLOCKS * n_ax + 6 * (ns + nq + nf)
+                        + (1 + n_ax * (1 + n_l) + n_l * n_l + n_l if shaped else 0))
     # the sensor filters' state after the axes', then a shaped DOBC's Laguerre states and scratch, then the
     # ring of delayed readings (the plant at rest: the hand unit at 0, the magnets at ``rest_mm``, set below)
     state = np.zeros(n_ax * (2 * ns + 2 * nq + _TAIL) + n_ax * 2 * nf + (n_ax + 1) * n_l

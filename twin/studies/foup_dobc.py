@@ -93,7 +93,8 @@ def print_summary(s: Result) -> None:
     print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
           f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")
     # where the open loop bumps the clamp's ends, part of a FOUP reduction is keeping the FOUP off them
-    clamp = clamp_text(res.get("foup_clamp"), {"open_loop": "open loop", "dobc": "DOBC", "dobc_thesis": "thesis recipe"})
+    clamp = clamp_text(res.get("foup_clamp"),
+                       {"open_loop": "open loop", "dobc": "DOBC", "dobc_thesis": "thesis recipe"})
     if clamp is not None:
         print(clamp)
     # a peak made worse is said in words too: on a user's own record it is the first thing to know
