@@ -58,11 +58,11 @@ def _cases():
 def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene, kind, seed, kw):
     """Replayed on the scene file with its bearing friction on, as `ilc` learns it, within the record: NRMSE (1-30
     Hz) <= 0.1 and the largest peak within 10 % (the targets; measured on the ring and joint-rings cases: NRMSE
-    <= 0.03). The broadband cases, whose small motion the stick-slip shapes most, sit at the NRMSE target: measured
-    in this replay 0.052 / 0.062-0.063 / 0.102 on foup_x / foup_xy / hand_unit_x (0.043 / 0.058-0.060 / 0.069 in the
-    command's own replay, `ilc.json`), held at 0.2; foup_x's peak sits at its edge (-9.99 % in `ilc.json`), so
-    their report may name a miss in a warning line. The current starts and ends at rest (|i| <= 1 % of its peak at
-    both ends: measured exactly 0, the rest window's)."""
+    <= 0.03). The broadband cases, whose small motion the stick-slip shapes most, meet the NRMSE target too
+    (measured 0.043 / 0.058-0.060 / 0.069 on foup_x / foup_xy / hand_unit_x, as the command's own replay in
+    `ilc.json`), but foup_x's peak sits at its edge (-9.99 %), so their report may name a miss in a warning line.
+    The current starts and ends at rest (|i| <= 1 % of its peak at both ends: measured exactly 0, the rest
+    window's)."""
     if kind == "ring":
         ref = ring_reference_csv(seed, tmp_path / "record.csv", **kw)
     else:
@@ -86,21 +86,25 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     t, acc, current = _replay(SCENE_FILES[scene], out / "current.csv")
     cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
     for i, (nrmse, peak) in enumerate(_against(t, acc, cond)):
-        assert nrmse <= (0.2 if kind == "broadband" else 0.1), (i, nrmse)
+        assert nrmse <= 0.1, (i, nrmse)
         assert abs(peak - 1.0) <= 0.1, (i, peak)
         assert max(abs(current[0, i]), abs(current[-1, i])) <= 0.01 * np.max(np.abs(current[:, i]))
 
 
 def _against(t, acc, reference):
     """Per axis, the replay ``acc`` at times ``t`` [s] against ``reference`` (rows ``time_s, acc...``, the record
-    from 0) over the record: NRMSE in the 1-30 Hz band, and the ratio of the largest peaks."""
+    from 0) over the record: NRMSE in the 1-30 Hz band of the error inside the record, and the ratio of the largest
+    peaks. The error outside the record is left out before filtering: in the lead-in and run-out the current moves
+    the plant while the record asks for rest (on the broadband kind 6x the record's own error, RMS), and the 1 Hz
+    corner would smear that into the record's first and last second."""
     record = (t >= 0.0) & (t <= reference[-1, 0])
     sos = signal.butter(4, [1.0, 30.0], btype="bandpass", fs=1.0 / (t[1] - t[0]), output="sos")
     out = []
     for i in range(acc.shape[1]):
-        wanted = np.interp(t, reference[:, 0], reference[:, 1 + i])
-        played, band = signal.sosfiltfilt(sos, acc[:, i])[record], signal.sosfiltfilt(sos, wanted)[record]
-        out.append((np.sqrt(np.mean((played - band) ** 2)) / np.sqrt(np.mean(band ** 2)),
+        wanted = np.where(record, np.interp(t, reference[:, 0], reference[:, 1 + i]), 0.0)
+        err = signal.sosfiltfilt(sos, np.where(record, acc[:, i] - wanted, 0.0))[record]
+        band = signal.sosfiltfilt(sos, wanted)[record]
+        out.append((np.sqrt(np.mean(err ** 2)) / np.sqrt(np.mean(band ** 2)),
                     np.max(np.abs(acc[record, i])) / np.max(np.abs(wanted[record]))))
     return out
 
@@ -110,7 +114,7 @@ def _against(t, acc, reference):
 def test_the_current_a_scenario_plays_reproduces_its_synthetic_reference_with_the_friction_on(tmp_path, scene):
     """The seed-0 joint-rings reference every chapter-4 scenario plays by default, as the scenario learns it
     (:func:`twin.disturbance.plan_disturbance`), replayed on the scene file with its bearing friction on.
-    Measured: NRMSE (1-30 Hz) 0.005 (hand_unit_x), 0.003 / 0.002 (foup_xy) and peaks within 0.06 %; a current
+    Measured: NRMSE (1-30 Hz) 0.004 (hand_unit_x), 0.002 / 0.002 (foup_xy) and peaks within 0.06 %; a current
     learnt on the frictionless twin misses in the same replay by NRMSE 0.31 (hand_unit_x) and 0.22 / 0.24 (foup_xy),
     with peaks 6-16 % low."""
     plan = disturbance.plan_disturbance(scene, seed=0)
