@@ -74,6 +74,15 @@ class Run:
             on = np.abs(self.clamp_travel) >= self.clamp_gap_m
         return int(np.sum(on[1:] & ~on[:-1]) + np.sum(on[0]))
 
+    def clamp_peaks(self) -> dict:
+        """Per axis whose clamp has ends: ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest travel from
+        rest against the gap (the form of :func:`twin.clamp_stroke.open_loop_clamp`); empty without such a clamp."""
+        if self.clamp_travel is None:
+            return {}
+        return {a: {"clamp_travel_peak_m": float(np.max(np.abs(self.clamp_travel[:, i]))),
+                    "clamp_gap_m": float(self.clamp_gap_m[i])}
+                for i, a in enumerate(self.axes) if np.isfinite(self.clamp_gap_m[i])}
+
 
 def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", friction: bool = True,
         quantize: bool = True, runaway_m: float = RUNAWAY_M, pose_every: int | None = None,

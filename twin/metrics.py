@@ -89,18 +89,14 @@ def foup_clamp(runs: dict) -> dict:
     """The FOUP clamp in every run (:class:`twin.closed_loop.Run`'s ``clamp_travel``): ``gap_m`` per axis with a
     clamp (the free travel to its ends [m]), ``travel_peak_m`` per run and axis (the largest travel from rest
     [m]) and ``impacts`` per run (how many times the FOUP reached the ends). Empty for a scene without a clamp."""
-    runs = {name: r for name, r in runs.items() if r.clamp_travel is not None}
-    if not runs:
-        return {}
-    first = next(iter(runs.values()))
     # the axes whose clamp has ends (an unlimited slide has no gap to report impacts against)
-    axes = [(i, a) for i, a in enumerate(first.axes) if np.isfinite(first.clamp_gap_m[i])]
-    if not axes:
+    clamped = {name: p for name, r in runs.items() if (p := r.clamp_peaks())}
+    if not clamped:
         return {}
-    return {"gap_m": {a: float(first.clamp_gap_m[i]) for i, a in axes},
-            "travel_peak_m": {name: {a: float(np.max(np.abs(r.clamp_travel[:, i]))) for i, a in axes}
-                              for name, r in runs.items()},
-            "impacts": {name: r.clamp_impacts for name, r in runs.items()}}
+    first = next(iter(clamped.values()))
+    return {"gap_m": {a: m["clamp_gap_m"] for a, m in first.items()},
+            "travel_peak_m": {name: {a: m["clamp_travel_peak_m"] for a, m in p.items()} for name, p in clamped.items()},
+            "impacts": {name: runs[name].clamp_impacts for name in clamped}}
 
 
 def clamp_text(clamp: dict, labels: dict[str, str]) -> str | None:

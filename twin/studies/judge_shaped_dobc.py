@@ -19,7 +19,6 @@ from sysid.progress import progress_bar
 from twin.actuator import Actuator, describe, resized, scene_actuator
 from twin.clamp_stroke import on_clamp_ends, open_loop_clamp
 from twin.closed_loop import Run, run
-from twin.design.shaping import open_loop_peaks
 from twin.design.tuning import twin_dobc, twin_shaped_dobc
 from twin.disturbance import Disturbance, DisturbancePlan
 from twin.io import partial_on_stop, pyplot, run_each, save_figure, write_results
@@ -81,18 +80,23 @@ def judge(model, disturbances: dict[str, np.ndarray], shaping: CancellationFilte
           trained_on: list[str] = (), progress: bool = False, open_peaks: dict | None = None) -> dict:
     """Twin DOBC and shaped DOBC on each of ``disturbances`` (the shaped one only on those in ``trained_on``):
     FOUP peak reduction per axis, end-stop hits, the FOUP's clamp impacts and stroke peak [m] per reference, and the
-    open loop's clamp travel against the gap (``open_loop_clamp``, :func:`twin.clamp_stroke.open_loop_clamp`); over
-    the references not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None
+    open loop's clamp travel against the gap (``open_loop_clamp``, as :func:`twin.clamp_stroke.open_loop_clamp`
+    gives it); over the references not in ``trained_on``: ``worst_untrained`` (the least reduction over axes and references, None
     if all were trained on), ``end_stop_hits_untrained``, ``open_loop_on_clamp_ends_untrained`` (how many drive the
     FOUP onto its clamp's ends open loop) and ``summary`` (:func:`summarize`). ``open_peaks`` (name ->
     open-loop FOUP peaks, e.g. :attr:`twin.design.shaping.Training.open_peaks`) spares those open loops."""
     per = {}
     for name, cur in progress_bar(disturbances.items(), desc="judging", unit="reference", enabled=progress):
-        open_peak = (open_peaks or {}).get(name)
-        open_peak = open_loop_peaks(model, cur, axes) if open_peak is None else open_peak
         # whether the open loop bumps the FOUP's clamp ends: its FOUP peaks are then impacts, which a loop that
-        # keeps the FOUP off its ends removes too
-        entry = {"trained_on": name in trained_on, "open_loop_clamp": open_loop_clamp(model, cur, axes)}
+        # keeps the FOUP off its ends removes too. One open loop gives both its peaks and its clamp travel; where
+        # the training's open loop is reused, the clamp travel takes a rollout of its own
+        open_peak = (open_peaks or {}).get(name)
+        if open_peak is None:
+            opened = run(model, cur, None, axes=axes)
+            open_peak, clamp = np.abs(opened.foup_acc).max(axis=0), opened.clamp_peaks()
+        else:
+            clamp = open_loop_clamp(model, cur, axes)
+        entry = {"trained_on": name in trained_on, "open_loop_clamp": clamp}
         ctls = {"dobc": lambda: twin_dobc(model, axes), "shaped_dobc": lambda: twin_shaped_dobc(model, axes, shaping)}
         for label in (["shaped_dobc"] if entry["trained_on"] else ["dobc", "shaped_dobc"]):
             ctl = ctls[label]()
