@@ -22,8 +22,8 @@ def test_list():
 
 
 @pytest.mark.slow
-def test_compare_writes_json_and_bode(tmp_path):
-    r = _cli("compare", "hand_unit_x", "--out", str(tmp_path))
+def test_compare_writes_json_and_bode(tmp_path, capfd):
+    r = run_cli(capfd, "compare", "hand_unit_x", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     report = read_result(tmp_path / "compare.json")
     assert (tmp_path / "bode.png").stat().st_size > 10000
@@ -39,8 +39,8 @@ def test_compare_writes_json_and_bode(tmp_path):
 
 
 @pytest.mark.slow
-def test_sweep_writes_the_contract_files(tmp_path):
-    r = _cli("sweep", "hand_unit_x", "--fmin", "2", "--fmax", "12", "--df", "0.5", "--quiet", "--out", str(tmp_path))
+def test_sweep_writes_the_contract_files(tmp_path, capfd):
+    r = run_cli(capfd, "sweep", "hand_unit_x", "--fmin", "2", "--fmax", "12", "--df", "0.5", "--quiet", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     lines = (tmp_path / "frf.csv").read_text().splitlines()
     assert lines[0] == "f_hz,mag,phase_deg" and len(lines) == 22
@@ -56,8 +56,8 @@ def test_sweep_writes_the_contract_files(tmp_path):
     assert "fitted factors" in r.stdout and f"{fit['zeros_hz'][0]:.3f}" in r.stdout
 
 
-def test_reference_command_writes_the_contract_csv(tmp_path):
-    r = _cli("reference", "--seed", "3", "--duration", "2", "--axes", "x", "--out", str(tmp_path))
+def test_reference_command_writes_the_contract_csv(tmp_path, capfd):
+    r = run_cli(capfd, "reference", "--seed", "3", "--duration", "2", "--axes", "x", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "reference_acc.csv").read_text().splitlines()[0] == "time_s,acc_x_mps2"
 
@@ -74,13 +74,12 @@ def test_bad_sweep_input_exits_2_before_writing(tmp_path, capfd):
 
 
 @pytest.mark.slow
-def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path):
+def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path, capfd):
     import os
     import signal
     import time
 
-    assert subprocess.run([sys.executable, "-m", "twin.cli", "reference", "--seed", "3", "--out", str(tmp_path / "r")],
-                          cwd=ROOT, capture_output=True).returncode == 0
+    assert run_cli(capfd, "reference", "--seed", "3", "--out", tmp_path / "r").returncode == 0
     ref = tmp_path / "r" / "reference_acc.csv"
     out = tmp_path / "ilc"
     # a suite started in the background by a shell without job control inherits SIGINT ignored, and Python

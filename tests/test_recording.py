@@ -5,7 +5,7 @@ import sys
 import numpy as np
 import rerun as rr
 
-from conftest import ROOT, run_cli
+from conftest import run_cli
 from controllers.dobc import DoublePI
 from twin import recording
 from twin.cli import has_display, rerun_executable
@@ -48,13 +48,11 @@ def test_recording_of_open_and_closed_loop_verifies(tmp_path, monkeypatch):
             entity
 
 
-def test_view_refuses_what_is_not_a_recording(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "view", str(tmp_path / "missing.rrd")], cwd=ROOT,
-                       capture_output=True, text=True)
+def test_view_refuses_what_is_not_a_recording(tmp_path, capfd):
+    r = run_cli(capfd, "view", tmp_path / "missing.rrd")
     assert r.returncode == 2 and "missing.rrd: no such recording file" in r.stderr
     (tmp_path / "notes.txt").write_text("not a recording\n")
-    r = subprocess.run([sys.executable, "-m", "twin.cli", "view", str(tmp_path / "notes.txt")], cwd=ROOT,
-                       capture_output=True, text=True)
+    r = run_cli(capfd, "view", tmp_path / "notes.txt")
     assert r.returncode == 2 and "not an .rrd" in r.stderr
 
 

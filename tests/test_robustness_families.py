@@ -24,7 +24,7 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
     """The summary is the per-input rows' own median / worst / hits; the goal follows from the summary."""
     own = _controller_file(tmp_path)
     proc = run_cli(capfd, "run", "robustness_families", "--scene", "foup_x", "--controllers", "pid,dobc", "--seeds", "0",
-                   "--impact-seeds", "0,1", "--duration", "1.5", "--no-scan", "--quiet", "--controller-file", own,
+                   "--impact-seeds", "0,1", "--duration", "1", "--nudges", "2", "--no-scan", "--quiet", "--controller-file", own,
                    "--out", str(tmp_path / "o"))
     assert proc.returncode == 0, proc.stderr
     tmp_path = tmp_path / "o"

@@ -1,7 +1,5 @@
 """The shaped DOBC (controllers.shaped_dobc) and its LP training on the twin (twin.design.shaping)."""
 import json
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
@@ -363,12 +361,12 @@ def test_judge_scenario_summarises_the_references_it_was_not_trained_on(tmp_path
                                          (["--scene", "hand_unit_x"], "FOUP"),
                                          (["--scene", "foup_x"], "--filter"),
                                          (["--stroke-mm", "16.8"], "trained for 11.2 mm stroke")])
-def test_judge_scenario_refuses_bad_input_before_work(tmp_path, args, match):
+def test_judge_scenario_refuses_bad_input_before_work(tmp_path, args, match, capfd, monkeypatch):
     """A bad seed range, a missing CSV, a scene without FOUP, the two-axis shipped filter on the one-axis
     scene, the shipped filter (thesis' VCA) on a longer stroke: one line, nothing written."""
+    monkeypatch.chdir(tmp_path)  # the missing CSV is named relative to where the user stands
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "twin.cli", "run", "judge_shaped_dobc", *args, "--out", str(out)],
-                          capture_output=True, text=True, cwd=tmp_path)
+    proc = run_cli(capfd, "run", "judge_shaped_dobc", *args, "--out", out)
     assert proc.returncode == 2 and match in proc.stderr and "\n" not in proc.stderr.strip()
     assert not out.exists()
 
