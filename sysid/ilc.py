@@ -70,6 +70,18 @@ def _band_weights(f_hz: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
     return hp * lp
 
 
+def pseudo_inverse(G: np.ndarray) -> np.ndarray:
+    """``np.linalg.pinv`` of each square matrix of ``G`` (..., n, n): the LU inverse where the matrix is far
+    from singular (the same to round-off and ~8x cheaper than the SVD on the ILC's 10^5-10^6 frequency bins),
+    the SVD's pseudo-inverse where ``|det G| <= 1e-12 ||G||_F^n`` (condition number above ~10^11)."""
+    out = np.zeros_like(G)
+    n = G.shape[-1]
+    regular = np.abs(np.linalg.det(G)) > 1e-12 * np.linalg.norm(G, axis=(-2, -1)) ** n
+    out[regular] = np.linalg.inv(G[regular])
+    out[~regular] = np.linalg.pinv(G[~regular])
+    return out
+
+
 def _rest(plant: Plant, out_idx: list[int]) -> np.ndarray:
     plant.reset(1)
     r = plant.advance(np.zeros((1, 1, len(plant.inputs))))[0, 0, out_idx]
@@ -188,7 +200,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     G = np.asarray(model_frf(f), dtype=complex).reshape(len(f), n_ax, n_ax)
     L = np.zeros_like(G)
     on = q > 1e-9
-    L[on] = np.linalg.pinv(G[on])
+    L[on] = pseudo_inverse(G[on])
 
     def learn(sig: np.ndarray, err: np.ndarray, gain: float) -> np.ndarray:
         S = np.fft.rfft(sig, pad, axis=0)

@@ -34,12 +34,15 @@ def _no_ilc(*a, **k):
 
 @pytest.mark.slow
 def test_a_cached_current_is_the_ilcs_current_bit_for_bit(reference, cache, monkeypatch):
+    """Read back, the current is the one learnt to the bit; so is the record's check, which the ILC's own replay
+    gave when it was learnt and a replay of the cached current gives after."""
     fresh = ld.run_ilc(ld.prepare_ilc("hand_unit_x", reference), progress=False)["result"].current_a
-    first = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
+    first = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize()
     assert len(list(cache.glob("ilc-*.npz"))) == 1 and not list(cache.glob(".tmp-*"))
     monkeypatch.setattr(ld, "run_ilc", _no_ilc)
-    again = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize().current_a
-    assert first.tobytes() == fresh.tobytes() and again.tobytes() == fresh.tobytes()
+    again = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize()
+    assert first.current_a.tobytes() == fresh.tobytes() and again.current_a.tobytes() == fresh.tobytes()
+    assert again.replay == first.replay and first.replay["open_loop_replay"]["x"]["nrmse_1_30hz"] > 0
 
 
 def test_the_key_changes_with_every_input_the_current_depends_on(reference):

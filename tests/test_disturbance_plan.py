@@ -34,7 +34,7 @@ def test_an_x_only_record_on_a_two_axis_scene_is_learnt_on_x_and_leaves_the_y_co
     plan = disturbance.plan_disturbance("foup_xy", reference_csv=path)
     assert plan.ilc_setup.axes == "x" and "Y actuation VCA idle" in plan.source
     learnt = np.random.default_rng(0).normal(size=(len(plan.ilc_setup.t), 1))  # what the ILC learns on X
-    monkeypatch.setattr(disturbance, "learnt_current", lambda setup, progress=False: learnt)
+    monkeypatch.setattr(disturbance, "learnt_current", lambda setup, progress=False: (learnt, None))
     d = plan.realize()
     assert d.current_a.shape == (len(learnt), 2) and not d.current_a[:, 1].any()
     np.testing.assert_array_equal(d.current_a[:, :1], learnt)

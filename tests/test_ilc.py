@@ -1,6 +1,4 @@
 """Iterative learning control: convergence theory, learning on a linear plant, and the twin replay check."""
-import subprocess
-import sys
 
 import control
 import mujoco
@@ -8,15 +6,27 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import ROOT, SCENE_FILES, read_result, run_cli
+from conftest import SCENE_FILES, read_result, run_cli
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import reference_csv_text
-from sysid.ilc import MIN_GAIN_SHARE, acceleration_ilc, convergence
+from sysid.ilc import MIN_GAIN_SHARE, acceleration_ilc, convergence, pseudo_inverse
 from sysid.linear_plant import LinearPlant
 from sysid.reference import oht_reference
 from twin.cli import _backtracked
 from twin.learn_disturbance import D1_SI, no_progress_warning, prepare_ilc, run_ilc
+
+
+def test_the_pseudo_inverse_is_numpys_on_regular_near_singular_and_singular_matrices():
+    """The ILC's model inverse: numpy's SVD pseudo-inverse to round-off (measured 8e-16 of the largest entry on
+    foup_xy's 262k bins), on well-conditioned, rank-deficient, nearly singular and zero matrices of 1 and 2
+    axes."""
+    rng = np.random.default_rng(3)
+    regular = rng.normal(size=(500, 2, 2)) + 1j * rng.normal(size=(500, 2, 2))
+    odd = np.array([[[1, 2], [2, 4]], [[0, 0], [0, 0]], [[1, 0], [0, 1e-14]], [[1e-9, 0], [0, 2e-9]]], complex)
+    for G in (regular, odd, regular[:, :1, :1], np.zeros((3, 1, 1), complex)):
+        want = np.linalg.pinv(G)
+        assert np.max(np.abs(pseudo_inverse(G) - want)) <= 1e-12 * max(np.max(np.abs(want)), 1.0)
 
 
 def test_convergence_boundary_of_a_double_integrator_loop():
@@ -123,7 +133,7 @@ def _replay_independently(scene_file, current_csv, reference_csv):
 
 
 @pytest.mark.slow
-def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path):
+def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path, capfd):
     """The ILC's replay, checked without our code on the scene file with its bearing friction on (as `ilc` learns
     by default): measured NRMSE (1-30 Hz) 0.016 / 0.055 and largest peaks within 0.006 % / 0.70 % on X / Y; held
     at about twice that."""
@@ -131,9 +141,7 @@ def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path
     ref_csv = tmp_path / "reference.csv"
     ref_csv.write_text(reference_csv_text(t, acc))
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "twin.cli", "ilc", "foup_xy", "--reference-acc", str(ref_csv), "--out", str(out),
-           "--quiet"]
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    proc = run_cli(capfd, "ilc", "foup_xy", "--reference-acc", ref_csv, "--out", out, "--quiet")
     assert proc.returncode == 0, proc.stderr
     report = read_result(out / "ilc.json")
     assert len(report["rms_error_mps2"]) == report["iterations"] + 1

@@ -11,8 +11,10 @@ from controllers.constants import SCENE_TF
 from controllers.lumped_model import LumpedParameters, lumped_ss, transfer_function_311
 from controllers.thesis_models import THESIS_TFS
 from sysid.features import extrema, match_extrema, rms_db_error
+from twin import names
+from twin.linearize import linearize_frictionless
 from twin.parameters import lumped_parameters
-from twin.scenes import home_qpos
+from twin.scenes import home_qpos, load_model
 
 P = LumpedParameters(M1=8.5, M2=20.0, k1=3e4, b1=50.0, k2=8e3, b2=30.0, k3=5e3, b3=40.0, M3=4.0, k4=2e3, b4=5.0,
                      m_mm=1.0, k_mm=0.0, b_mm=0.0)
@@ -102,3 +104,20 @@ def test_twin_linearization_matches_lumped_model(scene):
     err_db = 20 * np.log10(np.abs(h / h_l))
     assert np.sqrt(np.mean(err_db**2)) < {"hand_unit_x": 0.5, "foup_x": 0.9, "foup_xy": 1.4}[scene]
     assert np.max(np.abs(err_db)) < {"hand_unit_x": 0.8, "foup_x": 1.9, "foup_xy": 2.5}[scene]
+
+
+def test_the_response_matrix_is_each_pairs_frequency_response():
+    """One diagonalization for every actuator/component pair gives what :meth:`frequency_response` gives pair
+    by pair (the ILC's model of foup_xy: hand-unit acceleration X/Y per disturbance current X/Y); measured
+    1.7e-14 of the largest response apart."""
+    lin = linearize_frictionless(load_model("foup_xy"))
+    f = np.linspace(0.0, 400.0, 2001)
+    acts = [names.disturbance(a) for a in "xy"]
+    h = lin.response_matrix(acts, names.HAND_UNIT_ACC, [names.component(a) for a in "xy"], f)
+    assert h.shape == (len(f), 2, 2)
+    for i, a_out in enumerate("xy"):
+        for j, act in enumerate(acts):
+            pair = lin.frequency_response(act, names.HAND_UNIT_ACC, f, names.component(a_out))
+            assert np.max(np.abs(h[:, i, j] - pair)) <= 1e-12 * np.max(np.abs(pair))
+    with pytest.raises(KeyError, match="no actuator"):
+        lin.response_matrix(["disturbance_z"], names.HAND_UNIT_ACC, [0], f)

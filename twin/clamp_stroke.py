@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from mujoco import batch as mjbatch
 
 from twin import names
 from twin.linearize import linearize
 from twin.names import has
+from twin.plant import open_loop_rollout
 
 #: impedance of the stop (solimplimit): near-hard from the first 0.1 mm, so the stop acts as its spring-damper
 STOP_SOLIMP = (0.99, 0.99, 0.001, 0.5, 2.0)
@@ -125,34 +125,32 @@ def sweep_travel_m(model: mujoco.MjModel, qpos: np.ndarray, amplitude_m: float, 
     return float(amplitude_m * max(np.max(v) for v in travel.values()))
 
 
-def played_travel_m(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> dict[str, float]:
+def played_travel_m(model: mujoco.MjModel, current_a: np.ndarray, axes: str,
+                    qpos: np.ndarray | None = None) -> dict[str, float]:
     """Largest clamp travel from rest [m] per clamp axis while the actuation VCAs of ``axes`` play ``current_a``
     ``(n, len(axes))`` [A] from ``home``, the control VCAs at zero: one ``mujoco.batch`` rollout recording
-    ``qpos``. Empty for a scene without a clamp."""
+    ``qpos`` (:func:`twin.plant.open_loop_rollout`), or its ``qpos`` when the caller has rolled it out already.
+    Empty for a scene without a clamp."""
     clamps = clamp_axes(model)
     if not clamps:
         return {}
-    cur = np.asarray(current_a, dtype=float).reshape(len(current_a), -1)
     home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, names.HOME)
     adr = np.array([model.jnt_qposadr[model.joint(names.clamp(a)).id] for a in clamps])
     rest = (model.key_qpos[home] if home >= 0 else model.qpos0)[adr]
-    batch = mjbatch.Batch(model, nsim=1, nthread=1)
-    batch.reset(keyframe=home)
-    ctrl = np.zeros((1, len(cur), model.nu))
-    ctrl[0][:, [model.actuator(names.disturbance(a)).id for a in axes]] = cur
-    q = batch.rollout(len(cur), control=ctrl, record=("qpos",))["qpos"][0][:, adr]
+    q = (open_loop_rollout(model, current_a, axes)["qpos"] if qpos is None else qpos)[:, adr]
     return {a: float(np.max(np.abs(q[:, i] - rest[i]))) for i, a in enumerate(clamps)}
 
 
-def open_loop_clamp(model, current_a: np.ndarray, axes: str) -> dict:
+def open_loop_clamp(model, current_a: np.ndarray, axes: str, qpos: np.ndarray | None = None) -> dict:
     """How far ``current_a`` ``(n, len(axes))`` [A] on the actuation VCAs of ``axes`` drives each FOUP clamp
     open loop on ``model`` (control VCAs at zero, from ``home``): per axis of ``axes`` that has a clamp with ends,
     ``{"clamp_travel_peak_m", "clamp_gap_m"}`` [m], the largest travel from rest against the gap to the clamp's
-    ends; empty (and nothing simulated) without such a clamp."""
+    ends; empty (and nothing simulated) without such a clamp. ``qpos``: that open loop's
+    :func:`twin.plant.open_loop_rollout` positions, when the caller has them."""
     stops = {a: stop for a in axes if (stop := read_stop(model, a)) is not None}
     if not stops:
         return {}
-    travel = played_travel_m(model, current_a, axes)
+    travel = played_travel_m(model, current_a, axes, qpos)
     return {a: {"clamp_travel_peak_m": travel[a], "clamp_gap_m": stop.gap_m} for a, stop in stops.items()}
 
 

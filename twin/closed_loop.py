@@ -363,6 +363,8 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
     hu, mm, cur, foup = logs["hand_unit"], logs["moving_mass"], logs["current"], logs.get("foup_acc")
     clamp_on = np.flatnonzero(idx.clamp >= 0)
     clamp_adr, clamp_rest, clamp = idx.clamp[clamp_on], (0.0 if clamp0 is None else clamp0[clamp_on]), logs["clamp"]
+    # views of MjData's arrays, fetched once (each attribute access builds a new array): read every sample
+    ctrl, qpos, warnings = data.ctrl, data.qpos, data.warning.number
     for k in range(n):
         slot = k % delay
         meas_hu, meas_mm, meas_acc = ring_hu[slot], ring_mm[slot], ring_acc[slot]
@@ -371,12 +373,12 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
             if k == 0:
                 check_output(c, k_ax)
             c = c[0]
-            if not np.all(np.isfinite(c)):
+            if not np.isfinite(c).all():
                 raise DivergenceError(f"controller.step returned a non-finite current {np.asarray(c).tolist()} A at "
                                       f"t = {k * dt:.4f} s", sample=k)
             cur[k] = c
-            data.ctrl[idx.ctrl] = c
-        data.ctrl[idx.dist] = dist[k]
+            ctrl[idx.ctrl] = c
+        ctrl[idx.dist] = dist[k]
         mujoco.mj_step(model, data)
         if accel is not None:
             meas_acc[0] = sd[accel[0]] - accel[1] + accel[2][k]
@@ -385,7 +387,7 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
         mm[k] = sd[idx.mm]
         if foup is not None:
             foup[k] = sd[idx.foup] - foup0
-        clamp[k, clamp_on] = data.qpos[clamp_adr] - clamp_rest
+        clamp[k, clamp_on] = qpos[clamp_adr] - clamp_rest
         if poses is not None and k % pose_every == 0:
             poses.take(k // pose_every, data)
         # what the controller reads ``delay`` samples later: quantized
@@ -405,5 +407,5 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
             quantize_array(x, quantum, out=meas_hu[0])
         quantize_array(mm[k], quantum, out=meas_mm[0])
         measured[k] = meas_hu[0]
-        if not (np.all(np.isfinite(x)) and np.all(np.abs(x) < runaway_m)) or data.warning.number.any():
+        if not (np.abs(x) < runaway_m).all() or warnings.any():  # NaN compares False: a NaN diverges too
             _diverged(k, dt, "".join(idx.axes), x, runaway_m)

@@ -52,9 +52,11 @@ class DisturbancePlan:
         :mod:`twin.disturbance_cache` when this scene and reference were learnt before)."""
         dist = self.played
         if dist is None:
-            learnt = learnt_current(self.ilc_setup, progress=progress)
-            # the project's own references are checked by its tests; a user's record is checked every time
-            check = record_check(self.ilc_setup, learnt) if self.reference_text is None else None
+            learnt, run = learnt_current(self.ilc_setup, progress=progress)
+            # the project's own references are checked by its tests; a user's record is checked every time (by
+            # the ILC's own replay when it was learnt now)
+            check = (record_check(self.ilc_setup, learnt, None if run is None else run["metrics"])
+                     if self.reference_text is None else None)
             dist = Disturbance(self.ilc_setup.t, _idle_beyond(learnt, self.axes), self.axes, self.source,
                                self.reference_text, check)
         if self.duration_s is not None:
@@ -64,11 +66,14 @@ class DisturbancePlan:
         return dist
 
 
-def record_check(setup, current_a: np.ndarray) -> dict:
+def record_check(setup, current_a: np.ndarray, metrics: dict | None = None) -> dict:
     """What ``oht-twin ilc`` reports of a learnt current, for a current read from the cache as well: its open-loop
-    replay on the scene against the reference (:func:`twin.learn_disturbance.replay`), the replay targets, the
-    share of samples at the current limit and the record's conditioning."""
-    metrics = learn_disturbance.replay(setup.model, setup.reference, current_a, setup.axes, setup.record)["metrics"]
+    replay on the scene against the reference (:func:`twin.learn_disturbance.replay`; ``metrics``: that replay's
+    metrics, when the ILC has just run it), the replay targets, the share of samples at the current limit and the
+    record's conditioning."""
+    if metrics is None:
+        metrics = learn_disturbance.replay(setup.model, setup.reference, current_a, setup.axes,
+                                           setup.record)["metrics"]
     return {"open_loop_replay": metrics, "replay_targets": learn_disturbance.replay_targets(metrics),
             "saturation_fraction": learn_disturbance.saturation_fraction(setup.model, current_a, setup.axes),
             "conditioning": setup.conditioning}

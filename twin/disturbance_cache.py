@@ -116,8 +116,10 @@ def cached(setup) -> Path | None:
     return path if _read(path, digest, (len(setup.t), len(setup.axes))) is not None else None
 
 
-def learnt_current(setup, *, progress: bool = False) -> np.ndarray:
-    """The ILC's current (n, axes) [A] for ``setup``: read from the cache, or learnt and then stored."""
+def learnt_current(setup, *, progress: bool = False) -> tuple[np.ndarray, dict | None]:
+    """The ILC's current (n, axes) [A] for ``setup``: read from the cache, or learnt and then stored; and, when
+    it was learnt now, the ILC's run (:func:`twin.learn_disturbance.run_ilc`'s dict, whose open-loop replay of
+    this current a caller need not run again), None when it was read back."""
     folder = cache_dir()
     shape = (len(setup.t), len(setup.axes))
     if folder is not None:
@@ -125,8 +127,9 @@ def learnt_current(setup, *, progress: bool = False) -> np.ndarray:
         path = _path(folder, digest)
         cur = _read(path, digest, shape)
         if cur is not None:
-            return cur
-    cur = np.asarray(learn_disturbance.run_ilc(setup, progress=progress)["result"].current_a, dtype=np.float64)
+            return cur, None
+    run = learn_disturbance.run_ilc(setup, progress=progress)
+    cur = np.asarray(run["result"].current_a, dtype=np.float64)
     if folder is not None and cur.shape == shape and np.all(np.isfinite(cur)):
         _write(path, digest, cur)
-    return cur
+    return cur, run

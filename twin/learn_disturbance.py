@@ -19,14 +19,13 @@ from controllers.thesis_models import THESIS_TFS
 from sysid.conditioning import HIGHPASS_HZ, TAPER_S, condition_reference, displacement_from_acceleration
 from sysid.csvio import read_reference_csv, reference_csv_text, resample
 from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc, saturation_share
-from sysid.plant import run_open_loop
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
 from twin.clamp_stroke import open_loop_clamp
 from twin.errors import InputError
 from twin.io import pyplot
 from twin.linearize import linearize_frictionless
-from twin.plant import TwinPlant
+from twin.plant import TwinPlant, open_loop_rollout
 from twin.scenes import has_foup, load_model
 
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
@@ -153,12 +152,8 @@ def acceleration_model(model: mujoco.MjModel, axes: str):
     lin = linearize_frictionless(model)
 
     def frf(f_hz: np.ndarray) -> np.ndarray:
-        out = np.zeros((len(f_hz), len(axes), len(axes)), dtype=complex)
-        for i, a_out in enumerate(axes):
-            for j, a_in in enumerate(axes):
-                out[:, i, j] = lin.frequency_response(names.disturbance(a_in), names.HAND_UNIT_ACC, f_hz,
-                                                      names.component(a_out))
-        return out
+        return lin.response_matrix([names.disturbance(a) for a in axes], names.HAND_UNIT_ACC,
+                                   [names.component(a) for a in axes], f_hz)
 
     return frf, lin
 
@@ -218,17 +213,17 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     outputs = [names.reading(names.HAND_UNIT_ACC, a) for a in axes] + [names.hand_unit_pos(a) for a in axes]
     foup = has_foup(model)
     outputs += [names.reading(names.FOUP_ACC, a) for a in axes] if foup else []
-    plant = TwinPlant(model, inputs=[names.disturbance(a) for a in axes], outputs=outputs)
-    y = run_open_loop(plant, current_a, plant.inputs, outputs)
-    y0 = run_open_loop(plant, np.zeros((1, len(axes))), plant.inputs, outputs)[0]
-    y = y - y0
+    rows = [names.readings(model)[o][1] for o in outputs]
+    played = open_loop_rollout(model, current_a, axes)  # the readings and the clamp's travel from one run
+    rest = open_loop_rollout(model, np.zeros((1, len(axes))), axes)["sensordata"][0, rows]
+    y = played["sensordata"][:, rows] - rest
     n = len(axes)
     acc, pos = y[:, :n], y[:, n:2 * n]
     dt = float(model.opt.timestep)
     out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if foup else None}, "metrics": {}}
     outside = np.ones(len(acc), dtype=bool)
     outside[record] = False
-    clamp = open_loop_clamp(model, current_a, axes)  # how far the FOUP slid on its clamp, against its gap
+    clamp = open_loop_clamp(model, current_a, axes, played["qpos"])  # how far the FOUP slid, against its gap
     for i, a in enumerate(axes):
         played, wanted = acc[record, i], reference[record, i]
         m = {"nrmse_1_30hz": band_nrmse(played, wanted, dt),

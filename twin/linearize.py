@@ -44,6 +44,22 @@ class Linearization:
         A, b, c, d = self.siso(actuator, sensor, component)
         return self._response(b, c, d, f_hz)
 
+    def response_matrix(self, actuators: list[str], sensor: str, components: list[int],
+                        f_hz: np.ndarray) -> np.ndarray:
+        """``(len(f_hz), len(components), len(actuators))`` complex responses [sensor unit / A]: component
+        ``components[i]`` of ``sensor`` per ``actuators[j]`` at ``f_hz`` [Hz], as :meth:`frequency_response`
+        gives them one by one, from one diagonalization and one resolvent for all pairs."""
+        pairs = [self.siso(a, sensor, c) for c in components for a in actuators]  # names checked there
+        b = np.hstack([p[1] for p in pairs[:len(actuators)]])
+        c = np.vstack([p[2] for p in pairs[::len(actuators)]])
+        d = np.array([p[3][0, 0] for p in pairs]).reshape(len(components), len(actuators))
+        lam, V = np.linalg.eig(self.A)
+        gain = (c @ V)[:, :, None] * np.linalg.solve(V, b)[None, :, :]  # (out, state, in)
+        z = np.exp(1j * 2 * np.pi * np.asarray(f_hz, dtype=float) * self.dt)
+        resolvent = 1.0 / (z[:, None] - lam[None, :])  # (f, state): the costly part, shared by every pair
+        h = resolvent @ gain.transpose(1, 0, 2).reshape(len(lam), -1)
+        return h.reshape(len(z), len(components), len(actuators)) + d[None]
+
     def dof_response(self, actuator: str, dof: int, f_hz: np.ndarray) -> np.ndarray:
         """Complex response [m/A or rad/A] of generalized coordinate ``dof`` (a DOF index: the state's
         position rows) at ``f_hz`` [Hz]."""

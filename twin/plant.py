@@ -17,7 +17,7 @@ from mujoco import batch as mjbatch
 
 from twin.errors import DivergenceError, InputError
 from twin.jit import compile_status
-from twin.names import HOME, is_coil, readings
+from twin.names import HOME, disturbance, is_coil, readings
 from twin.native_step import MJ_STEP, play
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel
@@ -182,6 +182,20 @@ class TwinPlant:
             name = self.outputs[int(np.argmax(bad[c, k]))] if bad[c].any() else "MuJoCo warning"
             t = (self._steps[ids[c]] + k) * self.dt
             raise DivergenceError(f"simulation diverged at t = {t:.4f} s (copy {int(ids[c])}): {name}")
+
+
+def open_loop_rollout(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> dict[str, np.ndarray]:
+    """``current_a`` ``(n, len(axes))`` [A] on the actuation VCAs of ``axes`` from ``home`` (every other
+    actuator at zero), in one ``mujoco.batch`` rollout: ``sensordata`` (n, nsensordata), each sample's readings
+    as :class:`TwinPlant` gives them, and ``qpos`` (n, nq) after each sample's step."""
+    cur = np.asarray(current_a, dtype=float).reshape(len(current_a), -1)
+    home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, HOME)
+    batch = mjbatch.Batch(model, nsim=1, nthread=1)
+    batch.reset(keyframe=home)
+    ctrl = np.zeros((1, len(cur), model.nu))
+    ctrl[0][:, [model.actuator(disturbance(a)).id for a in axes]] = cur
+    rec = batch.rollout(len(cur), control=ctrl, record=("sensordata", "qpos"))
+    return {"sensordata": rec["sensordata"][0], "qpos": rec["qpos"][0]}
 
 
 def _copy_with_sensors_off(model: mujoco.MjModel) -> mujoco.MjModel:

@@ -31,7 +31,7 @@ def quantize_array(x: np.ndarray, quantum_m: float, out: np.ndarray | None = Non
         out = np.empty_like(x)
     if quantum_m > 0.0:
         np.divide(x, quantum_m, out=out)
-        np.round(out, out=out)
+        out.round(out=out)  # the method: np.round's wrapper costs as much again per call in the Python loop
         out *= quantum_m
     elif out is not x:
         out[...] = x
