@@ -154,17 +154,17 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         rng = np.random.default_rng(meas.seed if accel_seed is None else accel_seed)
         noise = meas.accel_noise(rng, (n, k_ax))
         accel = (idx.hu_acc, np.array([physics.hand_unit_acceleration(a) for a in axes]), noise)
+    # what either compiled loop packs besides the law: indices, the input, the readings at rest, the measurement
+    packed = dict(hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist, foup_idx=idx.foup,
+                  disturbance=dist, rest_hu=hu0, rest_foup=foup0, quantum_m=quantum, runaway_m=runaway_m,
+                  delay_samples=meas.delay, rest_mm=mm0, clamp_adr=idx.clamp, rest_clamp=clamp0,
+                  **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
+                                                       hu_noise=hu_sensor[2])))
     if compiled and type(controller) is LQGController:
-        logs = _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, clamp0, quantum, runaway_m,
-                         meas.delay, hu_sensor, poses, pose_every, dt, axes)
+        logs = _lqg_loop(model, data, controller, idx, accel, packed, poses, pose_every, dt, axes, runaway_m)
         t_loop = logs.pop("t_loop")
     elif compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
-        loop = prepare_loop(controller, hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl, dist_idx=idx.dist,
-                            foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0, quantum_m=quantum,
-                            runaway_m=runaway_m, delay_samples=meas.delay, rest_mm=mm0, clamp_adr=idx.clamp,
-                            rest_clamp=clamp0,
-                            **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
-                                                                 hu_noise=hu_sensor[2])))
+        loop = prepare_loop(controller, **packed)
         st, log, par = loop
         logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4],
                 "clamp": log[LOG_CLAMP]}
@@ -226,20 +226,15 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                axes, extra, clamp, gap)
 
 
-def _lqg_loop(model, data, controller, idx, dist, accel, hu0, foup0, mm0, clamp0, quantum, runaway_m, delay,
-              hu_sensor, poses, pose_every, dt, axes) -> dict:
+def _lqg_loop(model, data, controller, idx, accel, packed: dict, poses, pose_every, dt, axes, runaway_m) -> dict:
     """The LQG's run through :func:`twin.kernels.lqg_steps` (or its kernels called from Python where MuJoCo's
-    ``mj_step`` cannot be called from compiled code); the logs as the Python loop keeps them, and ``t_loop``
-    (the loop's start, after compiling)."""
-    n = len(dist)
+    ``mj_step`` cannot be called from compiled code), ``packed`` what :func:`twin.kernels.prepare_loop` takes
+    besides the law; the logs as the Python loop keeps them, and ``t_loop`` (the loop's start, after
+    compiling)."""
+    n = len(packed["disturbance"])
     est = getattr(controller, "estimate_log", None)
     L = prepare_lqg(controller, acc_idx=accel[0], acc_rest=accel[1], acc_noise=accel[2],
-                    n_record=0 if est is None else len(est), hu_idx=idx.hu, mm_idx=idx.mm, ctrl_idx=idx.ctrl,
-                    dist_idx=idx.dist, foup_idx=idx.foup, disturbance=dist, rest_hu=hu0, rest_foup=foup0,
-                    quantum_m=quantum, runaway_m=runaway_m, delay_samples=delay, rest_mm=mm0, clamp_adr=idx.clamp,
-                    rest_clamp=clamp0,
-                    **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
-                                                         hu_noise=hu_sensor[2])))
+                    n_record=0 if est is None else len(est), **packed)
     sd, qp, ctrl, warn = data.sensordata, data.qpos, data.ctrl, data.warning.number
     args = (L.lq, L.xs, L.noise, L.est)
     with compile_status("LQG kernels", before, lqg_law, after, lqg_read, *(() if MJ_STEP is None else (lqg_steps,))):
