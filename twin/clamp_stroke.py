@@ -154,6 +154,12 @@ def open_loop_clamp(model, current_a: np.ndarray, axes: str, qpos: np.ndarray | 
     return {a: {"clamp_travel_peak_m": travel[a], "clamp_gap_m": stop.gap_m} for a, stop in stops.items()}
 
 
+def reaches_ends(axis: dict) -> bool:
+    """Whether one axis of an :func:`open_loop_clamp` result (or any dict with its ``clamp_travel_peak_m`` and
+    ``clamp_gap_m``) reaches the clamp's ends; an axis without them does not."""
+    return axis.get("clamp_travel_peak_m", 0.0) >= axis.get("clamp_gap_m", np.inf)
+
+
 def on_clamp_ends(clamp: dict) -> bool:
     """Whether an :func:`open_loop_clamp` result reaches the clamp's ends on some axis."""
-    return any(m["clamp_travel_peak_m"] >= m["clamp_gap_m"] for m in clamp.values())
+    return any(reaches_ends(m) for m in clamp.values())

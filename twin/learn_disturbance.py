@@ -21,7 +21,7 @@ from sysid.csvio import read_reference_csv, reference_csv_text, resample
 from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc, saturation_share
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
-from twin.clamp_stroke import open_loop_clamp
+from twin.clamp_stroke import open_loop_clamp, reaches_ends
 from twin.errors import InputError
 from twin.io import pyplot
 from twin.linearize import linearize_frictionless
@@ -279,7 +279,7 @@ def clamp_warning(metrics: dict, what: str = "the record") -> str | None:
     "clamp_gap_m"}}``) drives the FOUP onto its clamp ends on some axis: ``what`` (the record, the disturbance)
     is beyond the twin's linear range, and its FOUP peaks there are impacts; None otherwise (or for a scene
     without a clamp)."""
-    hit = {a: m for a, m in metrics.items() if m.get("clamp_travel_peak_m", 0.0) >= m.get("clamp_gap_m", np.inf)}
+    hit = {a: m for a, m in metrics.items() if reaches_ends(m)}
     if not hit:
         return None
     where = "; ".join(f"{a}: travel {1e6 * m['clamp_travel_peak_m']:.0f} um of a {1e6 * m['clamp_gap_m']:.0f} um gap"
