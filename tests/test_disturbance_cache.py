@@ -6,6 +6,7 @@ keeps each ILC to ~1 s.
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from sysid.csvio import reference_csv_text
 from twin import disturbance
 from twin import disturbance_cache as dc
@@ -43,6 +44,19 @@ def test_a_cached_current_is_the_ilcs_current_bit_for_bit(reference, cache, monk
     again = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize()
     assert first.current_a.tobytes() == fresh.tobytes() and again.current_a.tobytes() == fresh.tobytes()
     assert again.replay == first.replay and first.replay["open_loop_replay"]["x"]["nrmse_1_30hz"] > 0
+
+
+def test_what_the_ilc_command_learnt_a_scenario_on_the_same_record_reads_back(reference, cache, capfd, monkeypatch,
+                                                                               tmp_path):
+    """``oht-twin ilc`` then a scenario on the same record: the scenario does not learn it again."""
+    proc = run_cli(capfd, "ilc", "hand_unit_x", "--reference-acc", reference, "--quiet", "--out", tmp_path / "ilc")
+    assert proc.returncode == 0, proc.stderr
+    assert len(list(cache.glob("ilc-*.npz"))) == 1
+    written = np.loadtxt(tmp_path / "ilc" / "current.csv", delimiter=",", skiprows=1, ndmin=2)[:, 1:]
+    monkeypatch.setattr(ld, "run_ilc", _no_ilc)
+    again = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize()
+    np.testing.assert_allclose(again.current_a, written, rtol=1e-8, atol=1e-12)  # the CSV keeps 9 digits
+    assert again.replay["open_loop_replay"]["x"]["nrmse_1_30hz"] > 0  # the user's record is still checked
 
 
 def test_the_key_changes_with_every_input_the_current_depends_on(reference):

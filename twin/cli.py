@@ -28,7 +28,7 @@ from sysid.conditioning import HIGHPASS_HZ, TAPER_S
 from sysid.conditioning import describe as describe_conditioning
 from sysid.csvio import current_csv_text, reference_csv_text
 from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
-from twin import calibrate, compare, identify, observer_bode
+from twin import calibrate, compare, disturbance_cache, identify, observer_bode
 from twin import learn_disturbance as ld
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
 from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json, write_results
@@ -147,6 +147,7 @@ def cmd_ilc(args) -> int:
         print(f"{name}: {describe_conditioning(setup.conditioning)}")
     with partial_on_stop(out / "ilc.json", "ILC"):
         run = ld.run_ilc(setup, progress=not args.quiet)
+    disturbance_cache.store(setup, run["result"].current_a)  # a scenario run on the same record reads it back
     report = {**ld.ilc_report(run, name), "reference_csv": str(args.reference_acc)}
     for fname, text in setup.reference_files().items():
         write_atomic(out / fname, text)

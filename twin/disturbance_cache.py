@@ -129,7 +129,16 @@ def learnt_current(setup, *, progress: bool = False) -> tuple[np.ndarray, dict |
         if cur is not None:
             return cur, None
     run = learn_disturbance.run_ilc(setup, progress=progress)
-    cur = np.asarray(run["result"].current_a, dtype=np.float64)
-    if folder is not None and cur.shape == shape and np.all(np.isfinite(cur)):
-        _write(path, digest, cur)
-    return cur, run
+    return store(setup, run["result"].current_a), run
+
+
+def store(setup, current_a: np.ndarray) -> np.ndarray:
+    """Keep ``current_a`` (n, axes) [A], the ILC's current for ``setup``, for the next run that learns the same
+    (``oht-twin ilc`` stores what it learnt, so a scenario on the same record reads it back); a current of
+    another shape or with non-finite samples is not kept. Returns it as float64."""
+    cur = np.asarray(current_a, dtype=np.float64)
+    folder = cache_dir()
+    if folder is not None and cur.shape == (len(setup.t), len(setup.axes)) and np.all(np.isfinite(cur)):
+        digest = key(setup)
+        _write(_path(folder, digest), digest, cur)
+    return cur
