@@ -45,7 +45,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--observer-gain", type=float, default=TWIN_TUNING.observer_gain,
                    help=f"the DOBC observer's free gain on every point [1] (default {TWIN_TUNING.observer_gain:g}, "
                         "chosen for the thesis' stroke; 1 = the exact inverse)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     grid = parse_grid(args.grid or DEFAULT_GRID)
     if args.bound not in actuator_sizing.BOUND_ON:

@@ -11,7 +11,7 @@ from twin.studies import foup_x_dobc
 def main(argv: list[str] | None = None) -> int:
     args = harness.scenario_parser(__doc__, recording=True).parse_args(argv)
     model, dist, out = harness.start(args, foup_x_dobc.SCENE, foup_x_dobc.NAME, foup_x_dobc.controllers_for_gains)
-    result = foup_x_dobc.study(model, dist, out, gains=args.pi_gains)
+    result = foup_x_dobc.study(model, dist, out, gains=args.pi_gains, progress=not args.quiet)
     foup_x_dobc.save(result, out, full_rate=args.full_rate_recording)
     foup_x_dobc.print_summary(result)
     print(f"wrote {out}")

@@ -11,7 +11,7 @@ from twin.studies import foup_xy_dobc
 def main(argv: list[str] | None = None) -> int:
     args = harness.scenario_parser(__doc__, recording=True).parse_args(argv)
     model, dist, out = harness.start(args, foup_xy_dobc.SCENE, foup_xy_dobc.NAME, foup_xy_dobc.controllers_for_gains)
-    result = foup_xy_dobc.study(model, dist, out, gains=args.pi_gains)
+    result = foup_xy_dobc.study(model, dist, out, gains=args.pi_gains, progress=not args.quiet)
     foup_xy_dobc.save(result, out, full_rate=args.full_rate_recording)
     foup_xy_dobc.print_summary(result)
     print(f"wrote {out}")

@@ -14,7 +14,7 @@ def main(argv: list[str] | None = None) -> int:
     if dist.current_a[:, 1:].any():
         print(f"X disturbed only (Figure 4-11): the disturbance's Y current (peak {abs(dist.current_a[:, 1]).max():.2f} "
               f"A) is not played")
-    result = foup_xy_x_only.study(model, dist, out, gains=args.pi_gains)
+    result = foup_xy_x_only.study(model, dist, out, gains=args.pi_gains, progress=not args.quiet)
     foup_xy_x_only.save(result, out, full_rate=args.full_rate_recording)
     foup_xy_x_only.print_summary(result)
     print(f"wrote {out}")

@@ -17,6 +17,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--periods", type=int, default=4, help="lock-in periods per frequency (default 4)")
     p.add_argument("--tol-deg", type=float, default=0.5, help="calibration tolerance on the median lag [deg] (default 0.5)")
     p.add_argument("--workers", type=int, help="processes (default: 2 or the cores there are)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--out", help="output folder (default runs/friction_models-<timestamp>/)")
     args = p.parse_args(argv)
     if args.periods < 1:
@@ -30,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
         friction_models.band(s, args.points, args.fmin)  # refuses a bad grid before any work
     out = run_dir(args.out, "friction_models")
     result = friction_models.study(scenes, out=out, points=args.points, fmin_hz=args.fmin, periods=args.periods,
-                                   tol_deg=args.tol_deg, workers=args.workers)
+                                   tol_deg=args.tol_deg, workers=args.workers, progress=not args.quiet)
     friction_models.save(result, out)
     friction_models.print_summary(result)
     print(f"wrote {out}")

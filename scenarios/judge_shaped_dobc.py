@@ -31,7 +31,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--test-current", action="append", default=[], help="a disturbance current CSV to judge on "
                                                                        "(repeat; default none)")
     harness.add_actuator_arguments(p)
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     harness.check_disturbance_options(args)
     actuator = harness.controller_actuator(args)

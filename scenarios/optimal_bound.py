@@ -22,7 +22,8 @@ def main(argv: list[str] | None = None) -> int:
     optimal_bound.require_foup(scene, args.scene)
     optimal_bound.check_step(scene, dt_s)
     model, dist, out = harness.start(args, args.scene, name)
-    result = optimal_bound.study(model, dist, out, scene=args.scene, actuator=actuator, dt_s=dt_s)
+    result = optimal_bound.study(model, dist, out, scene=args.scene, actuator=actuator, dt_s=dt_s,
+                                 progress=not args.quiet)
     optimal_bound.save(result, out)
     optimal_bound.print_summary(result)
     print(f"wrote {out}")

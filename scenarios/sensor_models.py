@@ -23,7 +23,7 @@ def main(argv: list[str] | None = None) -> int:
         harness.parse_numbers(args.qpd_bandwidths_hz, "--qpd-bandwidths-hz", sensor_models.QPD_BANDWIDTHS_HZ),
         orders=(args.qpd_order,), seed=args.noise_seed)
     model, dist, out = harness.start(args, sensor_models.SCENE, "sensor_models")
-    result = sensor_models.study(model, dist, out, sensors, noise_seed=args.noise_seed)
+    result = sensor_models.study(model, dist, out, sensors, noise_seed=args.noise_seed, progress=not args.quiet)
     sensor_models.save(result, out)
     sensor_models.print_summary(result)
     print(f"wrote {out}")

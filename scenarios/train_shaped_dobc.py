@@ -61,7 +61,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--preview-ms", default="", help="also the LP's optimum if the disturbance estimate were known "
                                                     "this far ahead [ms], e.g. 10,25,50 (non-causal; LP only; default none)")
     harness.add_actuator_arguments(p)
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     harness.check_disturbance_options(args)
     actuator = harness.controller_actuator(args)

@@ -22,6 +22,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", default=",".join(map(str, TUNING_SEEDS)), help="tuning references, comma-separated (default %(default)s)")
     p.add_argument("--grid", action="append", help=f"NAME=V1,V2 (repeat; default {' '.join(GRID)})")
     p.add_argument("--duration", type=float, help="[s] of each reference to use (default: all)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--out", help="output folder (default runs/tune_dobc-<timestamp>/)")
     args = p.parse_args(argv)
     harness.check_disturbance_options(args)
@@ -31,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     model = load_model(args.scene, friction=True)
     plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in seeds}
     out = run_dir(args.out, f"tune_dobc-{scene_name(args.scene)}")
-    result = tune_dobc.study(model, plans, grid, out, scene=args.scene)
+    result = tune_dobc.study(model, plans, grid, out, scene=args.scene, progress=not args.quiet)
     tune_dobc.save(result, out)
     tune_dobc.print_summary(result)
     print(f"wrote {out}")

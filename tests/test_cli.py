@@ -5,9 +5,11 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import MODELS, ROOT, read_result, run_cli, scenario_parser
+from sysid.csvio import current_csv_text
 from twin import cli
 
 
@@ -167,6 +169,26 @@ def _parsers():
     for path in sorted((ROOT / "scenarios").glob("*.py")):
         out[f"run {path.stem}"] = scenario_parser(path.stem)
     return out
+
+
+#: scenarios with no long work to show a bar for (a linear loop's 600 frequencies; a reference generator)
+NO_PROGRESS_BAR = {"loop_sensitivity", "reference_kinds"}
+
+
+def test_every_scenario_with_a_progress_bar_takes_quiet_and_quiet_silences_it(tmp_path, capfd):
+    """``--quiet`` is one option for every scenario that shows progress; on ``foup_x_dobc`` (a played 1 s
+    current, no ILC) the runs' progress lines go with it and the summary stays."""
+    lacking = [name for name, p in _parsers().items() if name.startswith("run ")
+               and name[4:] not in NO_PROGRESS_BAR and "--quiet" not in {o for a in p._actions for o in a.option_strings}]
+    assert not lacking, lacking
+    t = np.arange(10000) * 1e-4  # the shortest current a scenario plays
+    cur = tmp_path / "cur.csv"
+    cur.write_text(current_csv_text(t, 0.2 * np.sin(2 * np.pi * 8.0 * t)))
+    loud = run_cli(capfd, "run", "foup_x_dobc", "--current", cur, "--out", tmp_path / "loud")
+    quiet = run_cli(capfd, "run", "foup_x_dobc", "--current", cur, "--quiet", "--out", tmp_path / "quiet")
+    assert loud.returncode == quiet.returncode == 0, quiet.stderr
+    assert "closed-loop runs" in loud.stderr and "closed-loop runs" not in quiet.stderr
+    assert "foup_acc_x" in quiet.stdout
 
 
 def test_every_option_has_help_naming_its_default_and_a_float_its_unit():

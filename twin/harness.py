@@ -54,6 +54,7 @@ def scenario_parser(description: str, gains: bool = True, recording: bool = Fals
         p.add_argument("--full-rate-recording", action="store_true",
                        help="recording.rrd with every sample (default: min/max per 2 ms, every peak kept, ~1/10 "
                             "the size)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--out", help="output folder (default runs/<scenario>-<timestamp>/)")
     return p
 

@@ -68,15 +68,15 @@ def prepare(scene, *, reference_csv: str | Path | None = None, seed: int = 0,
     return Request(setup, None, text)
 
 
-def study(request: Request, out: Path) -> Result:
-    """Learn the disturbance current of the request; a synthetic reference is written to
-    ``out / "reference_acc.csv"`` first, so that the reference is at hand."""
+def study(request: Request, out: Path, *, progress: bool = True) -> Result:
+    """Learn the disturbance current of the request (``progress``: the ILC's bar); a synthetic reference is
+    written to ``out / "reference_acc.csv"`` first, so that the reference is at hand."""
     setup = request.setup
     ref = request.reference_csv
     if ref is None:
         ref = write_atomic(out / "reference_acc.csv", request.reference_text)
     name = scene_name(setup.scene)
-    run = ld.run_ilc(setup)
+    run = ld.run_ilc(setup, progress=progress)
     report = {**ld.ilc_report(run, name), "reference_csv": str(ref), "partial": False}
     return Result(name, setup.method, setup, run, report)
 

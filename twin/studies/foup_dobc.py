@@ -41,10 +41,10 @@ def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
 
 def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, name: str, thesis: dict,
           x_only: bool = False, gains: PIGains | None = None, q_rad_s: float = OBSERVER_Q_FOUP_RAD_S,
-          method: str = "zoh") -> Result:
+          method: str = "zoh", progress: bool = True) -> Result:
     """Open loop, twin DOBC and the thesis' recipe on ``dist``; ``x_only``: both stingers connected, only the
-    X actuation VCA disturbs (Figure 4-11). ``gains`` replaces the twin DOBC's PI gains. Partial results go
-    to ``out / "results.json"`` if a run is stopped."""
+    X actuation VCA disturbs (Figure 4-11). ``gains`` replaces the twin DOBC's PI gains; ``progress``: a bar over
+    the runs. Partial results go to ``out / "results.json"`` if a run is stopped."""
     current = dist.current_a.copy()
     if x_only:
         current[:, 1:] = 0.0
@@ -54,7 +54,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
         "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=gains), axes=dist.axes,
                             pose_every=100),
         "dobc_thesis": lambda: run(model, current, thesis_dobc(model, dist.axes, q_rad_s, method), axes=dist.axes)},
-        out, info, progress=True)
+        out, info, progress=progress)
     res = results(runs, "dobc", extra={
         **info,
         "observer": {"method": "tustin", "q_rad_s": TWIN_TUNING.q_rad_s, "thesis_method": method,

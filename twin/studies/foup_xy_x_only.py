@@ -20,6 +20,8 @@ NAME = "foup_xy_x_only"
 SCENE = "foup_xy"
 
 
-def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains | None = None) -> Result:
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains | None = None,
+          progress: bool = True) -> Result:
     """Open loop, twin DOBC and the thesis' recipe on ``dist`` (:func:`twin.studies.foup_dobc.study`)."""
-    return foup_dobc.study(model, dist, out, scene=SCENE, name=NAME, thesis=FOUP_XY_X_ONLY_RESULTS, x_only=True, gains=gains)
+    return foup_dobc.study(model, dist, out, scene=SCENE, name=NAME, thesis=FOUP_XY_X_ONLY_RESULTS, x_only=True, gains=gains,
+                           progress=progress)

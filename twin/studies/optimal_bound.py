@@ -318,7 +318,7 @@ class Result:
 
 
 def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, actuator: Actuator = THESIS_ACTUATOR,
-          dt_s: float = BOUND_DT_S) -> Result:
+          dt_s: float = BOUND_DT_S, progress: bool = True) -> Result:
     """The bound of ``actuator`` for ``dist`` against the twin's controllers on that actuator.
 
     Parameters
@@ -334,6 +334,8 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, ac
     actuator : twin.actuator.Actuator
     dt_s : float
         The LP step [s], a multiple of the scene's step.
+    progress : bool
+        A bar over the LP's axes.
     """
     require_foup(model, scene)
     check_step(model, dt_s)
@@ -346,7 +348,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, ac
         "dobc": lambda: run(model, cur, twin_dobc(model, axes), axes=axes),
         "dobc_thesis": lambda: run(model, cur, thesis_dobc(model, axes, OBSERVER_Q_FOUP_RAD_S, "zoh"), axes=axes)},
         out, info)
-    bound, plans = bound_section(model, cur, axes, runs, actuator, dt_s)
+    bound, plans = bound_section(model, cur, axes, runs, actuator, dt_s, progress=progress)
     return Result(runs, plans, results(runs, "dobc", extra={**info, "bound": bound}))
 
 

@@ -44,13 +44,13 @@ def prepare(scenes: list[str] | None = None, *, friction: bool = True,
     return [identify.prepare_sweep(s, friction=friction, timestep=timestep_s) for s in scenes or list(SCENES)]
 
 
-def study(setups: list[SweepSetup], out: Path, *, friction: bool, done=None) -> Result:
-    """Sweep, fit and check each of ``setups`` in turn; each scene's files and ``results.json`` so far go to
-    ``out`` when it is done, then ``done(name, report)`` is called, if given."""
+def study(setups: list[SweepSetup], out: Path, *, friction: bool, done=None, progress: bool = True) -> Result:
+    """Sweep, fit and check each of ``setups`` in turn (``progress``: the sweeps' bars); each scene's files and
+    ``results.json`` so far go to ``out`` when it is done, then ``done(name, report)`` is called, if given."""
     result = Result(friction)
     for setup in setups:
         name = scene_name(setup.scene)
-        ident = identify.identify(setup)
+        ident = identify.identify(setup, progress=progress)
         report = identify.fit_report(ident)
         save_scene(ident, name, out)
         result.scenes[name] = report

@@ -60,14 +60,15 @@ def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
     return {k: v for k, v in controllers(model, gains).items() if k in ("pid", "dobc")}
 
 
-def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains | None = None) -> Result:
-    """Open loop and the four controllers on ``dist``; ``gains`` replaces the twin-tuned PI gains. Partial
-    results go to ``out / "results.json"`` if a run is stopped."""
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains | None = None,
+          progress: bool = True) -> Result:
+    """Open loop and the four controllers on ``dist``; ``gains`` replaces the twin-tuned PI gains; ``progress``:
+    a bar over the runs. Partial results go to ``out / "results.json"`` if a run is stopped."""
     info = {"scene": SCENE, "disturbance": dist.source}
     runs = run_each(
         {"open_loop": lambda: run(model, dist.current_a, None, pose_every=100),
          **{name: (lambda c=c, name=name: run(model, dist.current_a, c, pose_every=100 if name == "dobc" else None))
-            for name, c in controllers(model, gains).items()}}, out, info, progress=True)
+            for name, c in controllers(model, gains).items()}}, out, info, progress=progress)
     ol = runs["open_loop"].hand_unit[:, 0]
     threshold = THRESHOLD_SHARE * float(np.max(np.abs(ol)))
     table = peak_ratios(runs["open_loop"].t, ol, {k: runs[k].hand_unit[:, 0] for k in ("pid", "dobc")})

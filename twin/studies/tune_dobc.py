@@ -73,7 +73,7 @@ def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], grid: dict[s
     info = {"scene": scene, "seeds": seeds, "grid": grid}
     cases = []
     for seed, plan in plans.items():
-        dist = plan.realize()
+        dist = plan.realize(progress=progress)
         cases.append(Case(seed, dist.current_a, peaks(run(model, dist.current_a, None, axes=dist.axes))))
     axes = next(iter(plans.values())).axes
 
