@@ -84,8 +84,8 @@ def main() -> None:
            "first_run_s": first_run, "second_run_s": second_run, "kernels_from_disk_cache": from_disk,
            "shaped_dobc_us": shaped_c * 1e6, "shaped_speed_ratio": bare / shaped_c,
            "numpy_shaped_dobc_us": shaped_py * 1e6, "lqg_us": lqg_c * 1e6, "lqg_speed_ratio": bare / lqg_c,
-           "numpy_lqg_us": lqg_py * 1e6, "idle_python_us": idle * 1e6, "idle_python_speed_ratio": bare / idle, "open_loop_plant_us": played["compiled"] * 1e6,
-           "open_loop_plant_python_us": played["python"] * 1e6}
+           "numpy_lqg_us": lqg_py * 1e6, "idle_python_us": idle * 1e6, "idle_python_speed_ratio": bare / idle,
+           "open_loop_plant_us": played["compiled"] * 1e6, "open_loop_plant_python_us": played["python"] * 1e6}
     print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop two-axis DOBC (compiled) {closed * 1e6:.2f} us/step: "
           f"ratio {bare / closed:.2f} (target >= 0.9); numpy controller from Python {python * 1e6:.2f} us/step")
     print(f"run() of {args.steps} steps: first call {first_run:.2f} s (kernels "

@@ -79,7 +79,7 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     if np.any(dts <= 0):
         k = int(np.argmax(dts <= 0))
         raise InputError(f"{path}: time_s is not strictly increasing at line {line_of[k + 1]} "
-                         f"({t[k]!r} -> {t[k + 1]!r})")
+                         f"({float(t[k])!r} -> {float(t[k + 1])!r} s)")
     step = float(np.median(dts))
     jump = np.abs(dts - step) > STEP_TOL_PERIODS * step
     if jump.any():  # a dropped or doubled sample, or a change of rate, at one place

@@ -71,9 +71,10 @@ def _band_weights(f_hz: np.ndarray, band_hz: tuple[float, float]) -> np.ndarray:
 
 
 def pseudo_inverse(G: np.ndarray) -> np.ndarray:
-    """``np.linalg.pinv`` of each square matrix of ``G`` (..., n, n): the LU inverse where the matrix is far
-    from singular (the same to round-off and ~8x cheaper than the SVD on the ILC's 10^5-10^6 frequency bins),
-    the SVD's pseudo-inverse where ``|det G| <= 1e-12 ||G||_F^n`` (condition number above ~10^11)."""
+    """``np.linalg.pinv`` of each square matrix of ``G`` (..., n, n): the LU inverse where the matrix is regular
+    (as accurate, to about its condition number times the machine epsilon, and ~4x cheaper than the SVD on the
+    ILC's 10^5-10^6 frequency bins), the SVD's pseudo-inverse where ``|det G| <= 1e-12 ||G||_F^n`` (for n = 2 a
+    condition number above ~10^11; singular and zero matrices)."""
     out = np.zeros_like(G)
     n = G.shape[-1]
     regular = np.abs(np.linalg.det(G)) > 1e-12 * np.linalg.norm(G, axis=(-2, -1)) ** n

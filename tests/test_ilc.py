@@ -27,6 +27,12 @@ def test_the_pseudo_inverse_is_numpys_on_regular_near_singular_and_singular_matr
     for G in (regular, odd, regular[:, :1, :1], np.zeros((3, 1, 1), complex)):
         want = np.linalg.pinv(G)
         assert np.max(np.abs(pseudo_inverse(G) - want)) <= 1e-12 * max(np.max(np.abs(want)), 1.0)
+    # regular but ill-conditioned (condition number 1e8), on the LU path: LU and SVD agree to about kappa * eps
+    # (measured 1.5e-8 of the largest entry; held at 2 kappa eps = 4.4e-8)
+    u, _, vh = np.linalg.svd(regular[:50])
+    ill = u @ (np.array([1.0, 1e-8])[:, None] * vh)
+    want = np.linalg.pinv(ill)
+    assert np.max(np.abs(pseudo_inverse(ill) - want)) <= 2 * 1e8 * np.finfo(float).eps * np.max(np.abs(want))
 
 
 def test_convergence_boundary_of_a_double_integrator_loop():

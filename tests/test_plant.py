@@ -12,6 +12,7 @@ from sysid.plant import InputError, Plant, run_open_loop
 from twin import native_step
 from twin import plant as twin_plant
 from twin.errors import DivergenceError
+from twin.names import readings
 from twin.parameters import lumped_parameters
 from twin.plant import TwinPlant
 from twin.scenes import home_qpos, load_model
@@ -129,3 +130,18 @@ def test_linear_plant_dc_gain_and_mimo_response_match_python_control():
     plant.reset(1)
     y2 = np.concatenate([plant.advance(u[None, :1000])[0], plant.advance(u[None, 1000:])[0]])
     np.testing.assert_allclose(y2, y, atol=1e-12 * np.abs(y).max())
+
+
+def test_an_open_loop_rollout_reads_as_the_plant_and_refuses_a_step_mujoco_warns_on():
+    """:func:`twin.plant.open_loop_rollout` (the replay's one run) gives the readings a ``TwinPlant`` copy gives,
+    to the bit; a NaN current sample makes MuJoCo warn and reset its data, which raises instead of reading on."""
+    model = load_model("foup_xy", friction=True)
+    cur = 0.3 * np.sin(2 * np.pi * 6.0 * np.arange(3000) * 1e-4)[:, None] * np.array([[1.0, -0.5]])
+    outputs = ["hand_unit_acc_x", "hand_unit_acc_y", "hand_unit_pos_x", "foup_acc_y"]
+    plant = TwinPlant(model, inputs=["disturbance_x", "disturbance_y"], outputs=outputs)
+    want = run_open_loop(plant, cur, plant.inputs, outputs)
+    rows = [readings(model)[o][1] for o in outputs]
+    assert np.array_equal(twin_plant.open_loop_rollout(model, cur, "xy")["sensordata"][:, rows], want)
+    cur[1000, 1] = np.nan
+    with pytest.raises(DivergenceError, match="MuJoCo warning"):
+        twin_plant.open_loop_rollout(model, cur, "xy")

@@ -161,7 +161,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                   **({} if hu_sensor is None else dict(hu_quantum_m=hu_sensor[0], hu_sos=hu_sensor[1],
                                                        hu_noise=hu_sensor[2])))
     if compiled and type(controller) is LQGController:
-        logs = _lqg_loop(model, data, controller, idx, accel, packed, poses, pose_every, dt, axes, runaway_m)
+        logs = _lqg_loop(model, data, controller, idx, accel, packed, poses, pose_every, dt, axes)
         t_loop = logs.pop("t_loop")
     elif compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
         loop = prepare_loop(controller, **packed)
@@ -226,7 +226,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                axes, extra, clamp, gap)
 
 
-def _lqg_loop(model, data, controller, idx, accel, packed: dict, poses, pose_every, dt, axes, runaway_m) -> dict:
+def _lqg_loop(model, data, controller, idx, accel, packed: dict, poses, pose_every, dt, axes) -> dict:
     """The LQG's run through :func:`twin.kernels.lqg_steps` (or its kernels called from Python where MuJoCo's
     ``mj_step`` cannot be called from compiled code), ``packed`` what :func:`twin.kernels.prepare_loop` takes
     besides the law; the logs as the Python loop keeps them, and ``t_loop`` (the loop's start, after
@@ -247,7 +247,7 @@ def _lqg_loop(model, data, controller, idx, accel, packed: dict, poses, pose_eve
                       *args)
     t_loop = time.perf_counter()
     try:
-        _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m)
+        _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, packed["runaway_m"])
     finally:  # the controller as numpy would leave it (also at a divergence): its state and estimates so far
         write_back_lqg(L, controller)
         if est is not None:

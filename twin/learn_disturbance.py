@@ -214,16 +214,16 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     foup = has_foup(model)
     outputs += [names.reading(names.FOUP_ACC, a) for a in axes] if foup else []
     rows = [names.readings(model)[o][1] for o in outputs]
-    played = open_loop_rollout(model, current_a, axes)  # the readings and the clamp's travel from one run
+    rollout = open_loop_rollout(model, current_a, axes)  # the readings and the clamp's travel from one run
     rest = open_loop_rollout(model, np.zeros((1, len(axes))), axes)["sensordata"][0, rows]
-    y = played["sensordata"][:, rows] - rest
+    y = rollout["sensordata"][:, rows] - rest
     n = len(axes)
     acc, pos = y[:, :n], y[:, n:2 * n]
     dt = float(model.opt.timestep)
     out = {"open_loop": {"acc": acc, "pos": pos, "foup_acc": y[:, 2 * n:] if foup else None}, "metrics": {}}
     outside = np.ones(len(acc), dtype=bool)
     outside[record] = False
-    clamp = open_loop_clamp(model, current_a, axes, played["qpos"])  # how far the FOUP slid, against its gap
+    clamp = open_loop_clamp(model, current_a, axes, rollout["qpos"])  # how far the FOUP slid, against its gap
     for i, a in enumerate(axes):
         played, wanted = acc[record, i], reference[record, i]
         m = {"nrmse_1_30hz": band_nrmse(played, wanted, dt),

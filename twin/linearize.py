@@ -49,16 +49,15 @@ class Linearization:
         """``(len(f_hz), len(components), len(actuators))`` complex responses [sensor unit / A]: component
         ``components[i]`` of ``sensor`` per ``actuators[j]`` at ``f_hz`` [Hz], as :meth:`frequency_response`
         gives them one by one, from one diagonalization and one resolvent for all pairs."""
-        pairs = [self.siso(a, sensor, c) for c in components for a in actuators]  # names checked there
-        b = np.hstack([p[1] for p in pairs[:len(actuators)]])
-        c = np.vstack([p[2] for p in pairs[::len(actuators)]])
-        d = np.array([p[3][0, 0] for p in pairs]).reshape(len(components), len(actuators))
-        lam, V = np.linalg.eig(self.A)
-        gain = (c @ V)[:, :, None] * np.linalg.solve(V, b)[None, :, :]  # (out, state, in)
-        z = np.exp(1j * 2 * np.pi * np.asarray(f_hz, dtype=float) * self.dt)
+        for a in actuators:
+            self.siso(a, sensor)  # the names checked, as one pair at a time would
+        cols = [self.actuators.index(a) for a in actuators]
+        rows = [self.sensor_rows[sensor].start + c for c in components]
+        lam, V, z = self._modes(f_hz)
+        gain = (self.C[rows] @ V)[:, :, None] * np.linalg.solve(V, self.B[:, cols])[None, :, :]  # (out, state, in)
         resolvent = 1.0 / (z[:, None] - lam[None, :])  # (f, state): the costly part, shared by every pair
         h = resolvent @ gain.transpose(1, 0, 2).reshape(len(lam), -1)
-        return h.reshape(len(z), len(components), len(actuators)) + d[None]
+        return h.reshape(len(z), len(rows), len(cols)) + self.D[np.ix_(rows, cols)][None]
 
     def dof_response(self, actuator: str, dof: int, f_hz: np.ndarray) -> np.ndarray:
         """Complex response [m/A or rad/A] of generalized coordinate ``dof`` (a DOF index: the state's
@@ -70,12 +69,16 @@ class Linearization:
         c[0, dof] = 1.0
         return self._response(b, c, np.zeros((1, 1)), f_hz)
 
-    def _response(self, b: np.ndarray, c: np.ndarray, d: np.ndarray, f_hz: np.ndarray) -> np.ndarray:
-        # diagonalize once: H(z) = c V (z - lam)^-1 V^-1 b + d
+    def _modes(self, f_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``A``'s eigenvalues and eigenvectors, and z = e^{j w dt} at ``f_hz`` [Hz]:
+        H(z) = C V (z - lam)^-1 V^-1 B + D."""
         lam, V = np.linalg.eig(self.A)
+        return lam, V, np.exp(1j * 2 * np.pi * np.asarray(f_hz, dtype=float) * self.dt)
+
+    def _response(self, b: np.ndarray, c: np.ndarray, d: np.ndarray, f_hz: np.ndarray) -> np.ndarray:
+        lam, V, z = self._modes(f_hz)
         cv = (c @ V).ravel()
         vb = np.linalg.solve(V, b).ravel()
-        z = np.exp(1j * 2 * np.pi * np.asarray(f_hz, dtype=float) * self.dt)
         return (cv * vb / (z[:, None] - lam[None, :])).sum(axis=1) + d[0, 0]
 
 

@@ -187,7 +187,9 @@ class TwinPlant:
 def open_loop_rollout(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> dict[str, np.ndarray]:
     """``current_a`` ``(n, len(axes))`` [A] on the actuation VCAs of ``axes`` from ``home`` (every other
     actuator at zero), in one ``mujoco.batch`` rollout: ``sensordata`` (n, nsensordata), each sample's readings
-    as :class:`TwinPlant` gives them, and ``qpos`` (n, nq) after each sample's step."""
+    as :class:`TwinPlant` gives them, and ``qpos`` (n, nq) after each sample's step. A reading that is not
+    finite, or a MuJoCo warning (its data reset on an unstable step), raises :class:`DivergenceError`, as
+    :meth:`TwinPlant.advance` does."""
     cur = np.asarray(current_a, dtype=float).reshape(len(current_a), -1)
     home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, HOME)
     batch = mjbatch.Batch(model, nsim=1, nthread=1)
@@ -195,7 +197,13 @@ def open_loop_rollout(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -
     ctrl = np.zeros((1, len(cur), model.nu))
     ctrl[0][:, [model.actuator(disturbance(a)).id for a in axes]] = cur
     rec = batch.rollout(len(cur), control=ctrl, record=("sensordata", "qpos"))
-    return {"sensordata": rec["sensordata"][0], "qpos": rec["qpos"][0]}
+    sd, qpos = rec["sensordata"][0], rec["qpos"][0]
+    bad = ~(np.isfinite(sd).all(axis=1) & np.isfinite(qpos).all(axis=1))
+    if bad.any() or np.asarray(batch.warning)[:, :, 1].any():
+        at = f" at t = {int(np.argmax(bad)) * float(model.opt.timestep):.4f} s" if bad.any() else ""
+        raise DivergenceError(f"open-loop simulation diverged{at}: "
+                              f"{'a reading is not finite' if bad.any() else 'MuJoCo warning'}")
+    return {"sensordata": sd, "qpos": qpos}
 
 
 def _copy_with_sensors_off(model: mujoco.MjModel) -> mujoco.MjModel:

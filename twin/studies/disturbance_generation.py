@@ -15,6 +15,7 @@ from pathlib import Path
 
 from sysid.csvio import current_csv_text, reference_csv_text
 from sysid.reference import oht_reference
+from twin import disturbance_cache
 from twin import learn_disturbance as ld
 from twin.io import save_figure, write_atomic, write_results
 from twin.scenes import driven_axes, load_model, scene_name
@@ -77,6 +78,7 @@ def study(request: Request, out: Path, *, progress: bool = True) -> Result:
         ref = write_atomic(out / "reference_acc.csv", request.reference_text)
     name = scene_name(setup.scene)
     run = ld.run_ilc(setup, progress=progress)
+    disturbance_cache.store(setup, run["result"].current_a)  # as `oht-twin ilc`: a scenario on it reads it back
     report = {**ld.ilc_report(run, name), "reference_csv": str(ref), "partial": False}
     return Result(name, setup.method, setup, run, report)
 
