@@ -131,7 +131,7 @@ def read_current_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
 def _text(columns: tuple[str, ...], t: np.ndarray, values: np.ndarray) -> str:
     values = np.asarray(values, dtype=float).reshape(len(t), -1)
     header = ",".join(columns[:1 + values.shape[1]])
-    body = np.column_stack([t, values])
+    body = np.column_stack([t, values]) + 0.0  # + 0.0: a negative zero is written as 0, not -0
     # time with 15 digits (a record logged at a large absolute time keeps its sample period), values with 9
     lines = [header] + [f"{row[0]:.15g}," + ",".join(f"{v:.9g}" for v in row[1:]) for row in body]
     return "\n".join(lines) + "\n"

@@ -82,6 +82,8 @@ def test_csv_round_trip_and_resampling(tmp_path):
     q.write_text(current_csv_text(t, a[:, :1]))
     _, c, axes = read_current_csv(q)
     assert axes == "x" and c.shape == (len(t), 1)
+    # a current at rest (-0.0 from a sign flip, as a learnt current's rest window gives) is written as 0
+    assert current_csv_text(np.array([-0.1, 0.0]), np.array([[-0.0], [1.5]])).splitlines()[1:] == ["-0.1,0", "0,1.5"]
 
 
 def _write(tmp_path, text):
