@@ -11,7 +11,10 @@ twin's linearization), zero-phase and band-limited:
 
 which converges wherever ``|1 - gamma G / G_model| < 1``, i.e. wherever the model's phase is within 90
 degrees of the plant's. X and Y are learnt together through the 2x2 inverse. The last iteration runs the
-feedforward alone: that is the open-loop profile written out.
+feedforward alone: that is the open-loop profile written out. Optionally (``model_update_at``), after one
+iteration the plant's own response, measured from that iteration's current and output, replaces the model in
+a band where the record has its energy (:func:`measured_response`): where the plant is not the model (a
+Coulomb bearing shifts a resonance) the update then aims at the plant itself.
 
 Displacement ILC (Appendix D, Figure D-2). The designed displacement (the reference integrated twice,
 high-passed at 1 Hz) is tracked by the real-time controller ``C`` (eq D.1) and ``ff[k+1] = i[k]``
@@ -36,6 +39,12 @@ REST_S = 0.02
 #: the acceleration ILC stops once backtracking has cut its learning gain below this share of the given one (four
 #: halvings: steps that small no longer move a twin's replay)
 MIN_GAIN_SHARE = 1.0 / 16.0
+
+#: where a model update replaces the model by the measured response [Hz]: ramps over the first 1 Hz and the last
+#: 5 Hz; above the 1 Hz conditioning corner, below where a record's current has little power to measure with
+MODEL_UPDATE_BAND_HZ = (2.0, 40.0)
+#: Welch segment of the measured response [s] (1.2 Hz resolution at the twin's 10 kHz)
+MODEL_UPDATE_SEGMENT_S = 0.8192
 
 FrfFunction = Callable[[np.ndarray], np.ndarray]  # f_hz (n,) -> (n, n_out, n_in) complex
 
@@ -81,6 +90,34 @@ def pseudo_inverse(G: np.ndarray) -> np.ndarray:
     out[regular] = np.linalg.inv(G[regular])
     out[~regular] = np.linalg.pinv(G[~regular])
     return out
+
+
+def measured_response(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz: np.ndarray,
+                      segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
+    """The plant's response ``(len(f_hz), n_out, n_in)`` [output unit / A] measured from one run: ``current_a``
+    ``(n, n_in)`` and ``output`` ``(n, n_out)`` at ``dt`` [s], the H1 estimate ``S_yu S_uu^-1`` from Welch
+    cross-spectra (``scipy.signal.csd``, segments of ``segment_s``), interpolated onto ``f_hz`` [Hz]."""
+    u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
+    nper = min(len(u), int(2 ** round(np.log2(segment_s / dt))))
+    # scipy's csd(a, b) averages conj(A) B: S_yu[i, j] = E[Y_i conj(U_j)], S_uu[k, j] = E[U_k conj(U_j)]
+    fe = signal.csd(u[:, 0], u[:, 0], fs=1.0 / dt, nperseg=nper)[0]
+    syu = np.stack([np.stack([signal.csd(u[:, j], y[:, i], fs=1.0 / dt, nperseg=nper)[1]
+                              for j in range(u.shape[1])], axis=-1) for i in range(y.shape[1])], axis=1)
+    suu = np.stack([np.stack([signal.csd(u[:, j], u[:, k], fs=1.0 / dt, nperseg=nper)[1]
+                              for j in range(u.shape[1])], axis=-1) for k in range(u.shape[1])], axis=1)
+    h = syu @ pseudo_inverse(suu)
+    f = np.asarray(f_hz, dtype=float)
+    out = np.empty((len(f),) + h.shape[1:], dtype=complex)
+    for i in range(h.shape[1]):
+        for j in range(h.shape[2]):
+            out[:, i, j] = np.interp(f, fe, h[:, i, j].real) + 1j * np.interp(f, fe, h[:, i, j].imag)
+    return out
+
+
+def _update_weight(f_hz: np.ndarray, band_hz: tuple[float, float] = MODEL_UPDATE_BAND_HZ) -> np.ndarray:
+    """0 outside ``band_hz``, 1 inside it past a 1 Hz ramp at its lower end and a 5 Hz ramp at its upper end."""
+    lo, hi = band_hz
+    return np.clip(f_hz - lo, 0.0, 1.0) * np.clip((hi - f_hz) / 5.0, 0.0, 1.0)
 
 
 def _rest(plant: Plant, out_idx: list[int]) -> np.ndarray:
@@ -146,7 +183,8 @@ def _check(plant: Plant, reference: np.ndarray, inputs: Sequence[str], outputs: 
 def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[str], outputs: Sequence[str],
                      model_frf: FrfFunction, iterations: int = 8, learning_gain: float = 0.8,
                      feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 150.0),
-                     rest_s: float = REST_S, patience: int = 2, progress: bool = True) -> ILCResult:
+                     rest_s: float = REST_S, patience: int = 2, model_update_at: int | None = None,
+                     progress: bool = True) -> ILCResult:
     """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
 
     Parameters
@@ -172,6 +210,10 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     patience : int
         Iterations in a row that may fail to improve on the best before learning goes back to it with half the
         step (Notes).
+    model_update_at : int, optional
+        After this iteration's run (1 <= it < ``iterations``), the model is replaced in
+        :data:`MODEL_UPDATE_BAND_HZ` by the response :func:`measured_response` measures from that run's current
+        and output; None (the default) keeps the model.
 
     Notes
     -----
@@ -188,6 +230,8 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
         raise InputError("ILC needs iterations >= 1, 0 < learning gain < 2 and feedback gain >= 0")
     if patience < 1:
         raise InputError(f"ILC patience {patience} must be >= 1 iteration")
+    if model_update_at is not None and not 1 <= model_update_at < iterations:
+        raise InputError(f"ILC model update after iteration {model_update_at} must be within 1 .. {iterations - 1}")
     n, n_ax = ref.shape
     dt = plant.dt
     if not (np.isfinite(rest_s) and 0 <= rest_s <= n * dt / 4):
@@ -233,6 +277,10 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                     bar.set_postfix_str(f"rms={errors[-1]:.3g} m/s^2; no smaller step improved on iteration "
                                         f"{best[4]}")
                 break
+            if k == model_update_at:  # the plant as this run measures it, where the record has its energy
+                w = _update_weight(f)[:, None, None]
+                G = (1.0 - w) * G + w * measured_response(applied, y, dt, f)
+                L[on] = pseudo_inverse(G[on])
             if best is None or errors[-1] < best[0]:
                 best, stalled = (errors[-1], ff, applied, e, k), 0
                 ff = learn(applied, e, gain)
@@ -248,7 +296,8 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     return ILCResult(ff, y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
                       "band_hz": list(band_hz), "best_iteration": best[4], "rest_s": rest_s,
-                      "final_learning_gain": gain, "stopped_early": bool(stop and k < iterations)})
+                      "final_learning_gain": gain, "stopped_early": bool(stop and k < iterations),
+                      "model_update_iteration": model_update_at})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

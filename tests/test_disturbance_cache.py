@@ -3,6 +3,8 @@
 A short acceleration reference (1 s, the shortest a reference CSV may be; a 5 Hz burst) on ``hand_unit_x``
 keeps each ILC to ~1 s.
 """
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -67,7 +69,8 @@ def test_the_key_changes_with_every_input_the_current_depends_on(reference):
     ref[100, 0] = np.nextafter(ref[100, 0], np.inf)  # one ulp of one sample
     changed = [ld.ILCSetup(base.scene, base.model, base.axes, base.t, ref, base.method, base.iterations),
                ld.ILCSetup(base.scene, base.model, base.axes, base.t, base.reference, base.method, 5),
-               ld.ILCSetup(base.scene, base.model, base.axes, base.t, base.reference, "displacement", 6)]
+               ld.ILCSetup(base.scene, base.model, base.axes, base.t, base.reference, "displacement", 6),
+               replace(base, model_update=True)]
     heavier = ld.prepare_ilc("hand_unit_x", reference)
     heavier.model.body_mass[1] *= 1.0 + 1e-9
     changed.append(heavier)

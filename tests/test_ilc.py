@@ -10,8 +10,9 @@ from conftest import SCENE_FILES, read_result, run_cli
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import reference_csv_text
-from sysid.ilc import MIN_GAIN_SHARE, acceleration_ilc, convergence, pseudo_inverse
+from sysid.ilc import MIN_GAIN_SHARE, acceleration_ilc, convergence, measured_response, pseudo_inverse
 from sysid.linear_plant import LinearPlant
+from sysid.plant import InputError, run_open_loop
 from sysid.reference import oht_reference
 from twin.cli import _backtracked
 from twin.learn_disturbance import D1_SI, no_progress_warning, prepare_ilc, run_ilc
@@ -243,3 +244,55 @@ def test_the_ilc_summary_says_how_far_its_step_was_halved():
     assert _backtracked({**report, "final_learning_gain": 0.025, "stopped_early": True}) == \
         "; stopped: no step down to gain 0.05 improved on it"
     assert _backtracked({"method": "displacement"}) == ""
+
+
+def test_the_measured_response_is_the_linear_plants_own():
+    """:func:`sysid.ilc.measured_response` of eq 3.14 driven by 20 s of white current: within 5.3 % RMS of the
+    TF's own response over 3-40 Hz (measured; held at 0.1: Welch's 1 Hz resolution smears the sharp pairs)."""
+    plant = _acc_plant()
+    u = np.random.default_rng(0).normal(size=(20000, 1)) * 0.3
+    y = run_open_loop(plant, u, ["disturbance_x"], ["hand_unit_acc_x"])
+    f = np.linspace(3.0, 40.0, 200)
+    h, g = measured_response(u, y, plant.dt, f)[:, 0, 0], THESIS_TFS["3.14"].response(f)
+    assert np.sqrt(np.mean(np.abs(h - g) ** 2)) / np.sqrt(np.mean(np.abs(g) ** 2)) < 0.1
+
+
+def test_a_model_update_learns_where_the_model_is_80_degrees_off():
+    """A model 80 degrees off the plant: the plain update does not converge (measured 1.4195 -> 1.4184 m/s^2 in 8
+    iterations); replaced in 2-40 Hz by the response measured after iteration 2, the error falls to 0.141 (10 % of
+    the first), and the result says when the model was updated."""
+    t, acc = oht_reference(5, duration_s=3.0, axes="x")
+    tf = THESIS_TFS["3.14"]
+
+    def model(f):
+        return (tf.response(f) * np.exp(-1j * np.radians(80.0)))[:, None, None]
+
+    def learn(at):
+        return acceleration_ilc(_acc_plant(), acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"],
+                                model_frf=model, iterations=8, progress=False, rest_s=0.0, model_update_at=at)
+
+    plain, updated = learn(None), learn(2)
+    assert plain.rms_error[-1] > 0.9 * plain.rms_error[0]
+    assert updated.rms_error[:3] == plain.rms_error[:3]  # the same iterations until the update
+    assert updated.rms_error[-1] < 0.2 * updated.rms_error[0] and updated.extra["model_update_iteration"] == 2
+    with pytest.raises(InputError, match="model update after iteration 8"):
+        learn(8)
+
+
+@pytest.mark.slow
+def test_with_a_model_update_the_ilc_replays_a_broadband_record_closer_with_the_friction_on(tmp_path, capfd):
+    """``oht-twin ilc --model-update`` on the broadband kind's seed 4 (the reference the plain ILC missed on every
+    scene): NRMSE (1-30 Hz) 0.009 against the plain ILC's 0.058 on hand_unit_x (measured with `reference`'s 1 kHz
+    CSV; held at 0.02), ilc.json and the summary say it; the displacement method and too few iterations refuse it."""
+    proc = run_cli(capfd, "reference", "--kind", "broadband", "--seed", 4, "--axes", "x", "--out", tmp_path / "r")
+    assert proc.returncode == 0, proc.stderr
+    ref = tmp_path / "r" / "reference_acc.csv"
+    proc = run_cli(capfd, "ilc", "hand_unit_x", "--reference-acc", ref, "--model-update", "--quiet", "--out", tmp_path / "o")
+    assert proc.returncode == 0, proc.stderr
+    report = read_result(tmp_path / "o" / "ilc.json")
+    assert report["model_update_iteration"] == 3 and "model: the twin measured after iteration 3" in proc.stdout
+    assert report["open_loop_replay"]["x"]["nrmse_1_30hz"] < 0.02 and report["replay_targets"]["met"]
+    for extra, needle in ((["--method", "displacement"], "no model to update"), (["--iterations", "3"], "more than 3")):
+        proc = run_cli(capfd, "ilc", "hand_unit_x", "--reference-acc", ref, "--model-update", *extra, "--out",
+                       tmp_path / "never")
+        assert proc.returncode == 2 and needle in proc.stderr and not (tmp_path / "never").exists()

@@ -140,7 +140,7 @@ def _backtracked(report: dict) -> str:
 def cmd_ilc(args) -> int:
     setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations,
                            condition=not args.no_condition, highpass_hz=args.highpass_hz, taper_s=args.taper_s,
-                           friction=not args.no_friction)
+                           friction=not args.no_friction, model_update=args.model_update)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"ilc-{name}")
     if setup.conditioning is not None:
@@ -157,9 +157,10 @@ def cmd_ilc(args) -> int:
     write_results(out / "ilc.json", report)
     err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
     unit = "m/s^2" if args.method == "acceleration" else "m"
-    best = report.get("best_iteration")
+    best, update = report.get("best_iteration"), report.get("model_update_iteration")
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
           f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'}"
+          f"{'' if update is None else f'; model: the twin measured after iteration {update}'}"
           f"{_backtracked(report)})")
     stalled = ld.no_progress_warning(report)
     if stalled is not None:
@@ -359,6 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-friction", action="store_true",
                    help="learn and check on the frictionless twin (default: bearing friction on, as the scenarios "
                         "play the current)")
+    s.add_argument("--model-update", action="store_true",
+                   help=f"after iteration {ld.MODEL_UPDATE_AT}, learn on the twin's measured response in 2-40 Hz instead "
+                        "of its linearization (closer replays of broadband records with friction; default off)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/ilc-<scene>-<timestamp>/)")
     s.set_defaults(func=cmd_ilc)

@@ -64,8 +64,8 @@ def _model_bytes(model) -> bytes:
 def key(setup) -> str:
     """The cache key (hex SHA-256) of a :class:`twin.learn_disturbance.ILCSetup`."""
     h = hashlib.sha256()
-    for part in (FORMAT, setup.axes, setup.method, str(setup.iterations), mujoco.__version__, np.__version__,
-                 scipy.__version__, _code_digest()):
+    for part in (FORMAT, setup.axes, setup.method, str(setup.iterations), str(setup.model_update), mujoco.__version__,
+                 np.__version__, scipy.__version__, _code_digest()):
         h.update(part.encode())
         h.update(b"\0")
     h.update(_model_bytes(setup.model))

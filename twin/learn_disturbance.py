@@ -46,6 +46,10 @@ BAND_HZ = (0.1, 300.0)
 BAND_FRICTION_HZ = (0.1, 250.0)
 ITERATIONS = {"acceleration": 6, "displacement": 3}
 ITERATIONS_FRICTION = {"acceleration": 10, "displacement": 3}
+#: with a model update (``oht-twin ilc --model-update``), the iteration after which the twin's measured response
+#: replaces its linearization in 2-40 Hz (:func:`sysid.ilc.measured_response`): by then the current is close to the
+#: record's and has its spectrum to measure with
+MODEL_UPDATE_AT = 3
 #: what an open-loop replay must reach to count as the reference reproduced: NRMSE in 1-30 Hz and the
 #: largest peak's error (relative)
 REPLAY_NRMSE_MAX = 0.1
@@ -70,6 +74,8 @@ class ILCSetup:
     conditioning: dict | None = None  # :meth:`sysid.conditioning.Conditioned.report`, None if not conditioned
     #: the record's first time as given [s] (``raw`` and ``conditioned`` start at 0; the raw file keeps it)
     record_start_s: float = 0.0
+    #: the acceleration ILC's model updated from the twin's measured response after :data:`MODEL_UPDATE_AT`
+    model_update: bool = False
 
     @property
     def friction(self) -> bool:
@@ -99,7 +105,7 @@ class ILCSetup:
 def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration",
                 iterations: int | None = None, condition: bool = True, highpass_hz: float = HIGHPASS_HZ,
                 taper_s: float = TAPER_S, lead_s: float = LEAD_S, tail_s: float = TAIL_S,
-                friction: bool = True) -> ILCSetup:
+                friction: bool = True, model_update: bool = False) -> ILCSetup:
     """Check the scene, the reference CSV and the method before any simulation.
 
     ``friction``: the bearing friction on while the current is learnt and replayed, as the scenarios play it
@@ -114,9 +120,15 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     measured record needs before a testbed can play it; a reference made by :func:`sysid.reference.oht_reference`
     is conditioned by construction. ``lead_s`` / ``tail_s`` [s] of rest are put before and after the record
     on the plant grid: the learnt current may start before it and settle the plant after it.
+
+    ``model_update``: after iteration :data:`MODEL_UPDATE_AT` the acceleration ILC replaces its model in 2-40 Hz by
+    the twin's response measured from that iteration (``model_update_at`` of :func:`sysid.ilc.acceleration_ilc`):
+    with the bearing friction on, the replay comes 2-10x closer to a broadband record (docs/disturbance_generation.md).
     """
     if method not in METHODS:
         raise InputError(f"ILC method {method!r} must be one of {', '.join(METHODS)}")
+    if model_update and method != "acceleration":
+        raise InputError("a model update is for the acceleration ILC; the displacement ILC has no model to update")
     model = load_model(scene, friction=friction)
     t_ref, acc, axes = read_reference_csv(reference_csv)
     for ax in axes:
@@ -141,8 +153,11 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
         iterations = (ITERATIONS_FRICTION if friction else ITERATIONS)[method]
     if iterations < 1:
         raise InputError(f"iterations = {iterations} must be >= 1")
+    if model_update and iterations <= MODEL_UPDATE_AT:
+        raise InputError(f"a model update after iteration {MODEL_UPDATE_AT} needs more than {MODEL_UPDATE_AT} "
+                         f"iterations, got {iterations}")
     return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report,
-                    float(t_ref[0]))
+                    float(t_ref[0]), model_update)
 
 
 def acceleration_model(model: mujoco.MjModel, axes: str):
@@ -170,7 +185,8 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
     if setup.method == "acceleration":
         res = acceleration_ilc(plant, setup.reference, inputs=inputs, outputs=acc_out, model_frf=frf,
                                iterations=setup.iterations,
-                               band_hz=BAND_FRICTION_HZ if setup.friction else BAND_HZ, progress=progress)
+                               band_hz=BAND_FRICTION_HZ if setup.friction else BAND_HZ,
+                               model_update_at=MODEL_UPDATE_AT if setup.model_update else None, progress=progress)
     else:
         x_ref = displacement_from_acceleration(setup.reference, plant.dt)
         conv = displacement_convergence(lin, axes)
