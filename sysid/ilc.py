@@ -13,7 +13,7 @@ which converges wherever ``|1 - gamma G / G_model| < 1``, i.e. wherever the mode
 degrees of the plant's. X and Y are learnt together through the 2x2 inverse. The last iteration runs the
 feedforward alone: that is the open-loop profile written out. Optionally (``model_update_at``), after one
 iteration the plant's own response, measured from that iteration's current and output, replaces the model in
-a band where the record has its energy (:func:`measured_response`): where the plant is not the model (a
+a fixed band (:data:`MODEL_UPDATE_BAND_HZ`; :func:`measured_response`): where the plant is not the model (a
 Coulomb bearing shifts a resonance) the update then aims at the plant itself.
 
 Displacement ILC (Appendix D, Figure D-2). The designed displacement (the reference integrated twice,
@@ -96,22 +96,19 @@ def measured_response(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz
                       segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
     """The plant's response ``(len(f_hz), n_out, n_in)`` [output unit / A] measured from one run: ``current_a``
     ``(n, n_in)`` and ``output`` ``(n, n_out)`` at ``dt`` [s], the H1 estimate ``S_yu S_uu^-1`` from Welch
-    cross-spectra (``scipy.signal.csd``, segments of ``segment_s``), interpolated onto ``f_hz`` [Hz]."""
+    cross-spectra (``scipy.signal.csd``; segments of the power of two of samples nearest ``segment_s``, shorter
+    where the run would give fewer than four), interpolated onto ``f_hz`` [Hz]."""
     u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
-    nper = min(len(u), int(2 ** round(np.log2(segment_s / dt))))
-    # scipy's csd(a, b) averages conj(A) B: S_yu[i, j] = E[Y_i conj(U_j)], S_uu[k, j] = E[U_k conj(U_j)]
-    fe = signal.csd(u[:, 0], u[:, 0], fs=1.0 / dt, nperseg=nper)[0]
-    syu = np.stack([np.stack([signal.csd(u[:, j], y[:, i], fs=1.0 / dt, nperseg=nper)[1]
-                              for j in range(u.shape[1])], axis=-1) for i in range(y.shape[1])], axis=1)
-    suu = np.stack([np.stack([signal.csd(u[:, j], u[:, k], fs=1.0 / dt, nperseg=nper)[1]
-                              for j in range(u.shape[1])], axis=-1) for k in range(u.shape[1])], axis=1)
-    h = syu @ pseudo_inverse(suu)
+    # at least four half-overlapping segments: one alone makes S_uu of rank 1 for two inputs
+    nper = int(min(2 ** round(np.log2(segment_s / dt)), 2 ** np.floor(np.log2(len(u) / 2.5))))
+    # scipy's csd(a, b) averages conj(A) B, here broadcast over every pair: [i, j] = E[B_i conj(A_j)]
+    fe, syu = signal.csd(u.T[None], y.T[:, None], fs=1.0 / dt, nperseg=nper)  # S_yu (out, in, f)
+    suu = signal.csd(u.T[None], u.T[:, None], fs=1.0 / dt, nperseg=nper)[1]  # S_uu (in, in, f)
+    h = np.moveaxis(syu, -1, 0) @ pseudo_inverse(np.moveaxis(suu, -1, 0))
+    flat = h.reshape(len(fe), -1)
     f = np.asarray(f_hz, dtype=float)
-    out = np.empty((len(f),) + h.shape[1:], dtype=complex)
-    for i in range(h.shape[1]):
-        for j in range(h.shape[2]):
-            out[:, i, j] = np.interp(f, fe, h[:, i, j].real) + 1j * np.interp(f, fe, h[:, i, j].imag)
-    return out
+    out = np.stack([np.interp(f, fe, c.real) + 1j * np.interp(f, fe, c.imag) for c in flat.T], axis=-1)
+    return out.reshape((len(f),) + h.shape[1:])
 
 
 def _update_weight(f_hz: np.ndarray, band_hz: tuple[float, float] = MODEL_UPDATE_BAND_HZ) -> np.ndarray:
@@ -260,6 +257,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
     errors, errors_axes = [], []
     best = None  # (rms error, feedforward, applied current, error, iteration) of the best iteration so far
+    updated = None  # the iteration after which the model was updated
     stalled = 0  # iterations in a row that did not improve on the best
     bar = _progress(iterations + 1, "acceleration ILC", progress)
     try:
@@ -277,10 +275,11 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                     bar.set_postfix_str(f"rms={errors[-1]:.3g} m/s^2; no smaller step improved on iteration "
                                         f"{best[4]}")
                 break
-            if k == model_update_at:  # the plant as this run measures it, where the record has its energy
+            if k == model_update_at:  # the plant as this run measures it, in the update's band
                 w = _update_weight(f)[:, None, None]
                 G = (1.0 - w) * G + w * measured_response(applied, y, dt, f)
                 L[on] = pseudo_inverse(G[on])
+                updated = k
             if best is None or errors[-1] < best[0]:
                 best, stalled = (errors[-1], ff, applied, e, k), 0
                 ff = learn(applied, e, gain)
@@ -297,7 +296,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
                       "band_hz": list(band_hz), "best_iteration": best[4], "rest_s": rest_s,
                       "final_learning_gain": gain, "stopped_early": bool(stop and k < iterations),
-                      "model_update_iteration": model_update_at})
+                      "model_update_iteration": updated})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

@@ -258,7 +258,7 @@ def test_the_measured_response_is_the_linear_plants_own():
 
 
 def test_a_model_update_learns_where_the_model_is_80_degrees_off():
-    """A model 80 degrees off the plant: the plain update does not converge (measured 1.4195 -> 1.4184 m/s^2 in 8
+    """A model 80 degrees off the plant: the plain ILC does not converge (measured 1.4195 -> 1.4184 m/s^2 in 8
     iterations); replaced in 2-40 Hz by the response measured after iteration 2, the error falls to 0.141 (10 % of
     the first), and the result says when the model was updated."""
     t, acc = oht_reference(5, duration_s=3.0, axes="x")
@@ -279,11 +279,39 @@ def test_a_model_update_learns_where_the_model_is_80_degrees_off():
         learn(8)
 
 
+def test_the_measured_response_of_two_inputs_is_the_2x2_plant():
+    """Two independent white currents through four FIR paths (each output a mix of both inputs): the H1 estimate
+    maps U to Y with the right axes: 1.2e-4 of the largest |G| off (measured; held at 3e-4), where the transposed
+    estimate would be 0.51 off."""
+    rng = np.random.default_rng(1)
+    u = rng.normal(size=(200000, 2))
+    taps = {(0, 0): [1.0, 0.5], (0, 1): [0.3, -0.2, 0.1], (1, 0): [-0.4, 0.0, 0.2], (1, 1): [0.8, 0.3]}
+    y = np.column_stack([sum(signal.lfilter(taps[i, j], [1.0], u[:, j]) for j in range(2)) for i in range(2)])
+    dt = 1e-3
+    f = np.linspace(5.0, 200.0, 50)
+    g = np.zeros((len(f), 2, 2), complex)
+    for (i, j), b in taps.items():
+        g[:, i, j] = signal.freqz(b, [1.0], worN=f, fs=1.0 / dt)[1]
+    h = measured_response(u, y, dt, f)
+    assert np.max(np.abs(h - g)) < 3e-4 * np.max(np.abs(g))
+
+
+def test_a_model_update_is_refused_before_work_where_it_cannot_run(tmp_path, capfd):
+    """The displacement method has no model to update; the update after iteration 3 needs more iterations."""
+    t = np.arange(0, 1.5, 1e-3)
+    ref = tmp_path / "ref.csv"
+    ref.write_text(reference_csv_text(t, (0.3 * np.sin(2 * np.pi * 8 * t) * np.hanning(len(t)))[:, None]))
+    for extra, needle in ((["--method", "displacement"], "no model to update"), (["--iterations", "3"], "more than 3")):
+        proc = run_cli(capfd, "ilc", "hand_unit_x", "--reference-acc", ref, "--model-update", *extra, "--out",
+                       tmp_path / "never")
+        assert proc.returncode == 2 and needle in proc.stderr and not (tmp_path / "never").exists()
+
+
 @pytest.mark.slow
-def test_with_a_model_update_the_ilc_replays_a_broadband_record_closer_with_the_friction_on(tmp_path, capfd):
+def test_with_a_model_update_the_ilc_replays_broadband_seed_4_within_0_02_with_the_friction_on(tmp_path, capfd):
     """``oht-twin ilc --model-update`` on the broadband kind's seed 4 (the reference the plain ILC missed on every
     scene): NRMSE (1-30 Hz) 0.009 against the plain ILC's 0.058 on hand_unit_x (measured with `reference`'s 1 kHz
-    CSV; held at 0.02), ilc.json and the summary say it; the displacement method and too few iterations refuse it."""
+    CSV; held at 0.02); ilc.json and the summary say when the model was updated."""
     proc = run_cli(capfd, "reference", "--kind", "broadband", "--seed", 4, "--axes", "x", "--out", tmp_path / "r")
     assert proc.returncode == 0, proc.stderr
     ref = tmp_path / "r" / "reference_acc.csv"
@@ -292,7 +320,3 @@ def test_with_a_model_update_the_ilc_replays_a_broadband_record_closer_with_the_
     report = read_result(tmp_path / "o" / "ilc.json")
     assert report["model_update_iteration"] == 3 and "model: the twin measured after iteration 3" in proc.stdout
     assert report["open_loop_replay"]["x"]["nrmse_1_30hz"] < 0.02 and report["replay_targets"]["met"]
-    for extra, needle in ((["--method", "displacement"], "no model to update"), (["--iterations", "3"], "more than 3")):
-        proc = run_cli(capfd, "ilc", "hand_unit_x", "--reference-acc", ref, "--model-update", *extra, "--out",
-                       tmp_path / "never")
-        assert proc.returncode == 2 and needle in proc.stderr and not (tmp_path / "never").exists()

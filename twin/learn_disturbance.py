@@ -123,7 +123,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
 
     ``model_update``: after iteration :data:`MODEL_UPDATE_AT` the acceleration ILC replaces its model in 2-40 Hz by
     the twin's response measured from that iteration (``model_update_at`` of :func:`sysid.ilc.acceleration_ilc`):
-    with the bearing friction on, the replay comes 2-10x closer to a broadband record (docs/disturbance_generation.md).
+    with the bearing friction on, a broadband record's median replay comes 2-6x closer (docs/disturbance_generation.md).
     """
     if method not in METHODS:
         raise InputError(f"ILC method {method!r} must be one of {', '.join(METHODS)}")
