@@ -13,6 +13,7 @@ from sysid.csvio import reference_csv_text
 from twin import disturbance
 from twin import disturbance_cache as dc
 from twin import learn_disturbance as ld
+from twin.errors import InputError
 
 
 @pytest.fixture
@@ -59,6 +60,21 @@ def test_what_the_ilc_command_learnt_a_scenario_on_the_same_record_reads_back(re
     again = disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize()
     np.testing.assert_allclose(again.current_a, written, rtol=1e-8, atol=1e-12)  # the CSV keeps 9 digits
     assert again.replay["open_loop_replay"]["x"]["nrmse_1_30hz"] > 0  # the user's record is still checked
+
+
+def test_a_model_updated_current_is_read_back_only_by_a_run_that_asks_for_the_update(reference, cache, capfd,
+                                                                                      monkeypatch, tmp_path):
+    """``oht-twin ilc --model-update`` keeps its current under its own key: a plan with ``model_update`` reads it
+    back, a plain plan learns its own; a played current refuses the option."""
+    proc = run_cli(capfd, "ilc", "hand_unit_x", "--reference-acc", reference, "--model-update", "--quiet", "--out",
+                   tmp_path / "ilc")
+    assert proc.returncode == 0, proc.stderr
+    monkeypatch.setattr(ld, "run_ilc", _no_ilc)
+    assert disturbance.plan_disturbance("hand_unit_x", reference_csv=reference, model_update=True).realize() is not None
+    with pytest.raises(AssertionError, match="the ILC ran"):
+        disturbance.plan_disturbance("hand_unit_x", reference_csv=reference).realize()
+    with pytest.raises(InputError, match="model update does not apply"):
+        disturbance.plan_disturbance("hand_unit_x", current_csv=reference, model_update=True)
 
 
 def test_the_key_changes_with_every_input_the_current_depends_on(reference):

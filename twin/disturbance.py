@@ -81,7 +81,7 @@ def record_check(setup, current_a: np.ndarray, metrics: dict | None = None) -> d
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,
                      seed: int = 0, duration_s: float | None = None, kind: str = "joint-rings",
-                     conditioning: dict | None = None) -> DisturbancePlan:
+                     conditioning: dict | None = None, model_update: bool = False) -> DisturbancePlan:
     """Check a disturbance request before any work (bad input raises ``InputError``).
 
     Parameters
@@ -98,9 +98,14 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
     conditioning : dict, optional
         How a user's record is conditioned before the ILC: any of ``condition`` (bool), ``highpass_hz``,
         ``taper_s`` (:func:`twin.learn_disturbance.prepare_ilc`'s defaults otherwise); only with ``reference_csv``.
+    model_update : bool
+        The ILC learns on the twin's measured response after its third iteration
+        (:func:`twin.learn_disturbance.prepare_ilc`); not for a played current.
     """
     if current_csv is not None and reference_csv is not None:
         raise InputError("a disturbance is a current profile or an acceleration reference, not both")
+    if model_update and current_csv is not None:
+        raise InputError("a played --current is not learnt: the ILC's model update does not apply")
     conditioning = dict(conditioning or {})
     if conditioning and reference_csv is None:
         raise InputError("conditioning options apply to an acceleration record (--reference-acc) only")
@@ -131,7 +136,7 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
                           f"ILC of the synthetic OHT reference of kind {kind}, seed {seed}")
             # learnt with the bearing friction on, as every scenario plays it, so that the open loop reproduces
             # the reference; the synthetic reference is conditioned by construction, a user's record here
-            setup = learn_disturbance.prepare_ilc(scene, reference_csv,
+            setup = learn_disturbance.prepare_ilc(scene, reference_csv, model_update=model_update,
                                                   **({"condition": False} if text is not None else conditioning))
             _check_axes(reference_csv, setup.axes, axes)
             if text is None:

@@ -47,6 +47,9 @@ def scenario_parser(description: str, gains: bool = True, recording: bool = Fals
                                                      "(default 1, Appendix D)")
     p.add_argument("--taper-s", type=float, help="conditioning taper of a --reference-acc record at each end [s] "
                                                  "(default 0.2)")
+    p.add_argument("--ilc-model-update", action="store_true",
+                   help="the ILC learns on the twin's measured response after iteration 3, as `oht-twin ilc "
+                        "--model-update` (default off)")
     if gains:
         p.add_argument("--gains", help="PI gains of the scenario's controllers as the thesis prints them (error in "
                                        "um -> current in A): KP_HU,KI_HU,KP_MM,KI_MM[,KD_MM] (KD_MM in A per um/s)")
@@ -244,7 +247,8 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
         check_stable(model, controllers(model, args.pi_gains))
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
                             duration_s=args.duration, kind=getattr(args, "kind", "joint-rings"),
-                            conditioning=conditioning_options(args))
+                            conditioning=conditioning_options(args),
+                            model_update=getattr(args, "ilc_model_update", False))
     out = run_dir(args.out, name)
     setup = plan.ilc_setup
     if setup is not None and setup.conditioning is not None:
