@@ -25,6 +25,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", default="0-4", help="seeds of each reference kind (default %(default)s)")
     p.add_argument("--kinds", default=",".join(KINDS),
                    help="comma-separated reference kinds, of " + ", ".join(KINDS) + " (default all)")
+    p.add_argument("--ilc-model-update", action="store_true",
+                   help="learn the references on the twin's measured response after iteration 3, as `oht-twin ilc "
+                        "--model-update` (default off)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", help="output folder (default runs/foup_fidelity-<timestamp>/)")
     args = p.parse_args(argv)
@@ -33,8 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     if not kinds or any(k not in KINDS for k in kinds):
         raise InputError(f"--kinds {args.kinds!r}: each must be one of {', '.join(KINDS)}")
     scenes = sorted({spec["scene"] for spec in FOUP_FIGURES.values()})
-    plans = {sc: {k: {f"seed {s}": plan_disturbance(sc, seed=s, kind=k) for s in seeds} for k in kinds}
-             for sc in scenes}
+    plans = {sc: {k: {f"seed {s}": plan_disturbance(sc, seed=s, kind=k, model_update=args.ilc_model_update)
+                      for s in seeds} for k in kinds} for sc in scenes}
     out = run_dir(args.out, ff.NAME)
     with partial_on_stop(out / "results.json", "learning the references"):
         inputs = {sc: {k: {label: plan.realize(progress=not args.quiet).current_a for label, plan in per.items()}

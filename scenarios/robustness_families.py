@@ -39,6 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-scan", action="store_true", help="skip the sensitivity scan")
     p.add_argument("--nudges", type=int, default=rf.NUDGES,
                    help="nudged open loops per input for the open loop's floor (default %(default)s; 0 skips it)")
+    p.add_argument("--ilc-model-update", action="store_true",
+                   help="learn the references on the twin's measured response after iteration 3, as `oht-twin ilc "
+                        "--model-update` (default off)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", help="output folder (default runs/robustness_families-<scene>-<timestamp>/)")
     args = p.parse_args(argv)
@@ -62,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError("--controller-file: two files give the same controller NAME")
     axes = driven_axes(model)
     controllers = rf.Controllers(model, axes, chosen, own)  # designed now: one that is not a controller is refused
-    plans = {kind: {f"seed {s}": plan_disturbance(args.scene, seed=s, kind=kind) for s in seeds} for kind in KINDS}
+    plans = {kind: {f"seed {s}": plan_disturbance(args.scene, seed=s, kind=kind, model_update=args.ilc_model_update)
+                    for s in seeds} for kind in KINDS}
     out = run_dir(args.out, f"{rf.NAME}-{scene_name(args.scene)}")
     with partial_on_stop(out / "results.json", "learning the references"):
         inputs = {kind: {name: plan.realize(progress=not args.quiet).current_a for name, plan in per.items()}

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import read_result, run_cli
+from twin import disturbance
 from twin.errors import InputError
 from twin.harness import controller_file
 from twin.scenes import load_model
@@ -209,3 +210,19 @@ def test_a_controller_of_your_own_that_reads_the_accelerometer_passes_the_first_
     with pytest.raises(InputError, match=r"controller 'flat': controller.step returned float of shape \(\)"):
         rf.Controllers(model, "xy", [], {"flat": lambda m, axes: type("F", (), {"reset": lambda s, b: None,
                                                                                  "step": lambda s, h, m: 0.0})()})
+
+
+@pytest.mark.parametrize("scenario", ["robustness_families", "foup_fidelity"])
+def test_the_reference_studies_hand_the_ilc_model_update_to_every_reference_they_plan(scenario, tmp_path, capfd,
+                                                                                     monkeypatch):
+    """``--ilc-model-update`` reaches every planned reference (caught at the first plan, before any learning)."""
+    asked = []
+
+    def plan(*a, **kw):
+        asked.append(kw.get("model_update"))
+        raise InputError("caught")
+
+    monkeypatch.setattr(disturbance, "plan_disturbance", plan)
+    for flag, want in (([], False), (["--ilc-model-update"], True)):
+        proc = run_cli(capfd, "run", scenario, *flag, "--out", tmp_path / "never")
+        assert proc.returncode == 2 and "caught" in proc.stderr and asked[-1] is want
