@@ -362,7 +362,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "play the current)")
     s.add_argument("--model-update", action="store_true",
                    help=f"after iteration {ld.MODEL_UPDATE_AT}, learn on the twin's measured response in 2-40 Hz instead "
-                        "of its linearization (closer replays of broadband records with friction; default off)")
+                        "of its linearization (closer replays of broadband records with friction, a ring record's can "
+                        "be worse; default off)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/ilc-<scene>-<timestamp>/)")
     s.set_defaults(func=cmd_ilc)

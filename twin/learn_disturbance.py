@@ -123,7 +123,8 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
 
     ``model_update``: after iteration :data:`MODEL_UPDATE_AT` the acceleration ILC replaces its model in 2-40 Hz by
     the twin's response measured from that iteration (``model_update_at`` of :func:`sysid.ilc.acceleration_ilc`):
-    with the bearing friction on, a broadband record's median replay comes 2-6x closer (docs/disturbance_generation.md).
+    with the bearing friction on, a broadband record's median replay comes 2-6x closer, a ring record's can get worse
+    (docs/disturbance_generation.md).
     """
     if method not in METHODS:
         raise InputError(f"ILC method {method!r} must be one of {', '.join(METHODS)}")
