@@ -181,6 +181,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                      model_frf: FrfFunction, iterations: int = 8, learning_gain: float = 0.8,
                      feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 150.0),
                      rest_s: float = REST_S, patience: int = 2, model_update_at: int | None = None,
+                     model_update_check: Callable[[np.ndarray], str | None] | None = None,
                      progress: bool = True) -> ILCResult:
     """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
 
@@ -211,6 +212,10 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
         After this iteration's run (1 <= it < ``iterations``), the model is replaced in
         :data:`MODEL_UPDATE_BAND_HZ` by the response :func:`measured_response` measures from that run's current
         and output; None (the default) keeps the model.
+    model_update_check : callable, optional
+        ``current (n, n_axes) [A] -> reason or None``, called with that run's applied current before the update: a
+        reason (where the run left the range the model stands for, say) keeps the model, and is reported as
+        ``extra["model_update_skipped"]``.
 
     Notes
     -----
@@ -258,6 +263,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     errors, errors_axes = [], []
     best = None  # (rms error, feedforward, applied current, error, iteration) of the best iteration so far
     updated = None  # the iteration after which the model was updated
+    skipped = None  # why it was not, when the check said so
     stalled = 0  # iterations in a row that did not improve on the best
     bar = _progress(iterations + 1, "acceleration ILC", progress)
     try:
@@ -276,10 +282,12 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                                         f"{best[4]}")
                 break
             if k == model_update_at:  # the plant as this run measures it, in the update's band
-                w = _update_weight(f)[:, None, None]
-                G = (1.0 - w) * G + w * measured_response(applied, y, dt, f)
-                L[on] = pseudo_inverse(G[on])
-                updated = k
+                skipped = model_update_check(applied) if model_update_check is not None else None
+                if skipped is None:
+                    w = _update_weight(f)[:, None, None]
+                    G = (1.0 - w) * G + w * measured_response(applied, y, dt, f)
+                    L[on] = pseudo_inverse(G[on])
+                    updated = k
             if best is None or errors[-1] < best[0]:
                 best, stalled = (errors[-1], ff, applied, e, k), 0
                 ff = learn(applied, e, gain)
@@ -296,7 +304,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
                       "band_hz": list(band_hz), "best_iteration": best[4], "rest_s": rest_s,
                       "final_learning_gain": gain, "stopped_early": bool(stop and k < iterations),
-                      "model_update_iteration": updated})
+                      "model_update_iteration": updated, "model_update_skipped": skipped})
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

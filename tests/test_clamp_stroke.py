@@ -11,7 +11,7 @@ from sysid.sweep import sweep
 from twin import calibrate, compare, disturbance, names
 from twin.clamp_stroke import ClampStop, apply_stop, played_travel_m, read_stop
 from twin.identify import prepare_sweep
-from twin.learn_disturbance import clamp_warning
+from twin.learn_disturbance import clamp_ends_reason, clamp_warning
 from twin.linearize import linearize
 from twin.physics import Physics
 from twin.plant import TwinPlant
@@ -203,3 +203,18 @@ def test_a_disturbance_whose_open_loop_reaches_the_clamp_ends_is_named_and_its_t
     assert disturbance.keep_clamp_check(load_model("hand_unit_x", friction=True), dist(3.0), tmp_path / "hu") is None
     assert disturbance.keep_clamp_check(model, dist(3.0, replay={}), tmp_path / "record") is None
     assert not (tmp_path / "hu" / "disturbance.json").exists() and not (tmp_path / "record" / "disturbance.json").exists()
+
+
+def test_the_ilc_model_update_is_refused_where_the_current_drives_the_foup_onto_its_clamp_ends():
+    """:func:`twin.learn_disturbance.clamp_ends_reason`, the ILC's model-update check: the 3 A sine at the 3.7 Hz
+    anti-resonance (1.56 gaps, above) is named with its travel against the gap; a 0.05 A one (0.19 of the gap) and a
+    scene without a FOUP clamp give no reason."""
+    model = load_model("foup_x", friction=True)
+    t = np.arange(20000) * model.opt.timestep
+    sine = np.sin(2 * np.pi * 3.7 * t)[:, None]
+    gap = read_stop(model, "x").gap_m
+    reason = clamp_ends_reason(model, 3.0 * sine, "x")
+    travel = played_travel_m(model, 3.0 * sine, "x")["x"]
+    assert reason == f"the FOUP on its clamp ends (x: travel {1e6 * travel:.0f} um of a {1e6 * gap:.0f} um gap)"
+    assert clamp_ends_reason(model, 0.05 * sine, "x") is None
+    assert clamp_ends_reason(load_model("hand_unit_x", friction=True), 3.0 * sine, "x") is None

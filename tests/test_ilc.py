@@ -260,21 +260,30 @@ def test_the_measured_response_is_the_linear_plants_own():
 def test_a_model_update_learns_where_the_model_is_80_degrees_off():
     """A model 80 degrees off the plant: the plain ILC does not converge (measured 1.4195 -> 1.4184 m/s^2 in 8
     iterations); replaced in 2-40 Hz by the response measured after iteration 2, the error falls to 0.141 (10 % of
-    the first), and the result says when the model was updated."""
+    the first), and the result says when the model was updated. A check that refuses the update's run (called once,
+    with its applied current) leaves the plain ILC's result, with the check's reason."""
     t, acc = oht_reference(5, duration_s=3.0, axes="x")
     tf = THESIS_TFS["3.14"]
 
     def model(f):
         return (tf.response(f) * np.exp(-1j * np.radians(80.0)))[:, None, None]
 
-    def learn(at):
+    def learn(at, check=None):
         return acceleration_ilc(_acc_plant(), acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"],
-                                model_frf=model, iterations=8, progress=False, rest_s=0.0, model_update_at=at)
+                                model_frf=model, iterations=8, progress=False, rest_s=0.0, model_update_at=at,
+                                model_update_check=check)
 
     plain, updated = learn(None), learn(2)
     assert plain.rms_error[-1] > 0.9 * plain.rms_error[0]
     assert updated.rms_error[:3] == plain.rms_error[:3]  # the same iterations until the update
     assert updated.rms_error[-1] < 0.2 * updated.rms_error[0] and updated.extra["model_update_iteration"] == 2
+    assert updated.extra["model_update_skipped"] is None
+    # a check that refuses the run keeps the model: the plain ILC's iterations, and the reason in the result
+    seen = []
+    kept = learn(2, lambda current: seen.append(current.shape) or "outside the model's range")
+    assert kept.rms_error == plain.rms_error and np.array_equal(kept.current_a, plain.current_a)
+    assert seen == [(len(acc), 1)] and kept.extra["model_update_iteration"] is None
+    assert kept.extra["model_update_skipped"] == "outside the model's range"
     with pytest.raises(InputError, match="model update after iteration 8"):
         learn(8)
 

@@ -126,3 +126,24 @@ def test_the_current_a_scenario_plays_reproduces_its_synthetic_reference_with_th
     for i, (nrmse, peak) in enumerate(_against(t, acc, ref)):
         assert nrmse <= 0.01, (i, nrmse)
         assert abs(peak - 1.0) <= 0.01, (i, peak)
+
+
+@pytest.mark.slow
+def test_with_a_model_update_a_record_that_drives_the_foup_onto_its_clamp_ends_keeps_the_linearization(tmp_path, capfd):
+    """``oht-twin ilc foup_x --model-update`` on ring record 5 (untapered), whose current drives the FOUP onto its
+    clamp ends by iteration 3 (1.09 mm of a 0.93 mm gap, measured): the response measured there is of an impacting
+    plant, and learning on it took this replay from NRMSE 0.015 to 0.214 (measured, before the check). The ILC keeps
+    its linearization, says why in ``ilc.json`` and on its summary line, and replays as the plain ILC does: 0.013 on
+    the scene file (measured; the command's own replay 0.015; held at 0.03)."""
+    ref = _x_only(ring_reference_csv(5, tmp_path / "record.csv", taper=False, offset_mps2=0.05), tmp_path / "x.csv")
+    out = tmp_path / "ilc"
+    proc = run_cli(capfd, "ilc", "foup_x", "--reference-acc", ref, "--model-update", "--quiet", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    report = read_result(out / "ilc.json")
+    assert report["model_update_iteration"] is None
+    assert report["model_update_skipped"].startswith("the FOUP on its clamp ends (x: travel ")
+    assert f"model: the linearization kept, {report['model_update_skipped']}" in proc.stdout
+    t, acc, _ = _replay(SCENE_FILES["foup_x"], out / "current.csv")
+    cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
+    (nrmse, peak), = _against(t, acc, cond)
+    assert nrmse <= 0.03 and abs(peak - 1.0) <= 0.1

@@ -137,6 +137,14 @@ def _backtracked(report: dict) -> str:
     return f"; step halved to gain {final:.3g} after iterations that did not improve"
 
 
+def _model_update(report: dict) -> str:
+    """What the acceleration ILC's model update did, for its summary line ('' if none was asked for)."""
+    update, skipped = report.get("model_update_iteration"), report.get("model_update_skipped")
+    if update is not None:
+        return f"; model: the twin measured after iteration {update}"
+    return "" if skipped is None else f"; model: the linearization kept, {skipped}"
+
+
 def cmd_ilc(args) -> int:
     setup = ld.prepare_ilc(args.scene, args.reference_acc, method=args.method, iterations=args.iterations,
                            condition=not args.no_condition, highpass_hz=args.highpass_hz, taper_s=args.taper_s,
@@ -157,11 +165,10 @@ def cmd_ilc(args) -> int:
     write_results(out / "ilc.json", report)
     err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
     unit = "m/s^2" if args.method == "acceleration" else "m"
-    best, update = report.get("best_iteration"), report.get("model_update_iteration")
+    best = report.get("best_iteration")
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
           f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'}"
-          f"{'' if update is None else f'; model: the twin measured after iteration {update}'}"
-          f"{_backtracked(report)})")
+          f"{_model_update(report)}{_backtracked(report)})")
     stalled = ld.no_progress_warning(report)
     if stalled is not None:
         print(f"  {stalled}")
@@ -362,8 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "play the current)")
     s.add_argument("--model-update", action="store_true",
                    help=f"after iteration {ld.MODEL_UPDATE_AT}, learn on the twin's measured response in 2-40 Hz instead "
-                        "of its linearization (closer replays of broadband records with friction, a ring record's can "
-                        "be worse; default off)")
+                        "of its linearization, unless that iteration drives the FOUP onto its clamp ends (closer "
+                        "replays of broadband records with friction; default off)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/ilc-<scene>-<timestamp>/)")
     s.set_defaults(func=cmd_ilc)

@@ -122,8 +122,9 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     on the plant grid: the learnt current may start before it and settle the plant after it.
 
     ``model_update``: after iteration :data:`MODEL_UPDATE_AT` the acceleration ILC replaces its model in 2-40 Hz by
-    the twin's response measured from that iteration (``model_update_at`` of :func:`sysid.ilc.acceleration_ilc`):
-    with the bearing friction on, a broadband record's median replay comes 2-6x closer, a ring record's can get worse
+    the twin's response measured from that iteration (``model_update_at`` of :func:`sysid.ilc.acceleration_ilc`),
+    unless that iteration's current drives the FOUP onto its clamp ends (:func:`clamp_ends_reason`; the model is then
+    kept): with the bearing friction on, a broadband record's median replay comes 2-6x closer
     (docs/disturbance_generation.md).
     """
     if method not in METHODS:
@@ -187,7 +188,9 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
         res = acceleration_ilc(plant, setup.reference, inputs=inputs, outputs=acc_out, model_frf=frf,
                                iterations=setup.iterations,
                                band_hz=BAND_FRICTION_HZ if setup.friction else BAND_HZ,
-                               model_update_at=MODEL_UPDATE_AT if setup.model_update else None, progress=progress)
+                               model_update_at=MODEL_UPDATE_AT if setup.model_update else None,
+                               model_update_check=lambda current: clamp_ends_reason(model, current, axes),
+                               progress=progress)
     else:
         x_ref = displacement_from_acceleration(setup.reference, plant.dt)
         conv = displacement_convergence(lin, axes)
@@ -207,6 +210,18 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
             "friction": setup.friction,
             "conditioning": setup.conditioning, "raw_reference": setup.raw if setup.conditioning else None,
             "lead_s": setup.lead_s, "tail_s": setup.tail_s, **info}
+
+
+def clamp_ends_reason(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> str | None:
+    """Why the twin's response measured under ``current_a`` ``(n, len(axes))`` [A] should not replace its
+    linearization: the FOUP on its clamp ends there (one open-loop rollout, :func:`open_loop_clamp`), where the
+    response is the impacts', not the plant's; None where it stays off them (or the scene has no clamp)."""
+    hit = {a: m for a, m in open_loop_clamp(model, current_a, axes).items() if reaches_ends(m)}
+    if not hit:
+        return None
+    return "the FOUP on its clamp ends (" + "; ".join(
+        f"{a}: travel {1e6 * m['clamp_travel_peak_m']:.0f} um of a {1e6 * m['clamp_gap_m']:.0f} um gap"
+        for a, m in hit.items()) + ")"
 
 
 def displacement_convergence(lin, axes: str) -> dict:
