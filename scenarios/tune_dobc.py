@@ -4,22 +4,33 @@ from __future__ import annotations
 import argparse
 import sys
 
+from sysid.reference import KINDS
 from twin import harness
 from twin.cli import guarded
 from twin.design.tuning import TUNING_SEEDS
 from twin.disturbance import plan_disturbance
+from twin.errors import InputError
 from twin.io import run_dir
 from twin.scenes import load_model, scene_name
 from twin.studies import tune_dobc
 
 #: the default grid: around the shipped values (twin/design/tuning.py)
 GRID = ["centring_hz=3,4,5.5", "q_rad_s=300,500", "observer_gain=0.6,0.8,1.0"]
+#: the default held-out references: no tuning or shaping choice looked at them
+JUDGE_SEEDS = "10-19"
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="scene to tune on (default foup_xy)")
     p.add_argument("--seeds", default=",".join(map(str, TUNING_SEEDS)), help="tuning references, comma-separated (default %(default)s)")
+    p.add_argument("--kind", default="joint-rings", choices=list(KINDS),
+                   help="kind of the tuning and held-out references (default joint-rings, as the shipped tuning)")
+    p.add_argument("--judge-seeds", default=JUDGE_SEEDS,
+                   help="held-out references the best points and the shipped tuning are judged on (ranges like "
+                        "10-19; default %(default)s)")
+    p.add_argument("--judge-top", type=int, default=tune_dobc.JUDGE_TOP,
+                   help="best-ranked points judged on them, besides the shipped tuning (default %(default)s; 0: none)")
     p.add_argument("--grid", action="append", help=f"NAME=V1,V2 (repeat; default {' '.join(GRID)})")
     p.add_argument("--duration", type=float, help="[s] of each reference to use (default: all)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -29,10 +40,19 @@ def main(argv: list[str] | None = None) -> int:
     grid = harness.parse_grid(args.grid or GRID, tune_dobc.FIELDS)
     tune_dobc.check_grid(grid, "--grid")
     seeds = harness.parse_seeds(args.seeds)
+    judge_seeds = harness.parse_seeds(args.judge_seeds, "--judge-seeds") if args.judge_top else []
+    both = sorted(set(seeds) & set(judge_seeds))
+    if both:
+        raise InputError(f"--judge-seeds: seed {both[0]} is in --seeds; held-out references must not be tuned on")
+    if args.judge_top < 0:
+        raise InputError(f"--judge-top {args.judge_top} must be >= 0")
     model = load_model(args.scene, friction=True)
-    plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in seeds}
+    plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration, kind=args.kind) for s in seeds}
+    judge_plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration, kind=args.kind)
+                   for s in judge_seeds}
     out = run_dir(args.out, f"tune_dobc-{scene_name(args.scene)}")
-    result = tune_dobc.study(model, plans, grid, out, scene=args.scene, progress=not args.quiet)
+    result = tune_dobc.study(model, plans, grid, out, scene=args.scene, kind=args.kind, judge_plans=judge_plans,
+                             judge_top=args.judge_top, progress=not args.quiet)
     tune_dobc.save(result, out)
     tune_dobc.print_summary(result)
     print(f"wrote {out}")

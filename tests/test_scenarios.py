@@ -307,9 +307,13 @@ def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
 
 
 @pytest.mark.slow
-def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path, capfd):
+def test_tune_dobc_ranks_a_grid_on_tuning_references_and_judges_the_best_and_the_shipped_point_on_held_out_ones(
+        tmp_path, capfd):
+    """Bookkeeping on one tuning and two held-out references (the scenario's default judges on ten): the best point
+    and the shipped one (observer gain 0.6) are judged on both held-out references, each with its tuning rank, the
+    median and worst of the per-reference worst signal, its hits, and its place among the judged points."""
     r = _run(capfd, "tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
-             "--duration", "2", "--out", str(tmp_path))
+             "--duration", "2", "--judge-seeds", "0,7", "--judge-top", "1", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert res["partial"] is False and res["seeds"] == [100] and len(res["ranked"]) == 2
@@ -318,7 +322,26 @@ def test_tune_dobc_ranks_a_grid_on_tuning_references(tmp_path, capfd):
     for row in res["ranked"]:  # the score is the worst reduction of a hit-free point
         assert row["score"] == pytest.approx(min(min(x["reductions"].values()) for x in row["runs"]))
         assert all(x["end_stop_hits"] == 0 for x in row["runs"])
+    judged = res["judged"]
+    assert judged["seeds"] == [0, 7]
+    shipped = [p for p in judged["points"] if p["shipped"]]
+    assert len(judged["points"]) == 2 and len(shipped) == 1 and shipped[0]["point"] == {"observer_gain": 0.6}
+    ranks = {json.dumps(row["point"]): i + 1 for i, row in enumerate(res["ranked"])}
+    assert [p["tuning_rank"] for p in judged["points"]] == [ranks[json.dumps(p["point"])] for p in judged["points"]]
+    assert judged["points"][0]["tuning_rank"] == 1
+    for p in judged["points"]:
+        worst = [min(x["reductions"].values()) for x in p["runs"]]
+        assert [x["seed"] for x in p["runs"]] == [0, 7]
+        assert p["median"] == pytest.approx(np.median(worst)) and p["worst"] == pytest.approx(min(worst))
+        assert p["end_stop_hits"] == sum(x["end_stop_hits"] for x in p["runs"])
+    assert sorted(p["held_out_rank"] for p in judged["points"]) == [1, 2]
+    assert res["kind"] == "joint-rings" and "held out (2 joint-rings references never tuned on" in r.stdout
     assert (tmp_path / "tune_dobc.png").exists()
+
+
+def test_tune_dobc_refuses_to_judge_on_a_reference_it_tunes_on(tmp_path, capfd):
+    r = run_cli(capfd, "run", "tune_dobc", "--seeds", "100,101", "--judge-seeds", "5-101", "--out", tmp_path / "x")
+    assert r.returncode == 2 and "--judge-seeds: seed 100 is in --seeds" in r.stderr and not (tmp_path / "x").exists()
 
 
 @pytest.mark.parametrize("grid,why", [("nonsense=1", "NAME=V1"), ("q_rad_s=-5", "must be > 0"),

@@ -3,6 +3,8 @@
 Each grid point is a ``TwinTuning`` (the named fields replaced), run as the twin DOBC on the ILC current of
 every tuning reference; its score is the worst reduction over the contract's signals and references, and
 a point with an end-stop hit has no score (``None``: the thesis' first design rule is never to hit the base).
+The best-ranked points and the shipped tuning are then judged on held-out references (:func:`judge`): three
+tuning references rank a grid, they do not say how a point does on references it was not chosen on.
 """
 from __future__ import annotations
 
@@ -23,6 +25,8 @@ from twin.metrics import change_pct, change_text, peaks, reductions
 
 #: the fields of :class:`twin.design.tuning.TwinTuning` a grid may vary
 FIELDS = tuple(sorted(f.name for f in fields(TwinTuning)))
+#: best-ranked points judged on the held-out references (the shipped tuning is judged too)
+JUDGE_TOP = 3
 
 
 def check_grid(grid: dict[str, list[float]], source: str = "tuning grid") -> None:
@@ -62,26 +66,71 @@ class Result:
 
 
 def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], grid: dict[str, list[float]], out: Path, *,
-          scene: str, progress: bool = True) -> Result:
+          scene: str, kind: str = "joint-rings", judge_plans: dict[int, DisturbancePlan] | None = None,
+          judge_top: int = JUDGE_TOP, progress: bool = True) -> Result:
     """Rank ``grid`` on ``model`` (bearing friction on) over the tuning references ``plans`` (seed -> planned
-    disturbance, learnt here by ILC where needed). After each point the ranking so far goes to
-    ``out / "results.json"`` (``partial``). ``scene`` is recorded in the results."""
+    disturbance, learnt here by ILC where needed), then judge the ``judge_top`` best-ranked scored points and the
+    shipped tuning on the held-out references ``judge_plans`` (none: no judging). After each point the ranking so
+    far goes to ``out / "results.json"`` (``partial``). ``scene`` and the references' ``kind`` are recorded in the
+    results."""
     check_grid(grid)
     if not plans:
         raise InputError("tuning needs at least one reference")
-    seeds = list(plans)
-    info = {"scene": scene, "seeds": seeds, "grid": grid}
-    cases = []
-    for seed, plan in plans.items():
-        dist = plan.realize(progress=progress)
-        cases.append(Case(seed, dist.current_a, peaks(run(model, dist.current_a, None, axes=dist.axes))))
+    judge_plans = judge_plans or {}
+    both = sorted(set(plans) & set(judge_plans))
+    if both:
+        raise InputError(f"judge seed {both[0]} is a tuning seed: held-out references must not be tuned on")
+    if judge_top < 0:
+        raise InputError(f"judge top {judge_top} must be >= 0 points")
+    info = {"scene": scene, "kind": kind, "seeds": list(plans), "grid": grid}
+    cases = _cases(model, plans, progress)
     axes = next(iter(plans.values())).axes
 
     def partial(rows):
         write_results(out / "results.json", {**info, "ranked": ranked(rows), "partial": True})
 
     rows = search(model, axes, cases, grid, progress=progress, on_row=partial)
-    return Result(rows, {**info, "best": rows[0], "ranked": rows, "partial": False})
+    results = {**info, "best": rows[0], "ranked": rows, "partial": False}
+    if judge_plans and judge_top:
+        results["judged"] = judge(model, axes, _cases(model, judge_plans, progress), rows, judge_top,
+                                  progress=progress)
+    return Result(rows, results)
+
+
+def _cases(model, plans: dict[int, DisturbancePlan], progress: bool) -> list[Case]:
+    """Each planned reference's disturbance current (learnt where needed) and its open-loop peaks."""
+    cases = []
+    for seed, plan in plans.items():
+        dist = plan.realize(progress=progress)
+        cases.append(Case(seed, dist.current_a, peaks(run(model, dist.current_a, None, axes=dist.axes))))
+    return cases
+
+
+def judge(model, axes: str, cases: list[Case], rows: list[dict], top: int, progress: bool = True) -> dict:
+    """The ``top`` best-ranked scored points of ``rows`` (:func:`search`) and the shipped tuning (whether in the grid
+    or not) on the held-out ``cases``: per point its tuning rank and score, and over the held-out references the
+    median and worst of each reference's worst reduction over the contract's signals, end-stop hits and stroke peak;
+    ``held_out_rank`` orders the judged points by that median (hit-free first)."""
+    picked = [(i + 1, r) for i, r in enumerate(rows) if r["score"] is not None][:top]
+    shipped = asdict(TWIN_TUNING)
+    if not any(r["tuning"] == shipped for _, r in picked):
+        rank = next((i + 1 for i, r in enumerate(rows) if r["tuning"] == shipped), None)
+        picked.append((rank, rows[rank - 1] if rank else {"point": {}, "tuning": shipped, "score": None}))
+    points_out = []
+    for rank, row in progress_bar(picked, desc="tune_dobc held-out", enabled=progress):
+        runs = evaluate(model, axes, cases, TwinTuning(**row["tuning"]))
+        worst = np.array([min(r["reductions"].values()) for r in runs])
+        k = int(np.argmin(worst))
+        points_out.append({"point": row["point"], "shipped": row["tuning"] == shipped, "tuning_rank": rank,
+                           "tuning_score": row["score"], "median": float(np.median(worst)),
+                           "worst": float(worst[k]), "worst_seed": runs[k]["seed"],
+                           "end_stop_hits": int(sum(r["end_stop_hits"] for r in runs)),
+                           "stroke_peak_m": float(max(r["stroke_peak_m"] for r in runs)), "runs": runs})
+    order = sorted(range(len(points_out)), key=lambda i: (points_out[i]["end_stop_hits"] > 0,
+                                                           -points_out[i]["median"]))
+    for place, i in enumerate(order, 1):
+        points_out[i]["held_out_rank"] = place
+    return {"seeds": [c.seed for c in cases], "points": points_out}
 
 
 def score(rows: list[dict]) -> float | None:
@@ -122,7 +171,7 @@ def search(model, axes: str, cases: list[Case], grid: dict[str, list[float]], pr
 def save(s: Result, out: Path) -> None:
     """``results.json`` and ``tune_dobc.png`` into ``out``."""
     write_results(out / "results.json", s.results)
-    save_figure(figure(s.ranked), out / "tune_dobc.png")
+    save_figure(figure(s.ranked, s.results.get("judged")), out / "tune_dobc.png")
 
 
 def print_summary(s: Result) -> None:
@@ -133,21 +182,41 @@ def print_summary(s: Result) -> None:
     best = s.ranked[0]
     print(f"best: {best['point']} (worst peak change vs open loop "
           + ("- : every point hit an end stop" if best["score"] is None else change_text(best["score"], 1))
-          + f" over {len(s.results['seeds'])} references)")
+          + f" over {len(s.results['seeds'])} {s.results['kind']} references)")
+    judged = s.results.get("judged")
+    if judged:
+        print(f"held out ({len(judged['seeds'])} {s.results['kind']} references never tuned on; per reference its "
+              f"worst signal):")
+        print(f"{'rank':>9} {'tuning':>8} {'median':>8} {'worst':>8} {'hits':>5}  point")
+        for p in sorted(judged["points"], key=lambda p: p["held_out_rank"]):
+            tuning = "hit" if p["tuning_score"] is None else change_text(p["tuning_score"], 1)
+            rank = f"{p['held_out_rank']} ({p['tuning_rank'] or '-'})"
+            print(f"{rank:>9} {tuning:>8} {change_text(p['median'], 1):>8} {change_text(p['worst'], 1):>8} "
+                  f"{p['end_stop_hits']:>5}  {p['point'] or 'shipped'}{' (shipped)' if p['shipped'] and p['point'] else ''}")
 
 
-def figure(rows: list[dict]):
-    """The ranked points' scores as bars of the worst peak change [%] (red: an end-stop hit)."""
+def figure(rows: list[dict], judged: dict | None = None):
+    """The ranked points' scores as bars of the worst peak change [%] (red: an end-stop hit); the judged points'
+    held-out median (dot) and worst (cross) beside their bars."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(10, 0.3 * len(rows) + 1.5))
-    labels = [", ".join(f"{k}={v:g}" for k, v in r["point"].items()) or "shipped" for r in rows]
+    fig, ax = plt.subplots(figsize=(10, 0.3 * len(rows) + 1.8), layout="constrained")
+    shipped = asdict(TWIN_TUNING)
+    labels = [(", ".join(f"{k}={v:g}" for k, v in r["point"].items()) or "shipped")
+              + (" (shipped)" if r["point"] and r["tuning"] == shipped else "") for r in rows]
     worst = [0.0 if r["score"] is None else change_pct(r["score"]) for r in rows]
     colors = ["tab:red" if r["score"] is None else "tab:green" for r in rows]
-    ax.barh(range(len(rows)), worst, color=colors)
+    ax.barh(range(len(rows)), worst, color=colors, label="tuning references: worst")
+    for i, p in enumerate(p for p in (judged or {}).get("points", []) if p["tuning_rank"] is not None):
+        y = p["tuning_rank"] - 1
+        ax.plot(change_pct(p["median"]), y, "o", color="k", ms=5, label="held out: median" if i == 0 else None)
+        ax.plot(change_pct(p["worst"]), y, "x", color="k", ms=6, label="held out: worst" if i == 0 else None)
     ax.set_yticks(range(len(rows)), labels, fontsize=7)
     ax.invert_yaxis()
-    ax.set_xlabel("worst peak change vs open loop over signals and tuning references [%]\n"
-                  "(negative: smaller; red: an end-stop hit)")
+    n_judged = len((judged or {}).get("seeds", []))
+    ax.set_xlabel("worst peak change vs open loop over signals [%] (negative: smaller; red: an end-stop hit)"
+                  + (f"\nbars: over the tuning references; markers: median and worst over {n_judged} held-out "
+                     "references" if judged else "\nover the tuning references"))
     ax.grid(True, axis="x", alpha=0.3)
-    fig.tight_layout()
+    if judged:
+        ax.legend(loc="lower right", fontsize=7)
     return fig
