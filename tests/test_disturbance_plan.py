@@ -72,6 +72,7 @@ def test_a_users_record_is_checked_open_loop_and_a_record_the_coil_cannot_give_i
     assert r.returncode == 0, r.stderr
     warning = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: the twin does not reproduce")]
     assert len(warning) == 1 and "x: NRMSE 1-30 Hz" in warning[0] and "the record asks more" in warning[0]
+    assert "hint: --ilc-model-update" not in r.stdout  # no model helps a current at its limit
     check = json.loads((tmp_path / "o" / "disturbance.json").read_text())
     assert not check["replay_targets"]["met"] and check["saturation_fraction"] > 0.3 and str(huge) in check["source"]
 

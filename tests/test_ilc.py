@@ -15,7 +15,7 @@ from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError, run_open_loop
 from sysid.reference import oht_reference
 from twin.cli import _backtracked
-from twin.learn_disturbance import D1_SI, no_progress_warning, prepare_ilc, run_ilc
+from twin.learn_disturbance import D1_SI, model_update_hint, no_progress_warning, prepare_ilc, run_ilc
 
 
 def test_the_pseudo_inverse_is_numpys_on_regular_near_singular_and_singular_matrices():
@@ -329,3 +329,19 @@ def test_with_a_model_update_the_ilc_replays_broadband_seed_4_within_0_02_with_t
     report = read_result(tmp_path / "o" / "ilc.json")
     assert report["model_update_iteration"] == 3 and "model: the twin measured after iteration 3" in proc.stdout
     assert report["open_loop_replay"]["x"]["nrmse_1_30hz"] < 0.02 and report["replay_targets"]["met"]
+
+
+def test_a_missed_replay_hints_at_the_model_update_only_where_it_can_help():
+    """The hint goes with a replay that misses its targets while the current stays off its limit and the FOUP off
+    its clamp ends; a met replay, a saturated current (the record asks more than the coil gives) and a FOUP on its
+    clamp ends (where the update keeps the linearization) get none."""
+    def check(met=False, saturation=0.0, travel_m=0.5e-3):
+        return {"replay_targets": {"met": met}, "saturation_fraction": saturation,
+                "open_loop_replay": {"x": {"clamp_travel_peak_m": travel_m, "clamp_gap_m": 0.93e-3}}}
+
+    hint = model_update_hint(check(), "--model-update")
+    assert hint.startswith("hint: --model-update learns on the twin's measured response after iteration 3")
+    assert model_update_hint(check(), "--ilc-model-update").startswith("hint: --ilc-model-update ")
+    assert model_update_hint(check(met=True), "--model-update") is None
+    assert model_update_hint(check(saturation=0.2), "--model-update") is None
+    assert model_update_hint(check(travel_m=1.0e-3), "--model-update") is None

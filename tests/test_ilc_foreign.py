@@ -78,6 +78,11 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     assert "conditioned: 1 Hz high-pass" in proc.stdout and report["conditioning"]["highpass_hz"] == 1.0
     assert ("does not reproduce the record" in proc.stdout) == (not report["replay_targets"]["met"])
     assert report["replay_targets"]["met"] or kind == "broadband"
+    # a miss the model update may help with says so (the current off its limit, the FOUP off its clamp ends)
+    helps = not (report["replay_targets"]["met"] or report["saturation_fraction"] > 0.01
+                 or any(m.get("clamp_travel_peak_m", 0.0) >= m.get("clamp_gap_m", np.inf)
+                        for m in report["open_loop_replay"].values()))
+    assert ("hint: --model-update" in proc.stdout) == helps
     assert report["friction"] is True
     # the replay's hand unit beside what the record asks of it
     assert f"(record {1e6 * report['conditioning']['axes']['x']['displacement_peak_m']:.0f} um)" in proc.stdout

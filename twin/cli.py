@@ -181,6 +181,9 @@ def cmd_ilc(args) -> int:
               f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{asked}{foup}, current peak {m['current_peak_a']:.2f} A")
     for warning in ld.replay_warnings(report):
         print(f"  {warning}")
+    hint = None if args.model_update or args.method != "acceleration" else ld.model_update_hint(report, "--model-update")
+    if hint is not None:
+        print(f"  {hint}")
     print(f"  wrote {out}")
     return 0
 

@@ -21,7 +21,7 @@ from controllers.lumped_model import lumped_ss
 from controllers.stability import closed_loop
 from sysid.conditioning import describe as describe_conditioning
 from sysid.reference import KINDS
-from twin import disturbance_cache
+from twin import disturbance_cache, learn_disturbance
 from twin.actuator import Actuator
 from twin.disturbance import keep_clamp_check, keep_record_check, plan_disturbance
 from twin.errors import InputError
@@ -263,7 +263,10 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     # a user's record: whether the twin reproduces it, as `oht-twin ilc` says; any other disturbance: whether its
     # open loop reaches the FOUP's clamp ends. An earlier run's check in a reused folder would read as this run's
     (out / "disturbance.json").unlink(missing_ok=True)
-    for warning in (keep_record_check(dist, out), keep_clamp_check(model, dist, out)):
+    hint = None
+    if dist.replay is not None and setup is not None and not setup.model_update:
+        hint = learn_disturbance.model_update_hint(dist.replay, "--ilc-model-update")
+    for warning in (keep_record_check(dist, out), keep_clamp_check(model, dist, out), hint):
         if warning is not None:
             print(warning)
     if dist.reference_text is not None:

@@ -329,6 +329,18 @@ def replay_warnings(check: dict) -> list[str]:
     return [w for w in lines if w is not None]
 
 
+def model_update_hint(check: dict, option: str) -> str | None:
+    """One line for a record the ILC without a model update did not reproduce (``check`` as for
+    :func:`replay_warnings`), where learning on the twin's measured response may: the current not at its limit and
+    the FOUP off its clamp ends (where the update keeps the linearization); ``option`` is the command's flag for
+    it. None otherwise."""
+    if (check["replay_targets"]["met"] or check["saturation_fraction"] > 0.01
+            or clamp_warning(check["open_loop_replay"]) is not None):
+        return None
+    return (f"hint: {option} learns on the twin's measured response after iteration {MODEL_UPDATE_AT}, which brought "
+            f"broadband records 2-6x closer (docs/disturbance_generation.md)")
+
+
 def no_progress_warning(report: dict) -> str | None:
     """One line when no learning iteration improved on the first (:func:`ilc_report`'s ``best_iteration`` 0):
     the error grew from there, which the ILC's linear model does not expect (a record beyond the twin's linear
