@@ -1,4 +1,5 @@
-"""Grid search of the twin DOBC's settings on tuning references only (how twin/design/tuning.py was chosen)."""
+"""Grid search of the twin DOBC's settings on tuning references (how twin/design/tuning.py was chosen), the best points
+and the shipped tuning judged on held-out references."""
 from __future__ import annotations
 
 import argparse
@@ -40,12 +41,13 @@ def main(argv: list[str] | None = None) -> int:
     grid = harness.parse_grid(args.grid or GRID, tune_dobc.FIELDS)
     tune_dobc.check_grid(grid, "--grid")
     seeds = harness.parse_seeds(args.seeds)
-    judge_seeds = harness.parse_seeds(args.judge_seeds, "--judge-seeds") if args.judge_top else []
-    both = sorted(set(seeds) & set(judge_seeds))
-    if both:
-        raise InputError(f"--judge-seeds: seed {both[0]} is in --seeds; held-out references must not be tuned on")
     if args.judge_top < 0:
         raise InputError(f"--judge-top {args.judge_top} must be >= 0")
+    judge_seeds = harness.parse_seeds(args.judge_seeds, "--judge-seeds")
+    both = sorted(set(seeds) & set(judge_seeds))
+    if both and args.judge_top:
+        raise InputError(f"--judge-seeds: seed {both[0]} is in --seeds; held-out references must not be tuned on")
+    judge_seeds = judge_seeds if args.judge_top else []
     model = load_model(args.scene, friction=True)
     plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration, kind=args.kind) for s in seeds}
     judge_plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration, kind=args.kind)

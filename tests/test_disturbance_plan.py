@@ -151,3 +151,27 @@ def test_a_scenario_says_when_its_disturbance_drives_the_foup_onto_its_clamp_end
     line = next(ln for ln in r.stdout.splitlines() if ln.startswith("FOUP clamp travel"))
     assert line.startswith(f"FOUP clamp travel (gap {1e6 * clamp['clamp_gap_m']:.0f} um): open loop "
                            f"{1e6 * clamp['clamp_travel_peak_m']:.0f} um, {runs['impacts']['open_loop']} impacts; DOBC")
+
+
+def test_a_scenario_whose_record_the_ilc_missed_where_the_model_update_may_help_says_so(tmp_path, monkeypatch, capfd):
+    """A user's record whose replay missed its targets with the current off its limit and the FOUP off its clamp
+    ends: the scenario prints the warning and a hint naming --ilc-model-update; asked for the update, no hint. The
+    learnt current and its check are stood in for (the wiring is what is tested; the hint's rule has its own test)."""
+    _, cur = _current(tmp_path, 1)
+    t = np.arange(len(cur)) * 1e-4
+    missed = {"open_loop_replay": {"x": {"nrmse_1_30hz": 0.15, "peak_error": -0.02, "hand_unit_peak_m": 4e-4}},
+              "replay_targets": {"met": False, "nrmse_1_30hz_max": 0.1, "peak_error_max": 0.1,
+                                 "missed": {"x": {"nrmse_1_30hz": 0.15}}},
+              "saturation_fraction": 0.0, "conditioning": None}
+
+    def realize(self, progress=False):
+        return disturbance.Disturbance(t, cur[:, None], "x", "a record", None, missed)
+
+    monkeypatch.setattr(disturbance.DisturbancePlan, "realize", realize)
+    record = _record(tmp_path, "r.csv", 0.5)
+    for extra, hinted in (((), True), (("--ilc-model-update",), False)):
+        r = run_cli(capfd, "run", "pid_simulation", "--reference-acc", record, *extra, "--quiet",
+                    "--out", tmp_path / f"o{len(extra)}")
+        assert r.returncode == 0, r.stderr
+        assert "warning: the twin does not reproduce the record" in r.stdout
+        assert ("hint: --ilc-model-update learns on the twin's measured response" in r.stdout) == hinted

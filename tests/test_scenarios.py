@@ -2,6 +2,7 @@
 import json
 import re
 import subprocess
+from dataclasses import asdict, replace
 
 import numpy as np
 import pytest
@@ -14,12 +15,13 @@ from sysid.reference import oht_reference
 from twin import names
 from twin.cli import rerun_executable
 from twin.closed_loop import run
+from twin.design.tuning import TWIN_TUNING
 from twin.errors import DivergenceError
 from twin.io import run_each
 from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios
 from twin.scenes import load_model
 from twin.sensors import quantize_array
-from twin.studies import foup_dobc, testbed_pid_vs_dobc
+from twin.studies import foup_dobc, testbed_pid_vs_dobc, tune_dobc
 from twin.studies.do_phase_lag import lags, observer, q_filtered
 
 
@@ -310,8 +312,9 @@ def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
 def test_tune_dobc_ranks_a_grid_on_tuning_references_and_judges_the_best_and_the_shipped_point_on_held_out_ones(
         tmp_path, capfd):
     """Bookkeeping on one tuning and two held-out references (the scenario's default judges on ten): the best point
-    and the shipped one (observer gain 0.6) are judged on both held-out references, each with its tuning rank, the
-    median and worst of the per-reference worst signal, its hits, and its place among the judged points."""
+    and the shipped one (observer gain 0.6; measured to rank second here, so two points are judged) are judged on
+    both held-out references, each with its tuning rank, the median and worst of the per-reference worst signal,
+    its hits, and its place among the judged points (hit-free first, then by median)."""
     r = _run(capfd, "tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
              "--duration", "2", "--judge-seeds", "0,7", "--judge-top", "1", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
@@ -334,9 +337,39 @@ def test_tune_dobc_ranks_a_grid_on_tuning_references_and_judges_the_best_and_the
         assert [x["seed"] for x in p["runs"]] == [0, 7]
         assert p["median"] == pytest.approx(np.median(worst)) and p["worst"] == pytest.approx(min(worst))
         assert p["end_stop_hits"] == sum(x["end_stop_hits"] for x in p["runs"])
-    assert sorted(p["held_out_rank"] for p in judged["points"]) == [1, 2]
+    by_place = sorted(judged["points"], key=lambda p: p["held_out_rank"])
+    assert [p["held_out_rank"] for p in by_place] == [1, 2]
+    assert [(p["end_stop_hits"] > 0, -p["median"]) for p in by_place] == sorted((p["end_stop_hits"] > 0, -p["median"])
+                                                                               for p in judged["points"])
     assert res["kind"] == "joint-rings" and "held out (2 joint-rings references never tuned on" in r.stdout
     assert (tmp_path / "tune_dobc.png").exists()
+
+
+def test_a_shipped_tuning_outside_the_grid_is_judged_on_a_row_of_its_own(monkeypatch, capsys):
+    """``tune_dobc.judge`` with a grid that does not hold the shipped tuning (observer gain 0.6): the shipped point
+    is judged besides the best, with no tuning rank or score ('-' in the table, not 'hit'), and the figure gives it
+    a row of its own. The runs are stood in for by a reduction that grows with the observer gain."""
+    def evaluate(model, axes, cases, tuning):
+        return [{"seed": c.seed, "reductions": {"hand_unit_x": tuning.observer_gain / (1 + c.seed)},
+                 "end_stop_hits": 0, "stroke_peak_m": 0.005} for c in cases]
+
+    monkeypatch.setattr(tune_dobc, "evaluate", evaluate)
+    cases = [tune_dobc.Case(seed, None, {}) for seed in (0, 1, 2)]
+    rows = tune_dobc.ranked([{"point": {"observer_gain": g}, "tuning": asdict(replace(TWIN_TUNING, observer_gain=g)),
+                              "score": g / 3, "runs": []} for g in (0.8, 1.0)])
+    judged = tune_dobc.judge(None, "x", cases, rows, 1, progress=False)
+    best, shipped = judged["points"]
+    assert best["point"] == {"observer_gain": 1.0} and best["tuning_rank"] == 1 and not best["shipped"]
+    assert shipped["shipped"] and shipped["point"] == {} and shipped["tuning_rank"] is None
+    assert shipped["tuning_score"] is None and shipped["median"] == pytest.approx(0.6 / 2)
+    assert shipped["worst"] == pytest.approx(0.6 / 3) and shipped["worst_seed"] == 2
+    assert (best["held_out_rank"], shipped["held_out_rank"]) == (1, 2)
+    result = tune_dobc.Result(rows, {"kind": "joint-rings", "seeds": [100], "ranked": rows, "judged": judged})
+    tune_dobc.print_summary(result)
+    line = [ln for ln in capsys.readouterr().out.splitlines() if ln.rstrip().endswith("  shipped")]
+    assert len(line) == 1 and line[0].split()[:3] == ["2", "(-)", "-"]
+    fig = tune_dobc.figure(rows, judged)
+    assert [t.get_text() for t in fig.axes[0].get_yticklabels()][-1] == "shipped (not in the grid)"
 
 
 def test_tune_dobc_refuses_to_judge_on_a_reference_it_tunes_on(tmp_path, capfd):

@@ -332,8 +332,8 @@ def replay_warnings(check: dict) -> list[str]:
 def model_update_hint(check: dict, option: str) -> str | None:
     """One line for a record the ILC without a model update did not reproduce (``check`` as for
     :func:`replay_warnings`), where learning on the twin's measured response may: the current not at its limit and
-    the FOUP off its clamp ends (where the update keeps the linearization); ``option`` is the command's flag for
-    it. None otherwise."""
+    the replay's FOUP off its clamp ends (on them the update would keep the linearization; it judges the current of
+    its own iteration, which may still differ); ``option`` is the command's flag for it. None otherwise."""
     if (check["replay_targets"]["met"] or check["saturation_fraction"] > 0.01
             or clamp_warning(check["open_loop_replay"]) is not None):
         return None

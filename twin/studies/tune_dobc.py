@@ -42,6 +42,14 @@ def check_grid(grid: dict[str, list[float]], source: str = "tuning grid") -> Non
             raise InputError(f"{source}: {exc}") from None
 
 
+def is_shipped(tuning: dict) -> bool:
+    """Whether ``tuning`` (a grid row's ``asdict`` of a ``TwinTuning``) is the shipped :data:`TWIN_TUNING`, field by
+    field to round-off (a grid's value written out in decimal need not be the shipped float's bits)."""
+    shipped = asdict(TWIN_TUNING)
+    return set(tuning) == set(shipped) and all(
+        np.allclose(tuning[k], shipped[k], rtol=1e-12, atol=0.0) for k in shipped)
+
+
 def points(grid: dict[str, list[float]]) -> list[dict[str, float]]:
     """Every combination of the grid's values, the first name varying slowest."""
     names = list(grid)
@@ -112,16 +120,15 @@ def judge(model, axes: str, cases: list[Case], rows: list[dict], top: int, progr
     median and worst of each reference's worst reduction over the contract's signals, end-stop hits and stroke peak;
     ``held_out_rank`` orders the judged points by that median (hit-free first)."""
     picked = [(i + 1, r) for i, r in enumerate(rows) if r["score"] is not None][:top]
-    shipped = asdict(TWIN_TUNING)
-    if not any(r["tuning"] == shipped for _, r in picked):
-        rank = next((i + 1 for i, r in enumerate(rows) if r["tuning"] == shipped), None)
-        picked.append((rank, rows[rank - 1] if rank else {"point": {}, "tuning": shipped, "score": None}))
+    if not any(is_shipped(r["tuning"]) for _, r in picked):
+        rank = next((i + 1 for i, r in enumerate(rows) if is_shipped(r["tuning"])), None)
+        picked.append((rank, rows[rank - 1] if rank else {"point": {}, "tuning": asdict(TWIN_TUNING), "score": None}))
     points_out = []
     for rank, row in progress_bar(picked, desc="tune_dobc held-out", enabled=progress):
         runs = evaluate(model, axes, cases, TwinTuning(**row["tuning"]))
         worst = np.array([min(r["reductions"].values()) for r in runs])
         k = int(np.argmin(worst))
-        points_out.append({"point": row["point"], "shipped": row["tuning"] == shipped, "tuning_rank": rank,
+        points_out.append({"point": row["point"], "shipped": is_shipped(row["tuning"]), "tuning_rank": rank,
                            "tuning_score": row["score"], "median": float(np.median(worst)),
                            "worst": float(worst[k]), "worst_seed": runs[k]["seed"],
                            "end_stop_hits": int(sum(r["end_stop_hits"] for r in runs)),
@@ -189,28 +196,41 @@ def print_summary(s: Result) -> None:
               f"worst signal):")
         print(f"{'rank':>9} {'tuning':>8} {'median':>8} {'worst':>8} {'hits':>5}  point")
         for p in sorted(judged["points"], key=lambda p: p["held_out_rank"]):
-            tuning = "hit" if p["tuning_score"] is None else change_text(p["tuning_score"], 1)
+            # not in the grid: no tuning score; in it without one: an end-stop hit on the tuning references
+            tuning = "-" if p["tuning_rank"] is None else "hit" if p["tuning_score"] is None else \
+                change_text(p["tuning_score"], 1)
             rank = f"{p['held_out_rank']} ({p['tuning_rank'] or '-'})"
             print(f"{rank:>9} {tuning:>8} {change_text(p['median'], 1):>8} {change_text(p['worst'], 1):>8} "
-                  f"{p['end_stop_hits']:>5}  {p['point'] or 'shipped'}{' (shipped)' if p['shipped'] and p['point'] else ''}")
+                  f"{p['end_stop_hits']:>5}  {_label(p)}")
+
+
+def _label(p: dict) -> str:
+    """A grid point as ``name=value, ...``, marked where it is the shipped tuning (``p["shipped"]``)."""
+    text = ", ".join(f"{k}={v:g}" for k, v in p["point"].items())
+    if not text:
+        return "shipped" if p["shipped"] else "TWIN_TUNING"
+    return text + (" (shipped)" if p["shipped"] else "")
 
 
 def figure(rows: list[dict], judged: dict | None = None):
     """The ranked points' scores as bars of the worst peak change [%] (red: an end-stop hit); the judged points'
     held-out median (dot) and worst (cross) beside their bars."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(10, 0.3 * len(rows) + 1.8), layout="constrained")
-    shipped = asdict(TWIN_TUNING)
-    labels = [(", ".join(f"{k}={v:g}" for k, v in r["point"].items()) or "shipped")
-              + (" (shipped)" if r["point"] and r["tuning"] == shipped else "") for r in rows]
+    n_rows = len(rows) + sum(p["tuning_rank"] is None for p in (judged or {}).get("points", []))
+    fig, ax = plt.subplots(figsize=(10, 0.3 * n_rows + 1.8), layout="constrained")
+    judged_points = (judged or {}).get("points", [])
+    # a shipped tuning outside the grid has no bar: a row of its own below the grid's, markers only
+    extra = [p for p in judged_points if p["tuning_rank"] is None]
+    labels = [_label({"point": r["point"], "shipped": is_shipped(r["tuning"])}) for r in rows]
+    labels += ["shipped (not in the grid)" for _ in extra]
     worst = [0.0 if r["score"] is None else change_pct(r["score"]) for r in rows]
     colors = ["tab:red" if r["score"] is None else "tab:green" for r in rows]
     ax.barh(range(len(rows)), worst, color=colors, label="tuning references: worst")
-    for i, p in enumerate(p for p in (judged or {}).get("points", []) if p["tuning_rank"] is not None):
-        y = p["tuning_rank"] - 1
+    for i, p in enumerate(judged_points):
+        y = p["tuning_rank"] - 1 if p["tuning_rank"] is not None else len(rows) + extra.index(p)
         ax.plot(change_pct(p["median"]), y, "o", color="k", ms=5, label="held out: median" if i == 0 else None)
         ax.plot(change_pct(p["worst"]), y, "x", color="k", ms=6, label="held out: worst" if i == 0 else None)
-    ax.set_yticks(range(len(rows)), labels, fontsize=7)
+    ax.set_yticks(range(len(labels)), labels, fontsize=7)
     ax.invert_yaxis()
     n_judged = len((judged or {}).get("seeds", []))
     ax.set_xlabel("worst peak change vs open loop over signals [%] (negative: smaller; red: an end-stop hit)"
