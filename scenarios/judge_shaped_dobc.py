@@ -42,11 +42,12 @@ def main(argv: list[str] | None = None) -> int:
     require_fit(shaping_filter, resized(model0, actuator), driven_axes(model0), f"--filter {path}",
                 filter_actuator(path), hint="give the same --stroke-mm / --force-n / --moving-mass-kg")
     seeds = harness.parse_seeds(args.test_seeds, "--test-seeds") if args.test_seeds.strip() else []
-    references = {f"seed {s}": plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in seeds}
+    references = harness.seed_plans(args, args.scene, seeds)
     references.update({c: plan_disturbance(args.scene, current_csv=c, duration_s=args.duration)
                        for c in args.test_current})
     model, dist, out = harness.start(args, args.scene, f"judge_shaped_dobc-{scene_name(args.scene)}")
-    main_name = f"seed {args.seed}" if args.current is None and args.reference_acc is None else dist.source
+    main_name = (harness.seed_name(args.kind, args.seed) if args.current is None and args.reference_acc is None
+                 else dist.source)
     result = judge_shaped_dobc.study(model, dist, out, shaping=shaping_filter, references=references,
                                      main_name=main_name, scene=args.scene, filter_source=str(path),
                                      trained_on=trained_on, actuator=actuator, progress=not args.quiet)

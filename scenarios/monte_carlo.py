@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 
+from sysid.reference import DEFAULT_KIND, KINDS
 from twin import harness
 from twin.cli import guarded
 from twin.disturbance import plan_disturbance
@@ -29,6 +30,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--spread", type=float, default=0.2, help="factors uniform in [1 - s, 1 + s] (default 0.2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the parameter draws (default 0)")
     p.add_argument("--seeds", default="0,5,7", help="synthetic OHT references (disturbance seeds), comma-separated (default 0,5,7)")
+    p.add_argument("--kind", choices=list(KINDS), help=f"kind of the synthetic references (default {DEFAULT_KIND})")
+    p.add_argument("--ilc-model-update", action="store_true",
+                   help="learn the references on the twin's measured response after iteration 3, as `oht-twin ilc "
+                        "--model-update` (default off)")
     p.add_argument("--reference-acc", help="one acceleration reference CSV instead of the synthetic ones (ILC)")
     p.add_argument("--current", help="one disturbance current CSV instead, played as is")
     p.add_argument("--duration", type=float, help="[s] of each disturbance to play (default: all of it)")
@@ -71,7 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         mc.require_cluster()
     model = load_model(args.scene, friction=True)
     plans = {s: plan_disturbance(args.scene, current_csv=args.current, reference_csv=args.reference_acc, seed=s,
-                                 duration_s=args.duration) for s in seeds}
+                                 duration_s=args.duration, kind=args.kind, model_update=args.ilc_model_update)
+             for s in seeds}
     try:
         client, cluster = mc.connect(scheduler=args.scheduler, workers=args.workers, timeout_s=args.connect_timeout)
     except mc.SchedulerUnreachable as exc:

@@ -85,10 +85,11 @@ def main(argv: list[str] | None = None) -> int:
                     for path in args.train_current}
     else:
         train_seeds = harness.parse_seeds(args.train_seeds, "--train-seeds")
-        training = {f"seed {s}": plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in train_seeds}
-    tested = {f"seed {s}": plan_disturbance(args.scene, seed=s, duration_s=args.duration) for s in test_seeds}
+        training = harness.seed_plans(args, args.scene, train_seeds)
+    tested = harness.seed_plans(args, args.scene, test_seeds)
     model, dist, out = harness.start(args, args.scene, f"train_shaped_dobc-{scene_name(args.scene)}")
-    main_name = f"seed {args.seed}" if args.current is None and args.reference_acc is None else dist.source
+    main_name = (harness.seed_name(args.kind, args.seed) if args.current is None and args.reference_acc is None
+                 else dist.source)
     result = train_shaped_dobc.study(model, dist, out, training=training, tested=tested, main_name=main_name,
                                      scene=args.scene, actuator=actuator, pole_hz=tuple(poles), sizes=tuple(sizes),
                                      iterations=args.iterations, stroke_share=args.stroke_share,

@@ -27,6 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", default=",".join(map(str, TUNING_SEEDS)), help="tuning references, comma-separated (default %(default)s)")
     p.add_argument("--kind", default="joint-rings", choices=list(KINDS),
                    help="kind of the tuning and held-out references (default joint-rings, as the shipped tuning)")
+    p.add_argument("--ilc-model-update", action="store_true",
+                   help="learn the references on the twin's measured response after iteration 3, as `oht-twin ilc "
+                        "--model-update` (default off)")
     p.add_argument("--judge-seeds", default=JUDGE_SEEDS,
                    help="held-out references the best points and the shipped tuning are judged on (ranges like "
                         "10-19; default %(default)s)")
@@ -49,9 +52,12 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--judge-seeds: seed {both[0]} is in --seeds; held-out references must not be tuned on")
     judge_seeds = judge_seeds if args.judge_top else []
     model = load_model(args.scene, friction=True)
-    plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration, kind=args.kind) for s in seeds}
-    judge_plans = {s: plan_disturbance(args.scene, seed=s, duration_s=args.duration, kind=args.kind)
-                   for s in judge_seeds}
+    def plan(seed):
+        return plan_disturbance(args.scene, seed=seed, duration_s=args.duration, kind=args.kind,
+                                model_update=args.ilc_model_update)
+
+    plans = {s: plan(s) for s in seeds}
+    judge_plans = {s: plan(s) for s in judge_seeds}
     out = run_dir(args.out, f"tune_dobc-{scene_name(args.scene)}")
     result = tune_dobc.study(model, plans, grid, out, scene=args.scene, kind=args.kind, judge_plans=judge_plans,
                              judge_top=args.judge_top, progress=not args.quiet)

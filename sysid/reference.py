@@ -219,9 +219,11 @@ def broadband_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float 
 
 #: the reference kinds, name -> generator ``(seed, *, duration_s, fs_hz, axes, hand_unit_peak_m, y_to_x)``
 KINDS = {"joint-rings": joint_rings_reference, "broadband": broadband_reference}
+#: the kind when none is given: the one every documented chapter-4 number was measured on
+DEFAULT_KIND = "joint-rings"
 
 
-def oht_reference(seed: int = 0, *, kind: str = "joint-rings", **kw) -> tuple[np.ndarray, np.ndarray]:
+def oht_reference(seed: int = 0, *, kind: str = DEFAULT_KIND, **kw) -> tuple[np.ndarray, np.ndarray]:
     """A synthetic reference of ``kind`` (:data:`KINDS`); ``kw`` go to its generator."""
     if kind not in KINDS:
         raise InputError(f"reference kind {kind!r} must be one of {', '.join(KINDS)}")

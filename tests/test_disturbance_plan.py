@@ -7,7 +7,7 @@ import pytest
 
 from conftest import read_result, run_cli
 from sysid.csvio import current_csv_text, read_reference_csv, reference_csv_text
-from twin import disturbance, learn_disturbance
+from twin import disturbance, harness, learn_disturbance
 from twin.errors import InputError
 
 
@@ -175,3 +175,26 @@ def test_a_scenario_whose_record_the_ilc_missed_where_the_model_update_may_help_
         assert r.returncode == 0, r.stderr
         assert "warning: the twin does not reproduce the record" in r.stdout
         assert ("hint: --ilc-model-update learns on the twin's measured response" in r.stdout) == hinted
+
+
+def test_every_seed_a_scenario_plans_is_of_the_kind_and_ilc_asked_for(tmp_path, capfd):
+    """``--kind`` and ``--ilc-model-update`` reach every synthetic reference a scenario plans (a study's test and
+    training seeds as well as its main one), which are named by kind beyond the default's (a filter trained on
+    broadband seed 100 is not taken as trained on joint-rings seed 100); ``--kind`` with a played current or a
+    record is refused before any work."""
+    args = harness.scenario_parser("x", gains=False).parse_args(["--kind", "broadband", "--ilc-model-update"])
+    harness.check_disturbance_options(args)
+    plans = harness.seed_plans(args, "foup_xy", [12, 100])
+    assert list(plans) == ["broadband seed 12", "broadband seed 100"]
+    assert all(p.ilc_setup.model_update and "of kind broadband" in p.source for p in plans.values())
+    default = harness.scenario_parser("x", gains=False).parse_args([])
+    harness.check_disturbance_options(default)
+    assert default.kind == "joint-rings" and list(harness.seed_plans(default, "foup_xy", [12])) == ["seed 12"]
+    assert not harness.seed_plans(default, "foup_xy", [12])["seed 12"].ilc_setup.model_update
+    path, _ = _current(tmp_path, 1)
+    for scenario in ("foup_xy_dobc", "judge_shaped_dobc"):
+        r = run_cli(capfd, "run", scenario, "--current", path, "--kind", "broadband", "--out", tmp_path / scenario)
+        assert r.returncode == 2 and "--kind broadband is the kind of the synthetic references: not with --current" \
+            in r.stderr and not (tmp_path / scenario).exists()
+    r = run_cli(capfd, "run", "monte_carlo", "--current", path, "--kind", "broadband", "--out", tmp_path / "mc")
+    assert r.returncode == 2 and "not with --current" in r.stderr and not (tmp_path / "mc").exists()

@@ -20,7 +20,7 @@ from controllers.dobc import PIGains
 from controllers.lumped_model import lumped_ss
 from controllers.stability import closed_loop
 from sysid.conditioning import describe as describe_conditioning
-from sysid.reference import KINDS
+from sysid.reference import DEFAULT_KIND, KINDS
 from twin import disturbance_cache, learn_disturbance
 from twin.actuator import Actuator
 from twin.disturbance import keep_clamp_check, keep_record_check, plan_disturbance
@@ -37,8 +37,8 @@ def scenario_parser(description: str, gains: bool = True, recording: bool = Fals
     p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
     p.add_argument("--current", help="disturbance current CSV, played as is")
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference (default 0)")
-    p.add_argument("--kind", default="joint-rings", choices=list(KINDS),
-                   help="kind of the synthetic OHT reference (default joint-rings)")
+    p.add_argument("--kind", choices=list(KINDS),
+                   help=f"kind of the synthetic OHT references (default {DEFAULT_KIND})")
     p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
     p.add_argument("--no-condition", action="store_true",
                    help="learn a --reference-acc record as it is (default: offset and drift removed, high-passed, "
@@ -178,10 +178,17 @@ def check_stable(model, controllers: dict) -> None:
 
 
 def check_disturbance_options(args: argparse.Namespace) -> None:
-    """Refuse (``InputError`` naming the options) ``--current`` with ``--reference-acc``, conditioning options
-    without a record and a ``--duration`` that is not > 0, before the disturbance is planned."""
-    if getattr(args, "current", None) is not None and getattr(args, "reference_acc", None) is not None:
+    """Refuse (``InputError`` naming the options) ``--current`` with ``--reference-acc``, ``--kind`` with either
+    (it names the kind of the synthetic references), conditioning options without a record and a ``--duration``
+    that is not > 0, before the disturbance is planned; an ``args.kind`` not given becomes :data:`DEFAULT_KIND`."""
+    current, record = getattr(args, "current", None), getattr(args, "reference_acc", None)
+    if current is not None and record is not None:
         raise InputError("give --current or --reference-acc, not both")
+    if hasattr(args, "kind"):
+        if args.kind is not None and (current is not None or record is not None):
+            raise InputError(f"--kind {args.kind} is the kind of the synthetic references: not with "
+                             f"{'--current' if current is not None else '--reference-acc'}")
+        args.kind = args.kind or DEFAULT_KIND
     conditioning_options(args)
     duration = getattr(args, "duration", None)
     if duration is not None and not (np.isfinite(duration) and duration > 0):
@@ -211,6 +218,20 @@ def controller_file(path: str | Path) -> tuple[str, Callable]:
     if not (isinstance(name, str) and name.isidentifier()):
         raise InputError(f"{path}: NAME {name!r} must be a plain name (letters, digits, _)")
     return name, make
+
+
+def seed_name(kind: str, seed: int) -> str:
+    """A synthetic reference's name in results: ``seed 7``, ``broadband seed 7`` for another kind than
+    :data:`DEFAULT_KIND` (so a shaped-DOBC filter trained on one kind is not taken as trained on another's seed)."""
+    return f"seed {seed}" if kind == DEFAULT_KIND else f"{kind} seed {seed}"
+
+
+def seed_plans(args: argparse.Namespace, scene, seeds) -> dict:
+    """``{seed_name: plan}`` of the synthetic references ``seeds`` on ``scene``, of ``args.kind``, learnt with
+    ``--ilc-model-update`` if given and cut to ``--duration`` (:func:`twin.disturbance.plan_disturbance`)."""
+    return {seed_name(args.kind, s): plan_disturbance(scene, seed=s, duration_s=args.duration, kind=args.kind,
+                                                      model_update=getattr(args, "ilc_model_update", False))
+            for s in seeds}
 
 
 def conditioning_options(args: argparse.Namespace) -> dict:
@@ -246,7 +267,7 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     if args.pi_gains is not None and controllers is not None:
         check_stable(model, controllers(model, args.pi_gains))
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
-                            duration_s=args.duration, kind=getattr(args, "kind", "joint-rings"),
+                            duration_s=args.duration, kind=getattr(args, "kind", None) or DEFAULT_KIND,
                             conditioning=conditioning_options(args),
                             model_update=getattr(args, "ilc_model_update", False))
     out = run_dir(args.out, name)
