@@ -46,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     references.update({c: plan_disturbance(args.scene, current_csv=c, duration_s=args.duration)
                        for c in args.test_current})
     model, dist, out = harness.start(args, args.scene, f"judge_shaped_dobc-{scene_name(args.scene)}")
-    main_name = (harness.seed_name(args.kind, args.seed) if args.current is None and args.reference_acc is None
-                 else dist.source)
+    synthetic = args.current is None and args.reference_acc is None
+    main_name = harness.seed_name(harness.reference_kind(args), args.seed) if synthetic else dist.source
     result = judge_shaped_dobc.study(model, dist, out, shaping=shaping_filter, references=references,
                                      main_name=main_name, scene=args.scene, filter_source=str(path),
                                      trained_on=trained_on, actuator=actuator, progress=not args.quiet)

@@ -76,7 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         mc.require_cluster()
     model = load_model(args.scene, friction=True)
     plans = {s: plan_disturbance(args.scene, current_csv=args.current, reference_csv=args.reference_acc, seed=s,
-                                 duration_s=args.duration, kind=args.kind, model_update=args.ilc_model_update)
+                                 duration_s=args.duration, kind=harness.reference_kind(args),
+                                 model_update=args.ilc_model_update)
              for s in seeds}
     try:
         client, cluster = mc.connect(scheduler=args.scheduler, workers=args.workers, timeout_s=args.connect_timeout)

@@ -88,8 +88,8 @@ def main(argv: list[str] | None = None) -> int:
         training = harness.seed_plans(args, args.scene, train_seeds)
     tested = harness.seed_plans(args, args.scene, test_seeds)
     model, dist, out = harness.start(args, args.scene, f"train_shaped_dobc-{scene_name(args.scene)}")
-    main_name = (harness.seed_name(args.kind, args.seed) if args.current is None and args.reference_acc is None
-                 else dist.source)
+    synthetic = args.current is None and args.reference_acc is None
+    main_name = harness.seed_name(harness.reference_kind(args), args.seed) if synthetic else dist.source
     result = train_shaped_dobc.study(model, dist, out, training=training, tested=tested, main_name=main_name,
                                      scene=args.scene, actuator=actuator, pole_hz=tuple(poles), sizes=tuple(sizes),
                                      iterations=args.iterations, stroke_share=args.stroke_share,

@@ -189,7 +189,9 @@ def test_every_seed_a_scenario_plans_is_of_the_kind_and_ilc_asked_for(tmp_path, 
     assert all(p.ilc_setup.model_update and "of kind broadband" in p.source for p in plans.values())
     default = harness.scenario_parser("x", gains=False).parse_args([])
     harness.check_disturbance_options(default)
-    assert default.kind == "joint-rings" and list(harness.seed_plans(default, "foup_xy", [12])) == ["seed 12"]
+    harness.check_disturbance_options(default)  # a second check (as a study's own and then the harness's) passes
+    assert harness.reference_kind(default) == "joint-rings"
+    assert list(harness.seed_plans(default, "foup_xy", [12])) == ["seed 12"]
     assert not harness.seed_plans(default, "foup_xy", [12])["seed 12"].ilc_setup.model_update
     path, _ = _current(tmp_path, 1)
     for scenario in ("foup_xy_dobc", "judge_shaped_dobc"):

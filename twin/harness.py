@@ -180,15 +180,14 @@ def check_stable(model, controllers: dict) -> None:
 def check_disturbance_options(args: argparse.Namespace) -> None:
     """Refuse (``InputError`` naming the options) ``--current`` with ``--reference-acc``, ``--kind`` with either
     (it names the kind of the synthetic references), conditioning options without a record and a ``--duration``
-    that is not > 0, before the disturbance is planned; an ``args.kind`` not given becomes :data:`DEFAULT_KIND`."""
+    that is not > 0, before the disturbance is planned (``args`` is left as parsed: it may be checked again)."""
     current, record = getattr(args, "current", None), getattr(args, "reference_acc", None)
     if current is not None and record is not None:
         raise InputError("give --current or --reference-acc, not both")
-    if hasattr(args, "kind"):
-        if args.kind is not None and (current is not None or record is not None):
-            raise InputError(f"--kind {args.kind} is the kind of the synthetic references: not with "
-                             f"{'--current' if current is not None else '--reference-acc'}")
-        args.kind = args.kind or DEFAULT_KIND
+    kind = getattr(args, "kind", None)
+    if kind is not None and (current is not None or record is not None):
+        raise InputError(f"--kind {kind} is the kind of the synthetic references: not with "
+                         f"{'--current' if current is not None else '--reference-acc'}")
     conditioning_options(args)
     duration = getattr(args, "duration", None)
     if duration is not None and not (np.isfinite(duration) and duration > 0):
@@ -220,6 +219,11 @@ def controller_file(path: str | Path) -> tuple[str, Callable]:
     return name, make
 
 
+def reference_kind(args: argparse.Namespace) -> str:
+    """The kind of the synthetic references asked for (``--kind``), :data:`DEFAULT_KIND` if none was given."""
+    return getattr(args, "kind", None) or DEFAULT_KIND
+
+
 def seed_name(kind: str, seed: int) -> str:
     """A synthetic reference's name in results: ``seed 7``, ``broadband seed 7`` for another kind than
     :data:`DEFAULT_KIND` (so a shaped-DOBC filter trained on one kind is not taken as trained on another's seed)."""
@@ -227,10 +231,12 @@ def seed_name(kind: str, seed: int) -> str:
 
 
 def seed_plans(args: argparse.Namespace, scene, seeds) -> dict:
-    """``{seed_name: plan}`` of the synthetic references ``seeds`` on ``scene``, of ``args.kind``, learnt with
-    ``--ilc-model-update`` if given and cut to ``--duration`` (:func:`twin.disturbance.plan_disturbance`)."""
-    return {seed_name(args.kind, s): plan_disturbance(scene, seed=s, duration_s=args.duration, kind=args.kind,
-                                                      model_update=getattr(args, "ilc_model_update", False))
+    """``{seed_name: plan}`` of the synthetic references ``seeds`` on ``scene``, of the kind asked for
+    (:func:`reference_kind`), learnt with ``--ilc-model-update`` if given and cut to ``--duration``
+    (:func:`twin.disturbance.plan_disturbance`)."""
+    kind = reference_kind(args)
+    return {seed_name(kind, s): plan_disturbance(scene, seed=s, duration_s=args.duration, kind=kind,
+                                                 model_update=getattr(args, "ilc_model_update", False))
             for s in seeds}
 
 
@@ -267,7 +273,7 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     if args.pi_gains is not None and controllers is not None:
         check_stable(model, controllers(model, args.pi_gains))
     plan = plan_disturbance(scene, current_csv=args.current, reference_csv=args.reference_acc, seed=args.seed,
-                            duration_s=args.duration, kind=getattr(args, "kind", None) or DEFAULT_KIND,
+                            duration_s=args.duration, kind=reference_kind(args),
                             conditioning=conditioning_options(args),
                             model_update=getattr(args, "ilc_model_update", False))
     out = run_dir(args.out, name)
