@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sysid.reference import KINDS
+from sysid.reference import DEFAULT_KIND, KINDS
 from twin import harness
 from twin.cli import guarded
 from twin.design.tuning import TUNING_SEEDS
@@ -25,8 +25,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="scene to tune on (default foup_xy)")
     p.add_argument("--seeds", default=",".join(map(str, TUNING_SEEDS)), help="tuning references, comma-separated (default %(default)s)")
-    p.add_argument("--kind", default="joint-rings", choices=list(KINDS),
-                   help="kind of the tuning and held-out references (default joint-rings, as the shipped tuning)")
+    p.add_argument("--kind", default=DEFAULT_KIND, choices=list(KINDS),
+                   help="kind of the tuning and held-out references (default %(default)s, as the shipped tuning)")
     p.add_argument("--ilc-model-update", action="store_true",
                    help="learn the references on the twin's measured response after iteration 3, as `oht-twin ilc "
                         "--model-update` (default off)")
@@ -52,6 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--judge-seeds: seed {both[0]} is in --seeds; held-out references must not be tuned on")
     judge_seeds = judge_seeds if args.judge_top else []
     model = load_model(args.scene, friction=True)
+
     def plan(seed):
         return plan_disturbance(args.scene, seed=seed, duration_s=args.duration, kind=args.kind,
                                 model_update=args.ilc_model_update)
