@@ -184,7 +184,8 @@ def describe(report: dict) -> str:
     """One line of a :meth:`Conditioned.report`: the band, and per axis what was removed and the conditioned
     record's hand-unit displacement peak (the thesis' open-loop hand unit peaks at about 800 um: a record in
     the wrong unit shows here)."""
-    parts = [f"{a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {_length(r['raw_drift_m'])} removed "
+    parts = [f"{a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {_length(r['raw_drift_m'])} (the raw record integrated "
+             f"twice) removed "
              f"(removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} m/s^2 of raw RMS "
              f"{r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}), hand unit peak "
              f"{1e6 * r['displacement_peak_m']:.0f} um" for a, r in report["axes"].items()]

@@ -15,7 +15,15 @@ from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError, run_open_loop
 from sysid.reference import oht_reference
 from twin.cli import _backtracked
-from twin.learn_disturbance import D1_SI, model_update_hint, no_progress_warning, prepare_ilc, run_ilc
+from twin.learn_disturbance import (
+    D1_SI,
+    displacement_warning,
+    model_update_hint,
+    no_progress_warning,
+    prepare_ilc,
+    run_ilc,
+    run_out_warning,
+)
 
 
 def test_the_pseudo_inverse_is_numpys_on_regular_near_singular_and_singular_matrices():
@@ -345,3 +353,33 @@ def test_a_missed_replay_hints_at_the_model_update_only_where_it_can_help():
     assert model_update_hint(check(met=True), "--model-update") is None
     assert model_update_hint(check(saturation=0.2), "--model-update") is None
     assert model_update_hint(check(travel_m=1.0e-3), "--model-update") is None
+
+
+def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
+    """A replay whose hand-unit peak is more than 10 % off the conditioned record's displacement peak on some axis
+    gets a warning naming the axis with both peaks; within 10 %, or without a conditioned record (a generated
+    reference), none."""
+    def check(peak_x_m, peak_y_m, conditioned=True):
+        cond = {"axes": {"x": {"displacement_peak_m": 363e-6}, "y": {"displacement_peak_m": 223e-6}}}
+        return {"open_loop_replay": {"x": {"hand_unit_peak_m": peak_x_m}, "y": {"hand_unit_peak_m": peak_y_m}},
+                "conditioning": cond if conditioned else None}
+
+    line = displacement_warning(check(328e-6, 195e-6))
+    assert line.startswith("warning: the replay's hand-unit displacement peak is off the record's (y: 195 um "
+                           "against 223 um (-13 %))")
+    assert "x:" not in line  # 328 / 363: -9.6 %, within
+    assert displacement_warning(check(350e-6, 215e-6)) is None
+    assert displacement_warning(check(100e-6, 100e-6, conditioned=False)) is None
+
+
+def test_a_replay_that_moves_the_hand_unit_hard_outside_the_record_is_named():
+    """Outside the record (lead-in and run-out) a hand-unit acceleration above a quarter of the record's peak is
+    named per axis with its share; below it, none."""
+    def check(x_mps2, y_mps2):
+        return {"open_loop_replay": {"x": {"lead_and_tail_acc_peak_mps2": x_mps2, "reference_peak_mps2": 0.285},
+                                     "y": {"lead_and_tail_acc_peak_mps2": y_mps2, "reference_peak_mps2": 0.162}}}
+
+    line = run_out_warning(check(0.05, 0.146))
+    assert line.startswith("warning: outside the record the learnt current still moves the hand unit (y: 0.146 "
+                           "m/s^2, 90 % of the record's peak)")
+    assert run_out_warning(check(0.05, 0.03)) is None

@@ -241,8 +241,9 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
 
 
 def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
-    """A peak the loop made larger is named under the table with its change; one that rounds to no change, or
-    got smaller, is not; with none worse the line is left out."""
+    """A peak the loop made larger is named under the table with its change (in its unit where the open loop leaves
+    the signal nearly still); one that rounds to no change, or got smaller, is not; with none worse the line is left
+    out."""
     def metric(open_peak, closed_peak):
         return {"open_loop_peak": open_peak, "closed_loop_peak": closed_peak, "reduction": 1 - closed_peak / open_peak}
 
@@ -252,6 +253,12 @@ def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
     foup_dobc.print_summary(result)
     line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
     assert line == [line[0]] and "hand_unit_x +9 %, foup_acc_y +30 %." in line[0] and "foup_acc_x" not in line[0]
+    # an axis nearly still open loop (below 1 % of the largest hand-unit peak) is said in its unit
+    metrics["hand_unit_y"] = metric(5e-8, 1.7e-6)
+    foup_dobc.print_summary(result)
+    line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
+    assert "hand_unit_y 0.05 -> 1.7 um (nearly still open loop)" in line[0] and "+3300 %" not in line[0]
+    del metrics["hand_unit_y"]
     for sig in ("hand_unit_x", "foup_acc_y"):
         metrics[sig] = metric(1.0, 0.8)
     foup_dobc.print_summary(result)

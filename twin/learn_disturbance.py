@@ -18,7 +18,7 @@ from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
 from sysid.conditioning import HIGHPASS_HZ, TAPER_S, condition_reference, displacement_from_acceleration
 from sysid.csvio import read_reference_csv, reference_csv_text, resample
-from sysid.ilc import ILCResult, acceleration_ilc, convergence, displacement_ilc, saturation_share
+from sysid.ilc import REST_S, ILCResult, acceleration_ilc, convergence, displacement_ilc, saturation_share
 from sysid.validation import band_nrmse, nrmse, peak_error
 from twin import names
 from twin.clamp_stroke import open_loop_clamp, reaches_ends
@@ -54,6 +54,9 @@ MODEL_UPDATE_AT = 3
 #: largest peak's error (relative)
 REPLAY_NRMSE_MAX = 0.1
 REPLAY_PEAK_ERROR_MAX = 0.1
+#: outside the record, the replay's hand-unit acceleration peak above this share of the record's peak is named
+#: (:func:`run_out_warning`)
+RUN_OUT_SHARE_MAX = 0.25
 
 
 @dataclass
@@ -320,12 +323,47 @@ def clamp_warning(metrics: dict, what: str = "the record") -> str | None:
             f"range, where its FOUP peaks are impacts (docs/calibration.md)")
 
 
+def displacement_warning(check: dict) -> str | None:
+    """One line when the replay's hand-unit peak differs from the conditioned record's displacement peak by more
+    than :data:`REPLAY_PEAK_ERROR_MAX` on some axis (``check`` as for :func:`replay_warnings`; None without a
+    conditioned record): the targets are on the acceleration in 1-30 Hz, and what the record's displacement holds
+    below that band is not among them, while the scenarios score the hand unit's displacement."""
+    cond = (check.get("conditioning") or {}).get("axes", {})
+    off = {a: m["hand_unit_peak_m"] / cond[a]["displacement_peak_m"] - 1.0 for a, m in check["open_loop_replay"].items()
+           if a in cond and cond[a]["displacement_peak_m"] > 0}
+    off = {a: v for a, v in off.items() if abs(v) > REPLAY_PEAK_ERROR_MAX}
+    if not off:
+        return None
+    where = "; ".join(f"{a}: {1e6 * check['open_loop_replay'][a]['hand_unit_peak_m']:.0f} um against "
+                      f"{1e6 * cond[a]['displacement_peak_m']:.0f} um ({100 * v:+.0f} %)" for a, v in off.items())
+    return (f"warning: the replay's hand-unit displacement peak is off the record's ({where}): the acceleration is "
+            f"learnt in band, the slow motion below it is not, and the scenarios score the displacement")
+
+
+def run_out_warning(check: dict) -> str | None:
+    """One line when the learnt current moves the hand unit outside the record (the lead-in and run-out the current
+    is brought to rest in) harder than :data:`RUN_OUT_SHARE_MAX` of the record's own peak on some axis (``check``
+    as for :func:`replay_warnings`): a scenario plays that motion too. None otherwise."""
+    loud = {a: m for a, m in check["open_loop_replay"].items()
+            if m["lead_and_tail_acc_peak_mps2"] > RUN_OUT_SHARE_MAX * m["reference_peak_mps2"]}
+    if not loud:
+        return None
+    where = "; ".join(f"{a}: {m['lead_and_tail_acc_peak_mps2']:.3g} m/s^2, "
+                      f"{100 * m['lead_and_tail_acc_peak_mps2'] / m['reference_peak_mps2']:.0f} % of the record's peak"
+                      for a, m in loud.items())
+    return (f"warning: outside the record the learnt current still moves the hand unit ({where}): it is learnt over "
+            f"the whole run and brought to rest only in its first and last {1e3 * REST_S:.0f} ms; a scenario plays "
+            f"that motion too")
+
+
 def replay_warnings(check: dict) -> list[str]:
-    """The warning lines of an open-loop replay check (``open_loop_replay``, ``replay_targets`` and
-    ``saturation_fraction``, as :func:`ilc_report` and :func:`twin.disturbance.record_check` hold them): the
-    record not reproduced (:func:`replay_warning`), the FOUP on its clamp ends (:func:`clamp_warning`)."""
+    """The warning lines of an open-loop replay check (``open_loop_replay``, ``replay_targets``,
+    ``saturation_fraction`` and ``conditioning``, as :func:`ilc_report` and :func:`twin.disturbance.record_check`
+    hold them): the record not reproduced (:func:`replay_warning`), its displacement not
+    (:func:`displacement_warning`), a loud lead-in or run-out (:func:`run_out_warning`), the FOUP on its clamp ends
+    (:func:`clamp_warning`)."""
     lines = (replay_warning(check["replay_targets"], check["open_loop_replay"], check["saturation_fraction"]),
-             clamp_warning(check["open_loop_replay"]))
+             displacement_warning(check), run_out_warning(check), clamp_warning(check["open_loop_replay"]))
     return [w for w in lines if w is not None]
 
 

@@ -77,6 +77,11 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
     write_results(out / "results.json", s.results)
 
 
+#: a signal whose open-loop peak is below this share of the largest of its kind (hand unit, FOUP) is nearly still
+#: open loop: its change is said in its unit, not as a percentage
+IDLE_SHARE = 0.01
+
+
 def print_summary(s: Result) -> None:
     """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
     res, thesis = s.results, s.thesis
@@ -97,9 +102,21 @@ def print_summary(s: Result) -> None:
                        {"open_loop": "open loop", "dobc": "DOBC", "dobc_thesis": "thesis recipe"})
     if clamp is not None:
         print(clamp)
-    # a peak made worse is said in words too: on a user's own record it is the first thing to know
-    worse = [f"{sig} {change_text(v['reduction'])}" for sig, v in m.items()
-             if isinstance(v, dict) and change_text(v["reduction"]).startswith("+")]
+    # a peak made worse is said in words too: on a user's own record it is the first thing to know. A signal
+    # the open loop leaves nearly still (an axis the record does not drive) is said in its own unit: a percentage
+    # of almost nothing reads as harm it is not
+    worse = []
+    for sig, v in m.items():
+        if not (isinstance(v, dict) and change_text(v["reduction"]).startswith("+")):
+            continue
+        kin = "hand_unit" if sig.startswith("hand_unit") else "foup"
+        largest = max(w["open_loop_peak"] for k, w in m.items() if isinstance(w, dict) and k.startswith(kin))
+        if v["open_loop_peak"] < IDLE_SHARE * largest:
+            scale, unit = (1e6, "um") if kin == "hand_unit" else (1.0, "m/s^2")
+            worse.append(f"{sig} {v['open_loop_peak'] * scale:.2g} -> {v['closed_loop_peak'] * scale:.2g} {unit} "
+                         f"(nearly still open loop)")
+        else:
+            worse.append(f"{sig} {change_text(v['reduction'])}")
     if worse:
         print(f"worse than open loop: {', '.join(worse)}. On slow or broadband motion a loop can make peaks worse: "
               "it answers motion its magnets cannot cancel, and the stroke governor brakes them "

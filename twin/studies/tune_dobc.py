@@ -178,7 +178,9 @@ def search(model, axes: str, cases: list[Case], grid: dict[str, list[float]], pr
 def save(s: Result, out: Path) -> None:
     """``results.json`` and ``tune_dobc.png`` into ``out``."""
     write_results(out / "results.json", s.results)
-    save_figure(figure(s.ranked, s.results.get("judged")), out / "tune_dobc.png")
+    save_figure(figure(s.ranked, s.results.get("judged"),
+                       title=f"tune_dobc on {s.results['scene']}: {len(s.results['seeds'])} {s.results['kind']} tuning "
+                             f"references"), out / "tune_dobc.png")
 
 
 def print_summary(s: Result) -> None:
@@ -194,7 +196,8 @@ def print_summary(s: Result) -> None:
     if judged:
         print(f"held out ({len(judged['seeds'])} {s.results['kind']} references never tuned on; per reference its "
               f"worst signal):")
-        print(f"{'rank':>9} {'tuning':>8} {'median':>8} {'worst':>8} {'hits':>5}  point")
+        print("place (tuning rank), worst over the tuning references, median and worst over the held-out ones:")
+        print(f"{'place':>9} {'tuning':>8} {'median':>8} {'worst':>8} {'hits':>5}  point")
         for p in sorted(judged["points"], key=lambda p: p["held_out_rank"]):
             # not in the grid: no tuning score; in it without one: an end-stop hit on the tuning references
             tuning = "-" if p["tuning_rank"] is None else "hit" if p["tuning_score"] is None else \
@@ -212,7 +215,7 @@ def _label(p: dict) -> str:
     return text + (" (shipped)" if p["shipped"] else "")
 
 
-def figure(rows: list[dict], judged: dict | None = None):
+def figure(rows: list[dict], judged: dict | None = None, title: str | None = None):
     """The ranked points' scores as bars of the worst peak change [%] (red: an end-stop hit); the judged points'
     held-out median (dot) and worst (cross) beside their bars."""
     plt = pyplot()
@@ -237,6 +240,8 @@ def figure(rows: list[dict], judged: dict | None = None):
                   + (f"\nbars: over the tuning references; markers: median and worst over {n_judged} held-out "
                      "references" if judged else "\nover the tuning references"))
     ax.grid(True, axis="x", alpha=0.3)
-    if judged:
-        ax.legend(loc="lower right", fontsize=7)
+    if judged:  # above the axes: over the bars it would hide the shortest
+        ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, fontsize=7, frameon=False)
+    if title:
+        fig.suptitle(title, fontsize=9)
     return fig
