@@ -61,13 +61,13 @@ def no_cache(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_a_users_record_is_checked_open_loop_and_a_record_the_coil_cannot_give_is_named(tmp_path, no_cache, capfd):
-    """A 0.5 m/s^2 burst is reproduced (the replay's targets met, the current never at its limit); a 400 m/s^2
-    one asks more than the 10 A actuation VCA gives: `run` says so in one line and keeps the check beside its
-    results, as `oht-twin ilc` does."""
+    """A 0.5 m/s^2 burst is reproduced (the replay's targets met, the current never at its limit); a 100 m/s^2
+    one (40 mm of hand unit; measured 36 % of samples at the limit) asks more than the 10 A actuation VCA gives:
+    `run` says so in one line and keeps the check beside its results, as `oht-twin ilc` does."""
     ok = disturbance.plan_disturbance("hand_unit_x", reference_csv=_record(tmp_path, "ok.csv", 0.5)).realize()
     assert ok.replay["replay_targets"]["met"] and ok.replay["saturation_fraction"] == 0.0
     assert ok.replay["conditioning"]["highpass_hz"] == 1.0
-    huge = _record(tmp_path, "huge.csv", 400.0)
+    huge = _record(tmp_path, "huge.csv", 100.0)
     r = run_cli(capfd, "run", "pid_simulation", "--reference-acc", huge, "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
     warning = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: the twin does not reproduce")]

@@ -193,9 +193,15 @@ def test_ilc_cli_refuses_bad_input(tmp_path, capfd):
     p.write_text(reference_csv_text(t, acc))
     bad = tmp_path / "bad.csv"
     bad.write_text("time_s,acc_q\n0,1\n")
+    # the same record in mm/s^2 (its 0.7 mm hand unit read as 700 mm), and its X column timed in ms at 1 kHz
+    mm, ms = tmp_path / "mm.csv", tmp_path / "ms.csv"
+    mm.write_text(reference_csv_text(t, 1000.0 * acc))
+    ms.write_text(reference_csv_text(1000.0 * t[::2], acc[::2, :1]))
     for args, needle in ((["hand_unit_x", "--reference-acc", str(p)], "disturbance_y"),
                          (["foup_x", "--reference-acc", str(bad)], "header"),
-                         (["foup_x", "--reference-acc", str(p), "--method", "magic"], "method")):
+                         (["foup_x", "--reference-acc", str(p), "--method", "magic"], "method"),
+                         (["foup_xy", "--reference-acc", str(mm)], "is acc_x_mps2 in m/s^2? mm/s^2 reads 1000x"),
+                         (["foup_x", "--reference-acc", str(ms)], "a step of 2 reads like milliseconds")):
         proc = run_cli(capfd, "ilc", *args, "--out", str(tmp_path / "o"))
         assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
         assert not (tmp_path / "o").exists()

@@ -54,6 +54,10 @@ MODEL_UPDATE_AT = 3
 #: largest peak's error (relative)
 REPLAY_NRMSE_MAX = 0.1
 REPLAY_PEAK_ERROR_MAX = 0.1
+#: a conditioned record asking the hand unit for more displacement than this is refused [m]: the testbed's open loop
+#: peaks near 0.8 mm (thesis Figures 4-9 to 4-12), the twin's large-amplitude study goes to 6 mm, and a record in
+#: mm/s^2 instead of m/s^2 asks 1000 times its motion
+RECORD_DISPLACEMENT_MAX_M = 0.05
 #: outside the record, the replay's hand-unit acceleration peak above this share of the record's peak is named
 #: (:func:`run_out_warning`)
 RUN_OUT_SHARE_MAX = 0.25
@@ -140,14 +144,23 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
         if not names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance(ax)):
             raise InputError(f"{reference_csv}: column acc_{ax}_mps2 has no disturbance_{ax} actuator in this scene")
     dt = float(model.opt.timestep)
-    if 1.0 / (t_ref[1] - t_ref[0]) < 60.0:
-        raise InputError(f"{reference_csv}: sample rate {1.0 / (t_ref[1] - t_ref[0]):g} Hz is too low for the "
-                         f"1-30 Hz band (need >= 60 Hz)")
+    step = float(t_ref[1] - t_ref[0])
+    if 1.0 / step < 60.0:
+        ms = f"; time_s is in seconds, and a step of {step:g} reads like milliseconds" if step >= 0.1 else ""
+        raise InputError(f"{reference_csv}: sample rate {1.0 / step:g} Hz is too low for the 1-30 Hz band (need >= "
+                         f"60 Hz){ms}")
     raw, conditioned, report = (t_ref - t_ref[0], acc), None, None
     if condition:
         c = condition_reference(t_ref, acc, highpass_hz=highpass_hz, taper_s=taper_s, axes=axes)
         conditioned, report = (c.t, c.acc), c.report()
         acc = c.acc
+        far = {a: r["displacement_peak_m"] for a, r in report["axes"].items()
+               if r["displacement_peak_m"] > RECORD_DISPLACEMENT_MAX_M}
+        if far:
+            a, x = next(iter(far.items()))
+            raise InputError(f"{reference_csv}: conditioned, the record asks the hand unit for {1e3 * x:.0f} mm on {a} "
+                             f"(the testbed's open loop peaks near 0.8 mm; refused above "
+                             f"{1e3 * RECORD_DISPLACEMENT_MAX_M:g} mm): is acc_{a}_mps2 in m/s^2? mm/s^2 reads 1000x")
     if not (np.isfinite(lead_s) and np.isfinite(tail_s) and lead_s >= 0 and tail_s >= 0):
         raise InputError(f"ILC lead-in {lead_s} s and run-out {tail_s} s must be >= 0")
     _, ref = resample(t_ref, acc, dt)
