@@ -159,7 +159,8 @@ def test_a_scenario_whose_record_the_ilc_missed_where_the_model_update_may_help_
     learnt current and its check are stood in for (the wiring is what is tested; the hint's rule has its own test)."""
     _, cur = _current(tmp_path, 1)
     t = np.arange(len(cur)) * 1e-4
-    missed = {"open_loop_replay": {"x": {"nrmse_1_30hz": 0.15, "peak_error": -0.02, "hand_unit_peak_m": 4e-4}},
+    missed = {"open_loop_replay": {"x": {"nrmse_1_30hz": 0.15, "peak_error": -0.02, "hand_unit_peak_m": 4e-4,
+                                         "lead_and_tail_acc_peak_mps2": 0.01, "reference_peak_mps2": 0.5}},
               "replay_targets": {"met": False, "nrmse_1_30hz_max": 0.1, "peak_error_max": 0.1,
                                  "missed": {"x": {"nrmse_1_30hz": 0.15}}},
               "saturation_fraction": 0.0, "conditioning": None}
