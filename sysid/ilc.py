@@ -13,8 +13,10 @@ which converges wherever ``|1 - gamma G / G_model| < 1``, i.e. wherever the mode
 degrees of the plant's. X and Y are learnt together through the 2x2 inverse. The last iteration runs the
 feedforward alone: that is the open-loop profile written out. Optionally (``model_update_at``), after one
 iteration the plant's own response, measured from that iteration's current and output, replaces the model in
-a fixed band (:data:`MODEL_UPDATE_BAND_HZ`; :func:`measured_response`): where the plant is not the model (a
-Coulomb bearing shifts a resonance) the update then aims at the plant itself.
+a fixed band (:data:`MODEL_UPDATE_BAND_HZ`; :func:`measured_response`), each output's row as far as the currents
+explain that output there (its multiple coherence, :func:`measured_coherence`): where the plant is not the model
+(a Coulomb bearing shifts a resonance) the update then aims at the plant itself, and where the run's current had
+too little power to measure with, the model stays.
 
 Displacement ILC (Appendix D, Figure D-2). The designed displacement (the reference integrated twice,
 high-passed at 1 Hz) is tracked by the real-time controller ``C`` (eq D.1) and ``ff[k+1] = i[k]``
@@ -92,6 +94,29 @@ def pseudo_inverse(G: np.ndarray) -> np.ndarray:
     return out
 
 
+def measured_coherence(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz: np.ndarray,
+                       segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
+    """Multiple coherence ``(len(f_hz), n_out)`` of each output with all the inputs, from the Welch cross-spectra of
+    :func:`measured_response` (the same segments): ``(S_yu S_uu^-1 S_uy)_ii / S_yy_ii`` in [0, 1], the share of the
+    output's power the inputs explain linearly, interpolated onto ``f_hz`` [Hz]."""
+    u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
+    nper = _segment(len(u), dt, segment_s)
+    fe, syu = signal.csd(u.T[None], y.T[:, None], fs=1.0 / dt, nperseg=nper)  # S_yu (out, in, f)
+    suu = signal.csd(u.T[None], u.T[:, None], fs=1.0 / dt, nperseg=nper)[1]  # S_uu (in, in, f)
+    syy = signal.csd(y.T, y.T, fs=1.0 / dt, nperseg=nper)[1].real  # S_yy_ii (out, f)
+    syu_f = np.moveaxis(syu, -1, 0)
+    explained = np.einsum("fij,fjk,fik->fi", syu_f, pseudo_inverse(np.moveaxis(suu, -1, 0)), syu_f.conj()).real
+    coh = np.clip(explained / np.maximum(syy.T, 1e-300), 0.0, 1.0)
+    f = np.asarray(f_hz, dtype=float)
+    return np.stack([np.interp(f, fe, coh[:, i]) for i in range(coh.shape[1])], axis=-1)
+
+
+def _segment(n: int, dt: float, segment_s: float) -> int:
+    """Welch segment [samples]: the power of two nearest ``segment_s``, shorter where ``n`` samples would give fewer
+    than four half-overlapping segments (one alone makes S_uu of rank 1 for two inputs)."""
+    return int(min(2 ** round(np.log2(segment_s / dt)), 2 ** np.floor(np.log2(n / 2.5))))
+
+
 def measured_response(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz: np.ndarray,
                       segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
     """The plant's response ``(len(f_hz), n_out, n_in)`` [output unit / A] measured from one run: ``current_a``
@@ -99,8 +124,7 @@ def measured_response(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz
     cross-spectra (``scipy.signal.csd``; segments of the power of two of samples nearest ``segment_s``, shorter
     where the run would give fewer than four), interpolated onto ``f_hz`` [Hz]."""
     u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
-    # at least four half-overlapping segments: one alone makes S_uu of rank 1 for two inputs
-    nper = int(min(2 ** round(np.log2(segment_s / dt)), 2 ** np.floor(np.log2(len(u) / 2.5))))
+    nper = _segment(len(u), dt, segment_s)
     # scipy's csd(a, b) averages conj(A) B, here broadcast over every pair: [i, j] = E[B_i conj(A_j)]
     fe, syu = signal.csd(u.T[None], y.T[:, None], fs=1.0 / dt, nperseg=nper)  # S_yu (out, in, f)
     suu = signal.csd(u.T[None], u.T[:, None], fs=1.0 / dt, nperseg=nper)[1]  # S_uu (in, in, f)
@@ -211,7 +235,8 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     model_update_at : int, optional
         After this iteration's run (1 <= it < ``iterations``), the model is replaced in
         :data:`MODEL_UPDATE_BAND_HZ` by the response :func:`measured_response` measures from that run's current
-        and output; None (the default) keeps the model.
+        and output, weighted per output and frequency by :func:`measured_coherence`; None (the default) keeps the
+        model.
     model_update_check : callable, optional
         ``current (n, n_axes) [A] -> reason or None``, called with that run's applied current before the update: a
         reason (where the run left the range the model stands for, say) keeps the model, and is reported as
@@ -284,7 +309,9 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
             if k == model_update_at:  # the plant as this run measures it, in the update's band
                 skipped = model_update_check(applied) if model_update_check is not None else None
                 if skipped is None:
-                    w = _update_weight(f)[:, None, None]
+                    # each output's row moves to the measurement as far as that output is explained by the
+                    # currents (its multiple coherence): where the run's current had little power, the model stays
+                    w = _update_weight(f)[:, None, None] * measured_coherence(applied, y, dt, f)[:, :, None]
                     G = (1.0 - w) * G + w * measured_response(applied, y, dt, f)
                     L[on] = pseudo_inverse(G[on])
                     updated = k

@@ -7,6 +7,10 @@ the ILC and the controllers on them.
   an 8 ms onset, plus 3-60 Hz band noise at 15 % of the rings' RMS, high-passed at 2 Hz and tapered over
   0.2 s at both ends, scaled to 0.5-1.0 mm of hand-unit displacement. Its double integral does not return to
   rest, as no measured recording does.
+- :func:`bump_record`: written by a second outside hand, as a first-time user would make a "measured" record: 4 s
+  at 1 kHz, two axes; 5 (X) and 4 (Y) 6-12 Hz rings from rail-joint bumps, each starting with a velocity step, plus
+  20-60 Hz noise at 5 % of the rings' RMS and a sensor offset (+0.03 / -0.04 m/s^2), not tapered, scaled to
+  300 / 200 um of 1 Hz high-passed displacement.
 - :func:`impact_current`: played actuation-VCA currents: 10-40 ms half-sine pulses of 1-3 A from rest, plus
   2-40 Hz noise.
 """
@@ -49,6 +53,50 @@ def ring_reference(seed: int, *, duration_s: float = 3.0, fs_hz: float = 2000.0,
         a *= rng.uniform(*peak_m) / np.max(np.abs(x))
         out.append(a + offset_mps2)
     return t, np.column_stack(out)
+
+
+def bump_record(seed: int = 42) -> tuple[np.ndarray, np.ndarray]:
+    """``(t [s], acc (4000, 2) [m/s^2])`` of the second outside hand's record (module docstring)."""
+    rng = np.random.default_rng(seed)
+    fs, duration = 1000.0, 4.0
+    t = np.arange(int(fs * duration)) / fs
+
+    def rings(n):
+        a = np.zeros_like(t)
+        for t0 in np.sort(rng.uniform(0.1, 3.6, n)):
+            f, zeta = rng.uniform(6, 12), rng.uniform(0.03, 0.08)
+            amp = rng.uniform(0.5, 1.0) * rng.choice([-1, 1])
+            wd, tau = 2 * np.pi * f, t - t0
+            m = tau >= 0
+            a[m] += amp * np.exp(-zeta * wd * tau[m]) * np.sin(wd * tau[m])
+        return a
+
+    def noise(rms):
+        spectrum = np.fft.rfft(rng.standard_normal(t.size))
+        fr = np.fft.rfftfreq(t.size, 1 / fs)
+        spectrum[(fr < 20) | (fr > 60)] = 0
+        x = np.fft.irfft(spectrum, t.size)
+        return x / x.std() * rms
+
+    def displacement_peak(a):
+        spectrum, fr = np.fft.rfft(a - a.mean()), np.fft.rfftfreq(t.size, 1 / fs)
+        x = np.zeros_like(spectrum)
+        k = fr > 1.0
+        x[k] = -spectrum[k] / (2 * np.pi * fr[k]) ** 2
+        return np.abs(np.fft.irfft(x, t.size)).max()
+
+    ax, ay = rings(5), rings(4)
+    ax *= 300e-6 / displacement_peak(ax)
+    ay *= 200e-6 / displacement_peak(ay)
+    ax += noise(0.05 * ax.std()) + 0.03
+    ay += noise(0.05 * ay.std()) - 0.04
+    return t, np.column_stack([ax, ay])
+
+
+def bump_record_csv(path, seed: int = 42):
+    t, acc = bump_record(seed)
+    path.write_text(_csv("time_s,acc_x_mps2,acc_y_mps2", t, acc))
+    return path
 
 
 def ring_reference_csv(seed: int, path, **kw):

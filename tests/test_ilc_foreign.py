@@ -12,7 +12,7 @@ import pytest
 from scipy import signal
 
 from conftest import SCENE_FILES, read_result, run_cli
-from foreign_references import ring_reference_csv
+from foreign_references import bump_record_csv, ring_reference_csv
 from sysid.csvio import current_csv_text
 from twin import disturbance
 
@@ -152,3 +152,22 @@ def test_with_a_model_update_a_record_that_drives_the_foup_onto_its_clamp_ends_k
     cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
     (nrmse, peak), = _against(t, acc, cond)
     assert nrmse <= 0.03 and abs(peak - 1.0) <= 0.1
+
+
+@pytest.mark.slow
+def test_with_a_model_update_a_second_outside_record_replays_within_the_targets(tmp_path, capfd):
+    """``oht-twin ilc foup_xy --model-update`` on the second outside hand's record (rail-joint bumps with velocity
+    steps, 20-60 Hz noise, offsets, 1 kHz; FOUP off its clamp ends): the update weighted by each output's
+    coherence with the currents replays it to NRMSE (1-30 Hz) 0.011 / 0.011 on the scene file (the command's own
+    replay 0.011 / 0.011; plain ILC 0.057 / 0.062; the same update without the coherence weight 0.145 / 0.119, a
+    miss, all measured); held at 0.03 and peaks within 10 %."""
+    ref = bump_record_csv(tmp_path / "record.csv")
+    out = tmp_path / "ilc"
+    proc = run_cli(capfd, "ilc", "foup_xy", "--reference-acc", ref, "--model-update", "--quiet", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    report = read_result(out / "ilc.json")
+    assert report["model_update_iteration"] == 3 and report["replay_targets"]["met"]
+    t, acc, _ = _replay(SCENE_FILES["foup_xy"], out / "current.csv")
+    cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
+    for i, (nrmse, peak) in enumerate(_against(t, acc, cond)):
+        assert nrmse <= 0.03 and abs(peak - 1.0) <= 0.1, (i, nrmse, peak)

@@ -131,7 +131,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     ``model_update``: after iteration :data:`MODEL_UPDATE_AT` the acceleration ILC replaces its model in 2-40 Hz by
     the twin's response measured from that iteration (``model_update_at`` of :func:`sysid.ilc.acceleration_ilc`),
     unless that iteration's current drives the FOUP onto its clamp ends (:func:`clamp_ends_reason`; the model is then
-    kept): with the bearing friction on, a broadband record's median replay comes 2-6x closer
+    kept): with the bearing friction on, a broadband record's median replay comes 2-4x closer
     (docs/disturbance_generation.md).
     """
     if method not in METHODS:
@@ -389,7 +389,7 @@ def model_update_hint(check: dict, option: str) -> str | None:
             or clamp_warning(check["open_loop_replay"]) is not None):
         return None
     return (f"hint: {option} learns on the twin's measured response after iteration {MODEL_UPDATE_AT}, which brought "
-            f"broadband records 2-6x closer (docs/disturbance_generation.md)")
+            f"broadband records 2-4x closer (docs/disturbance_generation.md)")
 
 
 def no_progress_warning(report: dict) -> str | None:
