@@ -323,7 +323,7 @@ def test_tune_dobc_ranks_a_grid_on_tuning_references_and_judges_the_best_and_the
     both held-out references, each with its tuning rank, the median and worst of the per-reference worst signal,
     its hits, and its place among the judged points (hit-free first, then by median)."""
     r = _run(capfd, "tune_dobc", "--scene", "hand_unit_x", "--seeds", "100", "--grid", "observer_gain=0.6,1.0",
-             "--duration", "2", "--judge-seeds", "0,7", "--judge-top", "1", "--out", str(tmp_path))
+             "--duration", "1", "--judge-seeds", "0,7", "--judge-top", "1", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert res["partial"] is False and res["seeds"] == [100] and len(res["ranked"]) == 2
