@@ -16,7 +16,7 @@ iteration the plant's own response, measured from that iteration's current and o
 a fixed band (:data:`MODEL_UPDATE_BAND_HZ`; :func:`measured_response`), each output's row as far as the currents
 explain that output there (its multiple coherence, :func:`measured_coherence`): where the plant is not the model
 (a Coulomb bearing shifts a resonance) the update then aims at the plant itself, and where the run's current had
-too little power to measure with, the model stays.
+too little power to measure with, the model moves little (by the coherence estimate's floor).
 
 Displacement ILC (Appendix D, Figure D-2). The designed displacement (the reference integrated twice,
 high-passed at 1 Hz) is tracked by the real-time controller ``C`` (eq D.1) and ``ff[k+1] = i[k]``
@@ -98,7 +98,8 @@ def measured_coherence(current_a: np.ndarray, output: np.ndarray, dt: float, f_h
                        segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
     """Multiple coherence ``(len(f_hz), n_out)`` of each output with all the inputs, from the Welch cross-spectra of
     :func:`measured_response` (the same segments): ``(S_yu S_uu^-1 S_uy)_ii / S_yy_ii`` in [0, 1], the share of the
-    output's power the inputs explain linearly, interpolated onto ``f_hz`` [Hz]."""
+    output's power the inputs explain linearly, interpolated onto ``f_hz`` [Hz]. Not bias-corrected: with no linear
+    relation at all it reads about inputs / segments (about 0.3 for two currents on a 4.5 s run, 0.1 on 10 s)."""
     u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
     nper = _segment(len(u), dt, segment_s)
     fe, syu = signal.csd(u.T[None], y.T[:, None], fs=1.0 / dt, nperseg=nper)  # S_yu (out, in, f)

@@ -200,7 +200,7 @@ def test_ilc_cli_refuses_bad_input(tmp_path, capfd):
     p.write_text(reference_csv_text(t, acc))
     bad = tmp_path / "bad.csv"
     bad.write_text("time_s,acc_q\n0,1\n")
-    # the same record in mm/s^2 (its 0.7 mm hand unit read as 700 mm), and its X column timed in ms at 1 kHz
+    # the same record in mm/s^2 (its 0.7 mm hand unit read as 700 mm), and its X column at 500 Hz timed in ms
     mm, ms = tmp_path / "mm.csv", tmp_path / "ms.csv"
     mm.write_text(reference_csv_text(t, 1000.0 * acc))
     ms.write_text(reference_csv_text(1000.0 * t[::2], acc[::2, :1]))
@@ -208,6 +208,7 @@ def test_ilc_cli_refuses_bad_input(tmp_path, capfd):
                          (["foup_x", "--reference-acc", str(bad)], "header"),
                          (["foup_x", "--reference-acc", str(p), "--method", "magic"], "method"),
                          (["foup_xy", "--reference-acc", str(mm)], "is acc_x_mps2 in m/s^2? mm/s^2 reads 1000x"),
+                         (["foup_xy", "--reference-acc", str(mm), "--no-condition"], "mm/s^2 reads 1000x"),
                          (["foup_x", "--reference-acc", str(ms)], "a step of 2 reads like milliseconds")):
         proc = run_cli(capfd, "ilc", *args, "--out", str(tmp_path / "o"))
         assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
@@ -401,7 +402,7 @@ def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
 
 def test_a_replay_that_moves_the_hand_unit_hard_outside_the_record_is_named():
     """Outside the record (lead-in and run-out) a hand-unit acceleration above a quarter of the record's peak is
-    named per axis with its share; below it, none."""
+    named per axis with its share, and why for each method; below it, or on an axis the record leaves still, none."""
     def check(x_mps2, y_mps2):
         return {"open_loop_replay": {"x": {"lead_and_tail_acc_peak_mps2": x_mps2, "reference_peak_mps2": 0.285},
                                      "y": {"lead_and_tail_acc_peak_mps2": y_mps2, "reference_peak_mps2": 0.162}}}
@@ -409,4 +410,9 @@ def test_a_replay_that_moves_the_hand_unit_hard_outside_the_record_is_named():
     line = run_out_warning(check(0.05, 0.146))
     assert line.startswith("warning: outside the record the learnt current still moves the hand unit (y: 0.146 "
                            "m/s^2, 90 % of the record's peak)")
+    assert "brought to rest only in its first and last 20 ms" in line
+    assert "not brought to rest" in run_out_warning({**check(0.05, 0.146), "method": "displacement"})
     assert run_out_warning(check(0.05, 0.03)) is None
+    still = check(0.05, 0.03)
+    still["open_loop_replay"]["y"]["reference_peak_mps2"] = 0.0  # an axis the record leaves still
+    assert run_out_warning(still) is None

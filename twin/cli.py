@@ -27,7 +27,7 @@ from controllers.thesis_models import THESIS_TFS
 from sysid.conditioning import HIGHPASS_HZ, TAPER_S
 from sysid.conditioning import describe as describe_conditioning
 from sysid.csvio import current_csv_text, reference_csv_text
-from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
+from sysid.reference import DEFAULT_KIND, HAND_UNIT_PEAK_M, KINDS, oht_reference
 from twin import calibrate, compare, disturbance_cache, identify, observer_bode
 from twin import learn_disturbance as ld
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
@@ -378,7 +378,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="output folder (default runs/ilc-<scene>-<timestamp>/)")
     s.set_defaults(func=cmd_ilc)
     s = sub.add_parser("reference", help="seeded synthetic OHT hand-unit acceleration: reference_acc.csv")
-    s.add_argument("--kind", default="joint-rings", choices=list(KINDS),
+    s.add_argument("--kind", default=DEFAULT_KIND, choices=list(KINDS),
                    help="joint-rings (track joints ringing the suspension modes; the default) or broadband (the "
                         "thesis' description: no dominant frequency, motion changes, track gaps)")
     s.add_argument("--seed", type=int, default=0, help="seed of the reference (same seed, same reference; default 0)")

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.csvio import read_current_csv, reference_csv_text, resample
-from sysid.reference import oht_reference
+from sysid.reference import DEFAULT_KIND, oht_reference
 from twin import learn_disturbance
 from twin.clamp_stroke import open_loop_clamp
 from twin.disturbance_cache import learnt_current
@@ -80,7 +80,7 @@ def record_check(setup, current_a: np.ndarray, metrics: dict | None = None) -> d
 
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,
-                     seed: int = 0, duration_s: float | None = None, kind: str = "joint-rings",
+                     seed: int = 0, duration_s: float | None = None, kind: str = DEFAULT_KIND,
                      conditioning: dict | None = None, model_update: bool = False) -> DisturbancePlan:
     """Check a disturbance request before any work (bad input raises ``InputError``).
 
@@ -132,7 +132,7 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
                 t, acc = oht_reference(seed, kind=kind, axes=axes)
                 text = reference_csv_text(t, acc)
                 reference_csv = write_atomic(Path(tmp) / "reference_acc.csv", text)
-                source = (f"ILC of the synthetic OHT reference, seed {seed}" if kind == "joint-rings" else
+                source = (f"ILC of the synthetic OHT reference, seed {seed}" if kind == DEFAULT_KIND else
                           f"ILC of the synthetic OHT reference of kind {kind}, seed {seed}")
             # learnt with the bearing friction on, as every scenario plays it, so that the open loop reproduces
             # the reference; the synthetic reference is conditioned by construction, a user's record here
@@ -141,6 +141,8 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
             _check_axes(reference_csv, setup.axes, axes)
             if text is None:
                 source = f"ILC of {reference_csv}" + _idle_note(setup.axes, axes)
+            if model_update:
+                source += " (learnt with the model update)"
         plan = DisturbancePlan(scene, axes, dt, duration_s, source, ilc_setup=setup, reference_text=text)
         length = setup.t[-1] + dt
     if duration_s is not None and length < duration_s - 1e-9:

@@ -150,17 +150,24 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
         raise InputError(f"{reference_csv}: sample rate {1.0 / step:g} Hz is too low for the 1-30 Hz band (need >= "
                          f"60 Hz){ms}")
     raw, conditioned, report = (t_ref - t_ref[0], acc), None, None
-    if condition:
+    # the displacement the record asks for, as conditioning measures it (a record learnt as it is too: its own
+    # double integral drifts with any offset, which says nothing of its unit)
+    try:
         c = condition_reference(t_ref, acc, highpass_hz=highpass_hz, taper_s=taper_s, axes=axes)
+    except InputError:
+        if condition:
+            raise
+        c = None  # a record learnt as it is need not be one conditioning takes
+    far = {} if c is None else {a: r["displacement_peak_m"] for a, r in c.report()["axes"].items()
+                                if r["displacement_peak_m"] > RECORD_DISPLACEMENT_MAX_M}
+    if far:
+        a, x = next(iter(far.items()))
+        raise InputError(f"{reference_csv}: the record asks the hand unit for {1e3 * x:.0f} mm on {a} (1 Hz high-passed; "
+                         f"the testbed's open loop peaks near 0.8 mm; refused above "
+                         f"{1e3 * RECORD_DISPLACEMENT_MAX_M:g} mm): is acc_{a}_mps2 in m/s^2? mm/s^2 reads 1000x")
+    if condition:
         conditioned, report = (c.t, c.acc), c.report()
         acc = c.acc
-        far = {a: r["displacement_peak_m"] for a, r in report["axes"].items()
-               if r["displacement_peak_m"] > RECORD_DISPLACEMENT_MAX_M}
-        if far:
-            a, x = next(iter(far.items()))
-            raise InputError(f"{reference_csv}: conditioned, the record asks the hand unit for {1e3 * x:.0f} mm on {a} "
-                             f"(the testbed's open loop peaks near 0.8 mm; refused above "
-                             f"{1e3 * RECORD_DISPLACEMENT_MAX_M:g} mm): is acc_{a}_mps2 in m/s^2? mm/s^2 reads 1000x")
     if not (np.isfinite(lead_s) and np.isfinite(tail_s) and lead_s >= 0 and tail_s >= 0):
         raise InputError(f"ILC lead-in {lead_s} s and run-out {tail_s} s must be >= 0")
     _, ref = resample(t_ref, acc, dt)
@@ -357,16 +364,18 @@ def run_out_warning(check: dict) -> str | None:
     """One line when the learnt current moves the hand unit outside the record (the lead-in and run-out the current
     is brought to rest in) harder than :data:`RUN_OUT_SHARE_MAX` of the record's own peak on some axis (``check``
     as for :func:`replay_warnings`): a scenario plays that motion too. None otherwise."""
-    loud = {a: m for a, m in check["open_loop_replay"].items()
-            if m["lead_and_tail_acc_peak_mps2"] > RUN_OUT_SHARE_MAX * m["reference_peak_mps2"]}
+    # an axis the record leaves still has no peak to compare with
+    loud = {a: m for a, m in check["open_loop_replay"].items() if m["reference_peak_mps2"] > 0
+            and m["lead_and_tail_acc_peak_mps2"] > RUN_OUT_SHARE_MAX * m["reference_peak_mps2"]}
     if not loud:
         return None
     where = "; ".join(f"{a}: {m['lead_and_tail_acc_peak_mps2']:.3g} m/s^2, "
                       f"{100 * m['lead_and_tail_acc_peak_mps2'] / m['reference_peak_mps2']:.0f} % of the record's peak"
                       for a, m in loud.items())
-    return (f"warning: outside the record the learnt current still moves the hand unit ({where}): it is learnt over "
-            f"the whole run and brought to rest only in its first and last {1e3 * REST_S:.0f} ms; a scenario plays "
-            f"that motion too")
+    why = ("it is learnt over the whole run and not brought to rest" if check.get("method") == "displacement" else
+           f"it is learnt over the whole run and brought to rest only in its first and last {1e3 * REST_S:.0f} ms")
+    return (f"warning: outside the record the learnt current still moves the hand unit ({where}): {why}; a scenario "
+            f"plays that motion too")
 
 
 def replay_warnings(check: dict) -> list[str]:
