@@ -311,7 +311,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                 skipped = model_update_check(applied) if model_update_check is not None else None
                 if skipped is None:
                     # each output's row moves to the measurement as far as that output is explained by the
-                    # currents (its multiple coherence): where the run's current had little power, the model stays
+                    # currents (its multiple coherence): where the run's current had little power, it moves little
                     w = _update_weight(f)[:, None, None] * measured_coherence(applied, y, dt, f)[:, :, None]
                     G = (1.0 - w) * G + w * measured_response(applied, y, dt, f)
                     L[on] = pseudo_inverse(G[on])
