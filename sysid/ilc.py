@@ -99,7 +99,8 @@ def measured_coherence(current_a: np.ndarray, output: np.ndarray, dt: float, f_h
     """Multiple coherence ``(len(f_hz), n_out)`` of each output with all the inputs, from the Welch cross-spectra of
     :func:`measured_response` (the same segments): ``(S_yu S_uu^-1 S_uy)_ii / S_yy_ii`` in [0, 1], the share of the
     output's power the inputs explain linearly, interpolated onto ``f_hz`` [Hz]. Not bias-corrected: with no linear
-    relation at all it reads about inputs / segments (about 0.3 for two currents on a 4.5 s run, 0.1 on 10 s)."""
+    relation at all it reads about inputs / segments (about 0.3 for two currents on a 4.5 s run, 0.1 on 10 s); as
+    the model update's weight the corrected estimate did a little worse on every reference tried."""
     u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
     nper = _segment(len(u), dt, segment_s)
     fe, syu = signal.csd(u.T[None], y.T[:, None], fs=1.0 / dt, nperseg=nper)  # S_yu (out, in, f)
