@@ -94,23 +94,16 @@ def pseudo_inverse(G: np.ndarray) -> np.ndarray:
     return out
 
 
-def measured_coherence(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz: np.ndarray,
-                       segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
-    """Multiple coherence ``(len(f_hz), n_out)`` of each output with all the inputs, from the Welch cross-spectra of
-    :func:`measured_response` (the same segments): ``(S_yu S_uu^-1 S_uy)_ii / S_yy_ii`` in [0, 1], the share of the
-    output's power the inputs explain linearly, interpolated onto ``f_hz`` [Hz]. Not bias-corrected: with no linear
-    relation at all it reads about inputs / segments (about 0.3 for two currents on a 4.5 s run, 0.1 on 10 s); as
-    the model update's weight the corrected estimate did a little worse on every reference tried."""
+def _spectra(current_a: np.ndarray, output: np.ndarray, dt: float, segment_s: float):
+    """Welch spectra of one run, shared by :func:`measured_response` and :func:`measured_coherence`: frequencies
+    [Hz], ``S_yu`` (f, out, in), the pseudo-inverse of ``S_uu`` (f, in, in) and the outputs' auto-spectra (f, out)."""
     u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
     nper = _segment(len(u), dt, segment_s)
+    # scipy's csd(a, b) averages conj(A) B, here broadcast over every pair: [i, j] = E[B_i conj(A_j)]
     fe, syu = signal.csd(u.T[None], y.T[:, None], fs=1.0 / dt, nperseg=nper)  # S_yu (out, in, f)
     suu = signal.csd(u.T[None], u.T[:, None], fs=1.0 / dt, nperseg=nper)[1]  # S_uu (in, in, f)
     syy = signal.csd(y.T, y.T, fs=1.0 / dt, nperseg=nper)[1].real  # S_yy_ii (out, f)
-    syu_f = np.moveaxis(syu, -1, 0)
-    explained = np.einsum("fij,fjk,fik->fi", syu_f, pseudo_inverse(np.moveaxis(suu, -1, 0)), syu_f.conj()).real
-    coh = np.clip(explained / np.maximum(syy.T, 1e-300), 0.0, 1.0)
-    f = np.asarray(f_hz, dtype=float)
-    return np.stack([np.interp(f, fe, coh[:, i]) for i in range(coh.shape[1])], axis=-1)
+    return fe, np.moveaxis(syu, -1, 0), pseudo_inverse(np.moveaxis(suu, -1, 0)), syy.T
 
 
 def _segment(n: int, dt: float, segment_s: float) -> int:
@@ -119,22 +112,42 @@ def _segment(n: int, dt: float, segment_s: float) -> int:
     return int(min(2 ** round(np.log2(segment_s / dt)), 2 ** np.floor(np.log2(n / 2.5))))
 
 
+def _response(spectra, f_hz: np.ndarray) -> np.ndarray:
+    """The H1 estimate ``S_yu S_uu^-1`` of :func:`_spectra`, interpolated onto ``f_hz`` [Hz] (f, out, in)."""
+    fe, syu, suu_inv, _ = spectra
+    h = syu @ suu_inv
+    flat = h.reshape(len(fe), -1)
+    f = np.asarray(f_hz, dtype=float)
+    out = np.stack([np.interp(f, fe, c.real) + 1j * np.interp(f, fe, c.imag) for c in flat.T], axis=-1)
+    return out.reshape((len(f),) + h.shape[1:])
+
+
+def _coherence(spectra, f_hz: np.ndarray) -> np.ndarray:
+    """Each output's multiple coherence of :func:`_spectra`, interpolated onto ``f_hz`` [Hz] (f, out)."""
+    fe, syu, suu_inv, syy = spectra
+    explained = np.einsum("fij,fjk,fik->fi", syu, suu_inv, syu.conj()).real
+    coh = np.clip(explained / np.maximum(syy, 1e-300), 0.0, 1.0)
+    f = np.asarray(f_hz, dtype=float)
+    return np.stack([np.interp(f, fe, coh[:, i]) for i in range(coh.shape[1])], axis=-1)
+
+
+def measured_coherence(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz: np.ndarray,
+                       segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
+    """Multiple coherence ``(len(f_hz), n_out)`` of each output with all the inputs, from the Welch cross-spectra of
+    :func:`measured_response` (the same segments): ``(S_yu S_uu^-1 S_uy)_ii / S_yy_ii`` in [0, 1], the share of the
+    output's power the inputs explain linearly, interpolated onto ``f_hz`` [Hz]. Not bias-corrected: with no linear
+    relation at all it reads about inputs / segments (about 0.3 for two currents on a 4.5 s run, 0.1 on 10 s); as
+    the model update's weight the corrected estimate did a little worse on every reference tried."""
+    return _coherence(_spectra(current_a, output, dt, segment_s), f_hz)
+
+
 def measured_response(current_a: np.ndarray, output: np.ndarray, dt: float, f_hz: np.ndarray,
                       segment_s: float = MODEL_UPDATE_SEGMENT_S) -> np.ndarray:
     """The plant's response ``(len(f_hz), n_out, n_in)`` [output unit / A] measured from one run: ``current_a``
     ``(n, n_in)`` and ``output`` ``(n, n_out)`` at ``dt`` [s], the H1 estimate ``S_yu S_uu^-1`` from Welch
     cross-spectra (``scipy.signal.csd``; segments of the power of two of samples nearest ``segment_s``, shorter
     where the run would give fewer than four), interpolated onto ``f_hz`` [Hz]."""
-    u, y = np.asarray(current_a, dtype=float), np.asarray(output, dtype=float)
-    nper = _segment(len(u), dt, segment_s)
-    # scipy's csd(a, b) averages conj(A) B, here broadcast over every pair: [i, j] = E[B_i conj(A_j)]
-    fe, syu = signal.csd(u.T[None], y.T[:, None], fs=1.0 / dt, nperseg=nper)  # S_yu (out, in, f)
-    suu = signal.csd(u.T[None], u.T[:, None], fs=1.0 / dt, nperseg=nper)[1]  # S_uu (in, in, f)
-    h = np.moveaxis(syu, -1, 0) @ pseudo_inverse(np.moveaxis(suu, -1, 0))
-    flat = h.reshape(len(fe), -1)
-    f = np.asarray(f_hz, dtype=float)
-    out = np.stack([np.interp(f, fe, c.real) + 1j * np.interp(f, fe, c.imag) for c in flat.T], axis=-1)
-    return out.reshape((len(f),) + h.shape[1:])
+    return _response(_spectra(current_a, output, dt, segment_s), f_hz)
 
 
 def _update_weight(f_hz: np.ndarray, band_hz: tuple[float, float] = MODEL_UPDATE_BAND_HZ) -> np.ndarray:
@@ -313,8 +326,9 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                 if skipped is None:
                     # each output's row moves to the measurement as far as that output is explained by the
                     # currents (its multiple coherence): where the run's current had little power, it moves little
-                    w = _update_weight(f)[:, None, None] * measured_coherence(applied, y, dt, f)[:, :, None]
-                    G = (1.0 - w) * G + w * measured_response(applied, y, dt, f)
+                    spectra = _spectra(applied, y, dt, MODEL_UPDATE_SEGMENT_S)
+                    w = _update_weight(f)[:, None, None] * _coherence(spectra, f)[:, :, None]
+                    G = (1.0 - w) * G + w * _response(spectra, f)
                     L[on] = pseudo_inverse(G[on])
                     updated = k
             if best is None or errors[-1] < best[0]:

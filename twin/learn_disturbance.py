@@ -239,12 +239,18 @@ def clamp_ends_reason(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -
     """Why the twin's response measured under ``current_a`` ``(n, len(axes))`` [A] should not replace its
     linearization: the FOUP on its clamp ends there (one open-loop rollout, :func:`open_loop_clamp`), where the
     response is the impacts', not the plant's; None where it stays off them (or the scene has no clamp)."""
-    hit = {a: m for a, m in open_loop_clamp(model, current_a, axes).items() if reaches_ends(m)}
+    where = _clamp_ends(open_loop_clamp(model, current_a, axes))
+    return None if where is None else f"the FOUP on its clamp ends ({where})"
+
+
+def _clamp_ends(clamp: dict) -> str | None:
+    """The axes of ``{axis: {"clamp_travel_peak_m", "clamp_gap_m"}}`` that reach the clamp's ends, with their travel
+    against the gap (``x: travel 1089 um of a 930 um gap; ...``); None if none does."""
+    hit = {a: m for a, m in clamp.items() if reaches_ends(m)}
     if not hit:
         return None
-    return "the FOUP on its clamp ends (" + "; ".join(
-        f"{a}: travel {1e6 * m['clamp_travel_peak_m']:.0f} um of a {1e6 * m['clamp_gap_m']:.0f} um gap"
-        for a, m in hit.items()) + ")"
+    return "; ".join(f"{a}: travel {1e6 * m['clamp_travel_peak_m']:.0f} um of a {1e6 * m['clamp_gap_m']:.0f} um gap"
+                     for a, m in hit.items())
 
 
 def displacement_convergence(lin, axes: str) -> dict:
@@ -334,11 +340,9 @@ def clamp_warning(metrics: dict, what: str = "the record") -> str | None:
     "clamp_gap_m"}}``) drives the FOUP onto its clamp ends on some axis: ``what`` (the record, the disturbance)
     is beyond the twin's linear range, and its FOUP peaks there are impacts; None otherwise (or for a scene
     without a clamp)."""
-    hit = {a: m for a, m in metrics.items() if reaches_ends(m)}
-    if not hit:
+    where = _clamp_ends(metrics)
+    if where is None:
         return None
-    where = "; ".join(f"{a}: travel {1e6 * m['clamp_travel_peak_m']:.0f} um of a {1e6 * m['clamp_gap_m']:.0f} um gap"
-                      for a, m in hit.items())
     return (f"warning: {what} drives the FOUP onto its clamp ends open loop ({where}): beyond the twin's linear "
             f"range, where its FOUP peaks are impacts (docs/calibration.md)")
 
