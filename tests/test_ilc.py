@@ -157,7 +157,7 @@ def _replay_independently(scene_file, current_csv, reference_csv):
 @pytest.mark.slow
 def test_ilc_on_an_unseen_reference_replays_open_loop_on_the_scene_file(tmp_path, capfd):
     """The ILC's replay, checked without our code on the scene file with its bearing friction on (as `ilc` learns
-    by default): measured NRMSE (1-30 Hz) 0.016 / 0.055 and largest peaks within 0.006 % / 0.70 % on X / Y; held
+    by default): measured NRMSE (1-30 Hz) 0.016 / 0.055 and largest peaks within 0.005 % / 0.70 % on X / Y; held
     at about twice that."""
     t, acc = oht_reference(20261213, duration_s=3.0)  # a seed no development run used
     ref_csv = tmp_path / "reference.csv"
@@ -410,7 +410,7 @@ def test_a_replay_that_moves_the_hand_unit_hard_outside_the_record_is_named():
     line = run_out_warning(check(0.05, 0.146))
     assert line.startswith("warning: outside the record the learnt current still moves the hand unit (y: 0.146 "
                            "m/s^2, 90 % of the record's peak)")
-    assert "brought to rest only in its first and last 20 ms" in line
+    assert "brought to rest over its first and last 200 ms" in line
     assert "not brought to rest" in run_out_warning({**check(0.05, 0.146), "method": "displacement"})
     assert run_out_warning(check(0.05, 0.03)) is None
     still = check(0.05, 0.03)

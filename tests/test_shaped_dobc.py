@@ -224,7 +224,7 @@ def test_shipped_filter_is_stable_on_the_lumped_model():
 
 #: worst-axis FOUP peak, shaped DOBC minus twin DOBC (closed / open), measured on foup_xy with friction, on
 #: 2 s joint-rings references (learnt by ILC) and 2 s played impact currents
-MEASURED_SHAPED_MINUS_DOBC = {"joint-rings": {20: +0.035, 21: +0.063, 22: -0.021, 23: -0.103, 24: -0.013},
+MEASURED_SHAPED_MINUS_DOBC = {"joint-rings": {20: +0.034, 21: +0.062, 22: -0.022, 23: -0.103, 24: -0.015},
                               "impacts": {10: +0.210, 11: -0.363, 12: +0.077, 13: +0.102, 14: +0.010}}
 
 
@@ -233,7 +233,7 @@ def test_shipped_filter_on_ten_unseen_inputs_matches_the_dobc_on_joint_rings_and
     """The shipped filter against the twin DOBC on inputs neither it nor the choice of its training recipe saw
     (trained on seeds 100-106, the recipe picked on 0-9): five 2 s joint-rings references (seeds 20-24, learnt
     by ILC here) and five 2 s played impact currents written apart from the project (seeds 10-14). Measured
-    (MEASURED_SHAPED_MINUS_DOBC): on joint-rings better on 3 of 5, median -0.013; on the impacts worse on 4 of 5,
+    (MEASURED_SHAPED_MINUS_DOBC): on joint-rings better on 3 of 5, median -0.015; on the impacts worse on 4 of 5,
     median +0.077, at most +0.21. Neither hits an end stop. Held: the joint-rings median within +-0.05, the
     impacts' median above +0.02, no input worse than +0.3."""
     assert not set(MEASURED_SHAPED_MINUS_DOBC["joint-rings"]) & set(SHAPING_SEEDS)

@@ -377,7 +377,7 @@ def run_out_warning(check: dict) -> str | None:
                       f"{100 * m['lead_and_tail_acc_peak_mps2'] / m['reference_peak_mps2']:.0f} % of the record's peak"
                       for a, m in loud.items())
     why = ("it is learnt over the whole run and not brought to rest" if check.get("method") == "displacement" else
-           f"it is learnt over the whole run and brought to rest only in its first and last {1e3 * REST_S:.0f} ms")
+           f"it is learnt over the whole run and brought to rest over its first and last {1e3 * REST_S:.0f} ms")
     return (f"warning: outside the record the learnt current still moves the hand unit ({where}): {why}; a scenario "
             f"plays that motion too")
 
