@@ -29,6 +29,10 @@ from sysid.plant import InputError
 HIGHPASS_HZ = 1.0
 #: taper of the displacement at each end [s]
 TAPER_S = 0.2
+#: edges of the bands a record's displacement power is split into [Hz], the last band up to Nyquist: below 3 Hz
+#: an inertial actuator of ~11 mm stroke gives at most ~4 N (m (2 pi f)^2 S), from ~5 Hz it has authority, and
+#: eq 5.1's impacts ring the FOUP at 10-25 Hz
+DISPLACEMENT_BAND_EDGES_HZ = (0.0, 3.0, 5.0, 15.0, 30.0)
 
 
 def highpass(x: np.ndarray, dt: float, f_hz: float = HIGHPASS_HZ) -> np.ndarray:
@@ -65,6 +69,24 @@ def displacement_from_acceleration(acc: np.ndarray, dt: float, highpass_hz: floa
     return np.fft.irfft(spec * gain.reshape(shape), n=pad, axis=0)[:n]
 
 
+def displacement_bands_hz(fs_hz: float) -> list[tuple[float, float]]:
+    """The bands of :data:`DISPLACEMENT_BAND_EDGES_HZ` at sample rate ``fs_hz`` [Hz]: (low, high) [Hz], the last
+    up to Nyquist."""
+    edges = list(DISPLACEMENT_BAND_EDGES_HZ) + [0.5 * fs_hz]
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def band_shares(x: np.ndarray, fs_hz: float) -> list[float]:
+    """Share of the power of ``x`` (one column, sampled at ``fs_hz`` [Hz]) in each of :func:`displacement_bands_hz`
+    (Welch, 0.5 Hz resolution, or the record's length if shorter); they sum to 1 (0 for a still ``x``)."""
+    f, p = signal.welch(x, fs=fs_hz, nperseg=min(len(x), int(2 * fs_hz)))
+    total = float(np.sum(p))
+    bands = displacement_bands_hz(fs_hz)
+    last = len(bands) - 1
+    return [float(np.sum(p[(f >= lo) & ((f < hi) | ((j == last) & (f <= hi)))]) / total) if total > 0 else 0.0
+            for j, (lo, hi) in enumerate(bands)]
+
+
 def second_difference(x: np.ndarray, dt: float) -> np.ndarray:
     """Acceleration [m/s^2] as the central second difference of ``x`` [m] per column; zero at both ends."""
     a = np.zeros_like(x)
@@ -89,10 +111,12 @@ class Conditioned:
     def report(self) -> dict:
         """JSON-ready: the pass band and tapers, and per axis the offset [m/s^2], the raw record's drift (its
         plain double integral at the end: displacement [m] and velocity [m/s]), RMS and peak of the raw, the
-        conditioned and the removed acceleration [m/s^2], and the conditioned displacement's peak [m]."""
+        conditioned and the removed acceleration [m/s^2], the conditioned displacement's peak [m] and the share of
+        its power in each of ``displacement_bands_hz`` (:func:`band_shares`)."""
+        fs = 1.0 / float(self.t[1] - self.t[0])
         return {"highpass_hz": self.highpass_hz, "highpass": "2nd-order Butterworth, zero phase, on each "
-                "integration", "taper_s": self.taper_s, "sample_rate_hz": 1.0 / float(self.t[1] - self.t[0]),
-                "axes": self.removed}
+                "integration", "taper_s": self.taper_s, "sample_rate_hz": fs,
+                "displacement_bands_hz": [list(b) for b in displacement_bands_hz(fs)], "axes": self.removed}
 
 
 def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = HIGHPASS_HZ,
@@ -146,7 +170,7 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
                      "raw_rms_mps2": _rms(a[:, i]), "raw_peak_mps2": _peak(a[:, i]),
                      "conditioned_rms_mps2": _rms(out[:, i]), "conditioned_peak_mps2": _peak(out[:, i]),
                      "removed_rms_mps2": _rms(removed[:, i]), "removed_peak_mps2": _peak(removed[:, i]),
-                     "displacement_peak_m": _peak(x[:, i])}
+                     "displacement_peak_m": _peak(x[:, i]), "displacement_band_shares": band_shares(x[:, i], 1.0 / dt)}
     return Conditioned(t - t[0], out, x, a, float(highpass_hz), float(taper_s), names, rep)
 
 
@@ -180,15 +204,23 @@ def _length(x_m: float) -> str:
     return f"{x_m * 1e6:+.3g} um"
 
 
+def band_labels(bands_hz) -> str:
+    """``0-3/3-5/.../>30 Hz`` for bands (low, high) [Hz] whose last goes to Nyquist."""
+    return "/".join([f"{lo:g}-{hi:g}" for lo, hi in bands_hz[:-1]] + [f">{bands_hz[-1][0]:g}"]) + " Hz"
+
+
 def describe(report: dict) -> str:
-    """One line of a :meth:`Conditioned.report`: the band, and per axis what was removed and the conditioned
+    """One line of a :meth:`Conditioned.report`: the band, and per axis what was removed, the conditioned
     record's hand-unit displacement peak (the thesis' open-loop hand unit peaks at about 800 um: a record in
-    the wrong unit shows here)."""
+    the wrong unit shows here) and where its power sits."""
+    bands = band_labels(report["displacement_bands_hz"])
     parts = [f"{a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {_length(r['raw_drift_m'])} (the raw record integrated "
              f"twice) removed "
              f"(removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} m/s^2 of raw RMS "
              f"{r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}), hand unit peak "
-             f"{1e6 * r['displacement_peak_m']:.0f} um" for a, r in report["axes"].items()]
+             f"{1e6 * r['displacement_peak_m']:.0f} um, its power at {bands} "
+             + "/".join(f"{100 * v:.0f}" for v in r["displacement_band_shares"]) + " %"
+             for a, r in report["axes"].items()]
     return (f"conditioned: {report['highpass_hz']:g} Hz high-pass, {report['taper_s']:g} s tapers at "
             f"{report['sample_rate_hz']:g} Hz; " + "; ".join(parts))
 

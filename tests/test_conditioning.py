@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import integrate, signal
 
-from sysid.conditioning import condition_reference, describe
+from sysid.conditioning import band_shares, condition_reference, describe, displacement_bands_hz
 from sysid.plant import InputError
 
 
@@ -103,3 +103,27 @@ def test_bad_conditioning_parameters_are_refused(kw, match):
     t, a = _rings(1000.0)
     with pytest.raises(InputError, match=match):
         condition_reference(t, a, **kw)
+
+
+@pytest.mark.parametrize("f_hz, band", [(1.5, 0), (4.0, 1), (10.0, 2), (22.0, 3), (60.0, 4)])
+def test_a_sine_displacements_power_sits_in_its_own_band(f_hz, band):
+    """A pure sine's power falls in the band holding its frequency (measured 1.0000 to four digits for each, the
+    Hann window's leakage stays within 0.5 Hz bins of a band's inside; held at 0.99); the shares sum to 1."""
+    fs = 2000.0
+    t = np.arange(int(4 * fs)) / fs
+    shares = band_shares(np.sin(2 * np.pi * f_hz * t), fs)
+    assert shares[band] > 0.99 and sum(shares) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_the_report_splits_the_conditioned_displacement_by_band_up_to_the_records_nyquist():
+    """Per axis the share of the conditioned displacement's power per band, the last band to the record's own
+    Nyquist; the 6 / 9 Hz rings sit at 5-15 Hz (measured 0.992 / 1.000 at 500 Hz and 2 kHz alike; held at 0.98),
+    and the line names the split."""
+    for fs in (500.0, 2000.0):
+        rep = condition_reference(*_rings(fs)).report()
+        assert rep["displacement_bands_hz"] == [list(b) for b in displacement_bands_hz(fs)]
+        assert rep["displacement_bands_hz"][-1] == [30.0, fs / 2]
+        for r in rep["axes"].values():
+            assert r["displacement_band_shares"][2] > 0.98 and sum(r["displacement_band_shares"]) == pytest.approx(1.0)
+    assert "its power at 0-3/3-5/5-15/15-30/>30 Hz " in describe(rep)
+    assert band_shares(np.zeros(100), fs) == [0.0] * 5  # a still axis has no power to split

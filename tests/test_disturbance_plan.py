@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import read_result, run_cli
+from sysid.conditioning import condition_reference
 from sysid.csvio import current_csv_text, read_reference_csv, reference_csv_text
 from twin import disturbance, harness, learn_disturbance
 from twin.errors import InputError
@@ -176,6 +177,31 @@ def test_a_scenario_whose_record_the_ilc_missed_where_the_model_update_may_help_
         assert r.returncode == 0, r.stderr
         assert "warning: the twin does not reproduce the record" in r.stdout
         assert ("hint: --ilc-model-update learns on the twin's measured response" in r.stdout) == hinted
+
+
+def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(tmp_path, monkeypatch, capfd):
+    """A FOUP scenario on a user's record prints the conditioning line with the displacement's power per band and
+    keeps the shares in ``results.json["record_displacement_band_shares"]`` (its 8 Hz burst: at 5-15 Hz); the
+    learnt current is stood in for (the wiring is what is tested)."""
+    record = _record(tmp_path, "r.csv", 0.5)
+    t_rec, acc = read_reference_csv(record)[:2]
+    report = condition_reference(t_rec, acc, axes="x").report()
+    _, cur = _current(tmp_path, 1)
+    t = np.arange(len(cur)) * 1e-4
+    check = {"open_loop_replay": {"x": {"nrmse_1_30hz": 0.01, "peak_error": 0.0, "hand_unit_peak_m": 1e-4,
+                                        "lead_and_tail_acc_peak_mps2": 0.0, "reference_peak_mps2": 0.5}},
+             "replay_targets": {"met": True}, "saturation_fraction": 0.0, "conditioning": report}
+
+    def realize(self, progress=False):
+        return disturbance.Disturbance(t, 0.2 * cur[:, None], "x", "a record", None, check)
+
+    monkeypatch.setattr(disturbance.DisturbancePlan, "realize", realize)
+    r = run_cli(capfd, "run", "foup_x_dobc", "--reference-acc", record, "--quiet", "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr
+    assert "its power at 0-3/3-5/5-15/15-30/>30 Hz " in r.stdout
+    shares = read_result(tmp_path / "o" / "results.json")["record_displacement_band_shares"]
+    assert shares["bands_hz"][2] == [5.0, 15.0] and shares["x"][2] > 0.9
+    assert shares["x"] == pytest.approx(report["axes"]["x"]["displacement_band_shares"])
 
 
 def test_every_seed_a_scenario_plans_is_of_the_kind_and_ilc_asked_for(tmp_path, capfd):

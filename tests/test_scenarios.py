@@ -242,8 +242,8 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
 
 def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
     """A peak the loop made larger is named under the table with its change (in its unit where the open loop leaves
-    the signal nearly still); one that rounds to no change, or got smaller, is not; with none worse the line is left
-    out."""
+    the signal nearly still), and on a user's record with the share of its displacement at 5-15 Hz; one that rounds
+    to no change, or got smaller, is not; with none worse the line is left out."""
     def metric(open_peak, closed_peak):
         return {"open_loop_peak": open_peak, "closed_loop_peak": closed_peak, "reduction": 1 - closed_peak / open_peak}
 
@@ -259,6 +259,14 @@ def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
     line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
     assert "hand_unit_y 0.05 -> 1.7 um (nearly still open loop)" in line[0] and "+3300 %" not in line[0]
     del metrics["hand_unit_y"]
+    assert "this record" not in line[0]  # no record: nothing said of one
+    # a user's record: its displacement's share where the magnets have authority, per axis
+    bands = [[0.0, 3.0], [3.0, 5.0], [5.0, 15.0], [15.0, 30.0], [30.0, 500.0]]
+    result.results["record_displacement_band_shares"] = {"bands_hz": bands, "x": [0.79, 0.11, 0.10, 0.0, 0.0],
+                                                         "y": [0.80, 0.06, 0.14, 0.0, 0.0]}
+    foup_dobc.print_summary(result)
+    line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
+    assert "this record has x 10 %, y 14 % of its displacement power at 5-15 Hz, where they have authority" in line[0]
     for sig in ("hand_unit_x", "foup_acc_y"):
         metrics[sig] = metric(1.0, 0.8)
     foup_dobc.print_summary(result)

@@ -49,6 +49,10 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
     if x_only:
         current[:, 1:] = 0.0
     info = {"scene": scene, "disturbance": dist.source, "x_only": x_only}
+    if dist.replay is not None and dist.replay.get("conditioning"):  # a user's record: where its motion sits
+        cond = dist.replay["conditioning"]
+        info["record_displacement_band_shares"] = {"bands_hz": cond["displacement_bands_hz"],
+                                                   **{a: r["displacement_band_shares"] for a, r in cond["axes"].items()}}
     runs = run_each({
         "open_loop": lambda: run(model, current, None, axes=dist.axes, pose_every=100),
         "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=gains), axes=dist.axes,
@@ -80,6 +84,21 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
 #: a signal whose open-loop peak is below this share of the largest of its kind (hand unit, FOUP) is nearly still
 #: open loop: its change is said in its unit, not as a percentage
 IDLE_SHARE = 0.01
+#: the band of a record's displacement where the control VCAs have authority [Hz] (one of
+#: :data:`sysid.conditioning.DISPLACEMENT_BAND_EDGES_HZ`'s bands; below ~5 Hz the stroke limits the force)
+AUTHORITY_BAND_HZ = (5.0, 15.0)
+
+
+def authority_text(shares: dict | None) -> str | None:
+    """``x 10 %, y 15 %``: each axis' share of a record's displacement power in :data:`AUTHORITY_BAND_HZ`
+    (``shares`` as ``results.json["record_displacement_band_shares"]``); None without a record."""
+    if not shares:
+        return None
+    bands = [tuple(b) for b in shares["bands_hz"]]
+    if AUTHORITY_BAND_HZ not in bands:
+        return None
+    j = bands.index(AUTHORITY_BAND_HZ)
+    return ", ".join(f"{a} {100 * v[j]:.0f} %" for a, v in shares.items() if a != "bands_hz")
 
 
 def print_summary(s: Result) -> None:
@@ -118,9 +137,14 @@ def print_summary(s: Result) -> None:
         else:
             worse.append(f"{sig} {change_text(v['reduction'])}")
     if worse:
+        where = authority_text(res.get("record_displacement_band_shares"))
+        lo, hi = AUTHORITY_BAND_HZ
+        record = ("" if where is None else
+                  f"; this record has {where} of its displacement power at {lo:g}-{hi:g} Hz, where they have "
+                  f"authority (docs/reference_kinds.md splits the project's kinds so)")
         print(f"worse than open loop: {', '.join(worse)}. On slow or broadband motion a loop can make peaks worse: "
               "it answers motion its magnets cannot cancel, and the stroke governor brakes them "
-              "(docs/robustness_families.md measures where)")
+              f"(docs/robustness_families.md measures where){record}")
 
 
 def figure(runs: dict, axes: str, stroke_m: float, title: str | None = None):

@@ -2,7 +2,8 @@
 
 For each kind of :data:`sysid.reference.KINDS` and each seed: the acceleration's power spectral density
 (Welch), the share of the displacement's power (the Appendix D displacement a testbed plays,
-:func:`sysid.conditioning.displacement_from_acceleration`) in the bands below, and the spectrum's crest in
+:func:`sysid.conditioning.displacement_from_acceleration`) in the bands of
+:func:`sysid.conditioning.displacement_bands_hz`, and the spectrum's crest in
 1-60 Hz (its largest 2 Hz band over the median one: a dominant frequency shows as a high crest). Only the
 references are looked at: no plant, no controller.
 """
@@ -14,14 +15,11 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from sysid.conditioning import displacement_from_acceleration
+from sysid.conditioning import band_shares, displacement_bands_hz, displacement_from_acceleration
 from sysid.reference import KINDS, oht_reference
 from twin.io import pyplot, save_figure, write_results
 
 NAME = "reference_kinds"
-#: bands of the displacement-power distribution [Hz]; the control VCA has authority from ~5 Hz (its stroke
-#: limits the force to m (2 pi f)^2 S: 11 N at 5 Hz, 4 N at 3 Hz)
-BANDS_HZ = ((0.0, 3.0), (3.0, 5.0), (5.0, 15.0), (15.0, 30.0), (30.0, 500.0))  # the last to Nyquist at 1 kHz
 #: the band of the crest [Hz] and its resolution [Hz]
 CREST_BAND_HZ = (1.0, 60.0)
 CREST_WIDTH_HZ = 2.0
@@ -37,15 +35,6 @@ class Result:
     results: dict
 
 
-def band_shares(x: np.ndarray, fs_hz: float) -> list[float]:
-    """Share of the power of ``x`` in each of :data:`BANDS_HZ` (Welch, 0.5 Hz resolution)."""
-    f, p = signal.welch(x, fs=fs_hz, nperseg=min(len(x), int(2 * fs_hz)))
-    total = float(np.sum(p))
-    last = len(BANDS_HZ) - 1
-    return [float(np.sum(p[(f >= lo) & ((f < hi) | ((j == last) & (f <= hi)))]) / total)
-            for j, (lo, hi) in enumerate(BANDS_HZ)]
-
-
 def crest(f_hz: np.ndarray, psd: np.ndarray) -> float:
     """Largest over median power of the :data:`CREST_WIDTH_HZ` bands in :data:`CREST_BAND_HZ`."""
     edges = np.arange(CREST_BAND_HZ[0], CREST_BAND_HZ[1] + 1e-9, CREST_WIDTH_HZ)
@@ -56,7 +45,7 @@ def crest(f_hz: np.ndarray, psd: np.ndarray) -> float:
 def study(seeds: list[int], *, axes: str = "xy", duration_s: float = 4.0, fs_hz: float = 1000.0) -> Result:
     """Every kind on every seed of ``seeds`` (see the module docstring)."""
     res: dict = {"seeds": list(seeds), "axes": axes, "duration_s": duration_s, "fs_hz": fs_hz,
-                 "bands_hz": [list(b) for b in BANDS_HZ], "kinds": {}}
+                 "bands_hz": [list(b) for b in displacement_bands_hz(fs_hz)], "kinds": {}}
     psd, f = {}, None
     for kind in KINDS:
         rows, spectra = {}, []
@@ -88,7 +77,7 @@ def save(s: Result, out: Path) -> None:
 
 def print_summary(s: Result) -> None:
     """Per kind and axis: the median displacement share per band and the acceleration's crest."""
-    bands = "  ".join(f"{lo:g}-{hi:g} Hz" for lo, hi in BANDS_HZ)
+    bands = "  ".join(f"{lo:g}-{hi:g} Hz" for lo, hi in s.results["bands_hz"])
     print(f"{'kind':<12} {'axis':<4}  displacement power share: {bands}   crest (median, max)")
     for kind, e in s.results["kinds"].items():
         for a, m in e["median"].items():
@@ -112,14 +101,15 @@ def figure(s: Result):
     ax0.grid(True, which="both", alpha=0.3)
     ax0.legend(fontsize=8)
     width = 0.8 / len(kinds)
-    labels = [f"{lo:g}-{hi:g}" if hi < 400 else f">{lo:g}" for lo, hi in BANDS_HZ]
+    bands = s.results["bands_hz"]
+    labels = [f"{lo:g}-{hi:g}" for lo, hi in bands[:-1]] + [f">{bands[-1][0]:g}"]
     for j, kind in enumerate(kinds):
         per_seed = np.array([r["x"]["displacement_band_shares"] for r in s.results["kinds"][kind]["per_seed"].values()])
         med = np.median(per_seed, axis=0)
         lo, hi = per_seed.min(axis=0), per_seed.max(axis=0)
-        x = np.arange(len(BANDS_HZ)) + (j - (len(kinds) - 1) / 2) * width
+        x = np.arange(len(bands)) + (j - (len(kinds) - 1) / 2) * width
         ax1.bar(x, 100 * med, width, yerr=[100 * (med - lo), 100 * (hi - med)], capsize=3, label=kind)
-    ax1.set_xticks(np.arange(len(BANDS_HZ)), labels)
+    ax1.set_xticks(np.arange(len(bands)), labels)
     ax1.set_xlabel("band [Hz]")
     ax1.set_ylabel("share of the X displacement's power [%]")
     ax1.set_title("median, min-max over seeds", fontsize=9)
