@@ -202,6 +202,11 @@ def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(t
     shares = read_result(tmp_path / "o" / "results.json")["record_displacement_band_shares"]
     assert shares["bands_hz"][2] == [5.0, 15.0] and shares["x"][2] > 0.9
     assert shares["x"] == pytest.approx(report["axes"]["x"]["displacement_band_shares"])
+    # the record's check keeps the warnings the console printed (here: the stood-in replay's 100 um against the
+    # record's 199 um)
+    printed = [line for line in r.stdout.splitlines() if line.startswith("warning:")]
+    kept = read_result(tmp_path / "o" / "disturbance.json")["warnings"]
+    assert kept == printed and len(kept) == 1 and "displacement peak is off the record's" in kept[0]
 
 
 def test_every_seed_a_scenario_plans_is_of_the_kind_and_ilc_asked_for(tmp_path, capfd):

@@ -30,6 +30,7 @@ from twin.learn_disturbance import (
     prepare_ilc,
     run_ilc,
     run_out_warning,
+    small_record_warning,
 )
 
 
@@ -398,6 +399,23 @@ def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
     assert "x:" not in line  # 328 / 363: -9.6 %, within
     assert displacement_warning(check(350e-6, 215e-6)) is None
     assert displacement_warning(check(100e-6, 100e-6, conditioned=False)) is None
+    # learnt by the displacement ILC, the reason is that method's
+    line = displacement_warning({**check(328e-6, 195e-6), "method": "displacement"})
+    assert "low-passes what it learns above its critical frequency" in line and "learnt in band" not in line
+
+
+def test_a_record_that_asks_almost_no_motion_is_named_with_its_unit_in_question():
+    """A conditioned record asking the hand unit for less than 50 um on every axis (a record in g asks 9.81x less
+    than its motion: the walkthrough's 330 um record read 33 um) gets a warning naming its largest axis and the unit;
+    50 um or more on some axis, or no conditioned record, none."""
+    def check(*peaks_m):
+        return {"conditioning": {"axes": {a: {"displacement_peak_m": p} for a, p in zip("xy", peaks_m)}}}
+
+    line = small_record_warning(check(20e-6, 33e-6))
+    assert line.startswith("warning: the record asks the hand unit for 33 um at most (y;")
+    assert line.endswith("is acc_y_mps2 in m/s^2? a record in g reads 9.81x smaller")
+    assert small_record_warning(check(20e-6, 60e-6)) is None
+    assert small_record_warning({"conditioning": None}) is None
 
 
 def test_a_replay_that_moves_the_hand_unit_hard_outside_the_record_is_named():

@@ -78,6 +78,9 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     report = read_result(out / "ilc.json")
     assert "conditioned: 1 Hz high-pass" in proc.stdout and report["conditioning"]["highpass_hz"] == 1.0
     assert ("does not reproduce the record" in proc.stdout) == (not report["replay_targets"]["met"])
+    # ilc.json keeps every warning the console printed
+    printed = [line.strip() for line in proc.stdout.splitlines() if line.strip().startswith("warning:")]
+    assert report["warnings"] == printed
     assert report["replay_targets"]["met"] or kind == "broadband"
     # a miss the model update may help with says so (the current off its limit, the FOUP off its clamp ends)
     helps = not (report["replay_targets"]["met"] or report["saturation_fraction"] > 0.01

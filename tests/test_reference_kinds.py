@@ -7,6 +7,7 @@ from scipy import signal
 from conftest import read_result, run_cli
 from sysid.plant import InputError
 from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
+from twin.studies import foup_dobc, reference_kinds
 from twin.studies.reference_kinds import crest
 
 SEEDS = range(10)
@@ -69,3 +70,12 @@ def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path, cap
     assert res["kinds"]["joint-rings"]["median"]["x"]["displacement_band_shares"][2] > 0.8
     assert res["kinds"]["broadband"]["median"]["x"]["displacement_band_shares"][0] > 0.8
     assert (tmp_path / "reference_kinds.png").stat().st_size > 0
+
+
+def test_the_kinds_shares_a_foup_scenario_quotes_are_the_studys():
+    """The shares below 3 Hz and at 5-15 Hz that a FOUP scenario quotes beside a user's record that got worse are
+    the study's medians (X, seeds 0-9, the study's defaults) to half a point."""
+    res = reference_kinds.study(list(range(10))).results
+    for kind, (slow, authority) in foup_dobc.KIND_SHARES.items():
+        shares = res["kinds"][kind]["median"]["x"]["displacement_band_shares"]
+        assert shares[0] == pytest.approx(slow, abs=0.005) and shares[2] == pytest.approx(authority, abs=0.005)

@@ -157,6 +157,9 @@ def cmd_ilc(args) -> int:
         run = ld.run_ilc(setup, progress=not args.quiet)
     disturbance_cache.store(setup, run["result"].current_a)  # a scenario run on the same record reads it back
     report = {**ld.ilc_report(run, name), "reference_csv": str(args.reference_acc)}
+    # every warning the summary prints, kept with the run for a script to read
+    stalled, replay_warnings = ld.no_progress_warning(report), ld.replay_warnings(report)
+    report["warnings"] = ([] if stalled is None else [stalled]) + replay_warnings
     for fname, text in setup.reference_files().items():
         write_atomic(out / fname, text)
     # times relative to the record: the lead-in before it is negative
@@ -169,7 +172,6 @@ def cmd_ilc(args) -> int:
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
           f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'}"
           f"{_model_update(report)}{_backtracked(report)})")
-    stalled = ld.no_progress_warning(report)
     if stalled is not None:
         print(f"  {stalled}")
     cond = (report["conditioning"] or {}).get("axes", {})
@@ -179,7 +181,7 @@ def cmd_ilc(args) -> int:
         asked = f" (record {1e6 * cond[a]['displacement_peak_m']:.0f} um)" if a in cond else ""
         print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
               f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{asked}{foup}, current peak {m['current_peak_a']:.2f} A")
-    for warning in ld.replay_warnings(report):
+    for warning in replay_warnings:
         print(f"  {warning}")
     hint = None if args.model_update or args.method != "acceleration" else ld.model_update_hint(report, "--model-update")
     if hint is not None:

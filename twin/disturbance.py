@@ -174,8 +174,9 @@ def keep_record_check(dist: Disturbance, out: Path) -> str | None:
     if neither, or for any other disturbance)."""
     if dist.replay is None:
         return None
-    write_results(out / "disturbance.json", {"source": dist.source, **dist.replay})
-    return "\n".join(learn_disturbance.replay_warnings(dist.replay)) or None
+    warnings = learn_disturbance.replay_warnings(dist.replay)
+    write_results(out / "disturbance.json", {"source": dist.source, **dist.replay, "warnings": warnings})
+    return "\n".join(warnings) or None
 
 
 def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:

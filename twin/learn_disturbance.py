@@ -61,6 +61,10 @@ RECORD_DISPLACEMENT_MAX_M = 0.05
 #: outside the record, the replay's hand-unit acceleration peak above this share of the record's peak is named
 #: (:func:`run_out_warning`)
 RUN_OUT_SHARE_MAX = 0.25
+#: a conditioned record asking the hand unit for less than this on every axis is named (:func:`small_record_warning`)
+#: [m]: the project's references ask 340-870 um, the thesis' open loop 450-870 um (Figures 4-9 to 4-12), and a
+#: record in g instead of m/s^2 asks 9.81 times less than its motion
+RECORD_DISPLACEMENT_SMALL_M = 50e-6
 
 
 @dataclass
@@ -142,7 +146,9 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     t_ref, acc, axes = read_reference_csv(reference_csv)
     for ax in axes:
         if not names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance(ax)):
-            raise InputError(f"{reference_csv}: column acc_{ax}_mps2 has no disturbance_{ax} actuator in this scene")
+            raise InputError(f"{reference_csv}: column acc_{ax}_mps2 has no disturbance_{ax} actuator in this scene: "
+                             f"give it the record's X column alone (time_s,acc_x_mps2), or use a two-axis scene "
+                             f"(foup_xy)")
     dt = float(model.opt.timestep)
     step = float(t_ref[1] - t_ref[0])
     if 1.0 / step < 60.0:
@@ -347,6 +353,21 @@ def clamp_warning(metrics: dict, what: str = "the record") -> str | None:
             f"range, where its FOUP peaks are impacts (docs/calibration.md)")
 
 
+def small_record_warning(check: dict) -> str | None:
+    """One line when the conditioned record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_SMALL_M` on
+    every axis (``check`` as for :func:`replay_warnings`; None without a conditioned record): a unit to check, and
+    a motion so small that the bearing's stick-slip shapes it."""
+    cond = (check.get("conditioning") or {}).get("axes", {})
+    if not cond:
+        return None
+    a, x = max(((a, r["displacement_peak_m"]) for a, r in cond.items()), key=lambda item: item[1])
+    if x >= RECORD_DISPLACEMENT_SMALL_M:
+        return None
+    return (f"warning: the record asks the hand unit for {1e6 * x:.0f} um at most ({a}; the testbed's open loop peaks "
+            f"near 800 um, and a motion this small the bearing's stick-slip shapes): is acc_{a}_mps2 in m/s^2? "
+            f"a record in g reads 9.81x smaller")
+
+
 def displacement_warning(check: dict) -> str | None:
     """One line when the replay's hand-unit peak differs from the conditioned record's displacement peak by more
     than :data:`REPLAY_PEAK_ERROR_MAX` on some axis (``check`` as for :func:`replay_warnings`; None without a
@@ -360,8 +381,12 @@ def displacement_warning(check: dict) -> str | None:
         return None
     where = "; ".join(f"{a}: {1e6 * check['open_loop_replay'][a]['hand_unit_peak_m']:.0f} um against "
                       f"{1e6 * cond[a]['displacement_peak_m']:.0f} um ({100 * v:+.0f} %)" for a, v in off.items())
-    return (f"warning: the replay's hand-unit displacement peak is off the record's ({where}): the acceleration is "
-            f"learnt in band, the slow motion below it is not, and the scenarios score the displacement")
+    why = ("the displacement ILC low-passes what it learns above its critical frequency"
+           if check.get("method") == "displacement" else
+           "the acceleration is learnt in band, the slow motion below it is not")
+    return (f"warning: the replay's hand-unit displacement peak is off the record's ({where}): {why}, and the "
+            f"scenarios score the displacement (open loop and controllers play the same current, so their comparison "
+            f"holds)")
 
 
 def run_out_warning(check: dict) -> str | None:
@@ -385,10 +410,11 @@ def run_out_warning(check: dict) -> str | None:
 def replay_warnings(check: dict) -> list[str]:
     """The warning lines of an open-loop replay check (``open_loop_replay``, ``replay_targets``,
     ``saturation_fraction`` and ``conditioning``, as :func:`ilc_report` and :func:`twin.disturbance.record_check`
-    hold them): the record not reproduced (:func:`replay_warning`), its displacement not
-    (:func:`displacement_warning`), a loud lead-in or run-out (:func:`run_out_warning`), the FOUP on its clamp ends
-    (:func:`clamp_warning`)."""
-    lines = (replay_warning(check["replay_targets"], check["open_loop_replay"], check["saturation_fraction"]),
+    hold them): a record that asks almost no motion (:func:`small_record_warning`), the record not reproduced
+    (:func:`replay_warning`), its displacement not (:func:`displacement_warning`), a loud lead-in or run-out
+    (:func:`run_out_warning`), the FOUP on its clamp ends (:func:`clamp_warning`)."""
+    lines = (small_record_warning(check),
+             replay_warning(check["replay_targets"], check["open_loop_replay"], check["saturation_fraction"]),
              displacement_warning(check), run_out_warning(check), clamp_warning(check["open_loop_replay"]))
     return [w for w in lines if w is not None]
 

@@ -66,6 +66,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
         "tuning": asdict(TWIN_TUNING), "gains_si": None if gains is None else asdict(gains),
         "thesis_recipe_metrics": results(runs, "dobc_thesis")["metrics"],
         "thesis": thesis})
+    res["worse_than_open_loop"] = worse_signals(res["metrics"])
     return Result(name, model, runs, res, thesis)
 
 
@@ -84,21 +85,49 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
 #: a signal whose open-loop peak is below this share of the largest of its kind (hand unit, FOUP) is nearly still
 #: open loop: its change is said in its unit, not as a percentage
 IDLE_SHARE = 0.01
-#: the band of a record's displacement where the control VCAs have authority [Hz] (one of
-#: :data:`sysid.conditioning.DISPLACEMENT_BAND_EDGES_HZ`'s bands; below ~5 Hz the stroke limits the force)
+#: the bands of a record's displacement said beside a peak made worse [Hz] (two of
+#: :data:`sysid.conditioning.DISPLACEMENT_BAND_EDGES_HZ`'s): below 3 Hz the magnets' stroke allows ~4 N at most,
+#: from 5 Hz they have authority
+SLOW_BAND_HZ = (0.0, 3.0)
 AUTHORITY_BAND_HZ = (5.0, 15.0)
+#: the project's reference kinds' shares of X displacement power in those bands (medians over seeds 0-9,
+#: `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against the study): the twin DOBC cuts the
+#: joint-rings kind's peaks and makes the broadband kind's worse
+KIND_SHARES = {"joint-rings": (0.004, 0.938), "broadband": (0.950, 0.009)}
 
 
 def authority_text(shares: dict | None) -> str | None:
-    """``x 10 %, y 15 %``: each axis' share of a record's displacement power in :data:`AUTHORITY_BAND_HZ`
+    """Each axis' share of a record's displacement power below 3 Hz and at 5-15 Hz, beside the project's kinds'
     (``shares`` as ``results.json["record_displacement_band_shares"]``); None without a record."""
     if not shares:
         return None
     bands = [tuple(b) for b in shares["bands_hz"]]
-    if AUTHORITY_BAND_HZ not in bands:
+    if SLOW_BAND_HZ not in bands or AUTHORITY_BAND_HZ not in bands:
         return None
-    j = bands.index(AUTHORITY_BAND_HZ)
-    return ", ".join(f"{a} {100 * v[j]:.0f} %" for a, v in shares.items() if a != "bands_hz")
+    i, j = bands.index(SLOW_BAND_HZ), bands.index(AUTHORITY_BAND_HZ)
+    axes = ", ".join(f"{a} {100 * v[i]:.0f} / {100 * v[j]:.0f} %" for a, v in shares.items() if a != "bands_hz")
+    kinds = "; ".join(f"{k} {100 * s:.0f} / {100 * f:.0f} %" for k, (s, f) in KIND_SHARES.items())
+    return (f"this record has {axes} of its displacement power below {SLOW_BAND_HZ[1]:g} Hz / at "
+            f"{AUTHORITY_BAND_HZ[0]:g}-{AUTHORITY_BAND_HZ[1]:g} Hz, where the magnets have authority (the project's "
+            f"kinds, docs/reference_kinds.md: {kinds}; the DOBC cuts the first and harms the second)")
+
+
+def worse_signals(metrics: dict) -> list[str]:
+    """The signals whose peak the loop made larger, each with its change (in its unit where the open loop leaves
+    it nearly still: a percentage of almost nothing reads as harm it is not)."""
+    worse = []
+    for sig, v in metrics.items():
+        if not (isinstance(v, dict) and change_text(v["reduction"]).startswith("+")):
+            continue
+        kin = "hand_unit" if sig.startswith("hand_unit") else "foup"
+        largest = max(w["open_loop_peak"] for k, w in metrics.items() if isinstance(w, dict) and k.startswith(kin))
+        if v["open_loop_peak"] < IDLE_SHARE * largest:
+            scale, unit = (1e6, "um") if kin == "hand_unit" else (1.0, "m/s^2")
+            worse.append(f"{sig} {v['open_loop_peak'] * scale:.2g} -> {v['closed_loop_peak'] * scale:.2g} {unit} "
+                         f"(nearly still open loop)")
+        else:
+            worse.append(f"{sig} {change_text(v['reduction'])}")
+    return worse
 
 
 def print_summary(s: Result) -> None:
@@ -121,27 +150,11 @@ def print_summary(s: Result) -> None:
                        {"open_loop": "open loop", "dobc": "DOBC", "dobc_thesis": "thesis recipe"})
     if clamp is not None:
         print(clamp)
-    # a peak made worse is said in words too: on a user's own record it is the first thing to know. A signal
-    # the open loop leaves nearly still (an axis the record does not drive) is said in its own unit: a percentage
-    # of almost nothing reads as harm it is not
-    worse = []
-    for sig, v in m.items():
-        if not (isinstance(v, dict) and change_text(v["reduction"]).startswith("+")):
-            continue
-        kin = "hand_unit" if sig.startswith("hand_unit") else "foup"
-        largest = max(w["open_loop_peak"] for k, w in m.items() if isinstance(w, dict) and k.startswith(kin))
-        if v["open_loop_peak"] < IDLE_SHARE * largest:
-            scale, unit = (1e6, "um") if kin == "hand_unit" else (1.0, "m/s^2")
-            worse.append(f"{sig} {v['open_loop_peak'] * scale:.2g} -> {v['closed_loop_peak'] * scale:.2g} {unit} "
-                         f"(nearly still open loop)")
-        else:
-            worse.append(f"{sig} {change_text(v['reduction'])}")
+    # a peak made worse is said in words too: on a user's own record it is the first thing to know
+    worse = worse_signals(m)
     if worse:
         where = authority_text(res.get("record_displacement_band_shares"))
-        lo, hi = AUTHORITY_BAND_HZ
-        record = ("" if where is None else
-                  f"; this record has {where} of its displacement power at {lo:g}-{hi:g} Hz, where they have "
-                  f"authority (docs/reference_kinds.md splits the project's kinds so)")
+        record = "" if where is None else f"; {where}"
         print(f"worse than open loop: {', '.join(worse)}. On slow or broadband motion a loop can make peaks worse: "
               "it answers motion its magnets cannot cancel, and the stroke governor brakes them "
               f"(docs/robustness_families.md measures where){record}")
