@@ -70,15 +70,19 @@ def displacement_from_acceleration(acc: np.ndarray, dt: float, highpass_hz: floa
 
 
 def displacement_bands_hz(fs_hz: float) -> list[tuple[float, float]]:
-    """The bands of :data:`DISPLACEMENT_BAND_EDGES_HZ` at sample rate ``fs_hz`` [Hz]: (low, high) [Hz], the last
-    up to Nyquist."""
-    edges = list(DISPLACEMENT_BAND_EDGES_HZ) + [0.5 * fs_hz]
+    """The bands of :data:`DISPLACEMENT_BAND_EDGES_HZ` below Nyquist at sample rate ``fs_hz`` [Hz]: (low, high)
+    [Hz], the last up to Nyquist."""
+    nyquist = 0.5 * fs_hz
+    edges = [e for e in DISPLACEMENT_BAND_EDGES_HZ if e < nyquist] + [nyquist]
     return list(zip(edges[:-1], edges[1:]))
 
 
 def band_shares(x: np.ndarray, fs_hz: float) -> list[float]:
-    """Share of the power of ``x`` (one column, sampled at ``fs_hz`` [Hz]) in each of :func:`displacement_bands_hz`
+    """Share of the power of ``x`` (1-D, sampled at ``fs_hz`` [Hz]) in each of :func:`displacement_bands_hz`
     (Welch, 0.5 Hz resolution, or the record's length if shorter); they sum to 1 (0 for a still ``x``)."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise ValueError(f"band_shares takes one signal (1-D), got shape {x.shape}")
     f, p = signal.welch(x, fs=fs_hz, nperseg=min(len(x), int(2 * fs_hz)))
     total = float(np.sum(p))
     bands = displacement_bands_hz(fs_hz)
@@ -112,7 +116,7 @@ class Conditioned:
         """JSON-ready: the pass band and tapers, and per axis the offset [m/s^2], the raw record's drift (its
         plain double integral at the end: displacement [m] and velocity [m/s]), RMS and peak of the raw, the
         conditioned and the removed acceleration [m/s^2], the conditioned displacement's peak [m] and the share of
-        its power in each of ``displacement_bands_hz`` (:func:`band_shares`)."""
+        its power in each of ``displacement_bands_hz`` [Hz] (:func:`band_shares`); ``sample_rate_hz`` [Hz]."""
         fs = 1.0 / float(self.t[1] - self.t[0])
         return {"highpass_hz": self.highpass_hz, "highpass": "2nd-order Butterworth, zero phase, on each "
                 "integration", "taper_s": self.taper_s, "sample_rate_hz": fs,

@@ -36,9 +36,9 @@ from sysid.plant import InputError, Plant, index_of
 from sysid.progress import progress_bar
 
 #: the learnt current is brought to rest over this long at both ends [s] (a smoothstep, so it starts and ends
-#: at zero without a step). Long enough that a record ending with the hand unit off its rest is let go gently
-#: (over 20 ms the run-out's jolt reached 90 % of a record's own peak), short enough to lie inside the twin's
-#: 0.25 s lead-in and run-out, so no sample of the record itself is tapered
+#: at zero without a step). Long enough that a record ending with the plant off its rest is let go gently (a
+#: 20 ms window lets the run-out's jolt reach 90 % of a record's own peak); a caller puts at least this much rest
+#: before and after the record, so that no sample of the record itself is tapered
 REST_S = 0.2
 #: the acceleration ILC stops once backtracking has cut its learning gain below this share of the given one (four
 #: halvings: steps that small no longer move a twin's replay)

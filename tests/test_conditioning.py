@@ -127,3 +127,14 @@ def test_the_report_splits_the_conditioned_displacement_by_band_up_to_the_record
             assert r["displacement_band_shares"][2] > 0.98 and sum(r["displacement_band_shares"]) == pytest.approx(1.0)
     assert "its power at 0-3/3-5/5-15/15-30/>30 Hz " in describe(rep)
     assert band_shares(np.zeros(100), fs) == [0.0] * 5  # a still axis has no power to split
+
+
+def test_the_bands_stop_at_nyquist_and_a_signal_is_one_column():
+    """At the slowest rate a record may have (60 Hz) the bands end at its 30 Hz Nyquist (no empty band past it);
+    a 2-D array is refused rather than read along the wrong axis."""
+    assert displacement_bands_hz(60.0) == [(0.0, 3.0), (3.0, 5.0), (5.0, 15.0), (15.0, 30.0)]
+    assert displacement_bands_hz(1000.0)[-1] == (30.0, 500.0)
+    t = np.arange(600) / 60.0
+    assert band_shares(np.sin(2 * np.pi * 8 * t), 60.0)[2] > 0.99
+    with pytest.raises(ValueError, match="1-D"):
+        band_shares(np.sin(2 * np.pi * 8 * t)[:, None], 60.0)

@@ -199,9 +199,12 @@ def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(t
     r = run_cli(capfd, "run", "foup_x_dobc", "--reference-acc", record, "--quiet", "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
     assert "its power at 0-3/3-5/5-15/15-30/>30 Hz " in r.stdout
-    shares = read_result(tmp_path / "o" / "results.json")["record_displacement_band_shares"]
-    assert shares["bands_hz"][2] == [5.0, 15.0] and shares["x"][2] > 0.9
-    assert shares["x"] == pytest.approx(report["axes"]["x"]["displacement_band_shares"])
+    res = read_result(tmp_path / "o" / "results.json")
+    shares = res["record_displacement_band_shares"]
+    assert shares["bands_hz"][2] == [5.0, 15.0] and shares["axes"]["x"][2] > 0.9
+    assert shares["axes"]["x"] == pytest.approx(report["axes"]["x"]["displacement_band_shares"])
+    assert isinstance(res["worse_than_open_loop"], list)
+    assert all(f"{w}" in r.stdout for w in res["worse_than_open_loop"])  # the console names the same signals
     # the record's check keeps the warnings the console printed (here: the stood-in replay's 100 um against the
     # record's 199 um)
     printed = [line for line in r.stdout.splitlines() if line.startswith("warning:")]

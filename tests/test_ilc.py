@@ -12,6 +12,7 @@ from controllers.thesis_models import THESIS_TFS
 from sysid.csvio import reference_csv_text
 from sysid.ilc import (
     MIN_GAIN_SHARE,
+    REST_S,
     acceleration_ilc,
     convergence,
     measured_coherence,
@@ -24,6 +25,8 @@ from sysid.reference import oht_reference
 from twin.cli import _backtracked
 from twin.learn_disturbance import (
     D1_SI,
+    LEAD_S,
+    TAIL_S,
     displacement_warning,
     model_update_hint,
     no_progress_warning,
@@ -205,7 +208,8 @@ def test_ilc_cli_refuses_bad_input(tmp_path, capfd):
     mm, ms = tmp_path / "mm.csv", tmp_path / "ms.csv"
     mm.write_text(reference_csv_text(t, 1000.0 * acc))
     ms.write_text(reference_csv_text(1000.0 * t[::2], acc[::2, :1]))
-    for args, needle in ((["hand_unit_x", "--reference-acc", str(p)], "disturbance_y"),
+    for args, needle in ((["hand_unit_x", "--reference-acc", str(p)], "disturbance_y actuator in this scene: give it "
+                                                                      "the record's X column alone"),
                          (["foup_x", "--reference-acc", str(bad)], "header"),
                          (["foup_x", "--reference-acc", str(p), "--method", "magic"], "method"),
                          (["foup_xy", "--reference-acc", str(mm)], "is acc_x_mps2 in m/s^2? mm/s^2 reads 1000x"),
@@ -214,6 +218,18 @@ def test_ilc_cli_refuses_bad_input(tmp_path, capfd):
         proc = run_cli(capfd, "ilc", *args, "--out", str(tmp_path / "o"))
         assert proc.returncode == 2 and needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
         assert not (tmp_path / "o").exists()
+
+
+def test_a_lead_in_shorter_than_the_rest_window_is_refused(tmp_path):
+    """The current is brought to rest over sysid.ilc.REST_S at both ends of the run: a lead-in or run-out shorter
+    than that would taper the record itself, and is refused before any simulation; the twin's own are longer."""
+    t, acc = oht_reference(0, duration_s=2.0, axes="x")
+    p = tmp_path / "ref.csv"
+    p.write_text(reference_csv_text(t, acc))
+    assert min(LEAD_S, TAIL_S) >= REST_S
+    with pytest.raises(InputError, match="brought to rest over"):
+        prepare_ilc("hand_unit_x", p, lead_s=0.1)
+    assert prepare_ilc("hand_unit_x", p, method="displacement", lead_s=0.1).lead_s == 0.1  # no rest window there
 
 
 def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_record_asks_for():
@@ -406,7 +422,7 @@ def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
 
 def test_a_record_that_asks_almost_no_motion_is_named_with_its_unit_in_question():
     """A conditioned record asking the hand unit for less than 50 um on every axis (a record in g asks 9.81x less
-    than its motion: the walkthrough's 330 um record read 33 um) gets a warning naming its largest axis and the unit;
+    than its motion: a 330 um record in g reads 33 um) gets a warning naming its largest axis and the unit;
     50 um or more on some axis, or no conditioned record, none."""
     def check(*peaks_m):
         return {"conditioning": {"axes": {a: {"displacement_peak_m": p} for a, p in zip("xy", peaks_m)}}}

@@ -76,6 +76,8 @@ def test_the_kinds_shares_a_foup_scenario_quotes_are_the_studys():
     """The shares below 3 Hz and at 5-15 Hz that a FOUP scenario quotes beside a user's record that got worse are
     the study's medians (X, seeds 0-9, the study's defaults) to half a point."""
     res = reference_kinds.study(list(range(10))).results
-    for kind, (slow, authority) in foup_dobc.KIND_SHARES.items():
+    bands = [tuple(b) for b in res["bands_hz"]]
+    i, j = bands.index(foup_dobc.SLOW_BAND_HZ), bands.index(foup_dobc.AUTHORITY_BAND_HZ)  # the conditioning's bands
+    for kind, (slow, authority, _) in foup_dobc.KIND_SHARES.items():
         shares = res["kinds"][kind]["median"]["x"]["displacement_band_shares"]
-        assert shares[0] == pytest.approx(slow, abs=0.005) and shares[2] == pytest.approx(authority, abs=0.005)
+        assert shares[i] == pytest.approx(slow, abs=0.005) and shares[j] == pytest.approx(authority, abs=0.005)

@@ -262,13 +262,13 @@ def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
     assert "this record" not in line[0]  # no record: nothing said of one
     # a user's record: its displacement's share where the magnets have authority, per axis
     bands = [[0.0, 3.0], [3.0, 5.0], [5.0, 15.0], [15.0, 30.0], [30.0, 500.0]]
-    result.results["record_displacement_band_shares"] = {"bands_hz": bands, "x": [0.79, 0.11, 0.10, 0.0, 0.0],
-                                                         "y": [0.80, 0.06, 0.14, 0.0, 0.0]}
+    result.results["record_displacement_band_shares"] = {
+        "bands_hz": bands, "axes": {"x": [0.79, 0.11, 0.10, 0.0, 0.0], "y": [0.80, 0.06, 0.14, 0.0, 0.0]}}
     foup_dobc.print_summary(result)
     line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
     assert ("this record has x 79 / 10 %, y 80 / 14 % of its displacement power below 3 Hz / at 5-15 Hz, where the "
-            "magnets have authority (the project's kinds, docs/reference_kinds.md: joint-rings 0 / 94 %; broadband 95 / "
-            "1 %; the DOBC cuts the first and harms the second)") in line[0]
+            "magnets have authority (the project's kinds, docs/reference_kinds.md: joint-rings 0 / 94 %, which the DOBC "
+            "cuts; broadband 95 / 1 %, where it harms)") in line[0]
     for sig in ("hand_unit_x", "foup_acc_y"):
         metrics[sig] = metric(1.0, 0.8)
     foup_dobc.print_summary(result)

@@ -74,7 +74,8 @@ def record_check(setup, current_a: np.ndarray, metrics: dict | None = None) -> d
     if metrics is None:
         metrics = learn_disturbance.replay(setup.model, setup.reference, current_a, setup.axes,
                                            setup.record)["metrics"]
-    return {"open_loop_replay": metrics, "replay_targets": learn_disturbance.replay_targets(metrics),
+    return {"method": setup.method, "open_loop_replay": metrics,
+            "replay_targets": learn_disturbance.replay_targets(metrics),
             "saturation_fraction": learn_disturbance.saturation_fraction(setup.model, current_a, setup.axes),
             "conditioning": setup.conditioning}
 
@@ -189,5 +190,7 @@ def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:
     clamp = open_loop_clamp(model, dist.current_a, dist.axes)
     if not clamp:
         return None
-    write_results(out / "disturbance.json", {"source": dist.source, "open_loop_clamp": clamp})
-    return learn_disturbance.clamp_warning(clamp, "the disturbance")
+    warning = learn_disturbance.clamp_warning(clamp, "the disturbance")
+    write_results(out / "disturbance.json", {"source": dist.source, "open_loop_clamp": clamp,
+                                             "warnings": [] if warning is None else [warning]})
+    return warning

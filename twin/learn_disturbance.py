@@ -33,7 +33,7 @@ D1_SI = THESIS_TFS["D.1"].tf * 1e6
 METHODS = ("acceleration", "displacement")
 #: rest before and after the record that the learnt current may use [s]: the plant's inverse is not causal (a
 #: lightly damped anti-resonance wants current before the motion it makes), so the current starts from rest
-#: a little before the record and brings the plant to rest after it
+#: a little before the record and brings the plant to rest after it, within :data:`sysid.ilc.REST_S` of each end
 LEAD_S = 0.25
 TAIL_S = 0.25
 #: pass band of the ILC's smoothing Q [Hz]: the twin's own linearization is its model, good to well above the
@@ -146,9 +146,10 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     t_ref, acc, axes = read_reference_csv(reference_csv)
     for ax in axes:
         if not names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance(ax)):
+            remedy = ("give it the record's X column alone (time_s,acc_x_mps2), or use a two-axis scene (foup_xy)"
+                      if ax == "y" else "the scene drives no X actuation VCA")
             raise InputError(f"{reference_csv}: column acc_{ax}_mps2 has no disturbance_{ax} actuator in this scene: "
-                             f"give it the record's X column alone (time_s,acc_x_mps2), or use a two-axis scene "
-                             f"(foup_xy)")
+                             f"{remedy}")
     dt = float(model.opt.timestep)
     step = float(t_ref[1] - t_ref[0])
     if 1.0 / step < 60.0:
@@ -176,6 +177,9 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
         acc = c.acc
     if not (np.isfinite(lead_s) and np.isfinite(tail_s) and lead_s >= 0 and tail_s >= 0):
         raise InputError(f"ILC lead-in {lead_s} s and run-out {tail_s} s must be >= 0")
+    if method == "acceleration" and min(lead_s, tail_s) < REST_S:
+        raise InputError(f"ILC lead-in {lead_s} s and run-out {tail_s} s must be >= the {REST_S:g} s the current is "
+                         f"brought to rest over (sysid.ilc.REST_S), or the record itself is tapered")
     _, ref = resample(t_ref, acc, dt)
     lead, tail = int(round(lead_s / dt)), int(round(tail_s / dt))
     ref = np.vstack([np.zeros((lead, ref.shape[1])), ref, np.zeros((tail, ref.shape[1]))])

@@ -49,10 +49,12 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
     if x_only:
         current[:, 1:] = 0.0
     info = {"scene": scene, "disturbance": dist.source, "x_only": x_only}
-    if dist.replay is not None and dist.replay.get("conditioning"):  # a user's record: where its motion sits
+    if dist.replay is not None and dist.replay.get("conditioning"):  # a user's record: where its played motion sits
         cond = dist.replay["conditioning"]
-        info["record_displacement_band_shares"] = {"bands_hz": cond["displacement_bands_hz"],
-                                                   **{a: r["displacement_band_shares"] for a, r in cond["axes"].items()}}
+        played = cond["axes"] if not x_only else {a: r for a, r in cond["axes"].items() if a == "x"}
+        info["record_displacement_band_shares"] = {
+            "bands_hz": cond["displacement_bands_hz"],
+            "axes": {a: r["displacement_band_shares"] for a, r in played.items()}}
     runs = run_each({
         "open_loop": lambda: run(model, current, None, axes=dist.axes, pose_every=100),
         "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=gains), axes=dist.axes,
@@ -91,9 +93,9 @@ IDLE_SHARE = 0.01
 SLOW_BAND_HZ = (0.0, 3.0)
 AUTHORITY_BAND_HZ = (5.0, 15.0)
 #: the project's reference kinds' shares of X displacement power in those bands (medians over seeds 0-9,
-#: `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against the study): the twin DOBC cuts the
-#: joint-rings kind's peaks and makes the broadband kind's worse
-KIND_SHARES = {"joint-rings": (0.004, 0.938), "broadband": (0.950, 0.009)}
+#: `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against the study), and what the twin DOBC does
+#: to their peaks (docs/robustness_families.md)
+KIND_SHARES = {"joint-rings": (0.004, 0.938, "which the DOBC cuts"), "broadband": (0.950, 0.009, "where it harms")}
 
 
 def authority_text(shares: dict | None) -> str | None:
@@ -105,11 +107,11 @@ def authority_text(shares: dict | None) -> str | None:
     if SLOW_BAND_HZ not in bands or AUTHORITY_BAND_HZ not in bands:
         return None
     i, j = bands.index(SLOW_BAND_HZ), bands.index(AUTHORITY_BAND_HZ)
-    axes = ", ".join(f"{a} {100 * v[i]:.0f} / {100 * v[j]:.0f} %" for a, v in shares.items() if a != "bands_hz")
-    kinds = "; ".join(f"{k} {100 * s:.0f} / {100 * f:.0f} %" for k, (s, f) in KIND_SHARES.items())
+    axes = ", ".join(f"{a} {100 * v[i]:.0f} / {100 * v[j]:.0f} %" for a, v in shares["axes"].items())
+    kinds = "; ".join(f"{k} {100 * s:.0f} / {100 * f:.0f} %, {what}" for k, (s, f, what) in KIND_SHARES.items())
     return (f"this record has {axes} of its displacement power below {SLOW_BAND_HZ[1]:g} Hz / at "
             f"{AUTHORITY_BAND_HZ[0]:g}-{AUTHORITY_BAND_HZ[1]:g} Hz, where the magnets have authority (the project's "
-            f"kinds, docs/reference_kinds.md: {kinds}; the DOBC cuts the first and harms the second)")
+            f"kinds, docs/reference_kinds.md: {kinds})")
 
 
 def worse_signals(metrics: dict) -> list[str]:
@@ -151,7 +153,7 @@ def print_summary(s: Result) -> None:
     if clamp is not None:
         print(clamp)
     # a peak made worse is said in words too: on a user's own record it is the first thing to know
-    worse = worse_signals(m)
+    worse = res.get("worse_than_open_loop", worse_signals(m))
     if worse:
         where = authority_text(res.get("record_displacement_band_shares"))
         record = "" if where is None else f"; {where}"
