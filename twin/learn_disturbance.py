@@ -135,7 +135,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     ``model_update``: after iteration :data:`MODEL_UPDATE_AT` the acceleration ILC replaces its model in 2-40 Hz by
     the twin's response measured from that iteration (``model_update_at`` of :func:`sysid.ilc.acceleration_ilc`),
     unless that iteration's current drives the FOUP onto its clamp ends (:func:`clamp_ends_reason`; the model is then
-    kept): with the bearing friction on, a broadband record's median replay comes 2-4x closer
+    kept): with the bearing friction on, a broadband record's median replay comes 1.6-3.7x closer
     (docs/disturbance_generation.md).
     """
     if method not in METHODS:
@@ -165,15 +165,16 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
         if condition:
             raise
         c = None  # a record learnt as it is need not be one conditioning takes
-    far = {} if c is None else {a: r["displacement_peak_m"] for a, r in c.report()["axes"].items()
-                                if r["displacement_peak_m"] > RECORD_DISPLACEMENT_MAX_M}
+    measured = None if c is None else c.report()
+    far = {} if measured is None else {a: r["displacement_peak_m"] for a, r in measured["axes"].items()
+                                       if r["displacement_peak_m"] > RECORD_DISPLACEMENT_MAX_M}
     if far:
         a, x = next(iter(far.items()))
         raise InputError(f"{reference_csv}: the record asks the hand unit for {1e3 * x:.0f} mm on {a} (1 Hz high-passed; "
                          f"the testbed's open loop peaks near 0.8 mm; refused above "
                          f"{1e3 * RECORD_DISPLACEMENT_MAX_M:g} mm): is acc_{a}_mps2 in m/s^2? mm/s^2 reads 1000x")
     if condition:
-        conditioned, report = (c.t, c.acc), c.report()
+        conditioned, report = (c.t, c.acc), measured
         acc = c.acc
     if not (np.isfinite(lead_s) and np.isfinite(tail_s) and lead_s >= 0 and tail_s >= 0):
         raise InputError(f"ILC lead-in {lead_s} s and run-out {tail_s} s must be >= 0")
@@ -432,7 +433,7 @@ def model_update_hint(check: dict, option: str) -> str | None:
             or clamp_warning(check["open_loop_replay"]) is not None):
         return None
     return (f"hint: {option} learns on the twin's measured response after iteration {MODEL_UPDATE_AT}, which brought "
-            f"broadband records 2-4x closer (docs/disturbance_generation.md)")
+            f"broadband records 1.6-3.7x closer (docs/disturbance_generation.md)")
 
 
 def no_progress_warning(report: dict) -> str | None:
