@@ -214,17 +214,16 @@ def band_labels(bands_hz) -> str:
 
 
 def describe(report: dict) -> str:
-    """One line of a :meth:`Conditioned.report`: the band, and per axis what was removed, the conditioned
-    record's hand-unit displacement peak (the thesis' open-loop hand unit peaks at about 800 um: a record in
-    the wrong unit shows here) and where its power sits."""
+    """Lines of a :meth:`Conditioned.report`: the band, then one indented line per axis with what was removed, the
+    conditioned record's hand-unit displacement peak (the thesis' open-loop hand unit peaks at about 800 um: a
+    record in the wrong unit shows here) and where its power sits."""
     bands = band_labels(report["displacement_bands_hz"])
-    parts = [f"{a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {_length(r['raw_drift_m'])} (the raw record integrated "
-             f"twice) removed "
-             f"(removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} m/s^2 of raw RMS "
-             f"{r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}), hand unit peak "
+    parts = [f"  {a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {_length(r['raw_drift_m'])} (the raw record "
+             f"integrated twice) removed (removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} "
+             f"m/s^2 of raw RMS {r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}); hand unit peak "
              f"{1e6 * r['displacement_peak_m']:.0f} um, its power at {bands} "
              + "/".join(f"{100 * v:.0f}" for v in r["displacement_band_shares"]) + " %"
              for a, r in report["axes"].items()]
-    return (f"conditioned: {report['highpass_hz']:g} Hz high-pass, {report['taper_s']:g} s tapers at "
-            f"{report['sample_rate_hz']:g} Hz; " + "; ".join(parts))
+    return "\n".join([f"conditioned: {report['highpass_hz']:g} Hz high-pass, {report['taper_s']:g} s tapers at "
+                      f"{report['sample_rate_hz']:g} Hz"] + parts)
 

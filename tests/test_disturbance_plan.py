@@ -75,6 +75,11 @@ def test_a_users_record_is_checked_open_loop_and_a_record_the_coil_cannot_give_i
     assert len(warning) == 1 and "x: NRMSE 1-30 Hz" in warning[0] and "the record asks more" in warning[0]
     assert "hint: --ilc-model-update" not in r.stdout  # no model helps a current at its limit
     check = json.loads((tmp_path / "o" / "disturbance.json").read_text())
+    # the replay's numbers, as `oht-twin ilc` prints them, beside the hand unit the record asks for
+    m, asked = check["open_loop_replay"]["x"], check["record_displacement_peak_m"]["x"]
+    assert (f"the record's open-loop replay on the twin: x: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak "
+            f"{100 * m['peak_error']:+.1f} %, hand unit {1e6 * m['hand_unit_peak_m']:.0f} um (record "
+            f"{1e6 * asked:.0f} um), current peak") in r.stdout
     assert not check["replay_targets"]["met"] and check["saturation_fraction"] > 0.3 and str(huge) in check["source"]
 
 
@@ -161,7 +166,8 @@ def test_a_scenario_whose_record_the_ilc_missed_where_the_model_update_may_help_
     _, cur = _current(tmp_path, 1)
     t = np.arange(len(cur)) * 1e-4
     missed = {"open_loop_replay": {"x": {"nrmse_1_30hz": 0.15, "peak_error": -0.02, "hand_unit_peak_m": 4e-4,
-                                         "lead_and_tail_acc_peak_mps2": 0.01, "reference_peak_mps2": 0.5}},
+                                         "lead_and_tail_acc_peak_mps2": 0.01, "reference_peak_mps2": 0.5,
+                                         "current_peak_a": 0.3}},
               "replay_targets": {"met": False, "nrmse_1_30hz_max": 0.1, "peak_error_max": 0.1,
                                  "missed": {"x": {"nrmse_1_30hz": 0.15}}},
               "saturation_fraction": 0.0, "conditioning": None}
@@ -189,7 +195,8 @@ def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(t
     _, cur = _current(tmp_path, 1)
     t = np.arange(len(cur)) * 1e-4
     check = {"open_loop_replay": {"x": {"nrmse_1_30hz": 0.01, "peak_error": 0.0, "hand_unit_peak_m": 1e-4,
-                                        "lead_and_tail_acc_peak_mps2": 0.0, "reference_peak_mps2": 0.5}},
+                                        "lead_and_tail_acc_peak_mps2": 0.0, "reference_peak_mps2": 0.5,
+                                        "current_peak_a": 0.3}},
              "replay_targets": {"met": True}, "saturation_fraction": 0.0, "conditioning": report}
 
     def realize(self, progress=False):

@@ -421,17 +421,31 @@ def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
 
 
 def test_a_record_that_asks_almost_no_motion_is_named_with_its_unit_in_question():
-    """A conditioned record asking the hand unit for less than 50 um on every axis (a record in g asks 9.81x less
-    than its motion: a 330 um record in g reads 33 um) gets a warning naming its largest axis and the unit;
-    50 um or more on some axis, or no conditioned record, none."""
+    """A record asking the hand unit for less than 50 um on every axis (a record in g asks 9.81x less than its
+    motion: a 330 um record in g reads 33 um) gets a warning naming its largest axis and the unit; 50 um or more on
+    some axis, or no measured displacement (a generated reference), none."""
     def check(*peaks_m):
-        return {"conditioning": {"axes": {a: {"displacement_peak_m": p} for a, p in zip("xy", peaks_m)}}}
+        return {"record_displacement_peak_m": dict(zip("xy", peaks_m))}
 
     line = small_record_warning(check(20e-6, 33e-6))
     assert line.startswith("warning: the record asks the hand unit for 33 um at most (y;")
     assert line.endswith("is acc_y_mps2 in m/s^2? a record in g reads 9.81x smaller")
     assert small_record_warning(check(20e-6, 60e-6)) is None
-    assert small_record_warning({"conditioning": None}) is None
+    assert small_record_warning({"record_displacement_peak_m": None}) is None
+
+
+def test_a_record_learnt_as_it_is_still_has_its_displacement_measured(tmp_path):
+    """Under ``--no-condition`` the record is learnt as given, but the displacement it asks of the hand unit is
+    measured as conditioning measures it (the same numbers), so that a record in g is still named."""
+    t = np.arange(3000) / 1000.0
+    acc = 0.3 * np.sin(2 * np.pi * 6.0 * t) * np.sin(np.pi * t / 3.0) ** 2  # ~200 um of hand unit at 6 Hz
+    path = tmp_path / "record_in_g.csv"
+    path.write_text("time_s,acc_x_mps2\n" + "".join(f"{a:g},{b:.9g}\n" for a, b in zip(t, acc / 9.81)))
+    kept = prepare_ilc("hand_unit_x", path).record_displacement_peak_m
+    raw = prepare_ilc("hand_unit_x", path, condition=False)
+    assert raw.conditioning is None and raw.record_displacement_peak_m == kept
+    assert kept["x"] == pytest.approx(0.3 / 9.81 / (2 * np.pi * 6.0) ** 2, rel=0.1)
+    assert small_record_warning({"record_displacement_peak_m": raw.record_displacement_peak_m}) is not None
 
 
 def test_a_replay_that_moves_the_hand_unit_hard_outside_the_record_is_named():

@@ -169,18 +169,15 @@ def cmd_ilc(args) -> int:
     err = report["rms_error_mps2"] if args.method == "acceleration" else report["rms_error_m"]
     unit = "m/s^2" if args.method == "acceleration" else "m"
     best = report.get("best_iteration")
-    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {report['iterations']} "
-          f"iterations (last: open-loop check{'' if best is None else f'; kept: iteration {best}'}"
+    n = report["iterations"]
+    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {n} iterations (0-{n - 1}, "
+          f"then an open-loop check{'' if best is None else f' of the one kept: iteration {best}'}"
           f"{_model_update(report)}{_backtracked(report)})")
     if stalled is not None:
         print(f"  {stalled}")
-    cond = (report["conditioning"] or {}).get("axes", {})
-    for a, m in report["open_loop_replay"].items():
-        foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
+    for a in report["open_loop_replay"]:
         # the targets are on the acceleration; the displacement beside the record's, as a fab engineer reads it
-        asked = f" (record {1e6 * cond[a]['displacement_peak_m']:.0f} um)" if a in cond else ""
-        print(f"  {a}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
-              f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um{asked}{foup}, current peak {m['current_peak_a']:.2f} A")
+        print(f"  {ld.replay_axis_line(a, report)}")
     for warning in replay_warnings:
         print(f"  {warning}")
     hint = None if args.model_update or args.method != "acceleration" else ld.model_update_hint(report, "--model-update")
@@ -361,7 +358,10 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("ilc", help="learn the disturbance current for a reference acceleration: current.csv, ilc.json")
     s.add_argument("scene", help="scene file or short name")
     s.add_argument("--reference-acc", required=True, help="CSV time_s,acc_x_mps2[,acc_y_mps2]")
-    s.add_argument("--method", default="acceleration", help="acceleration (section 3.3, the default) or displacement (App. D)")
+    s.add_argument("--method", default="acceleration",
+                   help="acceleration (section 3.3, the default) or displacement (App. D, the thesis' testbed method: "
+                        "it follows the record's displacement below its critical frequency, 11 Hz on hand_unit_x and 5 Hz "
+                        "with a FOUP, not its acceleration above it)")
     s.add_argument("--iterations", type=int, help="learning iterations (default acceleration 10 with friction, 6 without; displacement 3)")
     s.add_argument("--no-condition", action="store_true",
                    help="learn the record as it is (default: offset and drift removed, high-passed, tapered)")

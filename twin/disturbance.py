@@ -69,15 +69,15 @@ class DisturbancePlan:
 def record_check(setup, current_a: np.ndarray, metrics: dict | None = None) -> dict:
     """What ``oht-twin ilc`` reports of a learnt current, for a current read from the cache as well: its open-loop
     replay on the scene against the reference (:func:`twin.learn_disturbance.replay`; ``metrics``: that replay's
-    metrics, when the ILC has just run it), the replay targets, the share of samples at the current limit and the
-    record's conditioning."""
+    metrics, when the ILC has just run it), the replay targets, the share of samples at the current limit, the
+    record's conditioning and the hand-unit displacement it asks for."""
     if metrics is None:
         metrics = learn_disturbance.replay(setup.model, setup.reference, current_a, setup.axes,
                                            setup.record)["metrics"]
     return {"method": setup.method, "open_loop_replay": metrics,
             "replay_targets": learn_disturbance.replay_targets(metrics),
             "saturation_fraction": learn_disturbance.saturation_fraction(setup.model, current_a, setup.axes),
-            "conditioning": setup.conditioning}
+            "conditioning": setup.conditioning, "record_displacement_peak_m": setup.record_displacement_peak_m}
 
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,

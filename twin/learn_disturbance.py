@@ -87,11 +87,22 @@ class ILCSetup:
     record_start_s: float = 0.0
     #: the acceleration ILC's model updated from the twin's measured response after :data:`MODEL_UPDATE_AT`
     model_update: bool = False
+    #: the hand-unit displacement the record asks for as conditioning measures it, whether or not the record is
+    #: learnt conditioned: (t [s] from 0, x (n, axes) [m]) at the record's times; None where conditioning cannot
+    #: read the record
+    record_displacement: tuple | None = None
 
     @property
     def friction(self) -> bool:
         """Whether the bearing friction is on in the plant the current is learnt and replayed on."""
         return not self.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
+
+    @property
+    def record_displacement_peak_m(self) -> dict | None:
+        """Per axis, the largest hand-unit displacement the record asks for [m] (None if not measured)."""
+        if self.record_displacement is None:
+            return None
+        return {a: float(np.max(np.abs(self.record_displacement[1][:, i]))) for i, a in enumerate(self.axes)}
 
     @property
     def record(self) -> slice:
@@ -193,7 +204,7 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
         raise InputError(f"a model update after iteration {MODEL_UPDATE_AT} needs more than {MODEL_UPDATE_AT} "
                          f"iterations, got {iterations}")
     return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report,
-                    float(t_ref[0]), model_update)
+                    float(t_ref[0]), model_update, None if c is None else (c.t, c.displacement))
 
 
 def acceleration_model(model: mujoco.MjModel, axes: str):
@@ -243,6 +254,8 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
     return {"result": res, "t": setup.t, "axes": axes, "method": setup.method, "reference": setup.reference,
             "friction": setup.friction,
             "conditioning": setup.conditioning, "raw_reference": setup.raw if setup.conditioning else None,
+            "record_displacement_peak_m": setup.record_displacement_peak_m,
+            "record_displacement": setup.record_displacement,
             "lead_s": setup.lead_s, "tail_s": setup.tail_s, **info}
 
 
@@ -313,6 +326,18 @@ def replay(model: mujoco.MjModel, reference: np.ndarray, current_a: np.ndarray, 
     return out
 
 
+def replay_axis_line(axis: str, check: dict) -> str:
+    """``x: NRMSE 1-30 Hz 0.057, peak +0.3 %, hand unit 328 um (record 363 um), FOUP 0.19 m/s^2, current peak 0.72
+    A``: one axis of the open-loop replay (``check`` as for :func:`replay_warnings`), the hand unit beside what the
+    record asks of it (where measured) and the FOUP where the scene has one."""
+    m = check["open_loop_replay"][axis]
+    asked = (check.get("record_displacement_peak_m") or {}).get(axis)
+    record = "" if asked is None else f" (record {1e6 * asked:.0f} um)"
+    foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
+    return (f"{axis}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, hand unit "
+            f"{1e6 * m['hand_unit_peak_m']:.0f} um{record}{foup}, current peak {m['current_peak_a']:.2f} A")
+
+
 def replay_targets(metrics: dict) -> dict:
     """Whether the open-loop replay (:func:`replay`'s ``metrics``) is within NRMSE (1-30 Hz)
     :data:`REPLAY_NRMSE_MAX` and a peak within :data:`REPLAY_PEAK_ERROR_MAX` on every axis; ``missed`` holds, per
@@ -359,13 +384,14 @@ def clamp_warning(metrics: dict, what: str = "the record") -> str | None:
 
 
 def small_record_warning(check: dict) -> str | None:
-    """One line when the conditioned record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_SMALL_M` on
-    every axis (``check`` as for :func:`replay_warnings`; None without a conditioned record): a unit to check, and
-    a motion so small that the bearing's stick-slip shapes it."""
-    cond = (check.get("conditioning") or {}).get("axes", {})
-    if not cond:
+    """One line when the record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_SMALL_M` on every axis
+    (``check`` as for :func:`replay_warnings`: its ``record_displacement_peak_m``, measured as conditioning does
+    also for a record learnt as it is; None without it): a unit to check, and a motion so small that the bearing's
+    stick-slip shapes it."""
+    asked = check.get("record_displacement_peak_m") or {}
+    if not asked:
         return None
-    a, x = max(((a, r["displacement_peak_m"]) for a, r in cond.items()), key=lambda item: item[1])
+    a, x = max(asked.items(), key=lambda item: item[1])
     if x >= RECORD_DISPLACEMENT_SMALL_M:
         return None
     return (f"warning: the record asks the hand unit for {1e6 * x:.0f} um at most ({a}; the testbed's open loop peaks "
@@ -467,6 +493,7 @@ def ilc_report(run: dict, scene: str) -> dict:
            "rms_error_axes": res.rms_error_axes, "iterations": len(res.rms_error) - 1,
            "last_iteration_open_loop": True, "saturation_fraction": res.saturation_fraction,
            "open_loop_replay": run["metrics"], "conditioning": run.get("conditioning"),
+           "record_displacement_peak_m": run.get("record_displacement_peak_m"),
            "lead_s": run["lead_s"], "tail_s": run["tail_s"], "friction": run["friction"],
            **{k: v for k, v in res.extra.items() if k != "reference_m"}}
     rep["replay_targets"] = replay_targets(run["metrics"])
@@ -478,12 +505,13 @@ def ilc_report(run: dict, scene: str) -> dict:
 
 
 def ilc_figure(run: dict, title: str):
-    """Reference vs the replayed open-loop acceleration per axis, and the error per iteration."""
+    """Reference vs the replayed open-loop acceleration per axis, the hand unit's displacement against what the
+    record asks of it, and the error per iteration."""
     plt = pyplot()
 
     res: ILCResult = run["result"]
     axes, t = run["axes"], run["t"] - run["lead_s"]  # the record starts at 0
-    fig, rows = plt.subplots(len(axes) + 1, 1, figsize=(9, 2.6 * (len(axes) + 1)))
+    fig, rows = plt.subplots(len(axes) + 2, 1, figsize=(9, 2.6 * (len(axes) + 2)))
     raw = run.get("raw_reference")
     for ax, (i, a) in zip(rows, enumerate(axes)):
         m = run["metrics"][a]
@@ -497,7 +525,18 @@ def ilc_figure(run: dict, title: str):
                      f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um", fontsize=9)
         ax.grid(True, alpha=0.3)
     rows[0].legend(loc="upper right", fontsize=8)
-    rows[len(axes) - 1].set_xlabel("time [s]")
+    # what the scenarios score: the hand unit's displacement, beside the record's (1 Hz high-passed, as measured)
+    disp, asked = rows[len(axes)], run.get("record_displacement")
+    for i, (a, colour) in enumerate(zip(axes, ("r", "b"))):
+        if asked is not None:
+            disp.plot(asked[0], 1e6 * asked[1][:, i], "k--" if i == 0 else "k:", lw=1.0, label=f"record, {a}")
+        disp.plot(t, 1e6 * run["open_loop"]["pos"][:, i], f"{colour}-", lw=0.8, label=f"twin, open loop, {a}")
+    disp.set_title("hand-unit displacement: what the record asks (its double integral, 1 Hz high-passed) and the "
+                   "replay", fontsize=9)
+    disp.set_ylabel("hand unit [um]")
+    disp.set_xlabel("time [s]")
+    disp.legend(loc="upper right", fontsize=8, ncol=2)
+    disp.grid(True, alpha=0.3)
     err = res.rms_error
     unit = "m/s^2" if run["method"] == "acceleration" else "m"
     rows[-1].semilogy(range(len(err) - 1), err[:-1], "bo-", label="iteration")
