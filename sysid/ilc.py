@@ -223,7 +223,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                      feedback_gain: float = 0.0, band_hz: tuple[float, float] = (0.1, 150.0),
                      rest_s: float = REST_S, patience: int = 2, model_update_at: int | None = None,
                      model_update_check: Callable[[np.ndarray], str | None] | None = None,
-                     progress: bool = True) -> ILCResult:
+                     meets: Callable[[np.ndarray], bool] | None = None, progress: bool = True) -> ILCResult:
     """Learn the open-loop current that makes the plant's acceleration follow ``reference``.
 
     Parameters
@@ -258,6 +258,11 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
         ``current (n, n_axes) [A] -> reason or None``, called with that run's applied current before the update: a
         reason (where the run left the range the model stands for, say) keeps the model, and is reported as
         ``extra["model_update_skipped"]``.
+    meets : callable, optional
+        ``output (n, n_axes) -> bool``: whether an iteration's output meets the caller's targets (a replay's
+        band-limited error and peak, say, where the learning minimises the full-band RMS error). The iteration
+        kept is then the lowest-error one that meets them, or the lowest-error one if none does; learning itself
+        goes on from the lowest-error one either way. None: the lowest-error one.
 
     Notes
     -----
@@ -304,6 +309,7 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     lo, hi = plant.input_limits[in_idx, 0], plant.input_limits[in_idx, 1]
     errors, errors_axes = [], []
     best = None  # (rms error, feedforward, applied current, error, iteration) of the best iteration so far
+    met = []  # (rms error, feedforward, iteration) of each iteration whose own run ``meets`` the caller's targets
     updated = None  # the iteration after which the model was updated
     skipped = None  # why it was not, when the check said so
     stalled = 0  # iterations in a row that did not improve on the best
@@ -312,10 +318,10 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
         for k in range(iterations + 1):
             stop = gain < MIN_GAIN_SHARE * learning_gain
             last = k == iterations or stop
-            # the check runs the best feedforward seen (Q keeps the fixed point a hair off the optimum), brought
-            # to rest at both ends
-            applied, y = _run(plant, rest_window * best[1] if last else ff, in_idx, out_idx, rest, ref,
-                              None if last else fb)
+            if last:
+                chosen, applied, y = _kept(plant, met, best, rest_window, meets, in_idx, out_idx, rest, ref)
+            else:
+                applied, y = _run(plant, ff, in_idx, out_idx, rest, ref, fb)
             e = ref - y
             _record(e, errors, errors_axes, bar, "m/s^2")
             if last:
@@ -333,6 +339,8 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                     G = (1.0 - w) * G + w * _response(spectra, f)
                     L[on] = pseudo_inverse(G[on])
                     updated = k
+            if meets is not None and meets(y):
+                met.append((errors[-1], ff, k))
             if best is None or errors[-1] < best[0]:
                 best, stalled = (errors[-1], ff, applied, e, k), 0
                 ff = learn(applied, e, gain)
@@ -344,12 +352,32 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
                 ff = learn(best[2], best[3], gain)
     finally:
         bar.close()
-    ff = np.clip(rest_window * best[1], lo, hi)
+    ff = np.clip(rest_window * chosen[1], lo, hi)
     return ILCResult(ff, y, ref, errors, errors_axes, saturation_share(ff, lo, hi),
                      {"method": "acceleration", "learning_gain": learning_gain, "feedback_gain": feedback_gain,
-                      "band_hz": list(band_hz), "best_iteration": best[4], "rest_s": rest_s,
+                      "band_hz": list(band_hz), "best_iteration": chosen[2], "lowest_error_iteration": best[4],
+                      "kept_for_targets": chosen[2] != best[4],
+                      "rest_s": rest_s,
                       "final_learning_gain": gain, "stopped_early": bool(stop and k < iterations),
                       "model_update_iteration": updated, "model_update_skipped": skipped})
+
+
+def _kept(plant: Plant, met: list, best: tuple, rest_window: np.ndarray, meets, in_idx, out_idx, rest, ref):
+    """The acceleration ILC's open-loop check: the kept feedforward brought to rest at both ends and run without
+    feedback (Q keeps the fixed point a hair off the optimum, so the kept one is an iteration's, not a limit).
+    Kept is the lowest-error iteration whose own run met the caller's targets (``met``) and whose check meets them
+    too; where none does, the lowest-error iteration (``best``). Returns ``((rms error, feedforward, iteration),
+    applied current, output)`` of the check."""
+    lowest = None  # the lowest-error iteration's check, where it was run as a candidate
+    for cand in sorted(met, key=lambda c: c[0]):
+        applied, y = _run(plant, rest_window * cand[1], in_idx, out_idx, rest, ref, None)
+        if meets(y):
+            return cand, applied, y
+        if cand[2] == best[4]:
+            lowest = applied, y
+    if lowest is None:
+        lowest = _run(plant, rest_window * best[1], in_idx, out_idx, rest, ref, None)
+    return (best[0], best[1], best[4]), *lowest
 
 
 def convergence(f_hz: np.ndarray, loop_gain: np.ndarray) -> dict:

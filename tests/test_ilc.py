@@ -22,7 +22,7 @@ from sysid.ilc import (
 from sysid.linear_plant import LinearPlant
 from sysid.plant import InputError, run_open_loop
 from sysid.reference import oht_reference
-from twin.cli import _backtracked
+from twin.cli import _backtracked, _kept
 from twin.learn_disturbance import (
     D1_SI,
     LEAD_S,
@@ -106,6 +106,42 @@ def test_acceleration_ilc_error_falls_on_a_linear_plant(gain_error, feedback):
     assert np.all(np.diff(err[:3]) < 0)  # error recorded and decreasing while it learns
     if feedback == 0:  # every iteration is open loop: the written profile is the best one seen
         assert err[-1] <= err[:-1].min() * 1.0001
+
+
+def test_the_kept_iteration_is_the_lowest_error_one_whose_replay_meets_the_callers_targets():
+    """The learning minimises the full-band RMS error; the targets a caller judges a replay by may differ (a band,
+    a peak). With ``meets`` the check keeps the lowest-error iteration whose run and open-loop check meet them,
+    where one does; learning goes on from the lowest-error one either way, so the errors per iteration are the
+    same. Stood in for by a target the later, better iterations miss (an error above a floor between iterations
+    2 and 3); a target nothing meets keeps the lowest-error iteration."""
+    t, acc = oht_reference(5, duration_s=3.0, axes="x")
+    tf = THESIS_TFS["3.14"]
+
+    def run(meets=None):
+        return acceleration_ilc(_acc_plant(), acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"],
+                                model_frf=lambda f: tf.response(f)[:, None, None], iterations=5, progress=False,
+                                rest_s=0.0, meets=meets)
+
+    plain = run()
+    err = np.array(plain.rms_error[:-1])
+    assert plain.extra["best_iteration"] == plain.extra["lowest_error_iteration"] == int(np.argmin(err))
+    assert not plain.extra["kept_for_targets"]
+    floor = 0.5 * (err[2] + err[3])
+    judged = []
+
+    def above_floor(y):
+        judged.append(float(np.sqrt(np.mean((acc - y) ** 2))))
+        return judged[-1] > floor
+
+    kept = run(above_floor)
+    assert kept.rms_error[:-1] == plain.rms_error[:-1]  # the same learning
+    assert kept.extra["best_iteration"] == 2 and kept.extra["kept_for_targets"]
+    assert kept.extra["lowest_error_iteration"] == plain.extra["best_iteration"]
+    assert kept.rms_error[-1] == pytest.approx(err[2], rel=1e-9)  # the check replays iteration 2 (open loop)
+    assert len(judged) == len(err) + 1  # each iteration's run, then one check
+    nothing = run(lambda y: False)
+    assert nothing.extra["best_iteration"] == plain.extra["best_iteration"] and not nothing.extra["kept_for_targets"]
+    assert nothing.rms_error == plain.rms_error
 
 
 def test_a_diverging_full_step_is_halved_from_the_best_until_it_converges_and_learning_stops_when_none_helps():
@@ -272,6 +308,13 @@ def test_with_the_friction_on_the_ilc_goes_back_to_its_best_with_half_the_step_a
     assert err[best] <= 0.85 * min(err[:rise])
     assert run["metrics"]["x"]["nrmse_1_30hz"] <= 0.04
     assert abs(run["metrics"]["x"]["peak_error"]) <= 0.01
+
+
+def test_the_ilc_summary_says_why_it_kept_an_iteration_other_than_its_lowest_error_one():
+    assert _kept({"kept_for_targets": False, "best_iteration": 9, "lowest_error_iteration": 9}) == ""
+    assert _kept({"method": "displacement"}) == ""
+    assert _kept({"kept_for_targets": True, "best_iteration": 7, "lowest_error_iteration": 9}) == \
+        ", the lowest-error one whose replay meets the targets (iteration 9's missed them)"
 
 
 def test_the_ilc_summary_says_how_far_its_step_was_halved():

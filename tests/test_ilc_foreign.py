@@ -58,10 +58,10 @@ def _cases():
 def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene, kind, seed, kw):
     """Replayed on the scene file with its bearing friction on, as `ilc` learns it, within the record: NRMSE (1-30
     Hz) <= 0.1 and the largest peak within 10 % (the targets; measured on the ring and joint-rings cases: NRMSE
-    <= 0.03). The broadband cases, whose small motion the stick-slip shapes most, meet the NRMSE target too
-    (measured 0.043 / 0.058-0.060 / 0.069 on foup_x / foup_xy / hand_unit_x, as the command's own replay in
-    `ilc.json`), but foup_x's peak sits at the peak target's edge (measured -10.02 %, a miss its report names in a
-    warning line): theirs is held at 11 %.
+    <= 0.03). The broadband cases, whose small motion the stick-slip shapes most, meet them too (measured 0.054 /
+    0.058-0.060 / 0.069 on foup_x / foup_xy / hand_unit_x, as the command's own replay in `ilc.json`); foup_x's
+    peak sits at the peak target's edge: its lowest-error iteration's replay peaks -10.02 % and misses, the
+    iteration kept (the lowest-error one that meets the targets) -9.99 %.
     The current starts and ends at rest (|i| <= 1 % of its peak at both ends: measured exactly 0, the rest
     window's)."""
     if kind == "ring":
@@ -81,7 +81,10 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     # ilc.json keeps every warning the console printed
     printed = [line.strip() for line in proc.stdout.splitlines() if line.strip().startswith("warning:")]
     assert report["warnings"] == printed
-    assert report["replay_targets"]["met"] or kind == "broadband"
+    assert report["replay_targets"]["met"]
+    # foup_x's broadband reference keeps an iteration other than its lowest-error one for the targets, and says so
+    assert report["kept_for_targets"] == (scene == "foup_x" and kind == "broadband")
+    assert ("the lowest-error one whose replay meets the targets" in proc.stdout) == report["kept_for_targets"]
     # a miss the model update may help with says so (the current off its limit, the FOUP off its clamp ends)
     helps = not (report["replay_targets"]["met"] or report["saturation_fraction"] > 0.01
                  or any(m.get("clamp_travel_peak_m", 0.0) >= m.get("clamp_gap_m", np.inf)
@@ -96,7 +99,7 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     cond = np.loadtxt(out / "reference_conditioned.csv", delimiter=",", skiprows=1, ndmin=2)
     for i, (nrmse, peak) in enumerate(_against(t, acc, cond)):
         assert nrmse <= 0.1, (i, nrmse)
-        assert abs(peak - 1.0) <= (0.11 if kind == "broadband" else 0.1), (i, peak)
+        assert abs(peak - 1.0) <= 0.1, (i, peak)
         assert max(abs(current[0, i]), abs(current[-1, i])) <= 0.01 * np.max(np.abs(current[:, i]))
 
 

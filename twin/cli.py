@@ -137,6 +137,15 @@ def _backtracked(report: dict) -> str:
     return f"; step halved to gain {final:.3g} after iterations that did not improve"
 
 
+def _kept(report: dict) -> str:
+    """Why the acceleration ILC kept an iteration other than its lowest-error one, for its summary line ('' if it
+    did not)."""
+    if not report.get("kept_for_targets"):
+        return ""
+    return (f", the lowest-error one whose replay meets the targets (iteration {report['lowest_error_iteration']}'s "
+            f"missed them)")
+
+
 def _model_update(report: dict) -> str:
     """What the acceleration ILC's model update did, for its summary line ('' if none was asked for)."""
     update, skipped = report.get("model_update_iteration"), report.get("model_update_skipped")
@@ -171,7 +180,7 @@ def cmd_ilc(args) -> int:
     best = report.get("best_iteration")
     n = report["iterations"]
     print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {n} iterations (0-{n - 1}, "
-          f"then an open-loop check{'' if best is None else f' of the one kept: iteration {best}'}"
+          f"then an open-loop check{'' if best is None else f' of the one kept: iteration {best}'}{_kept(report)}"
           f"{_model_update(report)}{_backtracked(report)})")
     if stalled is not None:
         print(f"  {stalled}")

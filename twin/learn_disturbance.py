@@ -230,12 +230,19 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
     frf, lin = acceleration_model(model, axes)
     info: dict = {}
     if setup.method == "acceleration":
+        record, dt = setup.record, plant.dt
+
+        def meets(y: np.ndarray) -> bool:  # the replay targets, as :func:`replay_targets` judges the check
+            return all(band_nrmse(y[record, i], setup.reference[record, i], dt) <= REPLAY_NRMSE_MAX
+                       and abs(peak_error(y[record, i], setup.reference[record, i])) <= REPLAY_PEAK_ERROR_MAX
+                       for i in range(len(axes)))
+
         res = acceleration_ilc(plant, setup.reference, inputs=inputs, outputs=acc_out, model_frf=frf,
                                iterations=setup.iterations,
                                band_hz=BAND_FRICTION_HZ if setup.friction else BAND_HZ,
                                model_update_at=MODEL_UPDATE_AT if setup.model_update else None,
                                model_update_check=lambda current: clamp_ends_reason(model, current, axes),
-                               progress=progress)
+                               meets=meets, progress=progress)
     else:
         x_ref = displacement_from_acceleration(setup.reference, plant.dt)
         conv = displacement_convergence(lin, axes)
