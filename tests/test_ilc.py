@@ -271,14 +271,16 @@ def test_a_lead_in_shorter_than_the_rest_window_is_refused(tmp_path):
 def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_record_asks_for():
     """Measured on a user's 2 mm record (foup_xy): 0.35 -> 0.44 -> ... -> 0.87 m/s^2, iteration 0 kept, and the
     summary read "0.35 -> 0.35" with no word of why; the line names the growth and the record's hand unit."""
-    report = {"method": "acceleration", "iterations": 4, "best_iteration": 0,
+    report = {"method": "acceleration", "iterations": 4, "best_iteration": 0, "lowest_error_iteration": 0,
               "rms_error_mps2": [0.35, 0.44, 0.69, 0.87, 0.35],
               "conditioning": {"axes": {"x": {"displacement_peak_m": 1.795e-3}, "y": {"displacement_peak_m": 1.2e-3}}},
               "open_loop_replay": {"x": {"hand_unit_peak_m": 1.3e-3}, "y": {"hand_unit_peak_m": 0.9e-3}}}
     line = no_progress_warning(report)
     assert line.startswith("warning: no iteration improved on the first (the error grew to 0.87 m/s^2)")
     assert "hand unit to 1795 um" in line
-    assert no_progress_warning({**report, "best_iteration": 2}) is None
+    assert no_progress_warning({**report, "best_iteration": 2, "lowest_error_iteration": 2}) is None
+    # iteration 0 kept for the replay targets while a later one had the lower error: the learning did improve
+    assert no_progress_warning({**report, "lowest_error_iteration": 3, "kept_for_targets": True}) is None
     assert no_progress_warning({**report, "iterations": 1, "rms_error_mps2": [0.35, 0.35]}) is None
     # a record learnt as it is (no conditioning): what the replay reached
     assert "hand unit to 1300 um" in no_progress_warning({**report, "conditioning": None})
@@ -414,9 +416,10 @@ def test_a_model_update_is_refused_before_work_where_it_cannot_run(tmp_path, cap
 
 @pytest.mark.slow
 def test_with_a_model_update_the_ilc_replays_broadband_seed_4_within_0_04_with_the_friction_on(tmp_path, capfd):
-    """``oht-twin ilc --model-update`` on the broadband kind's seed 4 (the reference the plain ILC missed on every
-    scene): NRMSE (1-30 Hz) 0.020 against the plain ILC's 0.058 on hand_unit_x (measured with `reference`'s 1 kHz
-    CSV; held at 0.04); ilc.json and the summary say when the model was updated."""
+    """``oht-twin ilc --model-update`` on the broadband kind's seed 4 (the reference whose lowest-error iteration the
+    plain ILC misses with on every scene, as a scenario learns it): NRMSE (1-30 Hz) 0.020 against the plain ILC's
+    0.058 on hand_unit_x (measured with `reference`'s 1 kHz CSV; held at 0.04); ilc.json and the summary say when
+    the model was updated."""
     proc = run_cli(capfd, "reference", "--kind", "broadband", "--seed", 4, "--axes", "x", "--out", tmp_path / "r")
     assert proc.returncode == 0, proc.stderr
     ref = tmp_path / "r" / "reference_acc.csv"

@@ -470,11 +470,11 @@ def model_update_hint(check: dict, option: str) -> str | None:
 
 
 def no_progress_warning(report: dict) -> str | None:
-    """One line when no learning iteration improved on the first (:func:`ilc_report`'s ``best_iteration`` 0):
-    the error grew from there, which the ILC's linear model does not expect (a record beyond the twin's linear
+    """One line when no learning iteration improved on the first (:func:`ilc_report`'s ``lowest_error_iteration``
+    0): the error grew from there, which the ILC's linear model does not expect (a record beyond the twin's linear
     range, typically); None otherwise."""
     err = report.get("rms_error_mps2") if report["method"] == "acceleration" else report.get("rms_error_m")
-    if report.get("best_iteration") != 0 or report["iterations"] < 2:
+    if report.get("lowest_error_iteration", report.get("best_iteration")) != 0 or report["iterations"] < 2:
         return None
     unit = "m/s^2" if report["method"] == "acceleration" else "m"
     # what the record asks of the hand unit (its conditioned displacement), else what the replay reached
