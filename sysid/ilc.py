@@ -236,7 +236,8 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     model_frf : callable
         ``f_hz -> (len(f), n_axes, n_axes)`` model of acceleration / current [m/s^2/A].
     iterations : int
-        Learning iterations (each followed by an update); one more open-loop run checks the result.
+        Learning iterations (each followed by an update); one more open-loop run checks the result (one per
+        candidate with ``meets``, below, until one meets the targets).
     learning_gain : float
         ``gamma`` in (0, 2): 1 inverts the model fully each iteration.
     feedback_gain : float
@@ -261,8 +262,10 @@ def acceleration_ilc(plant: Plant, reference: np.ndarray, *, inputs: Sequence[st
     meets : callable, optional
         ``output (n, n_axes) -> bool``: whether an iteration's output meets the caller's targets (a replay's
         band-limited error and peak, say, where the learning minimises the full-band RMS error). The iteration
-        kept is then the lowest-error one that meets them, or the lowest-error one if none does; learning itself
-        goes on from the lowest-error one either way. None: the lowest-error one.
+        kept is then the lowest-error one whose own run and whose open-loop check both meet them, or the
+        lowest-error one if none does; learning itself goes on from the lowest-error one either way
+        (``extra["lowest_error_iteration"]``; ``extra["best_iteration"]`` is the one kept). None: the
+        lowest-error one.
 
     Notes
     -----

@@ -86,7 +86,8 @@ def test_the_key_changes_with_every_input_the_current_depends_on(reference):
     changed = [ld.ILCSetup(base.scene, base.model, base.axes, base.t, ref, base.method, base.iterations),
                ld.ILCSetup(base.scene, base.model, base.axes, base.t, base.reference, base.method, 5),
                ld.ILCSetup(base.scene, base.model, base.axes, base.t, base.reference, "displacement", 6),
-               replace(base, model_update=True)]
+               replace(base, model_update=True),
+               replace(base, lead_s=base.lead_s + base.tail_s, tail_s=0.0)]  # the same grid, the record moved
     heavier = ld.prepare_ilc("hand_unit_x", reference)
     heavier.model.body_mass[1] *= 1.0 + 1e-9
     changed.append(heavier)

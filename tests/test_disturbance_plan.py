@@ -197,7 +197,8 @@ def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(t
     check = {"open_loop_replay": {"x": {"nrmse_1_30hz": 0.01, "peak_error": 0.0, "hand_unit_peak_m": 1e-4,
                                         "lead_and_tail_acc_peak_mps2": 0.0, "reference_peak_mps2": 0.5,
                                         "current_peak_a": 0.3}},
-             "replay_targets": {"met": True}, "saturation_fraction": 0.0, "conditioning": report}
+             "replay_targets": {"met": True}, "saturation_fraction": 0.0, "conditioning": report,
+             "record_displacement_peak_m": {"x": report["axes"]["x"]["displacement_peak_m"]}}
 
     def realize(self, progress=False):
         return disturbance.Disturbance(t, 0.2 * cur[:, None], "x", "a record", None, check)

@@ -9,6 +9,7 @@ from scipy import signal
 from conftest import SCENE_FILES, read_result, run_cli
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
+from sysid import ilc as ilc_module
 from sysid.csvio import reference_csv_text
 from sysid.ilc import (
     MIN_GAIN_SHARE,
@@ -144,6 +145,43 @@ def test_the_kept_iteration_is_the_lowest_error_one_whose_replay_meets_the_calle
     assert nothing.rms_error == plain.rms_error
 
 
+def test_a_candidate_whose_open_loop_check_misses_gives_way_to_the_next_and_no_check_runs_twice(monkeypatch):
+    """Every iteration's own run meets the stood-in targets, the checks (the calls after the learning runs) do not,
+    or only the second does: the second-lowest-error iteration is kept after two checks; where no check meets, the
+    lowest-error iteration is kept and its check, run as the first candidate, is not run again."""
+    t, acc = oht_reference(5, duration_s=3.0, axes="x")
+    tf = THESIS_TFS["3.14"]
+    runs = []
+    real_run = ilc_module._run
+    monkeypatch.setattr(ilc_module, "_run", lambda *a, **k: runs.append(1) or real_run(*a, **k))
+
+    def run(passing_check):
+        runs.clear()
+        calls = []
+
+        def meets(y):
+            calls.append(1)
+            return len(calls) <= 5 or len(calls) - 5 == passing_check
+
+        res = acceleration_ilc(_acc_plant(), acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"],
+                               model_frf=lambda f: tf.response(f)[:, None, None], iterations=5, progress=False,
+                               rest_s=0.3, meets=meets)
+        return res, len(calls), len(runs)
+
+    plain = acceleration_ilc(_acc_plant(), acc, inputs=["disturbance_x"], outputs=["hand_unit_acc_x"],
+                             model_frf=lambda f: tf.response(f)[:, None, None], iterations=5, progress=False,
+                             rest_s=0.3)
+    order = np.argsort(plain.rms_error[:-1])  # the candidates, lowest error first
+    second, judged, stepped = run(passing_check=2)
+    assert second.extra["best_iteration"] == order[1] and second.extra["kept_for_targets"]
+    assert (judged, stepped) == (5 + 2, 5 + 2)
+    none, judged, stepped = run(passing_check=None)
+    assert none.extra["best_iteration"] == order[0] == plain.extra["best_iteration"]
+    assert not none.extra["kept_for_targets"]
+    assert (judged, stepped) == (5 + 5, 5 + 5)  # one check per candidate, the lowest-error one's reused
+    assert none.rms_error == plain.rms_error and np.array_equal(none.current_a, plain.current_a)
+
+
 def test_a_diverging_full_step_is_halved_from_the_best_until_it_converges_and_learning_stops_when_none_helps():
     """A model 0.3x the plant's gain: the full step (0.8 / 0.3 = 2.7x the plant's inverse) diverges (measured 2.10 ->
     3.57 -> 6.09 m/s^2). After two such iterations the ILC goes back to the best with half the step, then a quarter,
@@ -273,7 +311,7 @@ def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_r
     summary read "0.35 -> 0.35" with no word of why; the line names the growth and the record's hand unit."""
     report = {"method": "acceleration", "iterations": 4, "best_iteration": 0, "lowest_error_iteration": 0,
               "rms_error_mps2": [0.35, 0.44, 0.69, 0.87, 0.35],
-              "conditioning": {"axes": {"x": {"displacement_peak_m": 1.795e-3}, "y": {"displacement_peak_m": 1.2e-3}}},
+              "record_displacement_peak_m": {"x": 1.795e-3, "y": 1.2e-3},
               "open_loop_replay": {"x": {"hand_unit_peak_m": 1.3e-3}, "y": {"hand_unit_peak_m": 0.9e-3}}}
     line = no_progress_warning(report)
     assert line.startswith("warning: no iteration improved on the first (the error grew to 0.87 m/s^2)")
@@ -282,8 +320,8 @@ def test_an_ilc_whose_iterations_never_improved_says_so_with_the_hand_unit_the_r
     # iteration 0 kept for the replay targets while a later one had the lower error: the learning did improve
     assert no_progress_warning({**report, "lowest_error_iteration": 3, "kept_for_targets": True}) is None
     assert no_progress_warning({**report, "iterations": 1, "rms_error_mps2": [0.35, 0.35]}) is None
-    # a record learnt as it is (no conditioning): what the replay reached
-    assert "hand unit to 1300 um" in no_progress_warning({**report, "conditioning": None})
+    # no measured displacement (a record conditioning could not read): what the replay reached
+    assert "hand unit to 1300 um" in no_progress_warning({**report, "record_displacement_peak_m": None})
 
 
 @pytest.mark.slow
@@ -305,7 +343,7 @@ def test_with_the_friction_on_the_ilc_goes_back_to_its_best_with_half_the_step_a
     assert err[rise + 2] < min(err[:rise])  # the half step from the best improves on it (measured 0.00964)
     assert res.extra["final_learning_gain"] == pytest.approx(res.extra["learning_gain"] / 2)
     assert not res.extra["stopped_early"] and len(res.rms_error) == setup.iterations + 1
-    best = res.extra["best_iteration"]
+    best = res.extra["lowest_error_iteration"]
     assert best > rise + 1 and err[best] == min(err)
     assert err[best] <= 0.85 * min(err[:rise])
     assert run["metrics"]["x"]["nrmse_1_30hz"] <= 0.04
@@ -447,13 +485,12 @@ def test_a_missed_replay_hints_at_the_model_update_only_where_it_can_help():
 
 
 def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
-    """A replay whose hand-unit peak is more than 10 % off the conditioned record's displacement peak on some axis
-    gets a warning naming the axis with both peaks; within 10 %, or without a conditioned record (a generated
-    reference), none."""
+    """A replay whose hand-unit peak is more than 10 % off the displacement peak the record asks for on some axis
+    (measured as conditioning does, under --no-condition too) gets a warning naming the axis with both peaks; within
+    10 %, or without a measured displacement (a generated reference), none."""
     def check(peak_x_m, peak_y_m, conditioned=True):
-        cond = {"axes": {"x": {"displacement_peak_m": 363e-6}, "y": {"displacement_peak_m": 223e-6}}}
         return {"open_loop_replay": {"x": {"hand_unit_peak_m": peak_x_m}, "y": {"hand_unit_peak_m": peak_y_m}},
-                "conditioning": cond if conditioned else None}
+                "record_displacement_peak_m": {"x": 363e-6, "y": 223e-6} if conditioned else None}
 
     line = displacement_warning(check(328e-6, 195e-6))
     assert line.startswith("warning: the replay's hand-unit displacement peak is off the record's (y: 195 um "

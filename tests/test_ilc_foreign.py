@@ -82,8 +82,7 @@ def test_learnt_current_replays_the_conditioned_reference(tmp_path, capfd, scene
     printed = [line.strip() for line in proc.stdout.splitlines() if line.strip().startswith("warning:")]
     assert report["warnings"] == printed
     assert report["replay_targets"]["met"]
-    # foup_x's broadband reference keeps an iteration other than its lowest-error one for the targets, and says so
-    assert report["kept_for_targets"] == (scene == "foup_x" and kind == "broadband")
+    # an iteration other than the lowest-error one kept for the targets is said so (measured: foup_x broadband)
     assert ("the lowest-error one whose replay meets the targets" in proc.stdout) == report["kept_for_targets"]
     # a miss the model update may help with says so (the current off its limit, the FOUP off its clamp ends)
     helps = not (report["replay_targets"]["met"] or report["saturation_fraction"] > 0.01

@@ -179,7 +179,8 @@ def cmd_ilc(args) -> int:
     unit = "m/s^2" if args.method == "acceleration" else "m"
     best = report.get("best_iteration")
     n = report["iterations"]
-    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {n} iterations (0-{n - 1}, "
+    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {n} "
+          f"{'iteration (0' if n == 1 else f'iterations (0-{n - 1}'}, "
           f"then an open-loop check{'' if best is None else f' of the one kept: iteration {best}'}{_kept(report)}"
           f"{_model_update(report)}{_backtracked(report)})")
     if stalled is not None:

@@ -5,8 +5,8 @@ current that reproduces it (:func:`twin.learn_disturbance.run_ilc`, 2-5 s per sy
 5 s record learnt with the friction on).
 The ILC is deterministic, so its current is kept on disk under a key that covers everything it depends
 on: the compiled scene (every parameter, as MuJoCo serializes it), the reference on the scene's grid, the
-method and iteration count, the MuJoCo / NumPy / SciPy versions and the source of ``controllers``, ``sysid``
-and the twin's core floor (any edit of that code makes a new key). A cached current is the same bytes the ILC
+method, iteration count, lead-in and run-out, the MuJoCo / NumPy / SciPy versions and the source of
+``controllers``, ``sysid`` and the twin's core floor (any edit of that code makes a new key). A cached current is the same bytes the ILC
 returned, so a run on it is the run without the cache.
 
 Where: ``$OHT_TWIN_CACHE`` if set (``off`` disables the cache), else ``$XDG_CACHE_HOME/oht-twin`` or
@@ -64,8 +64,9 @@ def _model_bytes(model) -> bytes:
 def key(setup) -> str:
     """The cache key (hex SHA-256) of a :class:`twin.learn_disturbance.ILCSetup`."""
     h = hashlib.sha256()
-    for part in (FORMAT, setup.axes, setup.method, str(setup.iterations), str(setup.model_update), mujoco.__version__,
-                 np.__version__, scipy.__version__, _code_digest()):
+    # the lead-in and run-out: where the record sits on the grid (a tapered record starts and ends with zeros too)
+    for part in (FORMAT, setup.axes, setup.method, str(setup.iterations), str(setup.model_update), repr(setup.lead_s),
+                 repr(setup.tail_s), mujoco.__version__, np.__version__, scipy.__version__, _code_digest()):
         h.update(part.encode())
         h.update(b"\0")
     h.update(_model_bytes(setup.model))

@@ -407,18 +407,19 @@ def small_record_warning(check: dict) -> str | None:
 
 
 def displacement_warning(check: dict) -> str | None:
-    """One line when the replay's hand-unit peak differs from the conditioned record's displacement peak by more
-    than :data:`REPLAY_PEAK_ERROR_MAX` on some axis (``check`` as for :func:`replay_warnings`; None without a
-    conditioned record): the targets are on the acceleration in 1-30 Hz, and what the record's displacement holds
-    below that band is not among them, while the scenarios score the hand unit's displacement."""
-    cond = (check.get("conditioning") or {}).get("axes", {})
-    off = {a: m["hand_unit_peak_m"] / cond[a]["displacement_peak_m"] - 1.0 for a, m in check["open_loop_replay"].items()
-           if a in cond and cond[a]["displacement_peak_m"] > 0}
+    """One line when the replay's hand-unit peak differs from the displacement peak the record asks for (its
+    ``record_displacement_peak_m``, as conditioning measures it) by more than :data:`REPLAY_PEAK_ERROR_MAX` on some
+    axis (``check`` as for :func:`replay_warnings`; None without it): the targets are on the acceleration in 1-30
+    Hz, and what the record's displacement holds below that band is not among them, while the scenarios score the
+    hand unit's displacement."""
+    asked = check.get("record_displacement_peak_m") or {}
+    off = {a: m["hand_unit_peak_m"] / asked[a] - 1.0 for a, m in check["open_loop_replay"].items()
+           if asked.get(a, 0.0) > 0}
     off = {a: v for a, v in off.items() if abs(v) > REPLAY_PEAK_ERROR_MAX}
     if not off:
         return None
     where = "; ".join(f"{a}: {1e6 * check['open_loop_replay'][a]['hand_unit_peak_m']:.0f} um against "
-                      f"{1e6 * cond[a]['displacement_peak_m']:.0f} um ({100 * v:+.0f} %)" for a, v in off.items())
+                      f"{1e6 * asked[a]:.0f} um ({100 * v:+.0f} %)" for a, v in off.items())
     why = ("the displacement ILC low-passes what it learns above its critical frequency"
            if check.get("method") == "displacement" else
            "the acceleration is learnt in band, the slow motion below it is not")
@@ -477,10 +478,9 @@ def no_progress_warning(report: dict) -> str | None:
     if report.get("lowest_error_iteration", report.get("best_iteration")) != 0 or report["iterations"] < 2:
         return None
     unit = "m/s^2" if report["method"] == "acceleration" else "m"
-    # what the record asks of the hand unit (its conditioned displacement), else what the replay reached
-    cond = report.get("conditioning")
-    hu = max(m["displacement_peak_m"] for m in cond["axes"].values()) if cond else \
-        max(m["hand_unit_peak_m"] for m in report["open_loop_replay"].values())
+    # what the record asks of the hand unit (as conditioning measures it), else what the replay reached
+    asked = report.get("record_displacement_peak_m")
+    hu = max(asked.values()) if asked else max(m["hand_unit_peak_m"] for m in report["open_loop_replay"].values())
     return (f"warning: no iteration improved on the first (the error grew to {max(err[1:-1]):.4g} {unit}): the ILC's "
             f"linear model does not describe what this record asks of the twin (hand unit to {1e6 * hu:.0f} um; with "
             f"a FOUP the linear range ends near 0.9 mm, docs/calibration.md)")
@@ -532,14 +532,14 @@ def ilc_figure(run: dict, title: str):
                      f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um", fontsize=9)
         ax.grid(True, alpha=0.3)
     rows[0].legend(loc="upper right", fontsize=8)
-    # what the scenarios score: the hand unit's displacement, beside the record's (1 Hz high-passed, as measured)
+    # what the scenarios score: the hand unit's displacement, beside the record's (high-passed, as measured)
     disp, asked = rows[len(axes)], run.get("record_displacement")
     for i, (a, colour) in enumerate(zip(axes, ("r", "b"))):
         if asked is not None:
             disp.plot(asked[0], 1e6 * asked[1][:, i], "k--" if i == 0 else "k:", lw=1.0, label=f"record, {a}")
         disp.plot(t, 1e6 * run["open_loop"]["pos"][:, i], f"{colour}-", lw=0.8, label=f"twin, open loop, {a}")
-    disp.set_title("hand-unit displacement: what the record asks (its double integral, 1 Hz high-passed) and the "
-                   "replay", fontsize=9)
+    disp.set_title("hand-unit displacement: what the record asks (its double integral, high-passed as conditioning "
+                   "does) and the replay", fontsize=9)
     disp.set_ylabel("hand unit [um]")
     disp.set_xlabel("time [s]")
     disp.legend(loc="upper right", fontsize=8, ncol=2)
@@ -548,6 +548,9 @@ def ilc_figure(run: dict, title: str):
     unit = "m/s^2" if run["method"] == "acceleration" else "m"
     rows[-1].semilogy(range(len(err) - 1), err[:-1], "bo-", label="iteration")
     rows[-1].semilogy([len(err) - 1], [err[-1]], "rs", label="open-loop check")
+    kept = res.extra.get("best_iteration")
+    if kept is not None:  # the iteration whose current the check replays
+        rows[-1].semilogy([kept], [err[kept]], "o", mfc="none", mec="g", ms=11, mew=1.5, label=f"kept ({kept})")
     rows[-1].set_xlabel("iteration")
     rows[-1].set_ylabel(f"RMS error [{unit}]")
     rows[-1].legend(fontsize=8)
