@@ -1,8 +1,8 @@
 """Every shipped controller on every family of inputs (reference kinds, played impacts, slow forcing): harm and hits.
 
-Families: the synthetic references of each kind (``--seeds``, learnt by ILC), played impact currents
-(``--impact-seeds``), and slow forcing at the actuation VCAs' full current (a step, 0.5-3 Hz sines, a 0.5-50 Hz
-chirp); per family and controller the median and worst reduction per signal, the worst harm, end-stop hits and the
+Families: the synthetic references of each kind (``--seeds``, learnt by ILC), your own records (``--record``,
+conditioned and learnt as ``oht-twin ilc`` does), played impact currents (``--impact-seeds``), and slow forcing at
+the actuation VCAs' full current (a step, 0.5-3 Hz sines, a 0.5-50 Hz chirp); per family and controller the median and worst reduction per signal, the worst harm, end-stop hits and the
 stroke peak, the open loop's floor (how far its peaks move under 1 mA nudges, ``--nudges``), and a sensitivity
 scan of small sines over 0.5-50 Hz (``--no-scan`` skips it).
 """
@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from sysid.reference import KINDS
-from twin import harness
+from twin import harness, learn_disturbance
 from twin.cli import guarded
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
@@ -35,6 +36,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="a Python file of your own controller, judged beside the shipped ones: it defines "
                         "make(model, axes) -> controller with reset(batch) and step(x_hu, x_mm) -> current (repeat "
                         "for several; default: none)")
+    p.add_argument("--record", action="append", default=[], metavar="CSV",
+                   help="a measured hand-unit acceleration (time_s,acc_x_mps2[,acc_y_mps2]), conditioned and learnt by "
+                        "ILC as `oht-twin ilc` does, judged as one more family, records (repeat for several; default: "
+                        "none)")
     p.add_argument("--duration", type=float, default=3.0, help="[s] of each impact and slow-forcing input (default 3)")
     p.add_argument("--no-scan", action="store_true", help="skip the sensitivity scan")
     p.add_argument("--nudges", type=int, default=rf.NUDGES,
@@ -67,20 +72,50 @@ def main(argv: list[str] | None = None) -> int:
     controllers = rf.Controllers(model, axes, chosen, own)  # designed now: one that is not a controller is refused
     plans = {kind: {f"seed {s}": plan_disturbance(args.scene, seed=s, kind=kind, model_update=args.ilc_model_update)
                     for s in seeds} for kind in KINDS}
+    if args.record:  # each file checked now (columns, rate, units), before any work
+        plans[rf.RECORDS] = {name: plan_disturbance(args.scene, reference_csv=path, model_update=args.ilc_model_update)
+                             for name, path in record_names(args.record).items()}
     out = run_dir(args.out, f"{rf.NAME}-{scene_name(args.scene)}")
+    checks = {}  # a record's replay check, as `oht-twin ilc` reports it
+    inputs = {}
     with partial_on_stop(out / "results.json", "learning the references"):
-        inputs = {kind: {name: plan.realize(progress=not args.quiet).current_a for name, plan in per.items()}
-                  for kind, per in plans.items()}
+        for family, per in plans.items():
+            inputs[family] = {}
+            for name, plan in per.items():
+                dist = plan.realize(progress=not args.quiet)
+                inputs[family][name] = rf.on_axes(dist.current_a, dist.axes, axes)
+                if dist.replay is not None:
+                    checks[name] = {"source": dist.source, **dist.replay,
+                                    "warnings": learn_disturbance.replay_warnings(dist.replay)}
     dt = float(model.opt.timestep)
     inputs["impacts"] = {f"seed {s}": rf.impact_currents(s, dt, axes, args.duration) for s in impact_seeds}
     inputs["slow"] = rf.slow_forcing(model, axes, args.duration)
     with partial_on_stop(out / "results.json", rf.NAME):
         result = rf.study(model, scene_name(args.scene), inputs, controllers, out=out, scan=not args.no_scan,
                           nudges=args.nudges, progress=not args.quiet)
+    if checks:
+        result.results["record_checks"] = checks
     rf.save(result, out)
     rf.print_summary(result)
+    for name, check in checks.items():
+        print(f"record {name}: the open-loop replay on the twin: " + "; ".join(
+            learn_disturbance.replay_axis_line(a, check) for a in check["open_loop_replay"]))
+        for warning in check["warnings"]:
+            print(f"  {warning}")
     print(f"wrote {out}")
     return 0
+
+
+def record_names(paths: list[str]) -> dict[str, Path]:
+    """Each record's name in the results (its file name without the suffix; a repeated name gets ``-2``, ``-3``)."""
+    out: dict[str, Path] = {}
+    for p in map(Path, paths):
+        name, k = p.stem, 1
+        while name in out:
+            k += 1
+            name = f"{p.stem}-{k}"
+        out[name] = p
+    return out
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import read_result, run_cli
+from foreign_references import ring_reference_csv
 from twin import disturbance
 from twin.errors import InputError
 from twin.harness import controller_file
@@ -22,15 +23,24 @@ def test_slow_forcing_is_at_the_actuation_vcas_full_current():
 
 @pytest.mark.slow
 def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
-    """The summary is the per-input rows' own median / worst / hits; the goal follows from the summary."""
+    """The summary is the per-input rows' own median / worst / hits; the goal follows from the summary. A user's
+    record (rings at random times, 1.5 s at 1 kHz, X only) is one more family, with the
+    replay check `oht-twin ilc` would print kept beside it."""
     own = _controller_file(tmp_path)
+    record = ring_reference_csv(2, tmp_path / "rings.csv", duration_s=1.5, fs_hz=1000.0, axes=1)
     proc = run_cli(capfd, "run", "robustness_families", "--scene", "foup_x", "--controllers", "pid,dobc", "--seeds", "0",
                    "--impact-seeds", "0,1", "--duration", "1", "--nudges", "2", "--no-scan", "--quiet", "--controller-file", own,
-                   "--out", str(tmp_path / "o"))
+                   "--record", record, "--out", str(tmp_path / "o"))
     assert proc.returncode == 0, proc.stderr
     tmp_path = tmp_path / "o"
     res = read_result(tmp_path / "results.json")
-    assert res["partial"] is False and set(res["families"]) == set(rf.FAMILIES)
+    assert res["partial"] is False and set(res["families"]) == {*rf.FAMILIES, rf.RECORDS}
+    assert list(res["families"][rf.RECORDS]) == ["rings"] and list(res["record_checks"]) == ["rings"]
+    check = res["record_checks"]["rings"]
+    assert str(record) in check["source"] and check["conditioning"]["highpass_hz"] == 1.0
+    assert f"record rings: the open-loop replay on the twin: x: NRMSE 1-30 Hz " \
+           f"{check['open_loop_replay']['x']['nrmse_1_30hz']:.3f}" in proc.stdout
+    assert all(f"  {w}" in proc.stdout.splitlines() for w in check["warnings"])
     assert res["controllers"] == ["pid", "dobc", "idle"]
     for rows in res["families"].values():  # a controller that gives no current changes no peak
         for row in rows.values():
@@ -139,7 +149,12 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
     not_one = _controller_file(tmp_path, "def make(model, axes):\n    return 42\n", "not_one.py")
     shadow = _controller_file(tmp_path, OWN_CONTROLLER.replace('NAME = "idle"', 'NAME = "pid"'), "shadow.py")
     flat = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))", "0.0"), "flat.py")
+    in_mm = tmp_path / "in_mm.csv"  # a record in mm/s^2: 1000x the motion it means
+    in_mm.write_text("time_s,acc_x_mps2\n" + "".join(f"{k / 1000:g},{500 * np.sin(0.05 * k):.6g}\n"
+                                                      for k in range(2000)))
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
+                         (["--record", tmp_path / "none.csv"], "none.csv"),
+                         (["--record", in_mm], "mm/s^2 reads 1000x"),
                          (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
                          (["--seeds", "x"], "--seeds"), (["--nudges", "-1"], "--nudges"),
                          (["--controller-file", tmp_path / "none.py"], "no such Python file"),

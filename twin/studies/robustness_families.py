@@ -4,6 +4,7 @@ Families (each judged apart, median and worst over its inputs):
 
 - ``joint-rings`` and ``broadband``: the synthetic references of each kind (:data:`sysid.reference.KINDS`),
   seeds as given, learnt by ILC on the scene (read back from the disk cache when learnt before);
+- ``records`` (only when given): a user's own measured records, conditioned and learnt as ``oht-twin ilc`` does;
 - ``impacts``: played actuation-VCA currents, 10-40 ms half-sine pulses of 1-3 A from rest at random times
   plus 2-40 Hz noise (:func:`impact_currents`);
 - ``slow``: adversarial slow forcing at the actuation VCAs' full current: a step, 0.5-3 Hz sines and a
@@ -44,6 +45,8 @@ NAME = "robustness_families"
 #: the shipped controllers: name -> builder ``(model, axes) -> controller``
 CONTROLLERS = SHIPPED
 FAMILIES = ("joint-rings", "broadband", "impacts", "slow")
+#: the family of a user's own records, judged beside the others when given
+RECORDS = "records"
 #: the slow sines [Hz] and the chirp's band [Hz]
 SLOW_SINES_HZ = (0.5, 1.0, 2.0, 3.0)
 CHIRP_HZ = (0.5, 50.0)
@@ -59,6 +62,15 @@ GOAL = {"family": "broadband", "median_foup_reduction": 0.35, "worst_foup_reduct
 #: do no harm: no signal's peak more than ``harm_bound`` above the open loop's on any input of a family, the slow
 #: family's chirp left out (it shakes the hand unit harder than any coil can follow its magnet)
 NO_HARM = {"harm_bound": 0.03, "left_out": ("chirp",)}
+
+
+def on_axes(current_a: np.ndarray, current_axes: str, axes: str) -> np.ndarray:
+    """A current (n, len(current_axes)) [A] on the scene's driven ``axes``: an axis the current does not drive
+    (an X-only record on a two-axis scene) stays at zero."""
+    out = np.zeros((len(current_a), len(axes)))
+    for i, a in enumerate(current_axes):
+        out[:, axes.index(a)] = current_a[:, i]
+    return out
 
 
 def full_current(model: mujoco.MjModel, axes: str) -> np.ndarray:
