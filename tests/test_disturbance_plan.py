@@ -198,7 +198,9 @@ def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(t
                                         "lead_and_tail_acc_peak_mps2": 0.0, "reference_peak_mps2": 0.5,
                                         "current_peak_a": 0.3}},
              "replay_targets": {"met": True}, "saturation_fraction": 0.0, "conditioning": report,
-             "record_displacement_peak_m": {"x": report["axes"]["x"]["displacement_peak_m"]}}
+             "record_displacement_peak_m": {"x": report["axes"]["x"]["displacement_peak_m"]},
+             "record_displacement_band_shares": {"bands_hz": report["displacement_bands_hz"],
+                                                 "axes": {"x": report["axes"]["x"]["displacement_band_shares"]}}}
 
     def realize(self, progress=False):
         return disturbance.Disturbance(t, 0.2 * cur[:, None], "x", "a record", None, check)

@@ -519,14 +519,20 @@ def test_a_record_that_asks_almost_no_motion_is_named_with_its_unit_in_question(
 
 def test_a_record_learnt_as_it_is_still_has_its_displacement_measured(tmp_path):
     """Under ``--no-condition`` the record is learnt as given, but the displacement it asks of the hand unit is
-    measured as conditioning measures it (the same numbers), so that a record in g is still named."""
+    measured as conditioning measures it (the same numbers: its peak and where its power sits), so that a record
+    in g is still named and a scenario still says where its motion sits."""
     t = np.arange(3000) / 1000.0
     acc = 0.3 * np.sin(2 * np.pi * 6.0 * t) * np.sin(np.pi * t / 3.0) ** 2  # ~200 um of hand unit at 6 Hz
     path = tmp_path / "record_in_g.csv"
     path.write_text("time_s,acc_x_mps2\n" + "".join(f"{a:g},{b:.9g}\n" for a, b in zip(t, acc / 9.81)))
-    kept = prepare_ilc("hand_unit_x", path).record_displacement_peak_m
+    conditioned = prepare_ilc("hand_unit_x", path)
+    kept = conditioned.record_displacement_peak_m
     raw = prepare_ilc("hand_unit_x", path, condition=False)
     assert raw.conditioning is None and raw.record_displacement_peak_m == kept
+    report = conditioned.conditioning
+    assert raw.record_displacement_band_shares == {"bands_hz": report["displacement_bands_hz"],
+                                                   "axes": {"x": report["axes"]["x"]["displacement_band_shares"]}}
+    assert raw.record_displacement_band_shares["axes"]["x"][2] > 0.9  # its 6 Hz at 5-15 Hz
     assert kept["x"] == pytest.approx(0.3 / 9.81 / (2 * np.pi * 6.0) ** 2, rel=0.1)
     assert small_record_warning({"record_displacement_peak_m": raw.record_displacement_peak_m}) is not None
 

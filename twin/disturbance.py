@@ -77,7 +77,8 @@ def record_check(setup, current_a: np.ndarray, metrics: dict | None = None) -> d
     return {"method": setup.method, "open_loop_replay": metrics,
             "replay_targets": learn_disturbance.replay_targets(metrics),
             "saturation_fraction": learn_disturbance.saturation_fraction(setup.model, current_a, setup.axes),
-            "conditioning": setup.conditioning, "record_displacement_peak_m": setup.record_displacement_peak_m}
+            "conditioning": setup.conditioning, "record_displacement_peak_m": setup.record_displacement_peak_m,
+            "record_displacement_band_shares": setup.record_displacement_band_shares}
 
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,

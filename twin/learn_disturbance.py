@@ -16,7 +16,14 @@ import numpy as np
 from controllers.constants import ILC_CRITICAL_RAD_S
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
-from sysid.conditioning import HIGHPASS_HZ, TAPER_S, condition_reference, displacement_from_acceleration
+from sysid.conditioning import (
+    HIGHPASS_HZ,
+    TAPER_S,
+    band_shares,
+    condition_reference,
+    displacement_bands_hz,
+    displacement_from_acceleration,
+)
 from sysid.csvio import read_reference_csv, reference_csv_text, resample
 from sysid.ilc import REST_S, ILCResult, acceleration_ilc, convergence, displacement_ilc, saturation_share
 from sysid.validation import band_nrmse, nrmse, peak_error
@@ -103,6 +110,18 @@ class ILCSetup:
         if self.record_displacement is None:
             return None
         return {a: float(np.max(np.abs(self.record_displacement[1][:, i]))) for i, a in enumerate(self.axes)}
+
+    @property
+    def record_displacement_band_shares(self) -> dict | None:
+        """Where the record's displacement power sits: ``{"bands_hz": [[lo, hi], ...], "axes": {axis: shares}}``
+        over :func:`sysid.conditioning.displacement_bands_hz` at the record's rate, as conditioning reports it
+        (None if not measured)."""
+        if self.record_displacement is None:
+            return None
+        t, x = self.record_displacement
+        fs = 1.0 / float(t[1] - t[0])
+        return {"bands_hz": [list(b) for b in displacement_bands_hz(fs)],
+                "axes": {a: band_shares(x[:, i], fs) for i, a in enumerate(self.axes)}}
 
     @property
     def record(self) -> slice:
@@ -262,6 +281,7 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
             "friction": setup.friction,
             "conditioning": setup.conditioning, "raw_reference": setup.raw if setup.conditioning else None,
             "record_displacement_peak_m": setup.record_displacement_peak_m,
+            "record_displacement_band_shares": setup.record_displacement_band_shares,
             "record_displacement": setup.record_displacement,
             "lead_s": setup.lead_s, "tail_s": setup.tail_s, **info}
 
@@ -501,6 +521,7 @@ def ilc_report(run: dict, scene: str) -> dict:
            "last_iteration_open_loop": True, "saturation_fraction": res.saturation_fraction,
            "open_loop_replay": run["metrics"], "conditioning": run.get("conditioning"),
            "record_displacement_peak_m": run.get("record_displacement_peak_m"),
+           "record_displacement_band_shares": run.get("record_displacement_band_shares"),
            "lead_s": run["lead_s"], "tail_s": run["tail_s"], "friction": run["friction"],
            **{k: v for k, v in res.extra.items() if k != "reference_m"}}
     rep["replay_targets"] = replay_targets(run["metrics"])

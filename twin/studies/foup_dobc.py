@@ -49,12 +49,11 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
     if x_only:
         current[:, 1:] = 0.0
     info = {"scene": scene, "disturbance": dist.source, "x_only": x_only}
-    if dist.replay is not None and dist.replay.get("conditioning"):  # a user's record: where its played motion sits
-        cond = dist.replay["conditioning"]
-        played = cond["axes"] if not x_only else {a: r for a, r in cond["axes"].items() if a == "x"}
+    shares = None if dist.replay is None else dist.replay.get("record_displacement_band_shares")
+    if shares is not None:  # a user's record (conditioned or learnt as it is): where its played motion sits
         info["record_displacement_band_shares"] = {
-            "bands_hz": cond["displacement_bands_hz"],
-            "axes": {a: r["displacement_band_shares"] for a, r in played.items()}}
+            "bands_hz": shares["bands_hz"],
+            "axes": {a: v for a, v in shares["axes"].items() if not x_only or a == "x"}}
     runs = run_each({
         "open_loop": lambda: run(model, current, None, axes=dist.axes, pose_every=100),
         "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=gains), axes=dist.axes,
