@@ -107,9 +107,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def record_names(paths: list[str]) -> dict[str, Path]:
-    """Each record's name in the results (its file name without the suffix; a repeated name gets ``-2``, ``-3``)."""
+    """Each record's name in the results (its file name without the suffix; two files of one name get ``-2``,
+    ``-3``); the same file twice is refused (it would count one record twice in the family's median and worst)."""
     out: dict[str, Path] = {}
     for p in map(Path, paths):
+        if any(p.resolve() == q.resolve() for q in out.values()):
+            raise InputError(f"--record {p}: given twice (each record counts once in the family's median and worst)")
         name, k = p.stem, 1
         while name in out:
             k += 1

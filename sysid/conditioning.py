@@ -4,7 +4,10 @@ A vehicle on the track drifts: the double integral of its hand-unit acceleration
 testbed that shakes the hand unit in place cannot follow. Appendix D high-passes the record at 1 Hz; here
 the record is turned into the displacement a testbed can play, and back:
 
-1. the offset (the record's mean acceleration) is removed;
+1. the offset and a linear trend of the acceleration (a sensor's bias and its drift over the record; the
+   least-squares line, through the record's mean at its middle) are removed: a sustained trend is no motion a
+   hand unit on its cables makes, and left in, the high-pass's long tails would turn it into slow displacement
+   at both ends;
 2. the displacement is the double integral within the pass band
    (:func:`displacement_from_acceleration`: a zero-phase second-order Butterworth high-pass
    at ``highpass_hz`` on each integration, so neither an offset nor a drift survives);
@@ -113,7 +116,8 @@ class Conditioned:
     removed: dict = field(default_factory=dict)
 
     def report(self) -> dict:
-        """JSON-ready: the pass band and tapers, and per axis the offset [m/s^2], the raw record's drift (its
+        """JSON-ready: the pass band and tapers, and per axis the offset [m/s^2] and trend [m/s^2 per s] removed,
+        the raw record's drift (its
         plain double integral at the end: displacement [m] and velocity [m/s]), RMS and peak of the raw, the
         conditioned and the removed acceleration [m/s^2], the conditioned displacement's peak [m] and the share of
         its power in each of ``displacement_bands_hz`` [Hz] (:func:`band_shares`); ``sample_rate_hz`` [Hz]."""
@@ -124,7 +128,7 @@ class Conditioned:
 
 
 def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = HIGHPASS_HZ,
-                        taper_s: float = TAPER_S, axes: str | None = None) -> Conditioned:
+                        taper_s: float = TAPER_S, axes: str | None = None, detrend: bool = True) -> Conditioned:
     """Condition ``acc`` (``(n, axes)`` [m/s^2] at uniform times ``t`` [s]) as the module docstring says.
 
     Parameters
@@ -135,6 +139,9 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
         Length of the taper at each end [s]; at most a quarter of the record.
     axes : str, optional
         Names of the columns (default ``"xy"[:n_axes]``), for the report.
+    detrend : bool
+        Remove the acceleration's linear trend with its offset (a measured record's sensor drift); False removes the
+        offset alone, for a made signal whose slow trend is motion (the generator's vehicle acceleration).
     """
     t = np.asarray(t, dtype=float)
     a = np.asarray(acc, dtype=float)
@@ -157,7 +164,9 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
         raise InputError(f"high-pass corner {highpass_hz} Hz must be below Nyquist ({0.5 / dt:g} Hz)")
     names = axes or "xy"[:a.shape[1]]
     offset = a.mean(axis=0)
-    x = displacement_from_acceleration(a - offset, dt, highpass_hz)
+    tc = t - t.mean()
+    trend = tc @ (a - offset) / (tc @ tc) if detrend else np.zeros(a.shape[1])  # the least-squares slope [m/s^3]
+    x = displacement_from_acceleration(a - offset - np.outer(tc, trend), dt, highpass_hz)
     x *= taper_window(len(t), taper_s / dt)[:, None]
     # its second derivative in the frequency domain (a difference operator would cut the band near Nyquist);
     # the tapered displacement is smooth and at rest, so the ends are zero to rounding
@@ -169,7 +178,7 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
     removed = a - out
     rep = {}
     for i, name in enumerate(names):
-        rep[name] = {"offset_mps2": float(offset[i]),
+        rep[name] = {"offset_mps2": float(offset[i]), "trend_mps2_per_s": float(trend[i]),
                      "raw_drift_m": float(x_raw[-1, i]), "raw_end_velocity_mps": float(v_raw[-1, i]),
                      "raw_rms_mps2": _rms(a[:, i]), "raw_peak_mps2": _peak(a[:, i]),
                      "conditioned_rms_mps2": _rms(out[:, i]), "conditioned_peak_mps2": _peak(out[:, i]),
@@ -218,8 +227,8 @@ def describe(report: dict) -> str:
     conditioned record's hand-unit displacement peak (the thesis' open-loop hand unit peaks at about 800 um: a
     record in the wrong unit shows here) and where its power sits."""
     bands = band_labels(report["displacement_bands_hz"])
-    parts = [f"  {a}: offset {r['offset_mps2']:+.3g} m/s^2, drift {_length(r['raw_drift_m'])} (the raw record "
-             f"integrated twice) removed (removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} "
+    parts = [f"  {a}: offset {r['offset_mps2']:+.3g} m/s^2, trend {r['trend_mps2_per_s']:+.3g} m/s^2 per s, drift "
+             f"{_length(r['raw_drift_m'])} (the raw record integrated twice) removed (removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} "
              f"m/s^2 of raw RMS {r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}); hand unit peak "
              f"{1e6 * r['displacement_peak_m']:.0f} um, its power at {bands} "
              + "/".join(f"{100 * v:.0f}" for v in r["displacement_band_shares"]) + " %"

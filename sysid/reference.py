@@ -212,7 +212,8 @@ def broadband_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float 
         rough = signal.sosfilt(band, rng.standard_normal(len(t))) * v_rel
         parts = [unit(impacts), unit(rough)] + ([unit(a_vehicle)] if axis == "x" else [])
         out.append(sum(rng.uniform(0.5, 1.5) * p for p in parts))
-    c = condition_reference(t, np.column_stack(out), taper_s=0.25, axes=axes)
+    # the vehicle's speed changes are motion, not a sensor's drift: the offset alone is removed, not a trend
+    c = condition_reference(t, np.column_stack(out), taper_s=0.25, axes=axes, detrend=False)
     scale = np.array([1.0, y_to_x])[:len(axes)] * hand_unit_peak_m / np.max(np.abs(c.displacement), axis=0)
     return t, c.acc * scale
 

@@ -48,9 +48,28 @@ def test_an_offset_is_removed_and_reported():
     # the line a user reads gives each drift in the unit that reads best: 0.225 m of the offset in 3 s, and
     # 30 s of it as 22.5 m, not "+2.25e+04 mm"
     line = describe(c.report())
-    assert "x: offset +0.05 m/s^2, drift +225 mm (the raw record integrated twice) removed" in line
+    assert "x: offset +0.05 m/s^2, trend " in line and ", drift +225 mm (the raw record integrated twice) removed" in line
     t30 = np.arange(30000) / 1000.0
     assert "drift +22.5 m (the raw record integrated twice) removed" in describe(condition_reference(t30, np.full((30000, 1), 0.05)).report())
+
+
+def test_a_sensor_drift_in_the_acceleration_is_removed_and_reported():
+    """A linear trend of the acceleration (an accelerometer's bias drifting 0.02 m/s^2 per s, on top of an offset)
+    is no motion: the conditioned record is the one without it (measured: to 1e-12 of the rings' peak
+    acceleration, the rings' own slope fitted out of both alike), and the report gives the trend. Left in (the
+    offset removed alone), the high-pass's tails made it slow displacement at both ends: measured 139 / 70 um
+    against the rings' 722 um here, ~200 um on a user's 5 s record."""
+    t, a = _rings(1000.0)
+    drift = 0.1 + 0.02 * (t - t.mean())[:, None] * np.array([1.0, -0.5])
+    c, ref = condition_reference(t, a + drift), condition_reference(t, a)
+    _at_rest(c, 0.05)
+    rep = c.report()["axes"]
+    assert rep["x"]["trend_mps2_per_s"] == pytest.approx(0.02 + ref.report()["axes"]["x"]["trend_mps2_per_s"],
+                                                        abs=1e-12)
+    assert rep["y"]["trend_mps2_per_s"] == pytest.approx(-0.01 + ref.report()["axes"]["y"]["trend_mps2_per_s"],
+                                                        abs=1e-12)
+    assert np.max(np.abs(c.acc - ref.acc)) < 1e-9 * np.max(np.abs(ref.acc))
+    assert np.max(np.abs(c.displacement - ref.displacement)) < 1e-9 * np.max(np.abs(ref.displacement))
 
 
 def test_a_displacement_drift_is_removed():

@@ -35,6 +35,7 @@ from twin.learn_disturbance import (
     run_ilc,
     run_out_warning,
     small_record_warning,
+    unconditioned_warning,
 )
 
 
@@ -471,10 +472,12 @@ def test_with_a_model_update_the_ilc_replays_broadband_seed_4_within_0_04_with_t
 def test_a_missed_replay_hints_at_the_model_update_only_where_it_can_help():
     """The hint goes with a replay that misses its targets while the current stays off its limit and the FOUP off
     its clamp ends; a met replay, a saturated current (the record asks more than the coil gives) and a FOUP on its
-    clamp ends (where the update keeps the linearization) get none."""
-    def check(met=False, saturation=0.0, travel_m=0.5e-3):
+    clamp ends (where the update keeps the linearization) get none, and so does a record asking almost no motion
+    (a record in g: its unit is the thing to check)."""
+    def check(met=False, saturation=0.0, travel_m=0.5e-3, asked_m=300e-6):
         return {"replay_targets": {"met": met}, "saturation_fraction": saturation,
-                "open_loop_replay": {"x": {"clamp_travel_peak_m": travel_m, "clamp_gap_m": 0.93e-3}}}
+                "open_loop_replay": {"x": {"clamp_travel_peak_m": travel_m, "clamp_gap_m": 0.93e-3}},
+                "record_displacement_peak_m": {"x": asked_m}}
 
     hint = model_update_hint(check(), "--model-update")
     assert hint.startswith("hint: --model-update learns on the twin's measured response after iteration 3")
@@ -482,6 +485,7 @@ def test_a_missed_replay_hints_at_the_model_update_only_where_it_can_help():
     assert model_update_hint(check(met=True), "--model-update") is None
     assert model_update_hint(check(saturation=0.2), "--model-update") is None
     assert model_update_hint(check(travel_m=1.0e-3), "--model-update") is None
+    assert model_update_hint(check(asked_m=31e-6), "--model-update") is None
 
 
 def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
@@ -535,6 +539,25 @@ def test_a_record_learnt_as_it_is_still_has_its_displacement_measured(tmp_path):
     assert raw.record_displacement_band_shares["axes"]["x"][2] > 0.9  # its 6 Hz at 5-15 Hz
     assert kept["x"] == pytest.approx(0.3 / 9.81 / (2 * np.pi * 6.0) ** 2, rel=0.1)
     assert small_record_warning({"record_displacement_peak_m": raw.record_displacement_peak_m}) is not None
+
+
+def test_a_record_learnt_as_it_is_that_drifts_away_is_named_with_the_remedy(tmp_path):
+    """Under ``--no-condition`` a record keeps its offset: 0.2 m/s^2 over 3 s is a 0.9 m drift of its double
+    integral, which no testbed plays from rest; the warning names the offset, the drift and the remedy. The same
+    record conditioned, or a record with no offset learnt as it is, gets none."""
+    t = np.arange(3000) / 1000.0
+    acc = 0.3 * np.sin(2 * np.pi * 6.0 * t) * np.sin(np.pi * t / 3.0) ** 2
+    path, clean = tmp_path / "offset.csv", tmp_path / "clean.csv"
+    path.write_text("time_s,acc_x_mps2\n" + "".join(f"{a:g},{b + 0.2:.9g}\n" for a, b in zip(t, acc)))
+    clean.write_text("time_s,acc_x_mps2\n" + "".join(f"{a:g},{b:.9g}\n" for a, b in zip(t, acc)))
+    raw = prepare_ilc("hand_unit_x", path, condition=False)
+    line = unconditioned_warning({"kept_drift": raw.kept_drift})
+    assert line.startswith("warning: learnt as it is (--no-condition), the record drifts (x: offset +0.2 m/s^2, its "
+                           "double integral +899 mm at the end)")  # 0.2 * 2.999^2 / 2, and the sine's own
+    assert line.endswith("without --no-condition its offset, trend and drift are removed")
+    assert prepare_ilc("hand_unit_x", path).kept_drift is None
+    assert unconditioned_warning({"kept_drift": prepare_ilc("hand_unit_x", clean, condition=False).kept_drift}) is None
+    assert unconditioned_warning({"kept_drift": None}) is None
 
 
 def test_a_replay_that_moves_the_hand_unit_hard_outside_the_record_is_named():

@@ -168,7 +168,7 @@ def test_with_a_model_update_a_second_outside_record_replays_within_the_targets(
     replay 0.011 / 0.011; plain ILC 0.057 / 0.062; the same update without the coherence weight 0.145 / 0.119, a
     miss, all measured); held at 0.03 and peaks within 10 %. The record ends with the hand unit off its rest: outside
     it (the lead-in and run-out, where the current is brought to rest over 0.2 s) the hand unit's acceleration peak
-    is 5.4 / 6.0 % of the record's (measured; a 20 ms rest window lets the plain ILC's Y reach 90 %); held at
+    is 3.4 / 6.0 % of the record's (measured; a 20 ms rest window let the plain ILC's Y reach 90 %); held at
     12 %."""
     ref = bump_record_csv(tmp_path / "record.csv")
     out = tmp_path / "ilc"

@@ -155,6 +155,7 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
                          (["--record", tmp_path / "none.csv"], "none.csv"),
                          (["--record", in_mm], "mm/s^2 reads 1000x"),
+                         (["--record", in_mm, "--record", in_mm], "given twice"),
                          (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
                          (["--seeds", "x"], "--seeds"), (["--nudges", "-1"], "--nudges"),
                          (["--controller-file", tmp_path / "none.py"], "no such Python file"),

@@ -78,7 +78,7 @@ def record_check(setup, current_a: np.ndarray, metrics: dict | None = None) -> d
             "replay_targets": learn_disturbance.replay_targets(metrics),
             "saturation_fraction": learn_disturbance.saturation_fraction(setup.model, current_a, setup.axes),
             "conditioning": setup.conditioning, "record_displacement_peak_m": setup.record_displacement_peak_m,
-            "record_displacement_band_shares": setup.record_displacement_band_shares}
+            "record_displacement_band_shares": setup.record_displacement_band_shares, "kept_drift": setup.kept_drift}
 
 
 def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_csv: str | Path | None = None,

@@ -98,6 +98,9 @@ class ILCSetup:
     #: learnt conditioned: (t [s] from 0, x (n, axes) [m]) at the record's times; None where conditioning cannot
     #: read the record
     record_displacement: tuple | None = None
+    #: a record learnt as it is (not conditioned): per axis its offset [m/s^2] and the drift of its plain double
+    #: integral [m] that the ILC is then asked to follow (:func:`unconditioned_warning`); None when conditioned
+    kept_drift: dict | None = None
 
     @property
     def friction(self) -> bool:
@@ -222,8 +225,10 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     if model_update and iterations <= MODEL_UPDATE_AT:
         raise InputError(f"a model update after iteration {MODEL_UPDATE_AT} needs more than {MODEL_UPDATE_AT} "
                          f"iterations, got {iterations}")
+    kept = None if condition or measured is None else {
+        a: {"offset_mps2": r["offset_mps2"], "raw_drift_m": r["raw_drift_m"]} for a, r in measured["axes"].items()}
     return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report,
-                    float(t_ref[0]), model_update, None if c is None else (c.t, c.displacement))
+                    float(t_ref[0]), model_update, None if c is None else (c.t, c.displacement), kept)
 
 
 def acceleration_model(model: mujoco.MjModel, axes: str):
@@ -282,7 +287,7 @@ def run_ilc(setup: ILCSetup, *, progress: bool = True) -> dict:
             "conditioning": setup.conditioning, "raw_reference": setup.raw if setup.conditioning else None,
             "record_displacement_peak_m": setup.record_displacement_peak_m,
             "record_displacement_band_shares": setup.record_displacement_band_shares,
-            "record_displacement": setup.record_displacement,
+            "record_displacement": setup.record_displacement, "kept_drift": setup.kept_drift,
             "lead_s": setup.lead_s, "tail_s": setup.tail_s, **info}
 
 
@@ -386,7 +391,8 @@ def replay_warning(targets: dict, metrics: dict, saturation_fraction: float) -> 
         return None
     parts = []
     for a, miss in targets["missed"].items():
-        what = [f"NRMSE 1-30 Hz {miss['nrmse_1_30hz']:.3f}" if "nrmse_1_30hz" in miss else "",
+        # four digits: a miss by less than 0.0005 would print as the limit itself
+        what = [f"NRMSE 1-30 Hz {miss['nrmse_1_30hz']:.4f}" if "nrmse_1_30hz" in miss else "",
                 f"peak {100 * miss['peak_error']:+.1f} %" if "peak_error" in miss else ""]
         parts.append(f"{a}: {', '.join(w for w in what if w)} (hand unit peak {1e6 * metrics[a]['hand_unit_peak_m']:.0f} um)")
     why = ""
@@ -424,6 +430,20 @@ def small_record_warning(check: dict) -> str | None:
     return (f"warning: the record asks the hand unit for {1e6 * x:.0f} um at most ({a}; the testbed's open loop peaks "
             f"near 800 um, and a motion this small the bearing's stick-slip shapes): is acc_{a}_mps2 in m/s^2? "
             f"a record in g reads 9.81x smaller")
+
+
+def unconditioned_warning(check: dict) -> str | None:
+    """One line for a record learnt as it is (``--no-condition``; ``check["kept_drift"]``) whose plain double
+    integral drifts by more than :data:`RECORD_DISPLACEMENT_MAX_M` on some axis: an offset or a sensor's drift kept
+    in the record asks the hand unit to travel away, which no testbed plays from rest (the ILC then rides its
+    current's limit to follow it). None otherwise."""
+    far = {a: k for a, k in (check.get("kept_drift") or {}).items() if abs(k["raw_drift_m"]) > RECORD_DISPLACEMENT_MAX_M}
+    if not far:
+        return None
+    where = "; ".join(f"{a}: offset {k['offset_mps2']:+.3g} m/s^2, its double integral {1e3 * k['raw_drift_m']:+.0f} mm "
+                      f"at the end" for a, k in far.items())
+    return (f"warning: learnt as it is (--no-condition), the record drifts ({where}): no testbed plays that from "
+            f"rest; without --no-condition its offset, trend and drift are removed")
 
 
 def displacement_warning(check: dict) -> str | None:
@@ -469,10 +489,11 @@ def run_out_warning(check: dict) -> str | None:
 def replay_warnings(check: dict) -> list[str]:
     """The warning lines of an open-loop replay check (``open_loop_replay``, ``replay_targets``,
     ``saturation_fraction`` and ``conditioning``, as :func:`ilc_report` and :func:`twin.disturbance.record_check`
-    hold them): a record that asks almost no motion (:func:`small_record_warning`), the record not reproduced
+    hold them): a record learnt as it is that drifts away (:func:`unconditioned_warning`), a record that asks
+    almost no motion (:func:`small_record_warning`), the record not reproduced
     (:func:`replay_warning`), its displacement not (:func:`displacement_warning`), a loud lead-in or run-out
     (:func:`run_out_warning`), the FOUP on its clamp ends (:func:`clamp_warning`)."""
-    lines = (small_record_warning(check),
+    lines = (unconditioned_warning(check), small_record_warning(check),
              replay_warning(check["replay_targets"], check["open_loop_replay"], check["saturation_fraction"]),
              displacement_warning(check), run_out_warning(check), clamp_warning(check["open_loop_replay"]))
     return [w for w in lines if w is not None]
@@ -482,9 +503,11 @@ def model_update_hint(check: dict, option: str) -> str | None:
     """One line for a record the ILC without a model update did not reproduce (``check`` as for
     :func:`replay_warnings`), where learning on the twin's measured response may: the current not at its limit and
     the replay's FOUP off its clamp ends (on them the update would keep the linearization; it judges the current of
-    its own iteration, which may still differ); ``option`` is the command's flag for it. None otherwise."""
+    its own iteration, which may still differ); ``option`` is the command's flag for it. None otherwise, and for a
+    record that asks almost no motion (:func:`small_record_warning`: its unit, not the model, is the first thing to
+    check)."""
     if (check["replay_targets"]["met"] or check["saturation_fraction"] > 0.01
-            or clamp_warning(check["open_loop_replay"]) is not None):
+            or clamp_warning(check["open_loop_replay"]) is not None or small_record_warning(check) is not None):
         return None
     return (f"hint: {option} learns on the twin's measured response after iteration {MODEL_UPDATE_AT}, which brought "
             f"broadband records 1.6-3.7x closer (docs/disturbance_generation.md)")
@@ -522,6 +545,7 @@ def ilc_report(run: dict, scene: str) -> dict:
            "open_loop_replay": run["metrics"], "conditioning": run.get("conditioning"),
            "record_displacement_peak_m": run.get("record_displacement_peak_m"),
            "record_displacement_band_shares": run.get("record_displacement_band_shares"),
+           "kept_drift": run.get("kept_drift"),
            "lead_s": run["lead_s"], "tail_s": run["tail_s"], "friction": run["friction"],
            **{k: v for k, v in res.extra.items() if k != "reference_m"}}
     rep["replay_targets"] = replay_targets(run["metrics"])

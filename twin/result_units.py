@@ -38,7 +38,7 @@ EXACT: dict[str, str] = {
     "pole_factors": "[1, c1 (rad/s), c0 (rad^2/s^2)] of s^2 + c1 s + c0",
     "dt": "s", "timestep": "s", "duration": "s", "f": "Hz", "q": "rad/s",
     "target_amplitude": "m", "settle_tol": "1 (relative)", "blocks_taken_over": "count",
-    "lowest_error_iteration": "count",
+    "lowest_error_iteration": "count", "trend_mps2_per_s": "m/s^2 per s",
     "parameters": "each parameter's own SI unit (kg, N/m, N s/m)",
     "level": "1 (factor on the friction law's force)", "reductions": REDUCTION, "score": REDUCTION + ", the worst over signals",
     "share_of_possible_reduction": "1 ((open - run) / (open - bound) of the peak)",

@@ -420,7 +420,8 @@ def print_summary(s: Result) -> None:
             beyond = f" {change_text(-sm['worst_harm_beyond_floor']):>12}" if "worst_harm_beyond_floor" in sm else ""
             clamp = (f"{sm['inputs_with_clamp_impacts']} ({sm['open_loop_inputs_with_clamp_impacts']})"
                      if "inputs_with_clamp_impacts" in sm else "-")
-            print(f"{family:<12} {name:<12} {foup} {change_text(-sm['worst_harm']):>10}{beyond} "
+            harm = "none" if sm["worst_harm"] <= 0 else change_text(-sm["worst_harm"])  # every peak smaller
+            print(f"{family:<12} {name:<12} {foup} {harm:>10}{beyond} "
                   f"{sm['end_stop_hits']:>5} {1e3 * sm['stroke_peak_m']:>6.2f}mm {clamp:>7}")
     if floors:
         print(f"open loop's floor ({floors['nudges']} nudges of {1e3 * floors['nudge_rms_a']:g} mA RMS on the control "
@@ -499,7 +500,7 @@ def figure(s: Result):
                       fontsize=7)
         for label, h in zip(ax.get_xticklabels(), hits):
             label.set_color("tab:red" if h else "0.2")
-        ax.set_title(family, fontsize=9)
+        ax.set_title(f"{family} ({len(res['families'][family])} inputs)", fontsize=9)
         ax.set_ylabel("FOUP peak change vs open loop [%]\n(negative: smaller)")
         ax.grid(True, axis="y", alpha=0.3)
     family_axes[0].legend(fontsize=7)
