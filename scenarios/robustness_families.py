@@ -2,9 +2,10 @@
 
 Families: the synthetic references of each kind (``--seeds``, learnt by ILC), your own records (``--record``,
 conditioned and learnt as ``oht-twin ilc`` does), played impact currents (``--impact-seeds``), and slow forcing at
-the actuation VCAs' full current (a step, 0.5-3 Hz sines, a 0.5-50 Hz chirp); per family and controller the median and worst reduction per signal, the worst harm, end-stop hits and the
-stroke peak, the open loop's floor (how far its peaks move under 1 mA nudges, ``--nudges``), and a sensitivity
-scan of small sines over 0.5-50 Hz (``--no-scan`` skips it).
+the actuation VCAs' full current (a step, 0.5-3 Hz sines, a 0.5-50 Hz chirp); per family and controller the median
+and worst reduction per signal, the worst harm, end-stop hits and the stroke peak, the open loop's floor (how far
+its peaks move under 1 mA nudges, ``--nudges``), and a sensitivity scan of small sines over 0.5-50 Hz
+(``--no-scan`` skips it).
 """
 from __future__ import annotations
 

@@ -117,10 +117,10 @@ class Conditioned:
 
     def report(self) -> dict:
         """JSON-ready: the pass band and tapers, and per axis the offset [m/s^2] and trend [m/s^2 per s] removed,
-        the raw record's drift (its
-        plain double integral at the end: displacement [m] and velocity [m/s]), RMS and peak of the raw, the
-        conditioned and the removed acceleration [m/s^2], the conditioned displacement's peak [m] and the share of
-        its power in each of ``displacement_bands_hz`` [Hz] (:func:`band_shares`); ``sample_rate_hz`` [Hz]."""
+        the raw record's drift (its plain double integral at the end: displacement [m] and velocity [m/s]), RMS and
+        peak of the raw, the conditioned and the removed acceleration [m/s^2], the conditioned displacement's peak
+        [m] and the share of its power in each of ``displacement_bands_hz`` [Hz] (:func:`band_shares`);
+        ``sample_rate_hz`` [Hz]."""
         fs = 1.0 / float(self.t[1] - self.t[0])
         return {"highpass_hz": self.highpass_hz, "highpass": "2nd-order Butterworth, zero phase, on each "
                 "integration", "taper_s": self.taper_s, "sample_rate_hz": fs,
@@ -228,8 +228,8 @@ def describe(report: dict) -> str:
     record in the wrong unit shows here) and where its power sits."""
     bands = band_labels(report["displacement_bands_hz"])
     parts = [f"  {a}: offset {r['offset_mps2']:+.3g} m/s^2, trend {r['trend_mps2_per_s']:+.3g} m/s^2 per s, drift "
-             f"{_length(r['raw_drift_m'])} (the raw record integrated twice) removed (removed RMS {r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} "
-             f"m/s^2 of raw RMS {r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}); hand unit peak "
+             f"{_length(r['raw_drift_m'])} (the raw record integrated twice) removed (removed RMS "
+             f"{r['removed_rms_mps2']:.3g}, peak {r['removed_peak_mps2']:.3g} m/s^2 of raw RMS {r['raw_rms_mps2']:.3g}, peak {r['raw_peak_mps2']:.3g}); hand unit peak "
              f"{1e6 * r['displacement_peak_m']:.0f} um, its power at {bands} "
              + "/".join(f"{100 * v:.0f}" for v in r["displacement_band_shares"]) + " %"
              for a, r in report["axes"].items()]

@@ -48,7 +48,8 @@ def test_an_offset_is_removed_and_reported():
     # the line a user reads gives each drift in the unit that reads best: 0.225 m of the offset in 3 s, and
     # 30 s of it as 22.5 m, not "+2.25e+04 mm"
     line = describe(c.report())
-    assert "x: offset +0.05 m/s^2, trend " in line and ", drift +225 mm (the raw record integrated twice) removed" in line
+    assert "x: offset +0.05 m/s^2, trend " in line
+    assert ", drift +225 mm (the raw record integrated twice) removed" in line
     t30 = np.arange(30000) / 1000.0
     assert "drift +22.5 m (the raw record integrated twice) removed" in describe(condition_reference(t30, np.full((30000, 1), 0.05)).report())
 

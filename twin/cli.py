@@ -369,9 +369,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scene", help="scene file or short name")
     s.add_argument("--reference-acc", required=True, help="CSV time_s,acc_x_mps2[,acc_y_mps2]")
     s.add_argument("--method", default="acceleration",
-                   help="acceleration (section 3.3, the default) or displacement (App. D, the thesis' testbed method: "
-                        "it follows the record's displacement below its critical frequency, 11 Hz on hand_unit_x and 5 Hz "
-                        "with a FOUP, not its acceleration above it)")
+                   help="acceleration (section 3.3, the default) or displacement (App. D, the thesis' testbed "
+                        "method: it follows the record's displacement below its critical frequency, 11 Hz on "
+                        "hand_unit_x and 5 Hz with a FOUP, not its acceleration above it)")
     s.add_argument("--iterations", type=int, help="learning iterations (default acceleration 10 with friction, 6 without; displacement 3)")
     s.add_argument("--no-condition", action="store_true",
                    help="learn the record as it is (default: offset and drift removed, high-passed, tapered)")

@@ -6,8 +6,8 @@ current that reproduces it (:func:`twin.learn_disturbance.run_ilc`, 2-5 s per sy
 The ILC is deterministic, so its current is kept on disk under a key that covers everything it depends
 on: the compiled scene (every parameter, as MuJoCo serializes it), the reference on the scene's grid, the
 method, iteration count, lead-in and run-out, the MuJoCo / NumPy / SciPy versions and the source of
-``controllers``, ``sysid`` and the twin's core floor (any edit of that code makes a new key). A cached current is the same bytes the ILC
-returned, so a run on it is the run without the cache.
+``controllers``, ``sysid`` and the twin's core floor (any edit of that code makes a new key). A cached current is
+the same bytes the ILC returned, so a run on it is the run without the cache.
 
 Where: ``$OHT_TWIN_CACHE`` if set (``off`` disables the cache), else ``$XDG_CACHE_HOME/oht-twin`` or
 ``~/.cache/oht-twin``; files ``ilc-<key>.npz``, written atomically. An unreadable or mismatching file is

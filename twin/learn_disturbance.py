@@ -437,11 +437,12 @@ def unconditioned_warning(check: dict) -> str | None:
     integral drifts by more than :data:`RECORD_DISPLACEMENT_MAX_M` on some axis: an offset or a sensor's drift kept
     in the record asks the hand unit to travel away, which no testbed plays from rest (the ILC then rides its
     current's limit to follow it). None otherwise."""
-    far = {a: k for a, k in (check.get("kept_drift") or {}).items() if abs(k["raw_drift_m"]) > RECORD_DISPLACEMENT_MAX_M}
+    far = {a: k for a, k in (check.get("kept_drift") or {}).items()
+           if abs(k["raw_drift_m"]) > RECORD_DISPLACEMENT_MAX_M}
     if not far:
         return None
-    where = "; ".join(f"{a}: offset {k['offset_mps2']:+.3g} m/s^2, its double integral {1e3 * k['raw_drift_m']:+.0f} mm "
-                      f"at the end" for a, k in far.items())
+    where = "; ".join(f"{a}: offset {k['offset_mps2']:+.3g} m/s^2, its double integral "
+                      f"{1e3 * k['raw_drift_m']:+.0f} mm at the end" for a, k in far.items())
     return (f"warning: learnt as it is (--no-condition), the record drifts ({where}): no testbed plays that from "
             f"rest; without --no-condition its offset, trend and drift are removed")
 
