@@ -87,6 +87,12 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
         raise InputError(f"{path}: time_s is not uniform: step {float(dts[i]):.6g} s to line {line_of[i + 1]} "
                          f"(t = {float(t[i + 1])!r} s) against the record's {step:.6g} s: a dropped sample or a "
                          f"change of rate cannot be played; resample the record onto one rate first")
+    if dts.max() > (1.0 + STEP_TOL_PERIODS) * dts.min():  # steps of two lengths, neither rare enough to be the jump
+        i = int(np.argmax(np.abs(dts - dts[0]) > STEP_TOL_PERIODS * dts[0]))
+        raise InputError(f"{path}: time_s is not uniform: steps of {float(dts[0]):.6g} s and {float(dts[i]):.6g} s "
+                         f"both occur (the first such step to line {line_of[i + 1]}, t = {float(t[i + 1])!r} s): "
+                         f"samples dropped at regular intervals, or two rates mixed, cannot be played; resample the "
+                         f"record onto one rate first")
     # the record's uniform time base, fitted to every timestamp (its ends jitter too); a timestamp may sit a
     # little off it
     k = np.arange(len(t))

@@ -161,6 +161,16 @@ def test_a_dropped_sample_is_refused_naming_its_line(tmp_path):
         read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(rows)))
 
 
+def test_samples_dropped_at_regular_intervals_are_refused_as_two_step_lengths(tmp_path):
+    """Every third sample missing: steps of 1 and 2 periods alternate, as many of each, so the median step is
+    neither and no one step stands out from it; the message names both steps and the first line where the pattern
+    shows (before, it blamed line 2 for lying off an averaged time base)."""
+    rows = [r for k, r in enumerate(_good_rows().splitlines()) if k % 3 != 2][:1001]  # 500 steps of each
+    with pytest.raises(InputError, match=r"not uniform: steps of 0\.001 s and 0\.002 s both occur \(the first such "
+                                         r"step to line 4, t = 0\.003 s\): samples dropped at regular intervals"):
+        read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(rows)))
+
+
 def test_a_record_lasts_its_samples_over_its_rate(tmp_path):
     """1000 samples at 1 kHz (last time 0.999 s) last 1 s, as the reference generator counts its duration (4000
     samples for 4 s); 999 do not. Such a record is also long enough for the default 1 Hz conditioning."""
