@@ -10,6 +10,7 @@ from sysid.conditioning import condition_reference
 from sysid.csvio import current_csv_text, read_reference_csv, reference_csv_text
 from twin import disturbance, harness, learn_disturbance
 from twin.errors import InputError
+from twin.io import time_label
 
 
 def _current(tmp_path, columns: int):
@@ -67,6 +68,11 @@ def test_a_users_record_is_checked_open_loop_and_a_record_the_coil_cannot_give_i
     `run` says so in one line and keeps the check beside its results, as `oht-twin ilc` does."""
     ok = disturbance.plan_disturbance("hand_unit_x", reference_csv=_record(tmp_path, "ok.csv", 0.5)).realize()
     assert ok.replay["replay_targets"]["met"] and ok.replay["saturation_fraction"] == 0.0
+    # the record starts after the learnt current's lead-in, which the figures' time axis says; a played current at 0
+    assert ok.record_start_s == pytest.approx(0.25) and ok.t[0] == 0.0
+    assert time_label(ok.record_start_s) == "time [s] (the reference from 0.25 s)"
+    assert time_label(0.0) == "time [s]"
+    assert disturbance.plan_disturbance("hand_unit_x", current_csv=_current(tmp_path, 1)[0]).realize().record_start_s == 0
     assert ok.replay["conditioning"]["highpass_hz"] == 1.0
     huge = _record(tmp_path, "huge.csv", 100.0)
     r = run_cli(capfd, "run", "pid_simulation", "--reference-acc", huge, "--out", tmp_path / "o")
@@ -210,6 +216,7 @@ def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(t
     assert r.returncode == 0, r.stderr
     assert "its power at 0-3/3-5/5-15/15-30/>30 Hz " in r.stdout
     res = read_result(tmp_path / "o" / "results.json")
+    assert res["record_start_s"] == 0.0  # the stood-in current has no lead-in
     shares = res["record_displacement_band_shares"]
     assert shares["bands_hz"][2] == [5.0, 15.0] and shares["axes"]["x"][2] > 0.9
     assert shares["axes"]["x"] == pytest.approx(report["axes"]["x"]["displacement_band_shares"])

@@ -32,6 +32,9 @@ class Disturbance:
     reference_text: str | None = None  # the synthetic reference, for the scenario to keep with its results
     #: a user's record: how well the learnt current reproduces it open loop (:func:`record_check`), else None
     replay: dict | None = None
+    #: where the reference (a record or the synthetic one) starts on ``t`` [s]: the learnt current's lead-in
+    #: before it; 0 for a played current
+    record_start_s: float = 0.0
 
 
 @dataclass
@@ -58,11 +61,11 @@ class DisturbancePlan:
             check = (record_check(self.ilc_setup, learnt, None if run is None else run["metrics"])
                      if self.reference_text is None else None)
             dist = Disturbance(self.ilc_setup.t, _idle_beyond(learnt, self.axes), self.axes, self.source,
-                               self.reference_text, check)
+                               self.reference_text, check, self.ilc_setup.lead_s)
         if self.duration_s is not None:
             n = int(round(self.duration_s / self.dt))
             dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source, dist.reference_text,
-                               dist.replay)
+                               dist.replay, dist.record_start_s)
         return dist
 
 

@@ -121,6 +121,14 @@ def run_each(makers: dict, out: Path, extra: dict, *, progress: bool = False) ->
     return runs
 
 
+def time_label(record_start_s: float = 0.0) -> str:
+    """The time axis of a run on a disturbance: ``time [s]``, and where its reference starts when the learnt
+    current begins before it (:attr:`twin.disturbance.Disturbance.record_start_s`)."""
+    if record_start_s <= 0:
+        return "time [s]"
+    return f"time [s] (the reference from {record_start_s:g} s)"
+
+
 def finish_time_grid(fig, grid, fontsize: int = 7):
     """The common end of a rows-by-columns figure of time series: grids, a legend on each top panel, the
     time label under the bottom row, tight layout. Returns ``fig``."""

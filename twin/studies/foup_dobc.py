@@ -18,7 +18,7 @@ from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 from twin.disturbance import Disturbance
-from twin.io import plot_stroke, pyplot, run_each, save_figure, write_results
+from twin.io import plot_stroke, pyplot, run_each, save_figure, time_label, write_results
 from twin.metrics import change_text, clamp_text, results
 from twin.recording import write_recording
 
@@ -48,7 +48,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
     current = dist.current_a.copy()
     if x_only:
         current[:, 1:] = 0.0
-    info = {"scene": scene, "disturbance": dist.source, "x_only": x_only}
+    info = {"scene": scene, "disturbance": dist.source, "x_only": x_only, "record_start_s": dist.record_start_s}
     shares = None if dist.replay is None else dist.replay.get("record_displacement_band_shares")
     if shares is not None:  # a user's record (conditioned or learnt as it is): where its played motion sits
         info["record_displacement_band_shares"] = {
@@ -78,7 +78,8 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
                     full_rate=full_rate)
     shown = {k: s.runs[k] for k in ("open_loop", "dobc")}
     save_figure(figure(shown, s.runs["open_loop"].axes, scene_actuator(s.model, "x")["stroke_m"],
-                       title=f"{s.name}: {s.results['disturbance']}"),
+                       title=f"{s.name}: {s.results['disturbance']}",
+                       record_start_s=s.results.get("record_start_s", 0.0)),
                 out / f"{s.name}.png")
     write_results(out / "results.json", s.results)
 
@@ -161,9 +162,10 @@ def print_summary(s: Result) -> None:
               f"(docs/robustness_families.md measures where){record}")
 
 
-def figure(runs: dict, axes: str, stroke_m: float, title: str | None = None):
+def figure(runs: dict, axes: str, stroke_m: float, title: str | None = None, record_start_s: float = 0.0):
     """Hand-unit displacement, FOUP acceleration and magnet stroke (against its end stops at +-``stroke_m``
-    [m]) per axis, open loop and DOBC, under ``title`` (the scenario and its disturbance)."""
+    [m]) per axis, open loop and DOBC, under ``title`` (the scenario and its disturbance); the time axis says
+    where the reference starts (``record_start_s`` [s])."""
     plt = pyplot()
     fig, grid = plt.subplots(len(axes), 3, figsize=(15, 3.0 * len(axes)), squeeze=False)
     for i, a in enumerate(axes):
@@ -177,7 +179,7 @@ def figure(runs: dict, axes: str, stroke_m: float, title: str | None = None):
             ax.grid(True, alpha=0.3)
     grid[0, 0].legend(fontsize=8)
     for ax in grid[-1]:
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel(time_label(record_start_s))
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()

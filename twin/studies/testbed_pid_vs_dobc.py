@@ -20,7 +20,7 @@ from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc, twin_pid
 from twin.disturbance import Disturbance
-from twin.io import plot_stroke, pyplot, run_each, save_figure, write_results
+from twin.io import plot_stroke, pyplot, run_each, save_figure, time_label, write_results
 from twin.metrics import change_text, peak_ratios, results
 from twin.recording import write_recording
 
@@ -64,7 +64,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains
           progress: bool = True) -> Result:
     """Open loop and the four controllers on ``dist``; ``gains`` replaces the twin-tuned PI gains; ``progress``:
     a bar over the runs. Partial results go to ``out / "results.json"`` if a run is stopped."""
-    info = {"scene": SCENE, "disturbance": dist.source}
+    info = {"scene": SCENE, "disturbance": dist.source, "record_start_s": dist.record_start_s}
     runs = run_each(
         {"open_loop": lambda: run(model, dist.current_a, None, pose_every=100),
          **{name: (lambda c=c, name=name: run(model, dist.current_a, c, pose_every=100 if name == "dobc" else None))
@@ -87,7 +87,8 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
     ``testbed_pid_vs_dobc.png`` and ``results.json`` into ``out``."""
     write_recording(out / "recording.rrd", s.runs, title=NAME, model=s.model, poses=s.runs["dobc"].extra["poses"],
                     full_rate=full_rate)
-    save_figure(figure(s.runs, s.threshold_m, scene_actuator(s.model, "x")["stroke_m"]), out / f"{NAME}.png")
+    save_figure(figure(s.runs, s.threshold_m, scene_actuator(s.model, "x")["stroke_m"],
+                       s.results.get("record_start_s", 0.0)), out / f"{NAME}.png")
     write_results(out / "results.json", s.results)
 
 
@@ -137,9 +138,10 @@ def print_summary(s: Result) -> None:
         print(f"{label:<22} {t['open_loop_peak_um']:>9g} {peak:>11g} {change_text(red):>7} {'-':>13}  {within}")
 
 
-def figure(runs: dict, threshold_m: float, stroke_m: float):
+def figure(runs: dict, threshold_m: float, stroke_m: float, record_start_s: float = 0.0):
     """Hand-unit displacement of the open loop, double PI and DOBC, and the threshold band [um]; below, their
-    magnet strokes against the end stops at +-``stroke_m`` [m]."""
+    magnet strokes against the end stops at +-``stroke_m`` [m]; the time axis says where the reference starts
+    (``record_start_s`` [s])."""
     plt = pyplot()
     fig, (ax, ax_s) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, height_ratios=[3, 2])
     shown = {k: runs[k] for k in SHOWN}
@@ -150,7 +152,7 @@ def figure(runs: dict, threshold_m: float, stroke_m: float):
     ax.set_ylabel("x_HU [um]")
     ax.legend(fontsize=8, loc="upper right")
     plot_stroke(ax_s, shown, 0, stroke_m)
-    ax_s.set_xlabel("time [s]")
+    ax_s.set_xlabel(time_label(record_start_s))
     for a in (ax, ax_s):
         a.grid(True, alpha=0.3)
     fig.tight_layout()
