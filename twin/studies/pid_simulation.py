@@ -17,7 +17,7 @@ from controllers.dobc import THESIS_GAINS, DoublePI, PIGains
 from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
 from twin.disturbance import Disturbance
-from twin.io import plot_stroke, pyplot, save_figure, write_results
+from twin.io import plot_stroke, pyplot, save_figure, time_label, write_results
 from twin.metrics import change_text, results
 from twin.recording import write_recording
 
@@ -87,7 +87,8 @@ def study(model: mujoco.MjModel, dist: Disturbance, *, gains: PIGains | None = N
                        "pid_peak_m": float(np.max(np.abs(pi.hand_unit[sel])))}
     runs = {"open_loop": run(model, dist.current_a, None, pose_every=100),
             "pid": run(model, dist.current_a, DoublePI(dt, 1, gains), pose_every=100)}
-    res = results(runs, "pid", extra={"scene": SCENE, "disturbance": dist.source, "cases": table, "thesis": THESIS})
+    res = results(runs, "pid", extra={"scene": SCENE, "disturbance": dist.source,
+                                      "record_start_s": dist.record_start_s, "cases": table, "thesis": THESIS})
     return Result(model, rows, table, runs, res)
 
 
@@ -97,7 +98,8 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
                     full_rate=full_rate,
                     cases={c: {"open_loop": ol, "pid": pi} for c, (ol, pi) in s.cases.items()})
     save_figure(figure({**s.cases, "profile": (s.runs["open_loop"], s.runs["pid"])},
-                       scene_actuator(s.model, "x")["stroke_m"]), out / f"{NAME}.png")
+                       scene_actuator(s.model, "x")["stroke_m"], s.results.get("record_start_s", 0.0)),
+                out / f"{NAME}.png")
     write_results(out / "results.json", s.results)
 
 
@@ -112,9 +114,10 @@ def print_summary(s: Result) -> None:
           f"{change_text(THESIS['reduction'])}); end-stop hits {s.results['metrics']['end_stop_hits']}")
 
 
-def figure(rows: dict, stroke_m: float):
+def figure(rows: dict, stroke_m: float, record_start_s: float = 0.0):
     """Per case (name -> (open, PI) runs): the hand-unit displacement, open loop and double PI, and beside it
-    the magnets' strokes against their end stops at +-``stroke_m`` [m]."""
+    the magnets' strokes against their end stops at +-``stroke_m`` [m]; the last row's time axis (the profile's)
+    says where its reference starts (``record_start_s`` [s])."""
     plt = pyplot()
     fig, grid = plt.subplots(len(rows), 2, figsize=(13, 2.2 * len(rows)), sharex=False, squeeze=False,
                              width_ratios=[3, 2])
@@ -129,6 +132,6 @@ def figure(rows: dict, stroke_m: float):
             a.grid(True, alpha=0.3)
     grid[0, 0].legend(fontsize=8, loc="upper right")
     for a in grid[-1]:
-        a.set_xlabel("time [s]")
+        a.set_xlabel(time_label(record_start_s))
     fig.tight_layout()
     return fig
