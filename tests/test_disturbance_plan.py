@@ -215,6 +215,8 @@ def test_a_foup_scenario_on_a_record_keeps_where_the_records_displacement_sits(t
     r = run_cli(capfd, "run", "foup_x_dobc", "--reference-acc", record, "--quiet", "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
     assert "its power at 0-3/3-5/5-15/15-30/>30 Hz " in r.stdout
+    # the thesis column beside a user's record is the testbed's on the thesis' own record, and says so
+    assert "thesis recipe   thesis (on its own record)" in r.stdout
     res = read_result(tmp_path / "o" / "results.json")
     assert res["record_start_s"] == 0.0  # the stood-in current has no lead-in
     shares = res["record_displacement_band_shares"]

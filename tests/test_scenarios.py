@@ -251,7 +251,9 @@ def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
                "foup_acc_y": metric(0.23, 0.30), "end_stop_hits": 0, "saturation_fraction": 0.0}
     result = foup_dobc.Result("foup_xy_dobc", None, {}, {"metrics": metrics, "thesis_recipe_metrics": metrics}, {})
     foup_dobc.print_summary(result)
-    line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].endswith("thesis recipe   thesis")  # the project's own reference: the thesis' column as it is
+    line = [t for t in out if t.startswith("worse than open loop")]
     assert line == [line[0]] and "hand_unit_x +9 %, foup_acc_y +30 %." in line[0] and "foup_acc_x" not in line[0]
     # an axis nearly still open loop (below 1 % of the largest hand-unit peak) is said in its unit
     metrics["hand_unit_y"] = metric(5e-8, 1.7e-6)

@@ -136,7 +136,9 @@ def print_summary(s: Result) -> None:
     """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
     res, thesis = s.results, s.thesis
     th = res["thesis_recipe_metrics"]
-    print(f"{'signal':<14} {'open loop':>15} {'DOBC':>15} {'change':>8} {'thesis recipe':>14}   thesis")
+    # on a user's record the thesis' numbers are still those of the testbed on the thesis' own record
+    own = "thesis (on its own record)" if "record_displacement_band_shares" in res else "thesis"
+    print(f"{'signal':<14} {'open loop':>15} {'DOBC':>15} {'change':>8} {'thesis recipe':>14}   {own}")
     for sig, m in res["metrics"].items():
         if isinstance(m, dict):
             scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
