@@ -18,7 +18,7 @@ import numpy as np
 from sysid.reference import KINDS
 from twin import harness, learn_disturbance
 from twin.cli import guarded
-from twin.disturbance import plan_disturbance
+from twin.disturbance import plan_disturbance, record_report
 from twin.errors import InputError
 from twin.io import partial_on_stop, run_dir
 from twin.scenes import driven_axes, load_model, require_foup, scene_name
@@ -85,9 +85,8 @@ def main(argv: list[str] | None = None) -> int:
             for name, plan in per.items():
                 dist = plan.realize(progress=not args.quiet)
                 inputs[family][name] = rf.on_axes(dist.current_a, dist.axes, axes)
-                if dist.replay is not None:
-                    checks[name] = {"source": dist.source, **dist.replay,
-                                    "warnings": learn_disturbance.replay_warnings(dist.replay)}
+                if (report := record_report(dist)) is not None:
+                    checks[name] = report
     dt = float(model.opt.timestep)
     inputs["impacts"] = {f"seed {s}": rf.impact_currents(s, dt, axes, args.duration) for s in impact_seeds}
     inputs["slow"] = rf.slow_forcing(model, axes, args.duration)
@@ -99,8 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     rf.save(result, out)
     rf.print_summary(result)
     for name, check in checks.items():
-        print(f"record {name}: the open-loop replay on the twin: " + "; ".join(
-            learn_disturbance.replay_axis_line(a, check) for a in check["open_loop_replay"]))
+        print(f"record {name}: the open-loop replay on the twin: {learn_disturbance.replay_line(check)}")
         for warning in check["warnings"]:
             print(f"  {warning}")
     print(f"wrote {out}")

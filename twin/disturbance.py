@@ -173,15 +173,23 @@ def _idle_beyond(current_a: np.ndarray, driven: str) -> np.ndarray:
     return cur if missing == 0 else np.hstack([cur, np.zeros((len(cur), missing))])
 
 
+def record_report(dist: Disturbance) -> dict | None:
+    """A user's record's check as kept beside the results: its source, the replay check (``dist.replay``) and its
+    warning lines (:func:`twin.learn_disturbance.replay_warnings`); None for any other disturbance."""
+    if dist.replay is None:
+        return None
+    return {"source": dist.source, **dist.replay, "warnings": learn_disturbance.replay_warnings(dist.replay)}
+
+
 def keep_record_check(dist: Disturbance, out: Path) -> str | None:
     """For a user's record (``dist.replay`` set): write the check to ``out / "disturbance.json"`` and return the
     warning lines: the twin does not reproduce the record, the record drives the FOUP onto its clamp ends (None
     if neither, or for any other disturbance)."""
-    if dist.replay is None:
+    report = record_report(dist)
+    if report is None:
         return None
-    warnings = learn_disturbance.replay_warnings(dist.replay)
-    write_results(out / "disturbance.json", {"source": dist.source, **dist.replay, "warnings": warnings})
-    return "\n".join(warnings) or None
+    write_results(out / "disturbance.json", report)
+    return "\n".join(report["warnings"]) or None
 
 
 def keep_clamp_check(model, dist: Disturbance, out: Path) -> str | None:

@@ -291,8 +291,7 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     # open loop reaches the FOUP's clamp ends. An earlier run's check in a reused folder would read as this run's
     (out / "disturbance.json").unlink(missing_ok=True)
     if dist.replay is not None:  # as `oht-twin ilc` prints it, for a current learnt here or read from the cache
-        print("the record's open-loop replay on the twin: "
-              + "; ".join(learn_disturbance.replay_axis_line(a, dist.replay) for a in dist.replay["open_loop_replay"]))
+        print(f"the record's open-loop replay on the twin: {learn_disturbance.replay_line(dist.replay)}")
     hint = None
     if dist.replay is not None and setup is not None and not setup.model_update:
         hint = learn_disturbance.model_update_hint(dist.replay, "--ilc-model-update")

@@ -16,14 +16,7 @@ import numpy as np
 from controllers.constants import ILC_CRITICAL_RAD_S
 from controllers.discrete import DiscreteFilter
 from controllers.thesis_models import THESIS_TFS
-from sysid.conditioning import (
-    HIGHPASS_HZ,
-    TAPER_S,
-    band_shares,
-    condition_reference,
-    displacement_bands_hz,
-    displacement_from_acceleration,
-)
+from sysid.conditioning import HIGHPASS_HZ, TAPER_S, condition_reference, displacement_from_acceleration
 from sysid.csvio import read_reference_csv, reference_csv_text, resample
 from sysid.ilc import REST_S, ILCResult, acceleration_ilc, convergence, displacement_ilc, saturation_share
 from sysid.validation import band_nrmse, nrmse, peak_error
@@ -98,9 +91,9 @@ class ILCSetup:
     #: learnt conditioned: (t [s] from 0, x (n, axes) [m]) at the record's times; None where conditioning cannot
     #: read the record
     record_displacement: tuple | None = None
-    #: a record learnt as it is (not conditioned): per axis its offset [m/s^2] and the drift of its plain double
-    #: integral [m] that the ILC is then asked to follow (:func:`unconditioned_warning`); None when conditioned
-    kept_drift: dict | None = None
+    #: the record as conditioning measures it (:meth:`sysid.conditioning.Conditioned.report`), whether or not it is
+    #: learnt conditioned; None where conditioning cannot read the record
+    measured: dict | None = None
 
     @property
     def friction(self) -> bool:
@@ -110,21 +103,28 @@ class ILCSetup:
     @property
     def record_displacement_peak_m(self) -> dict | None:
         """Per axis, the largest hand-unit displacement the record asks for [m] (None if not measured)."""
-        if self.record_displacement is None:
+        if self.measured is None:
             return None
-        return {a: float(np.max(np.abs(self.record_displacement[1][:, i]))) for i, a in enumerate(self.axes)}
+        return {a: r["displacement_peak_m"] for a, r in self.measured["axes"].items()}
 
     @property
     def record_displacement_band_shares(self) -> dict | None:
         """Where the record's displacement power sits: ``{"bands_hz": [[lo, hi], ...], "axes": {axis: shares}}``
         over :func:`sysid.conditioning.displacement_bands_hz` at the record's rate, as conditioning reports it
         (None if not measured)."""
-        if self.record_displacement is None:
+        if self.measured is None:
             return None
-        t, x = self.record_displacement
-        fs = 1.0 / float(t[1] - t[0])
-        return {"bands_hz": [list(b) for b in displacement_bands_hz(fs)],
-                "axes": {a: band_shares(x[:, i], fs) for i, a in enumerate(self.axes)}}
+        return {"bands_hz": self.measured["displacement_bands_hz"],
+                "axes": {a: r["displacement_band_shares"] for a, r in self.measured["axes"].items()}}
+
+    @property
+    def kept_drift(self) -> dict | None:
+        """A record learnt as it is (not conditioned): per axis its offset [m/s^2] and the drift of its plain double
+        integral [m] that the ILC is then asked to follow (:func:`unconditioned_warning`); None when conditioned."""
+        if self.conditioning is not None or self.measured is None:
+            return None
+        return {a: {"offset_mps2": r["offset_mps2"], "raw_drift_m": r["raw_drift_m"]}
+                for a, r in self.measured["axes"].items()}
 
     @property
     def record(self) -> slice:
@@ -225,10 +225,8 @@ def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration
     if model_update and iterations <= MODEL_UPDATE_AT:
         raise InputError(f"a model update after iteration {MODEL_UPDATE_AT} needs more than {MODEL_UPDATE_AT} "
                          f"iterations, got {iterations}")
-    kept = None if condition or measured is None else {
-        a: {"offset_mps2": r["offset_mps2"], "raw_drift_m": r["raw_drift_m"]} for a, r in measured["axes"].items()}
     return ILCSetup(scene, model, axes, t, ref, method, iterations, lead * dt, tail * dt, raw, conditioned, report,
-                    float(t_ref[0]), model_update, None if c is None else (c.t, c.displacement), kept)
+                    float(t_ref[0]), model_update, None if c is None else (c.t, c.displacement), measured)
 
 
 def acceleration_model(model: mujoco.MjModel, axes: str):
@@ -368,6 +366,11 @@ def replay_axis_line(axis: str, check: dict) -> str:
     foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
     return (f"{axis}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, hand unit "
             f"{1e6 * m['hand_unit_peak_m']:.0f} um{record}{foup}, current peak {m['current_peak_a']:.2f} A")
+
+
+def replay_line(check: dict) -> str:
+    """Every axis of the open-loop replay (:func:`replay_axis_line`), ``; ``-separated."""
+    return "; ".join(replay_axis_line(a, check) for a in check["open_loop_replay"])
 
 
 def replay_targets(metrics: dict) -> dict:
