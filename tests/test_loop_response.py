@@ -5,7 +5,7 @@ import pytest
 
 from twin.closed_loop import run
 from twin.design.tuning import SHIPPED, twin_dobc
-from twin.loop_response import LoopModel, controller_state_space
+from twin.loop_response import LoopModel, controller_state_space, extremes
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel
 
@@ -138,3 +138,16 @@ def test_a_gentler_dobc_keeps_the_hand_units_bulge_under_1_3x_on_foup_xy(foup_xy
     assert 0 < lm.least_damped_mode(gentle_ctl)["zeta"] < lm.least_damped_mode(twin_dobc(model, "xy"))["zeta"]
     weaker = twin_dobc(model, "xy", tuning=replace(TWIN_TUNING, q_rad_s=200.0, observer_gain=0.4))
     assert lm.least_damped_mode(weaker)["zeta"] < 0 and np.max(np.abs(lm.closed_loop_poles(weaker))) > 1.0
+
+
+def test_extremes_names_the_largest_ratio_on_each_side_of_the_deepest_cut():
+    """A cut at 10 Hz between a 1.2x hump at 3 Hz and a 1.5x one at 30 Hz: each side's largest is its hump; a
+    cut at the grid's first frequency leaves nothing below it (None)."""
+    f = np.array([1.0, 3.0, 5.0, 10.0, 20.0, 30.0, 50.0])
+    e = extremes(f, np.array([1.0, 1.2, 0.8, 0.1, 0.9, 1.5, 1.1]))
+    assert (e["max_ratio"], e["at_hz"], e["min_ratio"], e["min_at_hz"]) == (1.5, 30.0, 0.1, 10.0)
+    assert (e["below_cut_max_ratio"], e["below_cut_at_hz"]) == (1.2, 3.0)
+    assert (e["above_cut_max_ratio"], e["above_cut_at_hz"]) == (1.5, 30.0)
+    first = extremes(f, np.array([0.1, 1.2, 0.8, 0.5, 0.9, 1.5, 1.1]))
+    assert first["below_cut_max_ratio"] is None and first["below_cut_at_hz"] is None
+    assert first["above_cut_max_ratio"] == 1.5

@@ -8,7 +8,9 @@ from conftest import read_result, run_cli
 def test_the_scenario_writes_each_loop_and_bodes_balance(tmp_path, capfd):
     """hand_unit_x, PID and DOBC on 80 frequencies: both loops stable, Bode's integral 0 (measured |error| <
     1e-6), the DOBC's deepest hand-unit cut in its band (measured 0.048x at 12.5 Hz) and its bulge above the 1.3x
-    line (measured 1.88x at 41.8 Hz), the PID's below it (measured 1.17x at 17.5 Hz)."""
+    line (measured 1.88x at 41.8 Hz), the PID's below it (measured 1.17x at 17.5 Hz). Below the cut, where a
+    vehicle's speed changes put their motion, both loops amplify too (measured: DOBC 1.23x at 3.5 Hz, PID 1.09x
+    at 2.3 Hz), and the summary says so."""
     out = tmp_path / "o"
     proc = run_cli(capfd, "run", "loop_sensitivity", "--scene", "hand_unit_x", "--controllers", "pid,dobc",
                    "--points", "80", "--out", out)
@@ -21,6 +23,12 @@ def test_the_scenario_writes_each_loop_and_bodes_balance(tmp_path, capfd):
     dobc, pid = res["controllers"]["dobc"]["hand_unit"]["x"], res["controllers"]["pid"]["hand_unit"]["x"]
     assert 9.0 < dobc["min_at_hz"] < 15.0 and dobc["min_ratio"] < 0.1 and dobc["max_ratio"] > 1.3
     assert pid["max_ratio"] < 1.3
+    for v in (dobc, pid):
+        assert v["below_cut_at_hz"] < v["min_at_hz"] < v["above_cut_at_hz"]
+        assert max(v["below_cut_max_ratio"], v["above_cut_max_ratio"]) == v["max_ratio"]
+    assert 1.15 < dobc["below_cut_max_ratio"] < 1.3 and 2.0 < dobc["below_cut_at_hz"] < 5.0
+    assert 1.04 < pid["below_cut_max_ratio"] < 1.15
+    assert "below the cut 1.23x at 3.5 Hz" in proc.stdout
     assert (out / "loop_sensitivity.png").stat().st_size > 0 and "Bode integral" in proc.stdout
 
 

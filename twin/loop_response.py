@@ -233,10 +233,27 @@ class LoopModel:
 
 def extremes(f_hz: np.ndarray, values: np.ndarray) -> dict:
     """The largest of ``values`` (one per frequency of ``f_hz`` [Hz]) and where, and the smallest and where:
-    ``max_ratio``, ``at_hz``, ``min_ratio``, ``min_at_hz``."""
-    k, m = int(np.argmax(values)), int(np.argmin(values))
-    return {"max_ratio": float(values[k]), "at_hz": float(f_hz[k]), "min_ratio": float(values[m]),
-            "min_at_hz": float(f_hz[m])}
+    ``max_ratio``, ``at_hz``, ``min_ratio``, ``min_at_hz``. Then the largest on each side of the smallest
+    (``below_cut_max_ratio`` / ``below_cut_at_hz``, ``above_cut_max_ratio`` / ``above_cut_at_hz``; None where
+    the smallest is at that end of the grid): a loop that cuts a band pays for it on both sides, and the side
+    below is where a vehicle's speed changes put their motion."""
+    v = np.asarray(values, dtype=float)
+    k, m = int(np.argmax(v)), int(np.argmin(v))
+    out = {"max_ratio": float(v[k]), "at_hz": float(f_hz[k]), "min_ratio": float(v[m]), "min_at_hz": float(f_hz[m])}
+    for side, idx in (("below_cut", np.arange(m)), ("above_cut", np.arange(m + 1, len(v)))):
+        j = int(idx[np.argmax(v[idx])]) if idx.size else None
+        out[f"{side}_max_ratio"] = None if j is None else float(v[j])
+        out[f"{side}_at_hz"] = None if j is None else float(f_hz[j])
+    return out
+
+
+def below_cut_text(v: dict) -> str:
+    """``"below the cut 1.20x at 3.0 Hz, "`` from an :func:`extremes` entry, or ``""`` where the
+    largest ratio is itself below the cut or nothing lies below it."""
+    b = v.get("below_cut_max_ratio")
+    if b is None or v["below_cut_at_hz"] == v["at_hz"]:
+        return ""
+    return f"below the cut {b:.2f}x at {v['below_cut_at_hz']:.1f} Hz, "
 
 
 def least_damped(poles: np.ndarray, dt: float) -> dict:

@@ -13,7 +13,7 @@ in parallel, previous effort subtracted) and changes what the twin shows must ch
 - the previous control effort goes through the observer's own Q (the textbook DOB);
 - Q's corner and the observer's free gain (the thesis' Gain_2 / Gain_3) are chosen for the stroke.
 
-The values were picked by grid scans on the twin with friction (centring 1.5-5.5 Hz, Q corner
+The values were picked by grid scans on the twin with friction (centring 1.5-5.5 Hz at damping 0.7, Q corner
 150-500 rad/s, observer gain 0.6-1, K_P,HU 0-0.4x the thesis'), judged only on the synthetic references of
 :data:`TUNING_SEEDS` (largest worst-case reduction over the contract's signals with no end-stop hit);
 the scenarios default to seed 0 and the tests judge on seeds never tuned on. ``oht-twin run tune_dobc``

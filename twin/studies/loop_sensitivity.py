@@ -18,12 +18,15 @@ import numpy as np
 
 from twin.errors import InputError
 from twin.io import pyplot, save_figure, write_results
-from twin.loop_response import LoopModel, extremes
+from twin.loop_response import LoopModel, below_cut_text, extremes
 from twin.scenes import driven_axes, has_foup
 
 NAME = "loop_sensitivity"
 #: the ratio above which a loop is said to amplify (the robustness target)
 BULGE = 1.3
+#: bands shaded on the figure [Hz]: where the reference kinds put their hand-unit displacement power
+#: (docs/reference_kinds.md, medians: broadband 84-95 % below 3 Hz, joint rings 94 % at 5-15 Hz)
+BANDS = {(0.0, 3.0): "speed changes, broadband", (5.0, 15.0): "joint rings"}
 
 
 @dataclass
@@ -93,8 +96,8 @@ def print_summary(s: Result) -> None:
         for sig in ("hand_unit", "foup_acc"):
             if sig not in e:
                 continue
-            parts = [f"{a} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz, min {v['min_ratio']:.3f}x at "
-                     f"{v['min_at_hz']:.1f} Hz" for a, v in e[sig].items()]
+            parts = [f"{a} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz, {below_cut_text(v)}min "
+                     f"{v['min_ratio']:.3f}x at {v['min_at_hz']:.1f} Hz" for a, v in e[sig].items()]
             print(f"  {sig.replace('_', ' '):<10} " + "; ".join(parts))
         parts = [f"{a} max {1e3 * v['max_m_per_a']:.2f} mm/A at {v['at_hz']:.1f} Hz" for a, v in e["stroke_m_per_a"].items()]
         print(f"  {'stroke':<10} " + "; ".join(parts))
@@ -121,6 +124,11 @@ def figure(s: Result):
                 continue
             for a, style in zip(res["axes"], ("-", "--")):
                 ax.loglog(f, e[sig][a]["ratio"], style, color=colors[name], lw=1.2, label=f"{name} {a}")
+        for (lo, hi), label in BANDS.items():
+            ax.axvspan(max(lo, f[0]), min(hi, f[-1]), color="0.92", zorder=0)
+            if sig == panels[0]:
+                ax.text(np.sqrt(max(lo, f[0]) * min(hi, f[-1])), 0.02, label, transform=ax.get_xaxis_transform(),
+                        ha="center", va="bottom", fontsize=7, color="0.35")
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhline(res["bulge_ratio"], color="tab:red", lw=0.8, ls=":")
         ax.grid(True, which="both", alpha=0.3)

@@ -36,7 +36,7 @@ from twin.closed_loop import check_output, run
 from twin.design.tuning import SHIPPED
 from twin.errors import DivergenceError, InputError
 from twin.io import pyplot, save_figure, write_results
-from twin.loop_response import LoopModel, extremes
+from twin.loop_response import LoopModel, below_cut_text, extremes
 from twin.metrics import change_pct, change_text, peaks, reductions
 from twin.open_loop_floor import NUDGES, OpenLoopFloor
 from twin.scenes import driven_axes
@@ -458,7 +458,7 @@ def print_summary(s: Result) -> None:
             if "no_linear_law" in e:
                 print(f"  {name}: no linear law to analyse")
                 continue
-            parts = [f"{sig.replace('_', ' ')} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz (min "
+            parts = [f"{sig.replace('_', ' ')} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz ({below_cut_text(v)}min "
                      f"{v['min_ratio']:.2f}x at {v['min_at_hz']:.1f} Hz)"
                      for sig, v in e.items() if isinstance(v, dict) and "max_ratio" in v]
             m = e["least_damped_mode"]
