@@ -21,7 +21,7 @@ from twin.studies import loop_sensitivity as ls
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="the scene (default foup_xy)")
-    p.add_argument("--controllers", default="pid,dobc,shaped_dobc,lqg",
+    p.add_argument("--controllers", default="pid,dobc,shaped_dobc,lqg,gentle_dobc",
                    help="comma-separated, of " + ", ".join(SHIPPED) + " (default %(default)s; shaped_dobc needs "
                         "the scene its filter was trained for, foup_xy)")
     p.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (default 0.5)")

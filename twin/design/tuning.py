@@ -90,6 +90,13 @@ class TwinTuning:
 
 TWIN_TUNING = TwinTuning()
 
+#: the gentle DOBC's settings: a damped 3 Hz centring, a slower observer at a smaller share. Chosen on the linear
+#: loop of ``scene_foup_xy`` (docs/robustness_families.md, "The gentle DOBC"): the hand unit within 1.3x on both
+#: sides of the cut and within 1.1x below it (measured 1.29x / 1.05x; the twin DOBC's 1.44x / 1.20x), the deepest
+#: 5-15 Hz cut among such points; then ζ 1.4 over 1.0 on seeds 0-4 of each kind and four records (less harm on
+#: the records), and judged on seeds 5-9 and five other records
+GENTLE_TUNING = TwinTuning(centring_hz=3.0, centring_zeta=1.4, q_rad_s=200.0, observer_gain=0.5)
+
 #: the shaped DOBC's settings (:mod:`controllers.shaped_dobc`): the observer at gain 1 (the filter carries
 #: the share) and a 2 Hz centring, which leaves the LP the band from 2 Hz up (measured on references 100-102:
 #: LP optimum, worst FOUP peak change, -58 % with a 4 Hz centring and 12 Laguerre states, -62 % with 2 Hz or
@@ -194,5 +201,13 @@ def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tun
     return ShapedDOBC(dt, do_sos, shaping, n_axes=len(axes), gains=tuning.gains(0.0), authority=authority, **kw)
 
 
+def twin_gentle_dobc(model, axes: str, method: str = "tustin",
+                     authority: AuthoritySettings | None = TWIN_AUTHORITY) -> DOBC:
+    """The twin DOBC at :data:`GENTLE_TUNING`: less reduction on joint rings, less harm on slow motion and on
+    records (:func:`twin_dobc` with that tuning)."""
+    return twin_dobc(model, axes, method, tuning=GENTLE_TUNING, authority=authority)
+
+
 #: the shipped controllers by the names the scenarios take: name -> builder ``(model, axes) -> controller``
-SHIPPED = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg}
+SHIPPED = {"pid": twin_pid, "dobc": twin_dobc, "shaped_dobc": twin_shaped_dobc, "lqg": twin_lqg,
+           "gentle_dobc": twin_gentle_dobc}

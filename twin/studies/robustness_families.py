@@ -503,7 +503,8 @@ def figure(s: Result):
         ax.set_title(f"{family} ({len(res['families'][family])} inputs)", fontsize=9)
         ax.set_ylabel("FOUP peak change vs open loop [%]\n(negative: smaller)")
         ax.grid(True, axis="y", alpha=0.3)
-    family_axes[0].legend(fontsize=7)
+    # in the figure's corner: inside a panel it covers the bars of the first controllers
+    fig.legend(*family_axes[0].get_legend_handles_labels(), loc="upper left", fontsize=7, ncol=4, frameon=False)
     if scan:
         sens = res["sensitivity"]
         lin = sens.get("linear")
