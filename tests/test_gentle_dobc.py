@@ -30,7 +30,8 @@ def test_the_gentle_dobc_keeps_the_hand_unit_within_1_3x_and_its_hump_below_the_
     g = [extremes(f, lm.response(gentle, f).ratio("hand_unit")[:, j]) for j in range(2)]
     s = [extremes(f, lm.response(shipped, f).ratio("hand_unit")[:, j]) for j in range(2)]
     assert max(e["max_ratio"] for e in g) < 1.3 < min(e["max_ratio"] for e in s)
-    assert max(e["below_cut_max_ratio"] for e in g) < 1.1 < 1.15 < min(e["below_cut_max_ratio"] for e in s)
+    assert max(e["below_cut_max_ratio"] for e in g) < 1.1
+    assert min(e["below_cut_max_ratio"] for e in s) > 1.15
     assert all(0.2 < e["min_ratio"] < 0.3 and 10.0 < e["min_at_hz"] < 14.0 for e in g)
     assert all(e["min_ratio"] < 0.05 for e in s)
     assert np.max(np.abs(lm.closed_loop_poles(gentle))) <= 1.0 + 1e-9
@@ -41,9 +42,9 @@ def test_the_gentle_dobc_keeps_the_hand_unit_within_1_3x_and_its_hump_below_the_
 @pytest.mark.slow
 def test_on_a_foreign_ring_record_the_gentle_dobc_does_no_harm_where_the_twin_dobc_does(tmp_path):
     """Foreign ring reference 3 on foup_xy, learnt by ILC as `oht-twin ilc` learns it, friction on: the twin DOBC
-    makes the hand unit X 32 % worse (measured: its magnet spent on the record's slow motion, braked by the
-    stroke governor at the next ring); the gentle DOBC makes no signal worse (measured: worst -1 %, the FOUP
-    X -9 %). Neither hits an end stop. One record, not a generalisation: the page's tables judge nine."""
+    makes its worst signal 32 % worse (measured: the hand unit X; its magnet spent on the record's slow motion,
+    braked by the stroke governor at the next ring); the gentle DOBC makes no signal worse (measured: worst -1 %).
+    Neither hits an end stop. One record, not a generalisation: the page's tables judge nine."""
     dist = plan_disturbance("foup_xy", reference_csv=ring_reference_csv(3, tmp_path / "ring3.csv")).realize()
     model = load_model("foup_xy", friction=True)
     open_peaks = peaks(run(model, dist.current_a, None, axes="xy"))

@@ -1,10 +1,12 @@
 """The closed loop's linear frequency response on the twin: the time-domain loop, Bode's integral, stability."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from twin.closed_loop import run
-from twin.design.tuning import SHIPPED, twin_dobc
+from twin.design.tuning import SHIPPED, TWIN_TUNING, twin_dobc
 from twin.loop_response import LoopModel, controller_state_space, extremes
 from twin.scenes import load_model
 from twin.sensors import MeasurementModel
@@ -119,23 +121,19 @@ def test_the_centred_magnets_leave_the_hand_units_yaw_undamped(foup_xy):
     assert LoopModel(undamped, "xy").least_damped_mode()["zeta"] < 1e-5
 
 
-def test_a_gentler_dobc_keeps_the_hand_units_bulge_under_1_3x_on_foup_xy(foup_xy):
+def test_a_slower_observer_keeps_the_dobcs_hand_unit_bulge_under_1_3x_on_foup_xy(foup_xy):
     """Driven as the scan drives (Y a quarter period behind X): the shipped DOBC (Q 300 rad/s, observer gain 0.6)
     bulges the hand unit 1.42x; Q 200 rad/s with gain 0.5 keeps it at 1.28x (measured) and stays stable, its
     yaw damped by zeta 6.8e-6 against the shipped 2.6e-5 (measured); gain 0.4 at the same corner turns the
     yaw unstable (zeta -2.4e-6, measured): the yaw is what such tuning runs into."""
-    from dataclasses import replace
-
-    from twin.design.tuning import TWIN_TUNING
-
     model, lm = foup_xy
     f = np.geomspace(0.5, 50.0, 300)
     drive = [1.0, -1j]
     shipped = lm.response(twin_dobc(model, "xy"), f, drive=drive).worst_axis("hand_unit").max()
-    gentle_ctl = twin_dobc(model, "xy", tuning=replace(TWIN_TUNING, q_rad_s=200.0, observer_gain=0.5))
-    gentle = lm.response(gentle_ctl, f, drive=drive).worst_axis("hand_unit").max()
-    assert shipped > 1.35 and gentle < 1.3
-    assert 0 < lm.least_damped_mode(gentle_ctl)["zeta"] < lm.least_damped_mode(twin_dobc(model, "xy"))["zeta"]
+    slower = twin_dobc(model, "xy", tuning=replace(TWIN_TUNING, q_rad_s=200.0, observer_gain=0.5))
+    slow_bulge = lm.response(slower, f, drive=drive).worst_axis("hand_unit").max()
+    assert shipped > 1.35 and slow_bulge < 1.3
+    assert 0 < lm.least_damped_mode(slower)["zeta"] < lm.least_damped_mode(twin_dobc(model, "xy"))["zeta"]
     weaker = twin_dobc(model, "xy", tuning=replace(TWIN_TUNING, q_rad_s=200.0, observer_gain=0.4))
     assert lm.least_damped_mode(weaker)["zeta"] < 0 and np.max(np.abs(lm.closed_loop_poles(weaker))) > 1.0
 

@@ -129,6 +129,7 @@ def test_the_batch_runner_runs_the_shaped_dobc_like_closed_loop_run(model):
             assert row["closed_loop"][k] == pytest.approx(v, rel=1e-9), k
     with pytest.raises(ValueError, match="dobc or shaped_dobc"):
         mc.Study(SCENE, "xy", {0: cur}, controller_name="pid").controller()
+    assert mc.TUNINGS.keys() == mc.CONTROLLERS.keys()  # each study keeps its controller's tuning with its results
 
 
 def test_results_do_not_depend_on_batch_size_or_workers(model):

@@ -272,7 +272,7 @@ def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
             "magnets have authority (the project's kinds, docs/reference_kinds.md: joint-rings 0 / 94 %, which the DOBC "
             "cuts; broadband 95 / 1 %, where it harms)") in line[0]
     assert "`oht-twin run robustness_families --record CSV` judges every shipped controller" in line[0]
-    assert "loop_sensitivity" in line[0]
+    assert "`oht-twin run loop_sensitivity`" in line[0]
     for sig in ("hand_unit_x", "foup_acc_y"):
         metrics[sig] = metric(1.0, 0.8)
     foup_dobc.print_summary(result)

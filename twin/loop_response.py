@@ -236,7 +236,9 @@ def extremes(f_hz: np.ndarray, values: np.ndarray) -> dict:
     ``max_ratio``, ``at_hz``, ``min_ratio``, ``min_at_hz``. Then the largest on each side of the smallest
     (``below_cut_max_ratio`` / ``below_cut_at_hz``, ``above_cut_max_ratio`` / ``above_cut_at_hz``; None where
     the smallest is at that end of the grid): a loop that cuts a band pays for it on both sides, and the side
-    below is where a vehicle's speed changes put their motion."""
+    below is where a vehicle's speed changes put their motion. "Below the cut" is everything left of the
+    smallest value: a hump under the magnet's centring, but also a resonance such as the hand unit's yaw, or the
+    cut's own shoulder; where the smallest value is not below 1 there is no cut to speak of."""
     v = np.asarray(values, dtype=float)
     k, m = int(np.argmax(v)), int(np.argmin(v))
     out = {"max_ratio": float(v[k]), "at_hz": float(f_hz[k]), "min_ratio": float(v[m]), "min_at_hz": float(f_hz[m])}
@@ -249,9 +251,9 @@ def extremes(f_hz: np.ndarray, values: np.ndarray) -> dict:
 
 def below_cut_text(v: dict) -> str:
     """``"below the cut 1.20x at 3.0 Hz, "`` from an :func:`extremes` entry, or ``""`` where the
-    largest ratio is itself below the cut or nothing lies below it."""
+    largest ratio is itself below the cut, nothing lies below it, or nothing is cut (no ratio below 1)."""
     b = v.get("below_cut_max_ratio")
-    if b is None or v["below_cut_at_hz"] == v["at_hz"]:
+    if b is None or v["below_cut_at_hz"] == v["at_hz"] or v["min_ratio"] >= 1.0:
         return ""
     return f"below the cut {b:.2f}x at {v['below_cut_at_hz']:.1f} Hz, "
 

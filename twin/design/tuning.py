@@ -92,7 +92,8 @@ TWIN_TUNING = TwinTuning()
 
 #: the gentle DOBC's settings: a damped 3 Hz centring, a slower observer at a smaller share. Chosen on the linear
 #: loop of ``scene_foup_xy`` (docs/robustness_families.md, "The gentle DOBC"): the hand unit within 1.3x on both
-#: sides of the cut and within 1.1x below it (measured 1.29x / 1.05x; the twin DOBC's 1.44x / 1.20x), the deepest
+#: sides of the cut and within 1.1x below it (measured on 400 frequencies 1.29x / 1.05x, the twin DOBC's 1.44x /
+#: 1.20x; on loop_sensitivity's 600 the gentle one's 1.07x sits at the yaw, 0.7 Hz), the deepest
 #: 5-15 Hz cut among such points; then ζ 1.4 over 1.0 on seeds 0-4 of each kind and four records (less harm on
 #: the records), and judged on seeds 5-9 and five other records
 GENTLE_TUNING = TwinTuning(centring_hz=3.0, centring_zeta=1.4, q_rad_s=200.0, observer_gain=0.5)
@@ -204,7 +205,19 @@ def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tun
 def twin_gentle_dobc(model, axes: str, method: str = "tustin",
                      authority: AuthoritySettings | None = TWIN_AUTHORITY) -> DOBC:
     """The twin DOBC at :data:`GENTLE_TUNING`: less reduction on joint rings, less harm on slow motion and on
-    records (:func:`twin_dobc` with that tuning)."""
+    records (:func:`twin_dobc` with that tuning).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The scene (its lumped X1/F for the observer, its actuator for the governor).
+    axes : str
+        Controlled axes, ``"x"`` or ``"xy"``.
+    method : str
+        Discretization of the observer and Q (:func:`twin_dobc`).
+    authority : AuthoritySettings or None
+        The authority gain (None: the linear law behind the governor).
+    """
     return twin_dobc(model, axes, method, tuning=GENTLE_TUNING, authority=authority)
 
 

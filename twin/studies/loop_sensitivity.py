@@ -125,10 +125,13 @@ def figure(s: Result):
             for a, style in zip(res["axes"], ("-", "--")):
                 ax.loglog(f, e[sig][a]["ratio"], style, color=colors[name], lw=1.2, label=f"{name} {a}")
         for (lo, hi), label in BANDS.items():
-            ax.axvspan(max(lo, f[0]), min(hi, f[-1]), color="0.92", zorder=0)
+            lo, hi = max(lo, f[0]), min(hi, f[-1])
+            if lo >= hi:  # the band lies outside the grid
+                continue
+            ax.axvspan(lo, hi, color="0.92", zorder=0)
             if sig == panels[0]:
-                ax.text(np.sqrt(max(lo, f[0]) * min(hi, f[-1])), 0.02, label, transform=ax.get_xaxis_transform(),
-                        ha="center", va="bottom", fontsize=7, color="0.35")
+                ax.text(np.sqrt(lo * hi), 0.02, label, transform=ax.get_xaxis_transform(), ha="center",
+                        va="bottom", fontsize=7, color="0.35")
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhline(res["bulge_ratio"], color="tab:red", lw=0.8, ls=":")
         ax.grid(True, which="both", alpha=0.3)

@@ -35,7 +35,7 @@ import numpy as np
 
 from sysid.progress import progress_bar
 from twin.closed_loop import RUNAWAY_M, run
-from twin.design.tuning import SHAPED_TUNING, TWIN_TUNING, twin_dobc, twin_shaped_dobc
+from twin.design.tuning import GENTLE_TUNING, SHAPED_TUNING, TWIN_TUNING, twin_dobc, twin_gentle_dobc, twin_shaped_dobc
 from twin.disturbance import DisturbancePlan, keep_record_check
 from twin.equilibrium import resettle_home
 from twin.errors import DivergenceError, InputError
@@ -98,7 +98,10 @@ class Draw:
 
 #: the controllers a study can run, each designed on the nominal scene: name -> (builder, description)
 CONTROLLERS = {"dobc": (twin_dobc, "twin DOBC (twin.design.tuning.twin_dobc)"),
-               "shaped_dobc": (twin_shaped_dobc, "shaped DOBC (twin.design.tuning.twin_shaped_dobc, shipped filter)")}
+               "shaped_dobc": (twin_shaped_dobc, "shaped DOBC (twin.design.tuning.twin_shaped_dobc, shipped filter)"),
+               "gentle_dobc": (twin_gentle_dobc, "gentle DOBC (twin.design.tuning.twin_gentle_dobc)")}
+#: each controller's tuning, kept with the results
+TUNINGS = {"dobc": TWIN_TUNING, "shaped_dobc": SHAPED_TUNING, "gentle_dobc": GENTLE_TUNING}
 
 
 def check_options(n_draws: int, spread: float, seeds) -> None:
@@ -402,7 +405,7 @@ def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], out: Path, *
             "disturbance_note": "each disturbance current is learnt once by ILC on the nominal scene and "
                                 "replayed on every perturbed plant of its seed",
             "controller": CONTROLLERS[controller][1] + " designed on the nominal scene",
-            "tuning": asdict(TWIN_TUNING if controller == "dobc" else SHAPED_TUNING),
+            "tuning": asdict(TUNINGS[controller]),
             "runner": runner, "batch_size": batch_size,
             "threads_per_batch": threads,
             "cluster": cluster_label,

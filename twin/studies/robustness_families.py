@@ -458,8 +458,8 @@ def print_summary(s: Result) -> None:
             if "no_linear_law" in e:
                 print(f"  {name}: no linear law to analyse")
                 continue
-            parts = [f"{sig.replace('_', ' ')} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz ({below_cut_text(v)}min "
-                     f"{v['min_ratio']:.2f}x at {v['min_at_hz']:.1f} Hz)"
+            parts = [f"{sig.replace('_', ' ')} max {v['max_ratio']:.2f}x at {v['at_hz']:.1f} Hz "
+                     f"({below_cut_text(v)}min {v['min_ratio']:.2f}x at {v['min_at_hz']:.1f} Hz)"
                      for sig, v in e.items() if isinstance(v, dict) and "max_ratio" in v]
             m = e["least_damped_mode"]
             print(f"  {name}: " + ", ".join(parts) + f"; Bode integral {e['bode_integral']:.4f} (open loop's unstable "
