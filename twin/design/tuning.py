@@ -204,8 +204,8 @@ def twin_shaped_dobc(model, axes: str, shaping=None, method: str = "tustin", tun
 
 def twin_gentle_dobc(model, axes: str, method: str = "tustin",
                      authority: AuthoritySettings | None = TWIN_AUTHORITY) -> DOBC:
-    """The twin DOBC at :data:`GENTLE_TUNING`: less reduction on joint rings, less harm on slow motion and on
-    records (:func:`twin_dobc` with that tuning).
+    """The twin DOBC at :data:`GENTLE_TUNING`: less reduction on joint rings, less harm on slow motion and on most
+    records it was judged on, not on all (:func:`twin_dobc` with that tuning; docs/robustness_families.md).
 
     Parameters
     ----------

@@ -159,8 +159,7 @@ def print_summary(s: Result) -> None:
     if worse:
         where = authority_text(res.get("record_displacement_band_shares"))
         record = "" if where is None else (f"; {where}. `oht-twin run robustness_families --record CSV` judges every "
-                                           "shipped controller on the record, the gentle DOBC (less cut, less harm) "
-                                           "among them")
+                                           "shipped controller on the record (none does no harm on every record)")
         print(f"worse than open loop: {', '.join(worse)}. On slow or broadband motion a loop can make peaks worse: "
               "it answers motion its magnets cannot cancel (its linear loop amplifies below its 5-15 Hz cut: "
               "`oht-twin run loop_sensitivity`), and the stroke governor brakes them "
