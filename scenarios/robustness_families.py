@@ -99,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     rf.print_summary(result)
     for name, check in checks.items():
         print(f"record {name}: the open-loop replay on the twin: {learn_disturbance.replay_line(check)}")
+        # where the record's motion sits says which controllers can help on it, and which may harm
+        if (where := learn_disturbance.authority_text(check.get("record_displacement_band_shares"))) is not None:
+            print(f"  {where}")
         for warning in check["warnings"]:
             print(f"  {warning}")
     print(f"wrote {out}")

@@ -7,7 +7,8 @@ from scipy import signal
 from conftest import read_result, run_cli
 from sysid.plant import InputError
 from sysid.reference import HAND_UNIT_PEAK_M, KINDS, oht_reference
-from twin.studies import foup_dobc, reference_kinds
+from twin import learn_disturbance
+from twin.studies import reference_kinds
 from twin.studies.reference_kinds import crest
 
 SEEDS = range(10)
@@ -73,11 +74,11 @@ def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path, cap
 
 
 def test_the_kinds_shares_a_foup_scenario_quotes_are_the_studys():
-    """The shares below 3 Hz and at 5-15 Hz that a FOUP scenario quotes beside a user's record that got worse are
-    the study's medians (X, seeds 0-9, the study's defaults) to half a point."""
+    """The shares below 3 Hz and at 5-15 Hz that a FOUP scenario and robustness_families quote beside a user's
+    record are the study's medians (X, seeds 0-9, the study's defaults) to half a point."""
     res = reference_kinds.study(list(range(10))).results
     bands = [tuple(b) for b in res["bands_hz"]]
-    i, j = bands.index(foup_dobc.SLOW_BAND_HZ), bands.index(foup_dobc.AUTHORITY_BAND_HZ)  # the conditioning's bands
-    for kind, (slow, authority, _) in foup_dobc.KIND_SHARES.items():
+    i, j = bands.index(learn_disturbance.SLOW_BAND_HZ), bands.index(learn_disturbance.AUTHORITY_BAND_HZ)
+    for kind, (slow, authority, _) in learn_disturbance.KIND_SHARES.items():
         shares = res["kinds"][kind]["median"]["x"]["displacement_band_shares"]
         assert shares[i] == pytest.approx(slow, abs=0.005) and shares[j] == pytest.approx(authority, abs=0.005)

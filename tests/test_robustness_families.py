@@ -41,6 +41,8 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
     assert f"record rings: the open-loop replay on the twin: x: NRMSE 1-30 Hz " \
            f"{check['open_loop_replay']['x']['nrmse_1_30hz']:.3f}" in proc.stdout
     assert all(f"  {w}" in proc.stdout.splitlines() for w in check["warnings"])
+    x_slow = check["record_displacement_band_shares"]["axes"]["x"][0]  # where the record's motion sits, said too
+    assert f"  this record has x {100 * x_slow:.0f} / " in proc.stdout
     assert res["controllers"] == ["pid", "dobc", "idle"]
     for rows in res["families"].values():  # a controller that gives no current changes no peak
         for row in rows.values():

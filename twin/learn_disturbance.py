@@ -28,6 +28,16 @@ from twin.linearize import linearize_frictionless
 from twin.plant import TwinPlant, open_loop_rollout
 from twin.scenes import has_foup, load_model
 
+#: the bands of a record's displacement said beside a peak made worse [Hz] (two of
+#: :data:`sysid.conditioning.DISPLACEMENT_BAND_EDGES_HZ`'s): below 3 Hz the magnets' stroke allows ~4 N at most,
+#: from 5 Hz they have authority
+SLOW_BAND_HZ = (0.0, 3.0)
+AUTHORITY_BAND_HZ = (5.0, 15.0)
+#: the project's reference kinds' shares of X displacement power in those bands (medians over seeds 0-9,
+#: `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against the study), and what the twin DOBC does
+#: to their peaks (docs/robustness_families.md)
+KIND_SHARES = {"joint-rings": (0.004, 0.938, "which the DOBC cuts"), "broadband": (0.950, 0.009, "where it harms")}
+
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
 D1_SI = THESIS_TFS["D.1"].tf * 1e6
 METHODS = ("acceleration", "displacement")
@@ -366,6 +376,22 @@ def replay_axis_line(axis: str, check: dict) -> str:
     foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
     return (f"{axis}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, hand unit "
             f"{1e6 * m['hand_unit_peak_m']:.0f} um{record}{foup}, current peak {m['current_peak_a']:.2f} A")
+
+
+def authority_text(shares: dict | None) -> str | None:
+    """Each axis' share of a record's displacement power below 3 Hz and at 5-15 Hz, beside the project's kinds'
+    (``shares`` as ``results.json["record_displacement_band_shares"]``); None without a record."""
+    if not shares:
+        return None
+    bands = [tuple(b) for b in shares["bands_hz"]]
+    if SLOW_BAND_HZ not in bands or AUTHORITY_BAND_HZ not in bands:
+        return None
+    i, j = bands.index(SLOW_BAND_HZ), bands.index(AUTHORITY_BAND_HZ)
+    axes = ", ".join(f"{a} {100 * v[i]:.0f} / {100 * v[j]:.0f} %" for a, v in shares["axes"].items())
+    kinds = "; ".join(f"{k} {100 * s:.0f} / {100 * f:.0f} %, {what}" for k, (s, f, what) in KIND_SHARES.items())
+    return (f"this record has {axes} of its displacement power below {SLOW_BAND_HZ[1]:g} Hz / at "
+            f"{AUTHORITY_BAND_HZ[0]:g}-{AUTHORITY_BAND_HZ[1]:g} Hz, where the magnets have authority (the project's "
+            f"kinds, docs/reference_kinds.md: {kinds})")
 
 
 def replay_line(check: dict) -> str:

@@ -19,6 +19,7 @@ from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 from twin.disturbance import Disturbance
 from twin.io import plot_stroke, pyplot, run_each, save_figure, time_label, write_results
+from twin.learn_disturbance import authority_text
 from twin.metrics import change_text, clamp_text, results
 from twin.recording import write_recording
 
@@ -87,31 +88,6 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
 #: a signal whose open-loop peak is below this share of the largest of its kind (hand unit, FOUP) is nearly still
 #: open loop: its change is said in its unit, not as a percentage
 IDLE_SHARE = 0.01
-#: the bands of a record's displacement said beside a peak made worse [Hz] (two of
-#: :data:`sysid.conditioning.DISPLACEMENT_BAND_EDGES_HZ`'s): below 3 Hz the magnets' stroke allows ~4 N at most,
-#: from 5 Hz they have authority
-SLOW_BAND_HZ = (0.0, 3.0)
-AUTHORITY_BAND_HZ = (5.0, 15.0)
-#: the project's reference kinds' shares of X displacement power in those bands (medians over seeds 0-9,
-#: `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against the study), and what the twin DOBC does
-#: to their peaks (docs/robustness_families.md)
-KIND_SHARES = {"joint-rings": (0.004, 0.938, "which the DOBC cuts"), "broadband": (0.950, 0.009, "where it harms")}
-
-
-def authority_text(shares: dict | None) -> str | None:
-    """Each axis' share of a record's displacement power below 3 Hz and at 5-15 Hz, beside the project's kinds'
-    (``shares`` as ``results.json["record_displacement_band_shares"]``); None without a record."""
-    if not shares:
-        return None
-    bands = [tuple(b) for b in shares["bands_hz"]]
-    if SLOW_BAND_HZ not in bands or AUTHORITY_BAND_HZ not in bands:
-        return None
-    i, j = bands.index(SLOW_BAND_HZ), bands.index(AUTHORITY_BAND_HZ)
-    axes = ", ".join(f"{a} {100 * v[i]:.0f} / {100 * v[j]:.0f} %" for a, v in shares["axes"].items())
-    kinds = "; ".join(f"{k} {100 * s:.0f} / {100 * f:.0f} %, {what}" for k, (s, f, what) in KIND_SHARES.items())
-    return (f"this record has {axes} of its displacement power below {SLOW_BAND_HZ[1]:g} Hz / at "
-            f"{AUTHORITY_BAND_HZ[0]:g}-{AUTHORITY_BAND_HZ[1]:g} Hz, where the magnets have authority (the project's "
-            f"kinds, docs/reference_kinds.md: {kinds})")
 
 
 def worse_signals(metrics: dict) -> list[str]:
