@@ -18,15 +18,17 @@ import numpy as np
 
 from twin.errors import InputError
 from twin.io import pyplot, save_figure, write_results
+from twin.learn_disturbance import AUTHORITY_BAND_HZ, SLOW_BAND_HZ
 from twin.loop_response import LoopModel, below_cut_text, extremes
 from twin.scenes import driven_axes, has_foup
 
 NAME = "loop_sensitivity"
 #: the ratio above which a loop is said to amplify (the robustness target)
 BULGE = 1.3
-#: bands shaded on the figure [Hz]: where the reference kinds put their hand-unit displacement power
-#: (docs/reference_kinds.md, medians: broadband 84-95 % below 3 Hz, joint rings 94 % at 5-15 Hz)
-BANDS = {(0.0, 3.0): "speed changes, broadband", (5.0, 15.0): "joint rings"}
+#: bands shaded on the figure [Hz]: the record bands a FOUP scenario quotes, where the reference kinds put their
+#: hand-unit displacement power (docs/reference_kinds.md, medians: broadband 84-95 % below 3 Hz, joint rings 94 %
+#: at 5-15 Hz)
+BANDS = {SLOW_BAND_HZ: "speed changes, broadband", AUTHORITY_BAND_HZ: "joint rings"}
 
 
 @dataclass
