@@ -1,6 +1,6 @@
 """Benchmark: a closed-loop two-axis DOBC run on foup_xy against a bare mj_step loop, in one run (and the
-shaped DOBC and the LQG, compiled and from Python; a controller of a user's own that commands nothing, from
-Python; and the open loop the ILC plays, one ``TwinPlant`` copy, compiled and from Python).
+shaped DOBC and the LQG, compiled and from Python; a controller of a user's own that commands nothing, its
+``step`` from Python around the compiled step and measurement and with the whole loop in Python; and the open loop the ILC plays, one ``TwinPlant`` copy, compiled and from Python).
 
 Prints us/step of both and their ratio (the target: closed loop >= 0.9x the bare loop's speed), and the
 wall time of the first and the second ``run()`` call in the process (the first one compiles the kernels of
@@ -26,8 +26,8 @@ from twin.scenes import home_qpos, load_model
 
 
 class Idle:
-    """A controller of a user's own that commands nothing: run from Python, it costs what the loop itself
-    costs around ``mj_step`` (measurement, logging, the divergence check)."""
+    """A controller of a user's own that commands nothing: it costs what the loop itself costs around ``mj_step``
+    (a Python call of ``step`` per sample, the measurement, logging, the divergence check)."""
 
     def reset(self, batch: int) -> None:
         self.out = np.zeros((batch, 2))
@@ -59,6 +59,7 @@ def main() -> None:
     from_disk = sum(kernels.before.stats.cache_hits.values()) > 0
     python = run(model, dist, ctl, axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
     idle = run(model, dist, Idle(), axes="xy").extra["loop_wall_s"] / args.steps
+    idle_py = run(model, dist, Idle(), axes="xy", compiled=False).extra["loop_wall_s"] / args.steps
     shaped = twin_shaped_dobc(model, "xy")  # the shipped filter: 16 Laguerre states per axis
     run(model, dist[:10], shaped, axes="xy")  # its kernel path compiled (or loaded) outside the timing
     shaped_c = run(model, dist, shaped, axes="xy").extra["loop_wall_s"] / args.steps
@@ -85,6 +86,7 @@ def main() -> None:
            "shaped_dobc_us": shaped_c * 1e6, "shaped_speed_ratio": bare / shaped_c,
            "numpy_shaped_dobc_us": shaped_py * 1e6, "lqg_us": lqg_c * 1e6, "lqg_speed_ratio": bare / lqg_c,
            "numpy_lqg_us": lqg_py * 1e6, "idle_python_us": idle * 1e6, "idle_python_speed_ratio": bare / idle,
+           "idle_all_python_us": idle_py * 1e6,
            "open_loop_plant_us": played["compiled"] * 1e6, "open_loop_plant_python_us": played["python"] * 1e6}
     print(f"bare mj_step {bare * 1e6:.2f} us/step, closed-loop two-axis DOBC (compiled) {closed * 1e6:.2f} us/step: "
           f"ratio {bare / closed:.2f} (target >= 0.9); numpy controller from Python {python * 1e6:.2f} us/step")
@@ -94,8 +96,8 @@ def main() -> None:
           f"{shaped_py * 1e6:.2f} us/step")
     print(f"LQG: compiled {lqg_c * 1e6:.2f} us/step (ratio {bare / lqg_c:.2f}), numpy from Python {lqg_py * 1e6:.2f} "
           "us/step")
-    print(f"a controller of your own that commands nothing, from Python: {idle * 1e6:.2f} us/step (ratio "
-          f"{bare / idle:.2f}: the loop's own cost around mj_step)")
+    print(f"a controller of your own that commands nothing, its step from Python: {idle * 1e6:.2f} us/step (ratio "
+          f"{bare / idle:.2f}: the loop's own cost around mj_step); the whole loop in Python {idle_py * 1e6:.2f} us/step")
     print(f"open loop on one TwinPlant copy (the ILC's runs): compiled {played['compiled'] * 1e6:.2f} us/step, "
           f"from Python {played['python'] * 1e6:.2f} us/step")
     print(json.dumps(out))

@@ -1,4 +1,5 @@
-"""MuJoCo's mj_step called from the compiled loop: the same run, sample for sample, as stepping from Python."""
+"""MuJoCo's mj_step called from the compiled loop, and a controller's own law called from Python around the
+compiled step and measurement: the same run, sample for sample, as stepping everything from Python."""
 import numpy as np
 import pytest
 
@@ -8,6 +9,7 @@ from twin.design.tuning import twin_dobc
 from twin.errors import DivergenceError
 from twin.native_step import MJ_STEP, library_path
 from twin.scenes import load_model
+from twin.sensors import MeasurementModel, PositionSensor
 
 
 def test_the_mujoco_package_ships_the_library_the_loop_steps_with():
@@ -48,3 +50,59 @@ def test_compiled_stepping_stops_a_runaway_at_the_same_sample(monkeypatch):
             run(model, huge, None)
         messages.append(str(err.value))
     assert messages[0] == messages[1] and "hand_unit_pos_x" in messages[0]
+
+
+class _OwnLaw:
+    """A controller of a user's own, stepped from Python: a PD on what it reads (the hand unit, the magnet and
+    the accelerometer), and a memory of every reading it got."""
+
+    reads_acceleration = True
+
+    def __init__(self, gain: float):
+        self.gain = gain
+
+    def reset(self, batch):
+        self.seen = []
+
+    def step(self, x_hu, x_mm, a_hu):
+        self.seen.append(np.concatenate([x_hu, x_mm, a_hu], axis=1).copy())
+        return np.clip(-self.gain * x_hu - 40.0 * x_mm - 0.02 * a_hu, -3.0, 3.0)
+
+
+def test_a_law_of_your_own_around_the_compiled_step_is_the_python_loop_bit_for_bit():
+    """Two axes, a noisy filtered hand-unit sensor, three samples of loop delay, the accelerometer read, poses
+    kept: the compiled step and measurement around the law's own ``step`` (``compiled=True``, the default) and the
+    loop all in Python (``compiled=False``) give the same logs, poses and readings, not merely close."""
+    model = load_model("foup_xy", friction=True)
+    t = np.arange(2500) * model.opt.timestep
+    cur = np.column_stack([0.8 * np.sin(2 * np.pi * 9 * t), 0.5 * np.sin(2 * np.pi * 4 * t)])
+    kw = dict(axes="xy", pose_every=250, sensor=PositionSensor.quadrant_photodiode(30e-9, 1000.0, seed=3),
+              measurement=MeasurementModel(model, seed=4, delay_samples=3))
+    laws = _OwnLaw(400.0), _OwnLaw(400.0)
+    compiled, python = (run(model, cur, law, compiled=c, **kw) for law, c in zip(laws, (True, False)))
+    assert np.abs(compiled.control_current).max() > 0.1  # the law acts
+    for name in ("hand_unit", "moving_mass", "foup_acc", "control_current", "clamp_travel"):
+        np.testing.assert_array_equal(getattr(compiled, name), getattr(python, name), err_msg=name)
+    np.testing.assert_array_equal(compiled.extra["measured_hand_unit"], python.extra["measured_hand_unit"])
+    np.testing.assert_array_equal(compiled.extra["poses"]["xpos"], python.extra["poses"]["xpos"])
+    np.testing.assert_array_equal(np.concatenate(laws[0].seen), np.concatenate(laws[1].seen))
+    # until the first reading arrives (3 samples) the law reads the plant at rest
+    assert np.all(np.concatenate(laws[0].seen[:3])[:, :2] == 0.0)
+
+
+@pytest.mark.parametrize("disturbance_a, current_a, match", [(1e5, 0.0, "hand_unit_pos_x"),
+                                                              (0.0, np.nan, "non-finite current")])
+def test_a_law_of_your_own_stops_where_the_python_loop_stops(disturbance_a, current_a, match):
+    """A hand unit run away by the disturbance (1e5 A, the current limits off) and a law that returns NaN: both
+    loops stop at the same sample with the same message."""
+    model = load_model("hand_unit_x", friction=True)
+    model.actuator_forcelimited[:] = 0
+    model.actuator_ctrllimited[:] = 0
+    law = _OwnLaw(0.0)
+    law.step = lambda x_hu, x_mm, a_hu: np.full((1, 1), current_a)
+    messages = []
+    for compiled in (True, False):
+        with pytest.raises(DivergenceError, match=match) as err:
+            run(model, np.full((20000, 1), disturbance_a), law, compiled=compiled)
+        messages.append((str(err.value), err.value.sample))
+    assert messages[0] == messages[1]

@@ -115,9 +115,11 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         Run :class:`controllers.dobc.DOBC` / ``DoublePI`` / :class:`controllers.shaped_dobc.ShapedDOBC` /
         :class:`controllers.lqg.LQGController` (or open loop) through the compiled kernels of
         :mod:`twin.kernels` (same law, ~10x cheaper per sample; the LQG's sums in order, where numpy's
-        matrix products may group them otherwise); any other controller, or False, runs its own ``step``
-        from Python. Either way the controller is left as its own steps leave it: after a run that completes,
-        and at a divergence up to the sample that diverged.
+        matrix products may group them otherwise); any other controller has its own ``step`` called from
+        Python each sample around the compiled physics step and measurement (the same numbers as False,
+        ~3x cheaper). False: the whole loop in Python, the reference the compiled parts are tested against.
+        Either way the controller is left as its own steps leave it: after a run that completes, and at a
+        divergence up to the sample that diverged.
     """
     model = scene if isinstance(scene, mujoco.MjModel) else load_model(scene, friction=friction)
     dist = np.ascontiguousarray(np.asarray(disturbance_a, dtype=float).reshape(len(disturbance_a), -1))
@@ -171,13 +173,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         if idx.foup is not None:
             logs["foup_acc"] = log[3]
         sd, qp, ctrl = data.sensordata, data.qpos, data.ctrl
-        # compiled once per process (or loaded from numba's disk cache), outside the timed loop
-        with compile_status("closed-loop kernels", before, after, *(() if MJ_STEP is None else (steps,))):
-            before(0, sd, ctrl.copy(), st.copy(), log.copy(), par)
-            after(0, sd, qp, st.copy(), log.copy(), par)
-            if MJ_STEP is not None:
-                warn = data.warning.number
-                steps(0, 0, MJ_STEP, model._address, data._address, sd, qp, ctrl, st, log, par, warn)
+        _compile(model, data, loop)
         t_loop = time.perf_counter()
 
         def keep(done: int) -> None:  # the controller as its own steps would leave it after ``done`` samples
@@ -201,6 +197,16 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
             keep(n if exc.sample is None else exc.sample + 1)  # the law ran for that sample too
             raise
         keep(n)
+    elif compiled:
+        loop = prepare_loop(None, **packed)
+        logs = {"hand_unit": loop.log[0], "moving_mass": loop.log[1], "current": loop.log[2],
+                "measured": loop.log[4], "clamp": loop.log[LOG_CLAMP]}
+        if idx.foup is not None:
+            logs["foup_acc"] = loop.log[3]
+        _compile(model, data, loop)
+        t_loop = time.perf_counter()
+        _law_from_python(model, data, controller, loop, idx.ctrl, meas.delay, accel, poses, pose_every, dt, axes,
+                         runaway_m)
     else:
         logs["measured"] = np.zeros((n, k_ax))
         t_loop = time.perf_counter()
@@ -279,6 +285,50 @@ def _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m) ->
             poses.take(k // pose_every, data)
 
 
+def _compile(model, data, loop) -> None:
+    """Compile :func:`twin.kernels.before` / ``after`` / ``steps`` once per process (or load them from numba's
+    disk cache) on copies of ``loop``'s arrays: outside the timed loop, nothing of the run written."""
+    st, log, par = loop
+    sd, qp, ctrl = data.sensordata, data.qpos, data.ctrl
+    with compile_status("closed-loop kernels", before, after, *(() if MJ_STEP is None else (steps,))):
+        before(0, sd, ctrl.copy(), st.copy(), log.copy(), par)
+        after(0, sd, qp, st.copy(), log.copy(), par)
+        if MJ_STEP is not None:
+            steps(0, 0, MJ_STEP, model._address, data._address, sd, qp, ctrl, st, log, par, data.warning.number)
+
+
+def _law_from_python(model, data, controller, loop, ctrl_idx, delay, accel, poses, pose_every, dt, axes,
+                     runaway_m) -> None:
+    """Any controller's ``step`` called from Python each sample, around the open loop ``loop``'s compiled
+    :func:`twin.kernels.before` (the disturbance), ``mj_step`` and :func:`twin.kernels.after` (the measurement):
+    :func:`_python_loop`'s loop, sample for sample, without its per-sample numpy. (Not one
+    :func:`twin.kernels.steps` per sample: numba's dispatch of its function argument costs ~20 us a call.) The controller reads the readings of ``delay`` samples before from the kernels' ring (the
+    plant at rest until the first arrives, as :func:`twin.kernels.prepare_loop` sets it) and, with ``accel``,
+    the hand-unit accelerometer as :func:`_python_loop` reads it."""
+    st, log, par = loop
+    n, k_ax = log.shape[1:]
+    ring = st[len(st) - 2 * k_ax * delay:].reshape(delay, k_ax, 2)  # per slot and axis: hand unit, stroke [m]
+    meas_hu, meas_mm, ring_acc = np.zeros((1, k_ax)), np.zeros((1, k_ax)), np.zeros((delay, 1, k_ax))
+    sd, qp, ctrl, warn = data.sensordata, data.qpos, data.ctrl, data.warning.number
+    cur = log[2]
+    for k in range(n):
+        slot = k % delay
+        meas_hu[0] = ring[slot, :, 0]
+        meas_mm[0] = ring[slot, :, 1]
+        c = _call_law(controller, k, dt, k_ax, meas_hu, meas_mm, None if accel is None else ring_acc[slot])
+        cur[k] = c
+        ctrl[ctrl_idx] = c
+        before(k, sd, ctrl, st, log, par)
+        mujoco.mj_step(model, data)
+        diverged = after(k, sd, qp, st, log, par) != 0 or (k % 256 == 0 and warn.any())
+        if accel is not None:
+            ring_acc[slot, 0] = sd[accel[0]] - accel[1] + accel[2][k]
+        if poses is not None and k % pose_every == 0:
+            poses.take(k // pose_every, data)
+        if diverged:
+            _diverged(k, dt, axes, log[0, k], runaway_m)
+
+
 def _native_loop(model, data, n, st, log, par, poses, pose_every, dt, axes, runaway_m, *, stepper=steps,
                  extra=()) -> None:
     """The compiled loop (``stepper``: :func:`twin.kernels.steps`, or :func:`twin.kernels.lqg_steps` with its
@@ -303,6 +353,19 @@ def check_output(c, n_axes: int) -> None:
     if shape != (1, n_axes):
         raise InputError(f"controller.step returned {type(c).__name__} of shape {shape}; the loop needs the current "
                          f"[A] as an array of shape (batch=1, axes={n_axes})")
+
+
+def _call_law(controller, k: int, dt: float, n_axes: int, x_hu, x_mm, a_hu=None) -> np.ndarray:
+    """Sample ``k`` of a controller's own ``step`` on its readings (and the accelerometer's ``a_hu`` unless None):
+    its current per axis [A], checked for shape at the first sample and for finite values at every one."""
+    c = controller.step(x_hu, x_mm) if a_hu is None else controller.step(x_hu, x_mm, a_hu)
+    if k == 0:
+        check_output(c, n_axes)
+    c = c[0]
+    if not np.isfinite(c).all():
+        raise DivergenceError(f"controller.step returned a non-finite current {np.asarray(c).tolist()} A at "
+                              f"t = {k * dt:.4f} s", sample=k)
+    return c
 
 
 def _diverged(k: int, dt: float, axes: str, x: np.ndarray, runaway_m: float):
@@ -364,13 +427,7 @@ def _python_loop(model, data, dist, controller, idx, logs, hu0, foup0, quantum, 
         slot = k % delay
         meas_hu, meas_mm, meas_acc = ring_hu[slot], ring_mm[slot], ring_acc[slot]
         if controller is not None:
-            c = controller.step(meas_hu, meas_mm) if accel is None else controller.step(meas_hu, meas_mm, meas_acc)
-            if k == 0:
-                check_output(c, k_ax)
-            c = c[0]
-            if not np.isfinite(c).all():
-                raise DivergenceError(f"controller.step returned a non-finite current {np.asarray(c).tolist()} A at "
-                                      f"t = {k * dt:.4f} s", sample=k)
+            c = _call_law(controller, k, dt, k_ax, meas_hu, meas_mm, None if accel is None else meas_acc)
             cur[k] = c
             ctrl[idx.ctrl] = c
         ctrl[idx.dist] = dist[k]
