@@ -46,7 +46,7 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--scheduler", help="address of a running dask scheduler (tcp://HOST:PORT)")
     p.add_argument("--connect-timeout", type=float, default=10.0, help="[s] to reach --scheduler (default 10)")
     p.add_argument("--controller", default="dobc", help="one of " + "; ".join(
-        f"{name}: {what}" for name, (_, what) in mc.CONTROLLERS.items()) + " (default dobc)")
+        f"{name}: {c.what}" for name, c in mc.CONTROLLERS.items()) + " (default dobc)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", help="output folder (default runs/monte_carlo-<scene>-<timestamp>/)")
     return p

@@ -7,6 +7,7 @@ numbers from batching and workers, not the robustness itself (the scenario measu
 import importlib.util
 import json
 import re
+from dataclasses import asdict
 
 import mujoco
 import numpy as np
@@ -16,6 +17,7 @@ from conftest import ROOT, read_result
 from sysid.csvio import current_csv_text
 from sysid.plant import InputError
 from twin.closed_loop import run
+from twin.design.tuning import TWIN_TUNING
 from twin.metrics import peaks
 from twin.scenes import load_model
 from twin.studies import monte_carlo as mc
@@ -129,7 +131,6 @@ def test_the_batch_runner_runs_the_shaped_dobc_like_closed_loop_run(model):
             assert row["closed_loop"][k] == pytest.approx(v, rel=1e-9), k
     with pytest.raises(ValueError, match="dobc or shaped_dobc"):
         mc.Study(SCENE, "xy", {0: cur}, controller_name="pid").controller()
-    assert mc.TUNINGS.keys() == mc.CONTROLLERS.keys()  # each study keeps its controller's tuning with its results
 
 
 def test_results_do_not_depend_on_batch_size_or_workers(model):
@@ -157,6 +158,7 @@ def test_scenario_writes_distribution_worst_case_and_nominal(tmp_path, capsys):
                              "--out", str(out)]) == 0
     res = read_result(out / "results.json")
     assert res["partial"] is False and len(res["per_draw"]) == 3 and (out / "monte_carlo.png").exists()
+    assert res["tuning"] == asdict(TWIN_TUNING) and res["controller"].startswith("twin DOBC")  # the default's
     s = res["summary"]
     for sig, d in s["reductions"].items():
         values = [r["reductions"][sig] for r in res["per_draw"]]

@@ -29,6 +29,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Callable, NamedTuple
 
 import mujoco
 import numpy as np
@@ -96,12 +97,21 @@ class Draw:
         return bool(np.all(self.factors == 1.0))
 
 
-#: the controllers a study can run, each designed on the nominal scene: name -> (builder, description)
-CONTROLLERS = {"dobc": (twin_dobc, "twin DOBC (twin.design.tuning.twin_dobc)"),
-               "shaped_dobc": (twin_shaped_dobc, "shaped DOBC (twin.design.tuning.twin_shaped_dobc, shipped filter)"),
-               "gentle_dobc": (twin_gentle_dobc, "gentle DOBC (twin.design.tuning.twin_gentle_dobc)")}
-#: each controller's tuning, kept with the results
-TUNINGS = {"dobc": TWIN_TUNING, "shaped_dobc": SHAPED_TUNING, "gentle_dobc": GENTLE_TUNING}
+class Choice(NamedTuple):
+    """A controller a study can run: its builder ``make(model, axes)``, what it is (for help texts and the
+    results) and its tuning (kept with the results)."""
+
+    make: Callable
+    what: str
+    tuning: object
+
+
+#: the controllers a study can run, each designed on the nominal scene
+CONTROLLERS = {"dobc": Choice(twin_dobc, "twin DOBC (twin.design.tuning.twin_dobc)", TWIN_TUNING),
+               "shaped_dobc": Choice(twin_shaped_dobc, "shaped DOBC (twin.design.tuning.twin_shaped_dobc, shipped "
+                                     "filter)", SHAPED_TUNING),
+               "gentle_dobc": Choice(twin_gentle_dobc, "gentle DOBC (twin.design.tuning.twin_gentle_dobc)",
+                                     GENTLE_TUNING)}
 
 
 def check_options(n_draws: int, spread: float, seeds) -> None:
@@ -198,7 +208,7 @@ class Study:
             if self.controller_name not in CONTROLLERS:
                 raise ValueError(f"Monte Carlo controller {self.controller_name!r} must be "
                                  f"{' or '.join(CONTROLLERS)}")
-            make = CONTROLLERS[self.controller_name][0]
+            make = CONTROLLERS[self.controller_name].make
             self._cache["controller"] = make(self.nominal_model(), self.axes)
         return copy.deepcopy(self._cache["controller"])
 
@@ -404,8 +414,8 @@ def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], out: Path, *
             "disturbances": {str(s): d.source for s, d in dists.items()},
             "disturbance_note": "each disturbance current is learnt once by ILC on the nominal scene and "
                                 "replayed on every perturbed plant of its seed",
-            "controller": CONTROLLERS[controller][1] + " designed on the nominal scene",
-            "tuning": asdict(TUNINGS[controller]),
+            "controller": CONTROLLERS[controller].what + " designed on the nominal scene",
+            "tuning": asdict(CONTROLLERS[controller].tuning),
             "runner": runner, "batch_size": batch_size,
             "threads_per_batch": threads,
             "cluster": cluster_label,
