@@ -1,6 +1,7 @@
-"""The shipped controllers' linear loops on a scene (friction off): closed/open ratios, sensitivity, Bode's integral.
+"""The controllers' linear loops on a scene (friction off): closed/open ratios, sensitivity, Bode's integral.
 
-In seconds: every controller's linear law closed around the scene's linearization with the testbed's one-sample
+In seconds: every chosen shipped controller's linear law, and that of a controller file of your own which returns
+one of the shipped classes, closed around the scene's linearization with the testbed's one-sample
 read delay, each axis driven alone on its actuation VCA. Per controller and axis the closed/open ratio of the
 hand unit, the magnet stroke and the FOUP across the band, the loop's own sensitivity, Bode's integral against
 the open loop's unstable poles, the largest closed-loop pole and the least damped mode beside the plant's.
@@ -10,10 +11,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+from twin import harness
 from twin.cli import guarded
+from twin.controller_set import Controllers
 from twin.design.tuning import SHIPPED
 from twin.errors import InputError
 from twin.io import run_dir
+from twin.loop_response import controller_state_space
 from twin.scenes import driven_axes, load_model, scene_name
 from twin.studies import loop_sensitivity as ls
 
@@ -24,6 +28,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controllers", default="pid,dobc,shaped_dobc,lqg,gentle_dobc",
                    help="comma-separated, of " + ", ".join(SHIPPED) + " (default %(default)s; shaped_dobc needs "
                         "the scene its filter was trained for, foup_xy)")
+    p.add_argument("--controller-file", action="append", default=[], metavar="F.py",
+                   help="a controller of your own (repeat for several): a Python file defining make(model, axes) -> "
+                        "controller and optionally NAME; its linear law is read if it is one of the shipped classes "
+                        "(DoublePI, DOBC, ShapedDOBC, LQGController), e.g. twin_dobc with a tuning of yours "
+                        "(docs/robustness_families.md, 'Your own controller')")
     p.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (default 0.5)")
     p.add_argument("--fmax", type=float, default=100.0, help="highest frequency [Hz] (default 100)")
     p.add_argument("--points", type=int, default=600, help="frequencies, geometric (default 600)")
@@ -31,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     chosen = [c.strip() for c in args.controllers.split(",") if c.strip()]
     unknown = [c for c in chosen if c not in SHIPPED]
-    if unknown or not chosen:
+    if unknown or not (chosen or args.controller_file):
         raise InputError(f"--controllers {args.controllers!r}: each must be one of {', '.join(SHIPPED)}")
     model = load_model(args.scene)
     if "shaped_dobc" in chosen and scene_name(args.scene) != "foup_xy":
@@ -39,7 +48,15 @@ def main(argv: list[str] | None = None) -> int:
                          f"{args.scene}")
     f = ls.frequency_grid(args.fmin, args.fmax, args.points, float(model.opt.timestep))
     axes = driven_axes(model)
-    controllers = {c: SHIPPED[c](model, axes) for c in chosen}
+    # built and checked now, as robustness_families does; a controller of your own needs a linear law here
+    made = Controllers(model, axes, chosen, harness.controller_files(args.controller_file))
+    controllers = {c: made.fresh(c) for c in made.names()}
+    for name in made.own:
+        try:
+            controller_state_space(controllers[name], len(axes))
+        except TypeError as exc:
+            raise InputError(f"controller {name!r}: {exc}; `oht-twin run robustness_families --controller-file` "
+                             "judges it in the time domain") from None
     out = run_dir(args.out, f"{ls.NAME}-{scene_name(args.scene)}")
     result = ls.study(model, scene_name(args.scene), controllers, f)
     ls.save(result, out)

@@ -66,9 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     if "shaped_dobc" in chosen and scene_name(args.scene) != "foup_xy":
         raise InputError("--controllers shaped_dobc: its shipped filter is for foup_xy; leave it out on "
                          f"{args.scene}")
-    own = dict(harness.controller_file(f) for f in args.controller_file)
-    if len(own) < len(args.controller_file):
-        raise InputError("--controller-file: two files give the same controller NAME")
+    own = harness.controller_files(args.controller_file)
     axes = driven_axes(model)
     controllers = rf.Controllers(model, axes, chosen, own)  # designed now: one that is not a controller is refused
     plans = {kind: {f"seed {s}": plan_disturbance(args.scene, seed=s, kind=kind, model_update=args.ilc_model_update)

@@ -1,4 +1,5 @@
-"""loop_sensitivity: the shipped controllers' linear loops on a scene, written with their units."""
+"""loop_sensitivity: the shipped controllers' linear loops on a scene, and a controller file's, written with their
+units."""
 
 import pytest
 
@@ -32,14 +33,63 @@ def test_the_scenario_writes_each_loop_and_bodes_balance(tmp_path, capfd):
     assert (out / "loop_sensitivity.png").stat().st_size > 0 and "Bode integral" in proc.stdout
 
 
+MY_DOBC = """
+from twin.design.tuning import twin_dobc
+
+NAME = "my_dobc"
+
+
+def make(model, axes):
+    return twin_dobc(model, axes)
+"""
+
+IDLE = """
+import numpy as np
+
+
+class Idle:
+    def reset(self, batch):
+        pass
+
+    def step(self, x_hu, x_mm):
+        return np.zeros((1, 1))
+
+
+def make(model, axes):
+    return Idle()
+"""
+
+
+def test_a_controller_file_that_returns_a_shipped_class_is_analysed_as_the_shipped_one(tmp_path, capfd):
+    """A file whose make() returns the twin DOBC at its shipped tuning: its loop is the shipped DOBC's, number for
+    number, beside it under its own NAME (``--controllers`` may then be left empty)."""
+    path = tmp_path / "my_dobc.py"
+    path.write_text(MY_DOBC)
+    runs = {}
+    for controllers in ("dobc", ""):
+        out = tmp_path / f"o{len(runs)}"
+        proc = run_cli(capfd, "run", "loop_sensitivity", "--scene", "hand_unit_x", "--controllers", controllers,
+                       "--controller-file", path, "--points", "40", "--out", out)
+        assert proc.returncode == 0, proc.stderr
+        runs[controllers] = read_result(out / "results.json")["controllers"]
+    assert list(runs["dobc"]) == ["dobc", "my_dobc"] and list(runs[""]) == ["my_dobc"]
+    assert runs["dobc"]["my_dobc"] == runs["dobc"]["dobc"] == runs[""]["my_dobc"]
+    assert "my_dobc:" in proc.stdout
+
+
 @pytest.mark.parametrize("args,needle", [
     (["--controllers", "mpc"], "--controllers"),
     (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
     (["--fmax", "6000"], "Nyquist"),
     (["--fmin", "5", "--fmax", "2"], "fmin"),
     (["--points", "1"], "--points"),
+    (["--scene", "hand_unit_x", "--controllers", "pid", "--controller-file", "idle.py"], "Idle has no linear law"),
+    (["--scene", "hand_unit_x", "--controllers", "pid", "--controller-file", "pid.py"], "would hide the shipped"),
 ])
 def test_bad_requests_are_refused_before_work(tmp_path, capfd, args, needle):
+    (tmp_path / "idle.py").write_text(IDLE)
+    (tmp_path / "pid.py").write_text(MY_DOBC.replace('NAME = "my_dobc"', 'NAME = "pid"'))
+    args = [str(tmp_path / a) if a.endswith(".py") else a for a in args]
     out = tmp_path / "o"
     proc = run_cli(capfd, "run", "loop_sensitivity", *args, "--out", out)
     assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr

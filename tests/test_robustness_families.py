@@ -6,7 +6,8 @@ import pytest
 from conftest import read_result, run_cli
 from foreign_references import ring_reference_csv
 from twin import disturbance
-from twin.errors import InputError
+from twin.closed_loop import run
+from twin.errors import ControllerFailure, InputError
 from twin.harness import controller_file
 from twin.scenes import load_model
 from twin.studies import robustness_families as rf
@@ -147,10 +148,14 @@ def test_without_nudges_the_study_reports_no_floor_and_still_prints_and_draws(ca
 
 def test_bad_options_are_refused_before_work(tmp_path, capfd):
     broken = _controller_file(tmp_path, "import numpy as np\n1 / 0\n", "broken.py")
+    own = _controller_file(tmp_path)
     no_make = _controller_file(tmp_path, "NAME = 'x'\n", "no_make.py")
     not_one = _controller_file(tmp_path, "def make(model, axes):\n    return 42\n", "not_one.py")
     shadow = _controller_file(tmp_path, OWN_CONTROLLER.replace('NAME = "idle"', 'NAME = "pid"'), "shadow.py")
     flat = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))", "0.0"), "flat.py")
+    nan = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))",
+                                                            "np.full((self.batch, self.n_axes), np.nan)"), "nan.py")
+    twin_file = _controller_file(tmp_path, OWN_CONTROLLER, "twin_file.py")  # the same NAME as the idle file
     in_mm = tmp_path / "in_mm.csv"  # a record in mm/s^2: 1000x the motion it means
     in_mm.write_text("time_s,acc_x_mps2\n" + "".join(f"{k / 1000:g},{500 * np.sin(0.05 * k):.6g}\n"
                                                       for k in range(2000)))
@@ -167,10 +172,45 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
                          (["--scene", "foup_x", "--controllers", "pid", "--controller-file", shadow],
                           "would hide the shipped one"),
                          (["--scene", "foup_x", "--controllers", "pid", "--controller-file", flat],
-                          "controller 'idle': controller.step returned float of shape ()")):
+                          "controller 'idle': controller.step returned float of shape ()"),
+                         (["--scene", "foup_x", "--controllers", "pid", "--controller-file", nan],
+                          "controller 'idle': a first step from rest returned a non-finite current [[nan]] A"),
+                         (["--controller-file", own, "--controller-file", twin_file],
+                          f"{own} and {twin_file} both give the controller NAME 'idle'")):
         out = tmp_path / "o"
         proc = run_cli(capfd, "run", "robustness_families", *args, "--out", out)
         assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr
+
+
+def test_a_controller_of_your_own_that_raises_midway_stops_its_run_and_the_study_goes_on(capsys):
+    """A step that raises after 500 samples: that run is recorded as stopped, with the exception and the time, the
+    others complete, and the summary says why; the same step raising from the all-Python loop stops at the same
+    sample."""
+    class Late:
+        def reset(self, batch):
+            self.k = 0
+
+        def step(self, x_hu, x_mm):
+            self.k += 1
+            if self.k > 500:
+                raise RuntimeError("my late bug")
+            return np.zeros((1, 1))
+
+    model = load_model("foup_x", friction=True)
+    cur = rf.impact_currents(2, float(model.opt.timestep), "x", 0.5)
+    for compiled in (True, False):
+        with pytest.raises(ControllerFailure, match=r"controller.step raised RuntimeError: my late bug at "
+                                                    r"t = 0.0500 s") as err:
+            run(model, cur, Late(), compiled=compiled)
+        assert err.value.sample == 500 and isinstance(err.value.__cause__, RuntimeError)
+    controllers = rf.Controllers(model, "x", ["pid"], {"late": lambda m, axes: Late()})
+    s = rf.study(model, "foup_x", {"impacts": {"seed 2": cur}}, controllers, scan=False, nudges=0, progress=False)
+    row = s.results["families"]["impacts"]["seed 2"]["controllers"]
+    assert "my late bug" in row["late"]["diverged"] and "reductions" in row["pid"]
+    assert "my late bug" in s.results["summary"]["impacts"]["late"]["first_stop"]
+    rf.print_summary(s)
+    assert "late         every run diverged or stopped; the first: controller.step raised RuntimeError" in \
+        capsys.readouterr().out
 
 
 def test_the_sensitivity_scan_shows_the_loops_reduction_in_band_and_its_amplification_below():

@@ -19,7 +19,7 @@ from controllers.dobc import DOBC, DoublePI
 from controllers.lqg import LQGController
 from controllers.shaped_dobc import ShapedDOBC
 from twin.clamp_stroke import read_stop
-from twin.errors import DivergenceError, InputError
+from twin.errors import ControllerFailure, DivergenceError, InputError
 from twin.jit import compile_status
 from twin.kernels import (
     LOG_CLAMP,
@@ -357,8 +357,13 @@ def check_output(c, n_axes: int) -> None:
 
 def _call_law(controller, k: int, dt: float, n_axes: int, x_hu, x_mm, a_hu=None) -> np.ndarray:
     """Sample ``k`` of a controller's own ``step`` on its readings (and the accelerometer's ``a_hu`` unless None):
-    its current per axis [A], checked for shape at the first sample and for finite values at every one."""
-    c = controller.step(x_hu, x_mm) if a_hu is None else controller.step(x_hu, x_mm, a_hu)
+    its current per axis [A], checked for shape at the first sample and for finite values at every one; a step
+    that raises stops the run with :class:`~twin.errors.ControllerFailure`."""
+    try:
+        c = controller.step(x_hu, x_mm) if a_hu is None else controller.step(x_hu, x_mm, a_hu)
+    except Exception as exc:  # the controller's own code (a user's): stop the run there, say what and when
+        raise ControllerFailure(f"controller.step raised {type(exc).__name__}: {exc} at t = {k * dt:.4f} s",
+                                sample=k) from exc
     if k == 0:
         check_output(c, n_axes)
     c = c[0]

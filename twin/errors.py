@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from sysid.plant import InputError
 
-__all__ = ["InputError", "SceneError", "OutputError", "DivergenceError"]
+__all__ = ["InputError", "SceneError", "OutputError", "DivergenceError", "ControllerFailure"]
 
 
 class SceneError(ValueError):
@@ -29,3 +29,9 @@ class DivergenceError(FloatingPointError):
     def __init__(self, message: str, *, sample: int | None = None):
         super().__init__(message)
         self.sample = sample
+
+
+class ControllerFailure(DivergenceError):
+    """A controller's own ``step`` raised during a run (says which exception and when; the original is its
+    ``__cause__``). A :class:`DivergenceError`, so a study that judges many runs records it for that run as it
+    records a loop that diverged, and goes on with the others."""

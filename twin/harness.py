@@ -219,6 +219,19 @@ def controller_file(path: str | Path) -> tuple[str, Callable]:
     return name, make
 
 
+def controller_files(paths) -> dict[str, Callable]:
+    """:func:`controller_file` of each of ``paths``: ``{NAME: make}``; two files of the same NAME are refused
+    (``InputError`` naming both)."""
+    own, source = {}, {}
+    for path in paths:
+        name, make = controller_file(path)
+        if name in own:
+            raise InputError(f"--controller-file: {source[name]} and {path} both give the controller NAME {name!r}: "
+                             "rename one")
+        own[name], source[name] = make, path
+    return own
+
+
 def reference_kind(args: argparse.Namespace) -> str:
     """The kind of the synthetic references asked for (``--kind``), :data:`DEFAULT_KIND` if none was given."""
     return getattr(args, "kind", None) or DEFAULT_KIND

@@ -57,8 +57,8 @@ def controller_state_space(controller, n_axes: int) -> tuple[np.ndarray, np.ndar
         if ss.ninputs != 3 * n_axes:
             raise TypeError(f"LQG designed for {ss.ninputs // 3} axes, the loop has {n_axes}")
         return (np.asarray(ss.A), np.asarray(ss.B), np.asarray(ss.C), np.asarray(ss.D))
-    raise TypeError(f"{type(controller).__name__} has no linear law to analyse (a DoublePI family controller or "
-                    "an LQG)")
+    raise TypeError(f"{type(controller).__name__} has no linear law to analyse: only the shipped classes have one "
+                    "(DoublePI, DOBC, ShapedDOBC and LQGController; a controller file may return one of them)")
 
 
 @dataclass(frozen=True)

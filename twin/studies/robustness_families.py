@@ -22,7 +22,6 @@ feedback that reduces somewhere amplifies elsewhere (Bode's sensitivity integral
 """
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,9 +31,10 @@ from scipy import signal
 
 from sysid.progress import progress_bar
 from twin import names
-from twin.closed_loop import check_output, run
+from twin.closed_loop import run
+from twin.controller_set import Controllers
 from twin.design.tuning import SHIPPED
-from twin.errors import DivergenceError, InputError
+from twin.errors import DivergenceError
 from twin.io import pyplot, save_figure, write_results
 from twin.loop_response import LoopModel, below_cut_text, extremes
 from twin.metrics import change_pct, change_text, peaks, reductions
@@ -120,55 +120,6 @@ class Result:
     results: dict
 
 
-class Controllers:
-    """Each shipped controller designed once on the scene (``names`` of :data:`CONTROLLERS`), and any of the user's
-    own (``own``: name -> builder ``(model, axes) -> controller`` with ``reset(batch)`` and ``step(x_hu, x_mm) ->
-    current``, as :func:`twin.closed_loop.run` drives it); a fresh copy per run."""
-
-    def __init__(self, model: mujoco.MjModel, axes: str, chosen, own: dict | None = None):
-        unknown = [c for c in chosen if c not in CONTROLLERS]
-        if unknown:
-            raise InputError(f"controller {unknown[0]!r} must be one of {', '.join(CONTROLLERS)}")
-        self._made = {name: CONTROLLERS[name](model, axes) for name in chosen}
-        for name, make in (own or {}).items():
-            if name in self._made or name in CONTROLLERS:
-                raise InputError(f"a controller of your own named {name!r} would hide the shipped one: rename it")
-            try:
-                ctl = make(model, axes)
-            except Exception as exc:  # the user's code: one line, before any work
-                raise InputError(f"controller {name!r}: make(model, axes) failed: {type(exc).__name__}: {exc}") from None
-            missing = [m for m in ("reset", "step") if not callable(getattr(ctl, m, None))]
-            if missing:
-                raise InputError(f"controller {name!r} ({type(ctl).__name__}) has no {' or '.join(missing)}(): it "
-                                 f"needs reset(batch) and step(x_hu, x_mm) -> current (twin.closed_loop.run)")
-            _trial_step(name, ctl, len(axes))
-            self._made[name] = ctl
-        self.own = set(own or {})
-
-    def names(self) -> list[str]:
-        return list(self._made)
-
-    def fresh(self, name: str):
-        return copy.deepcopy(self._made[name])
-
-
-def _trial_step(name: str, ctl, n_axes: int) -> None:
-    """One step of a copy of the user's controller from rest, so that a wrong output is refused before any work."""
-    trial = copy.deepcopy(ctl)
-    rest = np.zeros((1, n_axes))
-    # a controller that reads the accelerometer is stepped with it, as twin.closed_loop.run steps it
-    readings = (rest, rest.copy(), rest.copy()) if getattr(ctl, "reads_acceleration", False) else (rest, rest.copy())
-    try:
-        trial.reset(1)
-        out = trial.step(*readings)
-    except Exception as exc:  # the user's code: one line
-        raise InputError(f"controller {name!r}: a first step from rest failed: {type(exc).__name__}: {exc}") from None
-    try:
-        check_output(out, n_axes)
-    except InputError as exc:
-        raise InputError(f"controller {name!r}: {exc}") from None
-
-
 def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floor: OpenLoopFloor | None = None) -> dict:
     """One input: open loop and every controller; per controller reductions, hits, stroke peak, harm, and the FOUP
     clamp's impacts (``clamp_impacts``: how many times it reached its ends, open loop and per controller). With a
@@ -209,6 +160,9 @@ def summarize(rows: dict, controller: str) -> dict:
     those (``worst_harm_beyond_floor``)."""
     ok = [r["controllers"][controller] for r in rows.values() if "reductions" in r["controllers"][controller]]
     out = {"inputs": len(rows), "diverged": len(rows) - len(ok)}
+    stops = [r["controllers"][controller]["diverged"] for r in rows.values() if "diverged" in r["controllers"][controller]]
+    if stops:  # why the first run that did not complete stopped
+        out["first_stop"] = stops[0]
     if not ok:
         return out
     sigs = list(ok[0]["reductions"])
@@ -412,7 +366,7 @@ def print_summary(s: Result) -> None:
     for family, per in res["summary"].items():
         for name, sm in per.items():
             if "median_reduction" not in sm:
-                print(f"{family:<12} {name:<12} every run diverged")
+                print(f"{family:<12} {name:<12} every run diverged or stopped; the first: {sm['first_stop']}")
                 continue
             foup = " ".join(f"{change_text(sm['median_reduction'].get(f'foup_acc_{a}')):>7} / "
                             f"{change_text(sm['worst_reduction'].get(f'foup_acc_{a}')):<7}" for a in axes)
@@ -422,7 +376,9 @@ def print_summary(s: Result) -> None:
                      if "inputs_with_clamp_impacts" in sm else "-")
             harm = "none" if sm["worst_harm"] <= 0 else change_text(-sm["worst_harm"])  # every peak smaller
             print(f"{family:<12} {name:<12} {foup} {harm:>10}{beyond} "
-                  f"{sm['end_stop_hits']:>5} {1e3 * sm['stroke_peak_m']:>6.2f}mm {clamp:>7}")
+                  f"{sm['end_stop_hits']:>5} {1e3 * sm['stroke_peak_m']:>6.2f}mm {clamp:>7}"
+                  + (f"  ({sm['diverged']} of {sm['inputs']} runs diverged or stopped, left out; the first: "
+                     f"{sm['first_stop']})" if sm["diverged"] else ""))
     if floors:
         print(f"open loop's floor ({floors['nudges']} nudges of {1e3 * floors['nudge_rms_a']:g} mA RMS on the control "
               "VCAs; the largest change of an open-loop peak they cause, either way, and upwards):")
@@ -475,7 +431,7 @@ def figure(s: Result):
     fams = list(res["summary"])
     scan = "sensitivity" in res
     n = len(fams)
-    fig = plt.figure(figsize=(4.0 * n, 8.0 if scan else 4.0))
+    fig = plt.figure(figsize=(max(4.0 * n, 12.0 if scan else 4.0), 8.0 if scan else 4.0))  # room for the scan
     grid = fig.add_gridspec(2 if scan else 1, 2 * n)
     # a row of families, and under it the two sensitivity measures side by side
     family_axes = [fig.add_subplot(grid[0, 2 * j:2 * j + 2]) for j in range(n)]
@@ -483,10 +439,12 @@ def figure(s: Result):
     ctls = res["controllers"]
     width = 0.8 / max(1, len(res["axes"]))
     for ax, family in zip(family_axes, fams):
+        shown = [np.nan]  # every median and worst drawn [%]
         for j, a in enumerate(res["axes"]):
             x = np.arange(len(ctls)) + (j - (len(res["axes"]) - 1) / 2) * width
             med = change_pct([res["summary"][family][c].get("median_reduction", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
             worst = change_pct([res["summary"][family][c].get("worst_reduction", {}).get(f"foup_acc_{a}", np.nan) for c in ctls])
+            shown += [*med, *worst]
             ax.bar(x, med, width, label=f"FOUP {a} median")
             ax.plot(x, worst, "kv", ms=5, label="worst" if j == 0 else None)
             beyond = [100 * res["summary"][family][c].get("worst_beyond_floor", {}).get(f"foup_acc_{a}", np.nan)
@@ -495,13 +453,20 @@ def figure(s: Result):
                 ax.plot(x, beyond, "v", color="tab:red", mfc="none", ms=6,
                         label="worst beyond the open loop's floor" if j == 0 else None)
         hits = [res["summary"][family][c].get("end_stop_hits", 0) for c in ctls]
+        lost = ["median_reduction" not in res["summary"][family][c] for c in ctls]  # every run diverged or stopped
         ax.axhline(0, color="k", lw=0.8)
-        ax.set_xticks(np.arange(len(ctls)), [f"{c.replace('_', ' ')}\n{h} hits" for c, h in zip(ctls, hits)],
-                      fontsize=7)
-        for label, h in zip(ax.get_xticklabels(), hits):
-            label.set_color("tab:red" if h else "0.2")
-        ax.set_title(f"{family} ({len(res['families'][family])} inputs)", fontsize=9)
-        ax.set_ylabel("FOUP peak change vs open loop [%]\n(negative: smaller)")
+        ax.set_xticks(np.arange(len(ctls)), [f"{c}\n{'diverged' if d else f'{h} hits'}"
+                                             for c, h, d in zip(ctls, hits, lost)], fontsize=7)
+        for label, h, d in zip(ax.get_xticklabels(), hits, lost):
+            label.set_color("tab:red" if h or d else "0.2")
+        wide = np.nanmax(np.abs(shown), initial=0.0) > 300  # one large harm would flatten every other bar
+        if wide:
+            ax.set_yscale("symlog", linthresh=100)  # linear within +-100 %, logarithmic beyond
+        names = list(res["families"][family])
+        ax.set_title(f"{family}: {', '.join(names)}" if family == RECORDS and len(names) <= 3 else
+                     f"{family} ({len(names)} inputs)", fontsize=9)  # a user's records by name
+        ax.set_ylabel("FOUP peak change vs open loop [%]\n(negative: smaller" + ("; linear within +-100 %)" if wide
+                                                                              else ")"))
         ax.grid(True, axis="y", alpha=0.3)
     # in the figure's corner: inside a panel it covers the bars of the first controllers
     fig.legend(*family_axes[0].get_legend_handles_labels(), loc="upper left", fontsize=7, ncol=4, frameon=False)
@@ -520,6 +485,9 @@ def figure(s: Result):
                         ax.loglog(sens["f_hz"], e[sig][key], style[0], color=colors[c], ms=3.5, mfc="none")
                         ax.loglog(lin["f_hz"], lin["controllers"][c][sig]["ratio"], style[1:], color=colors[c],
                                   lw=1.0, label=f"{c} {sig.replace('_acc', '')}")
+                    elif key == "harmonic_ratio" and lin:  # no linear law to draw: the scan's markers alone
+                        ax.loglog(sens["f_hz"], e[sig][key], style[0], color=colors[c], ms=3.5,
+                                  label=f"{c} {sig.replace('_acc', '')} (scan only)")
                     else:
                         ax.loglog(sens["f_hz"], e[sig][key], style[1:], color=colors[c], marker=style[0], ms=3,
                                   label=f"{c} {sig.replace('_acc', '')}")
@@ -528,10 +496,11 @@ def figure(s: Result):
             ax.set_xlabel("frequency [Hz]")
             ax.set_ylabel(title, fontsize=9)
             ax.set_title(f"sensitivity, {sens['amplitude_a']:g} A sines" + (
-                "; markers: the scan (friction on), lines: the linear loop (friction off)"
+                "\nmarkers: the scan (friction on), lines: the linear loop (friction off)"
                 if key == "harmonic_ratio" and lin else ""), fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
-        scan_axes[1].legend(fontsize=7, ncol=2)
+        for ax in scan_axes:
+            ax.legend(fontsize=7, ncol=2)
     fig.suptitle(f"{res['scene']}: every controller on every family", fontsize=10)
     fig.tight_layout()
     return fig

@@ -1,0 +1,65 @@
+"""The controllers a study judges: the shipped ones chosen, designed once on the scene, and a user's own, each
+checked before any work (built, stepped once from rest); a fresh copy per run."""
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+
+from twin.closed_loop import check_output
+from twin.design.tuning import SHIPPED
+from twin.errors import InputError
+
+
+class Controllers:
+    """Each shipped controller chosen (``chosen``: names of :data:`twin.design.tuning.SHIPPED`), designed once on
+    the scene, and any of the user's own (``own``: name -> builder ``(model, axes) -> controller`` with
+    ``reset(batch)`` and ``step(x_hu, x_mm) -> current``, as :func:`twin.closed_loop.run` drives it), each
+    checked before any work; a fresh copy per run."""
+
+    def __init__(self, model: mujoco.MjModel, axes: str, chosen, own: dict | None = None):
+        unknown = [c for c in chosen if c not in SHIPPED]
+        if unknown:
+            raise InputError(f"controller {unknown[0]!r} must be one of {', '.join(SHIPPED)}")
+        self._made = {name: SHIPPED[name](model, axes) for name in chosen}
+        for name, make in (own or {}).items():
+            if name in self._made or name in SHIPPED:
+                raise InputError(f"a controller of your own named {name!r} would hide the shipped one: rename it")
+            try:
+                ctl = make(model, axes)
+            except Exception as exc:  # the user's code: one line, before any work
+                raise InputError(f"controller {name!r}: make(model, axes) failed: {type(exc).__name__}: {exc}") from None
+            missing = [m for m in ("reset", "step") if not callable(getattr(ctl, m, None))]
+            if missing:
+                raise InputError(f"controller {name!r} ({type(ctl).__name__}) has no {' or '.join(missing)}(): it "
+                                 f"needs reset(batch) and step(x_hu, x_mm) -> current (twin.closed_loop.run)")
+            _trial_step(name, ctl, len(axes))
+            self._made[name] = ctl
+        self.own = set(own or {})
+
+    def names(self) -> list[str]:
+        return list(self._made)
+
+    def fresh(self, name: str):
+        return copy.deepcopy(self._made[name])
+
+
+def _trial_step(name: str, ctl, n_axes: int) -> None:
+    """One step of a copy of the user's controller from rest, so that a wrong output is refused before any work."""
+    trial = copy.deepcopy(ctl)
+    rest = np.zeros((1, n_axes))
+    # a controller that reads the accelerometer is stepped with it, as twin.closed_loop.run steps it
+    readings = (rest, rest.copy(), rest.copy()) if getattr(ctl, "reads_acceleration", False) else (rest, rest.copy())
+    try:
+        trial.reset(1)
+        out = trial.step(*readings)
+    except Exception as exc:  # the user's code: one line
+        raise InputError(f"controller {name!r}: a first step from rest failed: {type(exc).__name__}: {exc}") from None
+    try:
+        check_output(out, n_axes)
+    except InputError as exc:
+        raise InputError(f"controller {name!r}: {exc}") from None
+    if not np.all(np.isfinite(out)):
+        raise InputError(f"controller {name!r}: a first step from rest returned a non-finite current "
+                         f"{np.asarray(out, dtype=float).tolist()} A")
