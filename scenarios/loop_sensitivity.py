@@ -13,7 +13,7 @@ import sys
 
 from twin import harness
 from twin.cli import guarded
-from twin.controller_set import Controllers
+from twin.design.controller_set import Controllers
 from twin.design.tuning import SHIPPED
 from twin.errors import InputError
 from twin.io import run_dir
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="a controller of your own (repeat for several): a Python file defining make(model, axes) -> "
                         "controller and optionally NAME; its linear law is read if it is one of the shipped classes "
                         "(DoublePI, DOBC, ShapedDOBC, LQGController), e.g. twin_dobc with a tuning of yours "
-                        "(docs/robustness_families.md, 'Your own controller')")
+                        "(docs/robustness_families.md, 'Your own controller'); default: none")
     p.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (default 0.5)")
     p.add_argument("--fmax", type=float, default=100.0, help="highest frequency [Hz] (default 100)")
     p.add_argument("--points", type=int, default=600, help="frequencies, geometric (default 600)")

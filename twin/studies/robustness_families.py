@@ -32,7 +32,7 @@ from scipy import signal
 from sysid.progress import progress_bar
 from twin import names
 from twin.closed_loop import run
-from twin.controller_set import Controllers
+from twin.design.controller_set import Controllers
 from twin.design.tuning import SHIPPED
 from twin.errors import DivergenceError
 from twin.io import pyplot, save_figure, write_results
