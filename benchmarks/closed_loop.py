@@ -1,6 +1,7 @@
 """Benchmark: a closed-loop two-axis DOBC run on foup_xy against a bare mj_step loop, in one run (and the
 shaped DOBC and the LQG, compiled and from Python; a controller of a user's own that commands nothing, its
-``step`` from Python around the compiled step and measurement and with the whole loop in Python; and the open loop the ILC plays, one ``TwinPlant`` copy, compiled and from Python).
+``step`` from Python around the compiled step and measurement and with the whole loop in Python; and the open
+loop the ILC plays, one ``TwinPlant`` copy, compiled and from Python).
 
 Prints us/step of both and their ratio (the target: closed loop >= 0.9x the bare loop's speed), and the
 wall time of the first and the second ``run()`` call in the process (the first one compiles the kernels of
@@ -97,7 +98,8 @@ def main() -> None:
     print(f"LQG: compiled {lqg_c * 1e6:.2f} us/step (ratio {bare / lqg_c:.2f}), numpy from Python {lqg_py * 1e6:.2f} "
           "us/step")
     print(f"a controller of your own that commands nothing, its step from Python: {idle * 1e6:.2f} us/step (ratio "
-          f"{bare / idle:.2f}: the loop's own cost around mj_step); the whole loop in Python {idle_py * 1e6:.2f} us/step")
+          f"{bare / idle:.2f}: the loop's own cost around mj_step); the whole loop in Python "
+          f"{idle_py * 1e6:.2f} us/step")
     print(f"open loop on one TwinPlant copy (the ILC's runs): compiled {played['compiled'] * 1e6:.2f} us/step, "
           f"from Python {played['python'] * 1e6:.2f} us/step")
     print(json.dumps(out))

@@ -54,9 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in made.own:
         try:
             controller_state_space(controllers[name], len(axes))
-        except TypeError as exc:
-            raise InputError(f"controller {name!r}: {exc}; `oht-twin run robustness_families --controller-file` "
-                             "judges it in the time domain") from None
+        except TypeError as exc:  # no linear law, or one built for other axes
+            hint = ("; `oht-twin run robustness_families --controller-file` judges it in the time domain"
+                    if "no linear law" in str(exc) else "")
+            raise InputError(f"controller {name!r}: {exc}{hint}") from None
     out = run_dir(args.out, f"{ls.NAME}-{scene_name(args.scene)}")
     result = ls.study(model, scene_name(args.scene), controllers, f)
     ls.save(result, out)

@@ -54,7 +54,8 @@ def test_compiled_stepping_stops_a_runaway_at_the_same_sample(monkeypatch):
 
 class _OwnLaw:
     """A controller of a user's own, stepped from Python: a PD on what it reads (the hand unit, the magnet and
-    the accelerometer), and a memory of every reading it got."""
+    the accelerometer) and on the change of the hand-unit array it kept from before, and a memory of every
+    reading it got."""
 
     reads_acceleration = True
 
@@ -63,10 +64,14 @@ class _OwnLaw:
 
     def reset(self, batch):
         self.seen = []
+        self.kept = np.zeros((1, 2))
 
     def step(self, x_hu, x_mm, a_hu):
         self.seen.append(np.concatenate([x_hu, x_mm, a_hu], axis=1).copy())
-        return np.clip(-self.gain * x_hu - 40.0 * x_mm - 0.02 * a_hu, -3.0, 3.0)
+        # it keeps the array it was handed, not a copy: what that array holds later is part of the loop's contract
+        out = -self.gain * x_hu - 40.0 * x_mm - 0.02 * a_hu + 2e3 * (x_hu - self.kept)
+        self.kept = x_hu
+        return np.clip(out, -3.0, 3.0)
 
 
 def test_a_law_of_your_own_around_the_compiled_step_is_the_python_loop_bit_for_bit():
@@ -84,25 +89,57 @@ def test_a_law_of_your_own_around_the_compiled_step_is_the_python_loop_bit_for_b
     for name in ("hand_unit", "moving_mass", "foup_acc", "control_current", "clamp_travel"):
         np.testing.assert_array_equal(getattr(compiled, name), getattr(python, name), err_msg=name)
     np.testing.assert_array_equal(compiled.extra["measured_hand_unit"], python.extra["measured_hand_unit"])
-    np.testing.assert_array_equal(compiled.extra["poses"]["xpos"], python.extra["poses"]["xpos"])
+    for name in ("xpos", "xquat"):
+        np.testing.assert_array_equal(compiled.extra["poses"][name], python.extra["poses"][name], err_msg=name)
+    for a, b in zip(compiled.extra["poses"]["tendons"], python.extra["poses"]["tendons"]):
+        assert all(np.array_equal(u, v) for u, v in zip(a, b))
     np.testing.assert_array_equal(np.concatenate(laws[0].seen), np.concatenate(laws[1].seen))
     # until the first reading arrives (3 samples) the law reads the plant at rest
     assert np.all(np.concatenate(laws[0].seen[:3])[:, :2] == 0.0)
 
 
-@pytest.mark.parametrize("disturbance_a, current_a, match", [(1e5, 0.0, "hand_unit_pos_x"),
-                                                              (0.0, np.nan, "non-finite current")])
+@pytest.mark.parametrize("disturbance_a, current_a, match", [
+    (1e5, 0.0, "hand_unit_pos_x"), (0.0, np.nan, "non-finite current"),
+    (0.0, np.zeros((1, 2)), r"returned ndarray of shape \(1, 2\) at t = 0.0100 s")])
 def test_a_law_of_your_own_stops_where_the_python_loop_stops(disturbance_a, current_a, match):
-    """A hand unit run away by the disturbance (1e5 A, the current limits off) and a law that returns NaN: both
-    loops stop at the same sample with the same message."""
+    """A hand unit run away by the disturbance (1e5 A, the current limits off), a law that returns NaN, and one
+    whose output takes another shape after 100 samples: both loops stop at the same sample with the same
+    message."""
     model = load_model("hand_unit_x", friction=True)
     model.actuator_forcelimited[:] = 0
     model.actuator_ctrllimited[:] = 0
     law = _OwnLaw(0.0)
-    law.step = lambda x_hu, x_mm, a_hu: np.full((1, 1), current_a)
+    calls = []
+
+    def step(x_hu, x_mm, a_hu):
+        calls.append(None)
+        if np.ndim(current_a):  # an array: handed out from the 101st sample on
+            return current_a if len(calls) > 100 else np.zeros((1, 1))
+        return np.full((1, 1), current_a)
+
+    law.step = step
+    law.reset = lambda batch: calls.clear()
     messages = []
     for compiled in (True, False):
         with pytest.raises(DivergenceError, match=match) as err:
             run(model, np.full((20000, 1), disturbance_a), law, compiled=compiled)
         messages.append((str(err.value), err.value.sample))
     assert messages[0] == messages[1]
+
+
+def test_a_mujoco_warning_stops_every_loop_at_the_sample_it_appeared():
+    """A disturbance growing tenfold every 70 ms, the limits and the runaway bound off: MuJoCo warns (and resets
+    its data) at some sample; the compiled loop, a law of your own around it and the all-Python loop all stop
+    there, none steps on past it."""
+    model = load_model("hand_unit_x", friction=True)
+    model.actuator_forcelimited[:] = 0
+    model.actuator_ctrllimited[:] = 0
+    grow = 10.0 ** (np.arange(12000) / 700.0)[:, None]
+    law = _OwnLaw(0.0)
+    law.step = lambda x_hu, x_mm, a_hu: np.zeros((1, 1))
+    stops = []
+    for controller, compiled in ((None, True), (law, True), (None, False), (law, False)):
+        with pytest.raises(DivergenceError, match="MuJoCo warning") as err:
+            run(model, grow, controller, compiled=compiled, runaway_m=1e30)
+        stops.append(err.value.sample)
+    assert len(set(stops)) == 1 and 0 < stops[0] < 12000

@@ -199,7 +199,8 @@ def test_a_controller_of_your_own_that_raises_midway_stops_its_run_and_the_study
     model = load_model("foup_x", friction=True)
     cur = rf.impact_currents(2, float(model.opt.timestep), "x", 0.5)
     for compiled in (True, False):
-        with pytest.raises(ControllerFailure, match=r"controller.step raised RuntimeError: my late bug at "
+        with pytest.raises(ControllerFailure, match=r"controller.step raised RuntimeError: my late bug "
+                                                    r"\(test_robustness_families.py, line \d+, in step\) at "
                                                     r"t = 0.0500 s") as err:
             run(model, cur, Late(), compiled=compiled)
         assert err.value.sample == 500 and isinstance(err.value.__cause__, RuntimeError)
@@ -211,6 +212,10 @@ def test_a_controller_of_your_own_that_raises_midway_stops_its_run_and_the_study
     rf.print_summary(s)
     assert "late         every run diverged or stopped; the first: controller.step raised RuntimeError" in \
         capsys.readouterr().out
+    assert s.results["no_harm"]["late"]["impacts"]["met"] is False
+    sens = rf.sensitivity(model, "x", controllers, f_hz=(8.0,), progress=False)  # the scan goes on too
+    assert "my late bug" in sens["controllers"]["late"]["stopped"] and sens["controllers"]["late"]["at_hz"] == 8.0
+    assert len(sens["controllers"]["pid"]["hand_unit"]["ratio"]) == 1
 
 
 def test_the_sensitivity_scan_shows_the_loops_reduction_in_band_and_its_amplification_below():

@@ -10,7 +10,9 @@ time and the signal. Open loop is the same run with the controller absent (zero 
 from __future__ import annotations
 
 import time
+import traceback
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -117,7 +119,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         :mod:`twin.kernels` (same law, ~10x cheaper per sample; the LQG's sums in order, where numpy's
         matrix products may group them otherwise); any other controller has its own ``step`` called from
         Python each sample around the compiled physics step and measurement (the same numbers as False,
-        ~3x cheaper). False: the whole loop in Python, the reference the compiled parts are tested against.
+        ~2x cheaper). False: the whole loop in Python, the reference the compiled parts are tested against.
         Either way the controller is left as its own steps leave it: after a run that completes, and at a
         divergence up to the sample that diverged.
     """
@@ -168,10 +170,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
     elif compiled and (controller is None or type(controller) in (DOBC, DoublePI, ShapedDOBC)):
         loop = prepare_loop(controller, **packed)
         st, log, par = loop
-        logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4],
-                "clamp": log[LOG_CLAMP]}
-        if idx.foup is not None:
-            logs["foup_acc"] = log[3]
+        logs = _kernel_logs(log, idx)
         sd, qp, ctrl = data.sensordata, data.qpos, data.ctrl
         _compile(model, data, loop)
         t_loop = time.perf_counter()
@@ -189,7 +188,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                 for k in range(n):
                     before(k, sd, ctrl, st, log, par)
                     mujoco.mj_step(model, data)
-                    if after(k, sd, qp, st, log, par) or (k % 256 == 0 and data.warning.number.any()):
+                    if after(k, sd, qp, st, log, par) or data.warning.number.any():
                         _diverged(k, dt, axes, log[0, k], runaway_m)
                     if poses is not None and k % pose_every == 0:
                         poses.take(k // pose_every, data)
@@ -199,10 +198,7 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
         keep(n)
     elif compiled:
         loop = prepare_loop(None, **packed)
-        logs = {"hand_unit": loop.log[0], "moving_mass": loop.log[1], "current": loop.log[2],
-                "measured": loop.log[4], "clamp": loop.log[LOG_CLAMP]}
-        if idx.foup is not None:
-            logs["foup_acc"] = loop.log[3]
+        logs = _kernel_logs(loop.log, idx)
         _compile(model, data, loop)
         t_loop = time.perf_counter()
         _law_from_python(model, data, controller, loop, idx.ctrl, meas.delay, accel, poses, pose_every, dt, axes,
@@ -232,6 +228,15 @@ def run(scene, disturbance_a: np.ndarray, controller=None, *, axes: str = "x", f
                axes, extra, clamp, gap)
 
 
+def _kernel_logs(log: np.ndarray, idx: Indices) -> dict:
+    """The run's logs as views of the kernels' ``log`` rows (:func:`twin.kernels.prepare_loop`)."""
+    logs = {"hand_unit": log[0], "moving_mass": log[1], "current": log[2], "measured": log[4],
+            "clamp": log[LOG_CLAMP]}
+    if idx.foup is not None:
+        logs["foup_acc"] = log[3]
+    return logs
+
+
 def _lqg_loop(model, data, controller, idx, accel, packed: dict, poses, pose_every, dt, axes) -> dict:
     """The LQG's run through :func:`twin.kernels.lqg_steps` (or its kernels called from Python where MuJoCo's
     ``mj_step`` cannot be called from compiled code), ``packed`` what :func:`twin.kernels.prepare_loop` takes
@@ -259,11 +264,7 @@ def _lqg_loop(model, data, controller, idx, accel, packed: dict, poses, pose_eve
         if est is not None:
             done = min(n, len(est))
             est[:done] = L.est[:done]
-    logs = {"hand_unit": L.log[0], "moving_mass": L.log[1], "current": L.log[2], "measured": L.log[4],
-            "clamp": L.log[LOG_CLAMP], "t_loop": t_loop}
-    if idx.foup is not None:
-        logs["foup_acc"] = L.log[3]
-    return logs
+    return {**_kernel_logs(L.log, idx), "t_loop": t_loop}
 
 
 def _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m) -> None:
@@ -278,7 +279,7 @@ def _lqg_stretches(model, data, L, n, poses, pose_every, dt, axes, runaway_m) ->
         before(k, sd, ctrl, L.state, L.log, L.par)
         lqg_law(k, ctrl, L.state, L.log, L.par, L.lq, L.xs, L.est)
         mujoco.mj_step(model, data)
-        if after(k, sd, qp, L.state, L.log, L.par) or (k % 256 == 0 and warn.any()):
+        if after(k, sd, qp, L.state, L.log, L.par) or warn.any():
             _diverged(k, dt, axes, L.log[0, k], runaway_m)
         lqg_read(k, sd, L.par, L.lq, L.xs, L.noise)
         if poses is not None and k % pose_every == 0:
@@ -302,27 +303,29 @@ def _law_from_python(model, data, controller, loop, ctrl_idx, delay, accel, pose
     """Any controller's ``step`` called from Python each sample, around the open loop ``loop``'s compiled
     :func:`twin.kernels.before` (the disturbance), ``mj_step`` and :func:`twin.kernels.after` (the measurement):
     :func:`_python_loop`'s loop, sample for sample, without its per-sample numpy. (Not one
-    :func:`twin.kernels.steps` per sample: numba's dispatch of its function argument costs ~20 us a call.) The controller reads the readings of ``delay`` samples before from the kernels' ring (the
-    plant at rest until the first arrives, as :func:`twin.kernels.prepare_loop` sets it) and, with ``accel``,
-    the hand-unit accelerometer as :func:`_python_loop` reads it."""
+    :func:`twin.kernels.steps` call per sample: numba's dispatch of its function argument costs ~20 us a call.)
+    The controller reads the readings of ``delay`` samples before (the plant at rest until the first arrives, as
+    :func:`twin.kernels.prepare_loop` sets it) and, with ``accel``, the hand-unit accelerometer, handed to it as
+    :func:`_python_loop` hands them: one array per ring slot, written after the step that measured it."""
     st, log, par = loop
     n, k_ax = log.shape[1:]
-    ring = st[len(st) - 2 * k_ax * delay:].reshape(delay, k_ax, 2)  # per slot and axis: hand unit, stroke [m]
-    meas_hu, meas_mm, ring_acc = np.zeros((1, k_ax)), np.zeros((1, k_ax)), np.zeros((delay, 1, k_ax))
+    measured = st[len(st) - 2 * k_ax * delay:].reshape(delay, k_ax, 2)  # the kernels' ring: hand unit, stroke [m]
+    ring_hu, ring_mm = measured[:, None, :, 0].copy(), measured[:, None, :, 1].copy()  # (delay, 1, axes)
+    ring_acc = np.zeros((delay, 1, k_ax))
     sd, qp, ctrl, warn = data.sensordata, data.qpos, data.ctrl, data.warning.number
     cur = log[2]
     for k in range(n):
         slot = k % delay
-        meas_hu[0] = ring[slot, :, 0]
-        meas_mm[0] = ring[slot, :, 1]
-        c = _call_law(controller, k, dt, k_ax, meas_hu, meas_mm, None if accel is None else ring_acc[slot])
+        c = _call_law(controller, k, dt, k_ax, ring_hu[slot], ring_mm[slot], None if accel is None else ring_acc[slot])
         cur[k] = c
         ctrl[ctrl_idx] = c
         before(k, sd, ctrl, st, log, par)
         mujoco.mj_step(model, data)
-        diverged = after(k, sd, qp, st, log, par) != 0 or (k % 256 == 0 and warn.any())
+        diverged = after(k, sd, qp, st, log, par) != 0 or warn.any()
         if accel is not None:
             ring_acc[slot, 0] = sd[accel[0]] - accel[1] + accel[2][k]
+        ring_hu[slot, 0] = measured[slot, :, 0]
+        ring_mm[slot, 0] = measured[slot, :, 1]
         if poses is not None and k % pose_every == 0:
             poses.take(k // pose_every, data)
         if diverged:
@@ -357,15 +360,20 @@ def check_output(c, n_axes: int) -> None:
 
 def _call_law(controller, k: int, dt: float, n_axes: int, x_hu, x_mm, a_hu=None) -> np.ndarray:
     """Sample ``k`` of a controller's own ``step`` on its readings (and the accelerometer's ``a_hu`` unless None):
-    its current per axis [A], checked for shape at the first sample and for finite values at every one; a step
-    that raises stops the run with :class:`~twin.errors.ControllerFailure`."""
+    its current per axis [A]. A wrong shape at the first sample is bad input (:class:`~twin.errors.InputError`);
+    a step that raises, or returns a wrong shape later, stops the run (:class:`~twin.errors.ControllerFailure`,
+    naming the controller's line that raised), a non-finite current too (:class:`~twin.errors.DivergenceError`)."""
     try:
         c = controller.step(x_hu, x_mm) if a_hu is None else controller.step(x_hu, x_mm, a_hu)
-    except Exception as exc:  # the controller's own code (a user's): stop the run there, say what and when
-        raise ControllerFailure(f"controller.step raised {type(exc).__name__}: {exc} at t = {k * dt:.4f} s",
-                                sample=k) from exc
-    if k == 0:
-        check_output(c, n_axes)
+    except Exception as exc:  # the controller's own code (a user's): stop the run there, say what, where and when
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        raise ControllerFailure(f"controller.step raised {type(exc).__name__}: {exc} ({Path(last.filename).name}, "
+                                f"line {last.lineno}, in {last.name}) at t = {k * dt:.4f} s", sample=k) from exc
+    if np.shape(c) != (1, n_axes):
+        if k == 0:
+            check_output(c, n_axes)
+        raise ControllerFailure(f"controller.step returned {type(c).__name__} of shape {np.shape(c)} at t = "
+                                f"{k * dt:.4f} s (shape (batch=1, axes={n_axes}) at the first sample)", sample=k)
     c = c[0]
     if not np.isfinite(c).all():
         raise DivergenceError(f"controller.step returned a non-finite current {np.asarray(c).tolist()} A at "

@@ -271,17 +271,16 @@ def after(k, sd, qp, st, log, par):  # pragma: no cover - compiled
 def steps(k0, k1, step, mp, dp, sd, qp, ctrl, st, log, par, warn):  # pragma: no cover - compiled
     """Samples ``k0 .. k1 - 1`` of the loop with no Python between them: :func:`before`, the physics step
     ``step(mp, dp)`` (MuJoCo's ``mj_step`` on the raw model and data, :data:`twin.native_step.MJ_STEP`), then
-    :func:`after`. ``warn`` is the data's warning counters (``MjData.warning.number``), looked at every 256th
-    sample as the Python loop does. Returns the first sample that diverged (a runaway or a warning), else ``k1``."""
+    :func:`after`. ``warn`` is the data's warning counters (``MjData.warning.number``), looked at after every
+    sample as the Python loop does (MuJoCo resets the data at some warnings: the run stops at that sample). Returns the first sample that diverged (a runaway or a warning), else ``k1``."""
     for k in range(k0, k1):
         before(k, sd, ctrl, st, log, par)
         step(mp, dp)
         if after(k, sd, qp, st, log, par) != 0:
             return k
-        if k % 256 == 0:
-            for w in range(warn.shape[0]):
-                if warn[w] != 0:
-                    return k
+        for w in range(warn.shape[0]):
+            if warn[w] != 0:
+                return k
     return k1
 
 
@@ -397,10 +396,9 @@ def lqg_steps(k0, k1, step, mp, dp, sd, qp, ctrl, st, log, par, warn, lq, xs, no
         if after(k, sd, qp, st, log, par) != 0:
             return k
         lqg_read(k, sd, par, lq, xs, noise)
-        if k % 256 == 0:
-            for w in range(warn.shape[0]):
-                if warn[w] != 0:
-                    return k
+        for w in range(warn.shape[0]):
+            if warn[w] != 0:
+                return k
     return k1
 
 

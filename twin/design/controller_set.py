@@ -29,7 +29,8 @@ class Controllers:
             try:
                 ctl = make(model, axes)
             except Exception as exc:  # the user's code: one line, before any work
-                raise InputError(f"controller {name!r}: make(model, axes) failed: {type(exc).__name__}: {exc}") from None
+                raise InputError(f"controller {name!r}: make(model, axes) failed: {type(exc).__name__}: "
+                                 f"{exc}") from None
             missing = [m for m in ("reset", "step") if not callable(getattr(ctl, m, None))]
             if missing:
                 raise InputError(f"controller {name!r} ({type(ctl).__name__}) has no {' or '.join(missing)}(): it "

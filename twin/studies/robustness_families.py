@@ -160,7 +160,8 @@ def summarize(rows: dict, controller: str) -> dict:
     those (``worst_harm_beyond_floor``)."""
     ok = [r["controllers"][controller] for r in rows.values() if "reductions" in r["controllers"][controller]]
     out = {"inputs": len(rows), "diverged": len(rows) - len(ok)}
-    stops = [r["controllers"][controller]["diverged"] for r in rows.values() if "diverged" in r["controllers"][controller]]
+    stops = [r["controllers"][controller]["diverged"] for r in rows.values()
+             if "diverged" in r["controllers"][controller]]
     if stops:  # why the first run that did not complete stopped
         out["first_stop"] = stops[0]
     if not ok:
@@ -197,40 +198,44 @@ def summarize_floor(rows: dict) -> dict:
 
 
 def goal(summary: dict, axes: str) -> dict:
-    """The broadband goal (:data:`GOAL`) per controller: met or not, with the numbers it rests on."""
+    """The broadband goal (:data:`GOAL`) per controller: met or not, with the numbers it rests on (not met where
+    a run diverged or stopped)."""
     out = {}
     for name, s in summary.get(GOAL["family"], {}).items():
         if "median_reduction" not in s:
-            out[name] = {"met": False, "why": "every run diverged"}
+            out[name] = {"met": False, "why": "every run diverged or stopped"}
             continue
         med = {a: s["median_reduction"][f"foup_acc_{a}"] for a in axes}
         worst = {a: s["worst_reduction"][f"foup_acc_{a}"] for a in axes}
         met = (min(med.values()) >= GOAL["median_foup_reduction"] and min(worst.values()) >= GOAL["worst_foup_reduction"]
-               and s["end_stop_hits"] <= GOAL["end_stop_hits"])
+               and s["end_stop_hits"] <= GOAL["end_stop_hits"] and not s["diverged"])
         out[name] = {"met": bool(met), "median_foup_reduction": med, "worst_foup_reduction": worst,
-                     "end_stop_hits": s["end_stop_hits"]}
+                     "end_stop_hits": s["end_stop_hits"], "inputs_stopped": s["diverged"]}
     return out
 
 
 def no_harm(families: dict) -> dict:
     """The no-harm bound (:data:`NO_HARM`) per controller and family (``families``: family -> input name ->
     :func:`_judge` row): the worst harm over the inputs judged, the input it came from, whether it is within the
-    bound, and the same beyond the open loop's floor where that was measured."""
+    bound, and the same beyond the open loop's floor where that was measured. A run that diverged or stopped
+    fails the bound (``inputs_stopped``: how many)."""
     out: dict = {}
     for family, rows in families.items():
         judged = {n: r for n, r in rows.items() if n not in NO_HARM["left_out"]}
         for name in next(iter(judged.values()))["controllers"] if judged else ():
             ok = {n: r["controllers"][name] for n, r in judged.items() if "harm" in r["controllers"][name]}
             if not ok:
-                out.setdefault(name, {})[family] = {"met": False, "why": "every run diverged"}
+                out.setdefault(name, {})[family] = {"met": False, "why": "every run diverged or stopped"}
                 continue
             worst = max(ok, key=lambda n: ok[n]["harm"])
+            lost = len(judged) - len(ok)
             entry = {"worst_harm": ok[worst]["harm"], "input": worst,
-                     "met": bool(ok[worst]["harm"] <= NO_HARM["harm_bound"])}
+                     "met": bool(ok[worst]["harm"] <= NO_HARM["harm_bound"] and not lost), "inputs_stopped": lost}
             if all("harm_beyond_floor" in e for e in ok.values()):
                 beyond = max(ok, key=lambda n: ok[n]["harm_beyond_floor"])
                 entry.update(worst_harm_beyond_floor=ok[beyond]["harm_beyond_floor"], input_beyond_floor=beyond,
-                             met_beyond_floor=bool(ok[beyond]["harm_beyond_floor"] <= NO_HARM["harm_bound"]))
+                             met_beyond_floor=bool(ok[beyond]["harm_beyond_floor"] <= NO_HARM["harm_bound"]
+                                                   and not lost))
             out.setdefault(name, {})[family] = entry
     return out
 
@@ -247,10 +252,12 @@ def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ,
       and Bode's integral constrains);
 
     and per measure the largest value and where it sits (``max_ratio``/``at_hz``, ``max_harmonic_ratio``/
-    ``harmonic_at_hz``)."""
+    ``harmonic_at_hz``). A controller whose run diverges or stops is scanned no further: its entry is why
+    (``stopped``) and at which frequency (``at_hz``)."""
     dt = float(model.opt.timestep)
     out = {"f_hz": [float(f) for f in f_hz], "amplitude_a": amplitude_a, "controllers": {}}
     ratios = {name: {"hand_unit": ([], []), "foup_acc": ([], [])} for name in controllers.names()}
+    stopped = {}
     for f in progress_bar(f_hz, desc="sensitivity", unit="freq", enabled=progress):
         n = int(round(max(SENSITIVITY_PERIODS / f, 0.6) / dt))
         t = np.arange(n) * dt
@@ -260,7 +267,13 @@ def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ,
         lock_in = np.exp(-2j * np.pi * f * t[tail])
         ol = run(model, cur, None, axes=axes)
         for name in controllers.names():
-            r = run(model, cur, controllers.fresh(name), axes=axes)
+            if name in stopped:
+                continue
+            try:
+                r = run(model, cur, controllers.fresh(name), axes=axes)
+            except DivergenceError as exc:  # a controller of your own that raised, or a loop that diverged
+                stopped[name] = {"stopped": str(exc), "at_hz": float(f)}
+                continue
             for sig, a, b in (("hand_unit", ol.hand_unit, r.hand_unit), ("foup_acc", ol.foup_acc, r.foup_acc)):
                 if a is None:
                     continue
@@ -268,6 +281,9 @@ def sensitivity(model, axes: str, controllers: Controllers, f_hz=SENSITIVITY_HZ,
                 peak.append(float(np.max(np.max(np.abs(b[tail]), axis=0) / np.max(np.abs(a[tail]), axis=0))))
                 harmonic.append(float(np.max(np.abs(lock_in @ b[tail]) / np.abs(lock_in @ a[tail]))))
     for name, per in ratios.items():
+        if name in stopped:
+            out["controllers"][name] = stopped[name]
+            continue
         entry = {}
         for sig, (peak, harmonic) in per.items():
             if peak:
@@ -366,7 +382,8 @@ def print_summary(s: Result) -> None:
     for family, per in res["summary"].items():
         for name, sm in per.items():
             if "median_reduction" not in sm:
-                print(f"{family:<12} {name:<12} every run diverged or stopped; the first: {sm['first_stop']}")
+                print(f"{family:<12} {name:<12} every run diverged or stopped; the first: "
+                      f"{sm.get('first_stop', 'no input')}")
                 continue
             foup = " ".join(f"{change_text(sm['median_reduction'].get(f'foup_acc_{a}')):>7} / "
                             f"{change_text(sm['worst_reduction'].get(f'foup_acc_{a}')):<7}" for a in axes)
@@ -393,15 +410,20 @@ def print_summary(s: Result) -> None:
         parts = []
         for family, e in per.items():
             if "worst_harm" not in e:
-                parts.append(f"{family} every run diverged")
+                parts.append(f"{family} every run diverged or stopped")
                 continue
             text = "met" if e["met"] else f"{change_text(-e['worst_harm'])} ({e['input']})"
+            if e.get("inputs_stopped"):
+                text += f", {e['inputs_stopped']} runs diverged or stopped"
             if "worst_harm_beyond_floor" in e and not e["met"]:
                 text += ", beyond the floor " + ("met" if e["met_beyond_floor"] else
                                                  change_text(-e["worst_harm_beyond_floor"]))
             parts.append(f"{family} {text}")
         print(f"no harm (no peak > {100 * bound:g} % above open loop; the chirp left out), {name}: " + "; ".join(parts))
     for name, e in res.get("sensitivity", {}).get("controllers", {}).items():
+        if "stopped" in e:
+            print(f"sensitivity {name}: stopped at {e['at_hz']:g} Hz: {e['stopped']}")
+            continue
         parts = [f"{sig} peak max {v['max_ratio']:.2f}x at {v['at_hz']:g} Hz, first harmonic max "
                  f"{v['max_harmonic_ratio']:.2f}x at {v['harmonic_at_hz']:g} Hz" for sig, v in e.items()]
         print(f"sensitivity {name}: " + ", ".join(parts))
@@ -462,9 +484,9 @@ def figure(s: Result):
         wide = np.nanmax(np.abs(shown), initial=0.0) > 300  # one large harm would flatten every other bar
         if wide:
             ax.set_yscale("symlog", linthresh=100)  # linear within +-100 %, logarithmic beyond
-        names = list(res["families"][family])
-        ax.set_title(f"{family}: {', '.join(names)}" if family == RECORDS and len(names) <= 3 else
-                     f"{family} ({len(names)} inputs)", fontsize=9)  # a user's records by name
+        given = list(res["families"][family])
+        ax.set_title(f"{family}: {', '.join(given)}" if family == RECORDS and len(given) <= 3 else
+                     f"{family} ({len(given)} inputs)", fontsize=9)  # a user's records by name
         ax.set_ylabel("FOUP peak change vs open loop [%]\n(negative: smaller" + ("; linear within +-100 %)" if wide
                                                                               else ")"))
         ax.grid(True, axis="y", alpha=0.3)
