@@ -414,7 +414,7 @@ def print_summary(s: Result) -> None:
                 continue
             text = "met" if e["met"] else f"{change_text(-e['worst_harm'])} ({e['input']})"
             if e.get("inputs_stopped"):
-                text += f", {e['inputs_stopped']} runs diverged or stopped"
+                text += f", {e['inputs_stopped']} run{'s' if e['inputs_stopped'] > 1 else ''} diverged or stopped"
             if "worst_harm_beyond_floor" in e and not e["met"]:
                 text += ", beyond the floor " + ("met" if e["met_beyond_floor"] else
                                                  change_text(-e["worst_harm_beyond_floor"]))
@@ -478,12 +478,17 @@ def figure(s: Result):
         lost = ["median_reduction" not in res["summary"][family][c] for c in ctls]  # every run diverged or stopped
         ax.axhline(0, color="k", lw=0.8)
         ax.set_xticks(np.arange(len(ctls)), [f"{c}\n{'diverged' if d else f'{h} hits'}"
-                                             for c, h, d in zip(ctls, hits, lost)], fontsize=7)
+                                             for c, h, d in zip(ctls, hits, lost)], fontsize=7,
+                      rotation=30 if max(map(len, ctls)) * len(ctls) > 48 else 0)  # long names would overlap
         for label, h, d in zip(ax.get_xticklabels(), hits, lost):
             label.set_color("tab:red" if h or d else "0.2")
-        wide = np.nanmax(np.abs(shown), initial=0.0) > 300  # one large harm would flatten every other bar
+        top = np.nanmax(np.abs(shown), initial=0.0)
+        wide = top > 300  # one large harm would flatten every other bar
         if wide:
             ax.set_yscale("symlog", linthresh=100)  # linear within +-100 %, logarithmic beyond
+            ax.set_ylim(top=3.0 * top)  # room above the largest marker
+            ax.set_yticks([-100, -50, 0, 50, 100, *(10.0 ** np.arange(3, np.ceil(np.log10(3.0 * top))))])
+            ax.yaxis.set_major_formatter("{x:g}")  # plain percent, not powers of ten
         given = list(res["families"][family])
         ax.set_title(f"{family}: {', '.join(given)}" if family == RECORDS and len(given) <= 3 else
                      f"{family} ({len(given)} inputs)", fontsize=9)  # a user's records by name
