@@ -13,7 +13,7 @@ import sys
 
 from twin import harness
 from twin.cli import guarded
-from twin.design.controller_set import Controllers
+from twin.design.controller_set import Controllers, choose
 from twin.design.tuning import SHIPPED
 from twin.errors import InputError
 from twin.io import run_dir
@@ -25,9 +25,9 @@ from twin.studies import loop_sensitivity as ls
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="the scene (default foup_xy)")
-    p.add_argument("--controllers", default="pid,dobc,shaped_dobc,lqg,gentle_dobc",
-                   help="comma-separated, of " + ", ".join(SHIPPED) + " (default %(default)s; shaped_dobc needs "
-                        "the scene its filter was trained for, foup_xy)")
+    p.add_argument("--controllers", default=None,
+                   help="comma-separated, of " + ", ".join(SHIPPED) + " (default: every one that fits the scene; "
+                        "shaped_dobc needs the scene its filter was trained for, foup_xy)")
     p.add_argument("--controller-file", action="append", default=[], metavar="F.py",
                    help="a controller of your own (repeat for several): a Python file defining make(model, axes) -> "
                         "controller and optionally NAME; its linear law is read if it is one of the shipped classes "
@@ -38,14 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--points", type=int, default=600, help="frequencies, geometric (default 600)")
     p.add_argument("--out", help="output folder (default runs/loop_sensitivity-<scene>-<timestamp>/)")
     args = p.parse_args(argv)
-    chosen = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    unknown = [c for c in chosen if c not in SHIPPED]
-    if unknown or not (chosen or args.controller_file):
-        raise InputError(f"--controllers {args.controllers!r}: each must be one of {', '.join(SHIPPED)}")
+    chosen = choose(args.controllers, args.scene, args.controller_file)
     model = load_model(args.scene)
-    if "shaped_dobc" in chosen and scene_name(args.scene) != "foup_xy":
-        raise InputError("--controllers shaped_dobc: its shipped filter is for foup_xy; leave it out on "
-                         f"{args.scene}")
     f = ls.frequency_grid(args.fmin, args.fmax, args.points, float(model.opt.timestep))
     axes = driven_axes(model)
     # built and checked now, as robustness_families does; a controller of your own needs a linear law here

@@ -18,6 +18,7 @@ import numpy as np
 from sysid.reference import KINDS
 from twin import harness, learn_disturbance
 from twin.cli import guarded
+from twin.design.controller_set import choose
 from twin.disturbance import plan_disturbance, record_report
 from twin.errors import InputError
 from twin.io import partial_on_stop, run_dir
@@ -30,9 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
     p.add_argument("--seeds", default="0-4", help="seeds of each reference kind (default %(default)s)")
     p.add_argument("--impact-seeds", default="0-4", help="seeds of the played impact currents (default %(default)s)")
-    p.add_argument("--controllers", default=",".join(rf.CONTROLLERS),
-                   help="comma-separated, of " + ", ".join(rf.CONTROLLERS) + " (default all; shaped_dobc needs "
-                        "the scene its filter was trained for, foup_xy)")
+    p.add_argument("--controllers", default=None,
+                   help="comma-separated, of " + ", ".join(rf.CONTROLLERS) + " (default: every one that fits the "
+                        "scene; shaped_dobc needs the scene its filter was trained for, foup_xy)")
     p.add_argument("--controller-file", action="append", default=[],
                    help="a Python file of your own controller, judged beside the shipped ones: it defines "
                         "make(model, axes) -> controller with reset(batch) and step(x_hu, x_mm) -> current (repeat "
@@ -53,19 +54,13 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     seeds = harness.parse_seeds(args.seeds, "--seeds")
     impact_seeds = harness.parse_seeds(args.impact_seeds, "--impact-seeds")
-    chosen = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    unknown = [c for c in chosen if c not in rf.CONTROLLERS]
-    if unknown or not (chosen or args.controller_file):
-        raise InputError(f"--controllers {args.controllers!r}: each must be one of {', '.join(rf.CONTROLLERS)}")
+    chosen = choose(args.controllers, args.scene, args.controller_file)
     if args.nudges < 0:
         raise InputError(f"--nudges {args.nudges} must be >= 0")
     if not (np.isfinite(args.duration) and args.duration >= 1.0):
         raise InputError(f"--duration {args.duration} s must be >= 1")
     model = load_model(args.scene, friction=True)
     require_foup(model, args.scene, "the families are judged on the FOUP's acceleration")
-    if "shaped_dobc" in chosen and scene_name(args.scene) != "foup_xy":
-        raise InputError("--controllers shaped_dobc: its shipped filter is for foup_xy; leave it out on "
-                         f"{args.scene}")
     own = harness.controller_files(args.controller_file)
     axes = driven_axes(model)
     controllers = rf.Controllers(model, axes, chosen, own)  # designed now: one that is not a controller is refused

@@ -4,6 +4,9 @@ units."""
 import pytest
 
 from conftest import read_result, run_cli
+from twin.design.controller_set import choose
+from twin.design.tuning import SHIPPED
+from twin.errors import InputError
 
 
 def test_the_scenario_writes_each_loop_and_bodes_balance(tmp_path, capfd):
@@ -93,3 +96,15 @@ def test_bad_requests_are_refused_before_work(tmp_path, capfd, args, needle):
     out = tmp_path / "o"
     proc = run_cli(capfd, "run", "loop_sensitivity", *args, "--out", out)
     assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr
+
+
+def test_the_default_controllers_are_those_that_fit_the_scene():
+    """Without ``--controllers`` every shipped controller runs, but the shaped DOBC only on the scene its filter
+    was trained for; asked for by name elsewhere it is refused, as an unknown name or none at all is."""
+    assert choose(None, "foup_xy") == list(SHIPPED)
+    assert choose(None, "foup_x") == choose(None, "hand_unit_x") == [c for c in SHIPPED if c != "shaped_dobc"]
+    assert choose("pid, dobc", "foup_x") == ["pid", "dobc"] and choose("", "foup_x", ["mine.py"]) == []
+    for text, needle in (("shaped_dobc", "filter is for foup_xy"), ("mpc", "each must be one of"),
+                         ("", "each must be one of")):
+        with pytest.raises(InputError, match=needle):
+            choose(text, "foup_x")

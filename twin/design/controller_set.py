@@ -10,6 +10,10 @@ import numpy as np
 from twin.closed_loop import check_output
 from twin.design.tuning import SHIPPED
 from twin.errors import InputError
+from twin.scenes import scene_name
+
+#: the shipped controller that is tied to one scene: its filter was trained on foup_xy
+SCENE_OF = {"shaped_dobc": "foup_xy"}
 
 
 class Controllers:
@@ -64,3 +68,18 @@ def _trial_step(name: str, ctl, n_axes: int) -> None:
     if not np.all(np.isfinite(out)):
         raise InputError(f"controller {name!r}: a first step from rest returned a non-finite current "
                          f"{np.asarray(out, dtype=float).tolist()} A")
+
+
+def choose(text: str | None, scene, own_files=()) -> list[str]:
+    """The shipped controllers ``--controllers`` asks for on ``scene``: ``text`` comma-separated names (None:
+    every shipped one that fits the scene, :data:`SCENE_OF`). Refused (``InputError``): an unknown name, none
+    at all without a controller file of one's own, or one asked for on a scene it was not made for."""
+    if text is None:
+        return [c for c in SHIPPED if SCENE_OF.get(c, scene_name(scene)) == scene_name(scene)]
+    chosen = [c.strip() for c in text.split(",") if c.strip()]
+    if any(c not in SHIPPED for c in chosen) or not (chosen or own_files):
+        raise InputError(f"--controllers {text!r}: each must be one of {', '.join(SHIPPED)}")
+    for c in chosen:
+        if SCENE_OF.get(c, scene_name(scene)) != scene_name(scene):
+            raise InputError(f"--controllers {c}: its shipped filter is for {SCENE_OF[c]}; leave it out on {scene}")
+    return chosen
