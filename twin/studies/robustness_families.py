@@ -430,8 +430,9 @@ def print_summary(s: Result) -> None:
     lin = res.get("sensitivity", {}).get("linear")
     if lin:
         p = lin["plant_least_damped_mode"]
-        print(f"linear loop (friction off, {len(lin['f_hz'])} frequencies; least damped plant mode "
-              f"{p['f_hz']:.2f} Hz, zeta {100 * p['zeta']:.3f} %):")
+        print(f"linear loop (friction off, {len(lin['f_hz'])} frequencies, every axis driven at once as the scan "
+              f"drives them, the worst axis; least damped plant mode {p['f_hz']:.2f} Hz, zeta "
+              f"{100 * p['zeta']:.3f} %):")
         for name, e in lin["controllers"].items():
             if "no_linear_law" in e:
                 print(f"  {name}: no linear law to analyse")
@@ -527,6 +528,9 @@ def figure(s: Result):
                 if key == "harmonic_ratio" and lin else ""), fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
         for ax in scan_axes:
+            for c, e in sens["controllers"].items():
+                if "stopped" in e:  # nothing to draw: say so in the legend
+                    ax.plot([], [], " ", label=f"{c}: stopped at {e['at_hz']:g} Hz")
             ax.legend(fontsize=7, ncol=2)
     fig.suptitle(f"{res['scene']}: every controller on every family", fontsize=10)
     fig.tight_layout()
