@@ -1,6 +1,7 @@
 """loop_sensitivity: the shipped controllers' linear loops on a scene, and a controller file's, written with their
 units."""
 
+import numpy as np
 import pytest
 
 from conftest import read_result, run_cli
@@ -12,9 +13,9 @@ from twin.errors import InputError
 def test_the_scenario_writes_each_loop_and_bodes_balance(tmp_path, capfd):
     """hand_unit_x, PID and DOBC on 80 frequencies: both loops stable, Bode's integral 0 (measured |error| <
     1e-6), the DOBC's deepest hand-unit cut in its band (measured 0.048x at 12.5 Hz) and its bulge above the 1.3x
-    line (measured 1.88x at 41.8 Hz), the PID's below it (measured 1.17x at 17.5 Hz). Below the cut, where a
-    vehicle's speed changes put their motion, both loops amplify too (measured: DOBC 1.23x at 3.5 Hz, PID 1.09x
-    at 2.3 Hz), and the summary says so."""
+    line (measured 1.88x at 41.8 Hz), the PID's below it on the grid (measured 1.17x at 17.5 Hz). Below the cut,
+    where a vehicle's speed changes put their motion, both loops amplify too (measured: DOBC 1.23x at 3.5 Hz, PID
+    1.09x at 2.3 Hz), and the summary says so; and at the yaw, between the grid's points, more."""
     out = tmp_path / "o"
     proc = run_cli(capfd, "run", "loop_sensitivity", "--scene", "hand_unit_x", "--controllers", "pid,dobc",
                    "--points", "80", "--out", out)
@@ -34,6 +35,18 @@ def test_the_scenario_writes_each_loop_and_bodes_balance(tmp_path, capfd):
     assert 1.04 < pid["below_cut_max_ratio"] < 1.15
     assert "below the cut 1.23x at 3.5 Hz" in proc.stdout
     assert (out / "loop_sensitivity.png").stat().st_size > 0 and "Bode integral" in proc.stdout
+    # between the grid's points, at the loops' nearly undamped yaw (0.684 Hz, zeta 2.3e-5 / 1.6e-4): the DOBC
+    # 7.40x, the PID 1.42x (measured), above the 1.3x line the grid keeps the PID under; never less than the grid
+    # shows near the mode, and a steady state that takes hours (DOBC) to build
+    f = np.asarray(res["f_hz"])
+    for name, floor in (("dobc", 6.0), ("pid", 1.3)):
+        pk, mode = res["controllers"][name]["least_damped_peak"], res["controllers"][name]["least_damped_mode"]
+        v = pk["signals"]["hand_unit"]["x"]
+        near = np.abs(f - mode["f_hz"]) < 0.05
+        assert v["ratio"] > floor and abs(v["at_hz"] - mode["f_hz"]) < 1e-3
+        assert v["ratio"] >= max(np.asarray(res["controllers"][name]["hand_unit"]["x"]["ratio"])[near], default=0)
+    assert res["controllers"]["dobc"]["least_damped_peak"]["build_up_s"] > 3600
+    assert "at that mode, between the grid's points" in proc.stdout
 
 
 MY_DOBC = """

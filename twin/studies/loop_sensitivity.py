@@ -19,7 +19,7 @@ import numpy as np
 from twin.errors import InputError
 from twin.io import pyplot, save_figure, write_results
 from twin.learn_disturbance import AUTHORITY_BAND_HZ, SLOW_BAND_HZ
-from twin.loop_response import LoopModel, below_cut_text, extremes
+from twin.loop_response import LoopModel, below_cut_text, extremes, mode_peak
 from twin.scenes import driven_axes, has_foup
 
 NAME = "loop_sensitivity"
@@ -64,6 +64,7 @@ def study(model: mujoco.MjModel, scene: str, controllers: dict, f_hz: np.ndarray
         sens = r.loop_sensitivity()
         entry["loop_sensitivity"] = {"ratio": sens.tolist(), **extremes(f, sens)}
         entry.update(lm.stability(ctl))
+        entry["least_damped_peak"] = mode_peak(lm, ctl, entry["least_damped_mode"], signals)  # the grid steps over it
         out["controllers"][name] = entry
     return Result(out)
 
@@ -107,6 +108,11 @@ def print_summary(s: Result) -> None:
         print(f"  loop sensitivity max {ls['max_ratio']:.2f}x at {ls['at_hz']:.1f} Hz; Bode integral "
               f"{e['bode_integral']:.4f} (open loop's unstable poles {e['unstable_log_sum']:.4f}); largest pole "
               f"|z| {e['max_abs_pole']:.9f}; least damped {m['f_hz']:.2f} Hz, zeta {100 * m['zeta']:.4f} %")
+        pk = e["least_damped_peak"]
+        parts = [f"{sig.replace('_', ' ')} {a} {v['ratio']:.2f}x" for sig, per in pk["signals"].items()
+                 for a, v in per.items()]
+        print(f"  at that mode, between the grid's points (steady state, built over {pk['build_up_s']:.3g} s): "
+              + ", ".join(parts))
 
 
 def figure(s: Result):
