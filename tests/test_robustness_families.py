@@ -235,8 +235,8 @@ def test_the_sensitivity_scan_shows_the_loops_reduction_in_band_and_its_amplific
 def test_the_linear_loop_reports_bodes_balance_and_the_yaw(tmp_path):
     """The study's linear part on foup_xy (PID, DOBC), driven as the scan drives: the Bode integral equal to the
     open loop's unstable-pole sum (0 for these stable loops, measured |error| <= 9.3e-7), the yaw left nearly
-    undamped, the FOUP's largest ratio next to the stinger path's notch, the DOBC's loop sensitivity below the
-    hand unit's ratio where it cuts deepest; written with its units."""
+    undamped and its peak, between the grid's points, read, the FOUP's largest ratio next to the stinger path's
+    notch, the DOBC's loop sensitivity below the hand unit's ratio where it cuts deepest; written with its units."""
     from twin.io import write_results
     from twin.result_units import unnamed
 
@@ -251,6 +251,13 @@ def test_the_linear_loop_reports_bodes_balance_and_the_yaw(tmp_path):
     # the FOUP's largest ratio sits next to the stinger path's notch (29.4 Hz), the DOBC's deepest cut in band
     assert 25.0 < lin["controllers"]["dobc"]["foup_acc"]["at_hz"] < 35.0
     assert 9.0 < lin["controllers"]["dobc"]["foup_acc"]["min_at_hz"] < 14.0
+    # at the closed-loop yaw, between the grid's points, driven as the scan drives: the DOBC's hand unit Y 5.87x,
+    # the PID's 1.23x (measured), steady states that take 8300 / 835 s to build
+    at_yaw = {n: max(lin["controllers"][n]["least_damped_peak"]["signals"]["hand_unit"].values(),
+                     key=lambda v: v["ratio"]) for n in ("dobc", "pid")}
+    assert at_yaw["dobc"]["ratio"] > 5.0 and 1.1 < at_yaw["pid"]["ratio"] < 1.3
+    assert at_yaw["dobc"]["ratio"] > 3 * lin["controllers"]["dobc"]["hand_unit"]["max_ratio"]
+    assert lin["controllers"]["dobc"]["least_damped_peak"]["build_up_s"] > 3600
     write_results(tmp_path / "results.json", {"sensitivity": {"linear": lin}})
     assert not unnamed(read_result(tmp_path / "results.json"))
 

@@ -232,18 +232,19 @@ class LoopModel:
 
 
 def mode_peak(lm: "LoopModel", controller, mode: dict, signals=("hand_unit", "foup_acc"), half_widths: float = 20.0,
-              points: int = 2001) -> dict:
+              points: int = 2001, drive=None) -> dict:
     """The loop's ratios at its own least damped mode, which a grid steps over when the loop leaves that mode nearly
     undamped (the hand unit's yaw, zeta ~1e-5: its peak is ~1e-5 Hz wide). ``mode`` is that mode (``f_hz``,
     ``zeta``: :meth:`LoopModel.stability`'s ``least_damped_mode``). On ``points`` frequencies within
-    ``half_widths`` half-power bandwidths ``f zeta`` of the mode, each axis driven alone: per signal of
+    ``half_widths`` half-power bandwidths ``f zeta`` of the mode, each axis driven alone (or all together by
+    ``drive``, as :meth:`LoopModel.response` takes it): per signal of
     ``signals`` (those the scene has) and axis the largest closed/open ratio and where (``ratio``, ``at_hz``);
     and the mode itself (``f_hz``, ``zeta``) with ``build_up_s`` = 1 / (zeta 2 pi f), the time a steady drive
     needs to build its response there (the peak is a steady-state one)."""
     f0, zeta = mode["f_hz"], max(mode["zeta"], 1e-12)
     f = f0 + np.linspace(-half_widths, half_widths, points) * f0 * zeta
     f = f[(f > 0) & (f < 0.5 / lm.dt)]
-    r = lm.response(controller, f)
+    r = lm.response(controller, f, drive=drive)
     out = {"f_hz": f0, "zeta": mode["zeta"], "build_up_s": float(1.0 / (zeta * 2.0 * np.pi * f0)), "signals": {}}
     for sig in signals:
         if sig not in r.closed:

@@ -36,7 +36,7 @@ from twin.design.controller_set import Controllers
 from twin.design.tuning import SHIPPED
 from twin.errors import DivergenceError
 from twin.io import pyplot, save_figure, write_results
-from twin.loop_response import LoopModel, below_cut_text, extremes
+from twin.loop_response import LoopModel, below_cut_text, extremes, mode_peak
 from twin.metrics import change_pct, change_text, peaks, reductions
 from twin.open_loop_floor import NUDGES, OpenLoopFloor
 from twin.scenes import driven_axes
@@ -319,6 +319,8 @@ def linear_sensitivity(model, axes: str, controllers: Controllers, f_hz=LINEAR_H
         sens = r.loop_sensitivity()
         entry["loop_sensitivity"] = {"ratio": sens.tolist(), **extremes(r.f_hz, sens)}
         entry.update(lm.stability(ctl))
+        # the closed-loop yaw's peak, ~1e-5 Hz wide, falls between any grid's points
+        entry["least_damped_peak"] = mode_peak(lm, ctl, entry["least_damped_mode"], drive=drive)
         out["controllers"][name] = entry
     return out
 
@@ -441,8 +443,11 @@ def print_summary(s: Result) -> None:
                      f"({below_cut_text(v)}min {v['min_ratio']:.2f}x at {v['min_at_hz']:.1f} Hz)"
                      for sig, v in e.items() if isinstance(v, dict) and "max_ratio" in v]
             m = e["least_damped_mode"]
+            at_mode = ", ".join(f"{sig.replace('_', ' ')} {max(v['ratio'] for v in per.values()):.2f}x"
+                                for sig, per in e["least_damped_peak"]["signals"].items())
             print(f"  {name}: " + ", ".join(parts) + f"; Bode integral {e['bode_integral']:.4f} (open loop's unstable "
-                  f"poles {e['unstable_log_sum']:.4f}); least damped {m['f_hz']:.2f} Hz, zeta {100 * m['zeta']:.3f} %")
+                  f"poles {e['unstable_log_sum']:.4f}); least damped {m['f_hz']:.2f} Hz, zeta {100 * m['zeta']:.3f} %"
+                  f", there between the grid's points {at_mode}")
 
 
 def figure(s: Result):
