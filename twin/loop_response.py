@@ -244,8 +244,11 @@ def mode_peak(lm: "LoopModel", controller, mode: dict, signals=("hand_unit", "fo
     f0, zeta = mode["f_hz"], max(mode["zeta"], 1e-12)
     f = f0 + np.linspace(-half_widths, half_widths, points) * f0 * zeta
     f = f[(f > 0) & (f < 0.5 / lm.dt)]
+    out = {"f_hz": f0, "zeta": mode["zeta"], "build_up_s": float(1.0 / (zeta * 2.0 * np.pi * max(f0, 1e-12))),
+           "signals": {}}
+    if f.size == 0:  # a mode at 0 Hz or at Nyquist: no frequency response to read there
+        return out
     r = lm.response(controller, f, drive=drive)
-    out = {"f_hz": f0, "zeta": mode["zeta"], "build_up_s": float(1.0 / (zeta * 2.0 * np.pi * f0)), "signals": {}}
     for sig in signals:
         if sig not in r.closed:
             continue
