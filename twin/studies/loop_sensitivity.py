@@ -1,11 +1,13 @@
-"""The shipped controllers' linear loops on a scene: what each does to the hand unit and the FOUP, per frequency.
+"""The controllers' linear loops on a scene (the shipped ones, and any of a shipped class built by a controller file
+of one's own): what each does to the hand unit and the FOUP, per frequency.
 
 In seconds rather than the minutes of a time-domain scan: every controller's linear law closed around the
 scene's linearization (:class:`twin.loop_response.LoopModel`, friction off, the testbed's one-sample read delay)
 on a fine grid. Per controller and axis (each axis driven alone on its actuation VCA): the closed/open ratio of
 the hand unit and the FOUP, and the magnet stroke the loop spends per ampere; the loop's own sensitivity ``|det S|^(1/n)`` (the loop broken at
 the coil currents), whose log Bode's integral balances, the integral itself beside what the open loop's unstable
-poles make it; the closed loop's largest pole and least damped mode beside the plant's. Reductions in one band
+poles make it; the closed loop's largest pole and least damped mode beside the plant's, and the ratios at that
+mode itself, which the grid steps over when the loop leaves it nearly undamped. Reductions in one band
 are paid for in another; this shows where, how much, and where a ratio above 1 is a notch of the open loop that
 the loop fills (the open loop's own response is reported too).
 """
