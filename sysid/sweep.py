@@ -101,12 +101,21 @@ class _Block:
     last: complex | None = None  # lock-in of the previous settling period
     taken_over: int = 0  # parts of other blocks this copy has taken over
     pilot_tol: float | None = None  # a pilot from a moving state repeats until it agrees to this fraction
+    resets_left: int = 0  # times the current may still be set again at this frequency from its own settled gain
 
 
 # A block taken over starts from a copy still ringing at its last frequency, not from rest: its pilot
 # repeats a period at a time until two lock-ins agree this closely, so the current it sets (eq 3.7) is
 # not skewed by that ringing (measured on eq 3.8 as the plant: 100x too little current without it).
 _TAKE_OVER_PILOT_TOL = 0.05
+
+# A pilot measures the gain at its own small current, not at the target amplitude, and on a nonlinear plant the
+# two differ: the bearing's Coulomb friction on hand_unit_x halved the gain a 0.1 A pilot saw at 18.9 Hz, so the
+# current it set drove 415 um instead of 200 (the lock-in there 5.5 % off the sweep's own neighbours). So at a
+# block's first frequency, once the output settles, an amplitude this far off the target sets the current again
+# from the settled gain, at most _PILOT_RESETS times; later frequencies take theirs from the one before (eq 3.7).
+_PILOT_AMPLITUDE_TOL = 0.05
+_PILOT_RESETS = 3
 
 
 def _new_block(freqs: np.ndarray, n_pilot: np.ndarray, rule: "_SettleRule", pilot_a: float,
@@ -357,6 +366,7 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
     if b.phase == "window":
         return _window_done(b, y, rule, target, i_max, response, amp_in)
     _next_current(b, y / b.amp, rule, target, i_max)
+    b.resets_left = _PILOT_RESETS
     return 0
 
 
@@ -371,6 +381,7 @@ def _window_done(b: _Block, y: complex, rule: _SettleRule, target, i_max, respon
     k = b.freqs[b.pos]
     response[k], amp_in[k] = y / b.amp, b.amp
     b.pos += 1
+    b.resets_left = 0
     if b.pos == len(b.freqs):
         b.phase, b.filled = "done", 0
         return 0
@@ -395,6 +406,13 @@ def _settle_period(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
         b.buf[:p] = b.buf[b.filled - p:b.filled]
         b.theta0 += w * (b.filled - p)
         b.filled = p
+    if agreed and b.resets_left > 0 and abs(abs(y) / target - 1.0) > _PILOT_AMPLITUDE_TOL and b.amp < i_max:
+        # settled after a pilot, but off the target amplitude: set the current from this gain, settle again;
+        # everything spent here so far comes on top of the schedule, which counts this frequency afresh
+        b.resets_left -= 1
+        extra = b.settled - counted
+        _next_current(b, y / b.amp, rule, target, i_max)
+        return extra
     if timed_out:
         # no settling seen: the window opens at the last period
         unsettled[k] = True

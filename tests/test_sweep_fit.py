@@ -158,6 +158,23 @@ def test_a_grid_split_across_copies_measures_what_one_copy_measures():
         assert np.max(np.abs(r.response / exact - 1)) < 0.012
 
 
+def test_a_pilot_on_the_frictional_twin_sets_the_current_for_the_target_amplitude():
+    """A block's first frequency is set from a 0.1 A pilot, where the bearing's Coulomb friction holds the gain
+    down; once settled, the current is set again from the settled gain. On ``hand_unit_x`` with friction, 18.9 Hz
+    swept from rest measures what the sweep arriving from 18.5 Hz measures there.
+
+    Measured: output 0.95 of the 200 um target and the gain 0.34 % off the arriving sweep's (with the pilot's
+    current kept: 1.84x the target and 4.5 % off, the glitch a split sweep showed at its seams).
+    """
+    setup = prepare_sweep("hand_unit_x", friction=True)
+    kw = dict(input=setup.actuator, output=setup.sensor, target_amplitude=setup.target_amplitude_m,
+              progress=False, parallel=1)
+    from_rest = sweep(setup.plant, [18.9, 19.0], **kw)
+    arriving = sweep(setup.plant, [18.5, 18.6, 18.7, 18.8, 18.9], **kw)
+    assert 0.9 < from_rest.output_amplitude[0] / setup.target_amplitude_m < 1.1
+    assert abs(from_rest.response[0] / arriving.response[-1] - 1) < 0.01
+
+
 def test_a_settled_period_opens_the_window_and_the_next_confirms_it_from_inside():
     """A plant that settles within a period: each frequency costs its 10-period window and nothing more (the
     first period after the step, confirmed by the second, is the window's first), plus one pilot."""
