@@ -243,6 +243,7 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     response = np.full(len(f), np.nan + 0j)
     amp_in = np.zeros(len(f))
     unsettled = np.zeros(len(f), dtype=bool)  # the window started after max_settle_s, not settled
+    reset = np.zeros(len(f), dtype=bool)  # the current set again after the pilot (the output off the target)
     plant.reset(len(blocks))
     bar = _progress(total, dt, progress, f"sweep {output}/{input}")
     t0 = time.perf_counter()
@@ -275,7 +276,8 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
                 b.filled += n
                 b.left -= n
                 if b.left == 0:
-                    extra = _advance_block(b, f, rule, dt, target_amplitude, i_max, response, amp_in, unsettled)
+                    extra = _advance_block(b, f, rule, dt, target_amplitude, i_max, response, amp_in, unsettled,
+                                           reset)
                     if b.phase == "done":
                         taken = _take_over(blocks, j, cost, rule, n_pilot, pilot_a)
                         extra += int(n_pilot[blocks[j].freqs[0]]) if taken else 0
@@ -295,6 +297,8 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
                         # where the measurement is weaker than asked: no settling seen, or the current capped
                         # (the output then below the target amplitude)
                         "unsettled_hz": f[unsettled].tolist(),
+                        # where a pilot's current missed the target amplitude (a nonlinear plant) and was set again
+                        "current_reset_hz": f[reset].tolist(),
                         "at_current_limit_hz": f[amp_in >= i_max * (1.0 - 1e-12)].tolist()})
 
 
@@ -337,13 +341,13 @@ class _SettleRule:
     tol: float
 
 
-def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in, unsettled) -> int:
+def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in, unsettled, reset) -> int:
     """A phase of block ``b`` ended: lock in what it measured and move on (``unsettled[k]`` set where the window
-    starts after the longest wait without settling). Returns samples added beyond the minimum schedule (adaptive
+    starts after the longest wait without settling, ``reset[k]`` where the current was set again after a pilot). Returns samples added beyond the minimum schedule (adaptive
     settling)."""
     k = b.freqs[b.pos]
     if b.phase == "settle":
-        return _settle_period(b, f, rule, dt, target, i_max, response, amp_in, unsettled)
+        return _settle_period(b, f, rule, dt, target, i_max, response, amp_in, unsettled, reset)
     theta = b.theta0 + 2 * np.pi * f[k] * dt * np.arange(b.filled)
     y = lockin(b.buf[:b.filled], theta)
     b.filled = 0
@@ -389,7 +393,8 @@ def _window_done(b: _Block, y: complex, rule: _SettleRule, target, i_max, respon
     return 0
 
 
-def _settle_period(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in, unsettled) -> int:
+def _settle_period(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in, unsettled,
+                   reset) -> int:
     """A settling period of block ``b`` ended. The buffer holds it, after the period before it where that one is
     the candidate for the window's first. Returns samples added beyond the minimum schedule."""
     k = b.freqs[b.pos]
@@ -410,6 +415,7 @@ def _settle_period(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
         # settled after a pilot, but off the target amplitude: set the current from this gain, settle again;
         # everything spent here so far comes on top of the schedule, which counts this frequency afresh
         b.resets_left -= 1
+        reset[k] = True
         extra = b.settled - counted
         _next_current(b, y / b.amp, rule, target, i_max)
         return extra

@@ -171,6 +171,7 @@ def test_a_pilot_on_the_frictional_twin_sets_the_current_for_the_target_amplitud
               progress=False, parallel=1)
     from_rest = sweep(setup.plant, [18.9, 19.0], **kw)
     arriving = sweep(setup.plant, [18.5, 18.6, 18.7, 18.8, 18.9], **kw)
+    assert from_rest.meta["current_reset_hz"] == [18.9] and arriving.meta["current_reset_hz"] == [18.5]
     assert 0.9 < from_rest.output_amplitude[0] / setup.target_amplitude_m < 1.1
     assert abs(from_rest.response[0] / arriving.response[-1] - 1) < 0.01
 
@@ -185,6 +186,7 @@ def test_a_settled_period_opens_the_window_and_the_next_confirms_it_from_inside(
     res = sweep(plant, f, target_amplitude=1.0, pilot_current_a=1.0, parallel=1, progress=False)
     n_window, n_pilot = np.round(10 / (f * dt)), np.round(2 / (f * dt))
     assert res.simulated_s == pytest.approx((n_pilot[0] + np.sum(n_window)) * dt, rel=1e-12)
+    assert res.meta["current_reset_hz"] == []  # a linear plant: the pilot's gain is the target's
     # the window kept the settled period's samples with their phase: the sampled plant's response to what the
     # frequency step leaves in the first period (measured 1.15e-6; a window one sample off in phase would be
     # 2 pi f dt = 6e-4 off at 1 Hz)
