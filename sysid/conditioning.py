@@ -30,6 +30,8 @@ from sysid.plant import InputError
 
 #: Appendix D's high-pass: the testbed cannot follow the vehicle's net travel [Hz]
 HIGHPASS_HZ = 1.0
+#: a corner at or above this removes all of the 1-30 Hz band a replay is judged on (twin.learn_disturbance) [Hz]
+HIGHPASS_MAX_HZ = 30.0
 #: taper of the displacement at each end [s]
 TAPER_S = 0.2
 #: edges of the bands a record's displacement power is split into [Hz], the last band up to Nyquist: below 3 Hz
@@ -162,6 +164,10 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
         raise InputError(f"taper {taper_s} s must be in (0, {duration / 4:g}] (a quarter of the record)")
     if not highpass_hz < 0.5 / dt:
         raise InputError(f"high-pass corner {highpass_hz} Hz must be below Nyquist ({0.5 / dt:g} Hz)")
+    if not highpass_hz < HIGHPASS_MAX_HZ:
+        raise InputError(f"high-pass corner {highpass_hz} Hz must be below {HIGHPASS_MAX_HZ:g} Hz: it would remove "
+                         f"the band a replay is judged on (1-{HIGHPASS_MAX_HZ:g} Hz) and the one the magnets work in "
+                         f"(5-15 Hz); the thesis' corner is 1 Hz")
     names = axes or "xy"[:a.shape[1]]
     offset = a.mean(axis=0)
     tc = t - t.mean()

@@ -5,13 +5,16 @@
 
 Readers refuse, with one line naming the file (and the line) and what is wrong: a missing or unexpected
 header column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a
-timestamp more than :data:`GRID_TOL_PERIODS` of a sample period off the record's uniform time base), or a
-profile too short to use. Timestamp jitter within that tolerance is taken for the logger's: the times returned
-are the uniform base fitted to them (least squares), or the times as read where they lie on it already.
+timestamp more than :data:`GRID_TOL_PERIODS` of a sample period, plus half the last digit it is written to,
+off the record's uniform time base), a profile too short to use, or a reference channel that holds one value
+throughout. Timestamp jitter and rounding within that tolerance are taken for the logger's: the times returned
+are the uniform base fitted to them (least squares), or the times as read where they lie on it already. Lines
+starting with ``#`` are comments.
 Writers return text; the caller writes it atomically.
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -48,18 +51,17 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read {what} CSV ({getattr(exc, 'strerror', None) or exc})") from None
     # (line number in the file, text) of every line that is not blank
-    lines = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
+    lines = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()
+             and not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{path}: {what} CSV is empty")
     header = tuple(h.lower() for h in _cells(lines[0][1]))
     if header not in (tuple(c.lower() for c in columns[:2]), tuple(c.lower() for c in columns)):
-        hint = "; fields must be separated by commas" if ";" in lines[0][1] and "," not in lines[0][1] else ""
-        if any(h.endswith("_g") for h in header) and "acc_x_mps2" in columns:
-            hint += "; a record in g: multiply by 9.81 and name the columns acc_x_mps2, acc_y_mps2"
         raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}], got "
-                         f"{lines[0][1].strip()[:80]!r}{hint}")
+                         f"{lines[0][1].strip()[:80]!r}{_header_hint(lines[0][1], header, columns)}")
     header = columns[:len(header)]
     rows, line_of = [], np.array([n for n, _ in lines[1:]], dtype=int)
+    decimals = 0  # the most digits any timestamp is written with after the point (None: in exponent form)
     for n, line in lines[1:]:
         cells = _cells(line)
         if len(cells) != len(header):
@@ -68,6 +70,8 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
             rows.append([float(c) for c in cells])
         except ValueError:
             raise InputError(f"{path}: line {n} is not numeric: {line.strip()[:60]!r}") from None
+        if decimals is not None:
+            decimals = None if "e" in cells[0].lower() else max(decimals, len(cells[0].partition(".")[2]))
     data = np.array(rows, dtype=float).reshape(-1, len(header))
     if not np.all(np.isfinite(data)):
         r, c = np.argwhere(~np.isfinite(data))[0]
@@ -99,17 +103,43 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     dt, t0 = (float(v) for v in np.polyfit(k, t, 1))
     base = t0 + k * dt
     off = np.abs(t - base) / dt
-    if np.any(off > GRID_TOL_PERIODS):  # a rate that drifts
-        i = int(np.argmax(off > GRID_TOL_PERIODS))
+    # a timestamp written to d decimals is off its true time by up to half of 10^-d: rounding, not the rate
+    rounding = 0.0 if decimals is None else 0.5 * 10.0 ** -decimals / dt
+    allowed = GRID_TOL_PERIODS + rounding
+    if np.any(off > allowed):  # a rate that drifts
+        i = int(np.argmax(off > allowed))
         raise InputError(f"{path}: time_s is not uniform: line {line_of[i]} (t = {float(t[i])!r} s) lies "
                          f"{off[i]:.2f} sample periods off the record's uniform time base of {dt:.6g} s (allowed "
-                         f"{GRID_TOL_PERIODS:g}: timestamp jitter); resample the record onto one rate first")
+                         f"{allowed:.3g}: timestamp jitter and the rounding of {decimals} decimals): the rate "
+                         f"drifts; resample the record onto one rate first")
     duration = len(t) * dt  # samples / rate, as a record of n samples at fs lasts n / fs
     if duration < MIN_DURATION_S - 1e-9:
         raise InputError(f"{path}: {what} lasts {duration:g} s ({len(t)} samples at {1.0 / dt:.6g} Hz), need at "
                          f"least {MIN_DURATION_S:g} s")
     # jitter is the logger's, not the samples': they were taken on the uniform base
     return (t if np.all(off <= _ON_BASE_PERIODS) else base), data[:, 1:], header[1:]
+
+
+def _header_hint(line: str, header: tuple[str, ...], columns: tuple[str, ...]) -> str:
+    """What to change in a header that is not the contract's (``header`` lower-cased cells), or ''."""
+    want = tuple(c.lower() for c in columns)
+    if "," not in line and ("\t" in line or ";" in line):
+        return f"; fields must be separated by commas, not {'tabs' if chr(9) in line else 'semicolons'}"
+    hints = []
+    first = [w for w in re.split(r"[\s_\[\]()]+", header[0]) if w] if header else []
+    if first[:1] in (["t"], ["time"]) and "ms" in first:
+        hints.append("time in ms: divide it by 1000 and name the column time_s")
+    if any(h.endswith("_g") for h in header) and "acc_x_mps2" in columns:
+        hints.append("a record in g: multiply by 9.81 and name the columns acc_x_mps2, acc_y_mps2")
+    if len(header) > len(want) and header[:len(want)] == want:
+        hints.append(f"a column past {columns[-1]} ({header[len(want)]}): the twin has X and Y, leave it out")
+    if any(c in h for h in header for c in "[( "):
+        unit = {"time_s": "s", "acc_x_mps2": "m/s^2", "current_x_A": "A"}
+        hints.append(f"the units are in the names ({', '.join(f'{c} in {unit[c]}' for c in columns[:2])}), not in "
+                     f"brackets")
+    if len(header) <= len(want) and sorted(header) == sorted(want[:len(header)]) and header != want[:len(header)]:
+        hints.append("the same columns in this order: " + ",".join(columns[:len(header)]))
+    return "".join(f"; {h}" for h in hints)
 
 
 def read_reference_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
@@ -125,6 +155,11 @@ def read_reference_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
         ``"x"`` or ``"xy"``.
     """
     t, values, cols = _read(path, REFERENCE_COLUMNS, "reference acceleration")
+    for c, name in enumerate(cols):
+        if np.ptp(values[:, c]) == 0.0:
+            # nothing to learn on that axis, and every error relative to it is a division by zero
+            raise InputError(f"{path}: {name} holds {values[0, c]:g} m/s^2 throughout: a dead channel? A record of "
+                             f"X alone has the columns time_s,acc_x_mps2 (a record of Y alone cannot be played)")
     return t, values, "xy"[:len(cols)]
 
 

@@ -66,8 +66,10 @@ def _ring(t: np.ndarray, t0: float, f_hz: float, zeta: float, pulse_s: float) ->
 def _check(duration_s: float, fs_hz: float, axes: str, hand_unit_peak_m: float, y_to_x: float) -> None:
     if axes not in ("x", "xy"):
         raise InputError(f"axes {axes!r} must be x or xy")
-    if not (np.isfinite(hand_unit_peak_m) and hand_unit_peak_m > 0 and np.isfinite(y_to_x) and y_to_x > 0):
-        raise InputError(f"reference hand-unit peak {hand_unit_peak_m} m and Y/X ratio {y_to_x} must be > 0")
+    if not (np.isfinite(hand_unit_peak_m) and hand_unit_peak_m > 0):
+        raise InputError(f"reference hand-unit peak {1e6 * hand_unit_peak_m:g} um must be > 0")
+    if not (np.isfinite(y_to_x) and y_to_x > 0):
+        raise InputError(f"reference Y/X peak ratio {y_to_x} must be > 0")
     if not duration_s >= 1.5:
         raise InputError(f"reference duration {duration_s} s must be >= 1.5 s")
     if not fs_hz >= 200:
@@ -82,7 +84,8 @@ def joint_rings_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: floa
     Parameters
     ----------
     seed : int
-        Same seed, same profile.
+        Same seed, duration and rate: same profile. The noise is drawn sample by sample, X's before Y's, so
+        another rate or length gives another Y (and another noise on X).
     duration_s : float
         Length [s] (>= 1.5).
     fs_hz : float

@@ -118,6 +118,7 @@ def test_pure_broadband_noise_keeps_its_band():
 
 @pytest.mark.parametrize("kw, match", [({"highpass_hz": 0.2}, "one period"), ({"taper_s": 1.0}, "quarter"),
                                        ({"highpass_hz": 600.0}, "Nyquist"), ({"taper_s": 0.0}, "taper"),
+                                       ({"highpass_hz": 30.0}, "below 30 Hz: it would remove the band a replay"),
                                        ({"highpass_hz": 0.0}, "must be > 0"), ({"highpass_hz": -1.0}, "must be > 0")])
 def test_bad_conditioning_parameters_are_refused(kw, match):
     t, a = _rings(1000.0)

@@ -48,6 +48,20 @@ def test_a_two_axis_current_on_a_one_axis_scene_is_refused(tmp_path):
         disturbance.plan_disturbance("foup_x", current_csv=path)
 
 
+def test_a_current_its_coil_cannot_carry_is_refused_and_one_in_ma_is_named(tmp_path):
+    """The actuation VCAs take -10 to 10 A (models/common.xml): a current past that would be clipped and
+    play another disturbance than the file's. A learnt current written at the limit passes."""
+    t = np.arange(15000) * 1e-4
+    for peak, needle in ((10.5, r"current_x_A reaches -?10\.5 A, beyond the X actuation VCA's -10 to 10 A"),
+                         (2560.0, r"reaches -?2560 A, .* in mA\? divide it by 1000")):
+        path = tmp_path / f"current_{peak:g}.csv"
+        path.write_text(current_csv_text(t, (peak * np.sin(2 * np.pi * 6 * t))[:, None]))
+        with pytest.raises(InputError, match=needle):
+            disturbance.plan_disturbance("foup_xy", current_csv=path)
+    path.write_text(current_csv_text(t, np.clip(12.0 * np.sin(2 * np.pi * 6 * t), -10.0, 10.0)[:, None]))
+    assert disturbance.plan_disturbance("foup_xy", current_csv=path).played is not None
+
+
 def _record(tmp_path, name: str, peak_mps2: float):
     """1.5 s of an 8 Hz burst at the hand unit, ``peak_mps2`` at its peak."""
     t = np.arange(0, 1.5, 1e-3)

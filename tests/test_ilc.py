@@ -32,6 +32,7 @@ from twin.learn_disturbance import (
     model_update_hint,
     no_progress_warning,
     prepare_ilc,
+    replay_axis_line,
     run_ilc,
     run_out_warning,
     small_record_warning,
@@ -555,6 +556,13 @@ def test_a_record_learnt_as_it_is_that_drifts_away_is_named_with_the_remedy(tmp_
     assert line.startswith("warning: learnt as it is (--no-condition), the record drifts (x: offset +0.2 m/s^2, its "
                            "double integral +899 mm at the end)")  # 0.2 * 2.999^2 / 2, and the sine's own
     assert line.endswith("without --no-condition its offset, trend and drift are removed")
+    # beside that warning the record's high-passed displacement is no yardstick for the replay's hand unit: the
+    # replay line says what its figure leaves out, and no second warning gives the in-band reason
+    replay = {"kept_drift": raw.kept_drift, "record_displacement_peak_m": {"x": 200e-6},
+              "open_loop_replay": {"x": {"nrmse_1_30hz": 0.05, "peak_error": 0.01, "hand_unit_peak_m": 5e-3,
+                                         "current_peak_a": 10.0}}}
+    assert displacement_warning(replay) is None
+    assert "hand unit 5000 um (record 200 um without its drift)" in replay_axis_line("x", replay)
     assert prepare_ilc("hand_unit_x", path).kept_drift is None
     assert unconditioned_warning({"kept_drift": prepare_ilc("hand_unit_x", clean, condition=False).kept_drift}) is None
     assert unconditioned_warning({"kept_drift": None}) is None

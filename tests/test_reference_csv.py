@@ -146,7 +146,7 @@ def test_jitter_up_to_the_stated_share_of_a_period_passes_and_exact_times_are_ke
     rng = np.random.default_rng(1)
     k = np.arange(3000)
     for times, kept in ((k * 1e-3 + rng.uniform(-4e-5, 4e-5, k.size), False), (k / 1000.0, True)):
-        body = "\n".join(f"{float(t)!r},0.5" for t in times)
+        body = "\n".join(f"{float(t)!r},{np.sin(20 * t):.6f}" for t in times)
         t, _, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))
         if kept:
             assert t.tobytes() == times.tobytes()
@@ -206,3 +206,43 @@ def test_a_record_in_g_is_refused_with_the_conversion_named(tmp_path):
     with pytest.raises(InputError, match=r"got 'time_s,acc_x_g'; a record in g: multiply by 9.81 and name the "
                                          r"columns acc_x_mps2"):
         read_reference_csv(_write(tmp_path, "time_s,acc_x_g\n" + "\n".join(rows)))
+
+
+@pytest.mark.parametrize("header,hint", [
+    ("time_s\tacc_x_mps2", "separated by commas, not tabs"),
+    ("time_ms,acc_x_mps2", "time in ms: divide it by 1000 and name the column time_s"),
+    ("time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2", r"a column past acc_y_mps2 \(acc_z_mps2\): the twin has X and Y"),
+    ("time [s],acc_x [m/s^2]", r"the units are in the names \(time_s in s, acc_x_mps2 in m/s\^2\)"),
+    ("time_s,acc_y_mps2,acc_x_mps2", "the same columns in this order: time_s,acc_x_mps2,acc_y_mps2"),
+    ("acc_x_mps2,time_s", "the same columns in this order: time_s,acc_x_mps2"),
+])
+def test_a_header_a_logger_writes_is_refused_saying_what_to_change(tmp_path, header, hint):
+    """Headers a new user's DAQ exported, each refused in one line that says what to change."""
+    sep = "\t" if "\t" in header else ","
+    n = len(header.split(sep))
+    rows = "\n".join(sep.join([f"{k * 1e-3:.6f}"] + [f"{np.sin(k * 0.02 + c):.6f}" for c in range(n - 1)])
+                     for k in range(2000))
+    with pytest.raises(InputError, match=hint):
+        read_reference_csv(_write(tmp_path, header + "\n" + rows))
+
+
+def test_comment_lines_are_skipped_and_a_dead_channel_is_refused(tmp_path):
+    rows = [f"{k * 1e-3:.6f},{np.sin(k * 0.02):.6f},0" for k in range(2000)]
+    text = "# logger v2, channel 3 unplugged\ntime_s,acc_x_mps2,acc_y_mps2\n# start\n" + "\n".join(rows)
+    with pytest.raises(InputError, match=r"acc_y_mps2 holds 0 m/s\^2 throughout: a dead channel\?"):
+        read_reference_csv(_write(tmp_path, text))
+    t, a, axes = read_reference_csv(_write(tmp_path, text.replace(",0\n", "\n").replace(",acc_y_mps2", "")[:-2]))
+    assert axes == "x" and a.shape[1] == 1 and len(t) > 1900
+
+
+def test_timestamps_rounded_to_their_last_digit_are_read_and_a_drifting_rate_is_not(tmp_path):
+    """2048 Hz written to 4 decimals (a logger's export) lies up to 0.10 periods off its base by rounding alone:
+    read, on the base. A rate that drifts by 0.2 periods over the record, written to full precision, is refused."""
+    k = np.arange(4096)
+    body = "\n".join(f"{t:.4f},{np.sin(20 * t):.6f}" for t in k / 2048.0)
+    t, _, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))
+    np.testing.assert_allclose(np.diff(t), 1 / 2048.0, rtol=1e-4)
+    drift = k / 2048.0 * (1 + 2e-4 * np.sin(np.pi * k / k[-1]))
+    body = "\n".join(f"{float(t)!r},{np.sin(20 * t):.6f}" for t in drift)
+    with pytest.raises(InputError, match="the rate drifts"):
+        read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))

@@ -74,11 +74,14 @@ def test_reference_kinds_scenario_writes_the_shares_and_the_figure(tmp_path, cap
 
 
 def test_the_kinds_shares_a_foup_scenario_quotes_are_the_studys():
-    """The shares below 3 Hz and at 5-15 Hz that a FOUP scenario and robustness_families quote beside a user's
+    """The shares below 3 Hz, at 5-15 Hz and above 15 Hz that a FOUP scenario and robustness_families quote beside a user's
     record are the study's medians (X, seeds 0-9, the study's defaults) to half a point."""
     res = reference_kinds.study(list(range(10))).results
     bands = [tuple(b) for b in res["bands_hz"]]
     i, j = bands.index(learn_disturbance.SLOW_BAND_HZ), bands.index(learn_disturbance.AUTHORITY_BAND_HZ)
-    for kind, (slow, authority, _) in learn_disturbance.KIND_SHARES.items():
+    above = [k for k, (lo, _) in enumerate(bands) if lo >= learn_disturbance.ABOVE_CUT_FROM_HZ]
+    for kind, (slow, authority, high, _) in learn_disturbance.KIND_SHARES.items():
         shares = res["kinds"][kind]["median"]["x"]["displacement_band_shares"]
         assert shares[i] == pytest.approx(slow, abs=0.005) and shares[j] == pytest.approx(authority, abs=0.005)
+        # the median of the sum over the bands above 15 Hz is near the sum of the bands' medians
+        assert sum(shares[k] for k in above) == pytest.approx(high, abs=0.005)

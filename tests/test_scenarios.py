@@ -242,8 +242,8 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
 
 def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
     """A peak the loop made larger is named under the table with its change (in its unit where the open loop leaves
-    the signal nearly still), and on a user's record with the share of its displacement at 5-15 Hz; one that rounds
-    to no change, or got smaller, is not; with none worse the line is left out."""
+    the signal nearly still), and on a user's record with the shares of its displacement below 3 Hz, at 5-15 Hz and
+    above 15 Hz; one that rounds to no change, or got smaller, is not; with none worse the line is left out."""
     def metric(open_peak, closed_peak):
         return {"open_loop_peak": open_peak, "closed_loop_peak": closed_peak, "reduction": 1 - closed_peak / open_peak}
 
@@ -265,12 +265,14 @@ def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
     # a user's record: its displacement's share where the magnets have authority, per axis
     bands = [[0.0, 3.0], [3.0, 5.0], [5.0, 15.0], [15.0, 30.0], [30.0, 500.0]]
     result.results["record_displacement_band_shares"] = {
-        "bands_hz": bands, "axes": {"x": [0.79, 0.11, 0.10, 0.0, 0.0], "y": [0.80, 0.06, 0.14, 0.0, 0.0]}}
+        "bands_hz": bands, "axes": {"x": [0.79, 0.11, 0.10, 0.0, 0.0], "y": [0.08, 0.01, 0.70, 0.13, 0.08]}}
     foup_dobc.print_summary(result)
     line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
-    assert ("this record has x 79 / 10 %, y 80 / 14 % of its displacement power below 3 Hz / at 5-15 Hz, where the "
-            "magnets have authority (the project's kinds, docs/reference_kinds.md: joint-rings 0 / 94 %, which the DOBC "
-            "cuts; broadband 95 / 1 %, where it harms)") in line[0]
+    # the loops amplify on both sides of their cut: a record above 15 Hz is named as one below 3 Hz is
+    assert ("this record has x 79 / 10 / 0 %, y 8 / 70 / 21 % of its displacement power below 3 Hz / at 5-15 Hz, where "
+            "the magnets have authority / above 15 Hz (the project's kinds, docs/reference_kinds.md: joint-rings "
+            "0 / 94 / 3 %, which the DOBC cuts; broadband 95 / 1 / 0 %, where it harms)") in line[0]
+    assert "below its 5-15 Hz cut" in line[0] and "and above it" in line[0]
     assert "`oht-twin run robustness_families --record CSV` judges every shipped controller" in line[0]
     assert "`oht-twin run loop_sensitivity`" in line[0]
     for sig in ("hand_unit_x", "foup_acc_y"):

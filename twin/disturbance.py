@@ -15,7 +15,7 @@ import numpy as np
 
 from sysid.csvio import read_current_csv, reference_csv_text, resample
 from sysid.reference import DEFAULT_KIND, oht_reference
-from twin import learn_disturbance
+from twin import learn_disturbance, names
 from twin.clamp_stroke import open_loop_clamp
 from twin.disturbance_cache import learnt_current
 from twin.errors import InputError
@@ -125,6 +125,7 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
     if current_csv is not None:
         t, cur, cur_axes = read_current_csv(current_csv)
         _check_axes(current_csv, cur_axes, axes)
+        _check_current_limits(current_csv, model, cur, cur_axes)
         grid, cur = resample(t, cur, dt)
         source = str(current_csv) + _idle_note(cur_axes, axes)
         plan = DisturbancePlan(scene, axes, dt, duration_s, source,
@@ -159,6 +160,23 @@ def _check_axes(path, given: str, driven: str) -> None:
     """A profile may leave the scene's later axes out (an X-only record on a two-axis scene), not carry more."""
     if not driven.startswith(given):
         raise InputError(f"{path}: has columns for axes {given!r}, the scene drives {driven!r}")
+
+
+#: a played current may pass its coil's limit by this share (a learnt current written at the limit, rounded)
+CURRENT_LIMIT_TOL = 0.01
+
+
+def _check_current_limits(path, model, current_a: np.ndarray, axes: str) -> None:
+    """A played current must lie within its actuation VCA's range: MuJoCo would clip it, and the run would play
+    another disturbance than the file's (:class:`InputError` naming the column, its peak and the limit)."""
+    for c, a in enumerate(axes):
+        lo, hi = model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id]
+        col = current_a[:, c]
+        k = int(np.argmax(np.maximum(col - hi, lo - col)))
+        if col[k] > hi + CURRENT_LIMIT_TOL * abs(hi) or col[k] < lo - CURRENT_LIMIT_TOL * abs(lo):
+            unit = "; in mA? divide it by 1000" if abs(col[k]) > 100.0 * max(abs(lo), abs(hi)) else ""
+            raise InputError(f"{path}: current_{a}_A reaches {col[k]:.4g} A, beyond the {a.upper()} actuation VCA's "
+                             f"{lo:g} to {hi:g} A (its coil cannot carry it; played, it would be clipped){unit}")
 
 
 def _idle_note(given: str, driven: str) -> str:

@@ -39,7 +39,9 @@ def scenario_parser(description: str, gains: bool = True, recording: bool = Fals
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference (default 0)")
     p.add_argument("--kind", choices=list(KINDS),
                    help=f"kind of the synthetic OHT references (default {DEFAULT_KIND})")
-    p.add_argument("--duration", type=float, help="[s] of the disturbance to play (default: all of it)")
+    p.add_argument("--duration", type=float,
+                   help=f"[s] of the disturbance to play from its start, where a learnt current rests "
+                        f"{learn_disturbance.LEAD_S:g} s before its record begins (default: all of it)")
     p.add_argument("--no-condition", action="store_true",
                    help="learn a --reference-acc record as it is (default: offset and drift removed, high-passed, "
                         "tapered, as `oht-twin ilc`)")

@@ -28,15 +28,18 @@ from twin.linearize import linearize_frictionless
 from twin.plant import TwinPlant, open_loop_rollout
 from twin.scenes import has_foup, load_model
 
-#: the bands of a record's displacement said beside a peak made worse [Hz] (two of
+#: the bands of a record's displacement said beside a peak made worse [Hz] (of
 #: :data:`sysid.conditioning.DISPLACEMENT_BAND_EDGES_HZ`'s): below 3 Hz the magnets' stroke allows ~4 N at most,
-#: from 5 Hz they have authority
+#: from 5 Hz they have authority, and above 15 Hz the loops amplify again (the FOUP's closed/open ratio reaches
+#: 2-14x near 30 Hz, PID to twin DOBC, docs/loop_sensitivity.md); the last is every band from its lower edge up
 SLOW_BAND_HZ = (0.0, 3.0)
 AUTHORITY_BAND_HZ = (5.0, 15.0)
+ABOVE_CUT_FROM_HZ = 15.0
 #: the project's reference kinds' shares of X displacement power in those bands (medians over seeds 0-9,
 #: `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against the study), and what the twin DOBC does
 #: to their peaks (docs/robustness_families.md)
-KIND_SHARES = {"joint-rings": (0.004, 0.938, "which the DOBC cuts"), "broadband": (0.950, 0.009, "where it harms")}
+KIND_SHARES = {"joint-rings": (0.004, 0.938, 0.032, "which the DOBC cuts"),
+               "broadband": (0.950, 0.009, 0.000, "where it harms")}
 
 #: D.1 maps displacement error in um to current in A: times 1e6 for m -> A (converted here, once)
 D1_SI = THESIS_TFS["D.1"].tf * 1e6
@@ -372,26 +375,32 @@ def replay_axis_line(axis: str, check: dict) -> str:
     record asks of it (where measured) and the FOUP where the scene has one."""
     m = check["open_loop_replay"][axis]
     asked = (check.get("record_displacement_peak_m") or {}).get(axis)
-    record = "" if asked is None else f" (record {1e6 * asked:.0f} um)"
+    # a record learnt as it is (--no-condition) keeps its drift, which that figure (measured as conditioning
+    # measures it) leaves out
+    kept = " without its drift" if check.get("kept_drift") else ""
+    record = "" if asked is None else f" (record {1e6 * asked:.0f} um{kept})"
     foup = f", FOUP {m['foup_acc_peak_mps2']:.2f} m/s^2" if "foup_acc_peak_mps2" in m else ""
     return (f"{axis}: NRMSE 1-30 Hz {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, hand unit "
             f"{1e6 * m['hand_unit_peak_m']:.0f} um{record}{foup}, current peak {m['current_peak_a']:.2f} A")
 
 
 def authority_text(shares: dict | None) -> str | None:
-    """Each axis' share of a record's displacement power below 3 Hz and at 5-15 Hz, beside the project's kinds'
-    (``shares`` as ``results.json["record_displacement_band_shares"]``); None without a record."""
+    """Each axis' share of a record's displacement power below 3 Hz, at 5-15 Hz and above 15 Hz, beside the
+    project's kinds' (``shares`` as ``results.json["record_displacement_band_shares"]``); None without a record."""
     if not shares:
         return None
     bands = [tuple(b) for b in shares["bands_hz"]]
     if SLOW_BAND_HZ not in bands or AUTHORITY_BAND_HZ not in bands:
         return None
     i, j = bands.index(SLOW_BAND_HZ), bands.index(AUTHORITY_BAND_HZ)
-    axes = ", ".join(f"{a} {100 * v[i]:.0f} / {100 * v[j]:.0f} %" for a, v in shares["axes"].items())
-    kinds = "; ".join(f"{k} {100 * s:.0f} / {100 * f:.0f} %, {what}" for k, (s, f, what) in KIND_SHARES.items())
+    above = [k for k, (lo, _) in enumerate(bands) if lo >= ABOVE_CUT_FROM_HZ]
+    axes = ", ".join(f"{a} {100 * v[i]:.0f} / {100 * v[j]:.0f} / {100 * sum(v[k] for k in above):.0f} %"
+                     for a, v in shares["axes"].items())
+    kinds = "; ".join(f"{k} {100 * s:.0f} / {100 * f:.0f} / {100 * u:.0f} %, {what}"
+                      for k, (s, f, u, what) in KIND_SHARES.items())
     return (f"this record has {axes} of its displacement power below {SLOW_BAND_HZ[1]:g} Hz / at "
-            f"{AUTHORITY_BAND_HZ[0]:g}-{AUTHORITY_BAND_HZ[1]:g} Hz, where the magnets have authority (the project's "
-            f"kinds, docs/reference_kinds.md: {kinds})")
+            f"{AUTHORITY_BAND_HZ[0]:g}-{AUTHORITY_BAND_HZ[1]:g} Hz, where the magnets have authority / above "
+            f"{ABOVE_CUT_FROM_HZ:g} Hz (the project's kinds, docs/reference_kinds.md: {kinds})")
 
 
 def replay_line(check: dict) -> str:
@@ -483,6 +492,8 @@ def displacement_warning(check: dict) -> str | None:
     Hz, and what the record's displacement holds below that band is not among them, while the scenarios score the
     hand unit's displacement."""
     asked = check.get("record_displacement_peak_m") or {}
+    if unconditioned_warning(check) is not None:
+        return None  # learnt as it is, the record drifts: that warning says why the hand unit is off
     off = {a: m["hand_unit_peak_m"] / asked[a] - 1.0 for a, m in check["open_loop_replay"].items()
            if asked.get(a, 0.0) > 0}
     off = {a: v for a, v in off.items() if abs(v) > REPLAY_PEAK_ERROR_MAX}

@@ -136,10 +136,10 @@ def print_summary(s: Result) -> None:
         where = authority_text(res.get("record_displacement_band_shares"))
         record = "" if where is None else (f"; {where}. `oht-twin run robustness_families --record CSV` judges every "
                                            "shipped controller on the record (none does no harm on every record)")
-        print(f"worse than open loop: {', '.join(worse)}. On slow or broadband motion a loop can make peaks worse: "
-              "it answers motion its magnets cannot cancel (its linear loop amplifies below its 5-15 Hz cut: "
-              "`oht-twin run loop_sensitivity`), and the stroke governor brakes them "
-              f"(docs/robustness_families.md measures where){record}")
+        print(f"worse than open loop: {', '.join(worse)}. A loop makes peaks worse where its linear loop amplifies "
+              "(`oht-twin run loop_sensitivity`): below its 5-15 Hz cut, on slow motion its magnets cannot cancel "
+              "and the stroke governor brakes them, and above it, where the FOUP's closed/open ratio reaches up to 14x "
+              f"near 30 Hz (docs/robustness_families.md measures where){record}")
 
 
 def figure(runs: dict, axes: str, stroke_m: float, title: str | None = None, record_start_s: float = 0.0):
