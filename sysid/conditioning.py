@@ -30,8 +30,10 @@ from sysid.plant import InputError
 
 #: Appendix D's high-pass: the testbed cannot follow the vehicle's net travel [Hz]
 HIGHPASS_HZ = 1.0
-#: a corner at or above this removes all of the 1-30 Hz band a replay is judged on (twin.learn_disturbance) [Hz]
-HIGHPASS_MAX_HZ = 30.0
+#: a corner at or above this cuts into the 5-15 Hz band the magnets work in and a replay is judged on [Hz]
+HIGHPASS_MAX_HZ = 5.0
+#: a conditioned channel whose RMS is below this share of the raw one held an offset and a trend alone
+STILL_SHARE = 1e-9
 #: taper of the displacement at each end [s]
 TAPER_S = 0.2
 #: edges of the bands a record's displacement power is split into [Hz], the last band up to Nyquist: below 3 Hz
@@ -165,9 +167,9 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
     if not highpass_hz < 0.5 / dt:
         raise InputError(f"high-pass corner {highpass_hz} Hz must be below Nyquist ({0.5 / dt:g} Hz)")
     if not highpass_hz < HIGHPASS_MAX_HZ:
-        raise InputError(f"high-pass corner {highpass_hz} Hz must be below {HIGHPASS_MAX_HZ:g} Hz: it would remove "
-                         f"the band a replay is judged on (1-{HIGHPASS_MAX_HZ:g} Hz) and the one the magnets work in "
-                         f"(5-15 Hz); the thesis' corner is 1 Hz")
+        raise InputError(f"high-pass corner {highpass_hz} Hz must be below {HIGHPASS_MAX_HZ:g} Hz: above, it cuts "
+                         f"into the 5-15 Hz band the magnets work in and a replay is judged on; the thesis' corner is 1 "
+                         f"Hz")
     names = axes or "xy"[:a.shape[1]]
     offset = a.mean(axis=0)
     tc = t - t.mean()
@@ -178,6 +180,12 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
     # the tapered displacement is smooth and at rest, so the ends are zero to rounding
     out = _second_derivative(x, dt)
     out[:2] = out[-2:] = 0.0
+    for i, name in enumerate(names):
+        # an offset and a linear trend alone (a dead channel's, or a still sensor's drift) leave nothing: every
+        # error relative to that axis would then be a division by zero
+        if not _rms(out[:, i]) > STILL_SHARE * max(_rms(a[:, i]), 1e-300):
+            raise InputError(f"acc_{name}_mps2 is an offset and a linear trend and nothing else: conditioned, it is "
+                             f"still (a dead channel?); leave the axis out if it carries nothing")
     # the raw record's drift: its plain double integral (nothing removed) at the end
     v_raw = integrate.cumulative_trapezoid(a, t, axis=0, initial=0.0)
     x_raw = integrate.cumulative_trapezoid(v_raw, t, axis=0, initial=0.0)

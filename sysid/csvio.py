@@ -6,10 +6,10 @@
 Readers refuse, with one line naming the file (and the line) and what is wrong: a missing or unexpected
 header column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a
 timestamp more than :data:`GRID_TOL_PERIODS` of a sample period, plus half the last digit it is written to,
-off the record's uniform time base), a profile too short to use, or a reference channel that holds one value
-throughout. Timestamp jitter and rounding within that tolerance are taken for the logger's: the times returned
+off the record's uniform time base; timestamps too coarse for the rate), a profile too short to use, or a
+reference channel that holds one value throughout. Timestamp jitter and rounding within that tolerance are taken for the logger's: the times returned
 are the uniform base fitted to them (least squares), or the times as read where they lie on it already. Lines
-starting with ``#`` are comments.
+starting with ``#`` are comments; the last of them before the data may be the header (numpy's ``savetxt``).
 Writers return text; the caller writes it atomically.
 """
 from __future__ import annotations
@@ -33,6 +33,9 @@ GRID_TOL_PERIODS = 0.05
 #: how far one step may differ from the record's median step, in sample periods: a dropped sample (one period
 #: more) is found where it happens; jitter within :data:`GRID_TOL_PERIODS` moves a step by twice that at most
 STEP_TOL_PERIODS = 0.5
+#: the most a timestamp's rounding to its last written digit is allowed to have moved it, in sample periods: with
+#: two such timestamps a step still tells a dropped sample (2048 Hz written to 4 decimals rounds by up to 0.10)
+ROUNDING_MAX_PERIODS = 0.2
 #: a timestamp this close to the uniform base (in periods) is the base already: kept as read, to the bit
 _ON_BASE_PERIODS = 1e-9
 
@@ -50,28 +53,36 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
         text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's "CSV UTF-8" starts with a byte-order mark
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read {what} CSV ({getattr(exc, 'strerror', None) or exc})") from None
-    # (line number in the file, text) of every line that is not blank
-    lines = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()
-             and not ln.lstrip().startswith("#")]
+    # (line number in the file, text) of every line that is not blank, and of the comments among them
+    numbered = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
+    lines = [(n, ln) for n, ln in numbered if not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{path}: {what} CSV is empty")
+    allowed = (tuple(c.lower() for c in columns[:2]), tuple(c.lower() for c in columns))
     header = tuple(h.lower() for h in _cells(lines[0][1]))
-    if header not in (tuple(c.lower() for c in columns[:2]), tuple(c.lower() for c in columns)):
+    if header not in allowed:
+        # numpy's savetxt writes its header as a comment: the last comment before the data, if it is the header
+        before = [ln for n, ln in numbered if n < lines[0][0] and ln.lstrip().startswith("#")]
+        commented = tuple(h.lower() for h in _cells(before[-1].lstrip()[1:])) if before else ()
+        if commented in allowed:
+            header, lines = commented, [(0, "")] + lines
+    if header not in allowed:
         raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}], got "
                          f"{lines[0][1].strip()[:80]!r}{_header_hint(lines[0][1], header, columns)}")
     header = columns[:len(header)]
     rows, line_of = [], np.array([n for n, _ in lines[1:]], dtype=int)
-    decimals = 0  # the most digits any timestamp is written with after the point (None: in exponent form)
+    resolution = []  # each timestamp's last written digit [s]: it is off its true time by up to half of that
     for n, line in lines[1:]:
         cells = _cells(line)
+        if len(cells) == len(header) - 1 and line.rstrip().endswith(","):  # the trailing comma's field is the last
+            raise InputError(f"{path}: line {n} column {header[-1]} is empty")
         if len(cells) != len(header):
             raise InputError(f"{path}: line {n} has {len(cells)} values, header has {len(header)} columns")
         try:
             rows.append([float(c) for c in cells])
         except ValueError:
             raise InputError(f"{path}: line {n} is not numeric: {line.strip()[:60]!r}") from None
-        if decimals is not None:
-            decimals = None if "e" in cells[0].lower() else max(decimals, len(cells[0].partition(".")[2]))
+        resolution.append(_last_digit(cells[0]))
     data = np.array(rows, dtype=float).reshape(-1, len(header))
     if not np.all(np.isfinite(data)):
         r, c = np.argwhere(~np.isfinite(data))[0]
@@ -85,39 +96,53 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
         raise InputError(f"{path}: time_s is not strictly increasing at line {line_of[k + 1]} "
                          f"({float(t[k])!r} -> {float(t[k + 1])!r} s)")
     step = float(np.median(dts))
-    jump = np.abs(dts - step) > STEP_TOL_PERIODS * step
+    # how far rounding to its last written digit may have moved each timestamp [s], as far as the checks can
+    # allow it and still find a dropped sample (exact times written to few digits, 0.001 s at 1 kHz, are common)
+    half = np.minimum(0.5 * np.array(resolution), ROUNDING_MAX_PERIODS * step)
+    written = float(np.median(resolution))  # most timestamps' last digit (an exact 0.5 among them writes fewer)
+    coarse = "" if written <= 2 * ROUNDING_MAX_PERIODS * step else (
+        f"; or, if no sample is missing, its timestamps are written to {written:g} s, too coarse to check at this "
+        f"rate: write them with more digits")
+    rounding = half[:-1] + half[1:]  # how far rounding alone can move each step [s]
+    jump = np.abs(dts - step) > STEP_TOL_PERIODS * step + rounding
     if jump.any():  # a dropped or doubled sample, or a change of rate, at one place
         i = int(np.argmax(jump))
         raise InputError(f"{path}: time_s is not uniform: step {float(dts[i]):.6g} s to line {line_of[i + 1]} "
                          f"(t = {float(t[i + 1])!r} s) against the record's {step:.6g} s: a dropped sample or a "
-                         f"change of rate cannot be played; resample the record onto one rate first")
-    if dts.max() > (1.0 + STEP_TOL_PERIODS) * dts.min():  # steps of two lengths, neither rare enough to be the jump
-        i = int(np.argmax(np.abs(dts - dts[0]) > STEP_TOL_PERIODS * dts[0]))
+                         f"change of rate cannot be played; resample the record onto one rate first{coarse}")
+    # steps of two lengths, neither rare enough to be the jump
+    if np.max(dts - rounding) > (1.0 + STEP_TOL_PERIODS) * np.min(dts + rounding):
+        i = int(np.argmax(np.abs(dts - dts[0]) > STEP_TOL_PERIODS * dts[0] + rounding + rounding[0]))
         raise InputError(f"{path}: time_s is not uniform: steps of {float(dts[0]):.6g} s and {float(dts[i]):.6g} s "
                          f"both occur (the first such step to line {line_of[i + 1]}, t = {float(t[i + 1])!r} s): "
                          f"samples dropped at regular intervals, or two rates mixed, cannot be played; resample the "
-                         f"record onto one rate first")
+                         f"record onto one rate first{coarse}")
     # the record's uniform time base, fitted to every timestamp (its ends jitter too); a timestamp may sit a
     # little off it
     k = np.arange(len(t))
     dt, t0 = (float(v) for v in np.polyfit(k, t, 1))
     base = t0 + k * dt
     off = np.abs(t - base) / dt
-    # a timestamp written to d decimals is off its true time by up to half of 10^-d: rounding, not the rate
-    rounding = 0.0 if decimals is None else 0.5 * 10.0 ** -decimals / dt
-    allowed = GRID_TOL_PERIODS + rounding
-    if np.any(off > allowed):  # a rate that drifts
-        i = int(np.argmax(off > allowed))
+    tol = GRID_TOL_PERIODS + half / dt  # jitter, and rounding to the digit each timestamp is written to
+    if np.any(off > tol):  # a rate that drifts
+        i = int(np.argmax(off > tol))
         raise InputError(f"{path}: time_s is not uniform: line {line_of[i]} (t = {float(t[i])!r} s) lies "
                          f"{off[i]:.2f} sample periods off the record's uniform time base of {dt:.6g} s (allowed "
-                         f"{allowed:.3g}: timestamp jitter and the rounding of {decimals} decimals): the rate "
-                         f"drifts; resample the record onto one rate first")
+                         f"{tol[i]:.3g}: timestamp jitter and the rounding of its last digit): the rate drifts; "
+                         f"resample the record onto one rate first{coarse}")
     duration = len(t) * dt  # samples / rate, as a record of n samples at fs lasts n / fs
-    if duration < MIN_DURATION_S - 1e-9:
+    if duration < MIN_DURATION_S * (1.0 - 1e-6):  # the fitted rate of rounded timestamps is off by a little
         raise InputError(f"{path}: {what} lasts {duration:g} s ({len(t)} samples at {1.0 / dt:.6g} Hz), need at "
                          f"least {MIN_DURATION_S:g} s")
     # jitter is the logger's, not the samples': they were taken on the uniform base
     return (t if np.all(off <= _ON_BASE_PERIODS) else base), data[:, 1:], header[1:]
+
+
+def _last_digit(cell: str) -> float:
+    """The place of a number's last written digit [its unit]: ``0.0005`` -> 1e-4, ``4.8828e-04`` -> 1e-8, ``12``
+    -> 1."""
+    mantissa, _, exponent = cell.strip().lower().partition("e")
+    return 10.0 ** (int(exponent or 0) - len(mantissa.partition(".")[2]))
 
 
 def _header_hint(line: str, header: tuple[str, ...], columns: tuple[str, ...]) -> str:
@@ -129,6 +154,8 @@ def _header_hint(line: str, header: tuple[str, ...], columns: tuple[str, ...]) -
     first = [w for w in re.split(r"[\s_\[\]()]+", header[0]) if w] if header else []
     if first[:1] in (["t"], ["time"]) and "ms" in first:
         hints.append("time in ms: divide it by 1000 and name the column time_s")
+    if any(h.endswith("_ma") for h in header) and "current_x_A" in columns:
+        hints.append("a current in mA: divide it by 1000 and name the columns current_x_A, current_y_A")
     if any(h.endswith("_g") for h in header) and "acc_x_mps2" in columns:
         hints.append("a record in g: multiply by 9.81 and name the columns acc_x_mps2, acc_y_mps2")
     if len(header) > len(want) and header[:len(want)] == want:

@@ -206,7 +206,8 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
         Periods always watched after a frequency step, at least 2 (a period is settled when the next agrees with
         it); the first of the last two, once settled, is the window's first period, the second its second.
     max_settle_s : float
-        Longest wait for settling at one frequency [s] (the window then starts regardless).
+        Longest wait for settling at one frequency and current [s] (the window then starts regardless); a block's
+        first frequency may set its current again (up to three times) and wait that long for each.
     pilot_periods : float
         Length of the pilot [periods].
     parallel : int, optional
@@ -343,7 +344,8 @@ class _SettleRule:
 
 def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response, amp_in, unsettled, reset) -> int:
     """A phase of block ``b`` ended: lock in what it measured and move on (``unsettled[k]`` set where the window
-    starts after the longest wait without settling, ``reset[k]`` where the current was set again after a pilot). Returns samples added beyond the minimum schedule (adaptive
+    starts after the longest wait without settling, ``reset[k]`` where the current was set again after a
+    pilot). Returns samples added beyond the minimum schedule (adaptive
     settling)."""
     k = b.freqs[b.pos]
     if b.phase == "settle":
@@ -411,7 +413,9 @@ def _settle_period(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
         b.buf[:p] = b.buf[b.filled - p:b.filled]
         b.theta0 += w * (b.filled - p)
         b.filled = p
-    if agreed and b.resets_left > 0 and abs(abs(y) / target - 1.0) > _PILOT_AMPLITUDE_TOL and b.amp < i_max:
+    # (at the current limit only downwards: a current it cannot raise leaves the output below the target)
+    if (agreed and b.resets_left > 0 and abs(abs(y) / target - 1.0) > _PILOT_AMPLITUDE_TOL
+            and (b.amp < i_max or abs(y) > target)):
         # settled after a pilot, but off the target amplitude: set the current from this gain, settle again;
         # everything spent here so far comes on top of the schedule, which counts this frequency afresh
         b.resets_left -= 1

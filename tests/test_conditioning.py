@@ -51,7 +51,8 @@ def test_an_offset_is_removed_and_reported():
     assert "x: offset +0.05 m/s^2, trend " in line
     assert ", drift +225 mm (the raw record integrated twice) removed" in line
     t30 = np.arange(30000) / 1000.0
-    assert "drift +22.5 m (the raw record integrated twice) removed" in describe(condition_reference(t30, np.full((30000, 1), 0.05)).report())
+    long = 0.05 + 1e-3 * np.sin(2 * np.pi * 5 * t30)[:, None]  # an offset beside a little motion
+    assert "drift +22.5 m (the raw record integrated twice) removed" in describe(condition_reference(t30, long).report())
 
 
 def test_a_sensor_drift_in_the_acceleration_is_removed_and_reported():
@@ -118,7 +119,7 @@ def test_pure_broadband_noise_keeps_its_band():
 
 @pytest.mark.parametrize("kw, match", [({"highpass_hz": 0.2}, "one period"), ({"taper_s": 1.0}, "quarter"),
                                        ({"highpass_hz": 600.0}, "Nyquist"), ({"taper_s": 0.0}, "taper"),
-                                       ({"highpass_hz": 30.0}, "below 30 Hz: it would remove the band a replay"),
+                                       ({"highpass_hz": 5.0}, "below 5 Hz: above, it cuts into the 5-15 Hz band"),
                                        ({"highpass_hz": 0.0}, "must be > 0"), ({"highpass_hz": -1.0}, "must be > 0")])
 def test_bad_conditioning_parameters_are_refused(kw, match):
     t, a = _rings(1000.0)
@@ -159,3 +160,14 @@ def test_the_bands_stop_at_nyquist_and_a_signal_is_one_column():
     assert band_shares(np.sin(2 * np.pi * 8 * t), 60.0)[2] > 0.99
     with pytest.raises(ValueError, match="1-D"):
         band_shares(np.sin(2 * np.pi * 8 * t)[:, None], 60.0)
+
+
+def test_a_channel_that_is_an_offset_and_a_trend_alone_is_refused_as_still():
+    """Conditioning removes an offset and a linear trend: a channel holding nothing else (a dead sensor's drift)
+    would be still, and every error relative to it a division by zero. A ring beside it is kept."""
+    t, a = _rings(1000.0)
+    a[:, 1] = 0.1 + 0.02 * t
+    with pytest.raises(InputError, match=r"acc_y_mps2 is an offset and a linear trend and nothing else"):
+        condition_reference(t, a)
+    a[:, 1] += 1e-4 * np.sin(2 * np.pi * 7 * t)  # a little motion on it: kept
+    assert condition_reference(t, a).acc.shape == a.shape

@@ -52,7 +52,10 @@ def test_a_current_its_coil_cannot_carry_is_refused_and_one_in_ma_is_named(tmp_p
     """The actuation VCAs take -10 to 10 A (models/common.xml): a current past that would be clipped and
     play another disturbance than the file's. A learnt current written at the limit passes."""
     t = np.arange(15000) * 1e-4
-    for peak, needle in ((10.5, r"current_x_A reaches -?10\.5 A, beyond the X actuation VCA's -10 to 10 A"),
+    for peak, needle in ((10.5, r"current_x_A reaches -?10\.5 A, beyond the X actuation VCA's -10 to 10 A \(its "
+                                r"coil cannot carry it; played, it would be clipped\)$"),
+                         (10.0001, r"reaches -?10 A, beyond"),
+                         (800.0, r"reaches -?800 A, .* in mA\? divide it by 1000"),
                          (2560.0, r"reaches -?2560 A, .* in mA\? divide it by 1000")):
         path = tmp_path / f"current_{peak:g}.csv"
         path.write_text(current_csv_text(t, (peak * np.sin(2 * np.pi * 6 * t))[:, None]))

@@ -236,13 +236,32 @@ def test_comment_lines_are_skipped_and_a_dead_channel_is_refused(tmp_path):
 
 
 def test_timestamps_rounded_to_their_last_digit_are_read_and_a_drifting_rate_is_not(tmp_path):
-    """2048 Hz written to 4 decimals (a logger's export) lies up to 0.10 periods off its base by rounding alone:
-    read, on the base. A rate that drifts by 0.2 periods over the record, written to full precision, is refused."""
-    k = np.arange(4096)
-    body = "\n".join(f"{t:.4f},{np.sin(20 * t):.6f}" for t in k / 2048.0)
-    t, _, _ = read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))
-    np.testing.assert_allclose(np.diff(t), 1 / 2048.0, rtol=1e-4)
+    """Timestamps a logger rounds to its last digit are read on their base: 2048 Hz and 4 kHz written to 4 decimals
+    (off by up to 0.10 / 0.20 periods by rounding alone), 2048 Hz in exponent form. Refused: the same 2048 Hz with a
+    dropped sample, a rate that drifts by 0.2 periods (written to 4 decimals too), and 7 kHz at 4 decimals (0.3
+    periods of rounding, too coarse to check), saying to write more digits."""
+    k = np.arange(8000)
+
+    def csv(times, fmt):
+        return _write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(f"{t:{fmt}},{np.sin(20 * t):.6f}" for t in times))
+
+    for fs, fmt in ((2048.0, ".4f"), (4000.0, ".4f"), (2048.0, ".4e")):
+        t, _, _ = read_reference_csv(csv(k / fs, fmt))
+        np.testing.assert_allclose(np.diff(t), 1 / fs, rtol=1e-4)
+    with pytest.raises(InputError, match="a dropped sample"):
+        read_reference_csv(csv(np.delete(k, 3000) / 2048.0, ".4f"))
     drift = k / 2048.0 * (1 + 2e-4 * np.sin(np.pi * k / k[-1]))
-    body = "\n".join(f"{float(t)!r},{np.sin(20 * t):.6f}" for t in drift)
     with pytest.raises(InputError, match="the rate drifts"):
-        read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + body))
+        read_reference_csv(csv(drift, ".4f"))
+    with pytest.raises(InputError, match=r"if no sample is missing, its timestamps are written to 0\.0001 s, too "
+                                         r"coarse to check at this rate: write them with more digits"):
+        read_reference_csv(csv(k / 7000.0, ".4f"))
+
+
+def test_a_header_numpy_writes_as_a_comment_is_the_header(tmp_path):
+    """``np.savetxt(..., header="time_s,acc_x_mps2", delimiter=",")`` writes ``# time_s,acc_x_mps2`` first."""
+    p = tmp_path / "savetxt.csv"
+    t = np.arange(2000) * 1e-3
+    np.savetxt(p, np.column_stack([t, np.sin(20 * t)]), delimiter=",", header="time_s,acc_x_mps2")
+    back_t, a, axes = read_reference_csv(p)
+    assert axes == "x" and a.shape == (2000, 1) and back_t[1] == pytest.approx(1e-3)

@@ -83,5 +83,5 @@ def test_the_kinds_shares_a_foup_scenario_quotes_are_the_studys():
     for kind, (slow, authority, high, _) in learn_disturbance.KIND_SHARES.items():
         shares = res["kinds"][kind]["median"]["x"]["displacement_band_shares"]
         assert shares[i] == pytest.approx(slow, abs=0.005) and shares[j] == pytest.approx(authority, abs=0.005)
-        # the median of the sum over the bands above 15 Hz is near the sum of the bands' medians
+        # above 15 Hz: the sum of those bands' medians
         assert sum(shares[k] for k in above) == pytest.approx(high, abs=0.005)

@@ -163,8 +163,8 @@ def test_a_pilot_on_the_frictional_twin_sets_the_current_for_the_target_amplitud
     down; once settled, the current is set again from the settled gain. On ``hand_unit_x`` with friction, 18.9 Hz
     swept from rest measures what the sweep arriving from 18.5 Hz measures there.
 
-    Measured: output 0.95 of the 200 um target and the gain 0.34 % off the arriving sweep's (with the pilot's
-    current kept: 1.84x the target and 4.5 % off, the glitch a split sweep showed at its seams).
+    Measured: output 0.95 of the 200 um target and the gain 0.36 % off the arriving sweep's (with the pilot's
+    current kept: 1.84x the target and 4.9 % off, the glitch a split sweep showed at its seams).
     """
     setup = prepare_sweep("hand_unit_x", friction=True)
     kw = dict(input=setup.actuator, output=setup.sensor, target_amplitude=setup.target_amplitude_m,

@@ -393,8 +393,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--kind", default=DEFAULT_KIND, choices=list(KINDS),
                    help="joint-rings (track joints ringing the suspension modes; the default) or broadband (the "
                         "thesis' description: no dominant frequency, motion changes, track gaps)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the reference (same seed, duration and rate, same reference: its noise is "
-                        "drawn sample by sample, so another --fs or --duration draws another Y; default 0)")
+    s.add_argument("--seed", type=int, default=0,
+                   help="seed of the reference (same seed, duration and rate, same reference: its noise is drawn "
+                        "sample by sample, so another --fs or --duration draws another Y; default 0)")
     s.add_argument("--duration", type=float, default=4.0, help="length [s] (default 4)")
     s.add_argument("--fs", type=float, default=1000.0, help="sample rate [Hz] (default 1000)")
     s.add_argument("--axes", default="xy", help="x or xy (default xy)")

@@ -15,12 +15,12 @@ import numpy as np
 
 from sysid.csvio import read_current_csv, reference_csv_text, resample
 from sysid.reference import DEFAULT_KIND, oht_reference
-from twin import learn_disturbance, names
+from twin import learn_disturbance
 from twin.clamp_stroke import open_loop_clamp
 from twin.disturbance_cache import learnt_current
 from twin.errors import InputError
 from twin.io import write_atomic, write_results
-from twin.scenes import driven_axes, load_model
+from twin.scenes import disturbance_range_a, driven_axes, load_model
 
 
 @dataclass
@@ -162,19 +162,20 @@ def _check_axes(path, given: str, driven: str) -> None:
         raise InputError(f"{path}: has columns for axes {given!r}, the scene drives {driven!r}")
 
 
-#: a played current may pass its coil's limit by this share (a learnt current written at the limit, rounded)
-CURRENT_LIMIT_TOL = 0.01
+#: a played current may pass its coil's limit by this share: a learnt current written at the limit to 9 digits
+CURRENT_LIMIT_TOL = 1e-6
 
 
 def _check_current_limits(path, model, current_a: np.ndarray, axes: str) -> None:
     """A played current must lie within its actuation VCA's range: MuJoCo would clip it, and the run would play
     another disturbance than the file's (:class:`InputError` naming the column, its peak and the limit)."""
-    for c, a in enumerate(axes):
-        lo, hi = model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id]
+    for c, (a, (lo, hi)) in enumerate(zip(axes, disturbance_range_a(model, axes))):
         col = current_a[:, c]
         k = int(np.argmax(np.maximum(col - hi, lo - col)))
         if col[k] > hi + CURRENT_LIMIT_TOL * abs(hi) or col[k] < lo - CURRENT_LIMIT_TOL * abs(lo):
-            unit = "; in mA? divide it by 1000" if abs(col[k]) > 100.0 * max(abs(lo), abs(hi)) else ""
+            # far past the coil, yet within it read as mA: a logger's unit
+            in_ma = abs(col[k]) >= 5.0 * max(-lo, hi) and lo <= col.min() / 1000.0 and col.max() / 1000.0 <= hi
+            unit = "; in mA? divide it by 1000" if in_ma else ""
             raise InputError(f"{path}: current_{a}_A reaches {col[k]:.4g} A, beyond the {a.upper()} actuation VCA's "
                              f"{lo:g} to {hi:g} A (its coil cannot carry it; played, it would be clipped){unit}")
 

@@ -26,18 +26,19 @@ from twin.errors import InputError
 from twin.io import pyplot
 from twin.linearize import linearize_frictionless
 from twin.plant import TwinPlant, open_loop_rollout
-from twin.scenes import has_foup, load_model
+from twin.scenes import disturbance_range_a, has_foup, load_model
 
 #: the bands of a record's displacement said beside a peak made worse [Hz] (of
 #: :data:`sysid.conditioning.DISPLACEMENT_BAND_EDGES_HZ`'s): below 3 Hz the magnets' stroke allows ~4 N at most,
-#: from 5 Hz they have authority, and above 15 Hz the loops amplify again (the FOUP's closed/open ratio reaches
-#: 2-14x near 30 Hz, PID to twin DOBC, docs/loop_sensitivity.md); the last is every band from its lower edge up
+#: from 5 Hz they have authority, and above 15 Hz the loops amplify again (the hand unit 1.2-1.7x at 18-40 Hz, and
+#: they fill the FOUP's transmission zeros near 30 Hz, docs/robustness_families.md); the last is every band from
+#: its lower edge up
 SLOW_BAND_HZ = (0.0, 3.0)
 AUTHORITY_BAND_HZ = (5.0, 15.0)
-ABOVE_CUT_FROM_HZ = 15.0
-#: the project's reference kinds' shares of X displacement power in those bands (medians over seeds 0-9,
-#: `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against the study), and what the twin DOBC does
-#: to their peaks (docs/robustness_families.md)
+ABOVE_CUT_FROM_HZ = AUTHORITY_BAND_HZ[1]
+#: the project's reference kinds' shares of X displacement power in those bands (medians over seeds 0-9 per band,
+#: the last the sum of its bands' medians; `oht-twin run reference_kinds`, docs/reference_kinds.md; tested against
+#: the study), and what the twin DOBC does to their peaks (docs/robustness_families.md)
 KIND_SHARES = {"joint-rings": (0.004, 0.938, 0.032, "which the DOBC cuts"),
                "broadband": (0.950, 0.009, 0.000, "where it harms")}
 
@@ -573,7 +574,7 @@ def no_progress_warning(report: dict) -> str | None:
 def saturation_fraction(model: mujoco.MjModel, current_a: np.ndarray, axes: str) -> float:
     """Share of samples with some axis's disturbance current at its actuator's limit
     (:func:`sysid.ilc.saturation_share`, as the ILC counts it)."""
-    rng = np.array([model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id] for a in axes])
+    rng = disturbance_range_a(model, axes)
     return saturation_share(current_a, rng[:, 0], rng[:, 1])
 
 

@@ -141,6 +141,11 @@ def driven_axes(model: mujoco.MjModel) -> str:
     return "xy" if names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance("y")) else "x"
 
 
+def disturbance_range_a(model: mujoco.MjModel, axes: str) -> np.ndarray:
+    """The actuation VCAs' current range per axis, ``(len(axes), 2)`` rows of (low, high) [A]."""
+    return np.array([model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id] for a in axes])
+
+
 def home_qpos(model: mujoco.MjModel) -> np.ndarray:
     """``qpos`` of the ``home`` keyframe (the settled rest state)."""
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, names.HOME)

@@ -138,8 +138,9 @@ def print_summary(s: Result) -> None:
                                            "shipped controller on the record (none does no harm on every record)")
         print(f"worse than open loop: {', '.join(worse)}. A loop makes peaks worse where its linear loop amplifies "
               "(`oht-twin run loop_sensitivity`): below its 5-15 Hz cut, on slow motion its magnets cannot cancel "
-              "and the stroke governor brakes them, and above it, where the FOUP's closed/open ratio reaches up to 14x "
-              f"near 30 Hz (docs/robustness_families.md measures where){record}")
+              "and the stroke governor brakes them, and above it, where the hand unit's ratio reaches 1.2-1.7x at "
+              f"18-40 Hz and the loop fills the FOUP's transmission zeros near 30 Hz (docs/robustness_families.md "
+              f"measures where){record}")
 
 
 def figure(runs: dict, axes: str, stroke_m: float, title: str | None = None, record_start_s: float = 0.0):

@@ -30,7 +30,6 @@ import numpy as np
 from scipy import signal
 
 from sysid.progress import progress_bar
-from twin import names
 from twin.closed_loop import run
 from twin.design.controller_set import Controllers
 from twin.design.tuning import SHIPPED
@@ -39,7 +38,7 @@ from twin.io import pyplot, save_figure, write_results
 from twin.loop_response import LoopModel, below_cut_text, extremes, mode_peak
 from twin.metrics import change_pct, change_text, peaks, reductions
 from twin.open_loop_floor import NUDGES, OpenLoopFloor
-from twin.scenes import driven_axes
+from twin.scenes import disturbance_range_a, driven_axes
 
 NAME = "robustness_families"
 #: the shipped controllers: name -> builder ``(model, axes) -> controller``
@@ -75,7 +74,7 @@ def on_axes(current_a: np.ndarray, current_axes: str, axes: str) -> np.ndarray:
 
 def full_current(model: mujoco.MjModel, axes: str) -> np.ndarray:
     """The actuation VCAs' current limit per axis [A]."""
-    return np.array([model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id, 1] for a in axes])
+    return disturbance_range_a(model, axes)[:, 1]
 
 
 def slow_forcing(model: mujoco.MjModel, axes: str, duration_s: float = 3.0) -> dict[str, np.ndarray]:
