@@ -119,3 +119,23 @@ def test_a_sweep_that_starts_on_a_resonance_holds_the_target_amplitude_there():
     assert res.output_amplitude[0] / 2e-4 < 1.1
     want = control.frequency_response(mode, 2 * np.pi * res.f_hz).complex.ravel()
     np.testing.assert_allclose(np.abs(res.response), np.abs(want), rtol=0.03)  # measured 1.3 %: the ZOH
+
+
+class DeadZone(Minimal):
+    """The user's plant behind a coil driver with a 50 mA dead zone and a 1 A limit: a small pilot sees less gain."""
+
+    def __init__(self):
+        super().__init__(limits=((-1.0, 1.0),))
+
+    def advance(self, current_a):
+        u = np.asarray(current_a, dtype=float)
+        return super().advance(np.sign(u) * np.maximum(np.abs(u) - 0.05, 0.0))
+
+
+def test_a_pilot_that_sees_too_little_gain_has_its_current_set_again_even_from_the_limit():
+    """The 0.1 A pilot sees 0.39 of the gain (the dead zone's describing function), so the current it asks for is
+    capped at the 1 A limit and drives 1.75x the target; settled there, the current is set again from that gain,
+    downwards, and the output lands on the target (measured 1.006; kept at the limit: 1.76x)."""
+    res = sweep(DeadZone(), [2.0, 2.5], input="coil", output="y", target_amplitude=6e-4, progress=False)
+    assert res.meta["current_reset_hz"] == [2.0] and res.meta["at_current_limit_hz"] == []
+    assert np.all(np.abs(res.output_amplitude / 6e-4 - 1.0) < 0.1)
