@@ -8,12 +8,15 @@ the record is turned into the displacement a testbed can play, and back:
    least-squares line, through the record's mean at its middle) are removed: a sustained trend is no motion a
    hand unit on its cables makes, and left in, the high-pass's long tails would turn it into slow displacement
    at both ends;
-2. the displacement is the double integral within the pass band
+2. the acceleration is faded in and out over ``fade_s`` (the same smoothstep): a record cut out of a longer one
+   does not start or end at zero, and integrated as it is it would jump there, whose double integral is slow
+   displacement the high-pass keeps;
+3. the displacement is the double integral within the pass band
    (:func:`displacement_from_acceleration`: a zero-phase second-order Butterworth high-pass
    at ``highpass_hz`` on each integration, so neither an offset nor a drift survives);
-3. the displacement is tapered to rest over ``taper_s`` at both ends (a smoothstep of zero slope and
+4. the displacement is tapered to rest over ``taper_s`` at both ends (a smoothstep of zero slope and
    curvature at its ends) and is exactly zero on its first and last two samples;
-4. the conditioned acceleration is its second derivative (in the frequency domain, exact in the band): it
+5. the conditioned acceleration is its second derivative (in the frequency domain, exact in the band): it
    starts and ends at rest, with no mean and no net velocity, at the record's own sample rate (any uniform
    rate).
 
@@ -34,6 +37,10 @@ HIGHPASS_HZ = 1.0
 HIGHPASS_MAX_HZ = 5.0
 #: a conditioned channel whose RMS is below this share of the raw one held an offset and a trend alone
 STILL_SHARE = 1e-9
+#: the acceleration's fade at each end before it is integrated [s]: measured on 18-40 Hz sines cut mid-vibration
+#: (487 um of displacement), integrated as they were they conditioned to 1293 um with 42 % of the power below 3 Hz,
+#: faded over 50 ms to 537 um and 1 %; a record at rest at its ends moves by about 1e-4 of its RMS
+FADE_S = 0.05
 #: taper of the displacement at each end [s]
 TAPER_S = 0.2
 #: edges of the bands a record's displacement power is split into [Hz], the last band up to Nyquist: below 3 Hz
@@ -117,6 +124,7 @@ class Conditioned:
     highpass_hz: float
     taper_s: float
     axes: str
+    fade_s: float
     removed: dict = field(default_factory=dict)
 
     def report(self) -> dict:
@@ -127,12 +135,13 @@ class Conditioned:
         ``sample_rate_hz`` [Hz]."""
         fs = 1.0 / float(self.t[1] - self.t[0])
         return {"highpass_hz": self.highpass_hz, "highpass": "2nd-order Butterworth, zero phase, on each "
-                "integration", "taper_s": self.taper_s, "sample_rate_hz": fs,
+                "integration", "taper_s": self.taper_s, "fade_s": self.fade_s, "sample_rate_hz": fs,
                 "displacement_bands_hz": [list(b) for b in displacement_bands_hz(fs)], "axes": self.removed}
 
 
 def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = HIGHPASS_HZ,
-                        taper_s: float = TAPER_S, axes: str | None = None, detrend: bool = True) -> Conditioned:
+                        taper_s: float = TAPER_S, axes: str | None = None, detrend: bool = True,
+                        fade_s: float = FADE_S) -> Conditioned:
     """Condition ``acc`` (``(n, axes)`` [m/s^2] at uniform times ``t`` [s]) as the module docstring says.
 
     Parameters
@@ -146,6 +155,9 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
     detrend : bool
         Remove the acceleration's linear trend with its offset (a measured record's sensor drift); False removes the
         offset alone, for a made signal whose slow trend is motion (the generator's vehicle acceleration).
+    fade_s : float
+        Length of the acceleration's fade at each end before it is integrated [s], 0 for none; a taper shorter
+        than it shortens it to the taper.
     """
     t = np.asarray(t, dtype=float)
     a = np.asarray(acc, dtype=float)
@@ -164,6 +176,9 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
                          f"within the {duration:g} s record")
     if not (np.isfinite(taper_s) and 0 < taper_s <= duration / 4):
         raise InputError(f"taper {taper_s} s must be in (0, {duration / 4:g}] (a quarter of the record)")
+    if not (np.isfinite(fade_s) and fade_s >= 0):
+        raise InputError(f"fade {fade_s} s must be >= 0")
+    fade_s = min(fade_s, taper_s)
     if not highpass_hz < 0.5 / dt:
         raise InputError(f"high-pass corner {highpass_hz} Hz must be below Nyquist ({0.5 / dt:g} Hz)")
     if not highpass_hz < HIGHPASS_MAX_HZ:
@@ -174,7 +189,15 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
     offset = a.mean(axis=0)
     tc = t - t.mean()
     trend = tc @ (a - offset) / (tc @ tc) if detrend else np.zeros(a.shape[1])  # the least-squares slope [m/s^3]
-    x = displacement_from_acceleration(a - offset - np.outer(tc, trend), dt, highpass_hz)
+    level = a - offset - np.outer(tc, trend)
+    if fade_s > 0:
+        level = level * taper_window(len(t), fade_s / dt)[:, None]
+        # the fade leaves a little offset and trend of its own (measured: 8.8 % of the power below 3 Hz again on
+        # the cut sines of FADE_S, 1.3 % with them removed)
+        level -= level.mean(axis=0)
+        if detrend:
+            level -= np.outer(tc, tc @ level / (tc @ tc))
+    x = displacement_from_acceleration(level, dt, highpass_hz)
     x *= taper_window(len(t), taper_s / dt)[:, None]
     # its second derivative in the frequency domain (a difference operator would cut the band near Nyquist);
     # the tapered displacement is smooth and at rest, so the ends are zero to rounding
@@ -198,7 +221,7 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
                      "conditioned_rms_mps2": _rms(out[:, i]), "conditioned_peak_mps2": _peak(out[:, i]),
                      "removed_rms_mps2": _rms(removed[:, i]), "removed_peak_mps2": _peak(removed[:, i]),
                      "displacement_peak_m": _peak(x[:, i]), "displacement_band_shares": band_shares(x[:, i], 1.0 / dt)}
-    return Conditioned(t - t[0], out, x, a, float(highpass_hz), float(taper_s), names, rep)
+    return Conditioned(t - t[0], out, x, a, float(highpass_hz), float(taper_s), names, float(fade_s), rep)
 
 
 def taper_window(n: int, samples: float) -> np.ndarray:
@@ -247,6 +270,7 @@ def describe(report: dict) -> str:
              f"{1e6 * r['displacement_peak_m']:.0f} um, its power at {bands} "
              + "/".join(f"{100 * v:.0f}" for v in r["displacement_band_shares"]) + " %"
              for a, r in report["axes"].items()]
-    return "\n".join([f"conditioned: {report['highpass_hz']:g} Hz high-pass, {report['taper_s']:g} s tapers at "
+    fade = f" (the acceleration faded over {1e3 * report['fade_s']:g} ms first)" if report.get("fade_s") else ""
+    return "\n".join([f"conditioned: {report['highpass_hz']:g} Hz high-pass, {report['taper_s']:g} s tapers{fade} at "
                       f"{report['sample_rate_hz']:g} Hz"] + parts)
 

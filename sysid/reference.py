@@ -216,7 +216,9 @@ def broadband_reference(seed: int = 0, *, duration_s: float = 4.0, fs_hz: float 
         parts = [unit(impacts), unit(rough)] + ([unit(a_vehicle)] if axis == "x" else [])
         out.append(sum(rng.uniform(0.5, 1.5) * p for p in parts))
     # the vehicle's speed changes are motion, not a sensor's drift: the offset alone is removed, not a trend
-    c = condition_reference(t, np.column_stack(out), taper_s=0.25, axes=axes, detrend=False)
+    # its references unfaded, as every page measured them: fading the end, where the vehicle still runs, moves its
+    # acceleration by 0.1-5 % of its RMS and not where its displacement sits (95 % below 3 Hz either way)
+    c = condition_reference(t, np.column_stack(out), taper_s=0.25, axes=axes, detrend=False, fade_s=0.0)
     scale = np.array([1.0, y_to_x])[:len(axes)] * hand_unit_peak_m / np.max(np.abs(c.displacement), axis=0)
     return t, c.acc * scale
 

@@ -171,3 +171,22 @@ def test_a_channel_that_is_an_offset_and_a_trend_alone_is_refused_as_still():
         condition_reference(t, a)
     a[:, 1] += 1e-4 * np.sin(2 * np.pi * 7 * t)  # a little motion on it: kept
     assert condition_reference(t, a).acc.shape == a.shape
+
+
+def test_a_record_cut_mid_vibration_is_faded_in_and_out_and_gains_no_slow_motion():
+    """18-40 Hz sines with a little 6 Hz, cut out of a longer vibration (not at zero at either end): integrated as
+    cut, the record's jump at each end turns into slow displacement the high-pass keeps (measured: 1293 um of
+    hand unit, 42 % of its power below 3 Hz, against the sines' own ~490 um); faded over 50 ms first, 537 um and
+    1 %. A record already at rest at its ends is left as it was (measured: to 1e-7 of its RMS)."""
+    t = np.arange(2500) / 1000.0
+    acc = sum(a * np.sin(2 * np.pi * f * t + p) for a, f, p in ((3, 18, 0), (4, 25, 1), (3, 33, 2), (2, 40, 0.5)))
+    acc = (acc + 0.1 * np.sin(2 * np.pi * 6 * t))[:, None]
+    own = sum(a / (2 * np.pi * f) ** 2 for a, f in ((3, 18), (4, 25), (3, 33), (2, 40), (0.1, 6)))  # its peak bound
+    faded, cut = condition_reference(t, acc), condition_reference(t, acc, fade_s=0.0)
+    assert faded.report()["fade_s"] == 0.05
+    assert np.abs(faded.displacement).max() < 1.2 * own < np.abs(cut.displacement).max()
+    assert faded.report()["axes"]["x"]["displacement_band_shares"][0] < 0.03
+    assert cut.report()["axes"]["x"]["displacement_band_shares"][0] > 0.3
+    t, a = _rings(1000.0)
+    still = condition_reference(t, a, fade_s=0.0).acc
+    np.testing.assert_allclose(condition_reference(t, a).acc, still, atol=1e-4 * np.sqrt(np.mean(still ** 2)))

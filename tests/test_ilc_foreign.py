@@ -165,10 +165,10 @@ def test_with_a_model_update_a_second_outside_record_replays_within_the_targets(
     """``oht-twin ilc foup_xy --model-update`` on the second outside hand's record (rail-joint bumps with velocity
     steps, 20-60 Hz noise, offsets, 1 kHz; FOUP off its clamp ends): the update weighted by each output's
     coherence with the currents replays it to NRMSE (1-30 Hz) 0.011 / 0.011 on the scene file (the command's own
-    replay 0.011 / 0.011; plain ILC 0.057 / 0.062; the same update without the coherence weight 0.145 / 0.119, a
+    replay 0.011 / 0.011; plain ILC 0.057 / 0.061; the same update without the coherence weight 0.145 / 0.119, a
     miss, all measured); held at 0.03 and peaks within 10 %. The record ends with the hand unit off its rest: outside
     it (the lead-in and run-out, where the current is brought to rest over 0.2 s) the hand unit's acceleration peak
-    is 3.4 / 6.0 % of the record's (measured; a 20 ms rest window let the plain ILC's Y reach 90 %); held at
+    is 3.3 / 6.3 % of the record's (measured; a 20 ms rest window let the plain ILC's Y reach 90 %); held at
     12 %."""
     ref = bump_record_csv(tmp_path / "record.csv")
     out = tmp_path / "ilc"
