@@ -3,14 +3,14 @@
 - reference: ``time_s,acc_x_mps2[,acc_y_mps2]`` [s, m/s^2], any uniform sample rate;
 - current: ``time_s,current_x_A[,current_y_A]`` [s, A].
 
-Readers refuse, with one line naming the file (and the line) and what is wrong: a missing or unexpected
-header column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a
-timestamp more than :data:`GRID_TOL_PERIODS` of a sample period, plus half the last digit it is written to,
-off the record's uniform time base; timestamps too coarse for the rate), a profile too short to use, or a
-reference channel that holds one value throughout. Timestamp jitter and rounding within that tolerance are taken for the logger's: the times returned
-are the uniform base fitted to them (least squares), or the times as read where they lie on it already. Lines
-starting with ``#`` are comments; the last of them before the data may be the header (numpy's ``savetxt``).
-Writers return text; the caller writes it atomically.
+Readers refuse, with one line naming the file (and the line) and what is wrong: a missing or unexpected header
+column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a timestamp more
+than :data:`GRID_TOL_PERIODS` of a sample period, plus half the last digit it is written to, off the record's
+uniform time base, the rounding counted up to :data:`ROUNDING_MAX_PERIODS`), a profile too short to use, or a
+reference channel that holds one value throughout. Timestamp jitter and rounding within that tolerance are taken
+for the logger's: the times returned are the uniform base fitted to them (least squares), or the times as read
+where they lie on it already. Lines starting with ``#`` are comments; the last of them before the data may be the
+header (numpy's ``savetxt``). Writers return text; the caller writes it atomically.
 """
 from __future__ import annotations
 
