@@ -18,7 +18,7 @@ from twin.design.tuning import SHIPPED
 from twin.errors import InputError
 from twin.io import run_dir
 from twin.loop_response import controller_state_space
-from twin.scenes import driven_axes, load_model, scene_name
+from twin.scenes import driven_axes, load_model, require_loop, scene_name
 from twin.studies import loop_sensitivity as ls
 
 
@@ -42,6 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     model = load_model(args.scene)
     f = ls.frequency_grid(args.fmin, args.fmax, args.points, float(model.opt.timestep))
     axes = driven_axes(model)
+    require_loop(model, args.scene, axes)
     # built and checked now, as robustness_families does; a controller of your own needs a linear law here
     made = Controllers(model, axes, chosen, harness.controller_files(args.controller_file))
     controllers = {c: made.fresh(c) for c in made.names()}

@@ -43,6 +43,24 @@ class Plant(Protocol):
         ``(len(copies), steps, len(outputs))``; ``copies`` None means all."""
 
 
+def check_plant(plant) -> None:
+    """Refuse, in one line, a plant that lacks what :class:`Plant` lists or whose sample period ``dt`` is not a
+    finite number > 0 [s]: before any current is set from it."""
+    missing = [m for m in ("dt", "inputs", "outputs", "max_parallel", "input_limits", "reset", "advance")
+               if not hasattr(plant, m)]
+    if missing:
+        raise InputError(f"plant {type(plant).__name__} has no {', '.join(missing)}: a plant needs dt, inputs, outputs, "
+                         f"max_parallel, input_limits, reset(n) and advance(current) (sysid.plant.Plant)")
+    try:
+        dt = float(plant.dt)
+    except (TypeError, ValueError):
+        raise InputError(f"plant dt {plant.dt!r} must be a number [s]") from None
+    if not (np.isfinite(dt) and dt > 0):
+        raise InputError(f"plant dt {dt!r} s must be finite and > 0")
+    if not (isinstance(plant.max_parallel, (int, np.integer)) and plant.max_parallel >= 1):
+        raise InputError(f"plant max_parallel {plant.max_parallel!r} must be a whole number >= 1")
+
+
 def index_of(names: Sequence[str], wanted: str, what: str) -> int:
     """Position of ``wanted`` in ``names`` or an :class:`InputError` listing what there is."""
     try:

@@ -30,7 +30,7 @@ import numpy as np
 
 from controllers.constants import SWEEP_AMPLITUDE_M
 from sysid.lockin import lockin
-from sysid.plant import InputError, Plant, index_of
+from sysid.plant import InputError, Plant, check_plant, index_of
 from sysid.progress import progress_bar
 
 
@@ -215,6 +215,7 @@ def sweep(plant: Plant, f_hz: np.ndarray, *, input: str = "disturbance_x", outpu
     progress : bool
         Show a progress bar (simulated seconds).
     """
+    check_plant(plant)
     f = check_grid(f_hz, plant.dt)
     for name, v in (("target amplitude", target_amplitude), ("pilot current", pilot_current_a)):
         if not np.isfinite(v) or v <= 0:

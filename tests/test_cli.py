@@ -220,6 +220,8 @@ def test_commands_refuse_what_they_cannot_do_in_one_line_before_any_work(tmp_pat
                          (["observer", "--scene", "foup_x", "--method", "tustin", "--q", "-5"], "--q -5.0 rad/s"),
                          (["observer", "--eq", "4.1", "--method", "tustin", "--q", "80"], "--q sets the low-pass"),
                          (["reference", "--seed", "-1"], "--seed -1 must be >= 0"),
+                         (["compare", "hand_unit_x", "--seed", "-1"], "--seed -1 must be >= 0"),
+                         (["sweep", "hand_unit_x", "--seed", "-2"], "--seed -2 must be >= 0"),
                          (["reference", "--duration", "1e6"], "split the record"),
                          (["reference", "--hand-unit-peak-um", "0"], "hand-unit peak 0 um must be > 0")):
         r = run_cli(capfd, *argv, *([] if argv[0] == "calibrate" else ["--out", out]))

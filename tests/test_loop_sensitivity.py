@@ -93,6 +93,11 @@ def test_a_controller_file_that_returns_a_shipped_class_is_analysed_as_the_shipp
     assert "my_dobc:" in proc.stdout
 
 
+#: valid MuJoCo, but no testbed: no actuation or control VCA
+PENDULUM = """<mujoco><worldbody><body><joint name="swing" type="hinge"/><geom size="0.1" mass="1"/></body>
+</worldbody></mujoco>"""
+
+
 @pytest.mark.parametrize("args,needle", [
     (["--controllers", "mpc"], "--controllers"),
     (["--scene", "foup_x", "--controllers", "shaped_dobc"], "shaped_dobc"),
@@ -101,11 +106,14 @@ def test_a_controller_file_that_returns_a_shipped_class_is_analysed_as_the_shipp
     (["--points", "1"], "--points"),
     (["--scene", "hand_unit_x", "--controllers", "pid", "--controller-file", "idle.py"], "Idle has no linear law"),
     (["--scene", "hand_unit_x", "--controllers", "pid", "--controller-file", "pid.py"], "would hide the shipped"),
+    (["--scene", "hand_unit_x", "--controllers", "lqg"], "its design needs the FOUP's accelerometer"),
+    (["--scene", "pendulum.xml", "--controllers", "pid"], "has no disturbance_x actuator; a closed loop needs"),
 ])
 def test_bad_requests_are_refused_before_work(tmp_path, capfd, args, needle):
+    (tmp_path / "pendulum.xml").write_text(PENDULUM)
     (tmp_path / "idle.py").write_text(IDLE)
     (tmp_path / "pid.py").write_text(MY_DOBC.replace('NAME = "my_dobc"', 'NAME = "pid"'))
-    args = [str(tmp_path / a) if a.endswith(".py") else a for a in args]
+    args = [str(tmp_path / a) if a.endswith((".py", ".xml")) else a for a in args]
     out = tmp_path / "o"
     proc = run_cli(capfd, "run", "loop_sensitivity", *args, "--out", out)
     assert proc.returncode == 2 and needle in proc.stderr and not out.exists(), proc.stderr
@@ -113,9 +121,13 @@ def test_bad_requests_are_refused_before_work(tmp_path, capfd, args, needle):
 
 def test_the_default_controllers_are_those_that_fit_the_scene():
     """Without ``--controllers`` every shipped controller runs, but the shaped DOBC only on the scene its filter
-    was trained for; asked for by name elsewhere it is refused, as an unknown name or none at all is."""
+    was trained for and the LQG only on a scene with a FOUP (its design model reads the FOUP's accelerometer);
+    asked for by name elsewhere each is refused, as an unknown name or none at all is."""
     assert choose(None, "foup_xy") == list(SHIPPED)
-    assert choose(None, "foup_x") == choose(None, "hand_unit_x") == [c for c in SHIPPED if c != "shaped_dobc"]
+    assert choose(None, "foup_x") == [c for c in SHIPPED if c != "shaped_dobc"]
+    assert choose(None, "hand_unit_x") == [c for c in SHIPPED if c not in ("shaped_dobc", "lqg")]
+    with pytest.raises(InputError, match="its design needs the FOUP's accelerometer"):
+        choose("lqg", "hand_unit_x")
     assert choose("pid, dobc", "foup_x") == ["pid", "dobc"] and choose("", "foup_x", ["mine.py"]) == []
     for text, needle in (("shaped_dobc", "filter is for foup_xy"), ("mpc", "each must be one of"),
                          ("", "each must be one of")):

@@ -139,3 +139,27 @@ def test_a_pilot_that_sees_too_little_gain_has_its_current_set_again_even_from_t
     res = sweep(DeadZone(), [2.0, 2.5], input="coil", output="y", target_amplitude=6e-4, progress=False)
     assert res.meta["current_reset_hz"] == [2.0] and res.meta["at_current_limit_hz"] == []
     assert np.all(np.abs(res.output_amplitude / 6e-4 - 1.0) < 0.1)
+
+
+@pytest.mark.parametrize("change,needle", [
+    (lambda p: setattr(p, "dt", 0.0), r"plant dt 0\.0 s must be finite and > 0"),
+    (lambda p: setattr(p, "dt", -1e-3), r"plant dt -0\.001 s must be finite and > 0"),
+    (lambda p: setattr(p, "dt", "1 ms"), r"plant dt '1 ms' must be a number"),
+    (lambda p: setattr(p, "max_parallel", 0), r"plant max_parallel 0 must be a whole number >= 1"),
+])
+def test_a_plant_whose_sample_period_or_copies_make_no_sense_is_refused(change, needle):
+    plant = Minimal()
+    change(plant)
+    with pytest.raises(InputError, match=needle):
+        sweep(plant, [2.0, 3.0], input="coil", output="y", target_amplitude=1e-4, progress=False)
+
+
+def test_a_plant_missing_part_of_the_interface_is_refused_naming_it():
+    class Half:
+        dt, inputs, outputs = DT, ("coil",), ("y",)
+
+        def reset(self, n=1):
+            pass
+
+    with pytest.raises(InputError, match=r"plant Half has no max_parallel, input_limits, advance: a plant needs"):
+        sweep(Half(), [2.0, 3.0], input="coil", output="y", target_amplitude=1e-4, progress=False)

@@ -58,6 +58,8 @@ def cmd_list(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed} must be >= 0")
     model = load_model(args.scene)  # bad scene: refused before any folder is made
     compare.thesis_eq(args.scene)
     home_qpos(model)
@@ -95,6 +97,8 @@ def cmd_compare(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed} must be >= 0")
     setup = identify.prepare_sweep(args.scene, axis=args.axis, grid=(args.fmin, args.fmax, args.df),
                                    friction=args.friction,
                                    timestep=args.timestep, target_amplitude_m=args.amplitude_um * 1e-6)

@@ -141,6 +141,16 @@ def driven_axes(model: mujoco.MjModel) -> str:
     return "xy" if names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.disturbance("y")) else "x"
 
 
+def require_loop(model: mujoco.MjModel, scene, axes: str) -> None:
+    """A closed loop needs, per axis, the actuation VCA that disturbs and the control VCA that answers
+    (:class:`InputError` naming the first one missing, before any work)."""
+    for a in axes:
+        for name in (names.disturbance(a), names.control(a)):
+            if not names.has(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name):
+                raise InputError(f"scene {scene}: has no {name} actuator; a closed loop needs {names.disturbance(a)} "
+                                 f"and {names.control(a)} (models/README.md)")
+
+
 def disturbance_range_a(model: mujoco.MjModel, axes: str) -> np.ndarray:
     """The actuation VCAs' current range per axis, ``(len(axes), 2)`` rows of (low, high) [A]."""
     return np.array([model.actuator_ctrlrange[model.actuator(names.disturbance(a)).id] for a in axes])

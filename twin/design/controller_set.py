@@ -10,10 +10,12 @@ import numpy as np
 from twin.closed_loop import check_output
 from twin.design.tuning import SHIPPED
 from twin.errors import InputError
-from twin.scenes import scene_name
+from twin.scenes import has_foup, load_model, scene_name
 
 #: the shipped controller that is tied to one scene: its filter was trained on foup_xy
 SCENE_OF = {"shaped_dobc": "foup_xy"}
+#: the shipped controller that needs a FOUP: the LQG's design model carries the FOUP's accelerometer
+NEEDS_FOUP = {"lqg"}
 
 
 class Controllers:
@@ -72,14 +74,23 @@ def _trial_step(name: str, ctl, n_axes: int) -> None:
 
 def choose(text: str | None, scene, own_files=()) -> list[str]:
     """The shipped controllers ``--controllers`` asks for on ``scene``: ``text`` comma-separated names (None:
-    every shipped one that fits the scene, :data:`SCENE_OF`). Refused (``InputError``): an unknown name, none
-    at all without a controller file of one's own, or one asked for on a scene it was not made for."""
+    every shipped one that fits the scene, :data:`SCENE_OF` and :data:`NEEDS_FOUP`). Refused (``InputError``): an
+    unknown name, none at all without a controller file of one's own, or one asked for on a scene it was not made
+    for."""
+    foup = has_foup(load_model(scene))
+
+    def fits(c: str) -> bool:
+        return SCENE_OF.get(c, scene_name(scene)) == scene_name(scene) and (foup or c not in NEEDS_FOUP)
+
     if text is None:
-        return [c for c in SHIPPED if SCENE_OF.get(c, scene_name(scene)) == scene_name(scene)]
+        return [c for c in SHIPPED if fits(c)]
     chosen = [c.strip() for c in text.split(",") if c.strip()]
     if any(c not in SHIPPED for c in chosen) or not (chosen or own_files):
         raise InputError(f"--controllers {text!r}: each must be one of {', '.join(SHIPPED)}")
     for c in chosen:
         if SCENE_OF.get(c, scene_name(scene)) != scene_name(scene):
             raise InputError(f"--controllers {c}: its shipped filter is for {SCENE_OF[c]}; leave it out on {scene}")
+        if not fits(c):
+            raise InputError(f"--controllers {c}: its design needs the FOUP's accelerometer, which {scene} has not; "
+                             f"leave it out there")
     return chosen
