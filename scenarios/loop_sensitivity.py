@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scene", default="foup_xy", help="the scene (default foup_xy)")
     p.add_argument("--controllers", default=None,
                    help="comma-separated, of " + ", ".join(SHIPPED) + " (default: every one that fits the scene; "
-                        "shaped_dobc needs the scene its filter was trained for, foup_xy)")
+                        "shaped_dobc needs the scene its filter was trained for, foup_xy, lqg a scene with a FOUP)")
     p.add_argument("--controller-file", action="append", default=[], metavar="F.py",
                    help="a controller of your own (repeat for several): a Python file defining make(model, axes) -> "
                         "controller and optionally NAME; its linear law is read if it is one of the shipped classes "
