@@ -302,7 +302,9 @@ def cmd_calibrate(args) -> int:
         compare.thesis_eq(scene)
     for scene in scenes:
         vals, home = calibrate.calibrate(scene)
-        if not args.dry_run:
+        if args.dry_run:
+            print(f"  {scene_name(scene)}: --dry-run, nothing written")
+        else:
             print(f"  wrote {calibrate.write_scene(scene, vals, home)}")
     return 0
 
