@@ -272,7 +272,8 @@ def steps(k0, k1, step, mp, dp, sd, qp, ctrl, st, log, par, warn):  # pragma: no
     """Samples ``k0 .. k1 - 1`` of the loop with no Python between them: :func:`before`, the physics step
     ``step(mp, dp)`` (MuJoCo's ``mj_step`` on the raw model and data, :data:`twin.native_step.MJ_STEP`), then
     :func:`after`. ``warn`` is the data's warning counters (``MjData.warning.number``), looked at after every
-    sample as the Python loop does (MuJoCo resets the data at some warnings: the run stops at that sample). Returns the first sample that diverged (a runaway or a warning), else ``k1``."""
+    sample as the Python loop does (MuJoCo resets the data at some warnings: the run stops at that sample).
+    Returns the first sample that diverged (a runaway or a warning), else ``k1``."""
     for k in range(k0, k1):
         before(k, sd, ctrl, st, log, par)
         step(mp, dp)

@@ -90,7 +90,7 @@ def choose(text: str | None, scene, own_files=()) -> list[str]:
     for c in chosen:
         if SCENE_OF.get(c, scene_name(scene)) != scene_name(scene):
             raise InputError(f"--controllers {c}: its shipped filter is for {SCENE_OF[c]}; leave it out on {scene}")
-        if not fits(c):
+        if c in NEEDS_FOUP and not foup:
             raise InputError(f"--controllers {c}: its design needs the FOUP's accelerometer, which {scene} has not; "
                              f"leave it out there")
     return chosen
