@@ -32,6 +32,7 @@ from twin.learn_disturbance import (
     model_update_hint,
     no_progress_warning,
     prepare_ilc,
+    quiet_axis_warning,
     replay_axis_line,
     run_ilc,
     run_out_warning,
@@ -520,6 +521,26 @@ def test_a_record_that_asks_almost_no_motion_is_named_with_its_unit_in_question(
     assert line.endswith("is acc_y_mps2 in m/s^2? a record in g reads 9.81x smaller")
     assert small_record_warning(check(20e-6, 60e-6)) is None
     assert small_record_warning({"record_displacement_peak_m": None}) is None
+
+
+def test_an_axis_that_asks_almost_no_motion_beside_a_moving_one_is_named_where_its_replay_misses():
+    """A record with X moving and Y a channel of sensor noise alone (ring 1's X with 0.01 m/s^2 RMS white noise on
+    Y, learnt on foup_xy with friction, one run: Y asks 6 um, replays 58 um at NRMSE 1.08) gets a warning naming
+    the quiet axis, both displacements and the remedy. An axis under 50 um whose replay meets its targets, or no
+    axis under 50 um, gets none; every axis under 50 um is the small record's warning, not this one."""
+    def check(x_m, y_m, missed=("y",)):
+        return {"record_displacement_peak_m": {"x": x_m, "y": y_m},
+                "replay_targets": {"missed": {a: {"nrmse_1_30hz": 1.08} for a in missed}},
+                "open_loop_replay": {"x": {"hand_unit_peak_m": 1185e-6}, "y": {"hand_unit_peak_m": 58e-6}}}
+
+    line = quiet_axis_warning(check(1297e-6, 6e-6))
+    assert line.startswith("warning: the record asks almost no motion on y (y: 6 um asked, 58 um replayed) beside "
+                           "1297 um on x:")
+    assert line.endswith("a record of x alone (columns time_s,acc_x_mps2) plays x only")
+    assert "cannot be played" in quiet_axis_warning({**check(6e-6, 1297e-6, missed=("x",))})
+    assert quiet_axis_warning(check(1297e-6, 6e-6, missed=())) is None
+    assert quiet_axis_warning(check(1297e-6, 60e-6)) is None
+    assert quiet_axis_warning(check(20e-6, 6e-6)) is None and small_record_warning(check(20e-6, 6e-6)) is not None
 
 
 def test_a_record_learnt_as_it_is_still_has_its_displacement_measured(tmp_path):

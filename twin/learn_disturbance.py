@@ -471,6 +471,29 @@ def small_record_warning(check: dict) -> str | None:
             f"a record in g reads 9.81x smaller")
 
 
+def quiet_axis_warning(check: dict) -> str | None:
+    """One line when the record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_SMALL_M` on some axis
+    but not on all (``check`` as for :func:`replay_warnings`) and the replay misses its targets on that axis: the
+    bearing's stick-slip shapes a motion that small (a channel of sensor noise alone, say), and the ILC chases
+    what it cannot reproduce. None otherwise."""
+    asked = check.get("record_displacement_peak_m") or {}
+    if not asked or max(asked.values()) < RECORD_DISPLACEMENT_SMALL_M:
+        return None  # every axis small: :func:`small_record_warning` says it
+    missed = check.get("replay_targets", {}).get("missed", {})
+    quiet = [a for a, x in asked.items() if x < RECORD_DISPLACEMENT_SMALL_M and a in missed]
+    if not quiet:
+        return None
+    loud = max(asked, key=asked.get)
+    replay = check["open_loop_replay"]
+    where = "; ".join(f"{a}: {1e6 * asked[a]:.0f} um asked, {1e6 * replay[a]['hand_unit_peak_m']:.0f} um replayed"
+                      for a in quiet)
+    alone = ("a record of x alone (columns time_s,acc_x_mps2) plays x only" if quiet == ["y"] else
+             "a record of y alone cannot be played")
+    return (f"warning: the record asks almost no motion on {', '.join(quiet)} ({where}) beside {1e6 * asked[loud]:.0f} "
+            f"um on {loud}: the bearing's stick-slip shapes a motion that small (a channel of sensor noise alone?), "
+            f"and the replay does not follow it; {alone}")
+
+
 def unconditioned_warning(check: dict) -> str | None:
     """One line for a record learnt as it is (``--no-condition``; ``check["kept_drift"]``) whose plain double
     integral drifts by more than :data:`RECORD_DISPLACEMENT_MAX_M` on some axis: an offset or a sensor's drift kept
@@ -532,10 +555,10 @@ def replay_warnings(check: dict) -> list[str]:
     """The warning lines of an open-loop replay check (``open_loop_replay``, ``replay_targets``,
     ``saturation_fraction`` and ``conditioning``, as :func:`ilc_report` and :func:`twin.disturbance.record_check`
     hold them): a record learnt as it is that drifts away (:func:`unconditioned_warning`), a record that asks
-    almost no motion (:func:`small_record_warning`), the record not reproduced
-    (:func:`replay_warning`), its displacement not (:func:`displacement_warning`), a loud lead-in or run-out
-    (:func:`run_out_warning`), the FOUP on its clamp ends (:func:`clamp_warning`)."""
-    lines = (unconditioned_warning(check), small_record_warning(check),
+    almost no motion (:func:`small_record_warning`) or none on one axis (:func:`quiet_axis_warning`), the record
+    not reproduced (:func:`replay_warning`), its displacement not (:func:`displacement_warning`), a loud lead-in or
+    run-out (:func:`run_out_warning`), the FOUP on its clamp ends (:func:`clamp_warning`)."""
+    lines = (unconditioned_warning(check), small_record_warning(check), quiet_axis_warning(check),
              replay_warning(check["replay_targets"], check["open_loop_replay"], check["saturation_fraction"]),
              displacement_warning(check), run_out_warning(check), clamp_warning(check["open_loop_replay"]))
     return [w for w in lines if w is not None]
