@@ -233,6 +233,7 @@ def cmd_observer(args) -> int:
         if args.q is not None:
             raise InputError("--q sets the low-pass of a --scene observer; eq 4.1 / 4.7 carry the thesis' own")
         tf, dt, source = THESIS_TFS[args.eq].tf, args.dt or LOOP_DT_S, f"eq {args.eq} (free gain = 1)"
+        scale = "at the thesis' gain 1"
     else:
         model = load_model(args.scene)
         q = args.q or (OBSERVER_Q_FOUP_RAD_S if has_foup(model) else OBSERVER_Q_HAND_UNIT_RAD_S)
@@ -247,13 +248,14 @@ def cmd_observer(args) -> int:
             raise InputError(f"--q {q:g} rad/s must be below the observer's Nyquist frequency ({math.pi / dt:.0f} rad/s)")
         tf = observer_tf(nominal, q)
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
+        scale = "re 1 N/m"
     folder = None if args.out is None else run_dir(args.out, "observer")
     disc = discretize(tf, dt, args.method)
     out = {**disc.to_json(), "source": source}
     print(json.dumps(out))
     if folder is not None:
         write_json(folder / "observer.json", out)
-        save_figure(observer_bode.observer_bode_figure(tf, disc, f"{source}; {args.method}"), folder / "bode.png")
+        save_figure(observer_bode.observer_bode_figure(tf, disc, f"{source}; {args.method}", scale), folder / "bode.png")
         print(f"  wrote {folder / 'observer.json'} and {folder / 'bode.png'}", file=sys.stderr)
     return 0
 

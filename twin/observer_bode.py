@@ -9,10 +9,10 @@ from controllers.observer import DiscreteObserver
 from twin.io import pyplot
 
 
-def observer_bode_figure(observer: control.TransferFunction, disc: DiscreteObserver, title: str):
+def observer_bode_figure(observer: control.TransferFunction, disc: DiscreteObserver, title: str, scale: str):
     """One continuous observer and its discretization ``disc`` (:class:`controllers.observer.DiscreteObserver`,
-    evaluated on its second-order sections): magnitude [dB, the observer's own units] and phase up to 0.45 of the
-    sample rate (``oht-twin observer --out``)."""
+    evaluated on its second-order sections): magnitude [dB, ``scale`` saying of what: "re 1 N/m"] and phase up to
+    0.45 of the sample rate (``oht-twin observer --out``)."""
     plt = pyplot()
     f = np.geomspace(0.1, 0.45 / disc.dt, 500)
     w = 2 * np.pi * f
@@ -23,7 +23,7 @@ def observer_bode_figure(observer: control.TransferFunction, disc: DiscreteObser
                             (hd, f"{disc.method} at {1 / disc.dt:g} Hz (SOS)", dict(color="tab:red", ls="--", lw=1))):
         ax_m.semilogx(f, 20 * np.log10(np.abs(h)), label=label, **style)
         ax_p.semilogx(f, np.degrees(np.unwrap(np.angle(h))), **style)
-    ax_m.set_ylabel("|DO| [dB, own units]")
+    ax_m.set_ylabel(f"|DO| [dB {scale}]")
     ax_p.set_ylabel("phase [deg]")
     ax_p.set_xlabel("frequency [Hz]")
     ax_m.legend(fontsize=8)

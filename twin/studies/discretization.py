@@ -262,11 +262,12 @@ def bode_figure(cases: list[ObserverCase], dt: float):
             grid[0, j].semilogx(f, 20 * np.log10(np.abs(h)), color=color, ls=ls, lw=1, label=label)
             grid[1, j].semilogx(f, np.degrees(np.unwrap(np.angle(h))), color=color, ls=ls, lw=1)
             grid[2, j].loglog(f, np.abs(h / hc - 1), color=color, ls=ls, lw=1)
-        grid[0, j].set_title(case.name.replace("_", " "), fontsize=9)
+        scale = "dB re 1 N/m" if case.name.startswith("twin_") else "dB at the thesis' gain 1"
+        grid[0, j].set_title(f"{case.name.replace('_', ' ')} ({scale})", fontsize=9)
         for ax in grid[:, j]:
             ax.grid(True, which="both", alpha=0.3)
         grid[2, j].set_xlabel("frequency [Hz]")
-    grid[0, 0].set_ylabel("|DO| [dB, own units]")
+    grid[0, 0].set_ylabel("|DO| [dB, as titled]")
     grid[1, 0].set_ylabel("phase [deg]")
     grid[2, 0].set_ylabel("|DO_d / DO_c - 1|")
     grid[0, 0].legend(fontsize=7)
