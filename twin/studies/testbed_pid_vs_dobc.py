@@ -150,7 +150,8 @@ def figure(runs: dict, threshold_m: float, stroke_m: float, record_start_s: floa
     ax.axhspan(-threshold_m * 1e6, threshold_m * 1e6, color="b", alpha=0.12,
                label=f"{100 * THRESHOLD_SHARE:.0f} % of the open-loop peak")
     ax.set_ylabel("x_HU [um]")
-    ax.legend(fontsize=8, loc="upper right")
+    # above the axes: inside, any corner may hold the largest peak of some reference
+    ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=4, frameon=False)
     plot_stroke(ax_s, shown, 0, stroke_m)
     ax_s.set_xlabel(time_label(record_start_s))
     for a in (ax, ax_s):
