@@ -56,6 +56,8 @@ def test_sweep_writes_the_contract_files(tmp_path, capfd):
     assert f"fitted resonances {', '.join(f'{v:.2f}' for v in feats['resonances_hz'])} Hz" in r.stdout
     assert f"anti-resonances {', '.join(f'{v:.2f}' for v in feats['antiresonances_hz'])} Hz" in r.stdout
     assert "fitted factors" in r.stdout and f"{fit['zeros_hz'][0]:.3f}" in r.stdout
+    lo, hi = fit["sweep"]["output_amplitude_m_min_max"]
+    assert f"output {1e6 * lo:.0f}-{1e6 * hi:.0f} um against the 200 um target" in r.stdout
 
 
 def test_reference_command_writes_the_contract_csv(tmp_path, capfd):

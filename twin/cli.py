@@ -121,6 +121,9 @@ def cmd_sweep(args) -> int:
     print(f"  fitted factors (undamped natural frequencies, not the curve's extrema): poles "
           f"{', '.join(f'{v:.3f}' for v in report['poles_hz'])} Hz, zeros "
           f"{', '.join(f'{v:.3f}' for v in report['zeros_hz'])} Hz")
+    lo, hi = (1e6 * v for v in sw["output_amplitude_m_min_max"])
+    print(f"  output {lo:.0f}-{hi:.0f} um against the {1e6 * sw['target_amplitude']:.0f} um target (each frequency's "
+          f"current set from the gain at the one before, eq 3.7; a coarser grid strays further)")
     for key, what in (("unsettled_hz", f"did not settle within the longest wait ({sw['max_settle_s']:g} s)"),
                       ("at_current_limit_hz", "ran at the current limit, below the target amplitude")):
         if sw[key]:
