@@ -377,9 +377,18 @@ def _advance_block(b: _Block, f, rule: _SettleRule, dt, target, i_max, response,
     return 0
 
 
+#: a gain that asks less current than this for the target amplitude is refused [A]: no coil driver resolves it,
+#: and a few decades further the current underflows to zero (a plant's readings not in SI units)
+_MIN_CURRENT_A = 1e-12
+
+
 def _next_current(b: _Block, h: complex, rule: _SettleRule, target, i_max) -> None:
     """Eqs 3.5-3.7: the current at block ``b``'s (next) frequency from the last measured gain ``h``; it settles."""
     b.amp = float(min(target / max(abs(h), 1e-300), i_max))
+    if not b.amp >= _MIN_CURRENT_A:
+        raise InputError(f"the plant's gain {abs(h):.3g} per A asks {b.amp:.3g} A for the {target:g} target "
+                         f"amplitude, under the {_MIN_CURRENT_A:g} A any coil driver resolves: are its readings in "
+                         f"SI units?")
     b.phase, b.left, b.settled, b.last, b.filled = "settle", int(rule.n_period[b.freqs[b.pos]]), 0, None, 0
 
 

@@ -21,17 +21,17 @@ class Minimal:
 
     dt, inputs, outputs, max_parallel = DT, ("coil",), ("y",), 1
 
-    def __init__(self, limits=((-2.0, 2.0),), bad_at: int | None = None, shape=None):
+    def __init__(self, limits=((-2.0, 2.0),), bad_at: int | None = None, shape=None, scale: float = 1.0):
         self.inner = LinearPlant(MODE, DT, ["coil"], ["y"])
         self.input_limits = np.asarray(limits, dtype=float)
-        self.bad_at, self.shape, self.k = bad_at, shape, 0
+        self.bad_at, self.shape, self.k, self.scale = bad_at, shape, 0, scale
 
     def reset(self, n: int = 1) -> None:
         self.inner.reset(n)
         self.k = 0
 
     def advance(self, current_a):
-        y = self.inner.advance(current_a).copy()
+        y = self.scale * self.inner.advance(current_a)
         if self.bad_at is not None and self.k <= self.bad_at < self.k + y.shape[1]:
             y[0, self.bad_at - self.k, 0] = np.nan  # one reading gone bad, once
         self.k += y.shape[1]
@@ -52,7 +52,9 @@ def test_a_one_copy_plant_without_copies_is_swept_and_its_mode_found():
     (Minimal(limits=((0.0, 2.0),)), r"limits \[0, 2\] A must straddle zero"),
     (Minimal(limits=(-2.0, 2.0)), r"input_limits must be \(inputs=1, 2\)"),
     (Minimal(shape=lambda y: y.shape[:2]), r"readings of shape \(1, [0-9]+\)"),
-], ids=["nan", "unipolar", "flat_limits", "shape"])
+    # readings 1e200 too large: the current for 100 um would be ~1e-204 A, and in a few decades zero
+    (Minimal(scale=1e200), r"asks [0-9.e-]+ A for the 0.0001 target amplitude, under the 1e-12 A any coil driver"),
+], ids=["nan", "unipolar", "flat_limits", "shape", "huge_readings"])
 def test_a_misbehaving_plant_is_refused_in_one_line(plant, why):
     with pytest.raises(InputError, match=why) as err:
         sweep(plant, frequency_grid(2.0, 12.0, 0.5), input="coil", output="y", target_amplitude=1e-4, progress=False)
