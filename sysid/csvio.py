@@ -1,7 +1,8 @@
-"""The contract's CSV files: reference accelerations and coil-current profiles.
+"""The contract's CSV files: reference accelerations, coil-current profiles and frequency responses.
 
 - reference: ``time_s,acc_x_mps2[,acc_y_mps2]`` [s, m/s^2], any uniform sample rate;
-- current: ``time_s,current_x_A[,current_y_A]`` [s, A].
+- current: ``time_s,current_x_A[,current_y_A]`` [s, A];
+- frequency response: ``f_hz,mag,phase_deg`` [Hz, output unit per A, deg] (:func:`read_frf_csv`).
 
 Readers refuse, with one line naming the file (and the line) and what is wrong: a missing or unexpected header
 column, non-numeric or non-finite values, time that is not strictly increasing or not uniform (a timestamp more
@@ -23,6 +24,9 @@ from sysid.plant import InputError
 
 REFERENCE_COLUMNS = ("time_s", "acc_x_mps2", "acc_y_mps2")
 CURRENT_COLUMNS = ("time_s", "current_x_A", "current_y_A")
+FRF_COLUMNS = ("f_hz", "mag", "phase_deg")
+#: a frequency response with fewer points holds no shape to fit
+MIN_FRF_POINTS = 10
 #: a profile shorter than this cannot hold one period of the 1 Hz high-pass [s]
 MIN_DURATION_S = 1.0
 MIN_SAMPLES = 16
@@ -47,8 +51,10 @@ def _cells(line: str) -> list[str]:
     return cells[:-1] if len(cells) > 1 and cells[-1] == "" else cells
 
 
-def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
-    path = Path(path)
+def _lines(path: Path, allowed: tuple[tuple[str, ...], ...], what: str) -> tuple[tuple[str, ...], list]:
+    """The header (lower-cased cells, one of ``allowed`` if it is one) and the ``(line number, text)`` of the lines
+    after it: blank lines and ``#`` comments left out, a header written as the last comment before the data
+    (numpy's ``savetxt``) read as the header."""
     try:
         text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's "CSV UTF-8" starts with a byte-order mark
     except (OSError, UnicodeDecodeError) as exc:
@@ -58,14 +64,19 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     lines = [(n, ln) for n, ln in numbered if not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{path}: {what} CSV is empty")
-    allowed = (tuple(c.lower() for c in columns[:2]), tuple(c.lower() for c in columns))
     header = tuple(h.lower() for h in _cells(lines[0][1]))
     if header not in allowed:
-        # numpy's savetxt writes its header as a comment: the last comment before the data, if it is the header
         before = [ln for n, ln in numbered if n < lines[0][0] and ln.lstrip().startswith("#")]
         commented = tuple(h.lower() for h in _cells(before[-1].lstrip()[1:])) if before else ()
         if commented in allowed:
             header, lines = commented, [(0, "")] + lines
+    return header, lines
+
+
+def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    path = Path(path)
+    allowed = (tuple(c.lower() for c in columns[:2]), tuple(c.lower() for c in columns))
+    header, lines = _lines(path, allowed, what)
     if header not in allowed:
         raise InputError(f"{path}: {what} CSV header must be {','.join(columns[:2])}[,{columns[2]}], got "
                          f"{lines[0][1].strip()[:80]!r}{_header_hint(lines[0][1], header, columns)}")
@@ -194,6 +205,56 @@ def read_current_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
     """Read a coil-current CSV: ``t`` [s], ``(n, n_axes)`` current [A], axes."""
     t, values, cols = _read(path, CURRENT_COLUMNS, "current")
     return t, values, "xy"[:len(cols)]
+
+
+def read_frf_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a frequency response, ``f_hz,mag,phase_deg`` (the sweep's ``frf.csv``): the output per input current
+    at each frequency, ``mag`` in the output's SI unit per A (m/A for a hand-unit position) and ``phase_deg`` in
+    degrees (wrapped or not).
+
+    Returns
+    -------
+    f_hz : ndarray
+        Frequencies [Hz], strictly increasing, > 0.
+    response : ndarray
+        Complex response at each [output unit per A].
+    """
+    path = Path(path)
+    header, lines = _lines(path, (tuple(c.lower() for c in FRF_COLUMNS),), "frequency response")
+    if header != tuple(c.lower() for c in FRF_COLUMNS):
+        raise InputError(f"{path}: frequency response CSV header must be {','.join(FRF_COLUMNS)} (mag in the "
+                         f"output's unit per A, phase in degrees), got {lines[0][1].strip()[:80]!r}")
+    rows = []
+    for n, line in lines[1:]:
+        cells = _cells(line)
+        if len(cells) != len(FRF_COLUMNS):
+            raise InputError(f"{path}: line {n} has {len(cells)} values, header has {len(FRF_COLUMNS)} columns")
+        try:
+            row = [float(c) for c in cells]
+        except ValueError:
+            raise InputError(f"{path}: line {n} is not numeric: {line.strip()[:60]!r}") from None
+        if not np.all(np.isfinite(row)):
+            raise InputError(f"{path}: line {n} is not finite: {line.strip()[:60]!r}")
+        if not (row[0] > 0 and row[1] > 0):
+            raise InputError(f"{path}: line {n}: f_hz and mag must be > 0, got {row[0]:g} Hz, {row[1]:g}")
+        if rows and not row[0] > rows[-1][0]:
+            raise InputError(f"{path}: f_hz is not strictly increasing at line {n} ({rows[-1][0]:g} -> {row[0]:g} Hz)")
+        rows.append(row)
+    if len(rows) < MIN_FRF_POINTS:
+        raise InputError(f"{path}: frequency response CSV has {len(rows)} frequencies, need at least "
+                         f"{MIN_FRF_POINTS}")
+    f, mag, phase = np.array(rows).T
+    return f, mag * np.exp(1j * np.radians(phase))
+
+
+def frf_csv_text(f_hz: np.ndarray, response: np.ndarray) -> str:
+    """``f_hz,mag,phase_deg`` text of a complex response, its phase unwrapped (:func:`read_frf_csv` reads it
+    back)."""
+    h = np.asarray(response, dtype=complex)
+    phase = np.degrees(np.unwrap(np.angle(h)))
+    rows = [",".join(FRF_COLUMNS)] + [f"{f:.6g},{m:.9g},{p:.6f}"
+                                      for f, m, p in zip(np.asarray(f_hz, dtype=float), np.abs(h), phase)]
+    return "\n".join(rows) + "\n"
 
 
 def _text(columns: tuple[str, ...], t: np.ndarray, values: np.ndarray) -> str:

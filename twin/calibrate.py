@@ -1,4 +1,4 @@
-"""Calibrate a scene's free physical parameters against its thesis transfer function.
+"""Calibrate a scene's free physical parameters against its thesis transfer function, or a measured response.
 
 Target: the twin's own small-signal response (``mujoco.mjd_transitionFD`` at the settled ``home`` state,
 input ``disturbance_x`` [A], output ``hand_unit_pos_x`` [m]) must match the thesis TF of the scene's X
@@ -16,7 +16,10 @@ The Y axis has no thesis TF: it mirrors X (same VCA, frame and clamp values), as
 the Y controller "by the same procedure".
 
 Run ``oht-twin calibrate SCENE [SCENE ...]`` (or ``python -m twin.calibrate``) to rewrite the scenes'
-``<default>`` values and the ``home`` keyframe in place (atomically).
+``<default>`` values and the ``home`` keyframe in place (atomically). With ``--frf FRF.csv`` the target is a
+response measured on another testbed (:func:`target_response`), fitted from the scene's own values and held to
+them where the response does not tell (:data:`PRIOR_WEIGHT`); ``--out`` writes a self-contained copy
+(:func:`write_scene`).
 """
 from __future__ import annotations
 
@@ -40,11 +43,12 @@ from controllers.constants import (
 )
 from controllers.lumped_model import LumpedParameters, transfer_function_311
 from controllers.thesis_models import THESIS_TFS
-from sysid.features import magnitude_db
+from sysid.features import extrema, gain_normalization_db, magnitude_db, rms_db_error
 from twin import names
 from twin import parameters as P
 from twin.clamp_stroke import STOP_SOLIMP, ClampStop, apply_stop, sweep_travel_m
 from twin.equilibrium import settle
+from twin.errors import InputError
 from twin.linearize import linearize
 from twin.names import CABLES, has
 from twin.scenes import has_foup, load_model, resolve_scene, scene_name
@@ -63,6 +67,16 @@ STOP_GAP_MARGIN = 1.15
 #: rebound of an impact on the clamp end over its approach speed (assumption: no thesis number shows a rebound,
 #: and at the gap above the thesis' open-loop pairs cannot set it: from 0.2 to 0.8 their medians do not move)
 STOP_RESTITUTION = 0.5
+#: a measured frequency response must cover at least this share of the band its scene's fit runs on ...
+MIN_FRF_BAND_SHARE = 0.5
+#: ... and hold at least this many of its points in it
+MIN_FRF_POINTS_IN_BAND = 20
+#: fitted to a measured response, each knob's log-distance from the scene's value costs this much in the fit's
+#: units (dB, or 10 deg): a knob the response does not tell stays near the scene's, one it tells moves (a 10 %
+#: change costs what a 0.001 dB error at one point does)
+PRIOR_WEIGHT = 0.01
+#: a fitted response's gain this far from the twin's is named [dB]
+GAIN_WARN_DB = 1.0
 
 
 @dataclass(frozen=True)
@@ -136,29 +150,49 @@ def apply(model: mujoco.MjModel, values: dict[str, float]) -> None:
     mujoco.mj_setConst(model, mujoco.MjData(model))
 
 
+def knob_values(model: mujoco.MjModel) -> dict[str, float]:
+    """The knobs' values (by knob name) in a compiled model, X axis: what :func:`apply` writes."""
+    def joint(name):
+        j = model.joint(name).id
+        return float(model.jnt_stiffness[j]), float(model.dof_damping[model.jnt_dofadr[j]])
+
+    g = model.tendon(names.hoist_gripper("x")).id
+    vals = {"frame_mass_kg": float(model.body_mass[model.body(names.FRAME).id])}
+    vals["frame_stiffness_Npm"], vals["frame_damping_Nspm"] = joint(names.frame("x"))
+    vals["vca_spring_Npm"], vals["vca_damping_Nspm"] = joint(names.disturbance_vca("x"))
+    vals["gripper_stiffness_Npm"] = float(model.tendon_stiffness[g])
+    vals["gripper_damping_Nspm"] = float(model.tendon_damping[g])
+    if has_foup(model):
+        vals["clamp_stiffness_Npm"], vals["clamp_damping_Nspm"] = joint(names.clamp("x"))
+    return vals
+
+
 def twin_response(model: mujoco.MjModel, f_hz: np.ndarray, qpos: np.ndarray | None = None) -> np.ndarray:
     """disturbance_x [A] -> hand_unit_pos_x [m] of the linearized twin at ``qpos`` (default: settle)."""
     q = settle(model) if qpos is None else qpos
     return linearize(model, q).frequency_response(names.disturbance("x"), names.hand_unit_pos("x"), f_hz)
 
 
-def _residual(h: np.ndarray, ref: np.ndarray) -> np.ndarray:
+def _residual(h: np.ndarray, ref: np.ndarray, f_hz: np.ndarray | None = None) -> np.ndarray:
+    """Log-magnitude [dB] after one gain normalization, phase and slope errors of ``h`` against ``ref``. The slope
+    is per grid step of :data:`FIT_DF_HZ`, or per that much of ``f_hz`` on another grid."""
     err = magnitude_db(h) - magnitude_db(ref)
     err -= err.mean()
     ph = np.degrees(np.angle(h / ref))
-    return np.concatenate([err, ph / PHASE_DEG_PER_DB, SLOPE_WEIGHT * np.diff(err)])
+    slope = np.diff(err) if f_hz is None else np.diff(err) * (FIT_DF_HZ / np.diff(f_hz))
+    return np.concatenate([err, ph / PHASE_DEG_PER_DB, SLOPE_WEIGHT * slope])
 
 
-def initial_values(model: mujoco.MjModel, eq: str, f_hz: np.ndarray) -> dict[str, float]:
-    """Fit the lumped model (eq 3.2 / corrected 3.11) to the thesis TF, then map it to MJCF values."""
+def initial_values(model: mujoco.MjModel, f_hz: np.ndarray, ref: np.ndarray) -> dict[str, float]:
+    """Fit the lumped model (eq 3.2 / corrected 3.11) to the target response ``ref`` at ``f_hz`` (the thesis TF,
+    or a measured one), then map it to MJCF values."""
     base = P.lumped_parameters(model, "x")
-    ref = THESIS_TFS[eq].response(f_hz)
     foup = base.M3 > 0
-    names = ["M2", "k1", "b1", "k2", "b2", "k3", "b3"] + (["k4", "b4"] if foup else [])
+    free = ["M2", "k1", "b1", "k2", "b2", "k3", "b3"] + (["k4", "b4"] if foup else [])
     x0 = np.log([20.0, 3e4, 20.0, 8e3, 40.0, 5e3, 20.0] + ([1.5e3, 10.0] if foup else []))
 
     def lumped(x):
-        kw = {n: float(v) for n, v in zip(names, np.exp(x))}
+        kw = {n: float(v) for n, v in zip(free, np.exp(x))}
         return LumpedParameters(**{**base.__dict__, **kw})
 
     def res(x):
@@ -178,39 +212,118 @@ def initial_values(model: mujoco.MjModel, eq: str, f_hz: np.ndarray) -> dict[str
             "gripper_damping_Nspm": max(lp.b3 - b_cables, 0.1)}
 
 
-def calibrate(scene: str, *, verbose: bool = True) -> tuple[dict[str, float], np.ndarray]:
-    """Fit one scene; returns the knob values and the settled ``home`` qpos."""
-    model = load_model(scene)
+def target_response(scene: str, frf: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The response a scene is fitted to over its thesis TF's band: the thesis TF every :data:`FIT_DF_HZ`, or a
+    measured ``frf`` ``(f_hz, response)`` [Hz, m/A] at its own frequencies in that band (interpolating a lightly
+    damped peak between them would fit the interpolation). A measured response that covers less than
+    :data:`MIN_FRF_BAND_SHARE` of the band, or holds fewer than :data:`MIN_FRF_POINTS_IN_BAND` points in it, is
+    refused."""
     eq = SCENE_TF[scene_name(scene)]
     lo, hi = THESIS_TFS[eq].band_hz
-    f_hz = np.arange(lo, hi + 1e-9, FIT_DF_HZ)
-    ref = THESIS_TFS[eq].response(f_hz)
+    if frf is None:
+        f_hz = np.arange(lo, hi + 1e-9, FIT_DF_HZ)
+        return f_hz, THESIS_TFS[eq].response(f_hz)
+    f_in, h_in = frf
+    inside = (f_in >= lo) & (f_in <= hi)
+    f_fit = f_in[inside]
+    if len(f_fit) < MIN_FRF_POINTS_IN_BAND or f_fit[-1] - f_fit[0] < MIN_FRF_BAND_SHARE * (hi - lo):
+        raise InputError(f"the frequency response has {int(inside.sum())} points in {lo:g}-{hi:g} Hz, where the fit of "
+                         f"{scene_name(scene)} runs (its thesis TF's band; the response spans {f_in[0]:g}-"
+                         f"{f_in[-1]:g} Hz): it needs {MIN_FRF_POINTS_IN_BAND} or more over at least "
+                         f"{100 * MIN_FRF_BAND_SHARE:.0f} % of that band")
+    return f_fit, h_in[inside]
+
+
+def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None,
+              verbose: bool = True) -> tuple[dict[str, float], np.ndarray]:
+    """Fit one scene to its thesis TF, or to a measured frequency response ``frf`` ``(f_hz, response)`` [Hz, m/A]
+    of ``disturbance_x`` to ``hand_unit_pos_x`` (:func:`target_response`); returns the knob values and the
+    settled ``home`` qpos. The fit is of the shape (one gain normalization); the bearing's friction follows
+    the thesis' low-frequency lag either way (:data:`controllers.constants.FRICTION_LAG_DEG`)."""
+    model = load_model(scene)
+    eq = SCENE_TF[scene_name(scene)]
+    lo = THESIS_TFS[eq].band_hz[0]
+    f_hz, ref = target_response(scene, frf)
     knobs = knobs_for(model)
-    start = initial_values(model, eq, f_hz)
+    # the thesis TF: from the lumped model's fit. A measured response: from the scene as it is, and held to it
+    # where the response does not tell (PRIOR_WEIGHT)
+    start = initial_values(model, f_hz, ref) if frf is None else knob_values(model)
     x0 = np.log([np.clip(start[k.name], k.lower * 1.01, k.upper / 1.01) for k in knobs])
-    qpos0 = model.qpos0.copy()
+    # linearized at qpos0, or, for a response measured where the testbed hangs at rest, at the scene's rest
+    qpos0 = model.qpos0.copy() if frf is None else settle(model)
 
     def values(x):
         return {k.name: float(v) for k, v in zip(knobs, np.exp(x))}
 
     def res(x):
         apply(model, values(x))
-        return _residual(twin_response(model, f_hz, qpos0), ref)
+        if frf is None:
+            return _residual(twin_response(model, f_hz, qpos0), ref)
+        return np.concatenate([_residual(twin_response(model, f_hz, qpos0), ref, f_hz),
+                               PRIOR_WEIGHT * (x - x0)])
 
+    # a measured response is fitted to its end: from the scene's values the start is far (the peaks apart) and the
+    # valleys long, and with the default tolerances and a 1e-4 difference step the fit stops on their floor (on
+    # foup_x a frame of 97 kg in place of 141 kg); the thesis TF's fit keeps the settings it was calibrated with
+    settings = (dict(diff_step=1e-4) if frf is None else dict(diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12))
     sol = least_squares(res, x0, bounds=(np.log([k.lower for k in knobs]), np.log([k.upper for k in knobs])),
-                        method="trf", x_scale=1.0, diff_step=1e-4, verbose=0)
+                        method="trf", x_scale=1.0, verbose=0, **settings)
     vals = values(sol.x)
     apply(model, vals)
     home = settle(model)
     gear = float(model.actuator(names.disturbance("x")).gear[0])
-    static = abs(twin_response(model, np.array([lo]), home)[0]) / gear
+    static = abs(twin_response(model, np.array([lo]), home)[0]) / gear  # at the band's foot, as the thesis' lag
     vals["bearing_friction_N"] = bearing_friction_n(static, FRICTION_LAG_DEG[eq])
     if has_foup(model):
         vals.update(clamp_stop_values(model, home))
     if verbose:
         rms = np.sqrt(np.mean(sol.fun[: len(f_hz)] ** 2))
-        print(f"{scene}: eq {eq}, RMS {rms:.3f} dB (at qpos0) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
+        target = f"eq {eq}" if frf is None else f"the measured response at {f_hz[0]:g}-{f_hz[-1]:g} Hz"
+        print(f"{scene}: {target}, RMS {rms:.3f} dB (at qpos0) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
     return vals, home
+
+
+def fit_report(model: mujoco.MjModel, home: np.ndarray, f_hz: np.ndarray, ref: np.ndarray) -> dict:
+    """How a calibrated model's linearization at ``home`` meets the target ``ref`` on ``f_hz``: the RMS
+    log-magnitude error after one gain normalization [dB], that gain (the twin over the target [dB]; for a
+    measured response in m/A it says how far the actuation VCA's force per ampere or a mass is off), and both
+    curves' visible resonances and anti-resonances [Hz]."""
+    h = twin_response(model, f_hz, home)
+    return {"f_hz_range": [float(f_hz[0]), float(f_hz[-1])], "rms_db": rms_db_error(h, ref),
+            "twin_over_target_db": -gain_normalization_db(h, ref),
+            "target": extrema(f_hz, ref), "twin": extrema(f_hz, h)}
+
+
+def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: dict[str, float],
+                  vals: dict[str, float], home: np.ndarray) -> list[str]:
+    """What a fit to a measured response ``frf`` (read from ``path``) did, for the console: how the twin meets it
+    (:func:`fit_report`), each knob from the scene's value (``before``) to the fitted one (``vals``), the bearing's
+    friction (from the thesis' lag, not from the response), and a gain more than :data:`GAIN_WARN_DB` off."""
+    model = load_model(scene)
+    apply(model, vals)
+    f_hz, ref = target_response(scene, frf)
+    rep = fit_report(model, home, f_hz, ref)
+
+    def hz(curve, key):
+        return ", ".join(f"{v:.2f}" for v in rep[curve][key]) or "none"
+
+    eq = SCENE_TF[scene_name(scene)]
+    lines = [f"{scene_name(scene)}: fitted to {path} at {f_hz[0]:g}-{f_hz[-1]:g} Hz ({len(f_hz)} points): RMS "
+             f"{rep['rms_db']:.3f} dB after one gain of {rep['twin_over_target_db']:+.2f} dB (the twin over the "
+             f"response)",
+             f"  resonances {hz('target', 'resonances_hz')} -> {hz('twin', 'resonances_hz')} Hz, anti-resonances "
+             f"{hz('target', 'antiresonances_hz')} -> {hz('twin', 'antiresonances_hz')} Hz (the response's -> the "
+             f"twin's)",
+             "  " + ", ".join(f"{k} {before[k]:.5g} -> {vals[k]:.5g} ({100 * (vals[k] / before[k] - 1):+.1f} %)"
+                              for k in before),
+             f"  bearing friction {vals['bearing_friction_N']:.3g} N from the thesis' {FRICTION_LAG_DEG[eq]:g} deg "
+             f"lag at 200 um (eq {eq}), not from the response"]
+    if abs(rep["twin_over_target_db"]) > GAIN_WARN_DB:
+        lines.append(f"  warning: at the fitted shape the twin moves {10 ** (rep['twin_over_target_db'] / 20):.2f}x "
+                     f"as far per ampere as the response says: the actuation VCA's force per ampere (its gear, "
+                     f"{model.actuator(names.disturbance('x')).gear[0]:g} N/A in the scene) or a mass differs from "
+                     f"the testbed's, or the response is not in m/A")
+    return lines
 
 
 def clamp_stop_values(model: mujoco.MjModel, home: np.ndarray) -> dict[str, float]:
@@ -226,10 +339,17 @@ def _fmt(v: float) -> str:
     return f"{v:.6g}"
 
 
-def write_scene(scene: str, vals: dict[str, float], home: np.ndarray) -> Path:
-    """Rewrite the scene file's calibrated ``<default>`` classes and ``home`` keyframe (atomic)."""
+def write_scene(scene: str, vals: dict[str, float], home: np.ndarray, out: str | Path | None = None) -> Path:
+    """Rewrite the scene file's calibrated ``<default>`` classes and ``home`` keyframe (atomic); with ``out``, write
+    a calibrated copy there instead, one self-contained file (MuJoCo's own ``MjSpec.to_xml``, its includes in
+    it), that loads from any folder."""
     path = resolve_scene(scene)
-    tree = ET.parse(path, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
+    if out is None:
+        dest = path
+        tree = ET.parse(path, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
+    else:
+        dest = Path(out).resolve()
+        tree = ET.ElementTree(ET.fromstring(mujoco.MjSpec.from_file(str(path)).to_xml()))
     root = tree.getroot()
     model = load_model(scene)
     classes = {d.get("class"): d for d in root.iter("default") if d.get("class")}
@@ -262,17 +382,17 @@ def write_scene(scene: str, vals: dict[str, float], home: np.ndarray) -> Path:
         key = ET.SubElement(keyframe, "key", {"name": names.HOME})
         key.tail = "\n  "
     key.set("qpos", " ".join(f"{v:.9g}" for v in home))
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".xml.tmp")
+    fd, tmp = tempfile.mkstemp(dir=dest.parent, suffix=".xml.tmp")
     os.close(fd)
     try:
         tree.write(tmp, encoding="unicode", xml_declaration=False)
         with open(tmp, "a") as fh:
             fh.write("\n")
-        os.replace(tmp, path)
+        os.replace(tmp, dest)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-    return path
+    return dest
 
 
 if __name__ == "__main__":  # python -m twin.calibrate: the same as oht-twin calibrate

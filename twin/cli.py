@@ -26,14 +26,14 @@ from controllers.observer import METHODS, discretize, observer_tf
 from controllers.thesis_models import THESIS_TFS
 from sysid.conditioning import HIGHPASS_HZ, TAPER_S
 from sysid.conditioning import describe as describe_conditioning
-from sysid.csvio import current_csv_text, reference_csv_text
+from sysid.csvio import current_csv_text, read_frf_csv, reference_csv_text
 from sysid.reference import DEFAULT_KIND, HAND_UNIT_PEAK_M, KINDS, oht_reference
 from twin import calibrate, compare, disturbance_cache, identify, observer_bode
 from twin import learn_disturbance as ld
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
 from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json, write_results
 from twin.parameters import lumped_parameters
-from twin.scenes import SCENES, has_foup, home_qpos, load_model, scene_name
+from twin.scenes import SCENES, has_foup, home_qpos, load_model, resolve_scene, scene_name
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -302,15 +302,35 @@ def has_display(env=None, platform: str | None = None) -> bool:
 
 def cmd_calibrate(args) -> int:
     scenes = args.scenes or list(SCENES)
+    if (args.frf or args.out) and len(scenes) != 1:
+        raise InputError("--frf and --out calibrate one scene: name it (oht-twin calibrate foup_x --frf frf.csv --out "
+                         "scene_foup_x.xml)")
+    out = None if args.out is None else Path(args.out)
+    if out is not None and out.suffix != ".xml":
+        raise InputError(f"--out {out}: a scene file ends in .xml")
+    if out is not None and not out.parent.is_dir():
+        raise InputError(f"--out {out}: folder {out.parent} does not exist")
+    if out is not None and out.resolve() in {resolve_scene(name) for name in SCENES}:
+        raise InputError(f"--out {out} is a shipped scene: without --out calibrate rewrites it in place, its "
+                         f"includes kept")
+    frf = None if args.frf is None else read_frf_csv(args.frf)
     for scene in scenes:
         load_model(scene)  # an unknown scene, or one with no thesis TF to fit to, is refused before any fit
         compare.thesis_eq(scene)
+        if frf is not None:
+            calibrate.target_response(scene, frf)  # a response that misses the scene's band, too
     for scene in scenes:
-        vals, home = calibrate.calibrate(scene)
+        if frf is None:
+            vals, home = calibrate.calibrate(scene)
+        else:
+            before = calibrate.knob_values(load_model(scene))
+            vals, home = calibrate.calibrate(scene, frf=frf, verbose=False)
+            for line in calibrate.frf_fit_lines(scene, args.frf, frf, before, vals, home):
+                print(line)
         if args.dry_run:
             print(f"  {scene_name(scene)}: --dry-run, nothing written")
         else:
-            print(f"  wrote {calibrate.write_scene(scene, vals, home)}")
+            print(f"  wrote {calibrate.write_scene(scene, vals, home, out)}")
     return 0
 
 
@@ -424,9 +444,15 @@ def build_parser() -> argparse.ArgumentParser:
                                            f"{OBSERVER_Q_FOUP_RAD_S:g} with a FOUP)")
     s.add_argument("--out", help="also write observer.json into this folder (the JSON always goes to stdout)")
     s.set_defaults(func=cmd_observer)
-    s = sub.add_parser("calibrate", help="refit scenes' physical parameters to their thesis TFs and rewrite them")
-    s.add_argument("scenes", nargs="*", help="scene short names (default: all)")
-    s.add_argument("--dry-run", action="store_true", help="fit and print, do not write the scene files")
+    s = sub.add_parser("calibrate", help="refit scenes' physical parameters to their thesis TFs (or to a measured "
+                       "frequency response) and rewrite them")
+    s.add_argument("scenes", nargs="*", help="scene short names or scene_<name>.xml files (default: all three)")
+    s.add_argument("--frf", metavar="FRF.csv", help="fit one scene to this measured response instead, f_hz,mag,phase_deg "
+                   "of the hand unit's X position per actuation-VCA current [m/A] as oht-twin sweep writes it "
+                   "(default: the scene's thesis TF)")
+    s.add_argument("--out", metavar="SCENE.xml", help="write one scene's calibrated copy here, one self-contained file "
+                   "(default: rewrite the scene file in place)")
+    s.add_argument("--dry-run", action="store_true", help="fit and print, do not write the scene files (default: write)")
     s.set_defaults(func=cmd_calibrate)
     s = sub.add_parser("view", help="open a recording.rrd in the rerun viewer")
     s.add_argument("path", help="PATH.rrd")

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from controllers.constants import SWEEP_AMPLITUDE_M, SWEEP_GRID_FOUP_HZ, SWEEP_GRID_HAND_UNIT_HZ
+from sysid.csvio import frf_csv_text
 from sysid.features import extrema, match_extrema
 from sysid.fit import FIT_MIN_POINTS, FitResult, fit_transfer_function, phase_lag_deg
 from sysid.linear_plant import LinearPlant
@@ -165,9 +166,8 @@ def fit_report(ident: dict) -> dict:
 
 
 def frf_csv(sw: SweepResult) -> str:
-    """``frf.csv``: ``f_hz,mag,phase_deg`` (mag in m/A)."""
-    rows = ["f_hz,mag,phase_deg"] + [f"{f:.6g},{m:.9g},{p:.6f}" for f, m, p in zip(sw.f_hz, sw.magnitude, sw.phase_deg)]
-    return "\n".join(rows) + "\n"
+    """``frf.csv``: ``f_hz,mag,phase_deg`` (mag in m/A; :func:`sysid.csvio.read_frf_csv` reads it)."""
+    return frf_csv_text(sw.f_hz, sw.response)
 
 
 def bode_figure(ident: dict, title: str):

@@ -1,0 +1,119 @@
+"""Calibrating a scene to a measured frequency response (``oht-twin calibrate SCENE --frf FRF.csv --out
+COPY.xml``): a testbed that differs from the thesis' in known ways is recovered from its response, a response off in
+gain is fitted in shape and its gain named, and a copy is written that loads from any folder. The "measured"
+responses are the twin's own linearization of a scene with known changes, at its rest, on the sweep's 0.1 Hz grid."""
+import numpy as np
+import pytest
+
+from conftest import run_cli
+from sysid.csvio import frf_csv_text, read_frf_csv
+from sysid.plant import InputError
+from twin import calibrate
+from twin.equilibrium import settle
+from twin.scenes import home_qpos, load_model, resolve_scene
+
+
+def _testbed(scene: str, scale: dict[str, float], band_hz: float) -> tuple[dict, np.ndarray, np.ndarray]:
+    """The knob values of ``scene`` with ``scale`` applied, and their response at rest every 0.1 Hz to ``band_hz``."""
+    model = load_model(scene)
+    truth = {k: v * scale.get(k, 1.0) for k, v in calibrate.knob_values(model).items()}
+    calibrate.apply(model, truth)
+    f = np.round(np.arange(0.2, band_hz + 1e-9, 0.1), 6)
+    return truth, f, calibrate.twin_response(model, f, settle(model))
+
+
+def test_a_shipped_scene_refitted_to_its_thesis_tf_keeps_its_values():
+    """The thesis fit from the lumped model's start lands on the shipped scene's values: measured within 0.15 %
+    on hand_unit_x (its lightly damped frame's damping 2.0 %, a flat direction of the fit)."""
+    shipped = calibrate.knob_values(load_model("hand_unit_x"))
+    vals, _ = calibrate.calibrate("hand_unit_x", verbose=False)
+    for k, v in shipped.items():
+        assert vals[k] == pytest.approx(v, rel=0.04 if k == "frame_damping_Nspm" else 0.004), k
+
+
+def test_a_testbed_with_a_stiffer_frame_clamp_and_softer_spring_is_recovered_from_its_response():
+    """foup_x with its frame +20 %, clamp +15 % and actuation-VCA spring -10 %: the fit to that response (shape
+    only, as the thesis TF is fitted) gives back the clamp to 0.01 % and the frame to 2.4 % (measured 15.0 / 17.6 of
+    15 / 20 %: the shape leaves the frame's stiffness and mass a valley that the scene's values hold), and the twin's
+    response meets the testbed's to 0.00013 dB (measured) with every resonance within 0.01 %."""
+    truth, f, h = _testbed("foup_x", {"frame_stiffness_Npm": 1.2, "clamp_stiffness_Npm": 1.15,
+                                      "vca_spring_Npm": 0.9}, 15.0)
+    vals, home = calibrate.calibrate("foup_x", frf=(f, h), verbose=False)
+    assert vals["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=1e-3)
+    assert vals["frame_stiffness_Npm"] == pytest.approx(truth["frame_stiffness_Npm"], rel=0.05)
+    model = load_model("foup_x")
+    calibrate.apply(model, vals)
+    rep = calibrate.fit_report(model, home, *calibrate.target_response("foup_x", (f, h)))
+    assert rep["rms_db"] < 0.003 and abs(rep["twin_over_target_db"]) < 0.01
+    np.testing.assert_allclose(rep["twin"]["resonances_hz"], rep["target"]["resonances_hz"], rtol=1e-3)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_a_noisy_response_of_a_testbed_unlike_the_scene_is_met_in_shape(seed):
+    """hand_unit_x with every knob changed by up to +-30 % (seeds 0-9, none tuned on), its response measured with
+    1 % magnitude and 1 deg phase noise: the fitted twin meets the noiseless response to within 0.03 dB RMS
+    (measured 0.006-0.015 dB over these seeds) and every resonance to 0.3 % (measured 0.14 % at worst)."""
+    rng = np.random.default_rng(seed)
+    model = load_model("hand_unit_x")
+    scale = {k: float(np.exp(rng.uniform(-0.3, 0.3))) for k in calibrate.knob_values(model)}
+    _, f, h = _testbed("hand_unit_x", scale, 25.0)
+    noisy = h * (1 + 0.01 * rng.standard_normal(len(f))) * np.exp(1j * np.radians(rng.standard_normal(len(f))))
+    vals, home = calibrate.calibrate("hand_unit_x", frf=(f, noisy), verbose=False)
+    calibrate.apply(model, vals)
+    rep = calibrate.fit_report(model, home, *calibrate.target_response("hand_unit_x", (f, h)))
+    assert rep["rms_db"] < 0.03
+    np.testing.assert_allclose(rep["twin"]["resonances_hz"], rep["target"]["resonances_hz"], rtol=3e-3)
+
+
+def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_meet(tmp_path, capfd, monkeypatch):
+    """A response twice the testbed's (a VCA of twice the force per ampere, say) is fitted in shape, its gain said
+    as 0.50x; the copy is one file that loads from another folder, holds the fitted values, meets the response, and
+    the shipped scene is untouched."""
+    truth, f, h = _testbed("foup_x", {"clamp_stiffness_Npm": 1.15}, 15.0)
+    frf = tmp_path / "frf.csv"
+    frf.write_text(frf_csv_text(f, 2.0 * h))
+    shipped = resolve_scene("foup_x").read_bytes()
+    out = tmp_path / "scene_foup_x.xml"
+    r = run_cli(capfd, "calibrate", "foup_x", "--frf", str(frf), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "clamp_stiffness_Npm 1885.2 -> 2168" in r.stdout
+    assert "warning: at the fitted shape the twin moves 0.50x as far per ampere as the response says" in r.stdout
+    assert resolve_scene("foup_x").read_bytes() == shipped
+    monkeypatch.chdir(tmp_path.parent)
+    copy = load_model(out)
+    assert calibrate.knob_values(copy)["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=1e-3)
+    f_read, h_read = read_frf_csv(frf)
+    assert calibrate.fit_report(copy, home_qpos(copy), f_read, h_read / 2.0)["rms_db"] < 0.003
+
+
+@pytest.mark.parametrize("rows, argv, needle", [
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},1e-4,0\n" for i in range(5)), [], "has 5 frequencies, need at least 10"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + (i % 7)},1e-4,0\n" for i in range(30)), [], "not strictly increasing"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},{-1e-4 if i == 3 else 1e-4},0\n" for i in range(30)), [],
+     "f_hz and mag must be > 0"),
+    ("freq,amp,phase\n1,1,0\n", [], "header must be f_hz,mag,phase_deg"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{30 + i},1e-4,0\n" for i in range(30)), [], "has 0 points in 0.2-15 Hz"),
+    (None, ["--out", "copy.txt"], "a scene file ends in .xml"),
+    (None, ["--out", "nowhere/scene_foup_x.xml"], "does not exist"),
+    (None, ["--out", str(resolve_scene("foup_x"))], "is a shipped scene"),
+], ids=["few", "unsorted", "negative", "header", "out_of_band", "suffix", "folder", "shipped"])
+def test_bad_calibrate_input_is_refused_in_one_line_before_any_fit(tmp_path, capfd, monkeypatch, rows, argv, needle):
+    monkeypatch.chdir(tmp_path)
+    frf = tmp_path / "frf.csv"
+    truth = _testbed("foup_x", {}, 15.0)
+    frf.write_text(rows if rows is not None else frf_csv_text(truth[1], truth[2]))
+    shipped = resolve_scene("foup_x").read_bytes()
+    r = run_cli(capfd, "calibrate", "foup_x", "--frf", str(frf), *argv)
+    assert r.returncode == 2 and needle in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert resolve_scene("foup_x").read_bytes() == shipped and sorted(p.name for p in tmp_path.iterdir()) == ["frf.csv"]
+
+
+def test_a_response_outside_the_scenes_band_is_refused_by_the_api_too():
+    with pytest.raises(InputError, match="has 0 points in 0.2-25 Hz"):
+        calibrate.target_response("hand_unit_x", (np.arange(30.0, 60.0), np.ones(30, dtype=complex)))
+
+
+def test_a_response_calibrates_one_named_scene(capfd):
+    for argv in (["--frf", "frf.csv"], ["hand_unit_x", "foup_x", "--out", "scene_x.xml"]):
+        r = run_cli(capfd, "calibrate", *argv)
+        assert r.returncode == 2 and "--frf and --out calibrate one scene: name it" in r.stderr
