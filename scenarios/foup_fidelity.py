@@ -6,12 +6,12 @@ hand-unit and FOUP reductions, beside the thesis' numbers; into ``results.json``
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 from controllers.constants import FOUP_FIGURES
 from sysid.reference import KINDS
 from twin import harness
+from twin.arguments import Parser
 from twin.cli import guarded
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
@@ -21,7 +21,7 @@ from twin.studies import foup_fidelity as ff
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="oht-twin run foup_fidelity", description=__doc__)
+    p = Parser(prog="oht-twin run foup_fidelity", description=__doc__)
     p.add_argument("--seeds", default="0-4", help="seeds of each reference kind (default %(default)s)")
     p.add_argument("--kinds", default=",".join(KINDS),
                    help="comma-separated reference kinds, of " + ", ".join(KINDS) + " (default all)")

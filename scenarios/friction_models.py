@@ -1,9 +1,9 @@
 """Bearing friction laws (none, Coulomb, Stribeck, LuGre): which reproduces the thesis' 15 / 8 deg lag."""
 from __future__ import annotations
 
-import argparse
 import sys
 
+from twin.arguments import Parser
 from twin.cli import guarded
 from twin.errors import InputError
 from twin.io import run_dir
@@ -11,7 +11,7 @@ from twin.studies import friction_models
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = Parser(description=__doc__)
     p.add_argument("--points", type=int, default=6, help="log-spaced sweep frequencies per case (default 6)")
     p.add_argument("--fmin", type=float, default=0.5, help="lowest sweep frequency [Hz] (default 0.5)")
     p.add_argument("--periods", type=int, default=4, help="lock-in periods per frequency (default 4)")

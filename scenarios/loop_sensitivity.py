@@ -8,10 +8,10 @@ the open loop's unstable poles, the largest closed-loop pole and the least dampe
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 from twin import harness
+from twin.arguments import Parser
 from twin.cli import guarded
 from twin.design.controller_set import Controllers, choose
 from twin.design.tuning import SHIPPED
@@ -23,7 +23,7 @@ from twin.studies import loop_sensitivity as ls
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = Parser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="the scene (default foup_xy)")
     p.add_argument("--controllers", default=None,
                    help="comma-separated, of " + ", ".join(SHIPPED) + " (default: every one that fits the scene; "

@@ -15,6 +15,7 @@ import numpy as np
 
 from sysid.reference import DEFAULT_KIND, KINDS
 from twin import harness
+from twin.arguments import Parser, seed_value
 from twin.cli import guarded
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
@@ -24,11 +25,11 @@ from twin.studies import monte_carlo as mc
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = Parser(description=__doc__.splitlines()[0])
     p.add_argument("--scene", default="foup_xy", help="scene short name or file (default foup_xy)")
     p.add_argument("--draws", type=int, default=50, help="number of perturbed plants (default 50)")
     p.add_argument("--spread", type=float, default=0.2, help="factors uniform in [1 - s, 1 + s] (default 0.2)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the parameter draws (default 0)")
+    p.add_argument("--seed", type=seed_value, default=0, help="seed of the parameter draws (default 0)")
     p.add_argument("--seeds", default="0,5,7", help="synthetic OHT references (disturbance seeds), comma-separated (default 0,5,7)")
     p.add_argument("--kind", choices=list(KINDS), help=f"kind of the synthetic references (default {DEFAULT_KIND})")
     p.add_argument("--ilc-model-update", action="store_true",

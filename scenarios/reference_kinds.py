@@ -1,12 +1,12 @@
 """The synthetic reference kinds side by side: acceleration spectra and where the displacement power sits."""
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 
 from twin import harness
+from twin.arguments import Parser
 from twin.cli import guarded
 from twin.errors import InputError
 from twin.io import run_dir
@@ -14,7 +14,7 @@ from twin.studies import reference_kinds
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = Parser(description=__doc__)
     p.add_argument("--seeds", default="0-9", help="seeds of each kind (default %(default)s; ranges like 10-29)")
     p.add_argument("--axes", default="xy", choices=("x", "xy"), help="axes of the references (default xy)")
     p.add_argument("--duration", type=float, default=4.0, help="length of each reference [s] (default 4)")

@@ -9,7 +9,6 @@ its peaks move under 1 mA nudges, ``--nudges``), and a sensitivity scan of small
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import numpy as np
 
 from sysid.reference import KINDS
 from twin import harness, learn_disturbance
+from twin.arguments import Parser
 from twin.cli import guarded
 from twin.design.controller_set import choose
 from twin.disturbance import plan_disturbance, record_report
@@ -27,7 +27,7 @@ from twin.studies import robustness_families as rf
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = Parser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="a scene with a FOUP (default foup_xy)")
     p.add_argument("--seeds", default="0-4", help="seeds of each reference kind (default %(default)s)")
     p.add_argument("--impact-seeds", default="0-4", help="seeds of the played impact currents (default %(default)s)")

@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 
 from twin import harness
+from twin.arguments import seed_value
 from twin.cli import guarded
 from twin.studies import sensor_models
 
@@ -15,7 +16,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--qpd-densities-nm", help="photodiode white-noise densities [nm/sqrt(Hz)] (default 1,10,100)")
     p.add_argument("--qpd-bandwidths-hz", help="photodiode front-end corners [Hz] (default 1000,5000)")
     p.add_argument("--qpd-order", type=int, default=1, choices=(1, 2), help="Butterworth order of the front end (default 1)")
-    p.add_argument("--noise-seed", type=int, default=0, help="seed of the photodiode noise (default 0)")
+    p.add_argument("--noise-seed", type=seed_value, default=0, help="seed of the photodiode noise (default 0)")
     args = p.parse_args(argv)
     sensors = sensor_models.grid(
         harness.parse_numbers(args.encoders_um, "--encoders-um", sensor_models.ENCODERS_M, 1e-6),

@@ -1,16 +1,16 @@
 """System identification as in section 3.2 (Figures 3-3 to 3-8): lock-in sweep, TF fit and time-domain check."""
 from __future__ import annotations
 
-import argparse
 import sys
 
+from twin.arguments import Parser
 from twin.cli import guarded
 from twin.io import run_dir
 from twin.studies import system_identification
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = Parser(description=__doc__)
     p.add_argument("--scene", action="append", help="scene(s) to identify (default: all three)")
     p.add_argument("--no-friction", action="store_true", help="bearing friction off (default on, as measured)")
     p.add_argument("--timestep", type=float, help="physics step for the sweeps [s] (default: the scene's)")

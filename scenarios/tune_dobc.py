@@ -2,11 +2,11 @@
 and the shipped tuning judged on held-out references."""
 from __future__ import annotations
 
-import argparse
 import sys
 
 from sysid.reference import DEFAULT_KIND, KINDS
 from twin import harness
+from twin.arguments import Parser
 from twin.cli import guarded
 from twin.design.tuning import TUNING_SEEDS
 from twin.disturbance import plan_disturbance
@@ -22,7 +22,7 @@ JUDGE_SEEDS = "10-19"
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = Parser(description=__doc__)
     p.add_argument("--scene", default="foup_xy", help="scene to tune on (default foup_xy)")
     p.add_argument("--seeds", default=",".join(map(str, TUNING_SEEDS)), help="tuning references, comma-separated (default %(default)s)")
     p.add_argument("--kind", default=DEFAULT_KIND, choices=list(KINDS),

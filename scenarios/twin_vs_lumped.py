@@ -1,11 +1,11 @@
 """Twin vs lumped linear model in time: one force profile at small and large amplitude, friction off and on."""
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 
+from twin.arguments import Parser, seed_value
 from twin.cli import guarded
 from twin.errors import InputError
 from twin.io import run_dir
@@ -14,9 +14,9 @@ from twin.studies import twin_vs_lumped
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = Parser(description=__doc__)
     p.add_argument("--scene", default="foup_x", help="scene (default foup_x)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the force profile (default 0)")
+    p.add_argument("--seed", type=seed_value, default=0, help="seed of the force profile (default 0)")
     p.add_argument("--duration", type=float, default=6.0, help="length of the force profile [s] (default 6)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--out", help="output folder (default runs/twin_vs_lumped-<timestamp>/)")

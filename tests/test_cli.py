@@ -142,6 +142,21 @@ def test_a_scenarios_usage_and_errors_name_oht_twin_run_name(capfd):
     assert r.returncode == 0 and r.stdout.startswith("usage: oht-twin run foup_x_dobc ")
 
 
+def test_a_bad_option_is_refused_in_one_line_by_every_parser(tmp_path, capfd):
+    """argparse's own refusals (a negative seed, a value not among the choices, a number that is not one) come in one
+    line naming the command, as every other refusal, before any work: no output folder."""
+    out = tmp_path / "never"
+    for argv, needle in ((["run", "pid_simulation", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
+                         (["run", "twin_vs_lumped", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
+                         (["run", "monte_carlo", "--seed", "x"], "argument --seed: 'x' must be a whole number >= 0"),
+                         (["run", "foup_xy_dobc", "--kind", "bogus"], "argument --kind: invalid choice: 'bogus'"),
+                         (["run", "foup_x_dobc", "--duration", "two"], "argument --duration: invalid float value"),
+                         (["sweep", "hand_unit_x", "--df", "x"], "argument --df: invalid float value")):
+        r = run_cli(capfd, *argv, "--out", str(out))
+        assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, (argv, r.stderr)
+        assert r.stderr.rstrip().endswith("--help lists the options)") and not out.exists()
+
+
 def test_list_gives_each_scenario_its_whole_first_paragraph(capfd):
     """foup_xy_advanced's docstring opens with a paragraph that wraps over two lines: both are listed."""
     r = run_cli(capfd, "list")
@@ -221,9 +236,9 @@ def test_commands_refuse_what_they_cannot_do_in_one_line_before_any_work(tmp_pat
                          (["calibrate", own, "--dry-run"], "has no thesis transfer function"),
                          (["observer", "--scene", "foup_x", "--method", "tustin", "--q", "-5"], "--q -5.0 rad/s"),
                          (["observer", "--eq", "4.1", "--method", "tustin", "--q", "80"], "--q sets the low-pass"),
-                         (["reference", "--seed", "-1"], "--seed -1 must be >= 0"),
-                         (["compare", "hand_unit_x", "--seed", "-1"], "--seed -1 must be >= 0"),
-                         (["sweep", "hand_unit_x", "--seed", "-2"], "--seed -2 must be >= 0"),
+                         (["reference", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
+                         (["compare", "hand_unit_x", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
+                         (["sweep", "hand_unit_x", "--seed", "-2"], "argument --seed: -2 must be >= 0"),
                          (["reference", "--duration", "1e6"], "split the record"),
                          (["reference", "--hand-unit-peak-um", "0"], "hand-unit peak 0 um must be > 0")):
         r = run_cli(capfd, *argv, *([] if argv[0] == "calibrate" else ["--out", out]))

@@ -30,6 +30,7 @@ from sysid.csvio import current_csv_text, read_frf_csv, reference_csv_text
 from sysid.reference import DEFAULT_KIND, HAND_UNIT_PEAK_M, KINDS, oht_reference
 from twin import calibrate, compare, disturbance_cache, identify, observer_bode
 from twin import learn_disturbance as ld
+from twin.arguments import Parser, seed_value
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
 from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json, write_results
 from twin.parameters import lumped_parameters
@@ -58,8 +59,6 @@ def cmd_list(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    if args.seed < 0:
-        raise InputError(f"--seed {args.seed} must be >= 0")
     model = load_model(args.scene)  # bad scene: refused before any folder is made
     compare.thesis_eq(args.scene)
     home_qpos(model)
@@ -97,8 +96,6 @@ def cmd_compare(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    if args.seed < 0:
-        raise InputError(f"--seed {args.seed} must be >= 0")
     setup = identify.prepare_sweep(args.scene, axis=args.axis, grid=(args.fmin, args.fmax, args.df),
                                    friction=args.friction,
                                    timestep=args.timestep, target_amplitude_m=args.amplitude_um * 1e-6)
@@ -209,8 +206,6 @@ MAX_REFERENCE_SAMPLES = 1e7
 
 
 def cmd_reference(args) -> int:
-    if args.seed < 0:
-        raise InputError(f"--seed {args.seed} must be >= 0")
     if not (args.duration * args.fs <= MAX_REFERENCE_SAMPLES):
         raise InputError(f"--duration {args.duration:g} s at --fs {args.fs:g} Hz is more than "
                          f"{MAX_REFERENCE_SAMPLES:.0e} samples: split the record")
@@ -368,7 +363,7 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
+    p = Parser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
     p.add_argument("--version", action="version", version=f"oht-twin {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("list", help="scenarios with one-line descriptions")
@@ -377,7 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
                                            "amplitude.png (scenes with a FOUP)")
     s.add_argument("scene", help="scene file or short name (hand_unit_x, foup_x, foup_xy)")
     s.add_argument("--out", help="output folder (default runs/compare-<scene>-<timestamp>/)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the time-domain force profile (default 0)")
+    s.add_argument("--seed", type=seed_value, default=0, help="seed of the time-domain force profile (default 0)")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.set_defaults(func=cmd_compare)
     s = sub.add_parser("sweep", help="lock-in sweep + TF fit of one axis: frf.csv, fit.json, bode.png, validation.png")
@@ -392,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--friction", action="store_true", help="bearing friction on (the testbed as measured)")
     s.add_argument("--timestep", type=float, help="physics step for the sweep [s] (default: the scene's; 2e-4 "
                                                   "halves the time, friction off only)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the validation excitation (default 0)")
+    s.add_argument("--seed", type=seed_value, default=0, help="seed of the validation excitation (default 0)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--out", help="output folder (default runs/sweep-<scene>-<axis>-<timestamp>/)")
     s.set_defaults(func=cmd_sweep)
@@ -424,7 +419,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--kind", default=DEFAULT_KIND, choices=list(KINDS),
                    help="joint-rings (track joints ringing the suspension modes; the default) or broadband (the "
                         "thesis' description: no dominant frequency, motion changes, track gaps)")
-    s.add_argument("--seed", type=int, default=0,
+    s.add_argument("--seed", type=seed_value, default=0,
                    help="seed of the reference (same seed, duration and rate, same reference: its noise is drawn "
                         "sample by sample, so another --fs or --duration draws another Y; default 0)")
     s.add_argument("--duration", type=float, default=4.0, help="length [s] (default 4)")

@@ -23,6 +23,7 @@ from sysid.conditioning import describe as describe_conditioning
 from sysid.reference import DEFAULT_KIND, KINDS
 from twin import disturbance_cache, learn_disturbance
 from twin.actuator import Actuator
+from twin.arguments import Parser, seed_value
 from twin.disturbance import keep_clamp_check, keep_record_check, plan_disturbance
 from twin.errors import InputError
 from twin.io import partial_on_stop, run_dir, write_atomic
@@ -33,10 +34,10 @@ from twin.scenes import home_qpos, load_model
 def scenario_parser(description: str, gains: bool = True, recording: bool = False) -> argparse.ArgumentParser:
     """The options every chapter-4 scenario takes (the contract's ``oht-twin run``); ``--gains`` only where
     there is a PI controller to take them (``gains``), ``--full-rate-recording`` where it writes a recording."""
-    p = argparse.ArgumentParser(description=description)
+    p = Parser(description=description)
     p.add_argument("--reference-acc", help="acceleration reference CSV (the disturbance is learnt by ILC)")
     p.add_argument("--current", help="disturbance current CSV, played as is")
-    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic OHT reference (default 0)")
+    p.add_argument("--seed", type=seed_value, default=0, help="seed of the synthetic OHT reference (default 0)")
     p.add_argument("--kind", choices=list(KINDS),
                    help=f"kind of the synthetic OHT references (default {DEFAULT_KIND})")
     p.add_argument("--duration", type=float,
