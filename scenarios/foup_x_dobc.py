@@ -1,4 +1,4 @@
-"""Open loop vs DOBC on the single-axis FOUP system (Figure 4-9; observer by eq 4.7's recipe, ZOH)."""
+"""Open loop vs the twin DOBC on the single-axis FOUP system (Figure 4-9), beside the thesis' recipe (eq 4.7, ZOH)."""
 from __future__ import annotations
 
 import sys

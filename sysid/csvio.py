@@ -135,7 +135,14 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     base = t0 + k * dt
     off = np.abs(t - base) / dt
     tol = GRID_TOL_PERIODS + half / dt  # jitter, and rounding to the digit each timestamp is written to
-    if np.any(off > tol):  # a rate that drifts
+    if np.any(off > tol):  # a rate that drifts, or a clock that jumps by less than a step's check sees
+        # one step that holds most of the timestamps' spread about the base is a jump there, not a drift
+        j = int(np.argmax(np.abs(dts - step)))
+        if abs(dts[j] - step) >= 0.5 * float(np.ptp(t - base)):
+            raise InputError(f"{path}: time_s is not uniform: the clock jumps by {1e3 * (dts[j] - step):+.3g} ms "
+                             f"({(dts[j] - step) / step:+.2f} sample periods) to line {line_of[j + 1]} (t = "
+                             f"{float(t[j + 1])!r} s), the record's step elsewhere {step:.6g} s: samples before and "
+                             f"after it are not on one time base; resample the record onto one rate first{coarse}")
         i = int(np.argmax(off > tol))
         raise InputError(f"{path}: time_s is not uniform: line {line_of[i]} (t = {float(t[i])!r} s) lies "
                          f"{off[i]:.2f} sample periods off the record's uniform time base of {dt:.6g} s (allowed "

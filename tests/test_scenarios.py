@@ -66,7 +66,7 @@ def test_pid_simulation_writes_contract_results_and_a_recording(tmp_path, short_
 def test_the_lag_estimator_reads_a_known_delay_and_qs_phase_on_a_sine():
     """Eqs 4.4-4.6's peak-to-peak method (twin.studies.do_phase_lag.lags) on sines whose amplitude ramps up (the
     largest peaks last): an exact 4 ms delay reads as omega tau (measured within 0.24 deg), Q = 150^2/(s+150)^2
-    alone as its phase lag, eq 4.6 (measured within 0.67 deg)."""
+    alone as its phase lag, eq 4.5 (measured within 0.67 deg)."""
     t = np.arange(15000) * 1e-4
     for w in (100.0, 296.5, 432.3):
         x = (t / t[-1]) * np.sin(w * t)
@@ -97,7 +97,7 @@ def test_the_observer_lags_as_q_does_and_bearing_friction_adds_to_it(short_curre
 
 def test_on_a_ringing_transient_the_peak_method_strays_from_eq_4_6_with_q_alone():
     """No twin, no observer: the synthetic references' X acceleration (seeds 0-5, joint-rings) through Q alone,
-    read by eqs 4.4-4.6 at the two largest peaks. The method, exact on a sine (the test above), strays from eq 4.6
+    read by eqs 4.4-4.6 at the two largest peaks. The method, exact on a sine (the test above), strays from eq 4.5
     on these transients both ways: measured -10.3 to +23.7 deg. So a gap like do_phase_lag's on seed 0 (57.1 vs
     70.5 deg, Q alone 51.6) is the method's reading of a transient, not the observer's lag."""
     deviation = []
@@ -113,7 +113,7 @@ def test_on_a_ringing_transient_the_peak_method_strays_from_eq_4_6_with_q_alone(
 
 @pytest.mark.slow
 def test_do_phase_lag_follows_eqs_4_4_to_4_6(tmp_path, short_current, capfd):
-    """On Table 4.1's frequencies as steady sines the twin's observer lags by eq 4.6 (measured 129.1 vs 126.3 deg
+    """On Table 4.1's frequencies as steady sines the twin's observer lags by eq 4.5 (measured 129.1 vs 126.3 deg
     at 296.5 rad/s, 134.1 vs 141.8 at 432.3: the encoder's 28 counts there). Every row read on the disturbance
     carries the same method's reading of Q alone on the actual force."""
     r = _run(capfd, "do_phase_lag", "--current", str(short_current), "--out", str(tmp_path))

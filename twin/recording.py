@@ -2,13 +2,18 @@
 
 Entity tree (SI units, one child per run so open and closed loop overlay in the same plot):
 
-    hand_unit/{x,y}/<run>                    hand-unit displacement [m]
+    hand_unit/{x,y}/<run>                    hand-unit displacement [um]
     foup/acc/{x,y}/<run>                     FOUP acceleration [m/s^2]
-    control_vca/{x,y}/stroke/<run>           moving-mass stroke [m], with stroke/limit_{lo,hi} (+-11.2 mm)
+    control_vca/{x,y}/stroke/<run>           moving-mass stroke [mm], with stroke/limit_{lo,hi} (+-11.2 mm)
     control_vca/{x,y}/current/<run>          control coil current [A]
     disturbance/{x,y}/<run>                  actuation coil current [A]
     world/...                                bodies and cables of the main run, downsampled
     cases/<case>/hand_unit/{x,y}/<run>, ...  more runs, by case (``cases``), each case in its own tab
+
+The displacements are logged in um and mm, the units the plots are read in (in metres the viewer's axis ticks
+round to 0). One legend, on the first plot, names the runs for all of them (the colours are the same throughout);
+a thesis recipe's run (``*_thesis``) is drawn thin and translucent, so that the scenario's own controller shows
+through where the recipe chatters at its limit.
 
 Bulk data goes through ``rr.send_columns``; static metadata (names, colours, geometry) is logged once.
 The file is written by a recording stream of its own (no viewer, no display needed).
@@ -65,16 +70,17 @@ def _series(rec, path: str, t: np.ndarray, values: np.ndarray, bucket: int = 1) 
 
 
 def _plots(axes: str, has_foup: bool, prefix: str = "") -> list:
-    """One time-series view per signal and axis, under ``prefix`` (a case's subtree, or the main runs')."""
-    plots = [rrb.TimeSeriesView(origin=f"{prefix}/hand_unit/{a}", name=f"hand unit {a} [m]") for a in axes]
+    """One time-series view per signal and axis, under ``prefix`` (a case's subtree, or the main runs'); the first
+    holds the legend of them all."""
+    views = [(f"hand_unit/{a}", f"hand unit {a} [um]") for a in axes]
     if has_foup:
-        plots += [rrb.TimeSeriesView(origin=f"{prefix}/foup/acc/{a}", name=f"FOUP acc {a} [m/s^2]") for a in axes]
-    plots += [rrb.TimeSeriesView(origin=f"{prefix}/control_vca/{a}/stroke", name=f"stroke {a} [m]") for a in axes]
-    plots += [rrb.TimeSeriesView(origin=f"{prefix}/control_vca/{a}/current", name=f"control current {a} [A]")
-              for a in axes]
-    plots += [rrb.TimeSeriesView(origin=f"{prefix}/disturbance/{a}", name=f"disturbance current {a} [A]")
-              for a in axes]
-    return plots
+        views += [(f"foup/acc/{a}", f"FOUP acc {a} [m/s^2]") for a in axes]
+    views += [(f"control_vca/{a}/stroke", f"stroke {a} [mm] (black: end stops)") for a in axes]
+    views += [(f"control_vca/{a}/current", f"control current {a} [A]") for a in axes]
+    views += [(f"disturbance/{a}", f"disturbance current {a} [A]") for a in axes]
+    return [rrb.TimeSeriesView(origin=f"{prefix}/{origin}", name=name,
+                               plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop, visible=k == 0))
+            for k, (origin, name) in enumerate(views)]
 
 
 def blueprint(axes: str, has_foup: bool, with_3d: bool, cases=()) -> rrb.Blueprint:
@@ -118,10 +124,11 @@ def _runs(rec, prefix: str, runs: dict[str, Run], axes: str, has_foup: bool, buc
     """``runs``' time series under ``prefix``, and the end stops at +-``stroke_m`` [m] beside the strokes."""
     first = next(iter(runs.values()))
     for c, (name, r) in enumerate(runs.items()):
-        color = _COLORS[c % len(_COLORS)]
+        recipe = name.endswith("_thesis")  # drawn under the scenario's own runs' lines
+        color, width = (*_COLORS[c % len(_COLORS)], 90 if recipe else 255), 0.8 if recipe else 1.5
         for i, a in enumerate(axes):
-            signals = {f"{prefix}hand_unit/{a}/{name}": r.hand_unit[:, i],
-                       f"{prefix}control_vca/{a}/stroke/{name}": r.moving_mass[:, i],
+            signals = {f"{prefix}hand_unit/{a}/{name}": 1e6 * r.hand_unit[:, i],
+                       f"{prefix}control_vca/{a}/stroke/{name}": 1e3 * r.moving_mass[:, i],
                        f"{prefix}control_vca/{a}/current/{name}": r.control_current[:, i],
                        f"{prefix}disturbance/{a}/{name}": r.disturbance_current[:, i]}
             if has_foup:
@@ -129,11 +136,11 @@ def _runs(rec, prefix: str, runs: dict[str, Run], axes: str, has_foup: bool, buc
             for entity, values in signals.items():
                 # zoomed out, the viewer aggregates points per pixel: min/max keeps every peak on screen (its
                 # default averages them, and a 30 s run then showed a third of its largest current)
-                rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[1.5], aggregation_policy="minmax"),
-                       static=True, recording=rec)
+                rr.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[width],
+                                              aggregation_policy="minmax"), static=True, recording=rec)
                 _series(rec, entity, r.t, values, bucket)
     for a in axes:
-        for label, v in (("limit_hi", stroke_m), ("limit_lo", -stroke_m)):
+        for label, v in (("limit_hi", 1e3 * stroke_m), ("limit_lo", -1e3 * stroke_m)):
             entity = f"{prefix}control_vca/{a}/stroke/{label}"
             rr.log(entity, rr.SeriesLines(colors=[(0, 0, 0)], names=["end stop"], widths=[1.0]), static=True,
                    recording=rec)

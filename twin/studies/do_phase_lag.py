@@ -6,7 +6,7 @@ observes, continuous (sampled by ZOH as a plant) and discrete (Tustin at the loo
 with the actual actuation-VCA force. The lag is measured as the thesis does, peak to peak (:func:`lags`),
 beside Q's theoretical lag, the same method on the actual force through Q alone (:func:`q_filtered`: what the
 method reads of Q's lag on this signal) and Table 4.1, and on steady sines at Table 4.1's frequencies
-(:func:`sine_lags`), where the method reads the phase lag of eq 4.6.
+(:func:`sine_lags`), where the method (eq 4.6) reads the phase lag of eq 4.5.
 """
 from __future__ import annotations
 
@@ -111,7 +111,7 @@ def sine_lags(model: mujoco.MjModel, observer_sos: np.ndarray, *, duration_s: fl
     """Table 4.1's frequencies as steady sines: the actuation VCA driven at each ``omega`` (amplitude ramped up
     over ``duration_s``, so the largest peaks come last, after Q's transient), the encoder's view of the hand
     unit through the discrete observer, and the lag at the two largest peaks (:func:`lags`). On a sine the
-    method reads the phase lag eq 4.6 gives."""
+    method (eq 4.6) reads the phase lag eq 4.5 gives."""
     dt = float(model.opt.timestep)
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     t = np.arange(int(round(duration_s / dt))) * dt

@@ -1,4 +1,4 @@
-"""Open loop vs DOBC on the single-axis FOUP system (Figure 4-9; observer by eq 4.7's recipe, ZOH).
+"""Open loop vs the twin DOBC on the single-axis FOUP system (Figure 4-9), beside the thesis' recipe (eq 4.7, ZOH).
 
 The study of :mod:`twin.studies.foup_dobc` on ``scene_foup_x``, beside the thesis' peaks (section 4.3).
 """
