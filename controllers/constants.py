@@ -73,11 +73,6 @@ THRESHOLD_SHARE = 0.3
 #: Figures 4-4 / 4-7, Table 4.2, as printed: testbed + hand unit, largest peak [um] and its reductions
 TESTBED_RESULTS = {"open_loop_peak_um": 870.0, "pid_peak_um": 315.0, "dobc_peak_um": 222.5, "pid_reduction": 0.64,
                    "dobc_reduction": 0.74}
-#: the thesis' open-loop -> closed-loop peaks of the FOUP experiments, as printed (section 4.3)
-FOUP_X_RESULTS = {"hand_unit_x": "773.75 -> 352.5 um", "foup_acc_x": "2.55 -> 2.15 m/s^2"}
-FOUP_XY_X_ONLY_RESULTS = {"hand_unit_x": "445 -> 275 um", "foup_acc_x": "4.70 -> 4.09 m/s^2"}
-FOUP_XY_RESULTS = {"hand_unit_x": "816.25 -> 506.25 um (-38 %)", "foup_acc_x": "6.11 -> 3.53 m/s^2 (-42 %)",
-                   "hand_unit_y": "736.25 -> 538.75 um (-27 %)", "foup_acc_y": "3.85 -> 2.59 m/s^2 (-33 %)"}
 #: section 5.2, eq 5.1: momentum available [N s]; the multi-axis X FOUP peak's velocity change [m/s] and the
 #: momentum it takes [N s] (0.077 m/s x 12 kg)
 MOMENTUM_AVAILABLE_NS = 0.86

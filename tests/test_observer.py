@@ -109,11 +109,13 @@ def test_observer_q_is_the_low_pass_built_into_the_observer():
 
 def test_the_observer_as_a_python_control_tf_and_as_a_file(tmp_path, capfd):
     """``DiscreteObserver.tf()`` is eq 4.3 as a discrete control.TransferFunction with eq 4.1's DC gain (Tustin
-    keeps it); ``--out`` writes the JSON the command prints."""
+    keeps it); ``--out`` writes the JSON the command prints, with its units block first."""
     obs = discretize(THESIS_TFS["4.1"].tf, 1e-4, "tustin")
     tf = obs.tf()
     assert isinstance(tf, control.TransferFunction) and tf.dt == 1e-4
     assert tf.dcgain() == pytest.approx(float(np.real(THESIS_TFS["4.1"].tf(0))), rel=1e-9)
     r = run_cli(capfd, "observer", "--eq", "4.1", "--method", "tustin", "--out", tmp_path / "obs")
     assert r.returncode == 0
-    assert json.loads((tmp_path / "obs" / "observer.json").read_text()) == json.loads(r.stdout)
+    written = json.loads((tmp_path / "obs" / "observer.json").read_text())
+    assert list(written)[0] == "units" and written["units"]["dt"] == "s"
+    assert {k: v for k, v in written.items() if k != "units"} == json.loads(r.stdout)

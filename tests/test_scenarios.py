@@ -249,7 +249,8 @@ def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):
 
     metrics = {"hand_unit_x": metric(4.5e-4, 4.9e-4), "foup_acc_x": metric(0.21, 0.2101),
                "foup_acc_y": metric(0.23, 0.30), "end_stop_hits": 0, "saturation_fraction": 0.0}
-    result = foup_dobc.Result("foup_xy_dobc", None, {}, {"metrics": metrics, "thesis_recipe_metrics": metrics}, {})
+    result = foup_dobc.Result("foup_xy_dobc", None, {}, {"metrics": metrics, "thesis_recipe_metrics": metrics,
+                                                         "thesis": foup_dobc.thesis_peaks("4-12")})
     foup_dobc.print_summary(result)
     out = capsys.readouterr().out.splitlines()
     assert out[0].endswith("thesis recipe   thesis")  # the project's own reference: the thesis' column as it is

@@ -32,7 +32,7 @@ from twin import calibrate, compare, disturbance_cache, identify, observer_bode
 from twin import learn_disturbance as ld
 from twin.arguments import Parser, seed_value
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
-from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_json, write_results
+from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_results
 from twin.parameters import lumped_parameters
 from twin.scenes import SCENES, has_foup, home_qpos, load_model, resolve_scene, scene_name
 
@@ -252,7 +252,7 @@ def cmd_observer(args) -> int:
     out = {**disc.to_json(), "source": source}
     print(json.dumps(out))
     if folder is not None:
-        write_json(folder / "observer.json", out)
+        write_results(folder / "observer.json", out)
         save_figure(observer_bode.observer_bode_figure(tf, disc, f"{source}; {args.method}", scale), folder / "bode.png")
         print(f"  wrote {folder / 'observer.json'} and {folder / 'bode.png'}", file=sys.stderr)
     return 0

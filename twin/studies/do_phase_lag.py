@@ -172,16 +172,40 @@ def print_summary(result: Result) -> None:
 
 
 def figure(result: Result):
-    """The actual disturbance force and the force the continuous and the discrete observers see."""
+    """The actual disturbance force and the force the continuous and the discrete observers see; below, as Figure
+    4-6 zooms in, each peak the lag is read at, with its t1, t2 (actual force) and t3 (observed) marked."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    n = max(len(result.lags), 1)
+    fig = plt.figure(figsize=(10, 6.2))
+    grid = fig.add_gridspec(2, n, height_ratios=[3, 2])
+    ax = fig.add_subplot(grid[0, :])
     t = result.t
-    ax.plot(t, result.actual_n, "k-", lw=1.0, label="actual disturbance force")
-    ax.plot(t, result.observed_continuous_n, "r-", lw=0.8, label="observed, continuous D.O.")
-    ax.plot(t, result.observed_discrete_n, "y--", lw=0.8, label="observed, discrete D.O. (Tustin, 10 kHz)")
+    traces = ((result.actual_n, "k-", 1.0, "actual disturbance force"),
+              (result.observed_continuous_n, "r-", 0.8, "observed, continuous D.O."),
+              (result.observed_discrete_n, "y--", 0.8, "observed, discrete D.O. (Tustin, 10 kHz)"))
+    for series, style, lw, label in traces:
+        ax.plot(t, series, style, lw=lw, label=label)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("force [N]")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, frameon=False)
     ax.grid(True, alpha=0.3)
+    for k, row in enumerate(result.lags):
+        lo, hi = row["t1_s"] - 0.4 * (row["t2_s"] - row["t1_s"]), row["t2_s"] + 0.4 * (row["t2_s"] - row["t1_s"])
+        ax.axvspan(lo, hi, color="b", alpha=0.1)
+        zoom = fig.add_subplot(grid[1, k])
+        keep = (t >= lo) & (t <= hi)
+        for series, style, lw, _ in traces:
+            zoom.plot(t[keep], series[keep], style, lw=lw)
+        for key, series, marker in (("t1_s", result.actual_n, "kv"), ("t2_s", result.actual_n, "kv"),
+                                    ("t3_s", result.observed_discrete_n, "rv")):
+            at = int(np.argmin(np.abs(t - row[key])))
+            zoom.plot(t[at], series[at], marker, ms=6)
+            zoom.annotate(key[:2], (t[at], series[at]), textcoords="offset points", xytext=(0, 6), ha="center",
+                          fontsize=8)
+        zoom.set_title(f"peak {k + 1}: {row['omega_rad_s']:.1f} rad/s, lag {row['measured_lag_deg']:.1f} deg "
+                       f"(eq 4.6)", fontsize=9)
+        zoom.set_xlabel("time [s]")
+        zoom.grid(True, alpha=0.3)
+    fig.suptitle(f"do_phase_lag on {SCENE}: {result.results['disturbance']}", fontsize=10)
     fig.tight_layout()
     return fig

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import mujoco
 
-from controllers.constants import OBSERVER_Q_FOUP_RAD_S
+from controllers.constants import FOUP_FIGURES, OBSERVER_Q_FOUP_RAD_S
 from controllers.dobc import PIGains
 from twin.actuator import scene_actuator
 from twin.closed_loop import Run, run
@@ -20,7 +20,7 @@ from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 from twin.disturbance import Disturbance
 from twin.io import plot_stroke, pyplot, run_each, save_figure, time_label, write_results
 from twin.learn_disturbance import authority_text
-from twin.metrics import change_text, clamp_text, results
+from twin.metrics import change_text, clamp_text, reduction, results
 from twin.recording import write_recording
 
 
@@ -32,7 +32,6 @@ class Result:
     model: mujoco.MjModel
     runs: dict[str, Run]
     results: dict
-    thesis: dict
 
 
 def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
@@ -40,7 +39,18 @@ def controllers_for_gains(model: mujoco.MjModel, gains: PIGains) -> dict:
     return {"dobc": twin_dobc(model, "x", gains=gains)}
 
 
-def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, name: str, thesis: dict,
+def thesis_peaks(figure: str) -> dict:
+    """The thesis' open- and closed-loop peaks of one FOUP figure (:data:`controllers.constants.FOUP_FIGURES`,
+    section 4.3) per contract signal, as the twin's metrics hold theirs: ``{"hand_unit_x": {"open_loop_peak",
+    "closed_loop_peak", "reduction"}, ...}`` [m, m/s^2, 1], with ``figure``."""
+    out = {"figure": figure}
+    for a, peaks in FOUP_FIGURES[figure]["axes"].items():
+        for sig, (o, c) in ((f"hand_unit_{a}", peaks["hand_unit_m"]), (f"foup_acc_{a}", peaks["foup_acc_mps2"])):
+            out[sig] = {"open_loop_peak": o, "closed_loop_peak": c, "reduction": reduction(o, c)}
+    return out
+
+
+def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, name: str, figure: str,
           x_only: bool = False, gains: PIGains | None = None, q_rad_s: float = OBSERVER_Q_FOUP_RAD_S,
           method: str = "zoh", progress: bool = True) -> Result:
     """Open loop, twin DOBC and the thesis' recipe on ``dist``; ``x_only``: both stingers connected, only the
@@ -67,9 +77,9 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
                      "thesis_q_rad_s": q_rad_s},
         "tuning": asdict(TWIN_TUNING), "gains_si": None if gains is None else asdict(gains),
         "thesis_recipe_metrics": results(runs, "dobc_thesis")["metrics"],
-        "thesis": thesis})
+        "thesis": thesis_peaks(figure)})
     res["worse_than_open_loop"] = worse_signals(res["metrics"])
-    return Result(name, model, runs, res, thesis)
+    return Result(name, model, runs, res)
 
 
 def save(s: Result, out: Path, full_rate: bool = False) -> None:
@@ -108,20 +118,29 @@ def worse_signals(metrics: dict) -> list[str]:
     return worse
 
 
+def _thesis_text(peaks: dict | None, scale: float, unit: str) -> str:
+    """``773.75 -> 352.5 um (-54 %)``: the thesis' peaks as section 4.3 prints them ('' for a signal it has not)."""
+    if peaks is None:
+        return ""
+    return (f"{peaks['open_loop_peak'] * scale:g} -> {peaks['closed_loop_peak'] * scale:g} {unit} "
+            f"({change_text(peaks['reduction'])})")
+
+
 def print_summary(s: Result) -> None:
     """The summary table: open loop, twin DOBC, thesis recipe, beside the thesis' numbers."""
-    res, thesis = s.results, s.thesis
-    th = res["thesis_recipe_metrics"]
+    res = s.results
+    th, thesis = res["thesis_recipe_metrics"], res["thesis"]
     # on a user's record the thesis' numbers are still those of the testbed on the thesis' own record
     own = "thesis (on its own record)" if "record_displacement_band_shares" in res else "thesis"
     print(f"{'signal':<14} {'open loop':>15} {'DOBC':>15} {'change':>8} {'thesis recipe':>14}   {own}")
     for sig, m in res["metrics"].items():
         if isinstance(m, dict):
-            scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
-            opened = f"{m['open_loop_peak'] * scale:.2f} {unit}"
-            closed = f"{m['closed_loop_peak'] * scale:.2f} {unit}"
+            # um to the hundredth; an acceleration to three digits (a nearly still axis reads 0.0091, not 0.01)
+            scale, unit, form = (1e6, "um", ".2f") if sig.startswith("hand_unit") else (1.0, "m/s^2", ".3g")
+            opened = f"{m['open_loop_peak'] * scale:{form}} {unit}"
+            closed = f"{m['closed_loop_peak'] * scale:{form}} {unit}"
             print(f"{sig:<14} {opened:>15} {closed:>15} {change_text(m['reduction']):>8} "
-                  f"{change_text(th[sig]['reduction']):>14}   {thesis.get(sig, '')}")
+                  f"{change_text(th[sig]['reduction']):>14}   {_thesis_text(thesis.get(sig), scale, unit)}")
     m = res["metrics"]
     print(f"end-stop hits {m['end_stop_hits']} (thesis recipe {th['end_stop_hits']}), saturated "
           f"{100 * m['saturation_fraction']:.0f} % of samples (thesis recipe {100 * th['saturation_fraction']:.0f} %)")

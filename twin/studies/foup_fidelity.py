@@ -167,8 +167,9 @@ def print_summary(s: Result) -> None:
             th = s.results["thesis"][fig][a]
             for kind, q in per_kind.items():
                 r = q["ratio_per_s2"]
-                print(f"{fig:<7}{a:<5}{kind:<13}{r['median']:>9.3g} [{r['min']:.2g}, {r['max']:.2g}]"
-                      f"{th['ratio_per_s2']:>9.3g}{q['rigid_ratio_per_s2']['median']:>12.3g}"
+                # ratios of tens to thousands per s^2: whole numbers, one format throughout
+                print(f"{fig:<7}{a:<5}{kind:<13}{r['median']:>9.0f} [{r['min']:.0f}, {r['max']:.0f}]"
+                      f"{th['ratio_per_s2']:>9.0f}{q['rigid_ratio_per_s2']['median']:>12.0f}"
                       f"{q['pulse_width_s']['median'] * 1e3:>12.1f}{change_text(q['hand_unit_reduction']['median']):>9}"
                       f"{change_text(q['foup_reduction']['median']):>10}  {change_text(th['hand_unit_reduction'])} / "
                       f"{change_text(th['foup_reduction'])}")

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import mujoco
 
-from controllers.constants import FOUP_XY_X_ONLY_RESULTS
 from controllers.dobc import PIGains
 from twin.disturbance import Disturbance
 from twin.studies import foup_dobc
@@ -23,5 +22,5 @@ SCENE = "foup_xy"
 def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains | None = None,
           progress: bool = True) -> Result:
     """Open loop, twin DOBC and the thesis' recipe on ``dist`` (:func:`twin.studies.foup_dobc.study`)."""
-    return foup_dobc.study(model, dist, out, scene=SCENE, name=NAME, thesis=FOUP_XY_X_ONLY_RESULTS, x_only=True, gains=gains,
+    return foup_dobc.study(model, dist, out, scene=SCENE, name=NAME, figure="4-11", x_only=True, gains=gains,
                            progress=progress)

@@ -98,7 +98,8 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
                     full_rate=full_rate,
                     cases={c: {"open_loop": ol, "pid": pi} for c, (ol, pi) in s.cases.items()})
     save_figure(figure({**s.cases, "profile": (s.runs["open_loop"], s.runs["pid"])},
-                       scene_actuator(s.model, "x")["stroke_m"], s.results.get("record_start_s", 0.0)),
+                       scene_actuator(s.model, "x")["stroke_m"], s.results.get("record_start_s", 0.0),
+                       title=f"{NAME} on {SCENE}: the twin's double PI; profile {s.results['disturbance']}"),
                 out / f"{NAME}.png")
     write_results(out / "results.json", s.results)
 
@@ -114,10 +115,10 @@ def print_summary(s: Result) -> None:
           f"{change_text(THESIS['reduction'])}); end-stop hits {s.results['metrics']['end_stop_hits']}")
 
 
-def figure(rows: dict, stroke_m: float, record_start_s: float = 0.0):
+def figure(rows: dict, stroke_m: float, record_start_s: float = 0.0, title: str | None = None):
     """Per case (name -> (open, PI) runs): the hand-unit displacement, open loop and double PI, and beside it
     the magnets' strokes against their end stops at +-``stroke_m`` [m]; the last row's time axis (the profile's)
-    says where its reference starts (``record_start_s`` [s])."""
+    says where its reference starts (``record_start_s`` [s]); ``title``: the scenario and its disturbance."""
     plt = pyplot()
     fig, grid = plt.subplots(len(rows), 2, figsize=(13, 2.2 * len(rows)), sharex=False, squeeze=False,
                              width_ratios=[3, 2])
@@ -133,5 +134,7 @@ def figure(rows: dict, stroke_m: float, record_start_s: float = 0.0):
     grid[0, 0].legend(fontsize=8, loc="upper right")
     for a in grid[-1]:
         a.set_xlabel(time_label(record_start_s))
+    if title:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig

@@ -73,10 +73,10 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains
     threshold = THRESHOLD_SHARE * float(np.max(np.abs(ol)))
     table = peak_ratios(runs["open_loop"].t, ol, {k: runs[k].hand_unit[:, 0] for k in ("pid", "dobc")})
     within = {k: bool(np.max(np.abs(runs[k].hand_unit[:, 0])) <= threshold) for k in ("pid", "dobc")}
-    other = {k: results(runs, k)["metrics"] for k in ("pid", "pid_thesis", "dobc_thesis")}
+    recipes = {k: results(runs, k)["metrics"] for k in ("pid_thesis", "dobc_thesis")}
     res = results(runs, "dobc", extra={**info, "table_4_2": table, "threshold_30_percent_m": threshold,
-                                       "within_threshold": within, "pid_metrics": other["pid"],
-                                       "thesis_recipe_metrics": other, "tuning": asdict(TWIN_TUNING),
+                                       "within_threshold": within, "pid_metrics": results(runs, "pid")["metrics"],
+                                       "thesis_recipe_metrics": recipes, "tuning": asdict(TWIN_TUNING),
                                        "thesis": dict(TESTBED_RESULTS),
                                        "gains_si": None if gains is None else asdict(gains)})
     return Result(model, runs, threshold, res)
@@ -88,7 +88,8 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
     write_recording(out / "recording.rrd", s.runs, title=NAME, model=s.model, poses=s.runs["dobc"].extra["poses"],
                     full_rate=full_rate)
     save_figure(figure(s.runs, s.threshold_m, scene_actuator(s.model, "x")["stroke_m"],
-                       s.results.get("record_start_s", 0.0)), out / f"{NAME}.png")
+                       s.results.get("record_start_s", 0.0), title=f"{NAME} on {SCENE}: {s.results['disturbance']}"),
+                out / f"{NAME}.png")
     write_results(out / "results.json", s.results)
 
 
@@ -124,7 +125,7 @@ def print_summary(s: Result) -> None:
     print("largest hand-unit peak, twin vs thesis (change vs open loop, negative: smaller)")
     print(f"{'':<22} {'open [um]':>9} {'closed [um]':>11} {'change':>7} {'end-stop hits':>13}  within {share}")
     for name in ("pid", "dobc", "pid_thesis", "dobc_thesis"):
-        m = res["metrics"] if name == "dobc" else res["thesis_recipe_metrics"][name]
+        m = {"dobc": res["metrics"], "pid": res["pid_metrics"]}.get(name) or res["thesis_recipe_metrics"][name]
         hu = m["hand_unit_x"]
         hit = res["within_threshold"].get(name)
         within = "-" if hit is None else "yes" if hit else "no"
@@ -138,10 +139,10 @@ def print_summary(s: Result) -> None:
         print(f"{label:<22} {t['open_loop_peak_um']:>9g} {peak:>11g} {change_text(red):>7} {'-':>13}  {within}")
 
 
-def figure(runs: dict, threshold_m: float, stroke_m: float, record_start_s: float = 0.0):
+def figure(runs: dict, threshold_m: float, stroke_m: float, record_start_s: float = 0.0, title: str | None = None):
     """Hand-unit displacement of the open loop, double PI and DOBC, and the threshold band [um]; below, their
     magnet strokes against the end stops at +-``stroke_m`` [m]; the time axis says where the reference starts
-    (``record_start_s`` [s])."""
+    (``record_start_s`` [s]); ``title``: the scenario, scene and disturbance."""
     plt = pyplot()
     fig, (ax, ax_s) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, height_ratios=[3, 2])
     shown = {k: runs[k] for k in SHOWN}
@@ -156,5 +157,7 @@ def figure(runs: dict, threshold_m: float, stroke_m: float, record_start_s: floa
     ax_s.set_xlabel(time_label(record_start_s))
     for a in (ax, ax_s):
         a.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
