@@ -25,7 +25,9 @@ def test_contract_signals_and_named_units_are_read_off_the_keys():
              "needed_ns_per_axis": "N s", "force_peak_n": "N", "current_peak_a": "A", "us_per_sim_sample": "us",
              "draws_per_min": "1/min", "kp_hu": "A/m", "rms_error_mps2": "m/s^2", "yaw_peak_rad": "rad",
              "end_stop_hits": "count", "iterations": "count", "nrmse_1_30hz": "1 (a ratio)",
-             "saturation_fraction": "1 (a ratio)", "body_mass:foup": "1 (factor of the nominal value)"}
+             "saturation_fraction": "1 (a ratio)", "body_mass:foup": "1 (factor of the nominal value)",
+             # a seed names a draw, a number of seeds counts them
+             "seed": "an integer (a seed)", "impact_seeds": "an integer (a seed)", "n_seeds": "count"}
     assert {k: unit_of(k) for k in cases} == cases
     assert unit_of("banana") is None and unit_of("label") is None
 

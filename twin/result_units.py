@@ -41,6 +41,7 @@ EXACT: dict[str, str] = {
     "lowest_error_iteration": "count", "trend_mps2_per_s": "m/s^2 per s",
     "parameters": "each parameter's own SI unit (kg, N/m, N s/m)",
     "level": "1 (factor on the friction law's force)", "reductions": REDUCTION, "score": REDUCTION + ", the worst over signals",
+    "tuning_score": REDUCTION + ", the worst over signals",
     "share_of_possible_reduction": "1 ((open - run) / (open - bound) of the peak)",
     "gain": "the fitted TF's gain (tf_units)",
     "max_abs_pole": "1 (|z| of the largest closed-loop pole)", "min_zeta": "1 (a damping ratio)",
@@ -136,6 +137,8 @@ def unit_of(key: str) -> str | None:
         return GAIN_WORDS[words[0] if words[0] in GAIN_WORDS else words[1]]
     if RATIO_WORDS & set(words):
         return "1 (a ratio)"
+    if words[-1] in ("seed", "seeds") and words[0] != "n":  # a seed names a draw; it counts nothing
+        return "an integer (a seed)"
     if COUNT_WORDS & set(words) or words[0] in ("n", "of", "points"):
         return "count"
     return None

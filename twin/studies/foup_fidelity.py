@@ -210,7 +210,8 @@ def figure(s: Result):
     ax_r.set_xticks(range(len(cases)), [f"Fig {f} {a}" for f, a in cases])
     ax_r.set_ylabel("open-loop FOUP peak / hand-unit peak [1/s^2]")
     ax_r.set_title("FOUP acceleration per hand-unit displacement (dots: seeds)", fontsize=10)
-    ax_r.legend(fontsize=7, loc="lower right")
+    # below the axes: inside, every corner holds some figure's seeds
+    ax_r.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, frameon=False)
     lim = [-100, 20]
     ax_d.plot(lim, lim, ":", color="0.5", lw=1)
     ax_d.set_xlabel("hand-unit peak change under the DOBC [%] (negative: smaller)")
