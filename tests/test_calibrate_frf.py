@@ -7,6 +7,7 @@ import pytest
 
 from conftest import run_cli
 from sysid.csvio import frf_csv_text, read_frf_csv
+from sysid.features import extrema, rms_db_error
 from sysid.plant import InputError
 from twin import calibrate
 from twin.equilibrium import settle
@@ -84,6 +85,39 @@ def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_me
     assert calibrate.knob_values(copy)["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=1e-3)
     f_read, h_read = read_frf_csv(frf)
     assert calibrate.fit_report(copy, home_qpos(copy), f_read, h_read / 2.0)["rms_db"] < 0.003
+
+
+@pytest.mark.slow
+def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_measurement(tmp_path, capfd):
+    """The shipped foup_x as the "testbed", measured as a testbed is: the lock-in sweep with its bearing friction
+    on (0.2 Hz grid). The copy fitted to that response, its friction in its fitted dampers (the default), swept the
+    same way meets the measurement to 0.45 dB RMS (measured 0.21 dB) and its resonances to 2 % (1.0 %); given the
+    thesis' 8 deg of Coulomb friction on top, the friction counts twice: measured 0.73 dB, the resonances 2.2 % low."""
+    def sweep(scene, name):
+        r = run_cli(capfd, "sweep", str(scene), "--friction", "--df", "0.2", "--quiet", "--out", str(tmp_path / name))
+        assert r.returncode == 0, r.stderr
+        return read_frf_csv(tmp_path / name / "frf.csv")
+
+    f, measured = sweep("foup_x", "testbed")
+    write = tmp_path / "measured.csv"
+    write.write_text(frf_csv_text(f, measured))
+    copies = {}
+    for name, argv in (("fitted", []), ("twice", ["--friction-lag-deg", "8"])):
+        copies[name] = tmp_path / name / "scene_foup_x.xml"
+        copies[name].parent.mkdir()
+        r = run_cli(capfd, "calibrate", "foup_x", "--frf", str(write), "--out", str(copies[name]), *argv)
+        assert r.returncode == 0, r.stderr
+    # the fitted copy has no Coulomb friction of its own, the other the thesis' (0.47 N measured on this response)
+    assert load_model(copies["fitted"], friction=True).dof_frictionloss.max() == 0.0
+    assert load_model(copies["twice"], friction=True).dof_frictionloss.max() == pytest.approx(0.47, rel=0.1)
+    errors = {}
+    for name, copy in copies.items():
+        _, h = sweep(copy, f"sweep_{name}")
+        res = extrema(f, h)["resonances_hz"]
+        errors[name] = (rms_db_error(h, measured), max(abs(a / b - 1) for a, b in
+                                                       zip(res, extrema(f, measured)["resonances_hz"])))
+    assert errors["fitted"][0] < 0.45 and errors["fitted"][1] < 0.02
+    assert errors["twice"][0] > 2 * errors["fitted"][0]
 
 
 @pytest.mark.parametrize("rows, argv, needle", [

@@ -234,12 +234,14 @@ def target_response(scene: str, frf: tuple[np.ndarray, np.ndarray] | None = None
     return f_fit, h_in[inside]
 
 
-def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None,
+def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None, friction_lag_deg: float | None = None,
               verbose: bool = True) -> tuple[dict[str, float], np.ndarray]:
     """Fit one scene to its thesis TF, or to a measured frequency response ``frf`` ``(f_hz, response)`` [Hz, m/A]
     of ``disturbance_x`` to ``hand_unit_pos_x`` (:func:`target_response`); returns the knob values and the
-    settled ``home`` qpos. The fit is of the shape (one gain normalization); the bearing's friction follows
-    the thesis' low-frequency lag either way (:data:`controllers.constants.FRICTION_LAG_DEG`)."""
+    settled ``home`` qpos. The fit is of the shape (one gain normalization). The bearing's Coulomb friction is
+    set to lag the response by ``friction_lag_deg`` at low frequency (:func:`bearing_friction_n`); None: the
+    thesis' lag (:data:`controllers.constants.FRICTION_LAG_DEG`) for its TF, and none for a measured response,
+    whose own friction its fitted dampers then hold (a friction on top would count it twice)."""
     model = load_model(scene)
     eq = SCENE_TF[scene_name(scene)]
     lo = THESIS_TFS[eq].band_hz[0]
@@ -273,7 +275,8 @@ def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None,
     home = settle(model)
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     static = abs(twin_response(model, np.array([lo]), home)[0]) / gear  # at the band's foot, as the thesis' lag
-    vals["bearing_friction_N"] = bearing_friction_n(static, FRICTION_LAG_DEG[eq])
+    lag = (FRICTION_LAG_DEG[eq] if frf is None else 0.0) if friction_lag_deg is None else friction_lag_deg
+    vals["bearing_friction_N"] = bearing_friction_n(static, lag)
     if has_foup(model):
         vals.update(clamp_stop_values(model, home))
     if verbose:
@@ -295,10 +298,10 @@ def fit_report(model: mujoco.MjModel, home: np.ndarray, f_hz: np.ndarray, ref: n
 
 
 def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: dict[str, float],
-                  vals: dict[str, float], home: np.ndarray) -> list[str]:
+                  vals: dict[str, float], home: np.ndarray, friction_lag_deg: float | None = None) -> list[str]:
     """What a fit to a measured response ``frf`` (read from ``path``) did, for the console: how the twin meets it
     (:func:`fit_report`), each knob from the scene's value (``before``) to the fitted one (``vals``), the bearing's
-    friction (from the thesis' lag, not from the response), and a gain more than :data:`GAIN_WARN_DB` off."""
+    friction (``friction_lag_deg`` as :func:`calibrate` took it), and a gain more than :data:`GAIN_WARN_DB` off."""
     model = load_model(scene)
     apply(model, vals)
     f_hz, ref = target_response(scene, frf)
@@ -316,8 +319,10 @@ def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: 
              f"twin's)",
              "  " + ", ".join(f"{k} {before[k]:.5g} -> {vals[k]:.5g} ({100 * (vals[k] / before[k] - 1):+.1f} %)"
                               for k in before),
-             f"  bearing friction {vals['bearing_friction_N']:.3g} N from the thesis' {FRICTION_LAG_DEG[eq]:g} deg "
-             f"lag at 200 um (eq {eq}), not from the response"]
+             f"  bearing friction {vals['bearing_friction_N']:.3g} N, lagging the response by {friction_lag_deg:g} deg "
+             f"at 200 um (--friction-lag-deg; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)" if friction_lag_deg else
+             "  bearing friction none: the response's own friction is in the fitted dampers (--friction-lag-deg "
+             f"adds a Coulomb friction of that lag at 200 um; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)"]
     if abs(rep["twin_over_target_db"]) > GAIN_WARN_DB:
         lines.append(f"  warning: at the fitted shape the twin moves {10 ** (rep['twin_over_target_db'] / 20):.2f}x "
                      f"as far per ampere as the response says: the actuation VCA's force per ampere (its gear, "

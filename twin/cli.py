@@ -308,6 +308,8 @@ def cmd_calibrate(args) -> int:
     if out is not None and out.resolve() in {resolve_scene(name) for name in SCENES}:
         raise InputError(f"--out {out} is a shipped scene: without --out calibrate rewrites it in place, its "
                          f"includes kept")
+    if args.friction_lag_deg is not None and (args.frf is None or not 0 <= args.friction_lag_deg < 90):
+        raise InputError(f"--friction-lag-deg {args.friction_lag_deg:g} goes with --frf and must be in [0, 90) deg")
     frf = None if args.frf is None else read_frf_csv(args.frf)
     for scene in scenes:
         load_model(scene)  # an unknown scene, or one with no thesis TF to fit to, is refused before any fit
@@ -319,8 +321,8 @@ def cmd_calibrate(args) -> int:
             vals, home = calibrate.calibrate(scene)
         else:
             before = calibrate.knob_values(load_model(scene))
-            vals, home = calibrate.calibrate(scene, frf=frf, verbose=False)
-            for line in calibrate.frf_fit_lines(scene, args.frf, frf, before, vals, home):
+            vals, home = calibrate.calibrate(scene, frf=frf, friction_lag_deg=args.friction_lag_deg, verbose=False)
+            for line in calibrate.frf_fit_lines(scene, args.frf, frf, before, vals, home, args.friction_lag_deg):
                 print(line)
         if args.dry_run:
             print(f"  {scene_name(scene)}: --dry-run, nothing written")
@@ -445,6 +447,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--frf", metavar="FRF.csv", help="fit one scene to this measured response instead, f_hz,mag,phase_deg "
                    "of the hand unit's X position per actuation-VCA current [m/A] as oht-twin sweep writes it "
                    "(default: the scene's thesis TF)")
+    s.add_argument("--friction-lag-deg", type=float, metavar="DEG",
+                   help="with --frf: give the copy a bearing Coulomb friction that lags the response by DEG [deg] at 200 um "
+                        "(default 0: a measured response's friction is in its fitted dampers)")
     s.add_argument("--out", metavar="SCENE.xml", help="write one scene's calibrated copy here, one self-contained file "
                    "(default: rewrite the scene file in place)")
     s.add_argument("--dry-run", action="store_true", help="fit and print, do not write the scene files (default: write)")
