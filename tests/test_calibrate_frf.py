@@ -121,7 +121,8 @@ def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_meas
 
 
 @pytest.mark.parametrize("rows, argv, needle", [
-    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},1e-4,0\n" for i in range(5)), [], "has 5 frequencies, need at least 10"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},1e-4,0\n" for i in range(5)), [],
+     "has 5 frequencies, need at least 10"),
     ("f_hz,mag,phase_deg\n" + "".join(f"{1 + (i % 7)},1e-4,0\n" for i in range(30)), [], "not strictly increasing"),
     ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},{-1e-4 if i == 3 else 1e-4},0\n" for i in range(30)), [],
      "f_hz and mag must be > 0"),

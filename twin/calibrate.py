@@ -319,10 +319,11 @@ def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: 
              f"twin's)",
              "  " + ", ".join(f"{k} {before[k]:.5g} -> {vals[k]:.5g} ({100 * (vals[k] / before[k] - 1):+.1f} %)"
                               for k in before),
-             f"  bearing friction {vals['bearing_friction_N']:.3g} N, lagging the response by {friction_lag_deg:g} deg "
-             f"at 200 um (--friction-lag-deg; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)" if friction_lag_deg else
-             "  bearing friction none: the response's own friction is in the fitted dampers (--friction-lag-deg "
-             f"adds a Coulomb friction of that lag at 200 um; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)"]
+             (f"  bearing friction {vals['bearing_friction_N']:.3g} N, lagging the response by {friction_lag_deg:g} "
+              f"deg at 200 um (--friction-lag-deg; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)")
+             if friction_lag_deg else
+             ("  bearing friction none: the response's own friction is in the fitted dampers (--friction-lag-deg "
+              f"adds a Coulomb friction of that lag at 200 um; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)")]
     if abs(rep["twin_over_target_db"]) > GAIN_WARN_DB:
         lines.append(f"  warning: at the fitted shape the twin moves {10 ** (rep['twin_over_target_db'] / 20):.2f}x "
                      f"as far per ampere as the response says: the actuation VCA's force per ampere (its gear, "

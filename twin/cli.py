@@ -444,15 +444,17 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("calibrate", help="refit scenes' physical parameters to their thesis TFs (or to a measured "
                        "frequency response) and rewrite them")
     s.add_argument("scenes", nargs="*", help="scene short names or scene_<name>.xml files (default: all three)")
-    s.add_argument("--frf", metavar="FRF.csv", help="fit one scene to this measured response instead, f_hz,mag,phase_deg "
-                   "of the hand unit's X position per actuation-VCA current [m/A] as oht-twin sweep writes it "
-                   "(default: the scene's thesis TF)")
+    s.add_argument("--frf", metavar="FRF.csv",
+                   help="fit one scene to this measured response instead, f_hz,mag,phase_deg of the hand unit's X "
+                        "position per actuation-VCA current [m/A] as oht-twin sweep writes it (default: the scene's "
+                        "thesis TF)")
     s.add_argument("--friction-lag-deg", type=float, metavar="DEG",
-                   help="with --frf: give the copy a bearing Coulomb friction that lags the response by DEG [deg] at 200 um "
-                        "(default 0: a measured response's friction is in its fitted dampers)")
+                   help="with --frf: give the copy a bearing Coulomb friction that lags the response by DEG [deg] at "
+                        "200 um (default 0: a measured response's friction is in its fitted dampers)")
     s.add_argument("--out", metavar="SCENE.xml", help="write one scene's calibrated copy here, one self-contained file "
                    "(default: rewrite the scene file in place)")
-    s.add_argument("--dry-run", action="store_true", help="fit and print, do not write the scene files (default: write)")
+    s.add_argument("--dry-run", action="store_true",
+                   help="fit and print, do not write the scene files (default: write)")
     s.set_defaults(func=cmd_calibrate)
     s = sub.add_parser("view", help="open a recording.rrd in the rerun viewer")
     s.add_argument("path", help="PATH.rrd")
