@@ -121,6 +121,13 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
         raise InputError(f"{path}: time_s is not uniform: step {float(dts[i]):.6g} s to line {line_of[i + 1]} "
                          f"(t = {float(t[i + 1])!r} s) against the record's {step:.6g} s: a dropped sample or a "
                          f"change of rate cannot be played; resample the record onto one rate first{coarse}")
+    # one timestamp off its place, the samples on it: a long step and a short one beside it that add up to two
+    off_by = _misplaced(dts, step, rounding)
+    if off_by is not None:
+        k, late = off_by
+        raise InputError(f"{path}: time_s is not uniform: line {line_of[k + 1]} (t = {float(t[k + 1])!r} s) is "
+                         f"{late / step:+.2f} sample periods off its neighbours' steps of {step:.6g} s: a timestamp "
+                         f"written wrong; correct it, or resample the record onto one rate first{coarse}")
     # steps of two lengths, neither rare enough to be the jump
     if np.max(dts - rounding) > (1.0 + STEP_TOL_PERIODS) * np.min(dts + rounding):
         i = int(np.argmax(np.abs(dts - dts[0]) > STEP_TOL_PERIODS * dts[0] + rounding + rounding[0]))
@@ -136,9 +143,13 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     off = np.abs(t - base) / dt
     tol = GRID_TOL_PERIODS + half / dt  # jitter, and rounding to the digit each timestamp is written to
     if np.any(off > tol):  # a rate that drifts, or a clock that jumps by less than a step's check sees
-        # one step that holds most of the timestamps' spread about the base is a jump there, not a drift
+        # one step that holds most of the timestamps' spread about the base, and that the timestamps after it
+        # keep (one late timestamp comes back), is a jump there, not a drift
         j = int(np.argmax(np.abs(dts - step)))
-        if abs(dts[j] - step) >= 0.5 * float(np.ptp(t - base)):
+        on_step = t - t[0] - np.arange(len(t)) * step  # each timestamp against the median step from the first
+        shift = float(np.median(on_step[j + 1:]) - np.median(on_step[:j + 1]))
+        if (abs(dts[j] - step) >= 0.5 * float(np.ptp(t - base))
+                and abs(shift - (dts[j] - step)) <= 0.25 * abs(dts[j] - step)):
             raise InputError(f"{path}: time_s is not uniform: the clock jumps by {1e3 * (dts[j] - step):+.3g} ms "
                              f"({(dts[j] - step) / step:+.2f} sample periods) to line {line_of[j + 1]} (t = "
                              f"{float(t[j + 1])!r} s), the record's step elsewhere {step:.6g} s: samples before and "
@@ -154,6 +165,22 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
                          f"least {MIN_DURATION_S:g} s")
     # jitter is the logger's, not the samples': they were taken on the uniform base
     return (t if np.all(off <= _ON_BASE_PERIODS) else base), data[:, 1:], header[1:]
+
+
+def _misplaced(dts: np.ndarray, step: float, rounding: np.ndarray) -> tuple[int, float] | None:
+    """``(k, off)`` where timestamp ``k + 1`` alone lies ``off`` [s] off its place (``dts[k] - step``, and the next
+    step as much shorter) by more than :data:`GRID_TOL_PERIODS` and the ``rounding`` of each step allow, every
+    other step within that of ``step``; None otherwise."""
+    dev = dts - step
+    tol = GRID_TOL_PERIODS * step + rounding
+    m = int(np.argmax(np.abs(dev) - tol))
+    if abs(dev[m]) <= tol[m]:
+        return None
+    for k in (m - 1, m):  # the largest step is the first of the pair or the second
+        if (0 <= k < len(dts) - 1 and abs(dev[k]) > tol[k] and abs(dev[k] + dev[k + 1]) <= tol[k] + tol[k + 1]
+                and np.all(np.abs(np.delete(dev, [k, k + 1])) <= np.delete(tol, [k, k + 1]))):
+            return k, float(dev[k])
+    return None
 
 
 def _last_digit(cell: str) -> float:

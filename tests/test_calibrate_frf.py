@@ -2,6 +2,8 @@
 COPY.xml``): a testbed that differs from the thesis' in known ways is recovered from its response, a response off in
 gain is fitted in shape and its gain named, and a copy is written that loads from any folder. The "measured"
 responses are the twin's own linearization of a scene with known changes, at its rest, on the sweep's 0.1 Hz grid."""
+import re
+
 import numpy as np
 import pytest
 
@@ -34,19 +36,22 @@ def test_a_shipped_scene_refitted_to_its_thesis_tf_keeps_its_values():
 
 def test_a_testbed_with_a_stiffer_frame_clamp_and_softer_spring_is_recovered_from_its_response():
     """foup_x with its frame +20 %, clamp +15 % and actuation-VCA spring -10 %: the fit to that response (shape
-    only, as the thesis TF is fitted) gives back the clamp to 0.01 % and the frame to 2.4 % (measured 15.0 / 17.6 of
-    15 / 20 %: the shape leaves the frame's stiffness and mass a valley that the scene's values hold), and the twin's
-    response meets the testbed's to 0.00013 dB (measured) with every resonance within 0.01 %."""
+    only, as the thesis TF is fitted) gives back the clamp to 4e-6 and the frame's stiffness as +17.6 % (2.0 % short
+    of it), the spring as -3.7 %: the shape leaves the frame's stiffness, its mass and the spring a valley that the
+    scene's values hold. The twin meets the testbed's response anyway: measured 6.4e-5 dB RMS, its gain 6.6e-4 dB
+    off and every resonance within 1.6e-6."""
     truth, f, h = _testbed("foup_x", {"frame_stiffness_Npm": 1.2, "clamp_stiffness_Npm": 1.15,
                                       "vca_spring_Npm": 0.9}, 15.0)
+    before = calibrate.knob_values(load_model("foup_x"))
     vals, home = calibrate.calibrate("foup_x", frf=(f, h), verbose=False)
-    assert vals["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=1e-3)
-    assert vals["frame_stiffness_Npm"] == pytest.approx(truth["frame_stiffness_Npm"], rel=0.05)
+    assert vals["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=1e-5)
+    assert vals["frame_stiffness_Npm"] / truth["frame_stiffness_Npm"] - 1 == pytest.approx(-0.020, abs=0.004)
+    assert vals["vca_spring_Npm"] / before["vca_spring_Npm"] - 1 == pytest.approx(-0.037, abs=0.004)
     model = load_model("foup_x")
     calibrate.apply(model, vals)
     rep = calibrate.fit_report(model, home, *calibrate.target_response("foup_x", (f, h)))
-    assert rep["rms_db"] < 0.003 and abs(rep["twin_over_target_db"]) < 0.01
-    np.testing.assert_allclose(rep["twin"]["resonances_hz"], rep["target"]["resonances_hz"], rtol=1e-3)
+    assert rep["rms_db"] < 1.5e-4 and abs(rep["twin_over_target_db"]) < 1.5e-3
+    np.testing.assert_allclose(rep["twin"]["resonances_hz"], rep["target"]["resonances_hz"], rtol=5e-6)
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -77,7 +82,8 @@ def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_me
     out = tmp_path / "scene_foup_x.xml"
     r = run_cli(capfd, "calibrate", "foup_x", "--frf", str(frf), "--out", str(out))
     assert r.returncode == 0, r.stderr
-    assert "clamp_stiffness_Npm 1885.2 -> 2168" in r.stdout
+    shipped_clamp = calibrate.knob_values(load_model("foup_x"))["clamp_stiffness_Npm"]
+    assert f"clamp_stiffness_Npm {shipped_clamp:.5g} -> {truth['clamp_stiffness_Npm']:.5g}" in r.stdout
     assert "warning: at the fitted shape the twin moves 0.50x as far per ampere as the response says" in r.stdout
     assert resolve_scene("foup_x").read_bytes() == shipped
     monkeypatch.chdir(tmp_path.parent)
@@ -121,17 +127,25 @@ def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_meas
 
 
 @pytest.mark.parametrize("rows, argv, needle", [
-    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},1e-4,0\n" for i in range(5)), [],
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},1e-4,0\n" for i in range(5)), ["--out", "copy.xml"],
      "has 5 frequencies, need at least 10"),
-    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + (i % 7)},1e-4,0\n" for i in range(30)), [], "not strictly increasing"),
-    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},{-1e-4 if i == 3 else 1e-4},0\n" for i in range(30)), [],
-     "f_hz and mag must be > 0"),
-    ("freq,amp,phase\n1,1,0\n", [], "header must be f_hz,mag,phase_deg"),
-    ("f_hz,mag,phase_deg\n" + "".join(f"{30 + i},1e-4,0\n" for i in range(30)), [], "has 0 points in 0.2-15 Hz"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + (i % 7)},1e-4,0\n" for i in range(30)), ["--out", "copy.xml"],
+     "not strictly increasing"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},{-1e-4 if i == 3 else 1e-4},0\n" for i in range(30)),
+     ["--out", "copy.xml"], "f_hz and mag must be > 0"),
+    ("freq,amp,phase\n1,1,0\n", ["--out", "copy.xml"], "header must be f_hz,mag,phase_deg"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{30 + i},1e-4,0\n" for i in range(30)), ["--out", "copy.xml"],
+     "frf.csv: the frequency response has 0 points in 0.2-15 Hz"),
     (None, ["--out", "copy.txt"], "a scene file ends in .xml"),
     (None, ["--out", "nowhere/scene_foup_x.xml"], "does not exist"),
-    (None, ["--out", str(resolve_scene("foup_x"))], "is a shipped scene"),
-], ids=["few", "unsorted", "negative", "header", "out_of_band", "suffix", "folder", "shipped"])
+    (None, ["--out", str(resolve_scene("foup_x"))], "is in the project's models folder"),
+    (None, ["--out", str(resolve_scene("foup_x").parent / "common.xml")], "is in the project's models folder"),
+    (None, [], "--frf on the shipped scene foup_x needs --out COPY.xml"),
+    (None, ["--out", "copy.xml", "--friction-lag-deg", "90"], "--friction-lag-deg 90 goes with --frf and must be"),
+    (None, ["--out", "copy.xml", "--friction-lag-deg", "-1"], "--friction-lag-deg -1 goes with --frf and must be"),
+    (None, ["--out", "copy.xml", "--friction-lag-deg", "nan"], "--friction-lag-deg nan goes with --frf and must be"),
+], ids=["few", "unsorted", "negative", "header", "out_of_band", "suffix", "folder", "shipped", "include", "in_place",
+        "lag_90", "lag_negative", "lag_nan"])
 def test_bad_calibrate_input_is_refused_in_one_line_before_any_fit(tmp_path, capfd, monkeypatch, rows, argv, needle):
     monkeypatch.chdir(tmp_path)
     frf = tmp_path / "frf.csv"
@@ -148,7 +162,20 @@ def test_a_response_outside_the_scenes_band_is_refused_by_the_api_too():
         calibrate.target_response("hand_unit_x", (np.arange(30.0, 60.0), np.ones(30, dtype=complex)))
 
 
-def test_a_response_calibrates_one_named_scene(capfd):
-    for argv in (["--frf", "frf.csv"], ["hand_unit_x", "foup_x", "--out", "scene_x.xml"]):
+def test_a_response_calibrates_one_named_scene_and_a_lag_goes_with_a_response(capfd):
+    for argv, needle in ((["--frf", "frf.csv"], "--frf and --out calibrate one scene: name it"),
+                         (["hand_unit_x", "foup_x", "--out", "scene_x.xml"], "--frf and --out calibrate one scene"),
+                         (["foup_x", "--friction-lag-deg", "8", "--dry-run"], "goes with --frf")):
         r = run_cli(capfd, "calibrate", *argv)
-        assert r.returncode == 2 and "--frf and --out calibrate one scene: name it" in r.stderr
+        assert r.returncode == 2 and needle in r.stderr
+
+
+@pytest.mark.parametrize("bad, why", [
+    ((np.array([1.0, 2.0, np.nan]), np.ones(3, complex)), "finite"),
+    ((np.array([1.0, 2.0, 2.0]), np.ones(3, complex)), "strictly increasing"),
+    ((np.array([1.0, 2.0, 3.0]), np.array([1.0, 0.0, 1.0], complex)), "|response| > 0"),
+    ((np.array([1.0, 2.0]), np.ones(3, complex)), "of one length"),
+], ids=["nan", "repeated", "zero", "lengths"])
+def test_the_api_refuses_a_response_it_cannot_fit_before_any_work(bad, why):
+    with pytest.raises(InputError, match=re.escape(why)):
+        calibrate.calibrate("hand_unit_x", frf=bad, verbose=False)

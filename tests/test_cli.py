@@ -143,8 +143,9 @@ def test_a_scenarios_usage_and_errors_name_oht_twin_run_name(capfd):
 
 
 def test_a_bad_option_is_refused_in_one_line_by_every_parser(tmp_path, capfd):
-    """argparse's own refusals (a negative seed, a value not among the choices, a number that is not one) come in one
-    line naming the command, as every other refusal, before any work: no output folder."""
+    """argparse's own refusals (a negative seed, a value not among the choices, a number that is not one, and an
+    unknown option to every command and scenario) come in one line naming the command, as every other refusal,
+    before any work: no output folder."""
     out = tmp_path / "never"
     for argv, needle in ((["run", "pid_simulation", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
                          (["run", "twin_vs_lumped", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
@@ -155,6 +156,16 @@ def test_a_bad_option_is_refused_in_one_line_by_every_parser(tmp_path, capfd):
         r = run_cli(capfd, *argv, "--out", str(out))
         assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, (argv, r.stderr)
         assert r.stderr.rstrip().endswith("--help lists the options)") and not out.exists()
+    from twin.cli import scenarios
+
+    commands = [["run", name] for name in scenarios()] + [[c] for c in ("list", "compare", "sweep", "ilc", "reference",
+                                                                        "observer", "calibrate", "view")]
+    for argv in commands:
+        r = run_cli(capfd, *argv, "--no-such-option")
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, (argv, r.stderr)
+        # a scenario names the option; a command with a required argument may name that first
+        assert r.stderr.rstrip().endswith("--help lists the options)"), argv
+        assert argv[0] != "run" or "unrecognized arguments: --no-such-option" in r.stderr, argv
 
 
 def test_list_gives_each_scenario_its_whole_first_paragraph(capfd):

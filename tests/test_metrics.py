@@ -28,7 +28,7 @@ def test_change_is_closed_over_open_minus_one():
     open_peak, closed_peak = 622.0, 464.0
     assert change_pct(reduction(open_peak, closed_peak)) == pytest.approx(100 * (closed_peak / open_peak - 1))
     assert change_text(reduction(open_peak, closed_peak)) == "-25 %"
-    # the thesis' own FOUP_XY_RESULTS quote 816.25 -> 506.25 um as -38 %
+    # the thesis quotes Figure 4-12's 816.25 -> 506.25 um as -38 % (section 4.3.2)
     assert change_text(reduction(816.25, 506.25)) == "-38 %"
     np.testing.assert_allclose(change_pct(np.array([0.25, -0.6])), [-25.0, 60.0])
     assert isinstance(change_pct(0.25), float)

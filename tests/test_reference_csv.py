@@ -161,16 +161,23 @@ def test_a_dropped_sample_is_refused_naming_its_line(tmp_path):
         read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(rows)))
 
 
-def test_a_clock_that_jumps_by_less_than_a_sample_is_refused_naming_the_jump_and_its_line(tmp_path):
+def test_a_clock_that_jumps_or_one_timestamp_off_its_place_is_refused_naming_its_line(tmp_path):
     """Every time from 0.5 s on 0.4 ms late (a logger's clock reset): no one step is a dropped sample (1.4 periods
     is within the step check's 0.5), but the times before and after lie on two bases; the message names the jump and
-    the line, where before it blamed line 2 for lying off the averaged base. A rate that drifts is still named as
-    a drift."""
+    the line, where before it blamed line 2 for lying off the averaged base. One timestamp off its place, the next
+    back on it, is named as that line; a rate that drifts is still named as a drift."""
     t = np.arange(3000) / 1000.0
     late = t + np.where(t >= 0.5, 4e-4, 0.0)
     text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in late)
     with pytest.raises(InputError, match=r"the clock jumps by \+0\.4 ms \(\+0\.40 sample periods\) to line 502 "
                                          r"\(t = 0\.5004 s\)"):
+        read_reference_csv(_write(tmp_path, text))
+    # one timestamp 0.15 ms late, the next back on its place: that line, not a jump of the clock
+    one = t.copy()
+    one[1500] += 1.5e-4
+    text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in one)
+    with pytest.raises(InputError, match=r"line 1502 \(t = 1\.50015 s\) is \+0\.15 sample periods off its "
+                                         r"neighbours' steps of 0\.001 s: a timestamp written wrong"):
         read_reference_csv(_write(tmp_path, text))
     drifting = t * (1 + 2e-4 * t / 3.0)
     text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in drifting)

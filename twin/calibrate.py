@@ -175,11 +175,13 @@ def twin_response(model: mujoco.MjModel, f_hz: np.ndarray, qpos: np.ndarray | No
 
 def _residual(h: np.ndarray, ref: np.ndarray, f_hz: np.ndarray | None = None) -> np.ndarray:
     """Log-magnitude [dB] after one gain normalization, phase and slope errors of ``h`` against ``ref``. The slope
-    is per grid step of :data:`FIT_DF_HZ`, or per that much of ``f_hz`` on another grid."""
+    is per grid step of :data:`FIT_DF_HZ`, or on another grid ``f_hz`` per that much where its steps are longer."""
     err = magnitude_db(h) - magnitude_db(ref)
     err -= err.mean()
     ph = np.degrees(np.angle(h / ref))
-    slope = np.diff(err) if f_hz is None else np.diff(err) * (FIT_DF_HZ / np.diff(f_hz))
+    # per FIT_DF_HZ on a coarser grid; on a finer one per step, as a difference over less would amplify the
+    # response's point-to-point noise
+    slope = np.diff(err) if f_hz is None else np.diff(err) * np.minimum(1.0, FIT_DF_HZ / np.diff(f_hz))
     return np.concatenate([err, ph / PHASE_DEG_PER_DB, SLOPE_WEIGHT * slope])
 
 
@@ -223,7 +225,11 @@ def target_response(scene: str, frf: tuple[np.ndarray, np.ndarray] | None = None
     if frf is None:
         f_hz = np.arange(lo, hi + 1e-9, FIT_DF_HZ)
         return f_hz, THESIS_TFS[eq].response(f_hz)
-    f_in, h_in = frf
+    f_in, h_in = (np.asarray(v) for v in frf)
+    if not (f_in.ndim == 1 and f_in.shape == h_in.shape and np.all(np.isfinite(f_in)) and np.all(np.isfinite(h_in))
+            and np.all(f_in > 0) and np.all(np.diff(f_in) > 0) and np.all(np.abs(h_in) > 0)):
+        raise InputError("a frequency response is (f_hz, response) of one length, finite, f_hz > 0 and strictly "
+                         "increasing, |response| > 0")
     inside = (f_in >= lo) & (f_in <= hi)
     f_fit = f_in[inside]
     if len(f_fit) < MIN_FRF_POINTS_IN_BAND or f_fit[-1] - f_fit[0] < MIN_FRF_BAND_SHARE * (hi - lo):
@@ -317,7 +323,8 @@ def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: 
              f"  resonances {hz('target', 'resonances_hz')} -> {hz('twin', 'resonances_hz')} Hz, anti-resonances "
              f"{hz('target', 'antiresonances_hz')} -> {hz('twin', 'antiresonances_hz')} Hz (the response's -> the "
              f"twin's)",
-             "  " + ", ".join(f"{k} {before[k]:.5g} -> {vals[k]:.5g} ({100 * (vals[k] / before[k] - 1):+.1f} %)"
+             "  " + ", ".join(f"{k} {before[k]:.5g} -> {vals[k]:.5g} "
+                              f"({f'{100 * (vals[k] / before[k] - 1):+.1f} %' if before[k] else 'from 0'})"
                               for k in before),
              (f"  bearing friction {vals['bearing_friction_N']:.3g} N, lagging the response by {friction_lag_deg:g} "
               f"deg at 200 um (--friction-lag-deg; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)")

@@ -34,7 +34,7 @@ from twin.arguments import Parser, seed_value
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
 from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_results
 from twin.parameters import lumped_parameters
-from twin.scenes import SCENES, has_foup, home_qpos, load_model, resolve_scene, scene_name
+from twin.scenes import MODELS_DIR, SCENES, has_foup, home_qpos, load_model, resolve_scene, scene_name
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -305,9 +305,13 @@ def cmd_calibrate(args) -> int:
         raise InputError(f"--out {out}: a scene file ends in .xml")
     if out is not None and not out.parent.is_dir():
         raise InputError(f"--out {out}: folder {out.parent} does not exist")
-    if out is not None and out.resolve() in {resolve_scene(name) for name in SCENES}:
-        raise InputError(f"--out {out} is a shipped scene: without --out calibrate rewrites it in place, its "
-                         f"includes kept")
+    if out is not None and out.resolve().is_relative_to(MODELS_DIR):
+        raise InputError(f"--out {out} is in the project's models folder, whose scenes include its files: write the "
+                         f"copy elsewhere (a shipped scene is refitted to its thesis TF without --out)")
+    if (args.frf is not None and out is None and not args.dry_run
+            and any(resolve_scene(s).is_relative_to(MODELS_DIR) for s in scenes)):
+        raise InputError(f"--frf on the shipped scene {scenes[0]} needs --out COPY.xml: the shipped scenes keep the "
+                         f"thesis' calibration, which the tests and docs hold")
     if args.friction_lag_deg is not None and (args.frf is None or not 0 <= args.friction_lag_deg < 90):
         raise InputError(f"--friction-lag-deg {args.friction_lag_deg:g} goes with --frf and must be in [0, 90) deg")
     frf = None if args.frf is None else read_frf_csv(args.frf)
@@ -315,7 +319,10 @@ def cmd_calibrate(args) -> int:
         load_model(scene)  # an unknown scene, or one with no thesis TF to fit to, is refused before any fit
         compare.thesis_eq(scene)
         if frf is not None:
-            calibrate.target_response(scene, frf)  # a response that misses the scene's band, too
+            try:  # a response that misses the scene's band, too
+                calibrate.target_response(scene, frf)
+            except InputError as exc:
+                raise InputError(f"{args.frf}: {exc}") from None
     for scene in scenes:
         if frf is None:
             vals, home = calibrate.calibrate(scene)
@@ -328,6 +335,9 @@ def cmd_calibrate(args) -> int:
             print(f"  {scene_name(scene)}: --dry-run, nothing written")
         else:
             print(f"  wrote {calibrate.write_scene(scene, vals, home, out)}")
+            if out is not None and scene_name(out) != scene_name(scene):
+                print(f"  note: compare and calibrate find a copy's thesis TF by its name: this one is "
+                      f"{scene_name(out)!r}, not scene_{scene_name(scene)}.xml")
     return 0
 
 

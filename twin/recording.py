@@ -124,7 +124,7 @@ def _runs(rec, prefix: str, runs: dict[str, Run], axes: str, has_foup: bool, buc
     """``runs``' time series under ``prefix``, and the end stops at +-``stroke_m`` [m] beside the strokes."""
     first = next(iter(runs.values()))
     for c, (name, r) in enumerate(runs.items()):
-        recipe = name.endswith("_thesis")  # drawn under the scenario's own runs' lines
+        recipe = name.endswith("_thesis")  # thin and translucent: the scenario's own runs show through it
         color, width = (*_COLORS[c % len(_COLORS)], 90 if recipe else 255), 0.8 if recipe else 1.5
         for i, a in enumerate(axes):
             signals = {f"{prefix}hand_unit/{a}/{name}": 1e6 * r.hand_unit[:, i],
