@@ -78,6 +78,11 @@ def test_seed_lists_take_ranges_and_refuse_bad_text_with_the_option_named():
     for bad in ("", "a", "5-2", "-3", "1-", "1,,2", "1-2-3", "1.5"):
         with pytest.raises(InputError, match="--test-seeds"):
             parse_seeds(bad, "--test-seeds")
+    # a range's typo is refused at once, not planned in memory (a walkthrough's 0-100000000 took 4 GB in 8 s)
+    for huge in ("0-100000000", "0-10000", "0-6000,10000-16000"):
+        with pytest.raises(InputError, match="more than 10000 seeds"):
+            parse_seeds(huge)
+    assert len(parse_seeds("0-9999")) == 10000
 
 
 class _Returns:

@@ -65,21 +65,27 @@ def scenario_parser(description: str, gains: bool = True, recording: bool = Fals
     return p
 
 
+#: the most seeds one option takes: each is at least one run of seconds, and a range's typo (0-100000000) would
+#: otherwise be planned in memory before anything is said
+MAX_SEEDS = 10000
+
+
 def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
-    """``"0,5,7"`` or inclusive ranges ``"10-29,40"`` -> non-negative seeds, in order, each once; bad text
-    raises ``InputError`` naming ``option``."""
-    seeds = []
+    """``"0,5,7"`` or inclusive ranges ``"10-29,40"`` -> non-negative seeds, in order, each once, at most
+    :data:`MAX_SEEDS`; bad text raises ``InputError`` naming ``option``."""
+    spans = []
     try:
         for part in text.split(","):
             lo, sep, hi = part.strip().partition("-")
-            span = range(int(lo), int(hi if sep else lo) + 1)
-            if not span:
+            spans.append(range(int(lo), int(hi if sep else lo) + 1))
+            if not spans[-1]:
                 raise ValueError
-            seeds += [s for s in span if s not in seeds]
     except ValueError:
         raise InputError(f"{option} {text!r}: expected non-negative integers or ranges like 10-29, "
                          f"comma-separated") from None
-    return seeds
+    if sum(len(span) for span in spans) > MAX_SEEDS:  # counted before a seed is listed
+        raise InputError(f"{option} {text!r} asks for more than {MAX_SEEDS} seeds (each one run or more)")
+    return list(dict.fromkeys(s for span in spans for s in span))  # in order, each once
 
 
 def parse_gains(text: str | None) -> PIGains | None:
