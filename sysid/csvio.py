@@ -256,8 +256,11 @@ def read_frf_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
     header, lines = _lines(path, (tuple(c.lower() for c in FRF_COLUMNS),), "frequency response")
     if header != tuple(c.lower() for c in FRF_COLUMNS):
+        line = lines[0][1]
+        hint = (f"; fields must be separated by commas, not {'tabs' if chr(9) in line else 'semicolons'}"
+                if "," not in line and ("\t" in line or ";" in line) else "")
         raise InputError(f"{path}: frequency response CSV header must be {','.join(FRF_COLUMNS)} (mag in the "
-                         f"output's unit per A, phase in degrees), got {lines[0][1].strip()[:80]!r}")
+                         f"output's unit per A, phase in degrees), got {line.strip()[:80]!r}{hint}")
     rows = []
     for n, line in lines[1:]:
         cells = _cells(line)
@@ -270,7 +273,8 @@ def read_frf_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         if not np.all(np.isfinite(row)):
             raise InputError(f"{path}: line {n} is not finite: {line.strip()[:60]!r}")
         if not (row[0] > 0 and row[1] > 0):
-            raise InputError(f"{path}: line {n}: f_hz and mag must be > 0, got {row[0]:g} Hz, {row[1]:g}")
+            hint = "; a magnitude in dB? write mag as 10^(dB/20)" if row[0] > 0 and row[1] < 0 else ""
+            raise InputError(f"{path}: line {n}: f_hz and mag must be > 0, got {row[0]:g} Hz, {row[1]:g}{hint}")
         if rows and not row[0] > rows[-1][0]:
             raise InputError(f"{path}: f_hz is not strictly increasing at line {n} ({rows[-1][0]:g} -> {row[0]:g} Hz)")
         rows.append(row)

@@ -36,22 +36,22 @@ def test_a_shipped_scene_refitted_to_its_thesis_tf_keeps_its_values():
 
 def test_a_testbed_with_a_stiffer_frame_clamp_and_softer_spring_is_recovered_from_its_response():
     """foup_x with its frame +20 %, clamp +15 % and actuation-VCA spring -10 %: the fit to that response (shape
-    only, as the thesis TF is fitted) gives back the clamp to 4e-6 and the frame's stiffness as +17.6 % (2.0 % short
-    of it), the spring as -3.7 %: the shape leaves the frame's stiffness, its mass and the spring a valley that the
-    scene's values hold. The twin meets the testbed's response anyway: measured 6.4e-5 dB RMS, its gain 6.6e-4 dB
-    off and every resonance within 1.6e-6."""
+    only, as the thesis TF is fitted) gives back the clamp to 1e-5 and the frame's stiffness as +15.7 % (3.6 % short
+    of it), the spring as +1.5 %: the shape leaves the frame's stiffness, its mass and the spring a valley that the
+    scene's values hold (twin.calibrate.PRIOR_WEIGHT). The twin meets the testbed's response anyway: measured 8e-5 dB
+    RMS, its gain 1.2e-3 dB off and every resonance within 2.7e-6."""
     truth, f, h = _testbed("foup_x", {"frame_stiffness_Npm": 1.2, "clamp_stiffness_Npm": 1.15,
                                       "vca_spring_Npm": 0.9}, 15.0)
     before = calibrate.knob_values(load_model("foup_x"))
     vals, home = calibrate.calibrate("foup_x", frf=(f, h), verbose=False)
-    assert vals["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=1e-5)
-    assert vals["frame_stiffness_Npm"] / truth["frame_stiffness_Npm"] - 1 == pytest.approx(-0.020, abs=0.004)
-    assert vals["vca_spring_Npm"] / before["vca_spring_Npm"] - 1 == pytest.approx(-0.037, abs=0.004)
+    assert vals["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=3e-5)
+    assert vals["frame_stiffness_Npm"] / truth["frame_stiffness_Npm"] - 1 == pytest.approx(-0.036, abs=0.006)
+    assert vals["vca_spring_Npm"] / before["vca_spring_Npm"] - 1 == pytest.approx(0.015, abs=0.006)
     model = load_model("foup_x")
     calibrate.apply(model, vals)
     rep = calibrate.fit_report(model, home, *calibrate.target_response("foup_x", (f, h)))
-    assert rep["rms_db"] < 1.5e-4 and abs(rep["twin_over_target_db"]) < 1.5e-3
-    np.testing.assert_allclose(rep["twin"]["resonances_hz"], rep["target"]["resonances_hz"], rtol=5e-6)
+    assert rep["rms_db"] < 2e-4 and abs(rep["twin_over_target_db"]) < 2.5e-3
+    np.testing.assert_allclose(rep["twin"]["resonances_hz"], rep["target"]["resonances_hz"], rtol=6e-6)
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -84,7 +84,7 @@ def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_me
     assert r.returncode == 0, r.stderr
     shipped_clamp = calibrate.knob_values(load_model("foup_x"))["clamp_stiffness_Npm"]
     assert f"clamp_stiffness_Npm {shipped_clamp:.5g} -> {truth['clamp_stiffness_Npm']:.5g}" in r.stdout
-    assert "warning: at the fitted shape the twin moves 0.50x as far per ampere as the response says" in r.stdout
+    assert "warning: at the fitted shape the twin moves 0.5x (-6.0 dB) as far per ampere as the response says" in r.stdout
     assert resolve_scene("foup_x").read_bytes() == shipped
     monkeypatch.chdir(tmp_path.parent)
     copy = load_model(out)
@@ -136,6 +136,10 @@ def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_meas
     ("freq,amp,phase\n1,1,0\n", ["--out", "copy.xml"], "header must be f_hz,mag,phase_deg"),
     ("f_hz,mag,phase_deg\n" + "".join(f"{30 + i},1e-4,0\n" for i in range(30)), ["--out", "copy.xml"],
      "frf.csv: the frequency response has 0 points in 0.2-15 Hz"),
+    ("f_hz;mag;phase_deg\n1;1;0\n", ["--out", "copy.xml"], "separated by commas, not semicolons"),
+    ("f_hz,mag,phase_deg\n" + "".join(f"{1 + i},-60,0\n" for i in range(30)), ["--out", "copy.xml"],
+     "a magnitude in dB? write mag as 10^(dB/20)"),
+    (None, ["--out", "scene_hand_unit_x.xml"], "names a copy of hand_unit_x, and it would hold foup_x"),
     (None, ["--out", "copy.txt"], "a scene file ends in .xml"),
     (None, ["--out", "nowhere/scene_foup_x.xml"], "does not exist"),
     (None, ["--out", str(resolve_scene("foup_x"))], "is in the project's models folder"),
@@ -144,7 +148,8 @@ def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_meas
     (None, ["--out", "copy.xml", "--friction-lag-deg", "90"], "--friction-lag-deg 90 goes with --frf and must be"),
     (None, ["--out", "copy.xml", "--friction-lag-deg", "-1"], "--friction-lag-deg -1 goes with --frf and must be"),
     (None, ["--out", "copy.xml", "--friction-lag-deg", "nan"], "--friction-lag-deg nan goes with --frf and must be"),
-], ids=["few", "unsorted", "negative", "header", "out_of_band", "suffix", "folder", "shipped", "include", "in_place",
+], ids=["few", "unsorted", "negative", "header", "out_of_band", "semicolons", "db", "other_name", "suffix", "folder",
+        "shipped", "include", "in_place",
         "lag_90", "lag_negative", "lag_nan"])
 def test_bad_calibrate_input_is_refused_in_one_line_before_any_fit(tmp_path, capfd, monkeypatch, rows, argv, needle):
     monkeypatch.chdir(tmp_path)
@@ -155,6 +160,24 @@ def test_bad_calibrate_input_is_refused_in_one_line_before_any_fit(tmp_path, cap
     r = run_cli(capfd, "calibrate", "foup_x", "--frf", str(frf), *argv)
     assert r.returncode == 2 and needle in r.stderr and r.stderr.count("\n") == 1, r.stderr
     assert resolve_scene("foup_x").read_bytes() == shipped and sorted(p.name for p in tmp_path.iterdir()) == ["frf.csv"]
+
+
+@pytest.mark.parametrize("transform, warning", [
+    (lambda f, h: (f, 1e3 * h), "(-60.0 dB) as far per ampere as the response says"),
+    (lambda f, h: (f, 1e3 * h), "a ratio like this is a unit's: mm/A, or m/s^2 per A?"),
+    (lambda f, h: (f, -(2 * np.pi * f) ** 2 * h), "the response has 2 resonances and 1 anti-resonances in the band, "
+                                                   "the fitted twin 3 and 2"),
+    (lambda f, h: (2 * np.pi * f, h), "a response of another scene, frequencies not in Hz or a phase not in degrees?"),
+], ids=["mm_gain", "mm_unit", "acceleration", "rad_s"])
+def test_a_response_in_the_wrong_units_is_fitted_and_named(tmp_path, capfd, transform, warning):
+    """The unchanged foup_x's response in mm/A, as an acceleration per ampere, and with its frequencies in rad/s:
+    each is fitted (to what it is) and the console says what looks wrong (measured: -60.0 dB; 2 / 1 peaks and dips
+    against the twin's 3 / 2 for the acceleration; for rad/s fewer in the band than the twin's)."""
+    _, f, h = _testbed("foup_x", {}, 15.0)
+    frf = tmp_path / "frf.csv"
+    frf.write_text(frf_csv_text(*transform(f, h)))
+    r = run_cli(capfd, "calibrate", "foup_x", "--frf", str(frf), "--dry-run")
+    assert r.returncode == 0 and warning in r.stdout, r.stdout
 
 
 def test_a_response_outside_the_scenes_band_is_refused_by_the_api_too():

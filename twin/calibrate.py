@@ -23,9 +23,7 @@ them where the response does not tell (:data:`PRIOR_WEIGHT`); ``--out`` writes a
 """
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,6 +47,7 @@ from twin import parameters as P
 from twin.clamp_stroke import STOP_SOLIMP, ClampStop, apply_stop, sweep_travel_m
 from twin.equilibrium import settle
 from twin.errors import InputError
+from twin.io import write_atomic
 from twin.linearize import linearize
 from twin.names import CABLES, has
 from twin.scenes import has_foup, load_model, resolve_scene, scene_name
@@ -73,8 +72,14 @@ MIN_FRF_BAND_SHARE = 0.5
 MIN_FRF_POINTS_IN_BAND = 20
 #: fitted to a measured response, each knob's log-distance from the scene's value costs this much in the fit's
 #: units (dB, or 10 deg): a knob the response does not tell stays near the scene's, one it tells moves (a 10 %
-#: change costs what a 0.001 dB error at one point does)
-PRIOR_WEIGHT = 0.01
+#: change costs what a 0.01 dB error at one point does; at 0.01 a response that carries a bearing's friction
+#: pulled `foup_x`'s frame to 9 kg of 141 and its spring to 5.8x, at an RMS no better)
+PRIOR_WEIGHT = 0.1
+#: ... and no knob goes further than this factor from it, either way: a testbed like the scene's
+FRF_KNOB_RANGE = 3.0
+#: a resonance or anti-resonance the calibration report counts stands out by this much [dB] (the scenes' smallest:
+#: 2.3 dB, `foup_x` at 3.1 / 3.7 Hz; a response measured with 1 % noise has bumps of 0.1 dB)
+FEATURE_PROMINENCE_DB = 1.0
 #: a fitted response's gain this far from the twin's is named [dB]
 GAIN_WARN_DB = 1.0
 
@@ -274,11 +279,21 @@ def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None, f
     # valleys long, and with the default tolerances and a 1e-4 difference step the fit stops on their floor (on
     # foup_x a frame of 97 kg in place of 141 kg); the thesis TF's fit keeps the settings it was calibrated with
     settings = (dict(diff_step=1e-4) if frf is None else dict(diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12))
-    sol = least_squares(res, x0, bounds=(np.log([k.lower for k in knobs]), np.log([k.upper for k in knobs])),
-                        method="trf", x_scale=1.0, verbose=0, **settings)
+    lower, upper = np.log([k.lower for k in knobs]), np.log([k.upper for k in knobs])
+    if frf is not None:  # a testbed like the scene's: each knob within FRF_KNOB_RANGE of the scene's value
+        lower = np.maximum(lower, x0 - np.log(FRF_KNOB_RANGE))
+        upper = np.minimum(upper, x0 + np.log(FRF_KNOB_RANGE))
+    sol = least_squares(res, np.clip(x0, lower, upper), bounds=(lower, upper), method="trf", x_scale=1.0, verbose=0,
+                        **settings)
     vals = values(sol.x)
     apply(model, vals)
-    home = settle(model)
+    try:
+        home = settle(model)
+    except RuntimeError as exc:  # a fit driven to where the twin has no rest: the response is not what it says
+        if frf is None:
+            raise
+        raise InputError(f"the twin fitted to the response has no rest ({exc}): is the response the hand unit's "
+                         f"position per actuation-VCA current, in m/A?") from None
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     static = abs(twin_response(model, np.array([lo]), home)[0]) / gear  # at the band's foot, as the thesis' lag
     lag = (FRICTION_LAG_DEG[eq] if frf is None else 0.0) if friction_lag_deg is None else friction_lag_deg
@@ -296,11 +311,12 @@ def fit_report(model: mujoco.MjModel, home: np.ndarray, f_hz: np.ndarray, ref: n
     """How a calibrated model's linearization at ``home`` meets the target ``ref`` on ``f_hz``: the RMS
     log-magnitude error after one gain normalization [dB], that gain (the twin over the target [dB]; for a
     measured response in m/A it says how far the actuation VCA's force per ampere or a mass is off), and both
-    curves' visible resonances and anti-resonances [Hz]."""
+    curves' resonances and anti-resonances that stand out by :data:`FEATURE_PROMINENCE_DB` [Hz] (a measured
+    response's noise has bumps of its own)."""
     h = twin_response(model, f_hz, home)
     return {"f_hz_range": [float(f_hz[0]), float(f_hz[-1])], "rms_db": rms_db_error(h, ref),
             "twin_over_target_db": -gain_normalization_db(h, ref),
-            "target": extrema(f_hz, ref), "twin": extrema(f_hz, h)}
+            "target": extrema(f_hz, ref, FEATURE_PROMINENCE_DB), "twin": extrema(f_hz, h, FEATURE_PROMINENCE_DB)}
 
 
 def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: dict[str, float],
@@ -331,11 +347,25 @@ def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: 
              if friction_lag_deg else
              ("  bearing friction none: the response's own friction is in the fitted dampers (--friction-lag-deg "
               f"adds a Coulomb friction of that lag at 200 um; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)")]
-    if abs(rep["twin_over_target_db"]) > GAIN_WARN_DB:
-        lines.append(f"  warning: at the fitted shape the twin moves {10 ** (rep['twin_over_target_db'] / 20):.2f}x "
+    if "clamp_gap_m" in vals:
+        lines.append(f"  clamp gap {1e6 * vals['clamp_gap_m']:.0f} um ({STOP_GAP_MARGIN:g} x the fitted clamp's travel "
+                     f"in the 200 um sweep; the scene's {1e6 * float(load_model(scene).jnt_range[model.joint(names.clamp('x')).id][1]):.0f} um)")
+    counts = {c: (len(rep[c]["resonances_hz"]), len(rep[c]["antiresonances_hz"])) for c in ("target", "twin")}
+    if counts["target"] != counts["twin"]:
+        lines.append(f"  warning: the response has {counts['target'][0]} resonances and {counts['target'][1]} "
+                     f"anti-resonances in the band, the fitted twin {counts['twin'][0]} and {counts['twin'][1]}: a "
+                     f"response of another scene, frequencies not in Hz or a phase not in degrees?")
+    edge = [k for k in before if before[k] and abs(abs(np.log(vals[k] / before[k])) - np.log(FRF_KNOB_RANGE)) < 1e-6]
+    if edge:
+        lines.append(f"  warning: {', '.join(edge)} ended {FRF_KNOB_RANGE:g}x from the scene's value, as far as the "
+                     f"fit goes: the response asks for a testbed unlike the scene's there")
+    gain_db = rep["twin_over_target_db"]
+    if abs(gain_db) > GAIN_WARN_DB:
+        unit = "; a ratio like this is a unit's: mm/A, or m/s^2 per A?" if abs(gain_db) > 40 else ""
+        lines.append(f"  warning: at the fitted shape the twin moves {10 ** (gain_db / 20):.3g}x ({gain_db:+.1f} dB) "
                      f"as far per ampere as the response says: the actuation VCA's force per ampere (its gear, "
                      f"{model.actuator(names.disturbance('x')).gear[0]:g} N/A in the scene) or a mass differs from "
-                     f"the testbed's, or the response is not in m/A")
+                     f"the testbed's, or the response is not in m/A{unit}")
     return lines
 
 
@@ -395,16 +425,8 @@ def write_scene(scene: str, vals: dict[str, float], home: np.ndarray, out: str |
         key = ET.SubElement(keyframe, "key", {"name": names.HOME})
         key.tail = "\n  "
     key.set("qpos", " ".join(f"{v:.9g}" for v in home))
-    fd, tmp = tempfile.mkstemp(dir=dest.parent, suffix=".xml.tmp")
-    os.close(fd)
-    try:
-        tree.write(tmp, encoding="unicode", xml_declaration=False)
-        with open(tmp, "a") as fh:
-            fh.write("\n")
-        os.replace(tmp, dest)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    # the mode an ordinary write gives (a temporary file of one's own would be the owner's alone)
+    write_atomic(dest, ET.tostring(root, encoding="unicode") + "\n")
     return dest
 
 

@@ -305,6 +305,10 @@ def cmd_calibrate(args) -> int:
         raise InputError(f"--out {out}: a scene file ends in .xml")
     if out is not None and not out.parent.is_dir():
         raise InputError(f"--out {out}: folder {out.parent} does not exist")
+    if out is not None and len(scenes) == 1 and scene_name(scenes[0]) in SCENES and out.stem.startswith("scene_") \
+            and out.stem.removeprefix("scene_") in SCENES and out.stem.removeprefix("scene_") != scene_name(scenes[0]):
+        raise InputError(f"--out {out} names a copy of {out.stem.removeprefix('scene_')}, and it would hold "
+                         f"{scene_name(scenes[0])}: compare and calibrate read a copy's scene off its name")
     if out is not None and out.resolve().is_relative_to(MODELS_DIR):
         raise InputError(f"--out {out} is in the project's models folder, whose scenes include its files: write the "
                          f"copy elsewhere (a shipped scene is refitted to its thesis TF without --out)")
@@ -494,6 +498,9 @@ def guarded(fn, *args) -> int:
     except KeyboardInterrupt:  # the results file already says partial (twin.io.partial_on_stop)
         print("oht-twin: interrupted; what was finished is kept, marked partial", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of the output left (| head): stop as a Unix tool does, without a traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the interpreter's last flush would raise
+        return 141
 
 
 def main(argv: list[str] | None = None) -> int:
