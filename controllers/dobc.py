@@ -57,7 +57,11 @@ class PIGains:
     @classmethod
     def from_thesis(cls, kp_hu: float, ki_hu: float, kp_mm: float, ki_mm: float, kd_mm: float = 0.0) -> "PIGains":
         """Gains as the thesis prints them (error in um -> current in A; integral per um s; derivative per
-        um/s)."""
+        um/s); a bad one is refused in those units, as it was given."""
+        given = {"KP_HU": kp_hu, "KI_HU": ki_hu, "KP_MM": kp_mm, "KI_MM": ki_mm, "KD_MM": kd_mm}
+        for name, v in given.items():
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} = {v!r} (in the thesis' um units, as given) must be finite and >= 0")
         return cls(kp_hu / _UM, ki_hu / _UM, kp_mm / _UM, ki_mm / _UM, kd_mm / _UM)
 
 

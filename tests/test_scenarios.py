@@ -309,7 +309,9 @@ def _unlimited(scene):
 
 
 @pytest.mark.parametrize("gains,why", [("1,2,3", "got 3 values"), ("a,b,c,d", "comma-separated numbers"),
-                                       ("0.006,0.025,-0.0002,0", "must be finite and >= 0")])
+                                       # said as given, not in SI (-200 A/m)
+                                       ("0.006,0.025,-0.0002,0", "KP_MM = -0.0002 (in the thesis' um units, as "
+                                                                 "given) must be finite and >= 0")])
 def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, why, capfd):
     r = run_cli(capfd, "run", "foup_x_dobc", "--current", short_current, "--gains", gains, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1
