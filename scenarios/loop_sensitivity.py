@@ -18,7 +18,7 @@ from twin.design.tuning import SHIPPED
 from twin.errors import InputError
 from twin.io import run_dir
 from twin.loop_response import controller_state_space
-from twin.scenes import driven_axes, load_model, require_loop, scene_name
+from twin.scenes import driven_axes, load_model, require_loop, scene_file, scene_name
 from twin.studies import loop_sensitivity as ls
 
 
@@ -55,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
             raise InputError(f"controller {name!r}: {exc}{hint}") from None
     out = run_dir(args.out, f"{ls.NAME}-{scene_name(args.scene)}")
     result = ls.study(model, scene_name(args.scene), controllers, f)
+    result.results.update(scene_file(args.scene))
     ls.save(result, out)
     ls.print_summary(result)
     print(f"wrote {out}")

@@ -22,7 +22,7 @@ from twin.design.controller_set import choose
 from twin.disturbance import plan_disturbance, record_report
 from twin.errors import InputError
 from twin.io import partial_on_stop, run_dir
-from twin.scenes import driven_axes, load_model, require_foup, scene_name
+from twin.scenes import driven_axes, load_model, require_foup, scene_file, scene_name
 from twin.studies import robustness_families as rf
 
 
@@ -88,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
                           nudges=args.nudges, progress=not args.quiet)
     if checks:
         result.results["record_checks"] = checks
+    result.results.update(scene_file(args.scene))
     rf.save(result, out)
     rf.print_summary(result)
     for name, check in checks.items():

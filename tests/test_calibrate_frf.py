@@ -2,6 +2,7 @@
 COPY.xml``): a testbed that differs from the thesis' in known ways is recovered from its response, a response off in
 gain is fitted in shape and its gain named, and a copy is written that loads from any folder. The "measured"
 responses are the twin's own linearization of a scene with known changes, at its rest, on the sweep's 0.1 Hz grid."""
+import json
 import re
 
 import numpy as np
@@ -73,8 +74,8 @@ def test_a_noisy_response_of_a_testbed_unlike_the_scene_is_met_in_shape(seed):
 
 def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_meet(tmp_path, capfd, monkeypatch):
     """A response twice the testbed's (a VCA of twice the force per ampere, say) is fitted in shape, its gain said
-    as 0.50x; the copy is one file that loads from another folder, holds the fitted values, meets the response, and
-    the shipped scene is untouched."""
+    as 0.5x; the copy is one file that loads from another folder, holds the fitted values, meets the response, and
+    the shipped scene is untouched; a study run on it names its file."""
     truth, f, h = _testbed("foup_x", {"clamp_stiffness_Npm": 1.15}, 15.0)
     frf = tmp_path / "frf.csv"
     frf.write_text(frf_csv_text(f, 2.0 * h))
@@ -91,6 +92,12 @@ def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_me
     assert calibrate.knob_values(copy)["clamp_stiffness_Npm"] == pytest.approx(truth["clamp_stiffness_Npm"], rel=1e-3)
     f_read, h_read = read_frf_csv(frf)
     assert calibrate.fit_report(copy, home_qpos(copy), f_read, h_read / 2.0)["rms_db"] < 0.003
+    # a study on the copy says which file it ran, beside the scene's short name it keeps
+    r = run_cli(capfd, "run", "loop_sensitivity", "--scene", str(out), "--controllers", "pid", "--out",
+                str(tmp_path / "ls"))
+    assert r.returncode == 0, r.stderr
+    ran = json.loads((tmp_path / "ls" / "results.json").read_text())
+    assert ran["scene"] == "foup_x" and ran["scene_file"] == str(out.resolve())
 
 
 @pytest.mark.slow

@@ -34,7 +34,16 @@ from twin.arguments import Parser, seed_value
 from twin.errors import DivergenceError, InputError, OutputError, SceneError
 from twin.io import partial_on_stop, run_dir, save_figure, write_atomic, write_results
 from twin.parameters import lumped_parameters
-from twin.scenes import MODELS_DIR, SCENES, has_foup, home_qpos, load_model, resolve_scene, scene_name
+from twin.scenes import (
+    MODELS_DIR,
+    SCENES,
+    has_foup,
+    home_qpos,
+    load_model,
+    resolve_scene,
+    scene_file,
+    scene_name,
+)
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -65,7 +74,7 @@ def cmd_compare(args) -> int:
     name = scene_name(args.scene)
     out = run_dir(args.out, f"compare-{name}")
     fc = compare.frequency_comparison(args.scene)
-    report = {"scene": name, **compare.frequency_report(fc)}
+    report = {"scene": name, **scene_file(args.scene), **compare.frequency_report(fc)}
     td = compare.time_domain_comparison(args.scene, seed=args.seed, progress=not args.quiet)
     report["time_domain"] = compare.time_domain_summary(td)
     save_figure(compare.bode_figure(fc, f"{name}: thesis eq {fc.eq}, lumped model, twin"), out / "bode.png")
@@ -103,7 +112,7 @@ def cmd_sweep(args) -> int:
     out = run_dir(args.out, f"sweep-{name}-{args.axis}")
     with partial_on_stop(out / "fit.json", "sweep"):
         ident = identify.identify(setup, seed=args.seed, progress=not args.quiet)
-    report = {"scene": name, "axis": args.axis, **identify.fit_report(ident)}
+    report = {"scene": name, **scene_file(args.scene), "axis": args.axis, **identify.fit_report(ident)}
     write_atomic(out / "frf.csv", identify.frf_csv(ident["sweep"]))
     save_figure(identify.bode_figure(ident, f"{name} {args.axis}: lock-in sweep and fit"), out / "bode.png")
     save_figure(identify.validation_figure(ident["validation"], f"{name} {args.axis}"), out / "validation.png")
@@ -169,7 +178,7 @@ def cmd_ilc(args) -> int:
     with partial_on_stop(out / "ilc.json", "ILC"):
         run = ld.run_ilc(setup, progress=not args.quiet)
     disturbance_cache.store(setup, run["result"].current_a)  # a scenario run on the same record reads it back
-    report = {**ld.ilc_report(run, name), "reference_csv": str(args.reference_acc)}
+    report = {**ld.ilc_report(run, name), **scene_file(args.scene), "reference_csv": str(args.reference_acc)}
     # every warning the summary prints, kept with the run for a script to read
     stalled, replay_warnings = ld.no_progress_warning(report), ld.replay_warnings(report)
     report["warnings"] = ([] if stalled is None else [stalled]) + replay_warnings

@@ -46,6 +46,12 @@ def scene_name(scene: str | Path) -> str:
     return path.stem.removeprefix("scene_")
 
 
+def scene_file(scene: str | Path) -> dict[str, str]:
+    """``{"scene_file": path}`` for a scene given by its file, for a result to say which file it ran (a calibrated
+    copy keeps its scene's short name); ``{}`` for a shipped scene's short name."""
+    return {} if str(scene) in SCENES else {"scene_file": str(resolve_scene(scene))}
+
+
 def load_model(scene: str | Path, *, friction: bool = False) -> mujoco.MjModel:
     """Compile and validate a scene.
 
