@@ -12,7 +12,8 @@ from conftest import run_cli
 from sysid.csvio import frf_csv_text, read_frf_csv
 from sysid.features import extrema, rms_db_error
 from sysid.plant import InputError
-from twin import calibrate
+from sysid.sweep import frequency_grid, sweep
+from twin import calibrate, identify
 from twin.equilibrium import settle
 from twin.scenes import home_qpos, load_model, resolve_scene
 
@@ -101,34 +102,31 @@ def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_me
 
 
 @pytest.mark.slow
-def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_measurement(tmp_path, capfd):
+def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_measurement(tmp_path):
     """The shipped foup_x as the "testbed", measured as a testbed is: the lock-in sweep with its bearing friction
-    on (0.2 Hz grid). The copy fitted to that response, its friction in its fitted dampers (the default), swept the
-    same way meets the measurement to 0.45 dB RMS (measured 0.21 dB) and its resonances to 2 % (1.0 %); given the
-    thesis' 8 deg of Coulomb friction on top, the friction counts twice: measured 0.73 dB, the resonances 2.2 % low."""
-    def sweep(scene, name):
-        r = run_cli(capfd, "sweep", str(scene), "--friction", "--df", "0.2", "--quiet", "--out", str(tmp_path / name))
-        assert r.returncode == 0, r.stderr
-        return read_frf_csv(tmp_path / name / "frf.csv")
+    on (1-12 Hz every 0.2 Hz, 5 lock-in periods). The copy fitted to that response, its friction in its fitted
+    dampers (the default), swept the same way meets the measurement to 0.45 dB RMS and its resonances to 2 %
+    (measured 0.21 dB, 0.4 %); given the thesis' 8 deg of Coulomb friction on top, the friction counts twice
+    (measured 0.82 dB, the resonances 2.3 % off)."""
+    grid = frequency_grid(1.0, 12.0, 0.2)
 
-    f, measured = sweep("foup_x", "testbed")
-    write = tmp_path / "measured.csv"
-    write.write_text(frf_csv_text(f, measured))
-    copies = {}
-    for name, argv in (("fitted", []), ("twice", ["--friction-lag-deg", "8"])):
-        copies[name] = tmp_path / name / "scene_foup_x.xml"
-        copies[name].parent.mkdir()
-        r = run_cli(capfd, "calibrate", "foup_x", "--frf", str(write), "--out", str(copies[name]), *argv)
-        assert r.returncode == 0, r.stderr
-    # the fitted copy has no Coulomb friction of its own, the other the thesis' (0.47 N measured on this response)
-    assert load_model(copies["fitted"], friction=True).dof_frictionloss.max() == 0.0
-    assert load_model(copies["twice"], friction=True).dof_frictionloss.max() == pytest.approx(0.47, rel=0.1)
+    def measure(scene):
+        setup = identify.prepare_sweep(scene, friction=True)
+        res = sweep(setup.plant, grid, input=setup.actuator, output=setup.sensor, periods=5, progress=False)
+        return res.response
+
+    measured = measure("foup_x")
     errors = {}
-    for name, copy in copies.items():
-        _, h = sweep(copy, f"sweep_{name}")
-        res = extrema(f, h)["resonances_hz"]
-        errors[name] = (rms_db_error(h, measured), max(abs(a / b - 1) for a, b in
-                                                       zip(res, extrema(f, measured)["resonances_hz"])))
+    for name, lag in (("fitted", None), ("twice", 8.0)):
+        vals, home = calibrate.calibrate("foup_x", frf=(grid, measured), friction_lag_deg=lag, verbose=False)
+        (tmp_path / name).mkdir()
+        copy = calibrate.write_scene("foup_x", vals, home, tmp_path / name / "scene_foup_x.xml")
+        h = measure(copy)
+        res, want = extrema(grid, h)["resonances_hz"], extrema(grid, measured)["resonances_hz"]
+        errors[name] = (rms_db_error(h, measured), max(abs(a / b - 1) for a, b in zip(res, want)))
+        # the fitted copy has no Coulomb friction of its own, the other the thesis' (0.47 N measured)
+        friction_n = load_model(copy, friction=True).dof_frictionloss.max()
+        assert friction_n == (0.0 if lag is None else pytest.approx(0.47, rel=0.1))
     assert errors["fitted"][0] < 0.45 and errors["fitted"][1] < 0.02
     assert errors["twice"][0] > 2 * errors["fitted"][0]
 
