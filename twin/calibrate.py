@@ -263,7 +263,7 @@ def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None, f
     start = initial_values(model, f_hz, ref) if frf is None else knob_values(model)
     x0 = np.log([np.clip(start[k.name], k.lower * 1.01, k.upper / 1.01) for k in knobs])
     # linearized at qpos0, or, for a response measured where the testbed hangs at rest, at the scene's rest
-    qpos0 = model.qpos0.copy() if frf is None else settle(model)
+    q_fit = model.qpos0.copy() if frf is None else settle(model)
 
     def values(x):
         return {k.name: float(v) for k, v in zip(knobs, np.exp(x))}
@@ -271,8 +271,8 @@ def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None, f
     def res(x):
         apply(model, values(x))
         if frf is None:
-            return _residual(twin_response(model, f_hz, qpos0), ref)
-        return np.concatenate([_residual(twin_response(model, f_hz, qpos0), ref, f_hz),
+            return _residual(twin_response(model, f_hz, q_fit), ref)
+        return np.concatenate([_residual(twin_response(model, f_hz, q_fit), ref, f_hz),
                                PRIOR_WEIGHT * (x - x0)])
 
     # a measured response is fitted to its end: from the scene's values the start is far (the peaks apart) and the
@@ -303,7 +303,8 @@ def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None, f
     if verbose:
         rms = np.sqrt(np.mean(sol.fun[: len(f_hz)] ** 2))
         target = f"eq {eq}" if frf is None else f"the measured response at {f_hz[0]:g}-{f_hz[-1]:g} Hz"
-        print(f"{scene}: {target}, RMS {rms:.3f} dB (at qpos0) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
+        where = "qpos0" if frf is None else "the scene's rest"
+        print(f"{scene}: {target}, RMS {rms:.3f} dB (at {where}) " + ", ".join(f"{k}={v:.6g}" for k, v in vals.items()))
     return vals, home
 
 
