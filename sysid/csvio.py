@@ -116,21 +116,27 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
         f"rate: write them with more digits")
     rounding = half[:-1] + half[1:]  # how far rounding alone can move each step [s]
     jump = np.abs(dts - step) > STEP_TOL_PERIODS * step + rounding
+    def refuse_misplaced() -> None:
+        """A record refused below, whose timestamps are off at one timestamp alone, is named for that timestamp."""
+        off_by = _misplaced(dts, step, rounding)
+        if off_by is not None:
+            k, late = off_by
+            raise InputError(f"{path}: time_s is not uniform: line {line_of[k]} (t = {float(t[k])!r} s) is "
+                             f"{late / step:+.2f} sample periods off its neighbours' steps of {step:.6g} s: a "
+                             f"timestamp written wrong; correct it, or resample the record onto one rate "
+                             f"first{coarse}")
+
     if jump.any():  # a dropped or doubled sample, or a change of rate, at one place
+        refuse_misplaced()
         i = int(np.argmax(jump))
         raise InputError(f"{path}: time_s is not uniform: step {float(dts[i]):.6g} s to line {line_of[i + 1]} "
                          f"(t = {float(t[i + 1])!r} s) against the record's {step:.6g} s: a dropped sample or a "
                          f"change of rate cannot be played; resample the record onto one rate first{coarse}")
-    # one timestamp off its place, the samples on it: a long step and a short one beside it that add up to two
-    off_by = _misplaced(dts, step, rounding)
-    if off_by is not None:
-        k, late = off_by
-        raise InputError(f"{path}: time_s is not uniform: line {line_of[k + 1]} (t = {float(t[k + 1])!r} s) is "
-                         f"{late / step:+.2f} sample periods off its neighbours' steps of {step:.6g} s: a timestamp "
-                         f"written wrong; correct it, or resample the record onto one rate first{coarse}")
     # steps of two lengths, neither rare enough to be the jump
     if np.max(dts - rounding) > (1.0 + STEP_TOL_PERIODS) * np.min(dts + rounding):
-        i = int(np.argmax(np.abs(dts - dts[0]) > STEP_TOL_PERIODS * dts[0] + rounding + rounding[0]))
+        refuse_misplaced()
+        other = np.abs(dts - dts[0]) > STEP_TOL_PERIODS * dts[0] + rounding + rounding[0]
+        i = int(np.argmax(other)) if other.any() else int(np.argmax(np.abs(dts - dts[0])))
         raise InputError(f"{path}: time_s is not uniform: steps of {float(dts[0]):.6g} s and {float(dts[i]):.6g} s "
                          f"both occur (the first such step to line {line_of[i + 1]}, t = {float(t[i + 1])!r} s): "
                          f"samples dropped at regular intervals, or two rates mixed, cannot be played; resample the "
@@ -143,6 +149,7 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
     off = np.abs(t - base) / dt
     tol = GRID_TOL_PERIODS + half / dt  # jitter, and rounding to the digit each timestamp is written to
     if np.any(off > tol):  # a rate that drifts, or a clock that jumps by less than a step's check sees
+        refuse_misplaced()
         # one step that holds most of the timestamps' spread about the base, and that the timestamps after it
         # keep (one late timestamp comes back), is a jump there, not a drift
         j = int(np.argmax(np.abs(dts - step)))
@@ -168,18 +175,16 @@ def _read(path: str | Path, columns: tuple[str, ...], what: str) -> tuple[np.nda
 
 
 def _misplaced(dts: np.ndarray, step: float, rounding: np.ndarray) -> tuple[int, float] | None:
-    """``(k, off)`` where timestamp ``k + 1`` alone lies ``off`` [s] off its place (``dts[k] - step``, and the next
-    step as much shorter) by more than :data:`GRID_TOL_PERIODS` and the ``rounding`` of each step allow, every
-    other step within that of ``step``; None otherwise."""
+    """``(i, off)`` where timestamp ``i`` alone lies ``off`` [s] off its place, the samples on theirs: the steps
+    either side of it off by as much the other way (or the one step beside an end timestamp), every other step
+    within what the jitter of two timestamps and their ``rounding`` allow; None otherwise."""
     dev = dts - step
-    tol = GRID_TOL_PERIODS * step + rounding
-    m = int(np.argmax(np.abs(dev) - tol))
-    if abs(dev[m]) <= tol[m]:
-        return None
-    for k in (m - 1, m):  # the largest step is the first of the pair or the second
-        if (0 <= k < len(dts) - 1 and abs(dev[k]) > tol[k] and abs(dev[k] + dev[k + 1]) <= tol[k] + tol[k + 1]
-                and np.all(np.abs(np.delete(dev, [k, k + 1])) <= np.delete(tol, [k, k + 1]))):
-            return k, float(dev[k])
+    tol = 2 * GRID_TOL_PERIODS * step + rounding
+    bad = np.flatnonzero(np.abs(dev) > tol)
+    if len(bad) == 2 and bad[1] == bad[0] + 1 and abs(dev[bad[0]] + dev[bad[1]]) <= tol[bad[0]] + tol[bad[1]]:
+        return int(bad[1]), float(dev[bad[0]])
+    if len(bad) == 1 and bad[0] in (0, len(dts) - 1):  # the first or the last timestamp
+        return (0, float(-dev[0])) if bad[0] == 0 else (len(dts), float(dev[-1]))
     return None
 
 
@@ -273,7 +278,7 @@ def read_frf_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         if not np.all(np.isfinite(row)):
             raise InputError(f"{path}: line {n} is not finite: {line.strip()[:60]!r}")
         if not (row[0] > 0 and row[1] > 0):
-            hint = "; a magnitude in dB? write mag as 10^(dB/20)" if row[0] > 0 and row[1] < 0 else ""
+            hint = "; a magnitude in dB? write mag as 10^(dB/20)" if row[0] > 0 and row[1] <= 0 else ""
             raise InputError(f"{path}: line {n}: f_hz and mag must be > 0, got {row[0]:g} Hz, {row[1]:g}{hint}")
         if rows and not row[0] > rows[-1][0]:
             raise InputError(f"{path}: f_hz is not strictly increasing at line {n} ({rows[-1][0]:g} -> {row[0]:g} Hz)")

@@ -80,9 +80,9 @@ def test_seed_lists_take_ranges_and_refuse_bad_text_with_the_option_named():
             parse_seeds(bad, "--test-seeds")
     # a range's typo is refused at once, not planned in memory (a walkthrough's 0-100000000 took 4 GB in 8 s)
     for huge in ("0-100000000", "0-10000", "0-6000,10000-16000"):
-        with pytest.raises(InputError, match="more than 10000 seeds"):
+        with pytest.raises(InputError, match=r"seeds, more than 10000 \(each one run or more\)"):
             parse_seeds(huge)
-    assert len(parse_seeds("0-9999")) == 10000
+    assert len(parse_seeds("0-9999")) == len(parse_seeds("0-9999,0,5-20")) == 10000  # the union is counted
 
 
 class _Returns:

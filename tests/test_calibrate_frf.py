@@ -105,7 +105,7 @@ def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_me
 def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_measurement(tmp_path):
     """The shipped foup_x as the "testbed", measured as a testbed is: the lock-in sweep with its bearing friction
     on (1-12 Hz every 0.2 Hz, 5 lock-in periods). The copy fitted to that response, its friction in its fitted
-    dampers (the default), swept the same way meets the measurement to 0.45 dB RMS and its resonances to 2 %
+    dampers (the default), swept the same way meets the measurement to 0.45 dB RMS and its resonances to 0.8 %
     (measured 0.21 dB, 0.4 %); given the thesis' 8 deg of Coulomb friction on top, the friction counts twice
     (measured 0.82 dB, the resonances 2.3 % off)."""
     grid = frequency_grid(1.0, 12.0, 0.2)
@@ -123,12 +123,13 @@ def test_a_copy_fitted_to_a_response_measured_with_friction_reproduces_that_meas
         copy = calibrate.write_scene("foup_x", vals, home, tmp_path / name / "scene_foup_x.xml")
         h = measure(copy)
         res, want = extrema(grid, h)["resonances_hz"], extrema(grid, measured)["resonances_hz"]
+        assert len(res) == len(want) == 3, (name, res, want)
         errors[name] = (rms_db_error(h, measured), max(abs(a / b - 1) for a, b in zip(res, want)))
         # the fitted copy has no Coulomb friction of its own, the other the thesis' (0.47 N measured)
         friction_n = load_model(copy, friction=True).dof_frictionloss.max()
         assert friction_n == (0.0 if lag is None else pytest.approx(0.47, rel=0.1))
-    assert errors["fitted"][0] < 0.45 and errors["fitted"][1] < 0.02
-    assert errors["twice"][0] > 2 * errors["fitted"][0]
+    assert errors["fitted"][0] < 0.45 and errors["fitted"][1] < 0.008
+    assert errors["twice"][0] > 2 * errors["fitted"][0] and errors["twice"][1] > 2 * errors["fitted"][1]
 
 
 @pytest.mark.parametrize("rows, argv, needle", [
@@ -168,16 +169,20 @@ def test_bad_calibrate_input_is_refused_in_one_line_before_any_fit(tmp_path, cap
 
 
 @pytest.mark.parametrize("transform, warning", [
-    (lambda f, h: (f, 1e3 * h), "(-60.0 dB) as far per ampere as the response says"),
-    (lambda f, h: (f, 1e3 * h), "a ratio like this is a unit's: mm/A, or m/s^2 per A?"),
+    (lambda f, h: (f, 1e3 * h), "(-60.0 dB) as far per ampere as the response says: the actuation VCA's force per "
+                                "ampere (its gear, 22 N/A in the scene) or a mass differs from the testbed's, or the "
+                                "response is not in m/A; a ratio like this is a unit's: mm/A, or m/s^2 per A?"),
+    (lambda f, h: (f, -h), "off the twin's: a current or a sensor of the other sign (add 180 to phase_deg)"),
     (lambda f, h: (f, -(2 * np.pi * f) ** 2 * h), "the response has 2 resonances and 1 anti-resonances in the band, "
                                                    "the fitted twin 3 and 2"),
     (lambda f, h: (2 * np.pi * f, h), "a response of another scene, frequencies not in Hz or a phase not in degrees?"),
-], ids=["mm_gain", "mm_unit", "acceleration", "rad_s"])
+    (lambda f, h: (2 * np.pi * f, h), "ended at the fit's range (3x the scene's value, or the knob's own bound)"),
+], ids=["mm", "sign", "acceleration", "rad_s", "rad_s_range"])
 def test_a_response_in_the_wrong_units_is_fitted_and_named(tmp_path, capfd, transform, warning):
-    """The unchanged foup_x's response in mm/A, as an acceleration per ampere, and with its frequencies in rad/s:
-    each is fitted (to what it is) and the console says what looks wrong (measured: -60.0 dB; 2 / 1 peaks and dips
-    against the twin's 3 / 2 for the acceleration; for rad/s fewer in the band than the twin's)."""
+    """The unchanged foup_x's response in mm/A, of the other sign, as an acceleration per ampere, and with its
+    frequencies in rad/s: each is fitted as it comes and the console says what looks wrong (measured: -60.0 dB;
+    the phase 180 deg off; 2 / 1 peaks and dips against the twin's 3 / 2 for the acceleration; for rad/s fewer in
+    the band than the twin's, and knobs at the fit's range)."""
     _, f, h = _testbed("foup_x", {}, 15.0)
     frf = tmp_path / "frf.csv"
     frf.write_text(frf_csv_text(*transform(f, h)))

@@ -164,6 +164,7 @@ def test_a_bad_option_is_refused_in_one_line_by_every_parser(tmp_path, capfd):
         r = run_cli(capfd, *argv, "--no-such-option")
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, (argv, r.stderr)
         # a scenario names the option; a command with a required argument may name that first
+        assert r.stderr.startswith(f"oht-twin {' '.join(argv)}: error: "), (argv, r.stderr)
         assert r.stderr.rstrip().endswith("--help lists the options)"), argv
         assert argv[0] != "run" or "unrecognized arguments: --no-such-option" in r.stderr, argv
 

@@ -179,6 +179,18 @@ def test_a_clock_that_jumps_or_one_timestamp_off_its_place_is_refused_naming_its
     with pytest.raises(InputError, match=r"line 1502 \(t = 1\.50015 s\) is \+0\.15 sample periods off its "
                                          r"neighbours' steps of 0\.001 s: a timestamp written wrong"):
         read_reference_csv(_write(tmp_path, text))
+    # the first timestamp off names line 2 (the first data line); two neighbours jittered within what each may be
+    # (-0.02 and +0.04 periods) are read
+    first = t.copy()
+    first[0] += 3e-4
+    text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in first)
+    with pytest.raises(InputError, match=r"line 2 \(t = 0\.0003 s\) is \+0\.30 sample periods off"):
+        read_reference_csv(_write(tmp_path, text))
+    pair = t.copy()
+    pair[1499] -= 2e-5
+    pair[1500] += 4e-5
+    read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n"
+                                                                          for x in pair)))
     drifting = t * (1 + 2e-4 * t / 3.0)
     text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in drifting)
     with pytest.raises(InputError, match="the rate drifts"):

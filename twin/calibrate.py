@@ -23,6 +23,7 @@ them where the response does not tell (:data:`PRIOR_WEIGHT`); ``--out`` writes a
 """
 from __future__ import annotations
 
+import os
 import sys
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -231,10 +232,11 @@ def target_response(scene: str, frf: tuple[np.ndarray, np.ndarray] | None = None
         f_hz = np.arange(lo, hi + 1e-9, FIT_DF_HZ)
         return f_hz, THESIS_TFS[eq].response(f_hz)
     f_in, h_in = (np.asarray(v) for v in frf)
-    if not (f_in.ndim == 1 and f_in.shape == h_in.shape and np.all(np.isfinite(f_in)) and np.all(np.isfinite(h_in))
-            and np.all(f_in > 0) and np.all(np.diff(f_in) > 0) and np.all(np.abs(h_in) > 0)):
-        raise InputError("a frequency response is (f_hz, response) of one length, finite, f_hz > 0 and strictly "
-                         "increasing, |response| > 0")
+    if not (f_in.ndim == 1 and f_in.shape == h_in.shape and f_in.size >= MIN_FRF_POINTS_IN_BAND
+            and np.all(np.isfinite(f_in)) and np.all(np.isfinite(h_in)) and np.all(f_in > 0)
+            and np.all(np.diff(f_in) > 0) and np.all(np.abs(h_in) > 0)):
+        raise InputError(f"a frequency response is (f_hz, response) of one length, {MIN_FRF_POINTS_IN_BAND} points or "
+                         f"more, finite, f_hz > 0 and strictly increasing, |response| > 0")
     inside = (f_in >= lo) & (f_in <= hi)
     f_fit = f_in[inside]
     if len(f_fit) < MIN_FRF_POINTS_IN_BAND or f_fit[-1] - f_fit[0] < MIN_FRF_BAND_SHARE * (hi - lo):
@@ -252,7 +254,9 @@ def calibrate(scene: str, *, frf: tuple[np.ndarray, np.ndarray] | None = None, f
     settled ``home`` qpos. The fit is of the shape (one gain normalization). The bearing's Coulomb friction is
     set to lag the response by ``friction_lag_deg`` at low frequency (:func:`bearing_friction_n`); None: the
     thesis' lag (:data:`controllers.constants.FRICTION_LAG_DEG`) for its TF, and none for a measured response,
-    whose own friction its fitted dampers then hold (a friction on top would count it twice)."""
+    whose own friction its fitted dampers then hold (a friction on top would count it twice). A measured response
+    is fitted from the scene's values, held to them (:data:`PRIOR_WEIGHT`) and within :data:`FRF_KNOB_RANGE` of
+    them; one that leaves the fitted twin without a rest raises :class:`InputError`."""
     model = load_model(scene)
     eq = SCENE_TF[scene_name(scene)]
     lo = THESIS_TFS[eq].band_hz[0]
@@ -324,7 +328,9 @@ def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: 
                   vals: dict[str, float], home: np.ndarray, friction_lag_deg: float | None = None) -> list[str]:
     """What a fit to a measured response ``frf`` (read from ``path``) did, for the console: how the twin meets it
     (:func:`fit_report`), each knob from the scene's value (``before``) to the fitted one (``vals``), the bearing's
-    friction (``friction_lag_deg`` as :func:`calibrate` took it), and a gain more than :data:`GAIN_WARN_DB` off."""
+    friction (``friction_lag_deg`` as :func:`calibrate` took it), the clamp gap; and warnings for a count of
+    resonances the twin does not match, knobs at the fit's range, a response of the other sign, and a gain more
+    than :data:`GAIN_WARN_DB` off."""
     model = load_model(scene)
     apply(model, vals)
     f_hz, ref = target_response(scene, frf)
@@ -356,10 +362,21 @@ def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: 
         lines.append(f"  warning: the response has {counts['target'][0]} resonances and {counts['target'][1]} "
                      f"anti-resonances in the band, the fitted twin {counts['twin'][0]} and {counts['twin'][1]}: a "
                      f"response of another scene, frequencies not in Hz or a phase not in degrees?")
-    edge = [k for k in before if before[k] and abs(abs(np.log(vals[k] / before[k])) - np.log(FRF_KNOB_RANGE)) < 1e-6]
+    bounds = {k.name: (k.lower, k.upper) for k in knobs_for(model)}
+
+    def at_edge(k: str) -> bool:  # within 1e-6 of the fit's range about the scene's value, or of a knob's own bound
+        edges = [bounds[k][0], bounds[k][1]] + ([before[k] / FRF_KNOB_RANGE, before[k] * FRF_KNOB_RANGE]
+                                                 if before[k] else [])
+        return any(abs(np.log(vals[k] / e)) < 1e-6 for e in edges if e > 0)
+
+    edge = [k for k in before if at_edge(k)]
     if edge:
-        lines.append(f"  warning: {', '.join(edge)} ended {FRF_KNOB_RANGE:g}x from the scene's value, as far as the "
-                     f"fit goes: the response asks for a testbed unlike the scene's there")
+        lines.append(f"  warning: {', '.join(edge)} ended at the fit's range ({FRF_KNOB_RANGE:g}x the scene's value, "
+                     f"or the knob's own bound): the response asks for a testbed unlike the scene's there")
+    lag = float(np.degrees(np.angle(ref[0] / twin_response(model, f_hz[:1], home)[0])))
+    if abs(lag) > 90:
+        lines.append(f"  warning: at {f_hz[0]:g} Hz the response's phase is {lag:+.0f} deg off the twin's: a current "
+                     f"or a sensor of the other sign (add 180 to phase_deg), or a phase not in degrees?")
     gain_db = rep["twin_over_target_db"]
     if abs(gain_db) > GAIN_WARN_DB:
         unit = "; a ratio like this is a unit's: mm/A, or m/s^2 per A?" if abs(gain_db) > 40 else ""
@@ -426,8 +443,12 @@ def write_scene(scene: str, vals: dict[str, float], home: np.ndarray, out: str |
         key = ET.SubElement(keyframe, "key", {"name": names.HOME})
         key.tail = "\n  "
     key.set("qpos", " ".join(f"{v:.9g}" for v in home))
-    # the mode an ordinary write gives (a temporary file of one's own would be the owner's alone)
+    # the mode an ordinary write gives (a temporary file of one's own would be the owner's alone), or the one the
+    # file being rewritten has
+    mode = dest.stat().st_mode & 0o777 if dest.exists() else None
     write_atomic(dest, ET.tostring(root, encoding="unicode") + "\n")
+    if mode is not None:
+        os.chmod(dest, mode)
     return dest
 
 

@@ -391,6 +391,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="oht-twin", description="MuJoCo twin of the OHT hand-unit/FOUP testbed")
     p.add_argument("--version", action="version", version=f"oht-twin {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
+    p.commands = sub.choices  # name -> the command's parser
     s = sub.add_parser("list", help="scenarios with one-line descriptions")
     s.set_defaults(func=cmd_list)
     s = sub.add_parser("compare", help="thesis TF vs lumped model vs twin: compare.json, bode.png, time_domain.png, "
@@ -500,7 +501,9 @@ def guarded(fn, *args) -> int:
     with one line. Scenario scripts run through this too (``python scenarios/NAME.py``).
     """
     try:
-        return fn(*args)
+        code = fn(*args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's last flush
+        return code
     except (SceneError, OutputError, InputError, DivergenceError) as exc:
         print(f"oht-twin: {exc}", file=sys.stderr)
         return 2
@@ -513,9 +516,11 @@ def guarded(fn, *args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args, rest = build_parser().parse_known_args(argv)
+    parser = build_parser()
+    args, rest = parser.parse_known_args(argv)
     if rest and not getattr(args, "passthrough", False):
-        build_parser().parse_args(argv)  # let argparse report the unknown arguments
+        # the command's own parser reports what it does not know, so that the line names the command
+        parser.commands[args.command].error(f"unrecognized arguments: {' '.join(rest)}")
     if getattr(args, "passthrough", False):
         return guarded(args.func, args, rest)
     return guarded(args.func, args)

@@ -83,8 +83,12 @@ def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
     except ValueError:
         raise InputError(f"{option} {text!r}: expected non-negative integers or ranges like 10-29, "
                          f"comma-separated") from None
-    if sum(len(span) for span in spans) > MAX_SEEDS:  # counted before a seed is listed
-        raise InputError(f"{option} {text!r} asks for more than {MAX_SEEDS} seeds (each one run or more)")
+    covered, reach = 0, -1  # the seeds the ranges cover together, counted before any is listed
+    for span in sorted(spans, key=lambda r: r.start):
+        covered += max(0, span.stop - max(span.start, reach + 1))
+        reach = max(reach, span.stop - 1)
+    if covered > MAX_SEEDS:
+        raise InputError(f"{option} {text!r} asks for {covered} seeds, more than {MAX_SEEDS} (each one run or more)")
     return list(dict.fromkeys(s for span in spans for s in span))  # in order, each once
 
 
