@@ -304,23 +304,27 @@ def has_display(env=None, platform: str | None = None) -> bool:
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
 
-def cmd_calibrate(args) -> int:
+def _calibrate_request(args) -> tuple[list, Path | None, tuple | None]:
+    """``calibrate``'s scenes, its ``--out`` path and its ``--frf`` response ``(f_hz, response)``, each checked
+    before any fit (one scene with either option; a copy never in ``models/``, never under another shipped scene's
+    name; a shipped scene keeps the thesis' calibration)."""
     scenes = args.scenes or list(SCENES)
     if (args.frf or args.out) and len(scenes) != 1:
         raise InputError("--frf and --out calibrate one scene: name it (oht-twin calibrate foup_x --frf frf.csv --out "
                          "scene_foup_x.xml)")
     out = None if args.out is None else Path(args.out)
-    if out is not None and out.suffix != ".xml":
-        raise InputError(f"--out {out}: a scene file ends in .xml")
-    if out is not None and not out.parent.is_dir():
-        raise InputError(f"--out {out}: folder {out.parent} does not exist")
-    if out is not None and len(scenes) == 1 and scene_name(scenes[0]) in SCENES and out.stem.startswith("scene_") \
-            and out.stem.removeprefix("scene_") in SCENES and out.stem.removeprefix("scene_") != scene_name(scenes[0]):
-        raise InputError(f"--out {out} names a copy of {out.stem.removeprefix('scene_')}, and it would hold "
-                         f"{scene_name(scenes[0])}: compare and calibrate read a copy's scene off its name")
-    if out is not None and out.resolve().is_relative_to(MODELS_DIR):
-        raise InputError(f"--out {out} is in the project's models folder, whose scenes include its files: write the "
-                         f"copy elsewhere (a shipped scene is refitted to its thesis TF without --out)")
+    if out is not None:
+        if out.suffix != ".xml":
+            raise InputError(f"--out {out}: a scene file ends in .xml")
+        if not out.parent.is_dir():
+            raise InputError(f"--out {out}: folder {out.parent} does not exist")
+        named = out.stem.removeprefix("scene_") if out.stem.startswith("scene_") else None
+        if named in SCENES and named != scene_name(scenes[0]):
+            raise InputError(f"--out {out} names a copy of {named}, and it would hold {scene_name(scenes[0])}: "
+                             f"compare and calibrate read a copy's scene off its name")
+        if out.resolve().is_relative_to(MODELS_DIR):
+            raise InputError(f"--out {out} is in the project's models folder, whose scenes include its files: write "
+                             f"the copy elsewhere (a shipped scene is refitted to its thesis TF without --out)")
     if (args.frf is not None and out is None and not args.dry_run
             and any(resolve_scene(s).is_relative_to(MODELS_DIR) for s in scenes)):
         raise InputError(f"--frf on the shipped scene {scenes[0]} needs --out COPY.xml: the shipped scenes keep the "
@@ -336,6 +340,11 @@ def cmd_calibrate(args) -> int:
                 calibrate.target_response(scene, frf)
             except InputError as exc:
                 raise InputError(f"{args.frf}: {exc}") from None
+    return scenes, out, frf
+
+
+def cmd_calibrate(args) -> int:
+    scenes, out, frf = _calibrate_request(args)
     for scene in scenes:
         if frf is None:
             vals, home = calibrate.calibrate(scene)
