@@ -10,8 +10,8 @@ Entity tree (SI units, one child per run so open and closed loop overlay in the 
     world/...                                bodies and cables of the main run, downsampled
     cases/<case>/hand_unit/{x,y}/<run>, ...  more runs, by case (``cases``), each case in its own tab
 
-The displacements are logged in um and mm, the units the plots are read in (in metres the viewer's axis ticks
-round to 0). One legend, on the first plot, names the runs for all of them (the colours are the same throughout);
+The displacements are logged in um and mm, the units the plots are read in (values like 3e-4 m read badly off
+an axis). One legend, on the first plot, names the runs for all of them (the colours are the same throughout);
 a thesis recipe's run (``*_thesis``) is drawn thin and translucent, so that the scenario's own controller shows
 through where the recipe chatters at its limit.
 
