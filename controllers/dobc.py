@@ -33,6 +33,14 @@ from controllers.stroke import AuthorityGain, AuthoritySettings, GovernorSetting
 _UM = 1e-6
 
 
+def _require_gains(gains: dict[str, float], prefix: str, units: str) -> None:
+    """A ``ValueError`` naming the first gain that is not finite and >= 0 (``prefix`` before its name, ``units``
+    after its value)."""
+    for name, v in gains.items():
+        if not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"{prefix}{name} = {v!r}{units} must be finite and >= 0")
+
+
 @dataclass(frozen=True)
 class PIGains:
     """SI gains: hand-unit loop [A/m, A/(m s)], moving-mass loop [A/m, A/(m s), A s/m].
@@ -49,19 +57,15 @@ class PIGains:
     kd_mm: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("kp_hu", "ki_hu", "kp_mm", "ki_mm", "kd_mm"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"controller gain {name} = {v!r} must be finite and >= 0")
+        _require_gains({name: getattr(self, name) for name in ("kp_hu", "ki_hu", "kp_mm", "ki_mm", "kd_mm")},
+                       "controller gain ", "")
 
     @classmethod
     def from_thesis(cls, kp_hu: float, ki_hu: float, kp_mm: float, ki_mm: float, kd_mm: float = 0.0) -> "PIGains":
         """Gains as the thesis prints them (error in um -> current in A; integral per um s; derivative per
         um/s); a bad one is refused in those units, as it was given."""
-        given = {"KP_HU": kp_hu, "KI_HU": ki_hu, "KP_MM": kp_mm, "KI_MM": ki_mm, "KD_MM": kd_mm}
-        for name, v in given.items():
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} = {v!r} (in the thesis' um units, as given) must be finite and >= 0")
+        _require_gains({"KP_HU": kp_hu, "KI_HU": ki_hu, "KP_MM": kp_mm, "KI_MM": ki_mm, "KD_MM": kd_mm}, "",
+                       " (in the thesis' um units, as given)")
         return cls(kp_hu / _UM, ki_hu / _UM, kp_mm / _UM, ki_mm / _UM, kd_mm / _UM)
 
 

@@ -195,11 +195,19 @@ def _last_digit(cell: str) -> float:
     return 10.0 ** (int(exponent or 0) - len(mantissa.partition(".")[2]))
 
 
+def _separator_hint(line: str) -> str:
+    """'; fields must be separated by commas, ...' for a header in tabs or semicolons (a spreadsheet's export), or
+    ''."""
+    if "," not in line and ("\t" in line or ";" in line):
+        return f"; fields must be separated by commas, not {'tabs' if chr(9) in line else 'semicolons'}"
+    return ""
+
+
 def _header_hint(line: str, header: tuple[str, ...], columns: tuple[str, ...]) -> str:
     """What to change in a header that is not the contract's (``header`` lower-cased cells), or ''."""
     want = tuple(c.lower() for c in columns)
-    if "," not in line and ("\t" in line or ";" in line):
-        return f"; fields must be separated by commas, not {'tabs' if chr(9) in line else 'semicolons'}"
+    if _separator_hint(line):
+        return _separator_hint(line)
     hints = []
     first = [w for w in re.split(r"[\s_\[\]()]+", header[0]) if w] if header else []
     if first[:1] in (["t"], ["time"]) and "ms" in first:
@@ -262,10 +270,8 @@ def read_frf_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     header, lines = _lines(path, (tuple(c.lower() for c in FRF_COLUMNS),), "frequency response")
     if header != tuple(c.lower() for c in FRF_COLUMNS):
         line = lines[0][1]
-        hint = (f"; fields must be separated by commas, not {'tabs' if chr(9) in line else 'semicolons'}"
-                if "," not in line and ("\t" in line or ";" in line) else "")
         raise InputError(f"{path}: frequency response CSV header must be {','.join(FRF_COLUMNS)} (mag in the "
-                         f"output's unit per A, phase in degrees), got {line.strip()[:80]!r}{hint}")
+                         f"output's unit per A, phase in degrees), got {line.strip()[:80]!r}{_separator_hint(line)}")
     rows = []
     for n, line in lines[1:]:
         cells = _cells(line)
