@@ -15,7 +15,7 @@ from twin import harness
 from twin.cli import guarded
 from twin.design.tuning import TWIN_TUNING
 from twin.errors import InputError
-from twin.scenes import load_model, scene_name
+from twin.scenes import load_model, scene_file, scene_name
 from twin.studies import actuator_sizing, optimal_bound
 
 #: the study's default grid as ``--grid`` items
@@ -58,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     model, dist, out = harness.start(args, args.scene, f"actuator_sizing-{scene_name(args.scene)}")
     result = actuator_sizing.study(model, dist, out, scene=args.scene, grid=grid, bound_on=args.bound,
                                    bound_dt_s=dt_s, tuning=tuning, progress=not args.quiet)
+    result.results.update(scene_file(args.scene))  # which file ran, for a copy
     actuator_sizing.save(result, out)
     actuator_sizing.print_summary(result)
     print(f"wrote {out}")

@@ -5,6 +5,7 @@ import sys
 
 from twin import harness
 from twin.cli import guarded
+from twin.scenes import scene_file
 from twin.studies import discretization
 
 
@@ -14,6 +15,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     model, dist, out = harness.start(args, args.scene, "discretization")
     result = discretization.study(model, dist, out, scene=args.scene)
+    result.results.update(scene_file(args.scene))  # which file ran, for a copy
     discretization.save(result, out)
     discretization.print_summary(result)
     print(f"wrote {out}")

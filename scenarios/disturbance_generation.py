@@ -6,7 +6,7 @@ import sys
 from twin.arguments import Parser, seed_value
 from twin.cli import guarded
 from twin.io import run_dir
-from twin.scenes import scene_name
+from twin.scenes import scene_file, scene_name
 from twin.studies import disturbance_generation
 
 
@@ -23,6 +23,7 @@ def main(argv: list[str] | None = None) -> int:
                                              method=args.method)
     out = run_dir(args.out, f"{disturbance_generation.NAME}-{scene_name(args.scene)}")
     result = disturbance_generation.study(request, out, progress=not args.quiet)
+    result.report.update(scene_file(args.scene))  # which file ran, for a copy
     disturbance_generation.save(result, out)
     disturbance_generation.print_summary(result)
     print(f"wrote {out}")

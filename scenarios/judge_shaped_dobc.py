@@ -18,7 +18,7 @@ from twin.actuator import resized
 from twin.cli import guarded
 from twin.design.filters import SHIPPED_FILTER, filter_actuator, filter_training, read_filter, require_fit
 from twin.disturbance import plan_disturbance
-from twin.scenes import driven_axes, load_model, require_foup, scene_name
+from twin.scenes import driven_axes, load_model, require_foup, scene_file, scene_name
 from twin.studies import judge_shaped_dobc
 
 
@@ -51,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     result = judge_shaped_dobc.study(model, dist, out, shaping=shaping_filter, references=references,
                                      main_name=main_name, scene=args.scene, filter_source=str(path),
                                      trained_on=trained_on, actuator=actuator, progress=not args.quiet)
+    result.results.update(scene_file(args.scene))  # which file ran, for a copy
     judge_shaped_dobc.save(result, out)
     judge_shaped_dobc.print_summary(result.judgement)
     print(f"wrote {out}")

@@ -20,7 +20,7 @@ from twin.cli import guarded
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
 from twin.io import run_dir
-from twin.scenes import load_model, scene_name
+from twin.scenes import load_model, scene_file, scene_name
 from twin.studies import monte_carlo as mc
 
 
@@ -90,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         result = mc.study(model, plans, out, scene=args.scene, n_draws=args.draws, spread=args.spread,
                           seed=args.seed, batch_size=args.batch, runner=args.runner, threads=args.threads,
                           controller=args.controller, client=client, cluster_label=label, progress=not args.quiet)
+        result.results.update(scene_file(args.scene))  # which file ran, for a copy
         mc.save(result, out)
         mc.print_summary(result)
         print(f"{mc.speed_text(result)}; wrote {out}")

@@ -5,7 +5,7 @@ import sys
 
 from twin import harness
 from twin.cli import guarded
-from twin.scenes import load_model, scene_name
+from twin.scenes import load_model, scene_file, scene_name
 from twin.studies import optimal_bound
 
 
@@ -24,6 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     model, dist, out = harness.start(args, args.scene, name)
     result = optimal_bound.study(model, dist, out, scene=args.scene, actuator=actuator, dt_s=dt_s,
                                  progress=not args.quiet)
+    result.results.update(scene_file(args.scene))  # which file ran, for a copy
     optimal_bound.save(result, out)
     optimal_bound.print_summary(result)
     print(f"wrote {out}")

@@ -20,7 +20,7 @@ from twin.cli import guarded
 from twin.design import shaping
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
-from twin.scenes import load_model, require_foup, scene_name
+from twin.scenes import load_model, require_foup, scene_file, scene_name
 from twin.studies import train_shaped_dobc
 
 
@@ -94,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
                                      scene=args.scene, actuator=actuator, pole_hz=tuple(poles), sizes=tuple(sizes),
                                      iterations=args.iterations, stroke_share=args.stroke_share,
                                      previews_s=previews_s, progress=not args.quiet)
+    result.results.update(scene_file(args.scene))  # which file ran, for a copy
     train_shaped_dobc.save(result, out)
     train_shaped_dobc.print_summary(result)
     print(f"wrote {out}")

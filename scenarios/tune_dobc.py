@@ -12,7 +12,7 @@ from twin.design.tuning import TUNING_SEEDS
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
 from twin.io import run_dir
-from twin.scenes import load_model, scene_name
+from twin.scenes import load_model, scene_file, scene_name
 from twin.studies import tune_dobc
 
 #: the default grid: around the shipped values (twin/design/tuning.py)
@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     out = run_dir(args.out, f"tune_dobc-{scene_name(args.scene)}")
     result = tune_dobc.study(model, plans, grid, out, scene=args.scene, kind=args.kind, judge_plans=judge_plans,
                              judge_top=args.judge_top, progress=not args.quiet)
+    result.results.update(scene_file(args.scene))  # which file ran, for a copy
     tune_dobc.save(result, out)
     tune_dobc.print_summary(result)
     print(f"wrote {out}")

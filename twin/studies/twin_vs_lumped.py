@@ -9,12 +9,12 @@ ends, where the lumped model (unlimited clamp stroke) stops describing the FOUP.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from twin import compare
 from twin.io import save_figure, write_results
-from twin.scenes import has_foup, load_model, scene_name
+from twin.scenes import has_foup, load_model, scene_file, scene_name
 
 NAME = "twin_vs_lumped"
 
@@ -28,6 +28,7 @@ class Result:
     comparison: dict
     summary: dict
     amplitude: dict | None = None
+    file: dict = field(default_factory=dict)  # {"scene_file": path} for a scene given by its file
 
 
 def study(scene, *, duration_s: float = 6.0, seed: int = 0, progress: bool = True) -> Result:
@@ -35,7 +36,7 @@ def study(scene, *, duration_s: float = 6.0, seed: int = 0, progress: bool = Tru
     lines per case and amplitude with ``progress``)."""
     td = compare.time_domain_comparison(scene, duration_s=duration_s, seed=seed, progress=progress)
     amp = compare.amplitude_sweep(scene, seed=seed, progress=progress) if has_foup(load_model(scene)) else None
-    return Result(scene_name(scene), seed, td, compare.time_domain_summary(td), amp)
+    return Result(scene_name(scene), seed, td, compare.time_domain_summary(td), amp, scene_file(scene))
 
 
 def save(s: Result, out: Path) -> None:
@@ -44,7 +45,7 @@ def save(s: Result, out: Path) -> None:
     if s.amplitude is not None:
         save_figure(compare.amplitude_figure(s.amplitude, f"{s.name}: FOUP peak per hand-unit peak"),
                     out / "amplitude.png")
-    write_results(out / "results.json", {"scene": s.name, "seed": s.seed, "cases": s.summary,
+    write_results(out / "results.json", {"scene": s.name, **s.file, "seed": s.seed, "cases": s.summary,
                                       "amplitude_sweep": s.amplitude, "partial": False})
 
 
