@@ -206,8 +206,9 @@ def _separator_hint(line: str) -> str:
 def _header_hint(line: str, header: tuple[str, ...], columns: tuple[str, ...]) -> str:
     """What to change in a header that is not the contract's (``header`` lower-cased cells), or ''."""
     want = tuple(c.lower() for c in columns)
-    if _separator_hint(line):
-        return _separator_hint(line)
+    separator = _separator_hint(line)
+    if separator:
+        return separator
     hints = []
     first = [w for w in re.split(r"[\s_\[\]()]+", header[0]) if w] if header else []
     if first[:1] in (["t"], ["time"]) and "ms" in first:
