@@ -166,35 +166,32 @@ def test_a_clock_that_jumps_or_one_timestamp_off_its_place_is_refused_naming_its
     is within the step check's 0.5), but the times before and after lie on two bases; the message names the jump and
     the line, where before it blamed line 2 for lying off the averaged base. One timestamp off its place, the next
     back on it, is named as that line; a rate that drifts is still named as a drift."""
+    def record(times):
+        return _write(tmp_path, "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in times))
+
     t = np.arange(3000) / 1000.0
     late = t + np.where(t >= 0.5, 4e-4, 0.0)
-    text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in late)
     with pytest.raises(InputError, match=r"the clock jumps by \+0\.4 ms \(\+0\.40 sample periods\) to line 502 "
                                          r"\(t = 0\.5004 s\)"):
-        read_reference_csv(_write(tmp_path, text))
+        read_reference_csv(record(late))
     # one timestamp 0.15 ms late, the next back on its place: that line, not a jump of the clock
     one = t.copy()
     one[1500] += 1.5e-4
-    text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in one)
     with pytest.raises(InputError, match=r"line 1502 \(t = 1\.50015 s\) is \+0\.15 sample periods off its "
                                          r"neighbours' steps of 0\.001 s: a timestamp written wrong"):
-        read_reference_csv(_write(tmp_path, text))
+        read_reference_csv(record(one))
     # the first timestamp off names line 2 (the first data line); two neighbours jittered within what each may be
     # (-0.02 and +0.04 periods) are read
     first = t.copy()
     first[0] += 3e-4
-    text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in first)
     with pytest.raises(InputError, match=r"line 2 \(t = 0\.0003 s\) is \+0\.30 sample periods off"):
-        read_reference_csv(_write(tmp_path, text))
+        read_reference_csv(record(first))
     pair = t.copy()
     pair[1499] -= 2e-5
     pair[1500] += 4e-5
-    read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n"
-                                                                          for x in pair)))
-    drifting = t * (1 + 2e-4 * t / 3.0)
-    text = "time_s,acc_x_mps2\n" + "".join(f"{x:.7f},{np.sin(20 * x):.6g}\n" for x in drifting)
+    read_reference_csv(record(pair))
     with pytest.raises(InputError, match="the rate drifts"):
-        read_reference_csv(_write(tmp_path, text))
+        read_reference_csv(record(t * (1 + 2e-4 * t / 3.0)))
 
 
 def test_samples_dropped_at_regular_intervals_are_refused_as_two_step_lengths(tmp_path):
