@@ -324,14 +324,16 @@ def fit_report(model: mujoco.MjModel, home: np.ndarray, f_hz: np.ndarray, ref: n
             "target": extrema(f_hz, ref, FEATURE_PROMINENCE_DB), "twin": extrema(f_hz, h, FEATURE_PROMINENCE_DB)}
 
 
-def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: dict[str, float],
-                  vals: dict[str, float], home: np.ndarray, friction_lag_deg: float | None = None) -> list[str]:
+def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], vals: dict[str, float], home: np.ndarray,
+                  friction_lag_deg: float | None = None) -> list[str]:
     """What a fit to a measured response ``frf`` (read from ``path``) did, for the console: how the twin meets it
-    (:func:`fit_report`), each knob from the scene's value (``before``) to the fitted one (``vals``), the bearing's
+    (:func:`fit_report`), each knob from the scene's value to the fitted one (``vals``), the bearing's
     friction (``friction_lag_deg`` as :func:`calibrate` took it), the clamp gap; and warnings for a count of
     resonances the twin does not match, knobs at the fit's range, a response of the other sign, and a gain more
     than :data:`GAIN_WARN_DB` off."""
     model = load_model(scene)
+    before = knob_values(model)  # the scene's own, read before the fit's values go in
+    scene_gap_m = float(model.jnt_range[model.joint(names.clamp("x")).id][1]) if has_foup(model) else None
     apply(model, vals)
     f_hz, ref = target_response(scene, frf)
     rep = fit_report(model, home, f_hz, ref)
@@ -356,7 +358,7 @@ def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], before: 
               f"adds a Coulomb friction of that lag at 200 um; the thesis' eq {eq}: {FRICTION_LAG_DEG[eq]:g} deg)")]
     if "clamp_gap_m" in vals:
         lines.append(f"  clamp gap {1e6 * vals['clamp_gap_m']:.0f} um ({STOP_GAP_MARGIN:g} x the fitted clamp's travel "
-                     f"in the 200 um sweep; the scene's {1e6 * float(load_model(scene).jnt_range[model.joint(names.clamp('x')).id][1]):.0f} um)")
+                     f"in the 200 um sweep; the scene's {1e6 * scene_gap_m:.0f} um)")
     counts = {c: (len(rep[c]["resonances_hz"]), len(rep[c]["antiresonances_hz"])) for c in ("target", "twin")}
     if counts["target"] != counts["twin"]:
         lines.append(f"  warning: the response has {counts['target'][0]} resonances and {counts['target'][1]} "

@@ -349,9 +349,8 @@ def cmd_calibrate(args) -> int:
         if frf is None:
             vals, home = calibrate.calibrate(scene)
         else:
-            before = calibrate.knob_values(load_model(scene))
             vals, home = calibrate.calibrate(scene, frf=frf, friction_lag_deg=args.friction_lag_deg, verbose=False)
-            for line in calibrate.frf_fit_lines(scene, args.frf, frf, before, vals, home, args.friction_lag_deg):
+            for line in calibrate.frf_fit_lines(scene, args.frf, frf, vals, home, args.friction_lag_deg):
                 print(line)
         if args.dry_run:
             print(f"  {scene_name(scene)}: --dry-run, nothing written")
