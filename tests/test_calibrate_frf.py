@@ -13,7 +13,7 @@ from sysid.csvio import frf_csv_text, read_frf_csv
 from sysid.features import extrema, rms_db_error
 from sysid.plant import InputError
 from sysid.sweep import frequency_grid, sweep
-from twin import calibrate, identify
+from twin import calibrate, compare, identify
 from twin.equilibrium import settle
 from twin.scenes import home_qpos, load_model, resolve_scene
 
@@ -99,6 +99,33 @@ def test_the_cli_writes_a_copy_that_loads_anywhere_and_names_a_gain_it_cannot_me
     assert r.returncode == 0, r.stderr
     ran = json.loads((tmp_path / "ls" / "results.json").read_text())
     assert ran["scene"] == "foup_x" and ran["scene_file"] == str(out.resolve())
+
+
+def test_compare_reads_a_scene_against_a_measured_response_and_a_copy_of_any_name_meets_its_own(tmp_path, capfd):
+    """hand_unit_x's testbed with a frame 20 % stiffer: the shipped twin, compared with that response, has its
+    first resonance 7.0 % low (sqrt(1.2) would be 9.5 %: the frame is one of the mode's springs) and its second
+    within 1.2e-4 (measured), at 0.51 dB RMS; a copy holding the testbed's values, under a name that has no thesis
+    TF, is fitted to the response and compared with it (not with a thesis TF, which it has none of)."""
+    truth, f, h = _testbed("hand_unit_x", {"frame_stiffness_Npm": 1.2}, 25.0)
+    rep = compare.frequency_report(compare.frequency_comparison("hand_unit_x", (f, h)))
+    twin = rep["curves"]["twin"]
+    assert twin["resonance_rel_error"] == pytest.approx([0.070, 0.0], abs=1e-3)
+    assert twin["rms_db_vs_measured"] == pytest.approx(0.51, abs=0.02) and abs(rep["twin_over_measured_db"]) < 0.01
+    vals, home = calibrate.calibrate("hand_unit_x", frf=(f, h), verbose=False)
+    copy = calibrate.write_scene("hand_unit_x", vals, home, tmp_path / "scene_my_testbed.xml")
+    frf = tmp_path / "frf.csv"
+    frf.write_text(frf_csv_text(f, h))
+    r = run_cli(capfd, "compare", str(copy), "--out", str(tmp_path / "plain"))
+    assert r.returncode == 2 and "has no thesis transfer function" in r.stderr
+    r = run_cli(capfd, "compare", str(copy), "--frf", str(frf), "--out", str(tmp_path / "cmp"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert f"measured response {frf} (249 points, 0.2-25 Hz); twin RMS 0.00 dB" in r.stdout
+    got = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert got["frf_file"] == str(frf) and "thesis" not in got["curves"] and "thesis_eq" not in got
+    assert got["curves"]["twin"]["rms_db_vs_measured"] < 6e-4  # measured 2.7e-4 dB: the fit, not the comparison
+    # measured 1.6e-5 at worst, as the fit leaves them
+    assert max(got["curves"]["twin"]["resonance_rel_error"] + got["curves"]["twin"]["antiresonance_rel_error"]) < 4e-5
+    assert (tmp_path / "cmp" / "bode.png").is_file()
 
 
 @pytest.mark.slow

@@ -68,16 +68,20 @@ def cmd_list(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    model = load_model(args.scene)  # bad scene: refused before any folder is made
-    compare.thesis_eq(args.scene)
+    model = load_model(args.scene)  # bad scene, bad response file: refused before any folder is made
+    frf = None if args.frf is None else read_frf_csv(args.frf)
+    if frf is None:
+        compare.thesis_eq(args.scene)
     home_qpos(model)
     name = scene_name(args.scene)
     out = run_dir(args.out, f"compare-{name}")
-    fc = compare.frequency_comparison(args.scene)
-    report = {"scene": name, **scene_file(args.scene), **compare.frequency_report(fc)}
+    fc = compare.frequency_comparison(args.scene, frf)
+    report = {"scene": name, **scene_file(args.scene), **({} if frf is None else {"frf_file": str(args.frf)}),
+              **compare.frequency_report(fc)}
     td = compare.time_domain_comparison(args.scene, seed=args.seed, progress=not args.quiet)
     report["time_domain"] = compare.time_domain_summary(td)
-    save_figure(compare.bode_figure(fc, f"{name}: thesis eq {fc.eq}, lumped model, twin"), out / "bode.png")
+    against = f"thesis eq {fc.eq}" if frf is None else "measured response"
+    save_figure(compare.bode_figure(fc, f"{name}: {against}, lumped model, twin"), out / "bode.png")
     save_figure(compare.time_figure(td, f"{name}: twin vs lumped model, same force"), out / "time_domain.png")
     amp = None
     if has_foup(model):
@@ -87,9 +91,21 @@ def cmd_compare(args) -> int:
                     out / "amplitude.png")
     write_results(out / "compare.json", report)
     c = report["curves"]
-    print(f"{name}: thesis eq {fc.eq}; twin RMS {c['twin']['rms_db_vs_thesis']:.2f} dB, "
-          f"lumped RMS {c['lumped']['rms_db_vs_thesis']:.2f} dB vs thesis; twin vs lumped "
-          f"{c['twin']['rms_db_vs_lumped']:.2f} dB")
+    if frf is None:
+        print(f"{name}: thesis eq {fc.eq}; twin RMS {c['twin']['rms_db_vs_thesis']:.2f} dB, "
+              f"lumped RMS {c['lumped']['rms_db_vs_thesis']:.2f} dB vs thesis; twin vs lumped "
+              f"{c['twin']['rms_db_vs_lumped']:.2f} dB")
+    else:
+        def hz(curve, key):
+            return ", ".join(f"{v:.2f}" for v in c[curve][key]) or "none"
+
+        print(f"{name}: measured response {args.frf} ({report['points']} points, {fc.f_hz[0]:g}-{fc.f_hz[-1]:g} Hz); "
+              f"twin RMS {c['twin']['rms_db_vs_measured']:.2f} dB after one gain of "
+              f"{report['twin_over_measured_db']:+.2f} dB (the twin over the response), lumped RMS "
+              f"{c['lumped']['rms_db_vs_measured']:.2f} dB; twin vs lumped {c['twin']['rms_db_vs_lumped']:.2f} dB")
+        print(f"  resonances measured {hz('measured', 'resonances_hz')}, twin {hz('twin', 'resonances_hz')} Hz; "
+              f"anti-resonances measured {hz('measured', 'antiresonances_hz')}, twin "
+              f"{hz('twin', 'antiresonances_hz')} Hz")
     for k, v in report["time_domain"].items():
         print(f"  time domain {k}: NRMSE twin vs lumped {v['nrmse']:.3f}")
     if amp is not None:
@@ -402,11 +418,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.commands = sub.choices  # name -> the command's parser
     s = sub.add_parser("list", help="scenarios with one-line descriptions")
     s.set_defaults(func=cmd_list)
-    s = sub.add_parser("compare", help="thesis TF vs lumped model vs twin: compare.json, bode.png, time_domain.png, "
+    s = sub.add_parser("compare", help="thesis TF (or --frf) vs lumped model vs twin: compare.json, bode.png, time_domain.png, "
                                            "amplitude.png (scenes with a FOUP)")
     s.add_argument("scene", help="scene file or short name (hand_unit_x, foup_x, foup_xy)")
     s.add_argument("--out", help="output folder (default runs/compare-<scene>-<timestamp>/)")
     s.add_argument("--seed", type=seed_value, default=0, help="seed of the time-domain force profile (default 0)")
+    s.add_argument("--frf", help="compare with your testbed's measured response instead of the thesis TF: a CSV "
+                                 "f_hz,mag,phase_deg in m/A, as sweep writes it (default: the thesis TF)")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.set_defaults(func=cmd_compare)
     s = sub.add_parser("sweep", help="lock-in sweep + TF fit of one axis: frf.csv, fit.json, bode.png, validation.png")

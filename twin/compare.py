@@ -1,9 +1,10 @@
 """Thesis TF vs lumped linear model vs multibody twin, in frequency and in time.
 
-Frequency domain: the thesis' printed TF of the scene's X axis, the Figure 3-1 lumped model built from the
-scene's own parameters, and the twin's ``mjd_transitionFD`` linearization at ``home``; resonances,
-anti-resonances and RMS log-magnitude errors after one gain normalization (the thesis' gain units are not
-stated: the normalization gain, thesis units -> m/A, is reported).
+Frequency domain: the thesis' printed TF of the scene's X axis, or a testbed's measured response, the Figure
+3-1 lumped model built from the scene's own parameters, and the twin's ``mjd_transitionFD`` linearization at
+``home``; resonances, anti-resonances and RMS log-magnitude errors after one gain normalization (the thesis' gain
+units are not stated: the normalization gain, thesis units -> m/A, is reported; a measured response is in m/A and
+is drawn as measured, the twin's gain over it reported).
 
 Time domain: the same force profile into the twin and the lumped model, at small amplitude (where they must
 agree), at large amplitude (pendulum and cable-geometry nonlinearity, moving mass near its end stops) and at
@@ -55,11 +56,16 @@ _STRETCH = 2000
 @dataclass
 class FrequencyComparison:
     f_hz: np.ndarray
-    thesis: np.ndarray  # normalized to m/A
+    reference: np.ndarray  # the thesis TF normalized to m/A, or a measured response [m/A]
     lumped: np.ndarray  # m/A
     twin: np.ndarray  # m/A
-    eq: str
-    gain_db: float  # thesis units -> m/A
+    eq: str | None  # the thesis equation; None for a measured response
+    gain_db: float  # thesis units -> m/A; for a measured response the twin over it
+
+
+#: prominence [dB] at which a measured response's resonances and anti-resonances count (its noise has bumps of
+#: its own; the twin and the lumped model are read at the same prominence, on the same frequencies)
+MEASURED_PROMINENCE_DB = 1.0
 
 
 def thesis_eq(scene) -> str:
@@ -73,32 +79,50 @@ def thesis_eq(scene) -> str:
     return SCENE_TF[name]
 
 
-def frequency_comparison(scene: str) -> FrequencyComparison:
+def frequency_comparison(scene: str, frf: tuple[np.ndarray, np.ndarray] | None = None) -> FrequencyComparison:
+    """The scene's twin and lumped model beside its thesis TF (every :data:`DF_HZ` over the TF's band), or beside
+    a measured response ``frf`` ``(f_hz, response)`` [Hz, m/A] of ``disturbance_x`` to ``hand_unit_pos_x`` at its
+    own frequencies (a scene of any name)."""
     model = load_model(scene)
-    eq = thesis_eq(scene)
-    lo, hi = THESIS_TFS[eq].band_hz
-    f = np.arange(lo, hi + 1e-9, DF_HZ)
+    if frf is None:
+        eq = thesis_eq(scene)
+        lo, hi = THESIS_TFS[eq].band_hz
+        f = np.arange(lo, hi + 1e-9, DF_HZ)
+    else:
+        eq, f = None, np.asarray(frf[0], dtype=float)
     home = home_qpos(model)
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     twin = linearize(model, home).frequency_response(names.disturbance("x"), names.hand_unit_pos("x"), f)
     sys = lumped_ss(lumped_parameters(model, "x", home))
     lumped = gear * control.frequency_response(sys[0, 0], 2 * np.pi * f).complex.ravel()
+    if frf is not None:
+        measured = np.asarray(frf[1], dtype=complex)
+        return FrequencyComparison(f, measured, lumped, twin, None, gain_normalization_db(measured, twin))
     raw = THESIS_TFS[eq].response(f)
     g = gain_normalization_db(raw, twin)
     return FrequencyComparison(f, raw * 10 ** (g / 20), lumped, twin, eq, g)
 
 
 def frequency_report(fc: FrequencyComparison) -> dict:
-    ext = {k: extrema(fc.f_hz, h) for k, h in (("thesis", fc.thesis), ("lumped", fc.lumped), ("twin", fc.twin))}
-    out = {"thesis_eq": fc.eq, "band_hz": [float(fc.f_hz[0]), float(fc.f_hz[-1])],
-           "thesis_gain_to_m_per_A_db": fc.gain_db, "curves": {}}
-    for key, h in (("thesis", fc.thesis), ("lumped", fc.lumped), ("twin", fc.twin)):
+    """Each curve's resonances and anti-resonances [Hz], and the lumped model's and the twin's RMS log-magnitude
+    error [dB] and feature errors against the reference curve (``thesis``, or ``measured``) and each other."""
+    ref = "thesis" if fc.eq is not None else "measured"
+    prominence = {} if fc.eq is not None else {"prominence_db": MEASURED_PROMINENCE_DB}
+    curves = ((ref, fc.reference), ("lumped", fc.lumped), ("twin", fc.twin))
+    ext = {k: extrema(fc.f_hz, h, **prominence) for k, h in curves}
+    out = {"band_hz": [float(fc.f_hz[0]), float(fc.f_hz[-1])], "curves": {}}
+    if fc.eq is not None:
+        out.update(thesis_eq=fc.eq, thesis_gain_to_m_per_A_db=fc.gain_db)
+    else:
+        out.update(points=len(fc.f_hz), feature_prominence_db=MEASURED_PROMINENCE_DB, twin_over_measured_db=fc.gain_db,
+                   lumped_over_measured_db=gain_normalization_db(fc.reference, fc.lumped))
+    for key, h in curves:
         entry = dict(ext[key])
-        if key != "thesis":
-            entry["rms_db_vs_thesis"] = rms_db_error(h, fc.thesis)
-            entry["resonance_rel_error"] = match_extrema(ext[key]["resonances_hz"], ext["thesis"]["resonances_hz"])
+        if key != ref:
+            entry[f"rms_db_vs_{ref}"] = rms_db_error(h, fc.reference)
+            entry["resonance_rel_error"] = match_extrema(ext[key]["resonances_hz"], ext[ref]["resonances_hz"])
             entry["antiresonance_rel_error"] = match_extrema(ext[key]["antiresonances_hz"],
-                                                             ext["thesis"]["antiresonances_hz"])
+                                                             ext[ref]["antiresonances_hz"])
         out["curves"][key] = entry
     out["curves"]["twin"]["rms_db_vs_lumped"] = rms_db_error(fc.twin, fc.lumped)
     return out
@@ -355,7 +379,8 @@ def bode_figure(fc: FrequencyComparison, title: str):
     plt = pyplot()
 
     fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
-    for h, label, style in ((fc.thesis, f"thesis eq {fc.eq} (gain-normalized)", "k-"),
+    ref_label = f"thesis eq {fc.eq} (gain-normalized)" if fc.eq is not None else "measured response"
+    for h, label, style in ((fc.reference, ref_label, "k-" if fc.eq is not None else "k.-"),
                             (fc.lumped, "lumped model (Fig. 3-1)", "b--"), (fc.twin, "MuJoCo twin (mjd_transitionFD)", "r:")):
         ax_m.semilogx(fc.f_hz, 20 * np.log10(np.abs(h) * 1e6), style, label=label, lw=1.6)
         ax_p.semilogx(fc.f_hz, np.degrees(np.unwrap(np.angle(h))), style, lw=1.6)
