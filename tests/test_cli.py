@@ -69,7 +69,9 @@ def test_reference_command_writes_the_contract_csv(tmp_path, capfd):
 def test_bad_sweep_input_exits_2_before_writing(tmp_path, capfd):
     out = tmp_path / "never"
     for args, needle in ((["foup_x", "--fmax", "6000"], "Nyquist"), (["foup_x", "--fmin", "5", "--fmax", "1"], "empty"),
-                         (["foup_x", "--amplitude-um", "0"], "amplitude"), (["hand_unit_x", "--axis", "y"], "axis y"),
+                         (["foup_x", "--amplitude-um", "0"], "amplitude"),
+                         (["foup_x", "--amplitude-um", "1e6"], "beyond the actuation VCA's stroke"),
+                         (["hand_unit_x", "--axis", "y"], "axis y"),
                          (["foup_x", "--df", "0"], "df"),
                          (["hand_unit_x", "--fmin", "1", "--fmax", "1.5", "--df", "0.1"], "the fit needs >= 8")):
         r = run_cli(capfd, "sweep", *args, "--out", out)

@@ -92,6 +92,10 @@ def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | 
     act, sen = axis_names(model, axis)
     if not (np.isfinite(target_amplitude_m) and target_amplitude_m > 0):
         raise InputError(f"sweep amplitude = {1e6 * target_amplitude_m:g} um must be > 0")
+    coil = model.joint(names.disturbance_vca(axis))
+    if coil.limited[0] and target_amplitude_m >= coil.range[1]:
+        raise InputError(f"sweep amplitude = {1e6 * target_amplitude_m:g} um is beyond the actuation VCA's stroke "
+                         f"(+-{1e6 * coil.range[1]:.0f} um in the scene): the hand unit cannot move that far")
     given = grid or (None, None, None)
     grid = tuple(d if g is None else g for g, d in zip(given, default_grid(model)))
     f = check_grid(frequency_grid(*grid), float(model.opt.timestep))
