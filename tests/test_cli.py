@@ -264,5 +264,6 @@ def test_commands_refuse_what_they_cannot_do_in_one_line_before_any_work(tmp_pat
 def test_observer_out_writes_the_json_and_a_bode_figure(tmp_path, capfd):
     r = run_cli(capfd, "observer", "--scene", "foup_x", "--method", "zoh", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
-    assert json.loads((tmp_path / "observer.json").read_text())["method"] == "zoh"
+    written = json.loads((tmp_path / "observer.json").read_text())
+    assert written["method"] == "zoh" and written["output_unit"].startswith("N per m")
     assert (tmp_path / "bode.png").stat().st_size > 10_000

@@ -257,6 +257,7 @@ def cmd_observer(args) -> int:
             raise InputError("--q sets the low-pass of a --scene observer; eq 4.1 / 4.7 carry the thesis' own")
         tf, dt, source = THESIS_TFS[args.eq].tf, args.dt or LOOP_DT_S, f"eq {args.eq} (free gain = 1)"
         scale = "at the thesis' gain 1"
+        output_unit = f"the thesis' own (eq {args.eq} as printed, its free gain 1; not stated in SI)"
     else:
         model = load_model(args.scene)
         q = args.q or (OBSERVER_Q_FOUP_RAD_S if has_foup(model) else OBSERVER_Q_HAND_UNIT_RAD_S)
@@ -272,9 +273,10 @@ def cmd_observer(args) -> int:
         tf = observer_tf(nominal, q)
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
         scale = "re 1 N/m"
+        output_unit = "N per m (the force on the hand unit [N] per metre of hand-unit displacement)"
     folder = None if args.out is None else run_dir(args.out, "observer")
     disc = discretize(tf, dt, args.method)
-    out = {**disc.to_json(), "source": source}
+    out = {**disc.to_json(), "source": source, "output_unit": output_unit}
     print(json.dumps(out))
     if folder is not None:
         write_results(folder / "observer.json", out)
