@@ -126,6 +126,11 @@ def test_compare_reads_a_scene_against_a_measured_response_and_a_copy_of_any_nam
     # measured 1.6e-5 at worst, as the fit leaves them
     assert max(got["curves"]["twin"]["resonance_rel_error"] + got["curves"]["twin"]["antiresonance_rel_error"]) < 4e-5
     assert (tmp_path / "cmp" / "bode.png").is_file()
+    # a response in rad/s reaching past the twin's Nyquist frequency: refused before any folder is made
+    frf.write_text(frf_csv_text(f * 1000.0, h))
+    r = run_cli(capfd, "compare", str(copy), "--frf", str(frf), "--out", str(tmp_path / "never"))
+    assert r.returncode == 2 and "past the twin's Nyquist frequency (5000 Hz" in r.stderr, r.stderr
+    assert not (tmp_path / "never").exists()
 
 
 @pytest.mark.slow

@@ -74,8 +74,13 @@ def cmd_compare(args) -> int:
         compare.thesis_eq(args.scene)
     home_qpos(model)
     name = scene_name(args.scene)
+    try:  # a response the twin cannot be read at is refused before any folder is made
+        fc = compare.frequency_comparison(args.scene, frf)
+    except InputError as exc:
+        if frf is None:
+            raise
+        raise InputError(f"{args.frf}: {exc}") from None
     out = run_dir(args.out, f"compare-{name}")
-    fc = compare.frequency_comparison(args.scene, frf)
     report = {"scene": name, **scene_file(args.scene), **({} if frf is None else {"frf_file": str(args.frf)}),
               **compare.frequency_report(fc)}
     td = compare.time_domain_comparison(args.scene, seed=args.seed, progress=not args.quiet)

@@ -34,7 +34,7 @@ from sysid.progress import progress_bar
 from sysid.validation import excitation_profile, nrmse
 from twin import names
 from twin.clamp_stroke import read_stop
-from twin.errors import DivergenceError, SceneError
+from twin.errors import DivergenceError, InputError, SceneError
 from twin.io import pyplot
 from twin.linearize import linearize
 from twin.parameters import lumped_parameters
@@ -90,6 +90,10 @@ def frequency_comparison(scene: str, frf: tuple[np.ndarray, np.ndarray] | None =
         f = np.arange(lo, hi + 1e-9, DF_HZ)
     else:
         eq, f = None, np.asarray(frf[0], dtype=float)
+        nyquist = 0.5 / float(model.opt.timestep)
+        if f[-1] >= nyquist:
+            raise InputError(f"the measured response reaches {f[-1]:g} Hz, at or past the twin's Nyquist frequency "
+                             f"({nyquist:g} Hz at its {model.opt.timestep:g} s step): is f_hz in Hz (not rad/s)?")
     home = home_qpos(model)
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     twin = linearize(model, home).frequency_response(names.disturbance("x"), names.hand_unit_pos("x"), f)
