@@ -333,6 +333,14 @@ def test_an_interrupted_scenario_leaves_what_it_has_marked_partial(tmp_path):
     res = read_result(tmp_path / "results.json")
     assert res["partial"] is True and set(res["runs"]) == {"open_loop"} and res["stopped"] == "dobc: interrupted"
 
+    def pipe_closed():  # the progress bar's or a summary's write, once the reader of the output left (| head)
+        raise BrokenPipeError(32, "Broken pipe")
+
+    with pytest.raises(BrokenPipeError):
+        run_each({"open_loop": lambda: done["open_loop"], "dobc": pipe_closed}, tmp_path, {"scene": "hand_unit_x"})
+    res = read_result(tmp_path / "results.json")
+    assert res["partial"] is True and res["stopped"] == "dobc: the reader of its output left (a closed pipe)"
+
 
 @pytest.mark.slow
 def test_tune_dobc_ranks_a_grid_on_tuning_references_and_judges_the_best_and_the_shipped_point_on_held_out_ones(

@@ -92,14 +92,16 @@ def save_figure(fig, path: Path) -> Path:
 
 @contextlib.contextmanager
 def partial_on_stop(path: Path, what: str, kept=None):
-    """Inside: long work whose results go to ``path`` (JSON). If it is interrupted or diverges, ``path``
-    gets ``{..., "stopped": ..., "partial": true}`` so the folder says what happened, and the exception goes
-    on. ``kept()``, if given, returns what was finished (merged in first)."""
+    """Inside: long work whose results go to ``path`` (JSON). If it is interrupted, diverges or loses the
+    reader of its output (a closed pipe), ``path`` gets ``{..., "stopped": ..., "partial": true}`` so the folder
+    says what happened, and the exception goes on. ``kept()``, if given, returns what was finished (merged in
+    first)."""
     try:
         yield
-    except (KeyboardInterrupt, DivergenceError) as exc:
-        write_results(path, {**(kept() if kept is not None else {}),
-                          "stopped": f"{what}: {exc}" if str(exc) else f"{what}: interrupted", "partial": True})
+    except (KeyboardInterrupt, DivergenceError, BrokenPipeError) as exc:
+        why = ("the reader of its output left (a closed pipe)" if isinstance(exc, BrokenPipeError)
+               else str(exc) or "interrupted")
+        write_results(path, {**(kept() if kept is not None else {}), "stopped": f"{what}: {why}", "partial": True})
         raise
 
 
