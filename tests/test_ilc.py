@@ -488,6 +488,9 @@ def test_a_missed_replay_hints_at_the_model_update_only_where_it_can_help():
     assert model_update_hint(check(saturation=0.2), "--model-update") is None
     assert model_update_hint(check(travel_m=1.0e-3), "--model-update") is None
     assert model_update_hint(check(asked_m=31e-6), "--model-update") is None
+    # a run of too few iterations for the update to come in is told that first
+    few = model_update_hint({**check(), "iterations": 1}, "--model-update")
+    assert few.startswith("hint: 1 learning iteration may be too few (--iterations; 10 by default")
 
 
 def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
@@ -509,18 +512,28 @@ def test_a_replay_whose_hand_unit_misses_the_records_displacement_is_named():
     assert "low-passes what it learns above its critical frequency" in line and "learnt in band" not in line
 
 
-def test_a_record_that_asks_almost_no_motion_is_named_with_its_unit_in_question():
-    """A record asking the hand unit for less than 50 um on every axis (a record in g asks 9.81x less than its
-    motion: a 330 um record in g reads 33 um) gets a warning naming its largest axis and the unit; 50 um or more on
-    some axis, or no measured displacement (a generated reference), none."""
+def test_a_record_that_asks_little_motion_is_named_with_its_unit_in_question():
+    """A record asking the hand unit for less than 150 um on every axis (a record in g asks 9.81x less than its
+    motion: the thesis' open loop of 450-870 um reads 46-89 um, a new user's 1 mm record 102 um) gets a warning
+    naming its largest axis, the unit and what it would ask in g, and under 50 um that the stick-slip shapes so
+    small a motion; 150 um or more on some axis, or no measured displacement (a generated reference), none. Under
+    50 um the model-update hint is left out (the unit first), above it kept beside the question."""
     def check(*peaks_m):
         return {"record_displacement_peak_m": dict(zip("xy", peaks_m))}
 
     line = small_record_warning(check(20e-6, 33e-6))
     assert line.startswith("warning: the record asks the hand unit for 33 um at most (y;")
-    assert line.endswith("is acc_y_mps2 in m/s^2? a record in g reads 9.81x smaller")
-    assert small_record_warning(check(20e-6, 60e-6)) is None
+    assert "stick-slip" in line and line.endswith("a record in g reads 9.81x smaller (in g, this one would ask 324 um)")
+    line = small_record_warning(check(102e-6, 47e-6))
+    assert line.startswith("warning: the record asks the hand unit for 102 um at most (x; the testbed's open loop "
+                           "peaks near 800 um): is acc_x_mps2 in m/s^2?")
+    assert "stick-slip" not in line and line.endswith("(in g, this one would ask 1000 um)")
+    assert small_record_warning(check(20e-6, 160e-6)) is None
     assert small_record_warning({"record_displacement_peak_m": None}) is None
+    missed = {"replay_targets": {"met": False}, "saturation_fraction": 0.0,
+              "open_loop_replay": {"x": {"clamp_travel_peak_m": 0.1e-3, "clamp_gap_m": 0.93e-3}}}
+    assert model_update_hint({**missed, **check(102e-6, 47e-6)}, "--model-update") is not None
+    assert model_update_hint({**missed, **check(40e-6, 30e-6)}, "--model-update") is None
 
 
 def test_an_axis_that_asks_almost_no_motion_beside_a_moving_one_is_named_where_its_replay_misses():

@@ -213,10 +213,16 @@ def cmd_ilc(args) -> int:
     unit = "m/s^2" if args.method == "acceleration" else "m"
     best = report.get("best_iteration")
     n = report["iterations"]
-    print(f"{name}: {args.method} ILC, RMS error {err[0]:.4g} -> {err[-1]:.4g} {unit} over {n} "
-          f"{'iteration (0' if n == 1 else f'iterations (0-{n - 1}'}, "
-          f"then an open-loop check{'' if best is None else f' of the one kept: iteration {best}'}{_kept(report)}"
-          f"{_model_update(report)}{_backtracked(report)})")
+    low = report.get("lowest_error_iteration", best)
+    # the learning runs' errors beside each other; the open-loop check (the current brought to rest at both ends)
+    # is another run, said apart
+    learnt = (f"{err[0]:.4g} {unit} at iteration 0" if n == 1 else
+              f"{err[0]:.4g} at iteration 0, {err[n - 1]:.4g} {unit} at iteration {n - 1}" if low is None else
+              f"{err[0]:.4g} at iteration 0, lowest {err[low]:.4g} {unit} at iteration {low}")
+    rest = ", its current brought to rest at both ends" if args.method == "acceleration" else ""
+    print(f"{name}: {args.method} ILC over {n} {'iteration (0' if n == 1 else f'iterations (0-{n - 1}'}): RMS error "
+          f"{learnt}; the open-loop check{'' if best is None else f' of the one kept (iteration {best}{_kept(report)})'}"
+          f"{rest}: {err[-1]:.4g} {unit}{_model_update(report)}{_backtracked(report)}")
     if stalled is not None:
         print(f"  {stalled}")
     for a in report["open_loop_replay"]:

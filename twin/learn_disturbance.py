@@ -12,6 +12,7 @@ from pathlib import Path
 import control
 import mujoco
 import numpy as np
+from scipy.constants import g as STANDARD_GRAVITY_MPS2
 
 from controllers.constants import ILC_CRITICAL_RAD_S
 from controllers.discrete import DiscreteFilter
@@ -79,6 +80,9 @@ RUN_OUT_SHARE_MAX = 0.25
 #: [m]: the project's references ask 340-870 um, the thesis' open loop 450-870 um (Figures 4-9 to 4-12), and a
 #: record in g instead of m/s^2 asks 9.81 times less than its motion
 RECORD_DISPLACEMENT_SMALL_M = 50e-6
+#: a record asking the hand unit for less than this on every axis has its unit questioned (:func:`small_record_warning`)
+#: [m]: a record in g of the thesis' open-loop motion (450-870 um) asks 46-89 um, of 1.5 mm 150 um
+RECORD_DISPLACEMENT_UNIT_CHECK_M = 150e-6
 
 
 @dataclass
@@ -455,20 +459,26 @@ def clamp_warning(metrics: dict, what: str = "the record") -> str | None:
             f"range, where its FOUP peaks are impacts (docs/calibration.md)")
 
 
-def small_record_warning(check: dict) -> str | None:
-    """One line when the record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_SMALL_M` on every axis
-    (``check`` as for :func:`replay_warnings`: its ``record_displacement_peak_m``, measured as conditioning does
-    also for a record learnt as it is; None without it): a unit to check, and a motion so small that the bearing's
-    stick-slip shapes it."""
+def _largest_ask(check: dict) -> tuple[str, float] | None:
+    """The axis whose displacement the record asks most of and that displacement [m] (``check``'s
+    ``record_displacement_peak_m``), None without one."""
     asked = check.get("record_displacement_peak_m") or {}
-    if not asked:
+    return max(asked.items(), key=lambda item: item[1]) if asked else None
+
+
+def small_record_warning(check: dict) -> str | None:
+    """One line when the record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_UNIT_CHECK_M` on every
+    axis (``check`` as for :func:`replay_warnings`: its ``record_displacement_peak_m``, measured as conditioning does
+    also for a record learnt as it is; None without it): a unit to check, with the motion the record would ask in
+    g, and below :data:`RECORD_DISPLACEMENT_SMALL_M` a motion so small that the bearing's stick-slip shapes it."""
+    largest = _largest_ask(check)
+    if largest is None or largest[1] >= RECORD_DISPLACEMENT_UNIT_CHECK_M:
         return None
-    a, x = max(asked.items(), key=lambda item: item[1])
-    if x >= RECORD_DISPLACEMENT_SMALL_M:
-        return None
+    a, x = largest
+    small = ", and a motion this small the bearing's stick-slip shapes" if x < RECORD_DISPLACEMENT_SMALL_M else ""
     return (f"warning: the record asks the hand unit for {1e6 * x:.0f} um at most ({a}; the testbed's open loop peaks "
-            f"near 800 um, and a motion this small the bearing's stick-slip shapes): is acc_{a}_mps2 in m/s^2? "
-            f"a record in g reads 9.81x smaller")
+            f"near 800 um{small}): is acc_{a}_mps2 in m/s^2? a record in g reads 9.81x smaller (in g, this one would "
+            f"ask {1e6 * STANDARD_GRAVITY_MPS2 * x:.0f} um)")
 
 
 def quiet_axis_warning(check: dict) -> str | None:
@@ -569,11 +579,16 @@ def model_update_hint(check: dict, option: str) -> str | None:
     :func:`replay_warnings`), where learning on the twin's measured response may: the current not at its limit and
     the replay's FOUP off its clamp ends (on them the update would keep the linearization; it judges the current of
     its own iteration, which may still differ); ``option`` is the command's flag for it. None otherwise, and for a
-    record that asks almost no motion (:func:`small_record_warning`: its unit, not the model, is the first thing to
-    check)."""
+    record that asks almost no motion (less than :data:`RECORD_DISPLACEMENT_SMALL_M` on every axis: its unit, not
+    the model, is the first thing to check)."""
     if (check["replay_targets"]["met"] or check["saturation_fraction"] > 0.01
-            or clamp_warning(check["open_loop_replay"]) is not None or small_record_warning(check) is not None):
+            or clamp_warning(check["open_loop_replay"]) is not None
+            or (_largest_ask(check) or ("", np.inf))[1] < RECORD_DISPLACEMENT_SMALL_M):
         return None
+    if check.get("iterations", MODEL_UPDATE_AT + 1) <= MODEL_UPDATE_AT:  # too few for the update to come in
+        return (f"hint: {check['iterations']} learning iteration{'s' if check['iterations'] > 1 else ''} may be too "
+                f"few (--iterations; {ITERATIONS_FRICTION['acceleration']} by default with the friction on), and "
+                f"{option} learns on the twin's measured response after iteration {MODEL_UPDATE_AT}")
     return (f"hint: {option} learns on the twin's measured response after iteration {MODEL_UPDATE_AT}, which brought "
             f"broadband records 1.6-3.7x closer (docs/disturbance_generation.md)")
 
