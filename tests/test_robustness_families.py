@@ -6,6 +6,7 @@ import pytest
 from conftest import read_result, run_cli
 from foreign_references import ring_reference_csv
 from twin import disturbance
+from twin import metrics as twin_metrics
 from twin.closed_loop import run
 from twin.errors import ControllerFailure, InputError
 from twin.harness import controller_file
@@ -87,6 +88,34 @@ def test_the_scenario_summarizes_its_own_runs(tmp_path, capfd):
         assert g["met"] == (sm["median_reduction"]["foup_acc_x"] >= 0.35 and sm["worst_reduction"]["foup_acc_x"] >= 0.0
                             and sm["end_stop_hits"] == 0)
     assert (tmp_path / "robustness_families.png").stat().st_size > 0
+
+
+def test_an_axis_the_input_leaves_nearly_still_is_left_out_of_the_harm_medians_and_worst(capsys):
+    """An X-only input on foup_xy leaves the hand unit's Y nearly still open loop (1.0 um beside X's 710 um, measured;
+    under 1 % of the largest of its kind): a percentage of almost nothing is not harm, so its change is kept in the
+    row but left out of the harm, the no-harm verdict and the family's medians and worst (null where every input
+    leaves it still). The FOUP's Y, shaken to 3.5 % of its X by the coupling, is judged. The summary and figure do
+    with that."""
+    assert twin_metrics.nearly_still({"hand_unit_x": 1e-3, "hand_unit_y": 0.9e-5, "foup_acc_x": 1.0,
+                                      "foup_acc_y": 0.02, "moving_mass_stroke_y": 0.0}) == ["hand_unit_y"]
+    model = load_model("foup_xy", friction=True)
+    cur = rf.impact_currents(2, float(model.opt.timestep), "x", 0.5)
+    s = rf.study(model, "foup_xy", {rf.RECORDS: {"x only": rf.on_axes(cur, "x", "xy")}},
+                 rf.Controllers(model, "xy", ["pid"]), scan=False, nudges=0, progress=False)
+    res = s.results
+    row = res["families"][rf.RECORDS]["x only"]
+    assert row["nearly_still_open_loop"] == ["hand_unit_y"]
+    red = row["controllers"]["pid"]["reductions"]
+    assert set(red) == {"hand_unit_x", "hand_unit_y", "foup_acc_x", "foup_acc_y"}  # kept, as measured
+    # the still axis' peak grows by +132 % (1.0 -> 2.3 um, measured); every judged signal's falls by 10-11 %
+    assert -red["hand_unit_y"] > 1.0 and row["controllers"]["pid"]["harm"] < 0
+    assert row["controllers"]["pid"]["harm"] == max(-red["hand_unit_x"], -red["foup_acc_x"], -red["foup_acc_y"])
+    sm = res["summary"][rf.RECORDS]["pid"]
+    assert sm["median_reduction"]["hand_unit_y"] is None and sm["worst_reduction"]["hand_unit_y"] is None
+    assert sm["median_reduction"]["foup_acc_y"] == red["foup_acc_y"]
+    assert res["no_harm"]["pid"][rf.RECORDS]["worst_harm"] == row["controllers"]["pid"]["harm"]
+    rf.print_summary(s)
+    assert rf.figure(s) is not None
 
 
 #: a controller of a user's own, as a file: no current at all (so it must change nothing)

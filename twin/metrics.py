@@ -39,6 +39,20 @@ def reduction(open_peak, closed_peak):
     return 1.0 - closed_peak / open_peak
 
 
+#: a signal whose open-loop peak is below this share of the largest of its kind (hand unit, FOUP) is nearly still
+#: open loop (the idle axis of an X-only record): a percentage of almost nothing reads as harm it is not
+IDLE_SHARE = 0.01
+
+
+def nearly_still(open_peaks: dict) -> list[str]:
+    """The contract signals (strokes left out) of ``open_peaks`` (signal -> open-loop peak) that the open loop
+    leaves nearly still: a peak below :data:`IDLE_SHARE` of the largest of its kind (hand unit, FOUP)."""
+    sigs = {k: v for k, v in open_peaks.items() if not k.startswith(STROKE_PREFIX)}
+    kind = {k: "hand_unit" if k.startswith("hand_unit") else "foup" for k in sigs}
+    largest = {c: max(v for k, v in sigs.items() if kind[k] == c) for c in set(kind.values())}
+    return [k for k, v in sigs.items() if v < IDLE_SHARE * largest[kind[k]]]
+
+
 def reductions(open_peaks: dict, closed_peaks: dict) -> dict:
     """Reduction of every contract signal (strokes left out) from two :func:`peaks` dicts."""
     return {k: reduction(v, closed_peaks[k]) for k, v in open_peaks.items() if not k.startswith(STROKE_PREFIX)}

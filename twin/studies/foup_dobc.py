@@ -20,7 +20,7 @@ from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 from twin.disturbance import Disturbance
 from twin.io import plot_stroke, pyplot, run_each, save_figure, time_label, write_results
 from twin.learn_disturbance import authority_text
-from twin.metrics import change_text, clamp_text, reduction, results
+from twin.metrics import change_text, clamp_text, nearly_still, reduction, results
 from twin.recording import write_recording
 
 
@@ -95,22 +95,17 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
     write_results(out / "results.json", s.results)
 
 
-#: a signal whose open-loop peak is below this share of the largest of its kind (hand unit, FOUP) is nearly still
-#: open loop: its change is said in its unit, not as a percentage
-IDLE_SHARE = 0.01
-
-
 def worse_signals(metrics: dict) -> list[str]:
     """The signals whose peak the loop made larger, each with its change (in its unit where the open loop leaves
-    it nearly still: a percentage of almost nothing reads as harm it is not)."""
+    it nearly still, :func:`twin.metrics.nearly_still`: a percentage of almost nothing reads as harm it is not)."""
+    signals = {sig: v for sig, v in metrics.items() if isinstance(v, dict)}
+    still = nearly_still({sig: v["open_loop_peak"] for sig, v in signals.items()})
     worse = []
-    for sig, v in metrics.items():
-        if not (isinstance(v, dict) and change_text(v["reduction"]).startswith("+")):
+    for sig, v in signals.items():
+        if not change_text(v["reduction"]).startswith("+"):
             continue
-        kin = "hand_unit" if sig.startswith("hand_unit") else "foup"
-        largest = max(w["open_loop_peak"] for k, w in metrics.items() if isinstance(w, dict) and k.startswith(kin))
-        if v["open_loop_peak"] < IDLE_SHARE * largest:
-            scale, unit = (1e6, "um") if kin == "hand_unit" else (1.0, "m/s^2")
+        if sig in still:
+            scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
             worse.append(f"{sig} {v['open_loop_peak'] * scale:.2g} -> {v['closed_loop_peak'] * scale:.2g} {unit} "
                          f"(nearly still open loop)")
         else:

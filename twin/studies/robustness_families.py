@@ -36,7 +36,7 @@ from twin.design.tuning import SHIPPED
 from twin.errors import DivergenceError
 from twin.io import pyplot, save_figure, write_results
 from twin.loop_response import LoopModel, below_cut_text, extremes, mode_peak
-from twin.metrics import change_pct, change_text, peaks, reductions
+from twin.metrics import change_pct, change_text, nearly_still, peaks, reductions
 from twin.open_loop_floor import NUDGES, OpenLoopFloor
 from twin.scenes import disturbance_range_a, driven_axes
 
@@ -127,7 +127,9 @@ def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floo
     largest of them (``harm_beyond_floor``)."""
     opened = run(model, current, None, axes=axes)
     open_peaks = peaks(opened)
-    row = {"open_loop": open_peaks, "open_loop_clamp_impacts": opened.clamp_impacts, "controllers": {}}
+    still = nearly_still(open_peaks)  # left out of the harm: a percentage of almost nothing
+    row = {"open_loop": open_peaks, "nearly_still_open_loop": still, "open_loop_clamp_impacts": opened.clamp_impacts,
+           "controllers": {}}
     if floor is not None:
         row["open_loop_floor"] = floor.floor(open_peaks, current)
     for name in controllers.names():
@@ -140,13 +142,13 @@ def _judge(model, current: np.ndarray, axes: str, controllers: Controllers, floo
         red = reductions(open_peaks, closed)
         row["controllers"][name] = entry = {"reductions": red, "end_stop_hits": int(r.end_stop_hits),
                                             "stroke_peak_m": float(np.max(np.abs(r.moving_mass))),
-                                            "harm": float(max(-v for v in red.values())),
+                                            "harm": float(max(-v for k, v in red.items() if k not in still)),
                                             "clamp_impacts": r.clamp_impacts,
                                             "saturation_fraction": float(r.saturation_fraction)}
         if floor is not None:
             top = row["open_loop_floor"]["nudged_max"]
             entry["beyond_floor"] = {s: float(closed[s] / max(open_peaks[s], top[s]) - 1.0) for s in top}
-            entry["harm_beyond_floor"] = max(entry["beyond_floor"].values())
+            entry["harm_beyond_floor"] = max(v for k, v in entry["beyond_floor"].items() if k not in still)
     return row
 
 
@@ -157,7 +159,8 @@ def summarize(rows: dict, controller: str) -> dict:
     (``open_loop_inputs_with_clamp_impacts``); with
     the open loop's floor, per signal the largest change beyond it (``worst_beyond_floor``) and the largest of
     those (``worst_harm_beyond_floor``)."""
-    ok = [r["controllers"][controller] for r in rows.values() if "reductions" in r["controllers"][controller]]
+    judged = [r for r in rows.values() if "reductions" in r["controllers"][controller]]
+    ok = [r["controllers"][controller] for r in judged]
     out = {"inputs": len(rows), "diverged": len(rows) - len(ok)}
     stops = [r["controllers"][controller]["diverged"] for r in rows.values()
              if "diverged" in r["controllers"][controller]]
@@ -166,8 +169,12 @@ def summarize(rows: dict, controller: str) -> dict:
     if not ok:
         return out
     sigs = list(ok[0]["reductions"])
-    out.update({"median_reduction": {s: float(np.median([e["reductions"][s] for e in ok])) for s in sigs},
-                "worst_reduction": {s: float(min(e["reductions"][s] for e in ok)) for s in sigs},
+
+    def moved(s: str, key: str) -> list[float]:  # over the inputs whose open loop does not leave s nearly still
+        return [r["controllers"][controller][key][s] for r in judged if s not in r.get("nearly_still_open_loop", ())]
+
+    out.update({"median_reduction": {s: float(np.median(v)) if (v := moved(s, "reductions")) else None for s in sigs},
+                "worst_reduction": {s: float(min(v)) if (v := moved(s, "reductions")) else None for s in sigs},
                 "worst_harm": float(max(e["harm"] for e in ok)),
                 "end_stop_hits": int(sum(e["end_stop_hits"] for e in ok)),
                 "inputs_with_hits": int(sum(e["end_stop_hits"] > 0 for e in ok)),
@@ -177,7 +184,8 @@ def summarize(rows: dict, controller: str) -> dict:
                 "open_loop_inputs_with_clamp_impacts": int(sum(r.get("open_loop_clamp_impacts", 0) > 0
                                                                for r in rows.values()))})
     if all("harm_beyond_floor" in e for e in ok):
-        out["worst_beyond_floor"] = {s: float(max(e["beyond_floor"][s] for e in ok)) for s in ok[0]["beyond_floor"]}
+        out["worst_beyond_floor"] = {s: float(max(v)) if (v := moved(s, "beyond_floor")) else None
+                                     for s in ok[0]["beyond_floor"]}
         out["worst_harm_beyond_floor"] = float(max(e["harm_beyond_floor"] for e in ok))
     return out
 
@@ -474,8 +482,8 @@ def figure(s: Result):
             shown += [*med, *worst]
             ax.bar(x, med, width, label=f"FOUP {a} median")
             ax.plot(x, worst, "kv", ms=5, label="worst" if j == 0 else None)
-            beyond = [100 * res["summary"][family][c].get("worst_beyond_floor", {}).get(f"foup_acc_{a}", np.nan)
-                      for c in ctls]
+            beyond = 100 * np.array([res["summary"][family][c].get("worst_beyond_floor", {}).get(f"foup_acc_{a}")
+                                     for c in ctls], dtype=float)  # None (nearly still on every input): NaN
             if np.isfinite(beyond).any():  # against the largest nudged open loop of each input
                 ax.plot(x, beyond, "v", color="tab:red", mfc="none", ms=6,
                         label="worst beyond the open loop's floor" if j == 0 else None)
