@@ -44,7 +44,8 @@ def test_an_x_only_record_on_a_two_axis_scene_is_learnt_on_x_and_leaves_the_y_co
 
 def test_a_two_axis_current_on_a_one_axis_scene_is_refused(tmp_path):
     path, _ = _current(tmp_path, 2)
-    with pytest.raises(InputError, match=r"has columns for axes 'xy', the scene drives 'x'"):
+    with pytest.raises(InputError, match=r"has columns for axes 'xy', the scene drives 'x': give it the X column "
+                                         r"alone \(time_s,current_x_A\), or use a two-axis scene \(foup_xy\)"):
         disturbance.plan_disturbance("foup_x", current_csv=path)
 
 
@@ -92,8 +93,13 @@ def test_a_users_record_is_checked_open_loop_and_a_record_the_coil_cannot_give_i
     assert disturbance.plan_disturbance("hand_unit_x", current_csv=_current(tmp_path, 1)[0]).realize().record_start_s == 0
     assert ok.replay["conditioning"]["highpass_hz"] == 1.0
     huge = _record(tmp_path, "huge.csv", 100.0)
-    r = run_cli(capfd, "run", "pid_simulation", "--reference-acc", huge, "--out", tmp_path / "o")
+    r = run_cli(capfd, "run", "pid_simulation", "--reference-acc", huge, "--duration", "1", "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
+    # the runs play the first second of the learnt current (0.25 s of rest, the record, 0.25 s of run-out), the
+    # replay check is of all of it: both said
+    assert "  the runs play its first 1 s of 2 s (--duration); the replay is of all of it" in r.stdout
+    ran = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert ran["disturbance"] == f"ILC of {huge} (its first 1 s of 2 s: --duration)"
     warning = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: the twin does not reproduce")]
     assert len(warning) == 1 and "x: NRMSE 1-30 Hz" in warning[0] and "the record asks more" in warning[0]
     assert "hint: --ilc-model-update" not in r.stdout  # no model helps a current at its limit

@@ -223,9 +223,11 @@ def test_table_4_2_on_the_console_leaves_out_ratios_to_near_zero_peaks(monkeypat
     assert testbed_pid_vs_dobc.ratio_text(table[1], "dobc", floor) == "0.017"
 
 
-@pytest.mark.parametrize("scenario,axes", [("foup_x_dobc", "x"), ("foup_xy_x_only", "xy")])
+@pytest.mark.parametrize("scenario,axes", [("foup_x_dobc", "x"), ("foup_xy_x_only", "xy"), ("foup_xy_dobc", "x")])
 @pytest.mark.slow
 def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_current, scenario, axes, capfd):
+    """Each FOUP scenario reports both peaks per axis it plays; an X-only current on the two-axis scene is the X-only
+    experiment whichever scenario plays it: ``x_only`` and Figure 4-11's thesis numbers, not 4-12's."""
     cur = np.loadtxt(short_current, delimiter=",", skiprows=1)
     values = cur[:, 1:] if axes == "x" else np.column_stack([cur[:, 1], 0.5 * cur[:, 1]])
     path = tmp_path / "cur.csv"
@@ -238,6 +240,8 @@ def test_foup_dobc_scenarios_report_hand_unit_and_foup_peaks(tmp_path, short_cur
     if scenario == "foup_xy_x_only":  # Y is not disturbed: its open-loop motion is X's cross-talk only
         assert res["x_only"] is True and "the disturbance's Y current (peak 0.40 A) is not played" in r.stdout
         assert res["runs"]["open_loop"]["hand_unit_y"] < 0.2 * res["runs"]["open_loop"]["hand_unit_x"]
+    if scenario == "foup_xy_dobc":
+        assert res["x_only"] is True and res["thesis"] == foup_dobc.thesis_peaks("4-11")
 
 
 def test_the_foup_summary_says_in_words_which_peaks_got_worse(capsys):

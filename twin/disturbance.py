@@ -64,7 +64,10 @@ class DisturbancePlan:
                                self.reference_text, check, self.ilc_setup.lead_s)
         if self.duration_s is not None:
             n = int(round(self.duration_s / self.dt))
-            dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source, dist.reference_text,
+            # what was played, said where the source is (results.json's "disturbance", the console)
+            cut = (f" (its first {n * self.dt:.3g} s of {len(dist.t) * self.dt:.3g} s: --duration)" if n < len(dist.t)
+                   else "")
+            dist = Disturbance(dist.t[:n], dist.current_a[:n], dist.axes, dist.source + cut, dist.reference_text,
                                dist.replay, dist.record_start_s)
         return dist
 
@@ -124,7 +127,7 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
     dt = float(model.opt.timestep)
     if current_csv is not None:
         t, cur, cur_axes = read_current_csv(current_csv)
-        _check_axes(current_csv, cur_axes, axes)
+        _check_axes(current_csv, cur_axes, axes, "current_x_A")
         _check_current_limits(current_csv, model, cur, cur_axes)
         grid, cur = resample(t, cur, dt)
         source = str(current_csv) + _idle_note(cur_axes, axes)
@@ -156,10 +159,13 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
     return plan
 
 
-def _check_axes(path, given: str, driven: str) -> None:
-    """A profile may leave the scene's later axes out (an X-only record on a two-axis scene), not carry more."""
+def _check_axes(path, given: str, driven: str, first_column: str = "acc_x_mps2") -> None:
+    """A profile may leave the scene's later axes out (an X-only record on a two-axis scene), not carry more
+    (``first_column``: the X column's name, for the remedy)."""
     if not driven.startswith(given):
-        raise InputError(f"{path}: has columns for axes {given!r}, the scene drives {driven!r}")
+        remedy = (f": give it the X column alone (time_s,{first_column}), or use a two-axis scene (foup_xy)"
+                  if given.startswith(driven) else "")
+        raise InputError(f"{path}: has columns for axes {given!r}, the scene drives {driven!r}{remedy}")
 
 
 #: a played current may pass its coil's limit by this share: a learnt current written at the limit to 9 digits

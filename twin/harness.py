@@ -318,6 +318,9 @@ def start(args: argparse.Namespace, scene: str, name: str, controllers=None):
     (out / "disturbance.json").unlink(missing_ok=True)
     if dist.replay is not None:  # as `oht-twin ilc` prints it, for a current learnt here or read from the cache
         print(f"the record's open-loop replay on the twin: {learn_disturbance.replay_line(dist.replay)}")
+        if len(dist.t) < len(setup.t):
+            print(f"  the runs play its first {len(dist.t) * plan.dt:.3g} s of {len(setup.t) * plan.dt:.3g} s (--duration); "
+                  f"the replay is of all of it")
     hint = None
     if dist.replay is not None and setup is not None and not setup.model_update:
         hint = learn_disturbance.model_update_hint(dist.replay, "--ilc-model-update")

@@ -54,17 +54,24 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, na
           x_only: bool = False, gains: PIGains | None = None, q_rad_s: float = OBSERVER_Q_FOUP_RAD_S,
           method: str = "zoh", progress: bool = True) -> Result:
     """Open loop, twin DOBC and the thesis' recipe on ``dist``; ``x_only``: both stingers connected, only the
-    X actuation VCA disturbs (Figure 4-11). ``gains`` replaces the twin DOBC's PI gains; ``progress``: a bar over
-    the runs. Partial results go to ``out / "results.json"`` if a run is stopped."""
+    X actuation VCA disturbs (Figure 4-11). A two-axis disturbance whose Y current is zero (an X-only record or
+    current) is that experiment too: the results say ``x_only`` and compare with Figure 4-11 in place of 4-12.
+    ``gains`` replaces the twin DOBC's PI gains; ``progress``: a bar over the runs. Partial results go to
+    ``out / "results.json"`` if a run is stopped."""
     current = dist.current_a.copy()
     if x_only:
         current[:, 1:] = 0.0
-    info = {"scene": scene, "disturbance": dist.source, "x_only": x_only, "record_start_s": dist.record_start_s}
+    # a disturbance of X alone (an X-only record or current on the two-axis scene) is Figure 4-11's experiment,
+    # whichever scenario plays it
+    x_alone = current.shape[1] > 1 and not current[:, 1:].any()
+    if x_alone and figure == "4-12":
+        figure = "4-11"
+    info = {"scene": scene, "disturbance": dist.source, "x_only": bool(x_alone), "record_start_s": dist.record_start_s}
     shares = None if dist.replay is None else dist.replay.get("record_displacement_band_shares")
     if shares is not None:  # a user's record (conditioned or learnt as it is): where its played motion sits
         info["record_displacement_band_shares"] = {
             "bands_hz": shares["bands_hz"],
-            "axes": {a: v for a, v in shares["axes"].items() if not x_only or a == "x"}}
+            "axes": {a: v for a, v in shares["axes"].items() if not x_alone or a == "x"}}
     runs = run_each({
         "open_loop": lambda: run(model, current, None, axes=dist.axes, pose_every=100),
         "dobc": lambda: run(model, current, twin_dobc(model, dist.axes, gains=gains), axes=dist.axes,
