@@ -18,7 +18,7 @@ from twin.closed_loop import run
 from twin.design.tuning import TWIN_TUNING
 from twin.errors import DivergenceError
 from twin.io import run_each
-from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios
+from twin.metrics import momentum_capacity_ns, peak_momentum, peak_ratios, worse_signals
 from twin.scenes import load_model
 from twin.sensors import quantize_array
 from twin.studies import foup_dobc, testbed_pid_vs_dobc, tune_dobc
@@ -210,6 +210,27 @@ def test_testbed_pid_vs_dobc_writes_table_4_2(tmp_path, short_current, capfd):
     dobc = next(line for line in lines if line.startswith("twin DOBC"))
     assert f" {change:+.0f} % " in dobc and not re.search(r"\(\+\d+ %\)", r.stdout)
     assert re.search(r"^thesis DOBC .* -74 % ", r.stdout, re.M)
+    # a peak made worse is said in words, as the FOUP scenarios say it
+    for name, m in (("pid", res["pid_metrics"]), ("dobc", res["metrics"])):
+        assert bool(res["worse_than_open_loop"][name]) == (-100 * m["hand_unit_x"]["reduction"] >= 0.5)
+    assert ("worse than open loop:" in r.stdout) == any(res["worse_than_open_loop"].values())
+
+
+def test_the_testbed_summary_says_in_words_which_controller_made_the_peak_worse(capsys):
+    """Each twin controller that made the largest hand-unit peak larger is named with its change, and where to look."""
+    def metrics(open_peak, closed_peak):
+        return {"hand_unit_x": {"open_loop_peak": open_peak, "closed_loop_peak": closed_peak,
+                                "reduction": 1 - closed_peak / open_peak}, "end_stop_hits": 0}
+
+    worse, better = metrics(6.5e-4, 7.15e-4), metrics(6.5e-4, 3.0e-4)
+    res = {"table_4_2": [], "metrics": better, "pid_metrics": worse, "within_threshold": {},
+           "thesis_recipe_metrics": {"pid_thesis": better, "dobc_thesis": better},
+           "worse_than_open_loop": {"pid": worse_signals(worse),
+                                    "dobc": worse_signals(better)}}
+    testbed_pid_vs_dobc.print_summary(testbed_pid_vs_dobc.Result(None, {}, 0.0, res))
+    line = [t for t in capsys.readouterr().out.splitlines() if t.startswith("worse than open loop")]
+    assert line == [line[0]] and line[0].startswith("worse than open loop: twin PID hand_unit_x +10 %. A loop")
+    assert "`oht-twin run loop_sensitivity --scene hand_unit_x`" in line[0]
 
 
 def test_table_4_2_on_the_console_leaves_out_ratios_to_near_zero_peaks(monkeypatch):

@@ -53,6 +53,24 @@ def nearly_still(open_peaks: dict) -> list[str]:
     return [k for k, v in sigs.items() if v < IDLE_SHARE * largest[kind[k]]]
 
 
+def worse_signals(metrics: dict) -> list[str]:
+    """The signals whose peak the loop made larger, each with its change (in its unit where the open loop leaves
+    it nearly still, :func:`nearly_still`: a percentage of almost nothing reads as harm it is not)."""
+    signals = {sig: v for sig, v in metrics.items() if isinstance(v, dict)}
+    still = nearly_still({sig: v["open_loop_peak"] for sig, v in signals.items()})
+    worse = []
+    for sig, v in signals.items():
+        if not change_text(v["reduction"]).startswith("+"):
+            continue
+        if sig in still:
+            scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
+            worse.append(f"{sig} {v['open_loop_peak'] * scale:.2g} -> {v['closed_loop_peak'] * scale:.2g} {unit} "
+                         f"(nearly still open loop)")
+        else:
+            worse.append(f"{sig} {change_text(v['reduction'])}")
+    return worse
+
+
 def reductions(open_peaks: dict, closed_peaks: dict) -> dict:
     """Reduction of every contract signal (strokes left out) from two :func:`peaks` dicts."""
     return {k: reduction(v, closed_peaks[k]) for k, v in open_peaks.items() if not k.startswith(STROKE_PREFIX)}

@@ -20,7 +20,7 @@ from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc
 from twin.disturbance import Disturbance
 from twin.io import plot_stroke, pyplot, run_each, save_figure, time_label, write_results
 from twin.learn_disturbance import authority_text
-from twin.metrics import change_text, clamp_text, nearly_still, reduction, results
+from twin.metrics import change_text, clamp_text, reduction, results, worse_signals
 from twin.recording import write_recording
 
 
@@ -100,24 +100,6 @@ def save(s: Result, out: Path, full_rate: bool = False) -> None:
                        record_start_s=s.results.get("record_start_s", 0.0)),
                 out / f"{s.name}.png")
     write_results(out / "results.json", s.results)
-
-
-def worse_signals(metrics: dict) -> list[str]:
-    """The signals whose peak the loop made larger, each with its change (in its unit where the open loop leaves
-    it nearly still, :func:`twin.metrics.nearly_still`: a percentage of almost nothing reads as harm it is not)."""
-    signals = {sig: v for sig, v in metrics.items() if isinstance(v, dict)}
-    still = nearly_still({sig: v["open_loop_peak"] for sig, v in signals.items()})
-    worse = []
-    for sig, v in signals.items():
-        if not change_text(v["reduction"]).startswith("+"):
-            continue
-        if sig in still:
-            scale, unit = (1e6, "um") if sig.startswith("hand_unit") else (1.0, "m/s^2")
-            worse.append(f"{sig} {v['open_loop_peak'] * scale:.2g} -> {v['closed_loop_peak'] * scale:.2g} {unit} "
-                         f"(nearly still open loop)")
-        else:
-            worse.append(f"{sig} {change_text(v['reduction'])}")
-    return worse
 
 
 def _thesis_text(peaks: dict | None, scale: float, unit: str) -> str:

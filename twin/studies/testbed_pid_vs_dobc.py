@@ -21,7 +21,7 @@ from twin.closed_loop import Run, run
 from twin.design.tuning import TWIN_TUNING, thesis_dobc, twin_dobc, twin_pid
 from twin.disturbance import Disturbance
 from twin.io import plot_stroke, pyplot, run_each, save_figure, time_label, write_results
-from twin.metrics import change_text, peak_ratios, results
+from twin.metrics import change_text, peak_ratios, results, worse_signals
 from twin.recording import write_recording
 
 SCENE = "hand_unit_x"
@@ -79,6 +79,8 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains
                                        "thesis_recipe_metrics": recipes, "tuning": asdict(TWIN_TUNING),
                                        "thesis": dict(TESTBED_RESULTS),
                                        "gains_si": None if gains is None else asdict(gains)})
+    res["worse_than_open_loop"] = {k: worse_signals(res["pid_metrics" if k == "pid" else "metrics"])
+                                   for k in ("pid", "dobc")}
     return Result(model, runs, threshold, res)
 
 
@@ -137,6 +139,12 @@ def print_summary(s: Result) -> None:
     for label, peak, red, within in (("thesis PID", t["pid_peak_um"], t["pid_reduction"], "-"),
                                      ("thesis DOBC", t["dobc_peak_um"], t["dobc_reduction"], "yes (always)")):
         print(f"{label:<22} {t['open_loop_peak_um']:>9g} {peak:>11g} {change_text(red):>7} {'-':>13}  {within}")
+    # a peak made worse is said in words too: on a user's own record it is the first thing to know
+    worse = [f"twin {name.upper()} {', '.join(w)}" for name, w in res.get("worse_than_open_loop", {}).items() if w]
+    if worse:
+        print(f"worse than open loop: {'; '.join(worse)}. A loop makes peaks worse where its linear loop amplifies "
+              f"(`oht-twin run loop_sensitivity --scene {SCENE}` says where): below its cut, on slow motion its "
+              "magnets cannot cancel and the stroke governor brakes them, and above it")
 
 
 def figure(runs: dict, threshold_m: float, stroke_m: float, record_start_s: float = 0.0, title: str | None = None):
