@@ -106,6 +106,43 @@ def test_an_interrupted_ilc_leaves_its_result_file_marked_partial(tmp_path, capf
     assert os.listdir(out) == ["ilc.json"]
 
 
+def test_a_run_stopped_while_it_writes_its_files_leaves_no_result_file_that_passes_for_finished(tmp_path, capfd,
+                                                                                              monkeypatch):
+    """The folder's result file says the run has not finished from the moment the folder is taken: a run stopped
+    between its files (here at its first figure) leaves that, not an earlier run's finished result beside this
+    run's files; a run that finishes writes its result whole."""
+    from twin import cli, io
+
+    out = tmp_path / "c"
+    out.mkdir()
+    (out / "compare.json").write_text('{"an earlier run": true}\n')
+
+    def stopped(*_):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "save_figure", stopped)
+    r = run_cli(capfd, "compare", "hand_unit_x", "--out", out, "--quiet")
+    assert r.returncode == 130 and 'the result file of a run cut short says "partial": true' in r.stderr
+    assert json.loads((out / "compare.json").read_text()) == io.UNFINISHED
+    monkeypatch.undo()
+    assert run_cli(capfd, "compare", "hand_unit_x", "--out", out, "--quiet").returncode == 0
+    assert "partial" not in read_result(out / "compare.json") and read_result(out / "compare.json")["curves"]
+
+
+def test_an_interrupted_calibration_says_which_scenes_it_calibrated(capfd, monkeypatch):
+    from twin import calibrate
+
+    def fit(scene, **_):  # the first scene fitted at once, the second interrupted
+        if scene == "foup_x":
+            raise KeyboardInterrupt
+        return {}, None
+
+    monkeypatch.setattr(calibrate, "calibrate", fit)
+    r = run_cli(capfd, "calibrate", "hand_unit_x", "foup_x", "foup_xy", "--dry-run")
+    assert r.returncode == 130
+    assert "interrupted: hand_unit_x calibrated; foup_x, foup_xy not (each scene file is written whole" in r.stderr
+
+
 @pytest.mark.slow
 def test_compare_on_a_foup_scene_says_where_the_linear_model_stops_holding(tmp_path, capfd):
     """foup_xy: the FOUP meets its clamp ends (gap 748 um) between 894 and 1069 um of hand unit (measured, seed 0);

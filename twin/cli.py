@@ -80,7 +80,7 @@ def cmd_compare(args) -> int:
         if frf is None:
             raise
         raise InputError(f"{args.frf}: {exc}") from None
-    out = run_dir(args.out, f"compare-{name}")
+    out = run_dir(args.out, f"compare-{name}", "compare.json")
     report = {"scene": name, **scene_file(args.scene), **({} if frf is None else {"frf_file": str(args.frf)}),
               **compare.frequency_report(fc)}
     td = compare.time_domain_comparison(args.scene, seed=args.seed, progress=not args.quiet)
@@ -130,7 +130,7 @@ def cmd_sweep(args) -> int:
                                    friction=args.friction,
                                    timestep=args.timestep, target_amplitude_m=args.amplitude_um * 1e-6)
     name = scene_name(args.scene)
-    out = run_dir(args.out, f"sweep-{name}-{args.axis}")
+    out = run_dir(args.out, f"sweep-{name}-{args.axis}", "fit.json")
     with partial_on_stop(out / "fit.json", "sweep"):
         ident = identify.identify(setup, seed=args.seed, progress=not args.quiet)
     report = {"scene": name, **scene_file(args.scene), "axis": args.axis, **identify.fit_report(ident)}
@@ -193,7 +193,7 @@ def cmd_ilc(args) -> int:
                            condition=not args.no_condition, highpass_hz=args.highpass_hz, taper_s=args.taper_s,
                            friction=not args.no_friction, model_update=args.model_update)
     name = scene_name(args.scene)
-    out = run_dir(args.out, f"ilc-{name}")
+    out = run_dir(args.out, f"ilc-{name}", "ilc.json")
     if setup.conditioning is not None:
         print(f"{name}: {describe_conditioning(setup.conditioning)}")
     with partial_on_stop(out / "ilc.json", "ILC"):
@@ -247,7 +247,7 @@ def cmd_reference(args) -> int:
                          f"{MAX_REFERENCE_SAMPLES:.0e} samples: split the record")
     t, acc = oht_reference(args.seed, kind=args.kind, duration_s=args.duration, fs_hz=args.fs, axes=args.axes,
                            hand_unit_peak_m=args.hand_unit_peak_um * 1e-6)
-    out = run_dir(args.out, f"reference-{args.kind}-{args.seed}")
+    out = run_dir(args.out, f"reference-{args.kind}-{args.seed}", None)
     path = write_atomic(out / "reference_acc.csv", reference_csv_text(t, acc))
     print(f"OHT reference ({args.kind}) seed {args.seed}: {len(t)} samples at {args.fs:g} Hz, peaks "
           f"{', '.join(f'{v:.2f}' for v in abs(acc).max(axis=0))} m/s^2 ({args.axes}); wrote {path}")
@@ -285,7 +285,7 @@ def cmd_observer(args) -> int:
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
         scale = "re 1 N/m"
         output_unit = "N per m (the force on the hand unit [N] per metre of hand-unit displacement)"
-    folder = None if args.out is None else run_dir(args.out, "observer")
+    folder = None if args.out is None else run_dir(args.out, "observer", "observer.json")
     disc = discretize(tf, dt, args.method)
     out = {**disc.to_json(), "source": source, "output_unit": output_unit}
     print(json.dumps(out))
@@ -374,21 +374,34 @@ def _calibrate_request(args) -> tuple[list, Path | None, tuple | None]:
 
 def cmd_calibrate(args) -> int:
     scenes, out, frf = _calibrate_request(args)
-    for scene in scenes:
-        if frf is None:
-            vals, home = calibrate.calibrate(scene)
-        else:
-            vals, home = calibrate.calibrate(scene, frf=frf, friction_lag_deg=args.friction_lag_deg, verbose=False)
-            for line in calibrate.frf_fit_lines(scene, args.frf, frf, vals, home, args.friction_lag_deg):
-                print(line)
-        if args.dry_run:
-            print(f"  {scene_name(scene)}: --dry-run, nothing written")
-        else:
-            print(f"  wrote {calibrate.write_scene(scene, vals, home, out)}")
-            if out is not None and scene_name(out) != scene_name(scene):
-                print(f"  note: compare and calibrate find a copy's thesis TF by its name: this one is "
-                      f"{scene_name(out)!r}, not scene_{scene_name(scene)}.xml")
+    written = []
+    try:
+        for scene in scenes:
+            _calibrate_one(args, scene, out, frf)
+            written.append(scene_name(scene))
+    except KeyboardInterrupt:  # each scene file is written whole or not at all: say which are which
+        rest = [scene_name(s) for s in scenes[len(written):]]
+        print(f"  interrupted: {', '.join(written) or 'no scene'} calibrated; {', '.join(rest)} not (each scene file "
+              f"is written whole or not at all)", file=sys.stderr)
+        raise
     return 0
+
+
+def _calibrate_one(args, scene, out: Path | None, frf) -> None:
+    """Fit one scene (to its thesis TF, or to ``frf``), print the fit, and write it (unless ``--dry-run``)."""
+    if frf is None:
+        vals, home = calibrate.calibrate(scene)
+    else:
+        vals, home = calibrate.calibrate(scene, frf=frf, friction_lag_deg=args.friction_lag_deg, verbose=False)
+        for line in calibrate.frf_fit_lines(scene, args.frf, frf, vals, home, args.friction_lag_deg):
+            print(line)
+    if args.dry_run:
+        print(f"  {scene_name(scene)}: --dry-run, nothing written")
+    else:
+        print(f"  wrote {calibrate.write_scene(scene, vals, home, out)}")
+        if out is not None and scene_name(out) != scene_name(scene):
+            print(f"  note: compare and calibrate find a copy's thesis TF by its name: this one is "
+                  f"{scene_name(out)!r}, not scene_{scene_name(scene)}.xml")
 
 
 def cmd_run(args, rest: list[str]) -> int:
@@ -546,8 +559,9 @@ def guarded(fn, *args) -> int:
     except (SceneError, OutputError, InputError, DivergenceError) as exc:
         print(f"oht-twin: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # the results file already says partial (twin.io.partial_on_stop)
-        print("oht-twin: interrupted; what was finished is kept, marked partial", file=sys.stderr)
+    except KeyboardInterrupt:  # a run's result file says partial (twin.io.run_dir, twin.io.partial_on_stop)
+        print("oht-twin: interrupted; what was finished is kept, and the result file of a run cut short says "
+              "\"partial\": true", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader of the output left (| head): stop as a Unix tool does, without a traceback
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the interpreter's last flush would raise

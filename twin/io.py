@@ -14,9 +14,16 @@ from twin.errors import DivergenceError, OutputError
 from twin.metrics import peaks
 from twin.result_units import with_units
 
+#: what a run's result file says from the moment its folder is taken until the run writes it whole: a folder whose
+#: run was interrupted or killed while writing its files then cannot pass for a finished run (an earlier one's
+#: result file among this one's figures, say)
+UNFINISHED = {"partial": True, "stopped": "the run writing this folder has not finished (if no run is under way: it "
+                                          "was stopped or killed before it wrote its results)"}
 
-def run_dir(out: str | Path | None, name: str) -> Path:
-    """Create (or accept) the output folder; default ``runs/<name>-<timestamp>/``. Checked before any work."""
+
+def run_dir(out: str | Path | None, name: str, result: str | None = "results.json") -> Path:
+    """Create (or accept) the output folder; default ``runs/<name>-<timestamp>/``. Checked before any work. The
+    run's result file ``result`` (None: a command of one file) says :data:`UNFINISHED` until the run writes it."""
     path = Path(out) if out else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
     if path.exists() and not path.is_dir():
         raise OutputError(f"{path}: is a file, not an output folder")
@@ -31,6 +38,8 @@ def run_dir(out: str | Path | None, name: str) -> Path:
         shown = ", ".join(earlier[:4]) + (", ..." if len(earlier) > 4 else "")
         print(f"note: {path} already holds {len(earlier)} file{'s' * (len(earlier) != 1)} ({shown}); this run "
               f"replaces those of the same name")
+    if result is not None:
+        write_json(path / result, UNFINISHED)
     return path
 
 
