@@ -34,6 +34,11 @@ from sysid.plant import InputError, Plant, check_plant, index_of
 from sysid.progress import progress_bar
 
 
+#: the most frequencies a grid holds: the thesis' hand-unit grid has 249, and each frequency dwells for ten or more
+#: of its periods
+MAX_FREQUENCIES = 10000
+
+
 def frequency_grid(fmin_hz: float, fmax_hz: float, df_hz: float) -> np.ndarray:
     """``fmin, fmin + df, ..., fmax`` [Hz], inclusive; refuses empty or non-positive grids."""
     for name, v in (("fmin", fmin_hz), ("fmax", fmax_hz), ("df", df_hz)):
@@ -42,6 +47,9 @@ def frequency_grid(fmin_hz: float, fmax_hz: float, df_hz: float) -> np.ndarray:
     if fmax_hz < fmin_hz:
         raise InputError(f"sweep grid is empty: fmax = {fmax_hz} Hz < fmin = {fmin_hz} Hz")
     n = int(np.floor((fmax_hz - fmin_hz) / df_hz + 1e-9)) + 1
+    if n > MAX_FREQUENCIES:
+        raise InputError(f"sweep grid {fmin_hz:g}-{fmax_hz:g} Hz every {df_hz:g} Hz has {n:.3g} frequencies, more than "
+                         f"{MAX_FREQUENCIES} (each one dwells for periods of its own): a coarser --df or a narrower band")
     return fmin_hz + df_hz * np.arange(n)
 
 

@@ -71,6 +71,7 @@ def test_bad_sweep_input_exits_2_before_writing(tmp_path, capfd):
     for args, needle in ((["foup_x", "--fmax", "6000"], "Nyquist"), (["foup_x", "--fmin", "5", "--fmax", "1"], "empty"),
                          (["foup_x", "--amplitude-um", "0"], "amplitude"),
                          (["foup_x", "--amplitude-um", "1e6"], "beyond the actuation VCA's stroke"),
+                         (["foup_x", "--df", "1e-9"], "more than 10000"), (["foup_x", "--fmax", "1e9"], "Nyquist"),
                          (["hand_unit_x", "--axis", "y"], "axis y"),
                          (["foup_x", "--df", "0"], "df"),
                          (["hand_unit_x", "--fmin", "1", "--fmax", "1.5", "--df", "0.1"], "the fit needs >= 8")):

@@ -112,8 +112,9 @@ def test_phase_lag_of_a_delayed_measurement():
     assert lag["phase_lag_deg"] == pytest.approx(8.0, abs=0.05)
 
 
-@pytest.mark.parametrize("grid,msg", [((0.2, 6000.0, 0.1), "Nyquist"), ((0.2, 0.1, 0.1), "empty"),
-                                      ((0.0, 5.0, 0.1), "positive"), ((0.2, 5.0, -0.1), "positive")])
+@pytest.mark.parametrize("grid,msg", [((0.2, 6000.0, 1.0), "Nyquist"), ((0.2, 0.1, 0.1), "empty"),
+                                      ((0.0, 5.0, 0.1), "positive"), ((0.2, 5.0, -0.1), "positive"),
+                                      ((0.2, 25.0, 1e-9), "more than 10000")])
 def test_bad_grids_are_refused_before_any_simulation(grid, msg):
     with pytest.raises(InputError, match=msg):
         check_grid(frequency_grid(*grid), 1e-4)

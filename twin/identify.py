@@ -98,6 +98,8 @@ def prepare_sweep(scene, *, axis: str = "x", grid: tuple[float, float, float] | 
                          f"(+-{1e6 * coil.range[1]:.0f} um in the scene): the hand unit cannot move that far")
     given = grid or (None, None, None)
     grid = tuple(d if g is None else g for g, d in zip(given, default_grid(model)))
+    if all(g is not None and np.isfinite(g) and g > 0 for g in grid):
+        check_grid(np.array([grid[1]]), float(model.opt.timestep))  # a top past Nyquist: said before the count
     f = check_grid(frequency_grid(*grid), float(model.opt.timestep))
     if f.size < FIT_MIN_POINTS:
         raise InputError(f"sweep grid {grid[0]:g}-{grid[1]:g} Hz every {grid[2]:g} Hz has {f.size} frequencies; the "
