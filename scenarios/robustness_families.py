@@ -12,11 +12,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from sysid.reference import KINDS
 from twin import harness, learn_disturbance
-from twin.arguments import Parser
+from twin.arguments import Parser, check_duration
 from twin.cli import guarded
 from twin.design.controller_set import choose
 from twin.disturbance import plan_disturbance, record_report
@@ -57,8 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     chosen = choose(args.controllers, args.scene, args.controller_file)
     if args.nudges < 0:
         raise InputError(f"--nudges {args.nudges} must be >= 0")
-    if not (np.isfinite(args.duration) and args.duration >= 1.0):
-        raise InputError(f"--duration {args.duration} s must be >= 1")
+    check_duration(args.duration, 1.0)
     model = load_model(args.scene, friction=True)
     require_foup(model, args.scene, "the families are judged on the FOUP's acceleration")
     own = harness.controller_files(args.controller_file)

@@ -3,11 +3,8 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
-from twin.arguments import Parser, seed_value
+from twin.arguments import Parser, check_duration, seed_value
 from twin.cli import guarded
-from twin.errors import InputError
 from twin.io import run_dir
 from twin.scenes import load_model, scene_name
 from twin.studies import twin_vs_lumped
@@ -22,8 +19,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="output folder (default runs/twin_vs_lumped-<timestamp>/)")
     args = p.parse_args(argv)
     load_model(args.scene)  # a bad scene is refused before the folder is made
-    if not (np.isfinite(args.duration) and args.duration > 0):
-        raise InputError(f"--duration {args.duration} s must be > 0")
+    check_duration(args.duration, 1.0)
     out = run_dir(args.out, f"{twin_vs_lumped.NAME}-{scene_name(args.scene)}")
     result = twin_vs_lumped.study(args.scene, duration_s=args.duration, seed=args.seed, progress=not args.quiet)
     twin_vs_lumped.print_summary(result)

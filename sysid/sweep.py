@@ -33,7 +33,6 @@ from sysid.lockin import lockin
 from sysid.plant import InputError, Plant, check_plant, index_of
 from sysid.progress import progress_bar
 
-
 #: the most frequencies a grid holds: the thesis' hand-unit grid has 249, and each frequency dwells for ten or more
 #: of its periods
 MAX_FREQUENCIES = 10000

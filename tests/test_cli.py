@@ -182,6 +182,16 @@ def test_a_scenarios_usage_and_errors_name_oht_twin_run_name(capfd):
     assert r.returncode == 0 and r.stdout.startswith("usage: oht-twin run foup_x_dobc ")
 
 
+@pytest.mark.parametrize("argv, needle", [
+    (["twin_vs_lumped", "--duration", "0.001"], "--duration 0.001 s must be from 1 to 600 s"),
+    (["twin_vs_lumped", "--duration", "nan"], "--duration nan s must be from 1 to 600 s"),
+    (["robustness_families", "--duration", "1e6"], "--duration 1e+06 s must be from 1 to 600 s")])
+def test_a_study_refuses_an_input_length_it_cannot_make_before_any_work(tmp_path, capfd, argv, needle):
+    r = run_cli(capfd, "run", *argv, "--out", tmp_path / "never")
+    assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "never").exists()
+
+
 def test_a_bad_option_is_refused_in_one_line_by_every_parser(tmp_path, capfd):
     """argparse's own refusals (a negative seed, a value not among the choices, a number that is not one, and an
     unknown option to every command and scenario) come in one line naming the command, as every other refusal,

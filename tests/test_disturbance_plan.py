@@ -131,7 +131,10 @@ def test_a_scenario_conditions_a_record_as_asked_and_refuses_conditioning_withou
     path, _ = _current(tmp_path, 1)
     for argv, why in ((["--current", path, "--highpass-hz", "2"], "condition a --reference-acc record only"),
                       (["--reference-acc", record, "--no-condition", "--taper-s", "0.1"], "do not apply"),
-                      (["--reference-acc", record, "--highpass-hz", "0"], "must be > 0")):
+                      (["--reference-acc", record, "--highpass-hz", "0"], "must be > 0"),
+                      # a run too short to hold a period, or one that ends in the rest before the record
+                      (["--current", path, "--duration", "1e-4"], "--duration 0.0001 s must be >= 0.1 s"),
+                      (["--reference-acc", record, "--duration", "0.2"], "ends before the record begins")):
         r = run_cli(capfd, "run", "pid_simulation", *argv, "--out", tmp_path / "refused")
         assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert not (tmp_path / "refused").exists()
