@@ -134,3 +134,9 @@ def test_bad_study_options_exit_2_before_any_work(tmp_path, capsys):
         err = capsys.readouterr().err
         assert opt in err and len(err.strip().splitlines()) == 1, err
         assert not out.exists()
+    # a front end so far past the loop's rate that its sampled model overflows (exp(2 pi f dt)): refused, in one
+    # line, before any run (at 0.79 MHz the noise still matches its RMS, measured: 1.1e-5 m both ways)
+    out = tmp_path / "fast"
+    assert main(["run", "sensor_models", "--qpd-bandwidths-hz", "1e9", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "a front-end corner of 1e+09 Hz is more than 7.96e+05 Hz at a 0.0001 s step" in err and not out.exists()

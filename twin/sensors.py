@@ -146,6 +146,9 @@ def _reading_kinds(model: mujoco.MjModel) -> dict[str, str]:
 QPD_RANGE_M = 1.0e-3
 #: ADC resolution of the photodiode channel: the testbed's analog input module (NI 9205, thesis Table 2.2)
 QPD_ADC_BITS = ANALOG_INPUT_BITS
+#: the largest front-end corner per step, ``2 pi bandwidth dt`` [rad]: the exact noise model holds exp(+-500)
+#: (exp overflows past 709)
+MAX_CORNER_STEPS = 500.0
 
 
 class PositionSensor:
@@ -276,16 +279,27 @@ class PositionSensor:
         (none without a filter)."""
         if not self.filtered:
             return np.zeros((0, 6))
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"sensor {self.name!r}: dt = {dt!r} s must be > 0")
+        self._check_step(dt)
         a, b, c, d = self.analog_ss()
         ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt, method="foh")
         z, p, k = signal.ss2zpk(ad, bd, cd, dd)
         return np.ascontiguousarray(signal.zpk2sos(z, p, k))
 
+    def _check_step(self, dt: float) -> None:
+        """Refuse (ValueError) a step ``dt`` [s] that is not > 0, or one the front end's corner outruns so far that
+        its sampled model under- or overflows: ``2 pi bandwidth dt`` above :data:`MAX_CORNER_STEPS` (at the loop's
+        1e-4 s, a corner past ~0.8 MHz)."""
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"sensor {self.name!r}: dt = {dt!r} s must be > 0")
+        if 2 * np.pi * self.bandwidth_hz * dt > MAX_CORNER_STEPS:
+            raise ValueError(f"sensor {self.name!r}: a front-end corner of {self.bandwidth_hz:g} Hz is more than "
+                             f"{MAX_CORNER_STEPS / (2 * np.pi * dt):.3g} Hz at a {dt:g} s step, where its sampled model "
+                             f"no longer holds in floating point (and a reading that fast is white noise to the loop)")
+
     def _noise_model(self, dt: float):
         """The sampled noise process ``s[k+1] = Ad s[k] + v[k]``, ``v ~ N(0, Qd)``, reading ``c s``: exact
         (Van Loan) for white noise through ``H`` between samples; ``P`` its stationary covariance."""
+        self._check_step(dt)
         a, b, c, _ = self.analog_ss()
         m = len(a)
         s0 = self.noise_density_m_rthz ** 2 / 2.0  # two-sided PSD of w [m^2/Hz]
