@@ -73,6 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--controller {args.controller!r} must be {' or '.join(mc.CONTROLLERS)}")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers {args.workers!r} must be an integer >= 1")
+    if not (np.isfinite(args.connect_timeout) and args.connect_timeout > 0):
+        raise InputError(f"--connect-timeout {args.connect_timeout:g} s must be a number of seconds > 0")
     if args.scheduler is not None or args.workers is not None:
         mc.require_cluster()
     model = load_model(args.scene, friction=True)

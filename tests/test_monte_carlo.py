@@ -182,6 +182,8 @@ def test_scenario_writes_distribution_worst_case_and_nominal(tmp_path, capsys):
     (["--spread", "1.5"], "--spread"), (["--spread", "0"], "--spread"), (["--draws", "0"], "--draws"),
     (["--batch", "0"], "--batch"), (["--seeds", "a,b"], "--seeds"),
     (["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "0.5"], "cannot reach"),
+    (["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "nan"], "--connect-timeout nan s must be"),
+    (["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout=-1"], "--connect-timeout -1 s must be"),
 ])
 def test_bad_input_is_refused_before_any_work(tmp_path, argv, why):
     out = tmp_path / "x"
