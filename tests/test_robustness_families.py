@@ -184,6 +184,12 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
     flat = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))", "0.0"), "flat.py")
     nan = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))",
                                                             "np.full((self.batch, self.n_axes), np.nan)"), "nan.py")
+    words = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))",
+                                                              "np.full((self.batch, self.n_axes), 'a')"), "words.py")
+    complex_ = _controller_file(tmp_path, OWN_CONTROLLER.replace("np.zeros((self.batch, self.n_axes))",
+                                                                 "np.zeros((self.batch, self.n_axes)) + 1j"), "cx.py")
+    leaves = _controller_file(tmp_path, "import sys\nsys.exit(3)\n", "leaves.py")
+    not_python = _controller_file(tmp_path, OWN_CONTROLLER, "controller.txt")
     twin_file = _controller_file(tmp_path, OWN_CONTROLLER, "twin_file.py")  # the same NAME as the idle file
     in_mm = tmp_path / "in_mm.csv"  # a record in mm/s^2: 1000x the motion it means
     in_mm.write_text("time_s,acc_x_mps2\n" + "".join(f"{k / 1000:g},{500 * np.sin(0.05 * k):.6g}\n"
@@ -204,6 +210,13 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
                           "controller 'idle': controller.step returned float of shape ()"),
                          (["--scene", "foup_x", "--controllers", "pid", "--controller-file", nan],
                           "controller 'idle': a first step from rest returned a non-finite current [[nan]] A"),
+                         (["--scene", "foup_x", "--controllers", "pid", "--controller-file", words],
+                          "controller 'idle': controller.step returned <U1 values; the loop needs the current [A] as "
+                          "real numbers"),
+                         (["--scene", "foup_x", "--controllers", "pid", "--controller-file", complex_],
+                          "controller 'idle': controller.step returned complex128 values"),
+                         (["--controller-file", leaves], "running the file failed: it called sys.exit(3)"),
+                         (["--controller-file", not_python], "not a Python file (a controller file is NAME.py"),
                          (["--controller-file", own, "--controller-file", twin_file],
                           f"{own} and {twin_file} both give the controller NAME 'idle'")):
         out = tmp_path / "o"

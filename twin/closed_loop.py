@@ -356,6 +356,10 @@ def check_output(c, n_axes: int) -> None:
     if shape != (1, n_axes):
         raise InputError(f"controller.step returned {type(c).__name__} of shape {shape}; the loop needs the current "
                          f"[A] as an array of shape (batch=1, axes={n_axes})")
+    kind = np.asarray(c).dtype
+    if kind.kind not in "iuf":
+        raise InputError(f"controller.step returned {kind} values; the loop needs the current [A] as real numbers "
+                         f"(floats)")
 
 
 def _call_law(controller, k: int, dt: float, n_axes: int, x_hu, x_mm, a_hu=None) -> np.ndarray:
@@ -369,9 +373,9 @@ def _call_law(controller, k: int, dt: float, n_axes: int, x_hu, x_mm, a_hu=None)
         last = traceback.extract_tb(exc.__traceback__)[-1]
         raise ControllerFailure(f"controller.step raised {type(exc).__name__}: {exc} ({Path(last.filename).name}, "
                                 f"line {last.lineno}, in {last.name}) at t = {k * dt:.4f} s", sample=k) from exc
+    if k == 0:  # a wrong shape or kind of value at the first sample is the controller's make, not its run
+        check_output(c, n_axes)
     if np.shape(c) != (1, n_axes):
-        if k == 0:
-            check_output(c, n_axes)
         raise ControllerFailure(f"controller.step returned {type(c).__name__} of shape {np.shape(c)} at t = "
                                 f"{k * dt:.4f} s (shape (batch=1, axes={n_axes}) at the first sample)", sample=k)
     c = c[0]

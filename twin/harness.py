@@ -213,16 +213,19 @@ def controller_file(path: str | Path) -> tuple[str, Callable]:
     run, or defines no ``make``. The controller needs ``reset(batch)`` and ``step(x_hu, x_mm) -> current``
     (:func:`twin.closed_loop.run`)."""
     path = Path(path)
-    if not path.is_file() or path.suffix != ".py":
+    if not path.is_file():
         raise InputError(f"{path}: no such Python file (a controller file defines make(model, axes))")
+    if path.suffix != ".py":
+        raise InputError(f"{path}: not a Python file (a controller file is NAME.py and defines make(model, axes))")
     spec = importlib.util.spec_from_file_location(f"oht_twin_own_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # a module of its own (dataclasses and postponed annotations look it up)
     try:
         spec.loader.exec_module(module)
-    except Exception as exc:  # the user's code: say where it failed, in one line
+    except (Exception, SystemExit) as exc:  # the user's code: say where it failed, in one line
         del sys.modules[spec.name]
-        raise InputError(f"{path}: running the file failed: {type(exc).__name__}: {exc}") from None
+        why = (f"it called sys.exit({exc.code})" if isinstance(exc, SystemExit) else f"{type(exc).__name__}: {exc}")
+        raise InputError(f"{path}: running the file failed: {why}") from None
     make = getattr(module, "make", None)
     if not callable(make):
         raise InputError(f"{path}: defines no make(model, axes) -> controller")
