@@ -298,6 +298,7 @@ def test_commands_refuse_what_they_cannot_do_in_one_line_before_any_work(tmp_pat
                          (["calibrate", own, "--dry-run"], "has no thesis transfer function"),
                          (["observer", "--scene", "foup_x", "--method", "tustin", "--q", "-5"], "--q -5.0 rad/s"),
                          (["observer", "--eq", "4.1", "--method", "tustin", "--q", "80"], "--q sets the low-pass"),
+                         (["observer", "--eq", "4.1", "--method", "zoh", "--dt", "1e-12"], "--dt 1e-12 s must be from"),
                          (["reference", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
                          (["compare", "hand_unit_x", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
                          (["sweep", "hand_unit_x", "--seed", "-2"], "argument --seed: -2 must be >= 0"),

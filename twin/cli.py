@@ -254,11 +254,16 @@ def cmd_reference(args) -> int:
     return 0
 
 
+#: the shortest observer step [s]: a 1 MHz loop, 100 times the testbed's; at 1e-12 s ZOH's sections overflow
+OBSERVER_MIN_DT_S = 1e-6
+
+
 def cmd_observer(args) -> int:
     if args.method not in METHODS:
         raise InputError(f"--method {args.method!r} must be one of {', '.join(METHODS)}")
-    if args.dt is not None and not (args.dt > 0 and args.dt < 1e-2):
-        raise InputError(f"--dt {args.dt} s must be in (0, 0.01)")
+    if args.dt is not None and not (OBSERVER_MIN_DT_S <= args.dt < 1e-2):
+        raise InputError(f"--dt {args.dt:g} s must be from {OBSERVER_MIN_DT_S:g} s to below 0.01 s (a loop of 1 MHz "
+                         f"to 100 Hz; faster, the sections' coefficients lose their digits)")
     if args.q is not None and not (math.isfinite(args.q) and args.q > 0):
         raise InputError(f"--q {args.q} rad/s must be > 0")
     if args.eq is not None:
@@ -285,8 +290,10 @@ def cmd_observer(args) -> int:
         source = f"{scene_name(args.scene)}: lumped X1/F inverted, Q = ({q:g}/(s+{q:g}))^r, output N per m"
         scale = "re 1 N/m"
         output_unit = "N per m (the force on the hand unit [N] per metre of hand-unit displacement)"
-    folder = None if args.out is None else run_dir(args.out, "observer", "observer.json")
     disc = discretize(tf, dt, args.method)
+    if not all(math.isfinite(v) for part in (disc.sos, disc.b, disc.a) for v in part.ravel()):
+        raise InputError(f"the {args.method} observer at --dt {dt:g} s has coefficients that are not finite numbers")
+    folder = None if args.out is None else run_dir(args.out, "observer", "observer.json")
     out = {**disc.to_json(), "source": source, "output_unit": output_unit}
     print(json.dumps(out))
     if folder is not None:
