@@ -30,6 +30,9 @@ MIN_FRF_POINTS = 10
 #: a profile shorter than this cannot hold one period of the 1 Hz high-pass [s]
 MIN_DURATION_S = 1.0
 MIN_SAMPLES = 16
+#: the largest hand-unit acceleration a record may hold [m/s^2], about 1000 g: an OHT hand unit's peaks are
+#: below 10 m/s^2 (thesis Figures 4-9 to 4-12), an accelerometer for it saturates at 2-50 g
+MAX_ACCELERATION_MPS2 = 1e4
 #: how far a timestamp may lie off the record's uniform time base, in sample periods: a DAQ's timestamp jitter
 #: and rounding (a 2048 Hz record logged to the microsecond is off by up to 0.001 periods) pass, a dropped or
 #: doubled sample (0.5 periods off the fitted grid, or more) does not
@@ -56,12 +59,21 @@ def _lines(path: Path, allowed: tuple[tuple[str, ...], ...], what: str) -> tuple
     after it: blank lines and ``#`` comments left out, a header written as the last comment before the data
     (numpy's ``savetxt``) read as the header."""
     try:
-        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's "CSV UTF-8" starts with a byte-order mark
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read {what} CSV ({getattr(exc, 'strerror', None) or exc})") from None
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read {what} CSV ({exc.strerror or exc})") from None
+    # a spreadsheet's "CSV UTF-8" starts with a byte-order mark; a comment may hold a logger's own code page (its
+    # bytes are not read), a header or a value may not
+    text = raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8", errors="surrogateescape")
     # (line number in the file, text) of every line that is not blank, and of the comments among them
     numbered = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
     lines = [(n, ln) for n, ln in numbered if not ln.lstrip().startswith("#")]
+    for n, ln in lines:
+        try:
+            ln.encode("utf-8")
+        except UnicodeEncodeError:
+            raise InputError(f"{path}: line {n} is not UTF-8 text (a byte of another code page?): "
+                             f"{ln.encode('utf-8', errors='replace').decode()[:60]!r}") from None
     if not lines:
         raise InputError(f"{path}: {what} CSV is empty")
     header = tuple(h.lower() for h in _cells(lines[0][1]))
@@ -242,6 +254,11 @@ def read_reference_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
     """
     t, values, cols = _read(path, REFERENCE_COLUMNS, "reference acceleration")
     for c, name in enumerate(cols):
+        k = int(np.argmax(np.abs(values[:, c])))
+        if abs(values[k, c]) > MAX_ACCELERATION_MPS2:
+            raise InputError(f"{path}: {name} reaches {values[k, c]:.3g} m/s^2 at t = {t[k]:g} s, beyond any hand "
+                             f"unit's acceleration ({MAX_ACCELERATION_MPS2:g} m/s^2, about 1000 g): a corrupt sample, or "
+                             f"a unit of its own?")
         if np.ptp(values[:, c]) == 0.0:
             # nothing to learn on that axis, and every error relative to it is a division by zero
             raise InputError(f"{path}: {name} holds {values[0, c]:g} m/s^2 throughout: a dead channel? A record of "

@@ -226,6 +226,29 @@ def test_a_byte_order_mark_and_blank_lines_are_a_spreadsheets_and_lines_keep_the
         read_reference_csv(p)
 
 
+def test_a_comment_in_another_code_page_is_a_comment_and_a_data_line_in_one_is_named(tmp_path):
+    """A logger's comment holding a Windows-1252 dash (byte 0x96) is skipped as any comment; the same byte in a
+    data line is refused naming that line, not as a byte offset into the file."""
+    rows = _good_rows().splitlines()
+    p = tmp_path / "cp1252.csv"
+    p.write_bytes(b"# site A \x96 rail 3\n" + ("time_s,acc_x_mps2\n" + "\n".join(rows)).encode())
+    t, _, axes = read_reference_csv(p)
+    assert axes == "x" and len(t) == len(rows)
+    rows[10] = rows[10] + "\u2013"  # an en dash, 0x96 in Windows-1252
+    p.write_bytes(("time_s,acc_x_mps2\n" + "\n".join(rows[:10])).encode() + b"\n" + rows[10].encode("cp1252")
+                  + ("\n" + "\n".join(rows[11:])).encode())
+    with pytest.raises(InputError, match="line 12 is not UTF-8 text"):
+        read_reference_csv(p)
+
+
+def test_a_sample_beyond_any_hand_units_acceleration_is_refused_saying_when(tmp_path):
+    """One corrupt sample (1e300 m/s^2, which conditioning would overflow on) is refused with its time."""
+    rows = _good_rows().splitlines()
+    rows[500] = rows[500].split(",")[0] + ",1e300"
+    with pytest.raises(InputError, match=r"acc_x_mps2 reaches 1e\+300 m/s\^2 at t = 0.5 s, beyond any hand unit's"):
+        read_reference_csv(_write(tmp_path, "time_s,acc_x_mps2\n" + "\n".join(rows)))
+
+
 def test_quoted_fields_a_trailing_comma_and_the_headers_case_are_an_exporters(tmp_path):
     rows = [f'"{k * 1e-3:.6f}","{np.sin(k * 0.02):.6f}",' for k in range(2000)]
     t, a, axes = read_reference_csv(_write(tmp_path, '"Time_s","ACC_X_mps2",\n' + "\n".join(rows)))
