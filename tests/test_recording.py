@@ -54,11 +54,18 @@ def test_view_refuses_what_is_not_a_recording(tmp_path, capfd):
     (tmp_path / "notes.txt").write_text("not a recording\n")
     r = run_cli(capfd, "view", tmp_path / "notes.txt")
     assert r.returncode == 2 and "not an .rrd" in r.stderr
+    for name, data in (("empty.rrd", b""), ("bytes.rrd", bytes(range(200)))):  # an empty file, another renamed
+        (tmp_path / name).write_bytes(data)
+        r = run_cli(capfd, "view", tmp_path / name, "--web")
+        assert r.returncode == 2 and "not a rerun recording" in r.stderr and r.stderr.count("\n") == 1
+    (tmp_path / "r.rrd").write_bytes(b"RRF2\0")
+    r = run_cli(capfd, "view", tmp_path / "r.rrd", "--web", "--bind", "bogus_host")
+    assert r.returncode == 2 and "--bind 'bogus_host' must be an IP address" in r.stderr and r.stderr.count("\n") == 1
 
 
 def test_view_without_a_display_says_so_in_one_line_and_suggests_web(tmp_path, capfd, monkeypatch):
     rec = tmp_path / "r.rrd"
-    rec.write_bytes(b"\0")
+    rec.write_bytes(b"RRF2\0")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(sys, "platform", "linux")
@@ -68,7 +75,7 @@ def test_view_without_a_display_says_so_in_one_line_and_suggests_web(tmp_path, c
 
 def test_both_viewers_listen_on_loopback_unless_told_otherwise(tmp_path, capfd, monkeypatch):
     rec = tmp_path / "r.rrd"
-    rec.write_bytes(b"\0")
+    rec.write_bytes(b"RRF2\0")
     calls = []
     monkeypatch.setattr(subprocess, "call", lambda cmd: calls.append(cmd) or 0)
     monkeypatch.setenv("DISPLAY", ":0")

@@ -5,6 +5,7 @@ import argparse
 import ast
 import importlib.metadata
 import importlib.util
+import ipaddress
 import json
 import math
 import os
@@ -309,6 +310,14 @@ def cmd_view(args) -> int:
         raise InputError(f"{path}: no such recording file")
     if path.suffix != ".rrd":
         raise InputError(f"{path}: not an .rrd recording file")
+    with path.open("rb") as fh:
+        if not fh.read(3) == b"RRF":  # rerun's file header (RRF2 as this rerun writes it)
+            raise InputError(f"{path}: not a rerun recording (it does not start with rerun's RRF header; empty or "
+                             f"another file renamed?)")
+    try:
+        ipaddress.ip_address(args.bind)
+    except ValueError:
+        raise InputError(f"--bind {args.bind!r} must be an IP address to listen on (127.0.0.1, 0.0.0.0, ::)") from None
     exe = rerun_executable()
     if exe is None:
         raise InputError("the rerun viewer is neither beside this Python nor on PATH (it comes with rerun-sdk: "
