@@ -28,7 +28,9 @@ class Stability:
     pole_hz: float  # frequency of that pole [Hz]
 
     def describe(self) -> str:
-        return f"closed-loop pole |z| = {self.max_abs_pole:.6f} at {self.pole_hz:.1f} Hz"
+        # six decimals tell a pole just outside the unit circle; a gain far off puts it at a size said in three digits
+        size = f"{self.max_abs_pole:.6f}" if self.max_abs_pole < 1e3 else f"{self.max_abs_pole:.3g}"
+        return f"closed-loop pole |z| = {size} at {self.pole_hz:.1f} Hz"
 
 
 def closed_loop_poles(plant: control.StateSpace, ctl: DoublePI, force_per_amp: float) -> np.ndarray:

@@ -303,6 +303,7 @@ def test_commands_refuse_what_they_cannot_do_in_one_line_before_any_work(tmp_pat
                          (["compare", "hand_unit_x", "--seed", "-1"], "argument --seed: -1 must be >= 0"),
                          (["sweep", "hand_unit_x", "--seed", "-2"], "argument --seed: -2 must be >= 0"),
                          (["reference", "--duration", "1e6"], "split the record"),
+                         (["reference", "--duration", "nan"], "--duration nan must be a number > 0"),
                          (["reference", "--hand-unit-peak-um", "0"], "hand-unit peak 0 um must be > 0")):
         r = run_cli(capfd, *argv, *([] if argv[0] == "calibrate" else ["--out", out]))
         assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, (argv, r.stderr)

@@ -195,6 +195,7 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
     in_mm.write_text("time_s,acc_x_mps2\n" + "".join(f"{k / 1000:g},{500 * np.sin(0.05 * k):.6g}\n"
                                                       for k in range(2000)))
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
+                         (["--controllers", "pid,,dobc"], "--controllers 'pid,,dobc': each must be one of"),
                          (["--record", tmp_path / "none.csv"], "none.csv"),
                          (["--record", in_mm], "mm/s^2 reads 1000x"),
                          (["--record", in_mm, "--record", in_mm], "given twice"),

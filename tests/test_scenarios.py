@@ -336,7 +336,9 @@ def _unlimited(scene):
 @pytest.mark.parametrize("gains,why", [("1,2,3", "got 3 values"), ("a,b,c,d", "comma-separated numbers"),
                                        # said as given, not in SI (-200 A/m)
                                        ("0.006,0.025,-0.0002,0", "KP_MM = -0.0002 (in the thesis' um units, as "
-                                                                 "given) must be finite and >= 0")])
+                                                                 "given) must be finite and >= 0"),
+                                       # a gain far off: its loop's pole said in three digits, not three hundred
+                                       ("1e300,1,1,1", "unstable on the scene's lumped model (closed-loop pole |z| = 4e+297 at")])
 def test_bad_gains_are_refused_before_any_work(tmp_path, short_current, gains, why, capfd):
     r = run_cli(capfd, "run", "foup_x_dobc", "--current", short_current, "--gains", gains, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -243,6 +243,9 @@ MAX_REFERENCE_SAMPLES = 1e7
 
 
 def cmd_reference(args) -> int:
+    for option, value in (("--duration", args.duration), ("--fs", args.fs)):
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"{option} {value:g} must be a number > 0")
     if not (args.duration * args.fs <= MAX_REFERENCE_SAMPLES):
         raise InputError(f"--duration {args.duration:g} s at --fs {args.fs:g} Hz is more than "
                          f"{MAX_REFERENCE_SAMPLES:.0e} samples: split the record")

@@ -84,7 +84,9 @@ def choose(text: str | None, scene, own_files=()) -> list[str]:
 
     if text is None:
         return [c for c in SHIPPED if fits(c)]
-    chosen = [c.strip() for c in text.split(",") if c.strip()]
+    chosen = [c.strip() for c in text.split(",")]
+    if chosen == [""] and own_files:  # --controllers "" beside a file of one's own: that one alone
+        chosen = []
     if any(c not in SHIPPED for c in chosen) or not (chosen or own_files):
         raise InputError(f"--controllers {text!r}: each must be one of {', '.join(SHIPPED)}")
     for c in chosen:
