@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="output folder (default runs/foup_fidelity-<timestamp>/)")
     args = p.parse_args(argv)
     seeds = harness.parse_seeds(args.seeds, "--seeds")
-    kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
+    kinds = [k.strip() for k in args.kinds.split(",")]  # an empty name (a stray comma) is refused, as --seeds does
     if not kinds or any(k not in KINDS for k in kinds):
         raise InputError(f"--kinds {args.kinds!r}: each must be one of {', '.join(KINDS)}")
     scenes = sorted({spec["scene"] for spec in FOUP_FIGURES.values()})

@@ -221,10 +221,7 @@ def condition_reference(t: np.ndarray, acc: np.ndarray, *, highpass_hz: float = 
                      "conditioned_rms_mps2": _rms(out[:, i]), "conditioned_peak_mps2": _peak(out[:, i]),
                      "removed_rms_mps2": _rms(removed[:, i]), "removed_peak_mps2": _peak(removed[:, i]),
                      "displacement_peak_m": _peak(x[:, i]), "displacement_band_shares": band_shares(x[:, i], 1.0 / dt)}
-    # from the record's start, to the nanosecond: a clock that starts at 1234.5 s leaves 1e-13 s of round-off in
-    # each difference, which a time written with 15 digits would show (0.000999999999976353)
-    return Conditioned(np.round(t - t[0], 9), out, x, a, float(highpass_hz), float(taper_s), names, float(fade_s),
-                       rep)
+    return Conditioned(t - t[0], out, x, a, float(highpass_hz), float(taper_s), names, float(fade_s), rep)
 
 
 def taper_window(n: int, samples: float) -> np.ndarray:

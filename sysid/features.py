@@ -6,6 +6,10 @@ from scipy.signal import find_peaks
 
 #: a local extremum of |H| counts as visible when it stands out by this much [dB]
 VISIBLE_PROMINENCE_DB = 0.1
+#: prominence [dB] at which a measured response's resonances and anti-resonances count, and those of what it is
+#: compared with: its noise has bumps of its own (1 % magnitude noise: bumps of 0.1 dB), the scenes' smallest
+#: real feature stands out by 2.3 dB (`foup_x` at 3.1 / 3.7 Hz)
+MEASURED_PROMINENCE_DB = 1.0
 
 
 def magnitude_db(h: np.ndarray) -> np.ndarray:

@@ -10,7 +10,7 @@ import pytest
 from conftest import MODELS, ROOT
 from sysid.plant import InputError
 from twin.closed_loop import run
-from twin.errors import DivergenceError, SceneError
+from twin.errors import ControllerFailure, DivergenceError, SceneError
 from twin.harness import parse_seeds
 from twin.scenes import load_model
 
@@ -118,6 +118,14 @@ def test_a_controller_that_returns_nan_is_named_at_the_sample_it_did():
     with pytest.raises(DivergenceError, match=r"controller.step returned a non-finite current \[nan\] A at t = "
                                               r"0.0007 s") as exc:
         run("foup_x", dist, _Returns(np.full((1, 1), np.nan), at=7), axes="x")
+    assert exc.value.sample == 7
+
+
+def test_a_controller_that_turns_to_complex_currents_midway_is_stopped_there():
+    """Real at the first sample, complex from sample 7: the run stops there, naming what it returned (np.isfinite
+    passes a complex number, which MuJoCo's ctrl could not take)."""
+    with pytest.raises(ControllerFailure, match=r"controller.step returned complex128 values at t = 0.0007 s") as exc:
+        run("foup_x", np.zeros((20, 1)), _Returns(np.full((1, 1), 0.1 + 1j), at=7), axes="x")
     assert exc.value.sample == 7
 
 

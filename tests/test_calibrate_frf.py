@@ -129,7 +129,7 @@ def test_compare_reads_a_scene_against_a_measured_response_and_a_copy_of_any_nam
     # a response in rad/s reaching past the twin's Nyquist frequency: refused before any folder is made
     frf.write_text(frf_csv_text(f * 1000.0, h))
     r = run_cli(capfd, "compare", str(copy), "--frf", str(frf), "--out", str(tmp_path / "never"))
-    assert r.returncode == 2 and "past the twin's Nyquist frequency (5000 Hz" in r.stderr, r.stderr
+    assert r.returncode == 2 and "at or above the Nyquist frequency 5000 Hz" in r.stderr and "rad/s?" in r.stderr
     assert not (tmp_path / "never").exists()
 
 

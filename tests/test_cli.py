@@ -10,7 +10,7 @@ import pytest
 
 from conftest import MODELS, ROOT, read_result, run_cli, scenario_parser
 from sysid.csvio import current_csv_text
-from twin import cli
+from twin import calibrate, cli, io
 
 
 def _cli(*args):
@@ -112,8 +112,6 @@ def test_a_run_stopped_while_it_writes_its_files_leaves_no_result_file_that_pass
     """The folder's result file says the run has not finished from the moment the folder is taken: a run stopped
     between its files (here at its first figure) leaves that, not an earlier run's finished result beside this
     run's files; a run that finishes writes its result whole."""
-    from twin import cli, io
-
     out = tmp_path / "c"
     out.mkdir()
     (out / "compare.json").write_text('{"an earlier run": true}\n')
@@ -131,8 +129,6 @@ def test_a_run_stopped_while_it_writes_its_files_leaves_no_result_file_that_pass
 
 
 def test_an_interrupted_calibration_says_which_scenes_it_calibrated(capfd, monkeypatch):
-    from twin import calibrate
-
     def fit(scene, **_):  # the first scene fitted at once, the second interrupted
         if scene == "foup_x":
             raise KeyboardInterrupt

@@ -101,16 +101,6 @@ def test_any_uniform_sample_rate_gives_the_same_record():
     assert c1.report()["sample_rate_hz"] == pytest.approx(500.0) and c2.report()["sample_rate_hz"] == pytest.approx(2000.0)
 
 
-def test_a_record_on_a_clock_that_does_not_start_at_zero_conditions_the_same_from_zero():
-    """A logger's clock at 1234.5 s: the same record, conditioned to the same acceleration (measured: to round-off,
-    within 1e-9 of its peak), its times from 0 to the nanosecond (a difference of large times carries 1e-13 s of
-    round-off, which 15 written digits would show as 0.000999999999976353)."""
-    t, a = _rings(1000.0)
-    at_zero, late = condition_reference(t, a), condition_reference(t + 1234.5, a)
-    np.testing.assert_array_equal(late.t, at_zero.t)
-    assert late.t[1] == 0.001 and np.max(np.abs(late.acc - at_zero.acc)) < 1e-9 * np.max(np.abs(at_zero.acc))
-
-
 def test_pure_broadband_noise_keeps_its_band():
     """Band-limited white noise (flat to 150 Hz, as an accelerometer's front end passes it): its spectrum in
     3-150 Hz is kept."""

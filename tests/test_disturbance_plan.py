@@ -140,6 +140,19 @@ def test_a_scenario_conditions_a_record_as_asked_and_refuses_conditioning_withou
         assert not (tmp_path / "refused").exists()
 
 
+@pytest.mark.parametrize("fs_hz, start_s", [(1000.0, 1234.5), (2048.0, 0.0), (2048.0, 1234.5)])
+def test_the_conditioned_record_is_written_from_zero_without_a_late_clocks_round_off(tmp_path, fs_hz, start_s):
+    """A clock that starts at 1234.5 s leaves ~1e-13 s of round-off in each time from the start, which 15 written
+    digits would show (0.000999999999976353); the conditioned CSV's times are the sample times from 0 as written,
+    and a 2048 Hz period (0.00048828125, exact in binary) is kept to the bit."""
+    k = np.arange(int(1.5 * fs_hz))
+    path = tmp_path / "late.csv"
+    path.write_text(reference_csv_text(start_s + k / fs_hz, (0.3 * np.sin(2 * np.pi * 8 * k / fs_hz))[:, None]))
+    text = learn_disturbance.prepare_ilc("hand_unit_x", path).reference_files()["reference_conditioned.csv"]
+    times = [line.split(",")[0] for line in text.splitlines()[1:4]]
+    assert times == ["0", repr(1 / fs_hz), repr(2 / fs_hz)]
+
+
 def test_the_raw_record_is_kept_at_its_own_times(tmp_path):
     """A record logged from t = 12.3 s: reference_raw.csv keeps its times, the conditioned one starts at 0."""
     t = 12.3 + np.arange(0, 1.5, 1e-3)

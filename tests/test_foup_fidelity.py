@@ -50,3 +50,11 @@ def test_scenario_reports_each_figure_beside_the_thesis(tmp_path, capfd):
     # every stop the study ran with is in the results
     assert res["clamp_stops"]["foup_x"]["x"]["contact_s"] == pytest.approx(FOUP_PULSE_WIDTH_S, rel=1e-4)
     assert "4-12" in r.stdout and "thesis" in r.stdout
+
+
+@pytest.mark.parametrize("kinds", ["joint-rings,", "joint-rings,,broadband", "bogus"])
+def test_a_kind_list_with_an_empty_or_unknown_name_is_refused_before_any_work(tmp_path, capfd, kinds):
+    """As --seeds refuses "1,,2": a stray comma is a typo to say, not to drop."""
+    r = run_cli(capfd, "run", "foup_fidelity", "--kinds", kinds, "--out", tmp_path / "never")
+    assert r.returncode == 2 and f"--kinds {kinds!r}: each must be one of" in r.stderr
+    assert not (tmp_path / "never").exists()

@@ -42,7 +42,7 @@ from controllers.constants import (
 )
 from controllers.lumped_model import LumpedParameters, transfer_function_311
 from controllers.thesis_models import THESIS_TFS
-from sysid.features import extrema, gain_normalization_db, magnitude_db, rms_db_error
+from sysid.features import MEASURED_PROMINENCE_DB, extrema, gain_normalization_db, magnitude_db, rms_db_error
 from twin import names
 from twin import parameters as P
 from twin.clamp_stroke import STOP_SOLIMP, ClampStop, apply_stop, sweep_travel_m
@@ -78,9 +78,6 @@ MIN_FRF_POINTS_IN_BAND = 20
 PRIOR_WEIGHT = 0.1
 #: ... and no knob goes further than this factor from it, either way: a testbed like the scene's
 FRF_KNOB_RANGE = 3.0
-#: a resonance or anti-resonance the calibration report counts stands out by this much [dB] (the scenes' smallest:
-#: 2.3 dB, `foup_x` at 3.1 / 3.7 Hz; a response measured with 1 % noise has bumps of 0.1 dB)
-FEATURE_PROMINENCE_DB = 1.0
 #: a fitted response's gain this far from the twin's is named [dB]
 GAIN_WARN_DB = 1.0
 
@@ -316,12 +313,12 @@ def fit_report(model: mujoco.MjModel, home: np.ndarray, f_hz: np.ndarray, ref: n
     """How a calibrated model's linearization at ``home`` meets the target ``ref`` on ``f_hz``: the RMS
     log-magnitude error after one gain normalization [dB], that gain (the twin over the target [dB]; for a
     measured response in m/A it says how far the actuation VCA's force per ampere or a mass is off), and both
-    curves' resonances and anti-resonances that stand out by :data:`FEATURE_PROMINENCE_DB` [Hz] (a measured
+    curves' resonances and anti-resonances that stand out by :data:`MEASURED_PROMINENCE_DB` [Hz] (a measured
     response's noise has bumps of its own)."""
     h = twin_response(model, f_hz, home)
     return {"f_hz_range": [float(f_hz[0]), float(f_hz[-1])], "rms_db": rms_db_error(h, ref),
             "twin_over_target_db": -gain_normalization_db(h, ref),
-            "target": extrema(f_hz, ref, FEATURE_PROMINENCE_DB), "twin": extrema(f_hz, h, FEATURE_PROMINENCE_DB)}
+            "target": extrema(f_hz, ref, MEASURED_PROMINENCE_DB), "twin": extrema(f_hz, h, MEASURED_PROMINENCE_DB)}
 
 
 def frf_fit_lines(scene: str, path, frf: tuple[np.ndarray, np.ndarray], vals: dict[str, float], home: np.ndarray,

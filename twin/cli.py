@@ -80,7 +80,7 @@ def cmd_compare(args) -> int:
     except InputError as exc:
         if frf is None:
             raise
-        raise InputError(f"{args.frf}: {exc}") from None
+        raise InputError(f"{args.frf}: {exc} (is f_hz in Hz, not rad/s?)") from None
     out = run_dir(args.out, f"compare-{name}", "compare.json")
     report = {"scene": name, **scene_file(args.scene), **({} if frf is None else {"frf_file": str(args.frf)}),
               **compare.frequency_report(fc)}
@@ -177,8 +177,8 @@ def _kept(report: dict) -> str:
     did not)."""
     if not report.get("kept_for_targets"):
         return ""
-    return (f", the lowest-error one whose replay meets the targets (iteration {report['lowest_error_iteration']}'s "
-            f"missed them)")
+    return (f", the lowest-error one whose replay meets the targets; iteration {report['lowest_error_iteration']}'s "
+            f"missed them")
 
 
 def _model_update(report: dict) -> str:

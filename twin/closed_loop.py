@@ -378,9 +378,12 @@ def _call_law(controller, k: int, dt: float, n_axes: int, x_hu, x_mm, a_hu=None)
     if np.shape(c) != (1, n_axes):
         raise ControllerFailure(f"controller.step returned {type(c).__name__} of shape {np.shape(c)} at t = "
                                 f"{k * dt:.4f} s (shape (batch=1, axes={n_axes}) at the first sample)", sample=k)
-    c = c[0]
+    c = np.asarray(c[0])
+    if c.dtype.kind not in "iuf":  # complex or text later in a run: its loop cannot play it
+        raise ControllerFailure(f"controller.step returned {c.dtype} values at t = {k * dt:.4f} s (real currents [A] "
+                                f"at the first sample)", sample=k)
     if not np.isfinite(c).all():
-        raise DivergenceError(f"controller.step returned a non-finite current {np.asarray(c).tolist()} A at "
+        raise DivergenceError(f"controller.step returned a non-finite current {c.tolist()} A at "
                               f"t = {k * dt:.4f} s", sample=k)
     return c
 

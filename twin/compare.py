@@ -29,12 +29,13 @@ from mujoco import batch as mjbatch
 from controllers.constants import SCENE_TF
 from controllers.lumped_model import lumped_ss
 from controllers.thesis_models import THESIS_TFS
-from sysid.features import extrema, gain_normalization_db, match_extrema, rms_db_error
+from sysid.features import MEASURED_PROMINENCE_DB, extrema, gain_normalization_db, match_extrema, rms_db_error
 from sysid.progress import progress_bar
+from sysid.sweep import check_grid
 from sysid.validation import excitation_profile, nrmse
 from twin import names
 from twin.clamp_stroke import read_stop
-from twin.errors import DivergenceError, InputError, SceneError
+from twin.errors import DivergenceError, SceneError
 from twin.io import pyplot
 from twin.linearize import linearize
 from twin.parameters import lumped_parameters
@@ -63,10 +64,6 @@ class FrequencyComparison:
     gain_db: float  # thesis units -> m/A; for a measured response the twin over it
 
 
-#: prominence [dB] at which a measured response's resonances and anti-resonances count (its noise has bumps of
-#: its own; the twin and the lumped model are read at the same prominence, on the same frequencies)
-MEASURED_PROMINENCE_DB = 1.0
-
 
 def thesis_eq(scene) -> str:
     """The thesis equation a scene is compared with (:data:`controllers.constants.SCENE_TF`, by the scene's name);
@@ -89,11 +86,7 @@ def frequency_comparison(scene: str, frf: tuple[np.ndarray, np.ndarray] | None =
         lo, hi = THESIS_TFS[eq].band_hz
         f = np.arange(lo, hi + 1e-9, DF_HZ)
     else:
-        eq, f = None, np.asarray(frf[0], dtype=float)
-        nyquist = 0.5 / float(model.opt.timestep)
-        if f[-1] >= nyquist:
-            raise InputError(f"the measured response reaches {f[-1]:g} Hz, at or past the twin's Nyquist frequency "
-                             f"({nyquist:g} Hz at its {model.opt.timestep:g} s step): is f_hz in Hz (not rad/s)?")
+        eq, f = None, check_grid(frf[0], float(model.opt.timestep))  # the twin is read below its Nyquist
     home = home_qpos(model)
     gear = float(model.actuator(names.disturbance("x")).gear[0])
     twin = linearize(model, home).frequency_response(names.disturbance("x"), names.hand_unit_pos("x"), f)

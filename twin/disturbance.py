@@ -23,7 +23,7 @@ from twin.io import write_atomic, write_results
 from twin.scenes import disturbance_range_a, driven_axes, load_model
 
 #: the shortest disturbance a scenario plays [s]: a thousand samples at the scenes' 1e-4 s step, one period at 10 Hz
-MIN_DURATION_S = 0.1
+MIN_PLAYED_S = 0.1
 
 
 @dataclass
@@ -123,8 +123,8 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
     unknown = set(conditioning) - {"condition", "highpass_hz", "taper_s"}
     if unknown:
         raise ValueError(f"unknown conditioning options {sorted(unknown)}")
-    if duration_s is not None and not (np.isfinite(duration_s) and duration_s >= MIN_DURATION_S):
-        raise InputError(f"disturbance duration {duration_s} s must be >= {MIN_DURATION_S:g} s")
+    if duration_s is not None and not (np.isfinite(duration_s) and duration_s >= MIN_PLAYED_S):
+        raise InputError(f"disturbance duration {duration_s} s must be >= {MIN_PLAYED_S:g} s")
     model = load_model(scene)
     axes = driven_axes(model)
     dt = float(model.opt.timestep)
@@ -161,8 +161,9 @@ def plan_disturbance(scene, *, current_csv: str | Path | None = None, reference_
         plan = DisturbancePlan(scene, axes, dt, duration_s, source, ilc_setup=setup, reference_text=text)
         length = setup.t[-1] + dt
         if duration_s is not None and duration_s <= setup.lead_s:
-            raise InputError(f"--duration {duration_s:g} s ends before the record begins: its learnt current rests "
-                             f"{setup.lead_s:g} s before it")
+            what = "the reference" if text is not None else "the record"
+            raise InputError(f"--duration {duration_s:g} s ends before {what} begins: within the learnt current's "
+                             f"{setup.lead_s:g} s lead-in")
     if duration_s is not None and length < duration_s - 1e-9:
         raise InputError(f"{plan.source}: lasts {length:g} s, the scenario needs {duration_s:g} s")
     return plan

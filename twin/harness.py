@@ -24,7 +24,7 @@ from sysid.reference import DEFAULT_KIND, KINDS
 from twin import disturbance_cache, learn_disturbance
 from twin.actuator import Actuator
 from twin.arguments import Parser, seed_value
-from twin.disturbance import MIN_DURATION_S, keep_clamp_check, keep_record_check, plan_disturbance
+from twin.disturbance import MIN_PLAYED_S, keep_clamp_check, keep_record_check, plan_disturbance
 from twin.errors import InputError
 from twin.io import partial_on_stop, run_dir, write_atomic
 from twin.parameters import lumped_parameters
@@ -203,8 +203,8 @@ def check_disturbance_options(args: argparse.Namespace) -> None:
                          f"{'--current' if current is not None else '--reference-acc'}")
     conditioning_options(args)
     duration = getattr(args, "duration", None)
-    if duration is not None and not (np.isfinite(duration) and duration >= MIN_DURATION_S):
-        raise InputError(f"--duration {duration} s must be >= {MIN_DURATION_S:g} s")
+    if duration is not None and not (np.isfinite(duration) and duration >= MIN_PLAYED_S):
+        raise InputError(f"--duration {duration} s must be >= {MIN_PLAYED_S:g} s")
 
 
 def controller_file(path: str | Path) -> tuple[str, Callable]:

@@ -160,8 +160,13 @@ class ILCSetup:
         (none if not conditioned)."""
         if self.conditioning is None:
             return {}
+        t, acc = self.conditioned
+        # from the record's start: a clock that starts late (1234.5 s) leaves ~1e-13 s of round-off in each
+        # difference, which 15 written digits would show (0.000999999999976353); nine digits below the sample period
+        # keep every period a logger writes (2048 Hz: 0.00048828125) and drop that
+        digits = 9 + int(np.ceil(-np.log10(float(t[1] - t[0]))))
         return {"reference_raw.csv": reference_csv_text(self.raw[0] + self.record_start_s, self.raw[1]),
-                "reference_conditioned.csv": reference_csv_text(*self.conditioned)}
+                "reference_conditioned.csv": reference_csv_text(np.round(t, digits), acc)}
 
 
 def prepare_ilc(scene, reference_csv: str | Path, *, method: str = "acceleration",
@@ -466,6 +471,12 @@ def _largest_ask(check: dict) -> tuple[str, float] | None:
     return max(asked.items(), key=lambda item: item[1]) if asked else None
 
 
+def _asks_almost_nothing(check: dict) -> bool:
+    """Whether the record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_SMALL_M` on every axis."""
+    largest = _largest_ask(check)
+    return largest is not None and largest[1] < RECORD_DISPLACEMENT_SMALL_M
+
+
 def small_record_warning(check: dict) -> str | None:
     """One line when the record asks the hand unit for less than :data:`RECORD_DISPLACEMENT_UNIT_CHECK_M` on every
     axis (``check`` as for :func:`replay_warnings`: its ``record_displacement_peak_m``, measured as conditioning does
@@ -475,7 +486,7 @@ def small_record_warning(check: dict) -> str | None:
     if largest is None or largest[1] >= RECORD_DISPLACEMENT_UNIT_CHECK_M:
         return None
     a, x = largest
-    small = ", and a motion this small the bearing's stick-slip shapes" if x < RECORD_DISPLACEMENT_SMALL_M else ""
+    small = ", and a motion this small the bearing's stick-slip shapes" if _asks_almost_nothing(check) else ""
     return (f"warning: the record asks the hand unit for {1e6 * x:.0f} um at most ({a}; the testbed's open loop peaks "
             f"near 800 um{small}): is acc_{a}_mps2 in m/s^2? a record in g reads 9.81x smaller (in g, this one would "
             f"ask {1e6 * STANDARD_GRAVITY_MPS2 * x:.0f} um)")
@@ -582,8 +593,7 @@ def model_update_hint(check: dict, option: str) -> str | None:
     record that asks almost no motion (less than :data:`RECORD_DISPLACEMENT_SMALL_M` on every axis: its unit, not
     the model, is the first thing to check)."""
     if (check["replay_targets"]["met"] or check["saturation_fraction"] > 0.01
-            or clamp_warning(check["open_loop_replay"]) is not None
-            or (_largest_ask(check) or ("", np.inf))[1] < RECORD_DISPLACEMENT_SMALL_M):
+            or clamp_warning(check["open_loop_replay"]) is not None or _asks_almost_nothing(check)):
         return None
     if check.get("iterations", MODEL_UPDATE_AT + 1) <= MODEL_UPDATE_AT:  # too few for the update to come in
         return (f"hint: {check['iterations']} learning iteration{'s' if check['iterations'] > 1 else ''} may be too "
