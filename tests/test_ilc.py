@@ -357,7 +357,7 @@ def test_the_ilc_summary_says_why_it_kept_an_iteration_other_than_its_lowest_err
     assert _kept({"kept_for_targets": False, "best_iteration": 9, "lowest_error_iteration": 9}) == ""
     assert _kept({"method": "displacement"}) == ""
     assert _kept({"kept_for_targets": True, "best_iteration": 7, "lowest_error_iteration": 9}) == \
-        ", the lowest-error one whose replay meets the targets (iteration 9's missed them)"
+        ", the lowest-error one whose replay meets the targets; iteration 9's missed them"
 
 
 def test_the_ilc_summary_says_how_far_its_step_was_halved():
