@@ -646,6 +646,12 @@ def ilc_report(run: dict, scene: str) -> dict:
     return rep
 
 
+def _headroom(ax, share: float) -> None:
+    """Room above a panel's data, ``share`` of its span, for a legend in its upper corner."""
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + share * (hi - lo))
+
+
 def ilc_figure(run: dict, title: str):
     """Reference vs the replayed open-loop acceleration per axis, the hand unit's displacement against what the
     record asks of it, and the error per iteration."""
@@ -666,6 +672,7 @@ def ilc_figure(run: dict, title: str):
         ax.set_title(f"{a}: NRMSE (1-30 Hz) {m['nrmse_1_30hz']:.3f}, peak {100 * m['peak_error']:+.1f} %, "
                      f"hand unit {1e6 * m['hand_unit_peak_m']:.0f} um", fontsize=9)
         ax.grid(True, alpha=0.3)
+    _headroom(rows[0], 0.45)  # the legend's three lines above the data, not over it
     rows[0].legend(loc="upper right", fontsize=8)
     # what the scenarios score: the hand unit's displacement, beside the record's (high-passed, as measured)
     disp, asked = rows[len(axes)], run.get("record_displacement")
@@ -677,6 +684,7 @@ def ilc_figure(run: dict, title: str):
                    "does) and the replay", fontsize=9)
     disp.set_ylabel("hand unit [um]")
     disp.set_xlabel("time [s]")
+    _headroom(disp, 0.25)
     disp.legend(loc="upper right", fontsize=8, ncol=2)
     disp.grid(True, alpha=0.3)
     err = res.rms_error
