@@ -31,6 +31,8 @@ def parse_grid(items: list[str]) -> dict[str, list[float]]:
         bad = [v for v in grid[item.partition("=")[0]] if not (np.isfinite(v) and v > 0)]
         if bad:
             raise InputError(f"--grid {item!r}: {bad[0]!r} is not a positive finite number")
+    for stroke_mm in grid.get("stroke_mm", []):  # the twin DOBC runs on every point
+        harness.check_controller_stroke(stroke_mm * 1e-3, f"--grid stroke_mm={stroke_mm:g}")
     return actuator_sizing.complete_grid(grid)
 
 

@@ -17,6 +17,7 @@ from sysid.reference import DEFAULT_KIND, KINDS
 from twin import harness
 from twin.arguments import Parser, seed_value
 from twin.cli import guarded
+from twin.design.controller_set import SCENE_OF
 from twin.disturbance import plan_disturbance
 from twin.errors import InputError
 from twin.io import run_dir
@@ -71,6 +72,10 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--threads {args.threads} must be >= 1")
     if args.controller not in mc.CONTROLLERS:
         raise InputError(f"--controller {args.controller!r} must be {' or '.join(mc.CONTROLLERS)}")
+    made_for = SCENE_OF.get(args.controller, scene_name(args.scene))
+    if made_for != scene_name(args.scene):  # the shaped DOBC's filter was trained for one scene
+        raise InputError(f"--controller {args.controller}: its shipped filter is for {made_for}; use dobc or "
+                         f"gentle_dobc on {scene_name(args.scene)}")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers {args.workers!r} must be an integer >= 1")
     if not (np.isfinite(args.connect_timeout) and args.connect_timeout > 0):

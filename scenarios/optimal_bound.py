@@ -15,7 +15,7 @@ def main(argv: list[str] | None = None) -> int:
     harness.add_actuator_arguments(p)
     harness.add_bound_step_argument(p, optimal_bound.BOUND_DT_S)
     args = p.parse_args(argv)
-    actuator = harness.actuator_from_args(args)
+    actuator = harness.controller_actuator(args)  # the study runs the shipped controllers beside the bound
     dt_s = harness.bound_step_s(args)
     name = f"optimal_bound-{scene_name(args.scene)}"
     scene = load_model(args.scene)

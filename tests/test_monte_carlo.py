@@ -181,6 +181,7 @@ def test_scenario_writes_distribution_worst_case_and_nominal(tmp_path, capsys):
 @pytest.mark.parametrize("argv, why", [
     (["--spread", "1.5"], "--spread"), (["--spread", "0"], "--spread"), (["--draws", "0"], "--draws"),
     (["--batch", "0"], "--batch"), (["--seeds", "a,b"], "--seeds"),
+    (["--scene", "foup_x", "--controller", "shaped_dobc"], "--controller shaped_dobc: its shipped filter is for foup_xy"),
     (["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "0.5"], "cannot reach"),
     (["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "nan"], "--connect-timeout nan s must be"),
     (["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout=-1"], "--connect-timeout -1 s must be"),

@@ -162,3 +162,8 @@ def test_cli_writes_the_bound_in_results(tmp_path, capfd):
     assert bad.returncode == 2 and "no FOUP" in bad.stderr and not (tmp_path / "bad").exists()
     step = run_cli(capfd, "run", "optimal_bound", "--scene", "foup_x", "--bound-dt-ms", "0.123", "--out", str(tmp_path / "step"))
     assert step.returncode == 2 and "multiple" in step.stderr and not (tmp_path / "step").exists()
+    # the study runs the shipped controllers beside the bound: they need force, and stroke past their governor's margin
+    for argv, why in ((["--force-n", "0"], "--force-n 0.0 must be > 0 for a controller"),
+                      (["--stroke-mm", "0.3"], "--stroke-mm 0.3: a controller's stroke governor keeps 0.5 mm free")):
+        r = run_cli(capfd, "run", "optimal_bound", "--scene", "foup_x", *argv, "--out", str(tmp_path / "act"))
+        assert r.returncode == 2 and why in r.stderr and not (tmp_path / "act").exists()

@@ -57,7 +57,9 @@ def test_cuts_go_through_the_thesis_actuator_one_parameter_at_a_time():
 
 @pytest.mark.parametrize("item, why", [("force_n=-5,33", "positive"), ("stroke_mm=abc", "numbers"),
                                        ("moving_mass_kg=nan", "positive"), ("force_n=0", "positive"),
-                                       ("mass=1", "NAME"), ("stroke_mm", "NAME"), ("force_n=1,inf", "positive")])
+                                       ("mass=1", "NAME"), ("stroke_mm", "NAME"), ("force_n=1,inf", "positive"),
+                                       # within the stroke governor's 0.5 mm margin the twin DOBC has no stroke
+                                       ("stroke_mm=5,0.4", "stroke_mm=0.4: a controller's stroke governor keeps 0.5 mm")])
 def test_bad_grid_values_are_refused(item, why):
     with pytest.raises(InputError, match=why):
         scenario.parse_grid([item])

@@ -19,6 +19,7 @@ from controllers.constants import CONTROL_FORCE_CONSTANT_N_PER_A
 from controllers.dobc import PIGains
 from controllers.lumped_model import lumped_ss
 from controllers.stability import closed_loop
+from controllers.stroke import GovernorSettings
 from sysid.conditioning import describe as describe_conditioning
 from sysid.reference import DEFAULT_KIND, KINDS
 from twin import disturbance_cache, learn_disturbance
@@ -171,11 +172,22 @@ def actuator_from_args(args: argparse.Namespace) -> Actuator:
 
 
 def controller_actuator(args: argparse.Namespace) -> Actuator:
-    """:func:`actuator_from_args` for a controller, which needs some force (``InputError`` otherwise)."""
+    """:func:`actuator_from_args` for a controller, which needs some force and more stroke than its stroke governor
+    keeps free before each end stop (``InputError`` otherwise)."""
     act = actuator_from_args(args)
     if act.force_n <= 0:
         raise InputError(f"--force-n {args.force_n!r} must be > 0 for a controller")
+    check_controller_stroke(act.stroke_m, f"--stroke-mm {args.stroke_mm:g}")
     return act
+
+
+def check_controller_stroke(stroke_m: float, what: str) -> None:
+    """Refuse (``InputError`` naming ``what``) a stroke [m] no larger than the stroke governor's margin: a
+    controller keeps that much free before each end stop, and would have no stroke left to act with."""
+    margin = GovernorSettings().margin_m
+    if not stroke_m > margin:
+        raise InputError(f"{what}: a controller's stroke governor keeps {margin * 1e3:g} mm free before each end "
+                         f"stop; give a stroke above that")
 
 
 def check_stable(model, controllers: dict) -> None:
