@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     harness.check_disturbance_options(args)
     grid = harness.parse_grid(args.grid or GRID, tune_dobc.FIELDS)
-    tune_dobc.check_grid(grid, "--grid")
+    tune_dobc.check_grid(grid, "--grid", dt=float(load_model(args.scene).opt.timestep))
     seeds = harness.parse_seeds(args.seeds)
     if args.judge_top < 0:
         raise InputError(f"--judge-top {args.judge_top} must be >= 0")

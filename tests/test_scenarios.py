@@ -381,6 +381,7 @@ def test_tune_dobc_ranks_a_grid_on_tuning_references_and_judges_the_best_and_the
     assert r.returncode == 0, r.stderr
     res = read_result(tmp_path / "results.json")
     assert res["partial"] is False and res["seeds"] == [100] and len(res["ranked"]) == 2
+    assert res["duration_s"] == 1.0  # what was tuned on: each reference's first second
     scores = [row["score"] for row in res["ranked"]]
     assert scores == sorted(scores, reverse=True) and res["best"] == res["ranked"][0]
     for row in res["ranked"]:  # the score is the worst reduction of a hit-free point
@@ -439,7 +440,10 @@ def test_tune_dobc_refuses_to_judge_on_a_reference_it_tunes_on(tmp_path, capfd):
 
 
 @pytest.mark.parametrize("grid,why", [("nonsense=1", "NAME=V1"), ("q_rad_s=-5", "must be > 0"),
-                                      ("observer_gain=x", "numbers")])
+                                      ("observer_gain=x", "numbers"),
+                                      ("centring_hz=4,1e6", "centring_hz=1e+06 is at or past the loop's Nyquist "
+                                                            "frequency (5000 Hz at its 0.0001 s step)"),
+                                      ("q_rad_s=1e5", "q_rad_s=100000 is at or past the loop's Nyquist")])
 def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why, capfd):
     r = run_cli(capfd, "run", "tune_dobc", "--grid", grid, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and not (tmp_path / "x").exists()

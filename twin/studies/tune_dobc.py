@@ -29,9 +29,10 @@ FIELDS = tuple(sorted(f.name for f in fields(TwinTuning)))
 JUDGE_TOP = 3
 
 
-def check_grid(grid: dict[str, list[float]], source: str = "tuning grid") -> None:
+def check_grid(grid: dict[str, list[float]], source: str = "tuning grid", dt: float | None = None) -> None:
     """Refuse (``InputError``, the message starting with ``source``) a grid naming a field that is not one of
-    :data:`FIELDS` or with a point that is not a valid ``TwinTuning`` (every point is built)."""
+    :data:`FIELDS` or with a point that is not a valid ``TwinTuning`` (every point is built); with the loop's step
+    ``dt`` [s], also a centring or a Q corner at or past the loop's Nyquist frequency."""
     unknown = [name for name in grid if name not in FIELDS]
     if unknown:
         raise InputError(f"{source}: {unknown[0]!r} is not one of {', '.join(FIELDS)}")
@@ -40,6 +41,13 @@ def check_grid(grid: dict[str, list[float]], source: str = "tuning grid") -> Non
             replace(TWIN_TUNING, **point)
         except ValueError as exc:
             raise InputError(f"{source}: {exc}") from None
+    if dt is None:
+        return
+    for name, nyquist, unit in (("centring_hz", 0.5 / dt, "Hz"), ("q_rad_s", np.pi / dt, "rad/s")):
+        past = [v for v in grid.get(name, []) if not v < nyquist]
+        if past:
+            raise InputError(f"{source}: {name}={past[0]:g} is at or past the loop's Nyquist frequency ({nyquist:.4g} "
+                             f"{unit} at its {dt:g} s step)")
 
 
 def is_shipped(tuning: dict) -> bool:
@@ -90,7 +98,8 @@ def study(model: mujoco.MjModel, plans: dict[int, DisturbancePlan], grid: dict[s
         raise InputError(f"judge seed {both[0]} is a tuning seed: held-out references must not be tuned on")
     if judge_top < 0:
         raise InputError(f"judge top {judge_top} must be >= 0 points")
-    info = {"scene": scene, "kind": kind, "seeds": list(plans), "grid": grid}
+    info = {"scene": scene, "kind": kind, "seeds": list(plans), "grid": grid,
+            "duration_s": next(iter(plans.values())).duration_s}  # None: each reference whole
     cases = _cases(model, plans, progress)
     axes = next(iter(plans.values())).axes
 
@@ -180,7 +189,9 @@ def save(s: Result, out: Path) -> None:
     write_results(out / "results.json", s.results)
     save_figure(figure(s.ranked, s.results.get("judged"),
                        title=f"tune_dobc on {s.results['scene']}: {len(s.results['seeds'])} {s.results['kind']} tuning "
-                             f"references"), out / "tune_dobc.png")
+                             f"reference{'s' * (len(s.results['seeds']) != 1)}"
+                             + ("" if s.results.get("duration_s") is None else
+                                f", the first {s.results['duration_s']:g} s of each")), out / "tune_dobc.png")
 
 
 def print_summary(s: Result) -> None:
