@@ -213,3 +213,17 @@ def test_a_cluster_without_the_cluster_extra_is_refused_with_the_install_hint(tm
     assert "\n" not in str(exc.value)
     assert not out.exists()
     assert mc.connect() == (None, None)
+
+
+def test_the_table_says_its_nominal_column_is_a_mean_over_the_disturbance_seeds(capsys):
+    """With two disturbance seeds the nominal column is the mean of their nominal runs (-29.6 and -38.3 % here:
+    -34.0 %), which the header says; with one it is that run's, said plainly."""
+    pct = {"p95": 0.4, "p50": 0.3, "p25": 0.25, "p5": 0.2, "min": 0.1}
+    summ = {"reductions": {"hand_unit_x": pct}, "nominal_reductions": {"0": {"hand_unit_x": 0.296},
+                                                                        "5": {"hand_unit_x": 0.383}}}
+    mc.print_table(summ)
+    out = capsys.readouterr().out
+    assert "nominal: the mean of the 2 disturbance seeds' nominal runs" in out and "-34.0 %" in out
+    mc.print_table({**summ, "nominal_reductions": {"0": {"hand_unit_x": 0.296}}})
+    out = capsys.readouterr().out
+    assert "mean of" not in out and "-29.6 %" in out

@@ -554,8 +554,11 @@ def print_table(summ: dict) -> None:
     A change's percentile p is the reduction's percentile 100 - p with the sign turned, so the columns run
     from the best draws (p5, most negative) to the worst.
     """
+    seeds = len(summ["nominal_reductions"])
     print(f"{'signal':<13} {'nominal':>8} {'p5':>8} {'median':>8} {'p75':>8} {'p95':>8} {'worst':>8}"
-          "  (peak change vs open loop, negative: smaller)")
+          "  (peak change vs open loop, negative: smaller"
+          + (f"; nominal: the mean of the {seeds} disturbance seeds' nominal runs, each in results.json)" if seeds > 1
+             else ")"))
     for s, d in summ["reductions"].items():
         nom = [v[s] for v in summ["nominal_reductions"].values() if v is not None]
         nm = change_text(np.mean(nom), 1) if nom else "-"
