@@ -130,6 +130,6 @@ def test_the_default_controllers_are_those_that_fit_the_scene():
         choose("lqg", "hand_unit_x")
     assert choose("pid, dobc", "foup_x") == ["pid", "dobc"] and choose("", "foup_x", ["mine.py"]) == []
     for text, needle in (("shaped_dobc", "filter is for foup_xy"), ("mpc", "each must be one of"),
-                         ("", "each must be one of")):
+                         ("", "leaves every shipped controller out, and no --controller-file")):
         with pytest.raises(InputError, match=needle):
             choose(text, "foup_x")

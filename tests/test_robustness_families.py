@@ -196,6 +196,8 @@ def test_bad_options_are_refused_before_work(tmp_path, capfd):
                                                       for k in range(2000)))
     for args, needle in ((["--controllers", "mpc"], "--controllers"), (["--scene", "hand_unit_x"], "no FOUP"),
                          (["--controllers", "pid,,dobc"], "--controllers 'pid,,dobc': each must be one of"),
+                         (["--controllers", ""], "--controllers '' leaves every shipped controller out, and no "
+                                                 "--controller-file gives one of your own"),
                          (["--record", tmp_path / "none.csv"], "none.csv"),
                          (["--record", in_mm], "mm/s^2 reads 1000x"),
                          (["--record", in_mm, "--record", in_mm], "given twice"),

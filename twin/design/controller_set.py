@@ -87,7 +87,10 @@ def choose(text: str | None, scene, own_files=()) -> list[str]:
     chosen = [c.strip() for c in text.split(",")]
     if chosen == [""] and own_files:  # --controllers "" beside a file of one's own: that one alone
         chosen = []
-    if any(c not in SHIPPED for c in chosen) or not (chosen or own_files):
+    if not (chosen or own_files) or chosen == [""]:  # "" leaves the shipped ones out: a file must come instead
+        raise InputError(f"--controllers {text!r} leaves every shipped controller out, and no --controller-file "
+                         f"gives one of your own: nothing to run")
+    if any(c not in SHIPPED for c in chosen):
         raise InputError(f"--controllers {text!r}: each must be one of {', '.join(SHIPPED)}")
     for c in chosen:
         if SCENE_OF.get(c, scene_name(scene)) != scene_name(scene):
