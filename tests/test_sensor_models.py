@@ -9,6 +9,7 @@ from twin.closed_loop import run
 from twin.design.tuning import twin_dobc
 from twin.scenes import load_model
 from twin.sensors import ENCODER_RESOLUTION_M, PositionSensor
+from twin.studies import sensor_models
 
 DT = 1e-4  # the loop's 10 kHz step
 
@@ -140,3 +141,9 @@ def test_bad_study_options_exit_2_before_any_work(tmp_path, capsys):
     assert main(["run", "sensor_models", "--qpd-bandwidths-hz", "1e9", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "a front-end corner of 1e+09 Hz is more than 7.96e+05 Hz at a 0.0001 s step" in err and not out.exists()
+
+
+def test_the_main_controllers_encoder_given_in_um_is_run_once():
+    """``--encoders-um 1.25,10`` reads 1.2499999999999999e-06 m: the 1.25 um encoder of the main run, not a second."""
+    assert list(sensor_models.grid((1.25 * 1e-6, 10 * 1e-6), (), ())) == ["dobc_all_ideal", "dobc_ideal", "dobc",
+                                                                          "dobc_encoder_10um"]

@@ -376,7 +376,7 @@ def print_bound(section: dict) -> None:
                         "reduction)"
                         for k, v in e["controllers"].items() if k != "open_loop")
         rep = f"; plan replayed on the twin {e['replayed_on_twin_peak']:.3f}" if "replayed_on_twin_peak" in e else ""
-        print(f"{sig}: open loop {op:.3f} m/s^2, bound {e['peak']:.4f} m/s^2 "
+        print(f"{sig}: open loop {op:.3f} m/s^2, bound {e['peak']:.3g} m/s^2 "
               f"({change_text(reduction(op, e['peak']))}, stroke "
               f"{e['plan_stroke_peak_m'] * 1e3:.1f} mm, current {e['current_peak_a']:.2f} A{rep}); {ctl}")
 
@@ -394,7 +394,7 @@ def figure(runs: dict, plans: dict):
                 r = runs[name]
                 grid[i, 0].plot(r.t, r.foup_acc[:, i], style, lw=0.7, label=name.replace("_", " "))
                 grid[i, 1].plot(r.t, r.moving_mass[:, i] * 1e3, style, lw=0.7, label=name.replace("_", " "))
-        grid[i, 0].plot(tb, b.acc_mps2, "b-", lw=0.9, label=f"bound's plan (peak {b.peak_mps2:.4f})")
+        grid[i, 0].plot(tb, b.acc_mps2, "b-", lw=0.9, label=f"bound's plan (peak {b.peak_mps2:.3g} m/s^2)")
         grid[i, 1].plot(tb, b.stroke_m * 1e3, "b-", lw=0.9, label="bound's plan")
         grid[i, 0].set_ylabel(f"a_FOUP,{a} [m/s^2]")
         grid[i, 1].set_ylabel(f"stroke {a} [mm]")

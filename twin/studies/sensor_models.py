@@ -77,7 +77,10 @@ def grid(encoders_m=ENCODERS_M, densities_m_rthz=QPD_DENSITIES_M_RTHZ, bandwidth
     out: dict[str, tuple[PositionSensor, bool]] = {"dobc_all_ideal": (PositionSensor("ideal, stroke ideal too"), False),
                                                    "dobc_ideal": (PositionSensor.ideal(), True)}
     try:
-        for q in sorted(set(encoders_m) | {ENCODER_RESOLUTION_M}):
+        # 1.25 um given in um reads 1.2499999999999999e-06 m: the main controller's encoder, not a second one
+        given = {ENCODER_RESOLUTION_M if np.isclose(q, ENCODER_RESOLUTION_M, rtol=1e-9, atol=0.0) else q
+                 for q in encoders_m}
+        for q in sorted(given | {ENCODER_RESOLUTION_M}):
             name = "dobc" if q == ENCODER_RESOLUTION_M else f"dobc_encoder_{q * 1e6:g}um".replace(".", "p")
             out[name] = (PositionSensor.encoder(q), True)
         for order in orders:
