@@ -143,7 +143,7 @@ def test_coulomb_through_the_damper_path_matches_a_hard_mujoco_frictionloss(lin)
 
 
 @pytest.mark.parametrize("argv, why", [(["--points", "1"], "points = 1"), (["--periods", "0"], "--periods = 0"),
-                                       (["--fmin", "30"], "fmin = 30.0 Hz"), (["--tol-deg", "-1"], "--tol-deg")])
+                                       (["--fmin", "30"], "fmin = 30 Hz in (0, 25) Hz on hand_unit_x"), (["--tol-deg", "-1"], "--tol-deg")])
 def test_scenario_refuses_bad_input_before_any_work(tmp_path, capsys, argv, why):
     spec = importlib.util.spec_from_file_location("friction_models", ROOT / "scenarios" / "friction_models.py")
     mod = importlib.util.module_from_spec(spec)

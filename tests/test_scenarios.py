@@ -443,7 +443,8 @@ def test_tune_dobc_refuses_to_judge_on_a_reference_it_tunes_on(tmp_path, capfd):
                                       ("observer_gain=x", "numbers"),
                                       ("centring_hz=4,1e6", "centring_hz=1e+06 is at or past the loop's Nyquist "
                                                             "frequency (5000 Hz at its 0.0001 s step)"),
-                                      ("q_rad_s=1e5", "q_rad_s=100000 is at or past the loop's Nyquist")])
+                                      ("q_rad_s=1e5", "q_rad_s=100000 is at or past the loop's Nyquist"),
+                                      ("centring_hz=4,4", "'centring_hz=4,4': a value given twice")])
 def test_tune_dobc_refuses_a_bad_grid(tmp_path, grid, why, capfd):
     r = run_cli(capfd, "run", "tune_dobc", "--grid", grid, "--out", tmp_path / "x")
     assert r.returncode == 2 and why in r.stderr and not (tmp_path / "x").exists()

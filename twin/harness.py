@@ -126,7 +126,7 @@ def parse_numbers(text: str | None, option: str, default, scale: float = 1.0) ->
 
 def parse_grid(items: list[str] | None, allowed, option: str = "--grid") -> dict[str, list[float]]:
     """``["a=1,2", "b=3"]`` -> ``{"a": [1.0, 2.0], "b": [3.0]}`` in the order given; a name not in ``allowed``,
-    given twice, or values that are not numbers raise ``InputError`` naming ``option``."""
+    given twice, values that are not numbers or a value given twice raise ``InputError`` naming ``option``."""
     grid: dict[str, list[float]] = {}
     for item in items or []:
         name, sep, values = item.partition("=")
@@ -138,6 +138,8 @@ def parse_grid(items: list[str] | None, allowed, option: str = "--grid") -> dict
             grid[name] = [float(v) for v in values.split(",")]
         except ValueError:
             raise InputError(f"{option} {item!r}: values must be numbers") from None
+        if len(set(grid[name])) < len(grid[name]):  # each point would run twice
+            raise InputError(f"{option} {item!r}: a value given twice")
     return grid
 
 

@@ -62,7 +62,8 @@ def band(scene, points: int = 6, fmin_hz: float = 0.5) -> np.ndarray:
     FOUP, 15 Hz with it) [Hz]."""
     top = default_grid(load_model(scene))[1]
     if points < 2 or not (0 < fmin_hz < top):
-        raise InputError(f"band: points = {points} must be >= 2 and fmin = {fmin_hz} Hz in (0, {top})")
+        raise InputError(f"band: points = {points} must be >= 2 and fmin = {fmin_hz:g} Hz in (0, {top:g}) Hz on "
+                         f"{scene_name(scene)} (the top of its thesis sweep grid)")
     return np.geomspace(fmin_hz, top, points)
 
 

@@ -202,10 +202,11 @@ def print_summary(s: Result) -> None:
     best = s.ranked[0]
     print(f"best: {best['point']} (worst peak change vs open loop "
           + ("- : every point hit an end stop" if best["score"] is None else change_text(best["score"], 1))
-          + f" over {len(s.results['seeds'])} {s.results['kind']} references)")
+          + f" over {len(s.results['seeds'])} {s.results['kind']} reference{'s' * (len(s.results['seeds']) != 1)})")
     judged = s.results.get("judged")
     if judged:
-        print(f"held out ({len(judged['seeds'])} {s.results['kind']} references never tuned on; per reference its "
+        print(f"held out ({len(judged['seeds'])} {s.results['kind']} reference{'s' * (len(judged['seeds']) != 1)} "
+              f"never tuned on; per reference its "
               f"worst signal):")
         print("place (tuning rank), worst over the tuning references, median and worst over the held-out ones:")
         print(f"{'place':>9} {'tuning':>8} {'median':>8} {'worst':>8} {'hits':>5}  point")
