@@ -354,7 +354,9 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, scene: str, ac
 
 def save(result: Result, out: Path) -> None:
     """``optimal_bound.png`` and ``results.json`` into ``out``."""
-    save_figure(figure(result.runs, result.plans), out / "optimal_bound.png")
+    res = result.results
+    save_figure(figure(result.runs, result.plans, title=f"optimal_bound on {res['scene']}: {res['disturbance']}"),
+                out / "optimal_bound.png")
     write_results(out / "results.json", result.results)
 
 
@@ -381,11 +383,14 @@ def print_bound(section: dict) -> None:
               f"{e['plan_stroke_peak_m'] * 1e3:.1f} mm, current {e['current_peak_a']:.2f} A{rep}); {ctl}")
 
 
-def figure(runs: dict, plans: dict):
-    """FOUP acceleration per axis: open loop, the main controller, the bound's plan; and its stroke."""
+def figure(runs: dict, plans: dict, title: str | None = None):
+    """FOUP acceleration per axis: open loop, the main controller, the bound's plan; and its stroke; under
+    ``title`` (the scene and its disturbance)."""
     plt = pyplot()
     axes = list(plans)
     fig, grid = plt.subplots(len(axes), 2, figsize=(11, 3.0 * len(axes)), squeeze=False)
+    if title is not None:
+        fig.suptitle(title, fontsize=10)
     for i, a in enumerate(axes):
         b = plans[a]
         tb = np.arange(len(b.acc_mps2)) * b.dt_s

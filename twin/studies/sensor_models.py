@@ -214,7 +214,9 @@ def save(result: Result, out: Path) -> None:
     """``results.json``, ``sensor_models.png`` (:func:`figure_summary`) and ``sensor_models_current_psd.png``
     (:func:`figure_psd`) into ``out``."""
     write_results(out / "results.json", result.results)
-    save_figure(figure_summary(result.rows, result.axes), out / "sensor_models.png")
+    res = result.results
+    save_figure(figure_summary(result.rows, result.axes, title=f"sensor_models on {res['scene']}: {res['disturbance']}"),
+                out / "sensor_models.png")
     save_figure(figure_psd(result.psd, result.rows, result.axes), out / "sensor_models_current_psd.png")
 
 
@@ -249,9 +251,9 @@ def table(rows: dict, axes: str) -> str:
     return "\n".join(lines)
 
 
-def figure_summary(rows: dict, axes: str):
+def figure_summary(rows: dict, axes: str, title: str | None = None):
     """Per sensor, side by side: the peak changes vs open loop, the control current and the FOUP acceleration
-    above 100 Hz."""
+    above 100 Hz; under ``title`` (the scene and its disturbance)."""
     plt = pyplot()
 
     ok = {k: r for k, r in rows.items() if "diverged" not in r}
@@ -280,6 +282,8 @@ def figure_summary(rows: dict, axes: str):
     ax0.invert_yaxis()
     for ax in (ax0, ax1, ax2):
         ax.grid(True, axis="x", alpha=0.3, which="both")
+    if title is not None:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
 
