@@ -64,11 +64,15 @@ def _lines(path: Path, allowed: tuple[tuple[str, ...], ...], what: str) -> tuple
         raise InputError(f"{path}: cannot read {what} CSV ({exc.strerror or exc})") from None
     # a spreadsheet's "CSV UTF-8" starts with a byte-order mark; a comment may hold a logger's own code page (its
     # bytes are not read), a header or a value may not
-    text = raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8", errors="surrogateescape")
+    raw = raw.removeprefix(b"\xef\xbb\xbf")
+    try:
+        text, foreign = raw.decode("utf-8"), False
+    except UnicodeDecodeError:
+        text, foreign = raw.decode("utf-8", errors="surrogateescape"), True
     # (line number in the file, text) of every line that is not blank, and of the comments among them
     numbered = [(n, ln) for n, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
     lines = [(n, ln) for n, ln in numbered if not ln.lstrip().startswith("#")]
-    for n, ln in lines:
+    for n, ln in lines if foreign else ():  # which line holds the bytes that are not UTF-8, if a comment does not
         try:
             ln.encode("utf-8")
         except UnicodeEncodeError:

@@ -173,8 +173,9 @@ def summarize(rows: dict, controller: str) -> dict:
     def moved(s: str, key: str) -> list[float]:  # over the inputs whose open loop does not leave s nearly still
         return [r["controllers"][controller][key][s] for r in judged if s not in r.get("nearly_still_open_loop", ())]
 
-    out.update({"median_reduction": {s: float(np.median(v)) if (v := moved(s, "reductions")) else None for s in sigs},
-                "worst_reduction": {s: float(min(v)) if (v := moved(s, "reductions")) else None for s in sigs},
+    judged_reductions = {s: moved(s, "reductions") for s in sigs}
+    out.update({"median_reduction": {s: float(np.median(v)) if v else None for s, v in judged_reductions.items()},
+                "worst_reduction": {s: float(min(v)) if v else None for s, v in judged_reductions.items()},
                 "worst_harm": float(max(e["harm"] for e in ok)),
                 "end_stop_hits": int(sum(e["end_stop_hits"] for e in ok)),
                 "inputs_with_hits": int(sum(e["end_stop_hits"] > 0 for e in ok)),

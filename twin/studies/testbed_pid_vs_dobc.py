@@ -79,8 +79,7 @@ def study(model: mujoco.MjModel, dist: Disturbance, out: Path, *, gains: PIGains
                                        "thesis_recipe_metrics": recipes, "tuning": asdict(TWIN_TUNING),
                                        "thesis": dict(TESTBED_RESULTS),
                                        "gains_si": None if gains is None else asdict(gains)})
-    res["worse_than_open_loop"] = {k: worse_signals(res["pid_metrics" if k == "pid" else "metrics"])
-                                   for k in ("pid", "dobc")}
+    res["worse_than_open_loop"] = {"pid": worse_signals(res["pid_metrics"]), "dobc": worse_signals(res["metrics"])}
     return Result(model, runs, threshold, res)
 
 
